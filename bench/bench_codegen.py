@@ -27,8 +27,8 @@ import numpy as np
 
 import ffgen
 from ffgen import DiscreteFeedforward
-from ffgen.codegen import TARGETS
-from ffgen.codegen import c as cgen
+from ffgen.backends import TARGETS
+from ffgen.backends import c as cgen
 
 PLAIN = r"""
 #include "{name}.h"

@@ -29,7 +29,7 @@ def main():
     print(f"ffgen design (10 poles, 2 zeros, accuracy 6): median {statistics.median(runs):.3f} s "
           f"wall, min {min(runs):.3f} s   (target < 1.0 s)")
     print(f"  for scale: python -c 'import sympy, numpy' median {statistics.median(baseline):.3f} s")
-    probe = ("import time, sympy; from ffgen.stencils import bdm_stencil; t = time.perf_counter(); "
+    probe = ("import time, sympy; from ffgen.derive.stencils import bdm_stencil; t = time.perf_counter(); "
              "[bdm_stencil(k, p) for k in range(1, 11) for p in range(1, 11)]; "
              "print(time.perf_counter() - t)")
     stencil_times = [float(subprocess.run([sys.executable, "-c", probe], check=True,

@@ -21,8 +21,8 @@ import time
 import numpy as np
 
 import ffgen
-from ffgen.fit import fit
-from ffgen.model import Plant
+from ffgen.fit.fitting import fit
+from ffgen.derive.plant import Plant
 
 FS = 2000.0
 BAND = 50.0

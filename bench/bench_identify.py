@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from ffgen.identify import estimate_frf, identify_frf
-from ffgen.model import Plant
-from ffgen.records import read_record
+from ffgen.identify.identification import estimate_frf, identify_frf
+from ffgen.derive.plant import Plant
+from ffgen.files.records import read_record
 
 FS = 2000.0
 DURATION = 120.0

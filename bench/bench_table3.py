@@ -24,8 +24,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ffgen import report as rep  # noqa: E402
-from ffgen.model import Plant  # noqa: E402
+from ffgen.report import document as rep
+from ffgen.derive.plant import Plant
 
 
 def main() -> int:
@@ -101,7 +101,7 @@ def main() -> int:
                           for v, f in zip(g, (0, 5, 15)))
               + "; phase " + ", ".join(f"{math.degrees(cmath.phase(v)):+.2f} deg @ {f:g} Hz"
                                         for v, f in zip(g[1:], (5, 15))))
-    from ffgen.lqg import design_lqg
+    from ffgen.analysis.lqg import design_lqg
     lqg = design_lqg(avg, 2000.0)
     for name in ("avgA", "0.0A", "2.5A"):
         m = lqg.margins(Plant.builtin(name))

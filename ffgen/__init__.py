@@ -9,15 +9,15 @@ Heavy modules (SymPy, SciPy, CasADi) load lazily, so ``import ffgen`` is cheap.
 
 __version__ = "0.1.0"
 
-from .errors import FFGenError  # noqa: F401
-from .feedforward import DiscreteFeedforward  # noqa: F401
-from .model import Plant, as_plant, builtin_names  # noqa: F401
+from ffgen.errors import FFGenError
+from ffgen.derive.feedforward import DiscreteFeedforward
+from ffgen.derive.plant import Plant, as_plant, builtin_names
 
 
 def design(*args, **kwargs):
-    """Design a discrete feedforward controller; see :func:`ffgen.designer.design`.
+    """Design a discrete feedforward controller; see :func:`ffgen.derive.design.design`.
 
     Imported lazily, since it needs SymPy.
     """
-    from .designer import design as _design
+    from ffgen.derive.design import design as _design
     return _design(*args, **kwargs)

@@ -14,7 +14,7 @@ from scipy.signal import lfilter
 
 import ffgen
 from ffgen import DiscreteFeedforward
-from ffgen.codegen import c as cgen
+from ffgen.backends import c as cgen
 from ffgen.errors import CodegenError
 
 DRIVER = Path(__file__).parent / "drivers" / "driver.c"

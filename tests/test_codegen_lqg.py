@@ -1,5 +1,5 @@
-"""Generated LQG code (ffgen.codegen.lqg): C89/C99 builds, step-by-step equality with
-:class:`ffgen.lqg.LQGController`, the stdlib-only Python module, determinism, bad input."""
+"""Generated LQG code (ffgen.backends.lqg): C89/C99 builds, step-by-step equality with
+:class:`ffgen.analysis.lqg.LQGController`, the stdlib-only Python module, determinism, bad input."""
 
 import importlib.util
 import subprocess
@@ -8,10 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from ffgen.codegen.lqg import render
+from ffgen.backends.lqg import render
 from ffgen.errors import CodegenError
-from ffgen.lqg import design_lqg
-from ffgen.model import Plant
+from ffgen.analysis.lqg import design_lqg
+from ffgen.derive.plant import Plant
 
 FS = 2000.0
 NAME = "lqg_avgA"

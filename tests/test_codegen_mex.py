@@ -1,4 +1,4 @@
-"""MATLAB/GNU Octave MEX gateway target (ffgen.codegen.mex).
+"""MATLAB/GNU Octave MEX gateway target (ffgen.backends.mex).
 
 The gateway is built in GNU Octave with the generated build script (Octave's ``mex`` runs
 ``mkoctfile --mex``) and run in octave-cli over vectors read from files; expected values come
@@ -17,8 +17,8 @@ import pytest
 from scipy.signal import lfilter
 
 import ffgen
-from ffgen.codegen import c as c_target
-from ffgen.codegen import mex
+from ffgen.backends import c as c_target
+from ffgen.backends import mex
 from ffgen.errors import CodegenError, FFGenError
 
 N_SAMPLES = 20000

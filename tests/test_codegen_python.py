@@ -13,8 +13,8 @@ from scipy.signal import lfilter
 
 import ffgen
 from ffgen import DiscreteFeedforward
-from ffgen.codegen import c as cgen
-from ffgen.codegen import python as pygen
+from ffgen.backends import c as cgen
+from ffgen.backends import python as pygen
 from ffgen.errors import CodegenError
 
 DESIGNS = {

@@ -1,4 +1,4 @@
-"""Simulink Level-2 S-function target (ffgen.codegen.sfunction).
+"""Simulink Level-2 S-function target (ffgen.backends.sfunction).
 
 No Simulink here: the generated S-function is compiled against tests/support/simstruc.h, a
 small stand-in written for these tests (not from MathWorks), in one translation unit with
@@ -19,8 +19,8 @@ import pytest
 from scipy.signal import lfilter
 
 import ffgen
-from ffgen.codegen import c as c_target
-from ffgen.codegen import sfunction
+from ffgen.backends import c as c_target
+from ffgen.backends import sfunction
 from ffgen.errors import CodegenError, FFGenError
 
 SUPPORT = Path(__file__).parent / "support"

@@ -13,7 +13,7 @@ from scipy import signal
 
 import ffgen
 from ffgen.errors import DesignError, FFGenWarning
-from ffgen.model import Plant
+from ffgen.derive.plant import Plant
 
 a0, a1, a2, a3, b0, dt = sp.symbols("a_0 a_1 a_2 a_3 b_0 dt")
 DT = sp.Symbol("dt", positive=True)
@@ -194,7 +194,7 @@ def test_zpetc_keeps_dc_gain_and_unstable_inverse_phase():
 
 
 def test_butterworth_lowpass_against_scipy():
-    from ffgen.inverse import butterworth_asc
+    from ffgen.derive.inverse import butterworth_asc
     for order in (1, 2, 3, 5):
         coeffs = [float(c) for c in butterworth_asc(order, 50.0)]
         _, den = signal.butter(order, 2 * np.pi * 50.0, analog=True)

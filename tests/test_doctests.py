@@ -5,9 +5,9 @@ import importlib
 
 import pytest
 
-MODULES = ["ffgen.model", "ffgen.stencils", "ffgen.designer", "ffgen.fit", "ffgen.frfdata",
-           "ffgen.identify", "ffgen.lqg", "ffgen.metrics", "ffgen.records", "ffgen.signals",
-           "ffgen.simulate", "ffgen.codegen.naming"]
+MODULES = ["ffgen.derive.plant", "ffgen.derive.stencils", "ffgen.derive.design", "ffgen.fit.fitting", "ffgen.files.frf",
+           "ffgen.identify.identification", "ffgen.analysis.lqg", "ffgen.analysis.metrics", "ffgen.files.records", "ffgen.analysis.signals",
+           "ffgen.analysis.simulate", "ffgen.backends.naming"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -14,9 +14,9 @@ import pytest
 
 from ffgen.cli import main
 from ffgen.errors import DataFileError, FitError
-from ffgen.fit import fit
-from ffgen.frfdata import FrequencyResponse, write_frf_csv
-from ffgen.model import Plant
+from ffgen.fit.fitting import fit
+from ffgen.files.frf import FrequencyResponse, write_frf_csv
+from ffgen.derive.plant import Plant
 
 FS = 2000.0
 DT = 1.0 / FS
@@ -425,9 +425,9 @@ def test_cli_bad_toml_key(capsys, tmp_path):
 
 
 def test_fit_from_spec_and_codegen(tmp_path):
-    from ffgen.codegen import c, python
-    from ffgen.commands.fit import fit_from_spec
-    from ffgen.designfile import load_design_file
+    from ffgen.backends import c, python
+    from ffgen.cli.fit import fit_from_spec
+    from ffgen.config.designfile import load_design_file
     design = tmp_path / "d.toml"
     design.write_text('fs = 2000.0\n[plant]\nmodel = "avgA"\n'
                       '[fit]\niir = [3, 1]\nobjective = "minimax"\nrho = 0.95\nname = "ff_lab"\n')

@@ -8,11 +8,9 @@ import numpy as np
 import pytest
 
 from ffgen.errors import EvaluationError
-from ffgen.feedforward import DiscreteFeedforward
-from ffgen.freqeval import (controller_response, evaluate_designs, figures_of_merit,
-                            frequency_grid, loop_response, plot_controllers, plot_loops,
-                            response_curves)
-from ffgen.model import Plant
+from ffgen.derive.feedforward import DiscreteFeedforward
+from ffgen.analysis.freqeval import (controller_response, evaluate_designs, figures_of_merit, frequency_grid, loop_response, plot_controllers, plot_loops, response_curves)
+from ffgen.derive.plant import Plant
 
 AVG = Plant.builtin("avgA")
 
@@ -112,7 +110,7 @@ def test_plots_are_pngs(tmp_path):
 
 
 def test_matplotlib_is_imported_only_for_plots():
-    code = ("import sys, ffgen.freqeval, ffgen.simulate, ffgen.metrics, ffgen.signals; "
+    code = ("import sys, ffgen.analysis.freqeval, ffgen.analysis.simulate, ffgen.analysis.metrics, ffgen.analysis.signals; "
             "print('matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

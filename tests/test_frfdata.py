@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ffgen.errors import DataFileError
-from ffgen.frfdata import FrequencyResponse, parse_frf_csv, read_frf_csv, write_frf_csv
+from ffgen.files.frf import FrequencyResponse, parse_frf_csv, read_frf_csv, write_frf_csv
 
 
 def _write(tmp_path, text, name="frf.csv"):

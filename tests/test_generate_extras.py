@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from ffgen.fit import fit
-from ffgen.lqg import design_lqg
-from ffgen.model import Plant
+from ffgen.fit.fitting import fit
+from ffgen.analysis.lqg import design_lqg
+from ffgen.derive.plant import Plant
 
 
 def run_cli(*args, cwd):

@@ -11,10 +11,10 @@ import pytest
 
 import ffgen
 from ffgen.cli import main
-from ffgen.codegen import TARGETS, generate, resolve_targets
-from ffgen.codegen.naming import check_name
-from ffgen.codegen.update_generated import differences, expected_tree, update
-from ffgen.codegen.writer import write_files
+from ffgen.backends import TARGETS, generate, resolve_targets
+from ffgen.backends.naming import check_name
+from ffgen.backends.update_generated import differences, expected_tree, update
+from ffgen.files.atomic import write_files
 from ffgen.errors import CodegenError
 
 GENERATED = Path(__file__).resolve().parents[1] / "generated"
@@ -29,7 +29,7 @@ def tree():
 
 def test_generated_folder_is_up_to_date(tree, tmp_path):
     """Regenerate into a temporary folder and compare bytes with the committed generated/.
-    Update with: python -m ffgen.codegen.update_generated"""
+    Update with: python -m ffgen.backends.update_generated"""
     update(tmp_path, tree)
     fresh = {str(p.relative_to(tmp_path)): p.read_bytes()
              for p in tmp_path.rglob("*") if p.is_file()}

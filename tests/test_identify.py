@@ -24,12 +24,11 @@ from scipy import signal
 
 import ffgen
 from ffgen.cli import main
-from ffgen.designfile import load_design_file
+from ffgen.config.designfile import load_design_file
 from ffgen.errors import FFGenError, FFGenWarning, IdentificationError
-from ffgen.identify import (average_frfs, estimate_frf, fit_rational, identify,
-                            plot_identification)
-from ffgen.model import Plant
-from ffgen.records import Record
+from ffgen.identify.identification import (average_frfs, estimate_frf, fit_rational, identify, plot_identification)
+from ffgen.derive.plant import Plant
+from ffgen.files.records import Record
 
 FS = 2000.0
 DURATION = 40.0
@@ -275,7 +274,7 @@ def test_identified_plant_feeds_design(records):
 
 
 def test_plot_is_a_png_and_matplotlib_is_lazy(tmp_path, records):
-    code = ("import sys, ffgen.identify, ffgen.records, ffgen.commands.identify; "
+    code = ("import sys, ffgen.identify.identification, ffgen.files.records, ffgen.cli.identify; "
             "print('matplotlib' in sys.modules, 'casadi' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
@@ -378,7 +377,7 @@ def test_cli_csv_text_output_average_plot(tmp_path, capsys, record_files):
     assert code == 0, err
     assert out.count("G(s) =") == 3 and "avg: G(s)" in out
     assert plot.read_bytes()[:4] == b"\x89PNG"
-    from ffgen.frfdata import read_frf_csv
+    from ffgen.files.frf import read_frf_csv
     frf = read_frf_csv(frf_out)
     assert frf.f[0] == pytest.approx(FS / 4096)
     code, out, err = run_cli(capsys, "identify", record_files["csv"], "--fs", 2000,

@@ -1,4 +1,4 @@
-"""LQG feedback (ffgen.lqg): gains, stability, tracking benefit, bad input.
+"""LQG feedback (ffgen.analysis.lqg): gains, stability, tracking benefit, bad input.
 
 Expected values come from independent computations: Riccati recursions iterated to
 convergence (not scipy's DARE solver), closed-loop characteristic polynomials from transfer
@@ -12,10 +12,10 @@ from scipy import signal
 
 import ffgen
 from ffgen.errors import EvaluationError
-from ffgen.lqg import DEFAULT_WEIGHTS, LQGController, design_lqg
-from ffgen.model import Plant
-from ffgen.signals import blwn
-from ffgen.simulate import simulate_tracking
+from ffgen.analysis.lqg import DEFAULT_WEIGHTS, LQGController, design_lqg
+from ffgen.derive.plant import Plant
+from ffgen.analysis.signals import blwn
+from ffgen.analysis.simulate import simulate_tracking
 
 FS = 2000.0
 G0 = 1.6e7 / (151.7 * 1.061e5)  # static gain of avgA (Eq. 40); the weights are rescaled by it
@@ -241,14 +241,14 @@ def test_loop_does_not_depend_on_command_units_or_fs(lqg):
 
 @pytest.mark.parametrize("hold", ["zoh", "none"])
 def test_tracking_response_matches_a_steady_state_sine_simulation(hold):
-    """y/r of tracking_response against the time-domain loop of ffgen.simulate (independent
+    """y/r of tracking_response against the time-domain loop of ffgen.analysis.simulate (independent
     code path): amplitude and phase of the last cycles of a 7 Hz sine on a mismatched plant."""
     import numpy as np
 
     import ffgen
-    from ffgen.lqg import design_lqg
-    from ffgen.model import Plant
-    from ffgen.simulate import simulate_tracking
+    from ffgen.analysis.lqg import design_lqg
+    from ffgen.derive.plant import Plant
+    from ffgen.analysis.simulate import simulate_tracking
 
     fs, f0 = 2000.0, 7.0
     ff = ffgen.design("avgA", fs=fs)

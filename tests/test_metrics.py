@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 from ffgen.errors import EvaluationError
-from ffgen.metrics import (fei, j1_delay, j2_percent, j3_percent, peak_error_percent,
-                           rms_error_percent, tracking_indicator, tracking_metrics)
-from ffgen.signals import blwn
+from ffgen.analysis.metrics import (fei, j1_delay, j2_percent, j3_percent, peak_error_percent, rms_error_percent, tracking_indicator, tracking_metrics)
+from ffgen.analysis.signals import blwn
 
 FS = 2000.0
 

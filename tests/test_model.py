@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from scipy import signal
 
 from ffgen.errors import ModelError, ModelSyntaxError, UnknownModelError
-from ffgen.model import Plant, as_plant, builtin_names, parse_model
+from ffgen.derive.plant import Plant, as_plant, builtin_names, parse_model
 
 
 def test_avga_string_expands_like_numpy():
@@ -118,7 +118,7 @@ def test_python_control_duck_typed_without_importing_it():
     assert g.num == (2, 1) and g.den == (1, 3, 2)
     import subprocess
     import sys
-    probe = ("import sys, ffgen, ffgen.model as m; m.as_plant('avgA'); "
+    probe = ("import sys, ffgen, ffgen.derive.plant as m; m.as_plant('avgA'); "
              "print('control' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"  # python-control is never imported by us

@@ -1,18 +1,18 @@
 """The installed package ships its templates; in CI it is a non-editable install."""
 
 import os
-from importlib import resources
 
 import pytest
 
 import ffgen
+from ffgen.backends.base import template_root
 
 TEMPLATES = ["c/controller.c.j2", "c/controller.h.j2", "python/module.py.j2",
              "sfunction/sfun.c.j2", "mex/gateway.c.j2", "lqg_c/lqg.c.j2", "lqg_python/lqg.py.j2"]
 
 
 def test_templates_are_package_resources():
-    root = resources.files("ffgen.templates")
+    root = template_root()
     for name in TEMPLATES:
         assert root.joinpath(name).is_file(), name
 
@@ -22,4 +22,4 @@ def test_ci_tests_the_installed_wheel():
         pytest.skip("local development uses an editable install (.ci/run sets "
                     "FFGEN_EXPECT_INSTALLED=1)")
     assert "site-packages" in ffgen.__file__
-    assert "site-packages" in str(resources.files("ffgen.templates"))
+    assert "site-packages" in str(template_root())

@@ -13,8 +13,7 @@ from scipy.signal import lfilter
 import ffgen
 from ffgen import DiscreteFeedforward
 from ffgen.errors import CodegenError
-from ffgen.precision import (PrecisionOptions, check_float, impulse_response, precision_report,
-                             rounding_error)
+from ffgen.analysis.precision import (PrecisionOptions, check_float, impulse_response, precision_report, rounding_error)
 
 PAPER = [(p, m) for p in ("0.0A", "2.5A", "avgA") for m in ("cdm", "bdm")]
 

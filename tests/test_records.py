@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ffgen.errors import DataFileError, FFGenError, IdentificationError
-from ffgen.records import MIN_SAMPLES, MIN_SEGMENTS, Record, check_segment, read_record
+from ffgen.files.records import MIN_SAMPLES, MIN_SEGMENTS, Record, check_segment, read_record
 
 N = 200
 

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from ffgen import report as rep
+from ffgen.report import document as rep
 from ffgen.cli import main
-from ffgen.designfile import load_design_file
+from ffgen.config.designfile import load_design_file
 from ffgen.errors import DesignFileError, EvaluationError
-from ffgen.model import Plant
-from ffgen.signals import blwn
+from ffgen.derive.plant import Plant
+from ffgen.analysis.signals import blwn
 
 SECONDS = 6.0
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ffgen.errors import DataFileError, EvaluationError
-from ffgen.signals import blwn, read_reference, rest_problem, smootherstep, taper
+from ffgen.analysis.signals import blwn, read_reference, rest_problem, smootherstep, taper
 
 
 def test_blwn_rms_rest_and_reproducible():

@@ -8,8 +8,7 @@ import pytest
 
 import ffgen
 from ffgen.errors import StencilError
-from ffgen.tables import (PRINTED_TABLE_1, coefficient_table, format_stencil, parse_range,
-                          stencil_table, table1_errata)
+from ffgen.report.tables import (PRINTED_TABLE_1, coefficient_table, format_stencil, parse_range, stencil_table, table1_errata)
 
 
 def float_weights(k, p):

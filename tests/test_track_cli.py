@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ffgen.cli import main
-from ffgen.signals import blwn
+from ffgen.analysis.signals import blwn
 
 REQUIRED = ("rms_error_percent", "peak_error_percent", "J1_ms", "J2_percent", "J3_percent",
             "fei_amplitude", "fei_delay_ms")

@@ -1,0 +1,225 @@
+"""Tracking metrics: desired displacement r_i against measured displacement y_i at fs.
+
+Definitions (e_i = y_i - r_i)
+-----------------------------
+``rms_error_percent``
+    Eq. 41 of the paper: 100 sqrt(sum e_i^2 / sum r_i^2).
+``peak_error_percent``
+    100 max|e_i| / max|r_i| (the same quantity as J3, under the paper's style of name).
+``J1_ms``
+    RTHS benchmark (Silva, Dyke et al. 2020), evaluation code ``F4_evaluation.m``: the lag k
+    (samples) that maximises the correlation coefficient ``corr(y[k:], r[:N-k])``, as a
+    delay k/fs in ms. The benchmark searches k = 0..49; here k runs over
+    ``-max_lag..max_lag`` (default 0.1 s) so that a lead (overcompensation) shows as a negative
+    delay. ``J1_interp_ms`` refines the peak by a parabola through the three best lags.
+``J2_percent``
+    Same source: 100 std(e) / std(r) (standard deviations, i.e. means removed; this differs
+    from Eq. 41, which does not remove means).
+``J3_percent``
+    Same source: 100 max|e| / max|r|.
+``TI``
+    Tracking indicator of Mercan and Ricles (2007), from the synchronized subspace plot
+    (desired on the horizontal axis, measured on the vertical)::
+
+        A_i  = A_{i-1}  + (r_i + r_{i-1}) (y_i - y_{i-1}) / 2
+        TA_i = TA_{i-1} + (y_i + y_{i-1}) (r_i - r_{i-1}) / 2
+        TI_i = (A_i - TA_i) / 2
+
+    i.e. the signed area enclosed by the plot, in m^2: it grows when the measurement lags
+    (a sine lagging by phi adds pi X^2 sin(phi) per cycle) and falls when it leads. The value
+    reported is TI at the last sample. (Definition as recalled from Mercan & Ricles,
+    Earthquake Engng Struct. Dyn. 36, 2007; the sign convention is tested on sines.)
+``fei_*``
+    Frequency evaluation index of Guo et al. (2014), as in the benchmark's
+    ``Freq_Resp_Tong.m``: over the one-sided FFT bins f_j of r (X_d) and y (X_m),
+    FEI = sum_j (X_m/X_d)(f_j) |X_d(f_j)|^l / sum_j |X_d(f_j)|^l (computed as
+    sum X_m conj(X_d) |X_d|^(l-2), which is the same and needs no division), amplitude |FEI|,
+    phase arg FEI (atan2, not atan), equivalent frequency f_eq = sum f_j |X_d|^l / sum
+    |X_d|^l and equivalent delay -arg(FEI) / (2 pi f_eq); l = 2 unless given. The bins are
+    those of numpy's rfft (DC to Nyquist) without the one-sided doubling, which only changes
+    the relative weight of the DC and Nyquist bins.
+
+All functions take array_likes of equal length and raise :class:`EvaluationError` on bad
+input.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ffgen.errors import EvaluationError
+
+__all__ = ["rms_error_percent", "peak_error_percent", "j1_delay", "j2_percent", "j3_percent",
+           "tracking_indicator", "fei", "tracking_metrics"]
+
+
+def _pair(desired, measured):
+    import numpy as np
+    r = np.asarray(desired, dtype=float).ravel()
+    y = np.asarray(measured, dtype=float).ravel()
+    if r.shape != y.shape:
+        raise EvaluationError(f"desired and measured differ in length ({r.size} and {y.size})")
+    if r.size < 2:
+        raise EvaluationError("metrics need at least two samples")
+    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(y))):
+        raise EvaluationError("desired or measured contains NaN or infinite values")
+    return r, y
+
+
+def _nonzero(value, what):
+    if not value > 0:
+        raise EvaluationError(f"{what} of the desired signal is zero; the metric is undefined")
+    return value
+
+
+def rms_error_percent(desired, measured) -> float:
+    """Eq. 41: 100 sqrt(sum (r - y)^2 / sum r^2).
+
+    >>> round(rms_error_percent([1.0, -1.0], [0.9, -0.9]), 12)
+    10.0
+    """
+    import numpy as np
+    r, y = _pair(desired, measured)
+    return float(100.0 * np.sqrt(np.sum((y - r) ** 2) / _nonzero(np.sum(r * r), "energy")))
+
+
+def peak_error_percent(desired, measured) -> float:
+    """100 max|y - r| / max|r|."""
+    import numpy as np
+    r, y = _pair(desired, measured)
+    return float(100.0 * np.max(np.abs(y - r)) / _nonzero(np.max(np.abs(r)), "peak"))
+
+
+def j2_percent(desired, measured) -> float:
+    """RTHS benchmark J2: 100 std(y - r) / std(r)."""
+    import numpy as np
+    r, y = _pair(desired, measured)
+    return float(100.0 * np.std(y - r) / _nonzero(np.std(r), "standard deviation"))
+
+
+def j3_percent(desired, measured) -> float:
+    """RTHS benchmark J3: 100 max|y - r| / max|r|."""
+    return peak_error_percent(desired, measured)
+
+
+def j1_delay(desired, measured, fs: float, max_lag_s: float = 0.1) -> dict:
+    """RTHS benchmark J1: delay (ms) maximising the correlation coefficient.
+
+    Returns ``{"J1_ms": integer-lag delay, "J1_interp_ms": parabolic refinement,
+    "correlation": the best coefficient}``. Positive: the measurement lags.
+
+    >>> import numpy as np
+    >>> x = np.sin(np.linspace(0.0, 20.0, 2000)) ** 3
+    >>> y = np.concatenate([np.zeros(3), x[:-3]])   # x delayed by 3 samples
+    >>> j1_delay(x, y, 1000.0)["J1_ms"]
+    3.0
+    """
+    import numpy as np
+    r, y = _pair(desired, measured)
+    n = r.size
+    max_lag = max(1, min(int(round(max_lag_s * fs)), n // 2))
+    lags = np.arange(-max_lag, max_lag + 1)
+    # sum_i y[i+k] r[i] over the overlap, for every lag k at once
+    size = 1 << int(2 * n - 1).bit_length()
+    full = np.fft.irfft(np.fft.rfft(y, size) * np.conj(np.fft.rfft(r, size)), size)
+    sxy = full[lags % size]       # full[k] = sum_i y[i + k] r[i] (circular index for k < 0)
+    cy, cy2 = _cumsums(y)
+    cr, cr2 = _cumsums(r)
+    m = n - np.abs(lags)
+    kp = np.maximum(lags, 0)    # k >= 0: y[k:] against r[:n-k]
+    kn = np.maximum(-lags, 0)   # k < 0:  y[:n+k] against r[-k:]
+    sy, sy2 = cy[n - kn] - cy[kp], cy2[n - kn] - cy2[kp]
+    sr, sr2 = cr[n - kp] - cr[kn], cr2[n - kp] - cr2[kn]
+    cov = sxy - sy * sr / m
+    var = np.maximum(sy2 - sy * sy / m, 0.0) * np.maximum(sr2 - sr * sr / m, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rho = np.where(var > 0, cov / np.sqrt(var), -np.inf)
+    if not np.any(np.isfinite(rho)):
+        raise EvaluationError("J1 is undefined: a signal is constant")
+    best = int(np.argmax(rho))
+    k = float(lags[best])
+    fine = k
+    if 0 < best < len(lags) - 1 and np.all(np.isfinite(rho[best - 1:best + 2])):
+        lo, mid, hi = rho[best - 1], rho[best], rho[best + 1]
+        curvature = lo - 2 * mid + hi
+        if curvature < 0:
+            fine = k + 0.5 * (lo - hi) / curvature
+    return {"J1_ms": 1000.0 * k / fs, "J1_interp_ms": float(1000.0 * fine / fs),
+            "correlation": float(rho[best])}
+
+
+def _cumsums(x):
+    import numpy as np
+    return (np.concatenate([[0.0], np.cumsum(x)]), np.concatenate([[0.0], np.cumsum(x * x)]))
+
+
+def tracking_indicator(desired, measured, history: bool = False):
+    """Mercan-Ricles tracking indicator TI (m^2) at the last sample, or its whole history.
+
+    >>> import numpy as np
+    >>> t = np.linspace(0, 1, 100001)
+    >>> ti = tracking_indicator(np.sin(2*np.pi*t), np.sin(2*np.pi*t - 0.1))
+    >>> round(float(ti / (np.pi * np.sin(0.1))), 6)
+    1.0
+    """
+    import numpy as np
+    r, y = _pair(desired, measured)
+    dA = 0.5 * (r[1:] + r[:-1]) * np.diff(y)
+    dTA = 0.5 * (y[1:] + y[:-1]) * np.diff(r)
+    ti = 0.5 * np.concatenate([[0.0], np.cumsum(dA - dTA)])
+    return ti if history else float(ti[-1])
+
+
+def fei(desired, measured, fs: float, l: float = 2.0) -> dict:
+    """Frequency evaluation index (Guo et al. 2014): amplitude, phase, f_eq, delay.
+
+    Returns ``{"amplitude", "phase_rad", "f_eq_hz", "delay_ms"}``.
+    """
+    import numpy as np
+    r, y = _pair(desired, measured)
+    if not (isinstance(l, (int, float)) and math.isfinite(l) and l > 0):
+        raise EvaluationError(f"FEI exponent l must be positive, got {l!r}")
+    xd = np.fft.rfft(r)
+    xm = np.fft.rfft(y)
+    f = np.fft.rfftfreq(r.size, 1.0 / fs)
+    mag = np.abs(xd)
+    weight = mag ** l
+    total = _nonzero(float(np.sum(weight)), "spectrum")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(mag > 0, mag ** (l - 2.0), 0.0)
+    index = np.sum(xm * np.conj(xd) * scale) / total
+    f_eq = float(np.sum(f * weight) / total)
+    phase = float(np.angle(index))
+    delay = -phase / (2 * math.pi * f_eq) if f_eq > 0 else math.nan
+    return {"amplitude": float(abs(index)), "phase_rad": phase, "f_eq_hz": f_eq,
+            "delay_ms": 1000.0 * delay}
+
+
+def tracking_metrics(desired, measured, fs: float, *, fei_exponent: float = 2.0,
+                     max_lag_s: float = 0.1) -> dict:
+    """Every metric above in one dict (keys as in ``ffgen track --format json``)."""
+    import numpy as np
+    r, y = _pair(desired, measured)
+    j1 = j1_delay(r, y, fs, max_lag_s)
+    index = fei(r, y, fs, fei_exponent)
+    e = y - r
+    return {
+        "rms_error_percent": rms_error_percent(r, y),
+        "peak_error_percent": peak_error_percent(r, y),
+        "J1_ms": j1["J1_ms"],
+        "J1_interp_ms": j1["J1_interp_ms"],
+        "J1_correlation": j1["correlation"],
+        "J2_percent": j2_percent(r, y),
+        "J3_percent": j3_percent(r, y),
+        "TI_m2": tracking_indicator(r, y),
+        "fei_amplitude": index["amplitude"],
+        "fei_phase_deg": math.degrees(index["phase_rad"]),
+        "fei_f_eq_hz": index["f_eq_hz"],
+        "fei_delay_ms": index["delay_ms"],
+        "fei_exponent": float(fei_exponent),
+        "rms_error_m": float(np.sqrt(np.mean(e * e))),
+        "peak_error_m": float(np.max(np.abs(e))),
+        "desired_rms_m": float(np.sqrt(np.mean(r * r))),
+        "samples": int(r.size),
+        "duration_s": r.size / fs,
+    }

@@ -1,0 +1,230 @@
+"""Reference displacement histories for virtual tracking tests.
+
+* :func:`blwn` — band-limited white noise (band, RMS, duration, seed, fs) that starts and ends
+  at rest: the noise is shaped in the frequency domain (flat amplitude spectrum in the band,
+  random Gaussian coefficients), then both ends are tapered with a quintic "smootherstep"
+  ramp, so displacement, velocity and acceleration are zero at the first and last sample.
+  A BDM/CDM controller differentiates the reference up to three times; a reference that
+  starts moving makes those derivative terms spike at t = 0 and dominate any RMS figure.
+* :func:`read_reference` — a user file: one column of desired displacement in metres at fs,
+  a CSV without header or a ``.npy`` array. Bad content raises :class:`DataFileError`.
+* :func:`rest_problem` / :func:`taper` — detect a reference that does not start near rest,
+  and the remedy (a start taper); the other remedy, initialising the controller and plant
+  at the first value, is ``simulate_tracking(..., initial="steady")``.
+
+Units: metres and seconds; fs in Hz.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ffgen.errors import DataFileError, EvaluationError
+
+__all__ = ["blwn", "read_reference", "rest_problem", "taper", "smootherstep",
+           "DEFAULT_BLWN", "MIN_SAMPLES"]
+
+#: Default BLWN of ``ffgen track``: 0-5 Hz, 0.254 mm RMS (the paper's identification RMS),
+#: 60 s, seed 0.
+DEFAULT_BLWN = ((0.0, 5.0), 0.254e-3, 60.0, 0)
+#: Shortest reference accepted (the metrics need a few cycles of data).
+MIN_SAMPLES = 16
+#: A reference "starts near rest" when its first value and first steps are within this
+#: fraction of its peak value / largest step.
+REST_TOLERANCE = 0.01
+
+
+def smootherstep(s):
+    """Quintic ramp 6 s^5 - 15 s^4 + 10 s^3 on [0, 1]: value, slope and curvature are 0 at
+    s = 0 and match 1 at s = 1."""
+    import numpy as np
+    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    return s * s * s * (s * (6.0 * s - 15.0) + 10.0)
+
+
+def taper(x, fs: float, seconds: float, ends: str = "both"):
+    """Multiply the start (and end) of ``x`` by a smootherstep ramp ``seconds`` long.
+
+    ``ends`` is "start", "end" or "both". Returns a new array.
+    """
+    import numpy as np
+    x = np.array(x, dtype=float)
+    if not (seconds >= 0 and math.isfinite(seconds)):
+        raise EvaluationError(f"taper length {seconds!r} s must be a finite number >= 0")
+    n = min(int(round(seconds * fs)), len(x) // 2)
+    if n < 2:
+        return x
+    ramp = smootherstep(np.arange(n) / (n - 1))
+    if ends in ("start", "both"):
+        x[:n] *= ramp
+    if ends in ("end", "both"):
+        x[len(x) - n:] *= ramp[::-1]
+    return x
+
+
+def blwn(band_hz=(0.0, 5.0), rms: float = 0.254e-3, duration_s: float = 60.0, seed: int = 0,
+         fs: float = 2000.0, taper_s: float | None = None):
+    """Band-limited white noise that starts and ends at rest.
+
+    Parameters
+    ----------
+    band_hz : (float, float) or float
+        Pass band in Hz (a single number means 0..band). The DC bin is never included.
+    rms : float
+        RMS of the returned signal in metres (after tapering; exact).
+    duration_s : float
+        Length in seconds; ``round(duration_s * fs)`` samples at ``t = i / fs``.
+    seed : int
+        Seed of :func:`numpy.random.default_rng` (the signal is reproducible).
+    fs : float
+        Sampling rate in Hz.
+    taper_s : float, optional
+        Ramp length at each end; default ``min(1 s, duration / 10)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The signal; ``x[0] == x[-1] == 0``.
+
+    Examples
+    --------
+    >>> x = blwn((0, 5), 1e-3, 10.0, seed=1, fs=1000.0)
+    >>> len(x), abs(float(x[0])), round(float((x**2).mean() ** 0.5), 12)
+    (10000, 0.0, 0.001)
+    """
+    import numpy as np
+    lo, hi = _band(band_hz)
+    for name, value in (("rms", rms), ("duration", duration_s), ("fs", fs)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise EvaluationError(f"BLWN {name} must be a positive number, got {value!r}")
+    if hi > fs / 2:
+        raise EvaluationError(f"BLWN band {lo:g}-{hi:g} Hz reaches above Nyquist ({fs / 2:g} Hz)")
+    n = int(round(duration_s * fs))
+    if n < MIN_SAMPLES:
+        raise EvaluationError(f"BLWN of {duration_s:g} s at {fs:g} Hz has fewer than "
+                              f"{MIN_SAMPLES} samples")
+    f = np.fft.rfftfreq(n, 1.0 / fs)
+    inband = (f >= lo) & (f <= hi) & (f > 0)
+    if not inband.any():
+        raise EvaluationError(f"BLWN band {lo:g}-{hi:g} Hz holds no frequency bin of a "
+                              f"{duration_s:g} s record (resolution {fs / n:g} Hz)")
+    rng = np.random.default_rng(int(seed))
+    spectrum = np.zeros(len(f), complex)
+    k = int(inband.sum())
+    spectrum[inband] = rng.standard_normal(k) + 1j * rng.standard_normal(k)
+    x = np.fft.irfft(spectrum, n)
+    if taper_s is None:
+        taper_s = min(1.0, duration_s / 10.0)
+    x = taper(x, fs, taper_s)
+    return x * (rms / np.sqrt(np.mean(x * x)))
+
+
+def _band(band_hz):
+    if isinstance(band_hz, (int, float)):
+        lo, hi = 0.0, float(band_hz)
+    else:
+        try:
+            lo, hi = (float(v) for v in band_hz)
+        except (TypeError, ValueError):
+            raise EvaluationError(f"BLWN band must be (low, high) in Hz, got {band_hz!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
+        raise EvaluationError(f"BLWN band must satisfy 0 <= low < high, got {lo:g}-{hi:g} Hz")
+    return lo, hi
+
+
+def read_reference(path):
+    """Read a reference displacement history (metres): one column, CSV without header or .npy.
+
+    Raises
+    ------
+    DataFileError
+        Missing or unreadable file, empty file, a non-numeric entry (with its line), NaN or
+        infinite values, more than one column, or fewer than :data:`MIN_SAMPLES` samples.
+    """
+    import numpy as np
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(f"reference file {str(path)!r} not found")
+    if path.suffix.lower() == ".npy":
+        x = _read_npy(path)
+    else:
+        x = _read_csv(path)
+    if x.size == 0:
+        raise DataFileError(f"{path}: reference is empty")
+    bad = np.flatnonzero(~np.isfinite(x))
+    if bad.size:
+        raise DataFileError(f"{path}: sample {bad[0] + 1} is {float(x[bad[0]])}; the reference "
+                            "must be finite numbers")
+    if x.size < MIN_SAMPLES:
+        raise DataFileError(f"{path}: reference has {x.size} samples; at least {MIN_SAMPLES} "
+                            "are needed")
+    return x
+
+
+def _read_npy(path: Path):
+    import numpy as np
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        raise DataFileError(f"{path}: not a readable .npy array ({exc})") from None
+    if not isinstance(data, np.ndarray):
+        raise DataFileError(f"{path}: expected one array, found an archive")
+    if data.dtype.kind not in "iuf":
+        raise DataFileError(f"{path}: array of {data.dtype} values; real numbers expected")
+    if data.ndim == 2 and data.shape[1] == 1:
+        data = data[:, 0]
+    if data.ndim != 1:
+        raise DataFileError(f"{path}: array of shape {data.shape}; one column expected")
+    return data.astype(float)
+
+
+def _read_csv(path: Path):
+    import numpy as np
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError:
+        raise DataFileError(f"{path}: not a text file (CSV without header or .npy expected)") \
+            from None
+    except OSError as exc:
+        raise DataFileError(f"cannot read {str(path)!r}: {exc.strerror}") from None
+    values = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        line = line.strip()
+        if not line:
+            continue
+        fields = [f.strip() for f in line.replace(";", ",").split(",")]
+        if len(fields) == 2 and fields[1] == "":
+            fields = fields[:1]  # tolerate a trailing comma
+        if len(fields) != 1 or len(line.split()) != 1:
+            raise DataFileError(f"{path}: line {number} has {max(len(fields), len(line.split()))} "
+                                "columns; one column of displacement (m) expected")
+        try:
+            values.append(float(fields[0]))
+        except ValueError:
+            raise DataFileError(f"{path}: line {number}: {fields[0][:40]!r} is not a number "
+                                "(CSV without header expected)") from None
+    return np.array(values, dtype=float)
+
+
+def rest_problem(x, fs: float, tolerance: float = REST_TOLERANCE) -> str | None:
+    """Why ``x`` does not start near rest, or None when it does.
+
+    Near rest means: the first value is within ``tolerance`` of the peak value, and the first
+    two steps are within ``tolerance`` of the largest step (no initial velocity).
+    """
+    import numpy as np
+    x = np.asarray(x, dtype=float)
+    peak = float(np.max(np.abs(x)))
+    if peak == 0:
+        return None
+    if abs(x[0]) > tolerance * peak:
+        return (f"reference starts at {x[0]:.4g} m ({100 * abs(x[0]) / peak:.1f}% of its peak), "
+                "not at rest")
+    steps = np.abs(np.diff(x))
+    biggest = float(steps.max())
+    first = float(steps[:2].max())
+    if first > tolerance * biggest:
+        return (f"reference starts moving at {first * fs:.4g} m/s "
+                f"({100 * first / biggest:.1f}% of its largest step), not at rest")
+    return None

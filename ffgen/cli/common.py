@@ -1,0 +1,82 @@
+"""Options and output shared by the CLI commands."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from ffgen.errors import DesignError, DesignFileError
+
+__all__ = ["add_design_arguments", "spec_from_args", "add_format_argument", "emit",
+           "positive_float"]
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0 (fs, frequencies)."""
+    import argparse
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite number")
+    return value
+
+
+def add_design_arguments(parser, model_required: bool = True) -> None:
+    """MODEL plus the design options of ``ffgen design`` (overriding a TOML file's values)."""
+    parser.add_argument("model", metavar="MODEL", nargs=None if model_required else "?",
+                        default=None if model_required else "avgA",
+                        help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s such "
+                             "as '1.6e7/((s+151.7)*(s^2+250.4*s+1.061e5))', or a TOML design file")
+    parser.add_argument("--fs", type=positive_float, help="sampling rate in Hz (default 2000)")
+    parser.add_argument("--method", choices=("bdm", "cdm", "lowpass", "proper"),
+                        help="how the improper inverse is made causal (default bdm)")
+    parser.add_argument("--accuracy", type=int, help="BDM accuracy order (default 2)")
+    parser.add_argument("--discretization", choices=("tustin", "matched"),
+                        help="discretisation of the proper parts (default tustin)")
+    parser.add_argument("--prewarp", type=float, metavar="HZ", help="Tustin prewarp frequency")
+    parser.add_argument("--zpetc", action="store_true", default=None,
+                        help="use ZPETC (Eqs. 16-20) for right-half-plane zeros of the plant")
+    parser.add_argument("--lowpass-order", type=int, help="low-pass filter order (Eq. 11)")
+    parser.add_argument("--lowpass-cutoff", type=positive_float, metavar="HZ",
+                        help="low-pass filter cut-off in Hz (Eq. 11)")
+    parser.add_argument("--name", help="design name (a C identifier)")
+
+
+def spec_from_args(args):
+    """A DesignSpec from MODEL (name, expression or TOML file) and the options given."""
+    from dataclasses import replace
+
+    from ffgen.config.designfile import DesignSpec, load_design_file
+    from ffgen.derive.plant import as_plant
+
+    model = args.model
+    if model.endswith(".toml"):
+        if not Path(model).is_file():
+            raise DesignFileError(f"design file {model!r} not found")
+        spec = load_design_file(model)
+    else:
+        spec = DesignSpec(plant=as_plant(model))
+    overrides = {k: v for k, v in dict(
+        fs=args.fs, method=args.method, accuracy=args.accuracy,
+        discretization=args.discretization, prewarp_hz=args.prewarp, zpetc=args.zpetc,
+        lowpass_order=args.lowpass_order, lowpass_cutoff_hz=args.lowpass_cutoff,
+        name=args.name).items() if v is not None}
+    return replace(spec, **overrides)
+
+
+def add_format_argument(parser, choices=("text", "json")) -> None:
+    parser.add_argument("--format", choices=choices, default=choices[0],
+                        help=f"output format (default {choices[0]})")
+
+
+def emit(data, text: str, fmt: str) -> None:
+    """Print the result: JSON (full double precision) or the text form."""
+    if fmt == "json":
+        json.dump(data, sys.stdout, indent=2, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")

@@ -1,0 +1,212 @@
+"""``ffgen fit``: FIR/IIR feedforward controllers fitted in the frequency domain (Eqs. 36-37).
+
+Options come from the command line or from the ``[fit]`` table of a TOML design file (the
+command line wins). See docs/fit.md.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ffgen.errors import DesignFileError, FitError
+from ffgen.cli.common import add_format_argument, emit, positive_float
+
+FIT_KEYS = {"taps": int, "iir": list, "band": list, "grid": int, "objective": str,
+            "delay_s": float, "zoh": bool, "frf": str, "plants": list, "rho": float,
+            "noise_gain_max": float, "dc": bool, "name": str}
+
+
+def _pair(kind):
+    def parse(text: str):
+        import argparse
+        parts = [p.strip() for p in text.split(",")]
+        try:
+            values = [kind(p) for p in parts]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not two numbers 'A,B'") from None
+        if len(values) != 2:
+            raise argparse.ArgumentTypeError(f"{text!r} is not two numbers 'A,B'")
+        return values
+    return parse
+
+
+def _nonnegative_float(text: str) -> float:
+    import argparse
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
+    return value
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "fit", help="fit an FIR or IIR controller to the inverse in the frequency domain",
+        description="Fit a discrete FIR (Eq. 36) or IIR (Eq. 37) feedforward controller to the "
+                    "continuous inverse D/N of a plant (optionally times e^(jw tau)), to the "
+                    "inverse of a measured plant FRF, or robustly to several plants.")
+    parser.add_argument("model", metavar="MODEL", nargs="?",
+                        help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s, or a "
+                             "TOML design file with a [fit] table; optional with --plants/--frf")
+    parser.add_argument("--fs", type=positive_float, help="sampling rate in Hz (default 2000)")
+    shape = parser.add_mutually_exclusive_group()
+    shape.add_argument("--taps", type=int, metavar="N", help="FIR with N taps (Eq. 36)")
+    shape.add_argument("--iir", type=_pair(int), metavar="NB,NA",
+                       help="IIR with numerator order NB and denominator order NA (Eq. 37)")
+    parser.add_argument("--band", type=_pair(float), metavar="LO,HI",
+                        help="fit band in Hz (default 0,50 at 2 kHz, scaled with fs)")
+    parser.add_argument("--grid", type=int, metavar="N", help="grid points (default 200)")
+    parser.add_argument("--objective", choices=("ls", "minimax"),
+                        help="least squares or minimax of the relative error (default ls)")
+    parser.add_argument("--delay", type=_nonnegative_float, metavar="S",
+                        help="known delay in seconds to compensate (target e^(jw S) D/N)")
+    parser.add_argument("--zoh", action="store_true", default=None,
+                        help="also compensate the half-sample delay of the DAC's zero-order hold")
+    parser.add_argument("--frf", metavar="FILE.csv",
+                        help="measured PLANT frequency response (freq_hz,re,im or "
+                             "freq_hz,mag|mag_db,phase_deg); its inverse is fitted")
+    parser.add_argument("--plants", metavar="A,B,..",
+                        help="further plants for a robust fit (with MODEL, if given)")
+    parser.add_argument("--rho", type=positive_float, metavar="R",
+                        help="IIR pole radius bound, 0 < R < 1 (default 0.99)")
+    parser.add_argument("--noise-gain-max", type=positive_float, metavar="G",
+                        help="FIR noise-gain bound sum(b^2) <= G")
+    parser.add_argument("--no-dc", action="store_true", default=None,
+                        help="drop the exact DC-gain constraint")
+    parser.add_argument("--name", help="design name (a C identifier)")
+    add_format_argument(parser)
+    parser.set_defaults(run=run)
+
+
+def _type_ok(value, kind) -> bool:
+    if isinstance(value, bool):
+        return kind is bool
+    if kind is float:
+        return isinstance(value, (int, float))
+    return isinstance(value, kind)
+
+
+def _fit_table(spec) -> dict:
+    """The [fit] table of a design file, type-checked."""
+    table = spec.sections.get("fit", {})
+    where = f"{spec.path}: [fit]"
+    if not isinstance(table, dict):
+        raise DesignFileError(f"{where} must be a table")
+    unknown = sorted(set(table) - set(FIT_KEYS))
+    if unknown:
+        raise DesignFileError(f"{where}: unknown keys {', '.join(unknown)} "
+                              f"(known: {', '.join(FIT_KEYS)})")
+    for key, value in table.items():
+        kind = FIT_KEYS[key]
+        if not _type_ok(value, kind):
+            raise DesignFileError(f"{where}: {key} must be {kind.__name__}, not {value!r}")
+    for key in ("iir", "band"):
+        if key in table and len(table[key]) != 2:
+            raise DesignFileError(f"{where}: {key} must have two entries")
+    out = dict(table)
+    if "frf" in out:
+        out["frf"] = str((Path(spec.path).parent / out["frf"]).resolve())
+    return out
+
+
+def fit_from_spec(spec):
+    """Fit the design a TOML design file describes with its ``[fit]`` table.
+
+    For commands (generate, table, report) that want the fitted controller of a design file.
+    """
+    from ffgen.fit.fitting import fit
+    opts = _finish(_fit_table(spec), spec.plant)
+    name = opts.pop("name", spec.name)
+    return fit(spec.plant, spec.fs, name=name, **opts)
+
+
+def _finish(opts: dict, plant) -> dict:
+    """Check and convert merged options into keyword arguments of :func:`ffgen.fit.fit`."""
+    from ffgen.derive.plant import as_plant
+    if "taps" not in opts and "iir" not in opts:
+        raise FitError("give --taps N (FIR) or --iir NB,NA (IIR), or taps/iir in [fit]")
+    if plant is None and not opts.get("plants") and not opts.get("frf"):
+        raise FitError("nothing to fit: give MODEL, --plants or --frf")
+    if "iir" in opts:
+        opts["iir"] = tuple(opts["iir"])
+    if "delay_s" in opts:
+        opts["delay"] = float(opts.pop("delay_s"))
+    if "plants" in opts:
+        opts["plants"] = [as_plant(p) for p in opts["plants"]]
+    return opts
+
+
+def fit_options(args) -> dict:
+    """Keyword arguments of :func:`ffgen.fit.fit` from MODEL/TOML and the command line."""
+    from ffgen.config.designfile import load_design_file
+    from ffgen.derive.plant import as_plant
+
+    opts, plant, fs, name = {}, None, 2000.0, None
+    if args.model and args.model.endswith(".toml"):
+        if not Path(args.model).is_file():
+            raise DesignFileError(f"design file {args.model!r} not found")
+        spec = load_design_file(args.model)
+        plant, fs, name = spec.plant, spec.fs, spec.name
+        opts = _fit_table(spec)
+        name = opts.pop("name", name)
+    elif args.model:
+        plant = as_plant(args.model)
+    cli = {"taps": args.taps, "iir": args.iir, "band": args.band, "grid": args.grid,
+           "objective": args.objective, "delay_s": args.delay, "zoh": args.zoh,
+           "frf": args.frf, "rho": args.rho, "noise_gain_max": args.noise_gain_max,
+           "dc": False if args.no_dc else None,
+           "plants": [p.strip() for p in args.plants.split(",") if p.strip()]
+           if args.plants else None}
+    if args.taps is not None or args.iir is not None:   # the CLI's shape replaces the file's
+        opts.pop("taps", None)
+        opts.pop("iir", None)
+    opts.update({k: v for k, v in cli.items() if v is not None})
+    opts = _finish(opts, plant)
+    opts.update(plant=plant, fs=float(args.fs if args.fs is not None else fs),
+                name=args.name or name)
+    return opts
+
+
+def result_dict(ff) -> dict:
+    """JSON result: the design plus the fit record's headline figures at the top level."""
+    import numpy as np
+    info = ff.info_dict()
+    out = ff.to_dict(closed_forms=False)
+    out.update(max_rel_error=info["max_rel_error"], rms_rel_error=info["rms_rel_error"],
+               band=info["band_hz"], objective=info["objective"],
+               solver_status=info["solver_status"])
+    if not ff.is_fir:
+        out["poles"] = [[float(p.real), float(p.imag)] for p in np.roots(ff.a)]
+    return out
+
+
+def result_text(ff) -> str:
+    info = ff.info_dict()
+    lines = [f"{ff.name}: {ff.method} fit of the {info['target']}",
+             f"  fs {ff.fs:g} Hz, band {info['band_hz'][0]:g}..{info['band_hz'][1]:g} Hz, "
+             f"{info['grid_points']} points, objective {info['objective']}",
+             f"  max |Gd/Gt - 1| = {info['max_rel_error']:.4g}, "
+             f"rms = {info['rms_rel_error']:.4g}"
+             + (f", per plant {', '.join(f'{v:.4g}' for v in info['max_rel_error_per_plant'])}"
+                if len(info["plants"]) > 1 else ""),
+             f"  DC gain {'unconstrained' if info['dc_gain'] is None else repr(info['dc_gain'])}"
+             + (f", noise gain sum(b^2) = {info['noise_gain']:.6g}"
+                if info["noise_gain"] is not None else "")
+             + (f", pole radius {info['pole_radius']:.6g} < rho {info['rho']:g}"
+                if "rho" in info else ""),
+             f"  {info['solver']}: {info['solver_status']}, {info['iterations']} iterations, "
+             f"{info['solve_time_s']:.3f} s"]
+    lines += [f"  b[{i}] = {v!r}" for i, v in enumerate(ff.b)]
+    lines += [f"  a[{i}] = {v!r}" for i, v in enumerate(ff.a)]
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from ffgen.fit.fitting import fit
+    opts = fit_options(args)
+    ff = fit(opts.pop("plant"), opts.pop("fs"), **opts)
+    emit(result_dict(ff), result_text(ff), args.format)
+    return 0

@@ -1,0 +1,137 @@
+"""ffgen generate MODEL|DESIGN.toml --target c,sfunction,python,mex --out DIR: code generation.
+
+Settings come from, in increasing priority: defaults, the ``[codegen]`` table of a TOML design
+file, and the command line. Everything is checked (name, targets, precision, folder, existing
+files) before anything is written; on bad input one line on stderr, exit 2, no file written.
+"""
+
+from __future__ import annotations
+
+from ffgen.cli.common import add_design_arguments, add_format_argument, emit, positive_float
+
+# [codegen] keys and the TOML types they accept
+CODEGEN_KEYS = {
+    "name": str, "targets": (str, list), "out": str, "precision": str, "force_float": bool,
+    "input_bits": int, "input_range_v": (int, float), "metres_per_volt": (int, float),
+    "input_magnitude_m": (int, float), "float_bound": (int, float),
+}
+_PRECISION_KEYS = ("input_bits", "input_range_v", "metres_per_volt", "input_magnitude_m",
+                   "float_bound")
+
+
+def register(sub):
+    p = sub.add_parser("generate", help="generate C, S-function, Python and MEX code of a design",
+                       description="Generate code for a design. Settings may also come from "
+                                   "the [codegen] table of a TOML design file.")
+    add_design_arguments(p)
+    p.add_argument("--target", metavar="LIST",
+                   help="comma-separated targets: c, sfunction, python, mex (default c; "
+                        "sfunction and mex imply c)")
+    p.add_argument("--out", metavar="DIR", help="output folder (created if missing)")
+    p.add_argument("--precision", choices=("double", "float"),
+                   help="arithmetic of the C code (default double)")
+    p.add_argument("--force", action="store_true", help="overwrite existing files that differ")
+    p.add_argument("--lqg", action="store_true",
+                   help="also emit the LQG feedback (Section 3.2) of the plant as <name>_lqg "
+                        "(C and Python)")
+    p.add_argument("--force-float", action="store_true", default=None,
+                   help="generate float code even when the precision report refuses it")
+    p.add_argument("--input-bits", type=int, metavar="N",
+                   help="precision report: A/D bits of the desired displacement (default 18)")
+    p.add_argument("--input-range", type=positive_float, metavar="V", dest="input_range_v",
+                   help="precision report: A/D range +-V volts (default 3.8)")
+    p.add_argument("--metres-per-volt", type=positive_float, metavar="M",
+                   help="precision report: input scaling in m/V (default 0.1524/3.8: full "
+                        "scale = the paper's +-152.4 mm stroke)")
+    p.add_argument("--input-magnitude", type=positive_float, metavar="M",
+                   dest="input_magnitude_m",
+                   help="precision report: displacement magnitude in m (default 0.01)")
+    p.add_argument("--float-bound", type=positive_float, metavar="REL",
+                   help="largest expected relative command error accepted in float (default 1e-4)")
+    add_format_argument(p)
+    p.set_defaults(run=run)
+
+
+def codegen_settings(args, spec) -> dict:
+    """Merged settings: [codegen] table of the design file, overridden by the command line."""
+    from ffgen.errors import DesignFileError
+    table = spec.sections.get("codegen", {})
+    if not isinstance(table, dict):
+        raise DesignFileError(f"{spec.path}: [codegen] must be a table")
+    for key, value in table.items():
+        if key not in CODEGEN_KEYS:
+            raise DesignFileError(f"{spec.path}: [codegen]: unknown key {key!r}; known keys: "
+                                  + ", ".join(CODEGEN_KEYS))
+        kind = CODEGEN_KEYS[key]
+        bad_bool = isinstance(value, bool) and kind is not bool
+        if bad_bool or not isinstance(value, kind):
+            raise DesignFileError(f"{spec.path}: [codegen]: {key} has the wrong type")
+    settings = dict(table)
+    targets = settings.get("targets", "c")
+    if isinstance(targets, list):
+        targets = ",".join(str(t) for t in targets)
+    settings["targets"] = args.target if args.target is not None else targets
+    for key in ("out", "precision") + _PRECISION_KEYS:
+        value = getattr(args, key, None)
+        if value is not None:
+            settings[key] = value
+    if args.name is not None:
+        settings["name"] = args.name
+    settings.setdefault("precision", "double")
+    settings["force_float"] = bool(args.force_float) if args.force_float is not None \
+        else bool(settings.get("force_float", False))
+    return settings
+
+
+def run(args) -> int:
+    from dataclasses import replace
+
+    from ffgen.backends.naming import check_name
+    from ffgen.backends.base import render_files, resolve_targets
+    from ffgen.files.atomic import write_files
+    from ffgen.errors import CodegenError
+    from ffgen.analysis.precision import PrecisionOptions
+    from ffgen.cli.common import spec_from_args
+
+    spec = spec_from_args(args)
+    settings = codegen_settings(args, spec)
+    if settings.get("name") is not None:
+        spec = replace(spec, name=check_name(settings["name"]))
+    if not settings.get("out"):
+        raise CodegenError("no output folder: give --out DIR (or out in [codegen])")
+    targets = resolve_targets(settings["targets"])  # fail fast, before the design
+    options = PrecisionOptions(**{k: settings[k] for k in _PRECISION_KEYS if k in settings})
+    ff = _controller(spec)
+    files, report = render_files(ff, targets, precision=settings["precision"],
+                                 force_float=settings["force_float"], options=options)
+    if args.lqg:
+        files.update(_lqg_files(spec, ff, settings["precision"]))
+    result = write_files(settings["out"], files, force=args.force)
+    data = {"name": ff.name, "targets": targets, "precision": settings["precision"],
+            "out": str(settings["out"]),
+            "written": [str(p) for p in result.written],
+            "unchanged": [str(p) for p in result.unchanged],
+            "precision_report": report.to_dict()}
+    lines = [f"{ff.name}: {', '.join(targets)} ({settings['precision']}) in {settings['out']}"]
+    lines += [f"  wrote {p}" for p in result.written]
+    lines += [f"  unchanged {p}" for p in result.unchanged]
+    lines += [""] + report.lines(settings["precision"])
+    emit(data, "\n".join(lines), args.format)
+    return 0
+
+
+def _controller(spec):
+    """The design's controller: fitted when the design file has a [fit] table."""
+    if "fit" in spec.sections:
+        from ffgen.cli.fit import fit_from_spec
+        ff = fit_from_spec(spec)
+        return ff if spec.name is None else ff.with_name(spec.name)
+    return spec.design()
+
+
+def _lqg_files(spec, ff, precision) -> dict:
+    """C and Python of the LQG feedback for the design's plant (same fs)."""
+    from ffgen.backends import lqg as lqg_codegen
+    from ffgen.analysis.lqg import design_lqg
+    feedback = design_lqg(spec.plant, ff.fs, name=f"{ff.name}_lqg")
+    return lqg_codegen.render(feedback, precision=precision)

@@ -1,0 +1,169 @@
+"""``ffgen identify``: test records -> H1 frequency response -> identified plant model.
+
+Usage::
+
+    ffgen identify RECORD [RECORD ...] --fs HZ --poles N [--zeros M] [--band 0,40]
+        [--segment N] [--window hann] [--weighting coherence|none] [--dc-gain G]
+        [--average] [--label LABEL ...] [--columns C,M] [--name NAME]
+        [--plot FILE.png] [--plant-out FILE.toml] [--frf-out FILE.csv]
+        [--format text|json]
+
+One record gives one model; several give one model each, and ``--average`` adds the model of
+their averaged frequency response (the paper's avgA, Eq. 40), which is then the primary
+result (the one ``--plant-out`` and ``--frf-out`` write and the JSON's top level
+describes). Everything is computed before anything is written; files are written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ffgen.cli.common import add_format_argument, emit, positive_float
+
+__all__ = ["register", "run", "plant_toml"]
+
+
+def _band(text: str):
+    import argparse
+    parts = text.split(",")
+    try:
+        lo, hi = (float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not LOW,HIGH in Hz (e.g. 0,40)") from None
+    return lo, hi
+
+
+def _columns(text: str):
+    import argparse
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 2 or not all(parts):
+        raise argparse.ArgumentTypeError(f"{text!r} is not COMMAND,MEASURED (indices or names)")
+    return tuple(int(p) if p.isdigit() else p for p in parts)
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "identify", help="identify a plant model from BLWN test records",
+        description="Estimate the displacement transfer function (H1, Welch) of test records "
+                    "and fit a stable rational model (Levy/SK start, CasADi refinement).")
+    p.add_argument("records", metavar="RECORD", nargs="+",
+                   help="CSV (command, measured columns) or .npy (N x 2) test record")
+    p.add_argument("--fs", type=positive_float, required=True, help="sampling rate in Hz")
+    p.add_argument("--poles", type=int, required=True, help="number of poles of the model")
+    p.add_argument("--zeros", type=int, default=0, help="number of zeros (default 0)")
+    p.add_argument("--band", type=_band, default=(0.0, 40.0), metavar="LOW,HIGH",
+                   help="fitted band in Hz (default 0,40)")
+    p.add_argument("--segment", type=int, help="Welch segment length in samples "
+                                               "(default: power of two nearest 2 s)")
+    p.add_argument("--window", default="hann", help="Welch window (default hann)")
+    p.add_argument("--weighting", choices=("coherence", "none"), default="coherence",
+                   help="fit weights (default coherence)")
+    p.add_argument("--dc-gain", type=float, metavar="G", help="impose the DC gain G(0) = G")
+    p.add_argument("--average", action="store_true",
+                   help="also fit one model to the records' averaged frequency response")
+    p.add_argument("--label", action="append", metavar="LABEL",
+                   help="specimen condition of each record, in order (default: file stems)")
+    p.add_argument("--columns", type=_columns, metavar="C,M",
+                   help="command and measured columns (0-based indices or header names)")
+    p.add_argument("--name", help="model name (default: the label, or 'avg' with --average)")
+    p.add_argument("--plot", metavar="FILE.png", help="write a Fig. 8 style plot")
+    p.add_argument("--plant-out", metavar="FILE.toml",
+                   help="write the model as a plant TOML ([plant] num/den) for design files")
+    p.add_argument("--frf-out", metavar="FILE.csv",
+                   help="write the measured (or averaged) frequency response as CSV "
+                        "(freq_hz,re,im,coherence; readable by ffgen fit --frf)")
+    add_format_argument(p)
+    p.set_defaults(run=run)
+
+
+def _check_outputs(args):
+    from ffgen.errors import IdentificationError
+    outs = [Path(x) for x in (args.plot, args.plant_out, args.frf_out) if x]
+    for path in outs:
+        if not path.parent.is_dir():
+            raise IdentificationError(f"output folder {str(path.parent)!r} does not exist")
+        if path.is_dir():
+            raise IdentificationError(f"output {str(path)!r} is a folder")
+    if len({p.resolve() for p in outs}) < len(outs):
+        raise IdentificationError("two outputs name the same file")
+    inputs = {Path(r).resolve() for r in args.records}
+    for path in outs:
+        if path.resolve() in inputs:
+            raise IdentificationError(f"output {str(path)!r} would overwrite a record")
+    if (args.plant_out or args.frf_out) and len(args.records) > 1 and not args.average:
+        raise IdentificationError("--plant-out/--frf-out write one model: give one record, "
+                                  "or --average for the model of several")
+
+
+def run(args) -> int:
+    from ffgen.errors import IdentificationError
+    from ffgen.identify.identification import identify, plot_identification, write_atomic
+    from ffgen.files.records import read_record
+
+    _check_outputs(args)
+    if args.label is not None and len(args.label) != len(args.records):
+        raise IdentificationError(f"{len(args.label)} --label value(s) for "
+                                  f"{len(args.records)} record(s)")
+    labels = args.label or [None] * len(args.records)
+    records = [read_record(path, args.fs, label, args.columns)
+               for path, label in zip(args.records, labels)]
+    results = identify(records, args.poles, args.zeros, args.band, segment=args.segment,
+                       window=args.window, weighting=args.weighting, dc_gain=args.dc_gain,
+                       average=args.average, name=args.name)
+    primary = results[-1] if (args.average or len(results) == 1) else None
+
+    png = plot_identification(results) if args.plot else None
+    outputs = [(args.plot, png),
+               (args.plant_out, plant_toml(primary) if args.plant_out else None),
+               (args.frf_out, primary.frf.to_csv() if args.frf_out else None)]
+    for path, content in outputs:
+        if path:
+            write_atomic(path, content)
+
+    dicts = [r.to_dict() for r in results]
+    data = dict(dicts[-1]) if primary is not None else {}
+    if len(results) > 1:
+        data["models"] = dicts[:-1] if args.average else dicts
+    data["written"] = [p for p, _ in outputs if p]
+    text = "\n".join(r.summary() for r in results)
+    if data["written"]:
+        text += "\nwrote " + ", ".join(data["written"])
+    emit(data, text, args.format)
+    return 0
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, str):
+        return json.dumps(value)  # a JSON string is a valid TOML basic string
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+
+
+def plant_toml(result) -> str:
+    """The plant TOML of an IdentificationResult: a ``[plant]`` table (name, source, num, den;
+    descending powers of s) that ``[plant] file = "..."`` in a design file reads, plus an
+    ``[identification]`` table recording how it was made."""
+    d = result.to_dict()
+    plant = [("name", result.plant.name), ("source", result.plant.source),
+             ("num", [float(c) for c in result.plant.num]),
+             ("den", [float(c) for c in result.plant.den])]
+    info = [("records", d["records"]), ("fs", float(d["fs"])), ("poles", d["n_poles"]),
+            ("zeros", d["n_zeros"]), ("band", [float(b) for b in d["band"]]),
+            ("segment", d["segment"]), ("window", d["window"]), ("weighting", d["weighting"])]
+    if d["dc_gain_fixed"] is not None:
+        info.append(("dc_gain", float(d["dc_gain_fixed"])))
+    info += [("fit_error_percent", d["fit_error_percent"]),
+             ("max_error_percent", d["max_error_percent"])]
+    lines = ["# Generated by ffgen identify; do not edit (re-run ffgen identify instead).",
+             "# Use it from a design file with:  [plant]  file = \"<this file>\"",
+             "# Coefficients in descending powers of s (s in rad/s).", "", "[plant]"]
+    lines += [f"{k} = {_toml_value(v)}" for k, v in plant]
+    lines += ["", "[identification]"]
+    lines += [f"{k} = {_toml_value(v)}" for k, v in info]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,49 @@
+"""ffgen report [DESIGN.toml|MODEL] [--out DIR]: Markdown evaluation report with plots and a
+virtual Table 3 (see ffgen/report.py and docs/lqg-report.md)."""
+
+from ffgen.cli.common import add_format_argument, positive_float
+
+
+def register(sub):
+    p = sub.add_parser("report", help="evaluation report: design, frequency plots, virtual "
+                                      "Table 3 (none/CDM/BDM/fitted/LQG)")
+    p.add_argument("design", metavar="DESIGN", nargs="?", default=None,
+                   help="TOML design file (its [report] table sets the plants, pulse, BLWN), "
+                        "or a model (built-in name or expression in s); omitted: the paper's "
+                        "setting (avgA / 0.0A / 2.5A at 2000 Hz)")
+    p.add_argument("--out", default="ffgen-report", metavar="DIR",
+                   help="report folder to create (default ffgen-report)")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing non-empty report folder")
+    p.add_argument("--seconds", type=positive_float, metavar="S",
+                   help="BLWN record length in seconds (default 30)")
+    add_format_argument(p)
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ffgen.report.document import write_report
+    from ffgen.cli.common import emit
+    result = write_report(_spec(args.design), args.out, force=args.force, seconds=args.seconds)
+    ratios = ", ".join(f"{r['condition']} {r['band'][1]:g} Hz {r['ratio']:.2f}"
+                       for r in result["lqg_ratios"])
+    text = (f"report written to {result['report']} ({len(result['files'])} files, "
+            f"{result['seconds_wall']:.1f} s)"
+            + (f"\nRMS error with LQG / without: {ratios}" if ratios else ""))
+    emit(result, text, args.format)
+    return 0
+
+
+def _spec(design):
+    if design is None:
+        return None
+    from pathlib import Path
+
+    from ffgen.config.designfile import DesignSpec, load_design_file
+    from ffgen.errors import DesignFileError
+    from ffgen.derive.plant import as_plant
+    if design.endswith(".toml"):
+        if not Path(design).is_file():
+            raise DesignFileError(f"design file {design!r} not found")
+        return load_design_file(design)
+    return DesignSpec(plant=as_plant(design))

@@ -1,0 +1,315 @@
+"""ffgen track MODEL|DESIGN.toml [design options] --plant PLANT [--reference FILE | --blwn ...]:
+a virtual tracking test of the design against a plant, with RTHS metrics."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from ffgen.errors import DesignFileError, EvaluationError
+from ffgen.cli.common import add_design_arguments, add_format_argument, emit
+
+TRACK_KEYS = {"plant", "reference", "blwn", "hold", "pulse", "noise", "feedback", "initial",
+              "taper", "feedforward"}
+
+
+def register(sub):
+    p = sub.add_parser("track", help="virtual tracking test of a design against a plant model",
+                       description="Simulate the design driving a plant model (the 'true' "
+                                   "specimen) and report tracking metrics: RMS error (Eq. 41), "
+                                   "peak error, J1-J3 of the RTHS benchmark, TI and FEI.")
+    add_design_arguments(p)
+    p.add_argument("--plant", metavar="PLANT",
+                   help="the plant driven (built-in name or expression in s; default: the "
+                        "design's model)")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--reference", metavar="FILE",
+                     help="desired displacement (m) at fs: one column, CSV without header or .npy")
+    src.add_argument("--blwn", metavar="BAND,RMS,SECONDS,SEED",
+                     help="band-limited white noise, e.g. 0-5,0.000254,60,0 (band in Hz, RMS in "
+                          "m; default 0-5 Hz, 0.254 mm, 60 s, seed 0)")
+    p.add_argument("--hold", choices=("zoh", "none"),
+                   help="zoh: real DAC, exact ZOH sampling (default); none: Tustin, no hold delay")
+    p.add_argument("--pulse", metavar="PLANT2,HZ,DUTY",
+                   help="current pulse: switch between --plant and PLANT2 at HZ with DUTY (0-1)")
+    p.add_argument("--noise", type=float, metavar="STD",
+                   help="standard deviation (m) of noise on the measurement fed back")
+    p.add_argument("--feedback", choices=("none", "lqg"), help="feedback controller (default none)")
+    p.add_argument("--lqg", action="store_true", help="same as --feedback lqg")
+    p.add_argument("--no-feedforward", action="store_true",
+                   help="send the desired displacement as the command (the 'None' row)")
+    p.add_argument("--init", choices=("rest", "steady"), dest="initial",
+                   help="start at rest (default) or in equilibrium at the first reference value")
+    p.add_argument("--taper", type=float, metavar="SECONDS",
+                   help="ramp the start of a reference file in over SECONDS")
+    p.add_argument("--start-as-is", action="store_true",
+                   help="accept a reference that does not start at rest (warning only)")
+    p.add_argument("--band", type=float, metavar="HZ",
+                   help="band of the frequency figures of merit (default: the BLWN band or 50 Hz)")
+    p.add_argument("--fei-exponent", type=float, default=2.0, metavar="L",
+                   help="exponent l of the frequency evaluation index (default 2)")
+    p.add_argument("--save", metavar="FILE",
+                   help="write t, desired, command, measured (.csv or .npz)")
+    add_format_argument(p)
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ffgen.analysis.metrics import tracking_metrics
+    from ffgen.analysis.simulate import simulate_tracking
+
+    spec = _spec(args)
+    track = _track_section(spec)
+    ff = spec.design()
+    fs = ff.fs
+    plant = _plant(args.plant if args.plant is not None else track.get("plant"), spec.plant)
+    hold = args.hold or track.get("hold", "zoh")
+    if hold not in ("zoh", "none"):
+        raise DesignFileError(f"[track] hold must be 'zoh' or 'none', got {hold!r}")
+    initial = args.initial or track.get("initial", "rest")
+    pulse = _pulse(args.pulse, track.get("pulse"), fs)
+    noise = args.noise if args.noise is not None else _float(track.get("noise", 0.0), "noise")
+    if not (math.isfinite(noise) and noise >= 0):
+        raise EvaluationError(f"--noise must be a finite number >= 0, got {noise!r}")
+    feedback_name = "lqg" if args.lqg else (args.feedback or track.get("feedback", "none"))
+    if feedback_name not in ("none", "lqg"):
+        raise DesignFileError(f"[track] feedback must be 'none' or 'lqg', got {feedback_name!r}")
+    use_ff = not args.no_feedforward and bool(track.get("feedforward", True))
+    reference, ref_info, band = _reference(args, track, spec, fs, initial)
+    feedback = _lqg(ff.plant or spec.plant, fs) if feedback_name == "lqg" else None
+    if args.save:
+        save_path = _check_save(args.save)
+
+    run_ = simulate_tracking(ff if use_ff else None, plant, reference, fs, hold=hold, pulse=pulse,
+                             feedback=feedback, noise_std=noise, initial=initial)
+    metrics = tracking_metrics(run_.desired, run_.measured, fs, fei_exponent=args.fei_exponent)
+    freq_band = args.band or band or 50.0
+    data = {"design": ff.name, "method": ff.method if use_ff else "none", "fs": fs,
+            "plant": plant.name, "plant_model": plant.to_string(), "hold": hold,
+            "pulse": run_.info.get("pulse"), "feedback": feedback_name, "noise_std": noise,
+            "initial": initial, "reference": ref_info}
+    data.update(metrics)
+    data["frequency"] = _frequency(ff if use_ff else None, plant, hold, freq_band)
+    if args.save:
+        _write_run(save_path, run_)
+    emit(data, _text(data), args.format)
+    return 0
+
+
+# -- pieces -----------------------------------------------------------------------------------
+def _spec(args):
+    from ffgen.cli.common import spec_from_args
+    return spec_from_args(args)
+
+
+def _track_section(spec) -> dict:
+    track = spec.sections.get("track", {}) if spec.sections else {}
+    if not isinstance(track, dict):
+        raise DesignFileError("[track] must be a table")
+    unknown = set(track) - TRACK_KEYS
+    if unknown:
+        raise DesignFileError(f"[track]: unknown key(s) {', '.join(sorted(unknown))}; known: "
+                              + ", ".join(sorted(TRACK_KEYS)))
+    if spec.path and "reference" in track:
+        track = dict(track)
+        track["reference"] = str(Path(spec.path).parent / str(track["reference"]))
+    return track
+
+
+def _plant(text, default):
+    from ffgen.derive.plant import as_plant
+    if text is None:
+        return default
+    if not isinstance(text, str):
+        raise DesignFileError("[track] plant must be a model string")
+    return as_plant(text)
+
+
+def _float(value, what) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise EvaluationError(f"{what}: {value!r} is not a number") from None
+    if not math.isfinite(out):
+        raise EvaluationError(f"{what}: {value!r} is not finite")
+    return out
+
+
+def _pulse(text, table, fs):
+    from ffgen.derive.plant import as_plant
+    if text is not None:
+        parts = text.rsplit(",", 2)
+        if len(parts) != 3:
+            raise EvaluationError(f"--pulse {text!r}: expected PLANT2,HZ,DUTY (e.g. 2.5A,0.5,0.5)")
+        model, hz, duty = parts
+    elif table is not None:
+        if not isinstance(table, dict) or set(table) - {"plant", "hz", "duty"}:
+            raise DesignFileError("[track] pulse must be a table with plant, hz, duty")
+        model, hz, duty = table.get("plant"), table.get("hz", 0.5), table.get("duty", 0.5)
+        if not isinstance(model, str):
+            raise DesignFileError("[track] pulse needs plant = \"MODEL\"")
+    else:
+        return None
+    from ffgen.analysis.simulate import check_pulse
+    pulse = (as_plant(model.strip()), _float(hz, "pulse frequency"), _float(duty, "pulse duty"))
+    return check_pulse(pulse, fs)
+
+
+def _parse_blwn(text):
+    from ffgen.analysis.signals import DEFAULT_BLWN
+    (lo, hi), rms, seconds, seed = DEFAULT_BLWN
+    if text is None:
+        return (lo, hi), rms, seconds, seed
+    parts = [s.strip() for s in str(text).split(",")]
+    if not 1 <= len(parts) <= 4 or not parts[0]:
+        raise EvaluationError(f"--blwn {text!r}: expected BAND,RMS,SECONDS,SEED (e.g. 0-5,0.000254,60,0)")
+    band = parts[0].split("-")
+    if len(band) == 1:
+        lo, hi = 0.0, _float(band[0], "BLWN band")
+    elif len(band) == 2:
+        lo, hi = _float(band[0], "BLWN band"), _float(band[1], "BLWN band")
+    else:
+        raise EvaluationError(f"BLWN band {parts[0]!r}: expected HIGH or LOW-HIGH in Hz")
+    if len(parts) > 1 and parts[1]:
+        rms = _float(parts[1], "BLWN RMS")
+    if len(parts) > 2 and parts[2]:
+        seconds = _float(parts[2], "BLWN duration")
+    if len(parts) > 3 and parts[3]:
+        try:
+            seed = int(parts[3])
+        except ValueError:
+            raise EvaluationError(f"BLWN seed {parts[3]!r} is not an integer") from None
+    return (lo, hi), rms, seconds, seed
+
+
+def _blwn_from_table(table):
+    if isinstance(table, str):
+        return _parse_blwn(table)
+    if not isinstance(table, dict) or set(table) - {"band", "rms", "seconds", "seed"}:
+        raise DesignFileError("[track] blwn must be a string or a table with band, rms, "
+                              "seconds, seed")
+    from ffgen.analysis.signals import DEFAULT_BLWN
+    band = table.get("band", DEFAULT_BLWN[0])
+    if isinstance(band, (int, float)):
+        band = (0.0, band)
+    try:
+        lo, hi = (float(v) for v in band)
+    except (TypeError, ValueError):
+        raise DesignFileError("[track] blwn band must be [low, high] in Hz") from None
+    return ((lo, hi), _float(table.get("rms", DEFAULT_BLWN[1]), "BLWN RMS"),
+            _float(table.get("seconds", DEFAULT_BLWN[2]), "BLWN duration"),
+            int(table.get("seed", DEFAULT_BLWN[3])))
+
+
+def _reference(args, track, spec, fs, initial):
+    """(signal, description, band in Hz or None)."""
+    from ffgen.analysis.signals import blwn, read_reference, rest_problem, taper
+    path = args.reference
+    if path is None and args.blwn is None and "reference" in track:
+        path = track["reference"]
+    if path is not None:
+        x = read_reference(path)
+        info = {"file": str(path), "samples": int(x.size)}
+        taper_s = args.taper if args.taper is not None else track.get("taper")
+        if taper_s is not None:
+            taper_s = _float(taper_s, "taper")
+            if taper_s < 0:
+                raise EvaluationError("--taper must be >= 0 seconds")
+            x = taper(x, fs, taper_s, ends="start")
+            info["taper_s"] = taper_s
+        problem = rest_problem(x, fs)
+        if problem and initial != "steady":
+            if not args.start_as_is:
+                raise EvaluationError(f"{path}: {problem}; use --taper SECONDS to ramp it in, "
+                                      "--init steady to start in equilibrium at its first value, "
+                                      "or --start-as-is to run it anyway")
+            print(f"ffgen: warning: {path}: {problem}; the derivative terms spike at t = 0",
+                  file=sys.stderr)
+        return x, info, None
+    if args.taper is not None:
+        raise EvaluationError("--taper applies to --reference files (BLWN is tapered already)")
+    if args.blwn is not None:
+        (lo, hi), rms, seconds, seed = _parse_blwn(args.blwn)
+    elif "blwn" in track:
+        (lo, hi), rms, seconds, seed = _blwn_from_table(track["blwn"])
+    else:
+        (lo, hi), rms, seconds, seed = _parse_blwn(None)
+    x = blwn((lo, hi), rms, seconds, seed, fs)
+    info = {"blwn": {"band_hz": [lo, hi], "rms_m": rms, "seconds": seconds, "seed": seed},
+            "samples": int(x.size)}
+    return x, info, hi
+
+
+def _lqg(plant, fs):
+    from ffgen.analysis.lqg import design_lqg
+    return design_lqg(plant, fs)
+
+
+def _frequency(ff, plant, hold, band):
+    """Loop figures of merit (controller x sampled plant vs 1) over 0-band Hz."""
+    import numpy as np
+    from ffgen.analysis.freqeval import figures_of_merit, frequency_grid
+    from ffgen.analysis.simulate import sampled_freqresp
+    if not (math.isfinite(band) and band > 0):
+        raise EvaluationError(f"--band must be a positive frequency, got {band!r}")
+    fs = ff.fs if ff is not None else None
+    if fs is None:
+        return None
+    f = frequency_grid(min(band, 0.999 * fs / 2), 400)
+    h = ff.freqresp(f) * sampled_freqresp(plant, fs, f, hold)
+    return {"loop": figures_of_merit(f, np.asarray(h), 1.0)}
+
+
+def _check_save(path):
+    path = Path(path)
+    if path.suffix.lower() not in (".csv", ".npz"):
+        raise EvaluationError(f"--save {str(path)!r}: use a .csv or .npz file name")
+    if not path.parent.is_dir():
+        raise EvaluationError(f"--save: folder {str(path.parent)!r} does not exist")
+    return path
+
+
+def _write_run(path, run_):
+    import numpy as np
+    try:
+        if path.suffix.lower() == ".npz":
+            np.savez(path, t=run_.t, desired=run_.desired, command=run_.command,
+                     measured=run_.measured, sensor=run_.sensor, plant_index=run_.plant_index)
+        else:
+            table = np.column_stack([run_.t, run_.desired, run_.command, run_.measured])
+            np.savetxt(path, table, delimiter=",", fmt="%.17g",
+                       header="t_s,desired_m,command_m,measured_m", comments="")
+    except OSError as exc:
+        raise EvaluationError(f"cannot write {str(path)!r}: {exc.strerror}") from None
+
+
+def _text(d) -> str:
+    ref = d["reference"]
+    source = (f"BLWN {ref['blwn']['band_hz'][0]:g}-{ref['blwn']['band_hz'][1]:g} Hz, "
+              f"{1000 * ref['blwn']['rms_m']:g} mm RMS, {ref['blwn']['seconds']:g} s, "
+              f"seed {ref['blwn']['seed']}" if "blwn" in ref else f"file {ref['file']}")
+    pulse = d["pulse"]
+    specimen = d["plant"] + (f" / {pulse['plant']} pulse at {pulse['freq_hz']:g} Hz, "
+                             f"{100 * pulse['duty']:g}% duty" if pulse else "")
+    lines = [f"Tracking {d['design'] if d['method'] != 'none' else 'without feedforward'} "
+             f"on {specimen} ({d['hold']} hold, fs = {d['fs']:g} Hz"
+             + (f", feedback {d['feedback']}" if d["feedback"] != "none" else "")
+             + (f", noise {d['noise_std']:g} m" if d["noise_std"] else "") + ")",
+             f"Reference: {source}",
+             f"RMS error (Eq. 41)     {d['rms_error_percent']:10.4f} %",
+             f"Peak error             {d['peak_error_percent']:10.4f} %",
+             f"J1 delay               {d['J1_ms']:10.4f} ms (interpolated {d['J1_interp_ms']:.4f} ms)",
+             f"J2 normalised RMS      {d['J2_percent']:10.4f} %",
+             f"J3 normalised peak     {d['J3_percent']:10.4f} %",
+             f"Tracking indicator TI  {d['TI_m2']:10.4g} m^2",
+             f"FEI amplitude          {d['fei_amplitude']:10.6f}",
+             f"FEI delay              {d['fei_delay_ms']:10.4f} ms (f_eq {d['fei_f_eq_hz']:.3g} Hz)"]
+    freq = d.get("frequency")
+    if freq:
+        loop = freq["loop"]
+        lines.append(f"Loop vs 1 over {loop['band_hz'][0]:.3g}-{loop['band_hz'][1]:.3g} Hz: "
+                     f"magnitude error {100 * loop['max_mag_error']:.3g}%, phase error "
+                     f"{loop['max_phase_error_deg']:.3g} deg, time-lag error "
+                     f"{loop['max_lag_error_ms']:.3g} ms")
+    return "\n".join(lines)

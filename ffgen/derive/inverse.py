@@ -1,0 +1,179 @@
+"""The continuous feedforward controller G_FF(s) = D(s)/N(s) and its variants.
+
+* :func:`continuous_target`: D/N itself; the ZPETC form of Eqs. 16-20 when the plant has
+  right-half-plane zeros and ZPETC is asked for; the low-pass-filtered inverse of Eq. 11.
+* :func:`split_improper`: Eqs. 12-13, D/N = P/N + sum_j (a_{m+j} s^m / N) s^j, j = 1..n-m,
+  with P = a_0 + ... + a_m s^m. (The extracted text of the paper indexes the first derivative
+  coefficient as a_{n-m}; its own m = 0, n = 3 example, Eq. 14, shows a_{m+1}, which is what
+  the algebra gives.)
+
+Polynomials here are lists of SymPy expressions in **ascending** powers of s, as the paper
+writes D = a_0 + a_1 s + ... + a_n s^n and N = b_0 + ... + b_m s^m; the same code runs on
+symbols (closed forms) and on exact numbers.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import sympy as sp
+
+from ffgen.errors import DesignError, FFGenWarning
+from ffgen.derive.plant import Plant
+from ffgen.derive.polynomials import pmul
+
+__all__ = ["Target", "continuous_target", "split_improper", "Split", "butterworth_asc",
+           "polynomial_roots",
+           "FFGenWarning"]
+
+ROOT_DIGITS = 50  # precision of the roots behind ZPETC factors
+
+
+@dataclass(frozen=True)
+class Target:
+    """G_FF(s) = num(s)/den(s), exact coefficients in ascending powers of s."""
+
+    num: tuple   # a_0 .. a_n (the plant's denominator for the plain inverse)
+    den: tuple   # b_0 .. b_m
+    kind: str    # "inverse", "zpetc" or "lowpass"
+    info: tuple = ()
+
+    @property
+    def relative_degree(self) -> int:
+        return (len(self.num) - 1) - (len(self.den) - 1)
+
+    def descending(self):
+        return tuple(reversed(self.num)), tuple(reversed(self.den))
+
+
+@dataclass(frozen=True)
+class Split:
+    """Eqs. 12-13: proper part P/N plus derivative terms (j, coefficient of s^m s^j / N)."""
+
+    proper_num: tuple   # P, ascending, degree m
+    den: tuple          # N, ascending
+    terms: tuple        # ((j, a_{m+j}), ...) for j = 1..n-m
+
+
+def _asc(coeffs_desc) -> tuple:
+    """A Plant's exact Fractions (descending) as SymPy Rationals, ascending."""
+    return tuple(sp.Rational(c.numerator, c.denominator) for c in reversed(coeffs_desc))
+
+
+def polynomial_roots(asc):
+    """Roots of an ascending exact polynomial, at ROOT_DIGITS digits (mpmath)."""
+    import mpmath
+    if len(asc) < 2:
+        return []
+    with mpmath.workdps(ROOT_DIGITS + 10):
+        # exact coefficients may be irrational (a Butterworth factor): evaluate them first
+        coeffs = [mpmath.mpf(str(sp.N(c, ROOT_DIGITS + 10))) for c in reversed(asc)]
+        return list(mpmath.polyroots(coeffs, maxsteps=400, extraprec=4 * ROOT_DIGITS))
+
+
+def _poly_from_roots(roots, lead) -> tuple:
+    """Ascending exact (Rational at ROOT_DIGITS) real polynomial lead * prod(s - r)."""
+    import mpmath
+    with mpmath.workdps(ROOT_DIGITS + 10):
+        poly = [mpmath.mpc(1)]
+        for r in roots:
+            poly = [(poly[i - 1] if i > 0 else 0) - r * (poly[i] if i < len(poly) else 0)
+                    for i in range(len(poly) + 1)]
+        return tuple(lead * sp.Rational(mpmath.nstr(mpmath.re(c), ROOT_DIGITS)) for c in poly)
+
+
+def _rhp(roots):
+    return [r for r in roots if r.real >= 0]
+
+
+def _fmt_root(r) -> str:
+    re_, im_ = float(r.real), float(r.imag)
+    return f"{re_:.6g}" if abs(im_) < 1e-12 * max(1.0, abs(re_)) else f"{re_:.6g}{im_:+.6g}j"
+
+
+def continuous_target(plant: Plant, *, zpetc: bool = False, lowpass_order: int | None = None,
+                      lowpass_cutoff_hz: float | None = None) -> Target:
+    """The continuous controller the discrete design approximates.
+
+    Raises :class:`DesignError` for right-half-plane zeros without ``zpetc``, and for a zero
+    at s = 0 (its inverse is an integrator). An unstable plant pole gives an
+    :class:`FFGenWarning`: the inverse cancels it, which is legitimate but worth knowing.
+    """
+    num = _asc(plant.den)   # G_FF numerator: the plant's D
+    den = _asc(plant.num)   # G_FF denominator: the plant's N
+    if den[0] == 0:
+        raise DesignError("the plant has a zero at s = 0; its inverse would be an integrator")
+    unstable = [p for p in plant.poles() if p.real >= 0]
+    if unstable:
+        warnings.warn("the plant has unstable poles at s = " + ", ".join(map(_fmt_root, unstable))
+                      + "; the inverse cancels them", FFGenWarning, stacklevel=3)
+    zeros = polynomial_roots(den)
+    bad = _rhp(zeros)
+    kind, info = "inverse", []
+    if bad and not zpetc:
+        raise DesignError("the plant has right-half-plane zeros at s = "
+                          + ", ".join(_fmt_root(complex(z)) for z in bad)
+                          + " rad/s, so its inverse is unstable; use ZPETC (--zpetc) or a model "
+                            "without them")
+    if bad:
+        num, den, zinfo = _zpetc(num, den, zeros)
+        kind, info = "zpetc", zinfo
+    if lowpass_order is not None or lowpass_cutoff_hz is not None:
+        num, den, linfo = _lowpass(num, den, lowpass_order, lowpass_cutoff_hz)
+        kind, info = ("lowpass" if kind == "inverse" else kind + "+lowpass"), info + linfo
+    return Target(tuple(num), tuple(den), kind, tuple(info))
+
+
+def _zpetc(num, den, zeros):
+    """Eq. 20: G_FF = d(s) n_u*(s) / (n_a(s) [n_u(0)]^2), with n_u*(s) = n_u(-s).
+
+    On the j-omega axis n_u(-jw) is the complex conjugate of n_u(jw), so the phase equals that
+    of 1/n_u (the unstable inverse) and the DC gain is 1/n_u(0), as Eqs. 19-20 require.
+    """
+    unstable = _rhp(zeros)
+    stable = [z for z in zeros if z.real < 0]
+    n_u = _poly_from_roots(unstable, 1)
+    n_a = _poly_from_roots(stable, den[-1])
+    n_u_mirror = tuple(c * (-1) ** k for k, c in enumerate(n_u))
+    new_num = pmul(num, n_u_mirror)
+    new_den = tuple(c * n_u[0] ** 2 for c in n_a)
+    info = [("zpetc_unstable_zeros", [_fmt_root(complex(z)) for z in unstable]),
+            ("zpetc_nu0", float(n_u[0]))]
+    return new_num, new_den, info
+
+
+def butterworth_asc(order: int, cutoff_hz) -> tuple:
+    """Ascending coefficients of the Butterworth polynomial with C(0) = 1, exact SymPy.
+
+    c_k = prod_{mu=1..k} cos((mu-1) g) / sin(mu g), g = pi/(2 order), times wc^-k.
+    """
+    g = sp.pi / (2 * order)
+    wc = 2 * sp.pi * sp.nsimplify(cutoff_hz, rational=True)
+    coeffs, c = [], sp.Integer(1)
+    for k in range(order + 1):
+        if k:
+            c = c * sp.cos((k - 1) * g) / sp.sin(k * g)
+        coeffs.append(sp.nsimplify(c) / wc**k)
+    return tuple(coeffs)
+
+
+def _lowpass(num, den, order, cutoff_hz):
+    if order is None or cutoff_hz is None:
+        raise DesignError("the low-pass inverse needs both a filter order and a cut-off")
+    if isinstance(order, bool) or not isinstance(order, int) or not 1 <= order <= 12:
+        raise DesignError(f"low-pass filter order must be an integer 1..12, got {order!r}")
+    if not cutoff_hz > 0:
+        raise DesignError("low-pass cut-off must be positive")
+    filt = butterworth_asc(order, cutoff_hz)
+    return num, pmul(den, filt), [("lowpass_order", order), ("lowpass_cutoff_hz", cutoff_hz),
+                                   ("lowpass_type", "butterworth")]
+
+
+def split_improper(num, den) -> Split:
+    """Eq. 12 for ascending ``num`` (degree n) and ``den`` (degree m < n)."""
+    n, m = len(num) - 1, len(den) - 1
+    if n <= m:
+        raise DesignError("split_improper needs an improper inverse (n > m)")
+    return Split(tuple(num[:m + 1]), tuple(den),
+                 tuple((j, num[m + j]) for j in range(1, n - m + 1)))

@@ -1,0 +1,148 @@
+"""All-or-nothing writing of generated files.
+
+:func:`write_files` checks everything first (folder writable, no existing file that differs
+unless ``force``), then writes each file to a temporary sibling and renames it into place.
+If anything fails, files already replaced are restored and temporaries removed, so a failed
+generation leaves the folder as it was.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from ffgen.errors import CodegenError
+
+__all__ = ["WriteResult", "write_files"]
+
+
+@dataclass(frozen=True)
+class WriteResult:
+    """Paths written (new or changed) and paths left alone because their bytes were equal."""
+
+    written: tuple
+    unchanged: tuple
+
+    @property
+    def paths(self) -> list:
+        return sorted(self.written + self.unchanged)
+
+
+def _check_folder(out_dir: Path) -> Path | None:
+    """Raise unless ``out_dir`` exists as a writable folder or can be created.
+
+    Returns the first missing ancestor to create (None when the folder exists)."""
+    if out_dir.exists():
+        if not out_dir.is_dir():
+            raise CodegenError(f"output folder {str(out_dir)!r} exists and is not a folder")
+        if not os.access(out_dir, os.W_OK | os.X_OK):
+            raise CodegenError(f"output folder {str(out_dir)!r} is not writable")
+        return None
+    missing = out_dir
+    parent = out_dir.parent
+    while not parent.exists():
+        missing, parent = parent, parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise CodegenError(f"output folder {str(out_dir)!r} cannot be created "
+                           f"({str(parent)!r} is not a writable folder)")
+    return missing
+
+
+def _plan(out_dir: Path, files: dict, force: bool):
+    """(changed, unchanged) lists of (path, bytes); raises on a differing file without force."""
+    changed, unchanged = [], []
+    for name in sorted(files):
+        if Path(name).name != name or name in ("", ".", ".."):
+            raise CodegenError(f"generated file name {name!r} is not a plain file name")
+        data = files[name].encode("utf-8")
+        path = out_dir / name
+        if path.is_dir():
+            raise CodegenError(f"{str(path)!r} is a folder; cannot write a file there")
+        if path.exists():
+            try:
+                old = path.read_bytes()
+            except OSError as exc:
+                raise CodegenError(f"cannot read existing {str(path)!r}: {exc.strerror}") from None
+            if old == data:
+                unchanged.append((path, data))
+                continue
+            if not force:
+                raise CodegenError(f"{str(path)!r} exists and differs from the generated file; "
+                                   "use --force (force=True) to overwrite")
+        changed.append((path, data))
+    return changed, unchanged
+
+
+def write_files(out_dir, files: dict, *, force: bool = False) -> WriteResult:
+    """Write ``{file name: text}`` into ``out_dir`` atomically (all files or none).
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Destination folder; created (with parents) if missing.
+    files : dict of str to str
+        Plain file names (no folders) and their text (written as UTF-8, newlines as given).
+    force : bool
+        Overwrite existing files whose bytes differ; otherwise refuse before writing anything.
+
+    Raises
+    ------
+    CodegenError
+        Folder not writable, differing file without ``force``, or an OS error while writing
+        (after restoring the folder).
+    """
+    out_dir = Path(out_dir)
+    created = _check_folder(out_dir)
+    changed, unchanged = _plan(out_dir, files, force)
+    if not changed:
+        return WriteResult((), tuple(p for p, _ in unchanged))
+    temps, replaced = [], []
+    try:
+        if created is not None:
+            out_dir.mkdir(parents=True)
+        for path, data in changed:
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=out_dir)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+            os.chmod(tmp, 0o644)
+            temps.append((Path(tmp), path))
+        for tmp, path in temps:
+            backup = path.read_bytes() if path.exists() else None
+            os.replace(tmp, path)
+            replaced.append((path, backup))
+    except OSError as exc:
+        _roll_back(temps, replaced, created)
+        raise CodegenError(f"cannot write into {str(out_dir)!r}: {exc.strerror or exc}") from None
+    return WriteResult(tuple(p for p, _ in changed), tuple(p for p, _ in unchanged))
+
+
+def _roll_back(temps, replaced, created) -> None:
+    for path, backup in reversed(replaced):
+        try:
+            if backup is None:
+                path.unlink()
+            else:
+                path.write_bytes(backup)
+        except OSError:
+            pass
+    for tmp, _ in temps:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+    if created is not None:
+        _remove_empty_tree(created)
+
+
+def _remove_empty_tree(top: Path) -> None:
+    for folder in sorted((p for p in top.rglob("*") if p.is_dir()), reverse=True):
+        try:
+            folder.rmdir()
+        except OSError:
+            return
+    try:
+        top.rmdir()
+    except OSError:
+        pass

@@ -1,0 +1,1 @@
+"""System identification: test records -> frequency response -> rational Plant."""

@@ -1,1 +1,0 @@
-"""Jinja2 templates of the code generators, one folder per target (shipped as ffgen.templates)."""
