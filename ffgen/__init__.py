@@ -7,7 +7,7 @@ evaluation. ``fit`` produces the same DiscreteFeedforward from a frequency-domai
 Heavy modules (SymPy, SciPy, CasADi) load lazily, so ``import ffgen`` is cheap.
 """
 
-__version__ = "0.1.0"
+from ffgen.version import __version__  # noqa: F401
 
 from ffgen.errors import FFGenError
 from ffgen.derive.feedforward import DiscreteFeedforward

@@ -7,7 +7,7 @@ import pytest
 
 MODULES = ["ffgen.derive.plant", "ffgen.derive.stencils", "ffgen.derive.design", "ffgen.fit.fitting", "ffgen.files.frf",
            "ffgen.identify.identification", "ffgen.analysis.lqg", "ffgen.analysis.metrics", "ffgen.files.records", "ffgen.analysis.signals",
-           "ffgen.analysis.simulate", "ffgen.backends.naming"]
+           "ffgen.analysis.simulate", "ffgen.derive.naming"]
 
 
 @pytest.mark.parametrize("name", MODULES)

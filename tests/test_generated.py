@@ -12,7 +12,7 @@ import pytest
 import ffgen
 from ffgen.cli import main
 from ffgen.backends import TARGETS, generate, resolve_targets
-from ffgen.backends.naming import check_name
+from ffgen.derive.naming import check_name
 from ffgen.backends.update_generated import differences, expected_tree, update
 from ffgen.files.atomic import write_files
 from ffgen.errors import CodegenError

@@ -45,7 +45,7 @@ def render_template(path: str, **context) -> str:
 
 def banner_lines(ff, template: str) -> list[str]:
     """The 'generated, do not edit' banner: version, design, template; no timestamp."""
-    from ffgen import __version__
+    from ffgen.version import __version__
     plant = ff.plant.describe() if ff.plant is not None else "(no plant)"
     method = ff.method + (f", accuracy {ff.accuracy}" if ff.accuracy else "")
     if ff.discretization:
@@ -115,7 +115,7 @@ def render_files(ff, targets, *, precision="double", force_float=False, options=
     """
     from ffgen.errors import CodegenError
     from ffgen.analysis.precision import check_float, precision_report
-    from ffgen.backends.naming import check_name
+    from ffgen.derive.naming import check_name
     check_name(ff.name)
     if precision not in ("double", "float"):
         raise CodegenError(f"unknown precision {precision!r}; choose double or float")

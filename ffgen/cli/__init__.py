@@ -13,7 +13,7 @@ import os
 import sys
 import warnings
 
-from ffgen import __version__
+from ffgen.version import __version__
 from ffgen.errors import FFGenError, FFGenWarning
 
 COMMANDS = ("stencil", "table", "design", "generate", "fit", "track", "report", "identify")

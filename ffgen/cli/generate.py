@@ -86,7 +86,7 @@ def codegen_settings(args, spec) -> dict:
 def run(args) -> int:
     from dataclasses import replace
 
-    from ffgen.backends.naming import check_name
+    from ffgen.derive.naming import check_name
     from ffgen.backends.base import render_files, resolve_targets
     from ffgen.files.atomic import write_files
     from ffgen.errors import CodegenError

@@ -32,12 +32,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ffgen.errors import DesignFileError, FFGenError
+from ffgen.derive.design import DISCRETIZATIONS, METHODS
 from ffgen.derive.plant import Plant, as_plant
 
 __all__ = ["DesignSpec", "load_design_file", "plant_from_table", "METHODS", "DISCRETIZATIONS"]
 
-METHODS = ("bdm", "cdm", "lowpass", "proper")
-DISCRETIZATIONS = ("tustin", "matched")
 _TOP_KEYS = {"name", "fs", "method", "accuracy", "discretization", "prewarp_hz", "zpetc",
              "plant", "lowpass"}
 

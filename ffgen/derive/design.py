@@ -21,7 +21,6 @@ from fractions import Fraction
 
 import sympy as sp
 
-from ffgen.config.designfile import DISCRETIZATIONS, METHODS
 from ffgen.derive.closedform import finish_expr, finish_ring
 from ffgen.derive.discretize import discretize, tustin_constant
 from ffgen.errors import DesignError, FFGenWarning
@@ -32,6 +31,11 @@ from ffgen.derive.plant import as_plant
 __all__ = ["design", "default_name", "FFGenWarning"]
 
 EVAL_DIGITS = 40  # working precision for coefficients that are not rational
+
+METHODS = ("bdm", "cdm", "lowpass", "proper")
+"""How the improper inverse is made causal."""
+DISCRETIZATIONS = ("tustin", "matched")
+"""How the proper parts are discretised."""
 
 
 def default_name(plant_name: str, method: str, accuracy: int | None) -> str:

@@ -686,7 +686,7 @@ def fit(plant=None, fs: float = 2000.0, *, taps: int | None = None, iir=None,
     if objective not in OBJECTIVES:
         raise FitError(f"objective must be one of {', '.join(OBJECTIVES)}, not {objective!r}")
     if name is not None:
-        from ffgen.backends.naming import check_name
+        from ffgen.derive.naming import check_name
         try:
             check_name(name)
         except FFGenError as exc:

@@ -9,7 +9,7 @@ machine. The state lives in a caller-owned struct (one per controller instance).
 
 from __future__ import annotations
 
-from ffgen.backends.naming import check_name, macro_prefix
+from ffgen.derive.naming import check_name, macro_prefix
 from ffgen.backends.base import banner_lines, c_double, c_float, render_template
 
 __all__ = ["render", "coefficient_rows", "comment_safe", "PRECISIONS"]

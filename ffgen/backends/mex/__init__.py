@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from ffgen.errors import CodegenError
 from ffgen.backends.c import comment_safe
-from ffgen.backends.naming import check_name, macro_prefix
+from ffgen.derive.naming import check_name, macro_prefix
 from ffgen.backends.base import banner_lines, render_template
 
 __all__ = ["render", "matlab_context", "check_precision", "PRECISIONS"]
@@ -39,7 +39,7 @@ def comment_lines(ff, template: str) -> list[str]:
 def matlab_context(ff, precision: str, template: str) -> dict:
     """Template variables shared by the MEX gateway and the S-function.
 
-    The design name passes :func:`ffgen.backends.naming.check_name` (a C identifier, no
+    The design name passes :func:`ffgen.derive.naming.check_name` (a C identifier, no
     keyword, no leading underscore, at most 48 characters), so ``<name>_mex`` and
     ``<name>_sfun`` are valid MATLAB function names (a letter first, at most 63 characters).
     """

@@ -11,7 +11,7 @@ from __future__ import annotations
 import keyword
 
 from ffgen.backends.c import coefficient_rows, dc_gain
-from ffgen.backends.naming import check_name
+from ffgen.derive.naming import check_name
 from ffgen.backends.base import banner_lines, render_template
 
 __all__ = ["render", "py_float"]

@@ -1,0 +1,54 @@
+"""Checks of user-given numbers shared by every layer: one implementation of each.
+
+Each check raises the error type its caller names (a DesignError from a design, a FitError from
+a fit, ...), so the message can say what is wrong without the layers importing each other.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+__all__ = ["positive_number", "integer_in", "frequency_band"]
+
+
+def positive_number(value, what: str, error: type[Exception]) -> float:
+    """``value`` as a float when it is a finite number > 0 (not a bool), else ``error``."""
+    if isinstance(value, bool) or not isinstance(value, (numbers.Real, str)):
+        raise error(f"{what} must be a number, got {value!r}")
+    try:
+        out = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{what} must be a number, got {value!r}") from None
+    if not (math.isfinite(out) and out > 0):
+        raise error(f"{what} must be positive and finite, got {value!r}")
+    return out
+
+
+def integer_in(value, what: str, low: int, high: int | None, error: type[Exception]) -> int:
+    """``value`` when it is an integer (not a bool) in ``low..high`` (``high`` None: no bound)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise error(f"{what} must be an integer, got {value!r}")
+    value = int(value)
+    if value < low or (high is not None and value > high):
+        span = f">= {low}" if high is None else f"in {low}..{high}"
+        raise error(f"{what} must be {span}, got {value}")
+    return value
+
+
+def frequency_band(band, f_max: float, error: type[Exception],
+                   limit: str = "the Nyquist frequency") -> tuple[float, float]:
+    """``(low, high)`` in Hz with ``0 <= low < high <= f_max``, else ``error``.
+
+    ``limit`` names what ``f_max`` is in the message (the Nyquist frequency, the data's highest
+    frequency, ...).
+    """
+    try:
+        lo, hi = (float(v) for v in band)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"band must be two numbers (low, high) in Hz, got {band!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0 or hi <= lo:
+        raise error(f"band {lo:g}..{hi:g} Hz is invalid (need 0 <= low < high)")
+    if hi > f_max * (1 + 1e-12):
+        raise error(f"band {lo:g}..{hi:g} Hz goes beyond {limit}, {f_max:g} Hz")
+    return lo, hi

@@ -1,0 +1,1 @@
+"""The RTHS benchmark closed loop with emitted controllers."""
