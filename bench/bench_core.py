@@ -1,4 +1,4 @@
-"""Core benchmarks (issue 2): prints wall times; run with `python bench/bench_core.py`.
+"""Core benchmarks: prints wall times; run with `python bench/bench_core.py`.
 
 * `ffgen design` of a 10-pole, 2-zero model at accuracy 6, whole command including start-up
   (target < 1.0 s), median of 5 runs;
@@ -28,8 +28,10 @@ def main():
     baseline = [wall([sys.executable, "-c", "import sympy, numpy"]) for _ in range(5)]
     print(f"ffgen design (10 poles, 2 zeros, accuracy 6): median {statistics.median(runs):.3f} s "
           f"wall, min {min(runs):.3f} s   (target < 1.0 s)")
-    print(f"  for scale: python -c 'import sympy, numpy' median {statistics.median(baseline):.3f} s")
-    probe = ("import time, sympy; from ffgen.derive.stencils import bdm_stencil; t = time.perf_counter(); "
+    print("  for scale: python -c 'import sympy, numpy' median "
+          f"{statistics.median(baseline):.3f} s")
+    probe = ("import time, sympy; from ffgen.derive.stencils import bdm_stencil; "
+             "t = time.perf_counter(); "
              "[bdm_stencil(k, p) for k in range(1, 11) for p in range(1, 11)]; "
              "print(time.perf_counter() - t)")
     stencil_times = [float(subprocess.run([sys.executable, "-c", probe], check=True,

@@ -1,4 +1,4 @@
-"""Benchmark of the frequency-domain fits (issue 4) against the BDM/CDM stencil designs.
+"""Benchmark of the frequency-domain fits against the BDM/CDM stencil designs.
 
 For the Fig. 5 inverse coefficients (plant ``Plant.builtin("fig5")``) at 2000 Hz it prints
 max |Gd/Gc - 1| over 0-50 Hz (evaluated here on 2001 points, independently of the fit's own
@@ -6,7 +6,7 @@ grid) for BDM second order (5 taps) and CDM (4 taps) as ``ffgen.design`` compute
 fitted 5-tap FIR (least squares and minimax), and every IIR with at most 5 coefficients
 (nb + 1 + na <= 5), plus the median solver time of each fit over a few runs.
 
-Targets from the issue: fitted 5-tap FIR <= 0.5 % and at least 10 x better than BDM; solver
+Targets: fitted 5-tap FIR <= 0.5 % and at least 10 x better than BDM; solver
 time per fit < 2 s.
 
 Run: ``python bench/bench_fit.py [--runs 3] [--rho 0.99]``
@@ -21,8 +21,8 @@ import time
 import numpy as np
 
 import ffgen
-from ffgen.fit.fitting import fit
 from ffgen.derive.plant import Plant
+from ffgen.fit import fit
 
 FS = 2000.0
 BAND = 50.0

@@ -1,6 +1,6 @@
 """Benchmark: identification of a 120 s, 2 kHz BLWN record (target: under 5 s wall).
 
-Synthesises the record of Section 5 of the paper (BLWN 0-50 Hz, 0.254 mm RMS through the
+Synthesizes the record of Section 5 of the paper (BLWN 0-50 Hz, 0.254 mm RMS through the
 avgA model, Eq. 40, first-order-hold simulation, 5 um RMS measurement noise), writes it as CSV
 and times reading it, the H1 estimate and the 3-pole fit, then the whole ``ffgen identify``
 command in a fresh process. Prints the fitted model's error against the measured response and
@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from ffgen.identify.identification import estimate_frf, identify_frf
 from ffgen.derive.plant import Plant
 from ffgen.files.records import read_record
+from ffgen.identify import estimate_frf, identify_frf
 
 FS = 2000.0
 DURATION = 120.0

@@ -6,7 +6,7 @@ Prints (one run):
 * the default report's wall time (``ffgen report`` alone: paper setting, 30 s BLWN records);
 * the virtual Table 3 (RMS error of Eq. 41, %) next to the measured values of the paper;
 * the LQG ratio (avgA BDM + LQG over avgA BDM alone) on every mismatched condition, checked
-  against the issue's requirement (at least a 30 % cut for the 0-5 Hz BLWN);
+  against the requirement (at least a 30 % cut for the 0-5 Hz BLWN);
 * the same ratio with noise on the fed-back measurement;
 * the figures that explain the table: the ZOH half-sample-delay floor, the static gain
   mismatch of the models, the LQG loop margins.
@@ -24,31 +24,33 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ffgen.report import document as rep
+from ffgen.analysis.lqg import design_lqg
 from ffgen.derive.plant import Plant
+from ffgen.report import virtual_table3 as t3
+from ffgen.report.document import write_report
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=rep.DEFAULT_SECONDS)
+    parser.add_argument("--seconds", type=float, default=t3.DEFAULT_SECONDS)
     parser.add_argument("--noise", type=float, nargs="*", default=[1e-6, 5e-6],
                         help="sensor noise levels (m RMS) for the LQG robustness lines")
     args = parser.parse_args()
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        result = rep.write_report(None, Path(tmp) / "report")
+        result = write_report(None, Path(tmp) / "report")
         wall = time.perf_counter() - t0
     print(f"default report (ffgen report --out DIR): {wall:.1f} s wall "
           f"(target < 30 s), {len(result['files'])} files")
-    if args.seconds != rep.DEFAULT_SECONDS:
-        settings = rep.TableSettings(seconds=args.seconds)
-        table = rep.virtual_table3(rep.paper_conditions(), Plant.builtin("avgA"), settings)
+    if args.seconds != t3.DEFAULT_SECONDS:
+        settings = t3.TableSettings(seconds=args.seconds)
+        table = t3.virtual_table3(t3.paper_conditions(), Plant.builtin("avgA"), settings)
         rows = table.rows
-        ratios = rep.lqg_ratios(table)
+        ratios = t3.lqg_ratios(table)
     else:
         rows = result["table"]
-        ratios = [(r["condition"], rep.BANDS.index(tuple(r["band"])), r["ratio"])
+        ratios = [(r["condition"], t3.BANDS.index(tuple(r["band"])), r["ratio"])
                   for r in result["lqg_ratios"]]
 
     print()
@@ -58,7 +60,7 @@ def main() -> int:
           f"{'virt 0-15':>10s} {'paper':>6s}")
     last = None
     for r in rows:
-        paper = rep.PAPER_TABLE3.get((r["condition"], r["paper_key"]))
+        paper = t3.PAPER_TABLE3.get((r["condition"], r["paper_key"]))
         p5, p15 = (f"{paper[0]:.2f}", f"{paper[1]:.2f}") if paper else ("-", "-")
         cond = r["condition"] if r["condition"] != last else ""
         last = r["condition"]
@@ -70,7 +72,7 @@ def main() -> int:
           "(paper, pulse: 1.20/2.21 = 0.54 and 5.37/7.37 = 0.73)")
     ok = True
     for cond, k, q in ratios:
-        band = rep.BANDS[k]
+        band = t3.BANDS[k]
         need = k == 0
         verdict = ("PASS" if q <= 0.7 else "FAIL") if need else ""
         ok &= (q <= 0.7) or not need
@@ -82,16 +84,16 @@ def main() -> int:
     print()
     print("LQG with noise on the fed-back measurement (pulse condition, 0-5 / 0-15 Hz):")
     for noise in args.noise:
-        settings = rep.TableSettings(seconds=args.seconds, noise_std=noise, fit=False)
-        table = rep.virtual_table3(rep.paper_conditions()[:1], Plant.builtin("avgA"), settings)
-        qs = [q for c, k, q in rep.lqg_ratios(table)]
+        settings = t3.TableSettings(seconds=args.seconds, noise_std=noise, fit=False)
+        table = t3.virtual_table3(t3.paper_conditions()[:1], Plant.builtin("avgA"), settings)
+        qs = [q for c, k, q in t3.lqg_ratios(table)]
         print(f"  {1e6 * noise:g} um RMS noise: ratios " + ", ".join(f"{q:.3f}" for q in qs))
 
     print()
     print("Explaining the figures:")
-    for band in rep.BANDS:
+    for band in t3.BANDS:
         print(f"  ZOH half-sample delay (0.25 ms) alone, {band[0]:g}-{band[1]:g} Hz BLWN: "
-              f"{rep.hold_delay_floor_percent(band, 2000.0):.2f} % RMS error")
+              f"{t3.hold_delay_floor_percent(band, 2000.0):.2f} % RMS error")
     avg = Plant.builtin("avgA")
     for name in ("0.0A", "2.5A"):
         p = Plant.builtin(name)
@@ -101,7 +103,6 @@ def main() -> int:
                           for v, f in zip(g, (0, 5, 15)))
               + "; phase " + ", ".join(f"{math.degrees(cmath.phase(v)):+.2f} deg @ {f:g} Hz"
                                         for v, f in zip(g[1:], (5, 15))))
-    from ffgen.analysis.lqg import design_lqg
     lqg = design_lqg(avg, 2000.0)
     for name in ("avgA", "0.0A", "2.5A"):
         m = lqg.margins(Plant.builtin(name))

@@ -11,7 +11,8 @@ from ffgen.version import __version__  # noqa: F401
 
 from ffgen.errors import FFGenError
 from ffgen.derive.feedforward import DiscreteFeedforward
-from ffgen.derive.plant import Plant, as_plant, builtin_names
+from ffgen.derive.builtins import builtin_names
+from ffgen.derive.plant import Plant, as_plant
 
 
 def design(*args, **kwargs):

@@ -53,8 +53,17 @@ class EvaluationError(FFGenError, ValueError):
     """A tracking simulation or report request is ill-posed."""
 
 
+class PrecisionError(EvaluationError, CodegenError):
+    """A design's arithmetic is not precise enough for the requested type (float refused),
+    or the precision report's assumptions are invalid; a refusal of code generation too."""
+
+
 class IdentificationError(FFGenError, ValueError):
     """System identification from a test record is ill-posed or failed."""
+
+
+class RTHSError(FFGenError, ValueError):
+    """An RTHS benchmark run is ill-posed (case, ground motion, frame, controller, executor)."""
 
 
 class FFGenWarning(UserWarning):

@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from scipy import signal
 
 import ffgen
-from ffgen.errors import DesignError, FFGenWarning
 from ffgen.derive.plant import Plant
+from ffgen.errors import DesignError, FFGenWarning
 
 a0, a1, a2, a3, b0, dt = sp.symbols("a_0 a_1 a_2 a_3 b_0 dt")
 DT = sp.Symbol("dt", positive=True)

@@ -5,9 +5,11 @@ import importlib
 
 import pytest
 
-MODULES = ["ffgen.derive.plant", "ffgen.derive.stencils", "ffgen.derive.design", "ffgen.fit.fitting", "ffgen.files.frf",
-           "ffgen.identify.identification", "ffgen.analysis.lqg", "ffgen.analysis.metrics", "ffgen.files.records", "ffgen.analysis.signals",
-           "ffgen.analysis.simulate", "ffgen.derive.naming"]
+MODULES = ["ffgen.derive.plant", "ffgen.derive.parser", "ffgen.derive.builtins", "ffgen.derive.exact", "ffgen.derive.polynomials", "ffgen.derive.stencils", "ffgen.derive.design", "ffgen.fit.fitting", "ffgen.files.frf",
+           "ffgen.identify.rational", "ffgen.fit.sanathanan_koerner", "ffgen.analysis.lqg", "ffgen.analysis.metrics", "ffgen.files.records", "ffgen.analysis.signals",
+           "ffgen.analysis.simulate", "ffgen.derive.naming", "ffgen.derive.frequency_response",
+           "ffgen.analysis.plant_sampling", "ffgen.analysis.current_pulse",
+           "ffgen.report.virtual_table3"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from ffgen.cli import main
-from ffgen.errors import DataFileError, FitError
-from ffgen.fit.fitting import fit
-from ffgen.files.frf import FrequencyResponse, write_frf_csv
 from ffgen.derive.plant import Plant
+from ffgen.errors import DataFileError, FitError
+from ffgen.files.frf import FrequencyResponse, write_frf_csv
+from ffgen.fit import fit
 
 FS = 2000.0
 DT = 1.0 / FS
@@ -99,7 +99,7 @@ def test_ls_matches_numpy_constrained_least_squares(fig5):
     assert np.allclose(ff.b, expected, rtol=1e-8, atol=0)
 
 
-def test_minimax_meets_the_issue_target_and_equalises(fig5):
+def test_minimax_meets_the_target_and_equalizes(fig5):
     ff = fit(fig5, FS, taps=5, objective="minimax")
     f = np.linspace(0.0, 50.0, 2001)
     err = rel_error(ff.b, [1.0], f, fig5.freqresp(f))
@@ -418,10 +418,10 @@ def test_cli_bad_toml_key(capsys, tmp_path):
     design = tmp_path / "d.toml"
     design.write_text('[plant]\nmodel = "fig5"\n[fit]\ntaps = 5\ncolour = "red"\n')
     code, out, err = run_cli(capsys, str(design))
-    assert code == 2 and out == "" and "unknown keys colour" in err
+    assert code == 2 and out == "" and "unknown key 'colour'" in err
     design.write_text('[plant]\nmodel = "fig5"\n[fit]\ntaps = "five"\n')
     code, out, err = run_cli(capsys, str(design))
-    assert code == 2 and "taps must be int" in err
+    assert code == 2 and "taps must be an integer" in err
 
 
 def test_fit_from_spec_and_codegen(tmp_path):

@@ -7,10 +7,19 @@ import sys
 import numpy as np
 import pytest
 
-from ffgen.errors import EvaluationError
+from ffgen.analysis.freqeval import (
+    controller_response,
+    evaluate_designs,
+    figures_of_merit,
+    frequency_grid,
+    loop_response,
+    plot_controllers,
+    plot_loops,
+    response_curves,
+)
 from ffgen.derive.feedforward import DiscreteFeedforward
-from ffgen.analysis.freqeval import (controller_response, evaluate_designs, figures_of_merit, frequency_grid, loop_response, plot_controllers, plot_loops, response_curves)
 from ffgen.derive.plant import Plant
+from ffgen.errors import EvaluationError
 
 AVG = Plant.builtin("avgA")
 
@@ -110,7 +119,8 @@ def test_plots_are_pngs(tmp_path):
 
 
 def test_matplotlib_is_imported_only_for_plots():
-    code = ("import sys, ffgen.analysis.freqeval, ffgen.analysis.simulate, ffgen.analysis.metrics, ffgen.analysis.signals; "
+    code = ("import sys, ffgen.analysis.freqeval, ffgen.analysis.simulate, ffgen.analysis.metrics, "
+            "ffgen.analysis.signals, ffgen.analysis.plant_sampling, ffgen.analysis.lqg; "
             "print('matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

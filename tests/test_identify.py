@@ -4,10 +4,10 @@ Synthetic records follow Section 5 of the paper: a BLWN command (0-50 Hz, 0.254 
 the models of Eqs. 38-40, plus white measurement noise. Reference responses come from
 scipy.signal.freqs / freqz on the coefficients (not from the code under test).
 
-How the records are simulated matters (see docs/identify.md): a ZOH-discretised simulation is
+How the records are simulated matters (see docs/identify.md): a ZOH-discretized simulation is
 the exact response to a staircase command and carries a half-sample delay (phase -w T/2,
 6 % complex error at 40 Hz and 2 kHz) against G(jw); the tests that compare with G(jw) use the
-first-order-hold discretisation (linear interpolation between samples, what scipy.signal.lsim
+first-order-hold discretization (linear interpolation between samples, what scipy.signal.lsim
 does), which is delay-free and within 0.14 % of G(jw) in magnitude up to 40 Hz for this
 band-limited command. The ZOH delay itself is checked by test_zoh_record_shows_half_sample_delay.
 """
@@ -25,10 +25,10 @@ from scipy import signal
 import ffgen
 from ffgen.cli import main
 from ffgen.config.designfile import load_design_file
-from ffgen.errors import FFGenError, FFGenWarning, IdentificationError
-from ffgen.identify.identification import (average_frfs, estimate_frf, fit_rational, identify, plot_identification)
 from ffgen.derive.plant import Plant
+from ffgen.errors import FFGenError, FFGenWarning, IdentificationError
 from ffgen.files.records import Record
+from ffgen.identify import average_frfs, estimate_frf, fit_rational, identify, plot_identification
 
 FS = 2000.0
 DURATION = 40.0
@@ -209,7 +209,7 @@ def test_coherence_weighting_ignores_untrusted_points():
     assert err_w < 1e-3 < 0.02 < err_p
 
 
-def test_over_parametrised_model_still_stable_and_accurate(records):
+def test_over_parametrized_model_still_stable_and_accurate(records):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FFGenWarning)  # Ipopt may stop at its iteration limit
         result = identify(records["0.0A"], n_poles=5, n_zeros=1)[0]

@@ -3,19 +3,21 @@
 Expected values come from independent computations: Riccati recursions iterated to
 convergence (not scipy's DARE solver), closed-loop characteristic polynomials from transfer
 functions (not the state-space eigenvalues the module computes), and a plain simulation loop
-written here with scipy's own ZOH discretisation.
+written here with scipy's own ZOH discretization.
 """
+
+import json
 
 import numpy as np
 import pytest
 from scipy import signal
 
 import ffgen
-from ffgen.errors import EvaluationError
 from ffgen.analysis.lqg import DEFAULT_WEIGHTS, LQGController, design_lqg
-from ffgen.derive.plant import Plant
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
+from ffgen.derive.plant import Plant
+from ffgen.errors import EvaluationError
 
 FS = 2000.0
 G0 = 1.6e7 / (151.7 * 1.061e5)  # static gain of avgA (Eq. 40); the weights are rescaled by it
@@ -148,7 +150,6 @@ def test_step_is_the_state_space_compensator(lqg):
 
 
 def test_to_dict_is_json_ready(lqg):
-    import json
     data = json.loads(json.dumps(lqg.to_dict(), allow_nan=False))
     assert data["n_states"] == 4 and data["closed_loop_spectral_radius"] < 1
     assert data["weights"] == DEFAULT_WEIGHTS
@@ -243,13 +244,6 @@ def test_loop_does_not_depend_on_command_units_or_fs(lqg):
 def test_tracking_response_matches_a_steady_state_sine_simulation(hold):
     """y/r of tracking_response against the time-domain loop of ffgen.analysis.simulate (independent
     code path): amplitude and phase of the last cycles of a 7 Hz sine on a mismatched plant."""
-    import numpy as np
-
-    import ffgen
-    from ffgen.analysis.lqg import design_lqg
-    from ffgen.derive.plant import Plant
-    from ffgen.analysis.simulate import simulate_tracking
-
     fs, f0 = 2000.0, 7.0
     ff = ffgen.design("avgA", fs=fs)
     lqg = design_lqg(Plant.builtin("avgA"), fs)

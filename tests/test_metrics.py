@@ -5,9 +5,18 @@ import math
 import numpy as np
 import pytest
 
-from ffgen.errors import EvaluationError
-from ffgen.analysis.metrics import (fei, j1_delay, j2_percent, j3_percent, peak_error_percent, rms_error_percent, tracking_indicator, tracking_metrics)
+from ffgen.analysis.metrics import (
+    fei,
+    j1_delay,
+    j2_percent,
+    j3_percent,
+    peak_error_percent,
+    rms_error_percent,
+    tracking_indicator,
+    tracking_metrics,
+)
 from ffgen.analysis.signals import blwn
+from ffgen.errors import EvaluationError
 
 FS = 2000.0
 

@@ -10,8 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import signal
 
-from ffgen.errors import ModelError, ModelSyntaxError, UnknownModelError
-from ffgen.derive.plant import Plant, as_plant, builtin_names, parse_model
+from ffgen.derive.builtins import builtin_names
+from ffgen.derive.parser import parse_model
+from ffgen.derive.plant import Plant, as_plant
+from ffgen.errors import ModelError, UnknownModelError
 
 
 def test_avga_string_expands_like_numpy():
@@ -160,3 +162,10 @@ def test_ascending_order_option():
     assert asc.num == (1, 2) and asc.den == (1, 2, 3)
     with pytest.raises(ModelError, match="order"):
         Plant.from_coeffs([1], [1, 2], order="upward")
+
+
+def test_exact_rationals_stay_exact():
+    """SymPy Rationals and NumPy integers are exact numbers: no detour through a double."""
+    g = Plant.from_coeffs([sp.Rational(1, 3)], [np.int64(2**60 + 1), sp.Integer(7)])
+    assert g.num == (Fraction(1, 3),)
+    assert g.den == (Fraction(2**60 + 1), Fraction(7))

@@ -2,6 +2,7 @@
 arithmetic, Parseval on a frequency grid, simulated A/D quantisation) and the rounding model
 against real float32 / float64 / long-double computations with numpy."""
 
+import json
 import math
 from fractions import Fraction
 
@@ -12,8 +13,14 @@ from scipy.signal import lfilter
 
 import ffgen
 from ffgen import DiscreteFeedforward
+from ffgen.analysis.precision import (
+    PrecisionOptions,
+    check_float,
+    impulse_response,
+    precision_report,
+    rounding_error,
+)
 from ffgen.errors import CodegenError
-from ffgen.analysis.precision import (PrecisionOptions, check_float, impulse_response, precision_report, rounding_error)
 
 PAPER = [(p, m) for p in ("0.0A", "2.5A", "avgA") for m in ("cdm", "bdm")]
 
@@ -84,7 +91,8 @@ def test_lsb_and_quantisation_noise_by_simulation():
     ff = ffgen.design("avgA", fs=2000, method="bdm", accuracy=2)
     report = precision_report(ff, options)
     rng = np.random.default_rng(7)
-    x = 0.02 * np.sin(2 * np.pi * 1.3 * np.arange(200_000) / 2000) + 1e-4 * rng.standard_normal(200_000)
+    i = np.arange(200_000)
+    x = 0.02 * np.sin(2 * np.pi * 1.3 * i / 2000) + 1e-4 * rng.standard_normal(200_000)
     xq = np.round(x / options.lsb_m) * options.lsb_m
     noise = lfilter(ff.b, ff.a, xq - x)[10:]
     assert np.std(noise) == pytest.approx(report.command_noise_rms_m, rel=0.03)
@@ -190,7 +198,6 @@ def test_bad_options_refused(kwargs):
 
 
 def test_report_text_and_json_ready():
-    import json
     report = precision_report(iir())
     text = "\n".join(report.lines("float"))
     assert "cancellation ratio" in text and "noise gain" in text and "this code: float" in text

@@ -1,5 +1,5 @@
-"""ffgen report (ffgen.report, ffgen/commands/report.py): content, virtual Table 3 values,
-atomic writing, bad input."""
+"""ffgen report (ffgen.report, ffgen.config.report_table, ffgen/cli/report.py): content,
+virtual Table 3 values, atomic writing, bad input."""
 
 import re
 
@@ -7,12 +7,14 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from ffgen.report import document as rep
+from ffgen.analysis.signals import blwn
 from ffgen.cli import main
 from ffgen.config.designfile import load_design_file
-from ffgen.errors import DesignFileError, EvaluationError
+from ffgen.config.report_table import write_design_report
 from ffgen.derive.plant import Plant
-from ffgen.analysis.signals import blwn
+from ffgen.errors import DesignFileError, EvaluationError
+from ffgen.report import document as rep
+from ffgen.report import virtual_table3 as t3
 
 SECONDS = 6.0
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -65,8 +67,8 @@ def test_none_row_is_the_plant_alone(paper_report, cond):
     row = next(r for r in result["table"] if r["condition"] == cond and r["row"] == "None")
     plant = Plant.builtin(cond)
     num, den, _ = signal.cont2discrete((plant.num_float, plant.den_float), 1 / 2000.0, "zoh")
-    for band, value in zip(rep.BANDS, row["rms"]):
-        r = blwn(band, rep.DEFAULT_RMS_M, SECONDS, rep.DEFAULT_SEED, 2000.0)
+    for band, value in zip(t3.BANDS, row["rms"]):
+        r = blwn(band, t3.DEFAULT_RMS_M, SECONDS, t3.DEFAULT_SEED, 2000.0)
         y = signal.lfilter(num.ravel(), den, r)
         assert value == pytest.approx(eq41(r, y), rel=1e-9)
 
@@ -76,7 +78,7 @@ def test_matched_bdm_is_near_the_hold_delay_floor(paper_report):
     _, result = paper_report
     row = next(r for r in result["table"] if r["condition"] == "0.0A"
                and r["row"] == "G_FF,0.0A BDM")
-    floor = rep.hold_delay_floor_percent((0.0, 5.0), 2000.0)
+    floor = t3.hold_delay_floor_percent((0.0, 5.0), 2000.0)
     assert 0.5 * floor < row["rms"][0] < 2.0 * floor
 
 
@@ -94,7 +96,7 @@ def test_hold_delay_floor_formula():
     r = blwn((0.0, 15.0), 1e-3, 40.0, seed=4, fs=fs)
     f = np.fft.rfftfreq(len(r), 1 / fs)
     y = np.fft.irfft(np.fft.rfft(r) * np.exp(-1j * np.pi * f / fs), len(r))
-    assert rep.hold_delay_floor_percent((0.0, 15.0), fs) == pytest.approx(eq41(r, y), rel=0.05)
+    assert t3.hold_delay_floor_percent((0.0, 15.0), fs) == pytest.approx(eq41(r, y), rel=0.05)
 
 
 # -- design files --------------------------------------------------------------------------
@@ -107,7 +109,7 @@ def design_file(tmp_path, report_table: str):
 def test_design_file_report_table(tmp_path):
     spec = design_file(tmp_path, '[report]\nplants = ["2.5A", "0.0A"]\nseconds = 3.0\n'
                                  'fit = false\nlqg = {process_noise = 1e-2}\n')
-    result = rep.write_report(spec, tmp_path / "out")
+    result = write_design_report(spec, tmp_path / "out")
     conds = [r["condition"] for r in result["table"]]
     assert conds[0] == "pulse" and set(conds) == {"pulse", "2.5A", "0.0A"}
     assert not any("fitted" in r["row"] for r in result["table"])
@@ -116,7 +118,7 @@ def test_design_file_report_table(tmp_path):
 
 
 @pytest.mark.parametrize("table, match", [
-    ("[report]\nbogus = 1\n", "unknown keys"),
+    ("[report]\nbogus = 1\n", "unknown key"),
     ('[report]\nplants = ["2.5A", "0.0A"]\npulse_hz = 1500.0\n', "Nyquist"),
     ('[report]\nplants = ["2.5A"]\npulse = true\n', "two plants"),
     ('[report]\nplants = ["nosuchmodel"]\n', "plants"),
@@ -125,9 +127,9 @@ def test_design_file_report_table(tmp_path):
     ("[report]\nlqg = {gain = 1.0}\n", "lqg"),
 ])
 def test_bad_report_tables(tmp_path, table, match):
-    spec = design_file(tmp_path, table)
+    # the strict loader refuses unknown keys on reading; the rest the report checks
     with pytest.raises(DesignFileError, match=match):
-        rep.write_report(spec, tmp_path / "out")
+        write_design_report(design_file(tmp_path, table), tmp_path / "out")
     assert not (tmp_path / "out").exists()
 
 
@@ -141,9 +143,9 @@ def test_refuses_non_empty_folder_without_force(tmp_path):
     out.mkdir()
     (out / "keep.txt").write_text("mine")
     with pytest.raises(EvaluationError, match="--force"):
-        rep.write_report(quick_spec(tmp_path), out)
+        write_design_report(quick_spec(tmp_path), out)
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
-    rep.write_report(quick_spec(tmp_path), out, force=True)
+    write_design_report(quick_spec(tmp_path), out, force=True)
     assert not (out / "keep.txt").exists() and (out / "report.md").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.toml", "out"]  # no temporaries
 
@@ -151,14 +153,14 @@ def test_refuses_non_empty_folder_without_force(tmp_path):
 def test_empty_existing_folder_is_fine(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
-    rep.write_report(quick_spec(tmp_path), out)
+    write_design_report(quick_spec(tmp_path), out)
     assert (out / "report.md").is_file()
 
 
 def test_out_is_a_file(tmp_path):
     (tmp_path / "f").write_text("x")
     with pytest.raises(EvaluationError, match="not a folder"):
-        rep.write_report(quick_spec(tmp_path), tmp_path / "f")
+        write_design_report(quick_spec(tmp_path), tmp_path / "f")
 
 
 def test_failure_midway_leaves_nothing(tmp_path, monkeypatch):
@@ -166,7 +168,7 @@ def test_failure_midway_leaves_nothing(tmp_path, monkeypatch):
         raise EvaluationError("simulated failure")
     monkeypatch.setattr(rep, "_explanations", boom)
     with pytest.raises(EvaluationError, match="simulated"):
-        rep.write_report(quick_spec(tmp_path), tmp_path / "out")
+        write_design_report(quick_spec(tmp_path), tmp_path / "out")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.toml"]
 
 
@@ -177,7 +179,7 @@ def test_failure_with_force_keeps_the_old_report(tmp_path, monkeypatch):
     monkeypatch.setattr(rep, "_explanations", lambda *a: (_ for _ in ()).throw(
         EvaluationError("simulated failure")))
     with pytest.raises(EvaluationError):
-        rep.write_report(quick_spec(tmp_path), out, force=True)
+        write_design_report(quick_spec(tmp_path), out, force=True)
     assert [p.name for p in out.iterdir()] == ["old.md"]
 
 

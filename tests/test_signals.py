@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from ffgen.errors import DataFileError, EvaluationError
 from ffgen.analysis.signals import blwn, read_reference, rest_problem, smootherstep, taper
+from ffgen.errors import DataFileError, EvaluationError
 
 
 def test_blwn_rms_rest_and_reproducible():

@@ -7,11 +7,14 @@ import pytest
 from scipy import signal
 from scipy.integrate import solve_ivp
 
-from ffgen.errors import EvaluationError
+from ffgen.analysis.current_pulse import pulse_schedule
+from ffgen.analysis.metrics import fei
+from ffgen.analysis.plant_sampling import common_state_space, discretize_plant, sampled_freqresp
+from ffgen.analysis.signals import blwn
+from ffgen.analysis.simulate import simulate_tracking
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import Plant
-from ffgen.analysis.signals import blwn
-from ffgen.analysis.simulate import (common_state_space, pulse_schedule, sampled_freqresp, simulate_tracking)
+from ffgen.errors import EvaluationError
 
 FS = 2000.0
 AVG = Plant.builtin("avgA")
@@ -70,7 +73,6 @@ def test_zoh_matches_scipy_zoh_equivalent():
 
 
 def test_zoh_costs_half_a_sample_no_hold_does_not():
-    from ffgen.analysis.metrics import fei
     x = blwn((0, 5), 0.254e-3, 20.0, seed=0, fs=FS)
     ff = bdm2(AVG, FS)
     zoh = simulate_tracking(ff, AVG, x, FS, hold="zoh")
@@ -261,7 +263,6 @@ def test_no_hold_pulse_against_implicit_trapezoid_rule():
 
 def test_repeated_poles_use_the_matrix_fallback():
     triple = Plant.from_string("1e6/(s+100)^3", "triple")
-    from ffgen.analysis.simulate import discretize_plant
     assert not discretize_plant(common_state_space([triple])[0][0], FS, "zoh").modal
     x = blwn((0, 10), 1e-3, 0.5, seed=8, fs=FS, taper_s=0.05)
     num, den, _ = signal.cont2discrete((triple.num_float, triple.den_float), 1 / FS, method="zoh")

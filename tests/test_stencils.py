@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from ffgen.errors import StencilError
 from ffgen.derive.stencils import bdm_stencil, cdm_stencil, stencil
+from ffgen.errors import StencilError
 
 ORDERS = [(k, p) for k in range(1, 7) for p in range(1, 7)]
 

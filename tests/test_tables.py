@@ -8,13 +8,20 @@ import pytest
 
 import ffgen
 from ffgen.errors import StencilError
-from ffgen.report.tables import (PRINTED_TABLE_1, coefficient_table, format_stencil, parse_range, stencil_table, table1_errata)
+from ffgen.report.tables import (
+    PRINTED_TABLE_1,
+    coefficient_table,
+    format_stencil,
+    parse_range,
+    stencil_table,
+    table1_errata,
+)
 
 
 def float_weights(k, p):
     n = k + p
-    l = np.arange(n)
-    V = np.array([(-l) ** j / math.factorial(j) for j in range(n)], float)
+    lag = np.arange(n)
+    V = np.array([(-lag) ** j / math.factorial(j) for j in range(n)], float)
     rhs = np.zeros(n)
     rhs[k] = 1
     return [Fraction(w).limit_denominator(1000) for w in np.linalg.solve(V, rhs)]

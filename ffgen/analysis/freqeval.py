@@ -5,8 +5,9 @@ Two comparisons, each as magnitude, phase and time lag (-phase / w) over a band:
 * **controller**: the discrete G_FF(e^{jw dt}) against the continuous controller it
   approximates (``DiscreteFeedforward.target_freqresp``, the inverse D/N or its variant);
 * **loop**: G_FF(e^{jw dt}) x G_sampled(e^{jw dt}) against the ideal 1, where G_sampled is the
-  plant seen through the hold model of :mod:`ffgen.analysis.simulate` (``"zoh"``: the exact ZOH
-  equivalent, with its half-sample delay; ``"none"``: Tustin, G at the warped frequency).
+  plant seen through the hold model of :mod:`ffgen.analysis.plant_sampling` (``"zoh"``: the
+  exact ZOH equivalent, with its half-sample delay; ``"none"``: Tustin, G at the warped
+  frequency).
   The plant may differ from the design's model (mismatch).
 
 Figures of merit over the band (``figures_of_merit``): the largest magnitude error (relative,
@@ -21,7 +22,12 @@ matplotlib's Agg backend, imported only there.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
+import numpy as np
+
+from ffgen.analysis.plant_sampling import sampled_freqresp
+from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
 
 __all__ = ["frequency_grid", "response_curves", "controller_response", "loop_response",
@@ -31,7 +37,6 @@ __all__ = ["frequency_grid", "response_curves", "controller_response", "loop_res
 
 def frequency_grid(band_hz: float = 50.0, points: int = 500, f_min: float | None = None):
     """Linear grid from ``f_min`` (default band/500) to ``band_hz``."""
-    import numpy as np
     if not (isinstance(band_hz, (int, float)) and math.isfinite(band_hz) and band_hz > 0):
         raise EvaluationError(f"band must be a positive frequency in Hz, got {band_hz!r}")
     if points < 2:
@@ -44,7 +49,6 @@ def frequency_grid(band_hz: float = 50.0, points: int = 500, f_min: float | None
 
 def response_curves(f_hz, h) -> dict:
     """Magnitude, unwrapped phase (deg) and time lag -phase/w (ms) of a response."""
-    import numpy as np
     f = np.asarray(f_hz, dtype=float)
     h = np.asarray(h, dtype=complex)
     phase = np.unwrap(np.angle(h))
@@ -62,9 +66,6 @@ def controller_response(ff, f_hz) -> dict:
 
 def loop_response(ff, plant=None, f_hz=None, hold: str = "zoh") -> dict:
     """Controller x sampled plant at ``f_hz`` (ideal: 1). ``ff=None``: the plant alone."""
-    import numpy as np
-    from ffgen.derive.plant import as_plant
-    from ffgen.analysis.simulate import sampled_freqresp
     if plant is None:
         if ff is None or ff.plant is None:
             raise EvaluationError("a plant is needed for the loop response")
@@ -79,7 +80,6 @@ def loop_response(ff, plant=None, f_hz=None, hold: str = "zoh") -> dict:
 
 def figures_of_merit(f_hz, h, h_ref=1.0) -> dict:
     """Largest magnitude, phase and time-lag errors of ``h`` against ``h_ref`` in the band."""
-    import numpy as np
     f = np.asarray(f_hz, dtype=float)
     if np.any(f <= 0):
         raise EvaluationError("figures of merit need frequencies above 0 Hz (time lag)")
@@ -106,7 +106,6 @@ def evaluate_design(ff, band_hz: float = 50.0, plant=None, hold: str = "zoh",
         out["controller"] = figures_of_merit(f, ff.freqresp(f), ff.target_freqresp(f))
     target_plant = plant if plant is not None else ff.plant
     if target_plant is not None:
-        from ffgen.derive.plant import as_plant
         target_plant = as_plant(target_plant)
         loop = loop_response(ff, target_plant, f, hold)
         out["plant"] = target_plant.name
@@ -123,6 +122,7 @@ def evaluate_designs(designs, band_hz: float = 50.0, plant=None, hold: str = "zo
 # -- plots --------------------------------------------------------------------------------
 def agg_pyplot():
     """matplotlib.pyplot on the Agg backend, imported only when something is plotted."""
+    # matplotlib.pyplot costs about 0.4 s to import and only plots need it
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -153,7 +153,6 @@ def _draw(axes, curves, label, style="-"):
 
 
 def _save(plt, fig, axes, path):
-    from pathlib import Path
     axes[0].legend(fontsize=7)
     fig.tight_layout()
     path = Path(path)
@@ -177,8 +176,8 @@ def plot_controllers(designs, path, band_hz: float = 50.0, points: int = 500,
         curves = controller_response(ff, f)
         key = (ff.target_num, ff.target_den)
         if key not in drawn:
-            _draw(axes, curves["target"], f"continuous target ({ff.plant.name if ff.plant else ''})",
-                  "k--")
+            model = ff.plant.name if ff.plant else ""
+            _draw(axes, curves["target"], f"continuous target ({model})", "k--")
             drawn.add(key)
         _draw(axes, curves["discrete"], _label(ff))
     return _save(plt, fig, axes, path)
@@ -187,7 +186,6 @@ def plot_controllers(designs, path, band_hz: float = 50.0, points: int = 500,
 def plot_loops(designs, path, plant=None, band_hz: float = 50.0, hold: str = "zoh",
                points: int = 500, title: str | None = None):
     """PNG: controller x sampled plant against the ideal 1 (Figs. 9 and 10, virtually)."""
-    import numpy as np
     designs = list(designs)
     f = frequency_grid(band_hz, points)
     name = getattr(plant, "name", None) or (designs[0].plant.name if designs[0].plant else "")

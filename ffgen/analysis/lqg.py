@@ -42,6 +42,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+from scipy.linalg import matrix_balance, solve_discrete_are
+
+from ffgen.analysis.plant_sampling import sampled_freqresp, zoh
+from ffgen.derive.frequency_response import state_space_response
+from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
 
 __all__ = ["LQGController", "design_lqg", "DEFAULT_WEIGHTS"]
@@ -67,7 +73,7 @@ class LQGController:
     plant : Plant
         The continuous model the design used.
     A, B, C : tuple of tuple of float
-        ZOH discretisation of the plant (balanced coordinates), ``x_{i+1} = A x_i + B u_i``,
+        ZOH discretization of the plant (balanced coordinates), ``x_{i+1} = A x_i + B u_i``,
         ``y_i = C x_i``.
     K : tuple of float
         LQR gain on the plant state (``u = -K x - d``).
@@ -100,7 +106,7 @@ class LQGController:
     def __post_init__(self):
         self.reset()
 
-    # -- protocol of ffgen.analysis.simulate (feedback=...) ---------------------------------------------
+    # -- protocol of ffgen.analysis.simulate (feedback=...) -------------------------------------
     @property
     def n_states(self) -> int:
         return len(self.Ac)
@@ -137,8 +143,7 @@ class LQGController:
     # -- analysis ------------------------------------------------------------------------------
     def closed_loop_poles(self, plant=None):
         """Poles (z-plane) of the loop of this compensator with ``plant`` (default: the
-        design model) discretised by ZOH at fs. All inside the unit circle = stable."""
-        import numpy as np
+        design model) discretized by ZOH at fs. All inside the unit circle = stable."""
         A, B, C = _zoh(plant if plant is not None else self.plant, self.fs)[:3]
         Ac, Bc, Cc = np.array(self.Ac), np.array(self.Bc)[:, None], np.array(self.Cc)[None, :]
         Dc = self.Dc
@@ -149,21 +154,15 @@ class LQGController:
 
     def freqresp(self, f_hz):
         """Compensator response C(e^{j w dt}) from m = measured - desired to the correction."""
-        import numpy as np
-        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
-        Ac, Bc, Cc = np.array(self.Ac), np.array(self.Bc), np.array(self.Cc)
-        eye = np.eye(len(Bc))
-        z = np.exp(2j * np.pi * f / self.fs)
-        return np.array([Cc @ np.linalg.solve(zk * eye - Ac, Bc) + self.Dc for zk in z])
+        return state_space_response(self.Ac, self.Bc, self.Cc, self.Dc, f_hz, self.fs)
 
     def margins(self, plant=None, points: int = 4000) -> dict:
         """Loop figures with ``plant`` (default: the design model) through a ZOH: crossover
         frequency (Hz) and phase margin (deg) of the loop gain L = -C G, and the peak of the
         sensitivity |1/(1 + L)| (how much the feedback can amplify errors somewhere)."""
-        import numpy as np
         A, B, C, _ = _zoh(plant if plant is not None else self.plant, self.fs)
         f = np.logspace(-2, np.log10(0.499 * self.fs), points)
-        loop = -self.freqresp(f) * _freqresp(A, B, C, f, self.fs)
+        loop = -self.freqresp(f) * state_space_response(A, B, C, 0.0, f, self.fs)
         above = np.abs(loop) >= 1.0
         cross = np.flatnonzero(above[:-1] & ~above[1:])
         out = {"peak_sensitivity": float(np.max(np.abs(1.0 / (1.0 + loop))))}
@@ -179,9 +178,6 @@ class LQGController:
         measurement delay d is 1 with a ZOH (y_i is known before command i) and z^-1 without
         a hold (y_i already depends on command i, so the feedback sees y_{i-1}, as in
         :func:`ffgen.analysis.simulate.simulate_tracking`)."""
-        import numpy as np
-
-        from ffgen.analysis.simulate import sampled_freqresp
         g = sampled_freqresp(plant, self.fs, f_hz, hold)
         c = self.freqresp(f_hz)
         d = 1.0 if hold == "zoh" else np.exp(-2j * np.pi * np.asarray(f_hz, float) / self.fs)
@@ -201,10 +197,6 @@ class LQGController:
 
 def _zoh(plant, fs):
     """Balanced ZOH state space (A, B, C) of a strictly proper plant; EvaluationError else."""
-    import numpy as np
-    from scipy.linalg import expm
-
-    from ffgen.derive.plant import as_plant
     try:
         plant = as_plant(plant)
     except Exception as exc:  # noqa: BLE001 - any unusable plant is a user error here
@@ -219,8 +211,8 @@ def _zoh(plant, fs):
         raise EvaluationError(f"LQG: plant order {plant.n_poles} exceeds {MAX_ORDER}")
     if not (math.isfinite(fs) and fs > 0):
         raise EvaluationError(f"LQG: fs must be a positive finite number, got {fs!r}")
-    # controllable canonical form (as scipy.signal.tf2ss), sampled exactly with a ZOH:
-    # expm([[A, B], [0, 0]] dt) = [[Ad, Bd], [0, I]]; scipy.signal itself costs ~1 s to import
+    # controllable canonical form (as scipy.signal.tf2ss, which costs ~1 s to import), sampled
+    # exactly with a ZOH
     n = len(den) - 1
     a = np.zeros((n, n))
     a[0, :] = -den[1:] / den[0]
@@ -229,26 +221,14 @@ def _zoh(plant, fs):
     b[0, 0] = 1.0
     c = np.zeros((1, n))
     c[0, n - len(num):] = num / den[0]
-    m = np.zeros((n + 1, n + 1))
-    m[:n, :n], m[:n, n:] = a / fs, b / fs
-    phi = expm(m)
-    ad, bd, cd = _balance(phi[:n, :n], phi[:n, n:], c)
+    ad, bd, cd = _balance(*zoh(a, b, fs), c)
     if not (np.all(np.isfinite(ad)) and np.all(np.isfinite(bd)) and np.all(np.isfinite(cd))):
-        raise EvaluationError("LQG: the discretised plant is not finite")
+        raise EvaluationError("LQG: the discretized plant is not finite")
     return ad, bd, cd, plant
 
 
-def _freqresp(A, B, C, f_hz, fs):
-    """C (zI - A)^-1 B on the unit circle at frequencies in Hz."""
-    import numpy as np
-    eye = np.eye(A.shape[0])
-    z = np.exp(2j * np.pi * np.asarray(f_hz, dtype=float) / fs)
-    return np.array([(C @ np.linalg.solve(zk * eye - A, B)).item() for zk in z])
-
-
 def _static_gain(plant) -> float:
-    """|G(0)|, or the peak |G| on a log grid when G(0) is 0 or infinite (for normalising)."""
-    import numpy as np
+    """|G(0)|, or the peak |G| on a log grid when G(0) is 0 or infinite (for normalizing)."""
     g0 = abs(plant.dc_gain()) if plant.den[-1] != 0 else math.inf
     if 0 < g0 < math.inf:
         return g0
@@ -258,8 +238,6 @@ def _static_gain(plant) -> float:
 
 def _balance(a, b, c):
     """Diagonal similarity so A, B and C have comparable entries (generated code, float)."""
-    import numpy as np
-    from scipy.linalg import matrix_balance
     n = a.shape[0]
     big = np.zeros((n + 1, n + 1))
     big[:n, :n], big[:n, n:], big[n:, :n] = a, b, c
@@ -280,7 +258,7 @@ def design_lqg(plant, fs: float, *, q: float = DEFAULT_WEIGHTS["q"],
     plant : Plant or anything :func:`ffgen.derive.plant.as_plant` takes
         Strictly proper continuous model (descending powers of s).
     fs : float
-        Sampling rate in Hz (ZOH discretisation).
+        Sampling rate in Hz (ZOH discretization).
     q, r : float
         LQR weights on the squared tracking error and the squared correction (only q/r
         matters; larger q/r = stiffer feedback).
@@ -296,8 +274,9 @@ def design_lqg(plant, fs: float, *, q: float = DEFAULT_WEIGHTS["q"],
     r and process_noise are given for a plant of unit static gain; they are rescaled by
     ``g0 = |G(0)|`` (``r g0^2``, ``process_noise / g0^2``), so the same weights give the same
     loop for a model in other units; process_noise is per sample at 2 kHz and is scaled by
-    ``(2000 / fs)^2`` so the loop bandwidth stays about the same at other sampling rates. The defaults (q/r = 100, process/measurement = 3e-3)
-    give a crossover near 12 Hz and about 70 deg of phase margin on the paper's models.
+    ``(2000 / fs)^2`` so the loop bandwidth stays about the same at other sampling rates. The
+    defaults (q/r = 100, process/measurement = 3e-3) give a crossover near 12 Hz and about
+    70 deg of phase margin on the paper's models.
     name : str
         C identifier for the generated code.
 
@@ -307,9 +286,6 @@ def design_lqg(plant, fs: float, *, q: float = DEFAULT_WEIGHTS["q"],
         Improper/biproper or non-finite plant, bad weights, a model the Riccati equations
         cannot handle (not stabilizable / detectable).
     """
-    import numpy as np
-    from scipy.linalg import solve_discrete_are
-
     for key, value in dict(q=q, r=r, process_noise=process_noise,
                            measurement_noise=measurement_noise).items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) \

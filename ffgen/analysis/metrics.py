@@ -47,6 +47,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ffgen.errors import EvaluationError
 
 __all__ = ["rms_error_percent", "peak_error_percent", "j1_delay", "j2_percent", "j3_percent",
@@ -54,7 +56,6 @@ __all__ = ["rms_error_percent", "peak_error_percent", "j1_delay", "j2_percent", 
 
 
 def _pair(desired, measured):
-    import numpy as np
     r = np.asarray(desired, dtype=float).ravel()
     y = np.asarray(measured, dtype=float).ravel()
     if r.shape != y.shape:
@@ -78,21 +79,18 @@ def rms_error_percent(desired, measured) -> float:
     >>> round(rms_error_percent([1.0, -1.0], [0.9, -0.9]), 12)
     10.0
     """
-    import numpy as np
     r, y = _pair(desired, measured)
     return float(100.0 * np.sqrt(np.sum((y - r) ** 2) / _nonzero(np.sum(r * r), "energy")))
 
 
 def peak_error_percent(desired, measured) -> float:
     """100 max|y - r| / max|r|."""
-    import numpy as np
     r, y = _pair(desired, measured)
     return float(100.0 * np.max(np.abs(y - r)) / _nonzero(np.max(np.abs(r)), "peak"))
 
 
 def j2_percent(desired, measured) -> float:
     """RTHS benchmark J2: 100 std(y - r) / std(r)."""
-    import numpy as np
     r, y = _pair(desired, measured)
     return float(100.0 * np.std(y - r) / _nonzero(np.std(r), "standard deviation"))
 
@@ -114,7 +112,6 @@ def j1_delay(desired, measured, fs: float, max_lag_s: float = 0.1) -> dict:
     >>> j1_delay(x, y, 1000.0)["J1_ms"]
     3.0
     """
-    import numpy as np
     r, y = _pair(desired, measured)
     n = r.size
     max_lag = max(1, min(int(round(max_lag_s * fs)), n // 2))
@@ -149,7 +146,6 @@ def j1_delay(desired, measured, fs: float, max_lag_s: float = 0.1) -> dict:
 
 
 def _cumsums(x):
-    import numpy as np
     return (np.concatenate([[0.0], np.cumsum(x)]), np.concatenate([[0.0], np.cumsum(x * x)]))
 
 
@@ -162,7 +158,6 @@ def tracking_indicator(desired, measured, history: bool = False):
     >>> round(float(ti / (np.pi * np.sin(0.1))), 6)
     1.0
     """
-    import numpy as np
     r, y = _pair(desired, measured)
     dA = 0.5 * (r[1:] + r[:-1]) * np.diff(y)
     dTA = 0.5 * (y[1:] + y[:-1]) * np.diff(r)
@@ -170,12 +165,11 @@ def tracking_indicator(desired, measured, history: bool = False):
     return ti if history else float(ti[-1])
 
 
-def fei(desired, measured, fs: float, l: float = 2.0) -> dict:
+def fei(desired, measured, fs: float, l: float = 2.0) -> dict:  # noqa: E741 - the paper's l
     """Frequency evaluation index (Guo et al. 2014): amplitude, phase, f_eq, delay.
 
     Returns ``{"amplitude", "phase_rad", "f_eq_hz", "delay_ms"}``.
     """
-    import numpy as np
     r, y = _pair(desired, measured)
     if not (isinstance(l, (int, float)) and math.isfinite(l) and l > 0):
         raise EvaluationError(f"FEI exponent l must be positive, got {l!r}")
@@ -198,7 +192,6 @@ def fei(desired, measured, fs: float, l: float = 2.0) -> dict:
 def tracking_metrics(desired, measured, fs: float, *, fei_exponent: float = 2.0,
                      max_lag_s: float = 0.1) -> dict:
     """Every metric above in one dict (keys as in ``ffgen track --format json``)."""
-    import numpy as np
     r, y = _pair(desired, measured)
     j1 = j1_delay(r, y, fs, max_lag_s)
     index = fei(r, y, fs, fei_exponent)

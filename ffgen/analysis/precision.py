@@ -18,8 +18,8 @@ large products. The report gives, for a design G_FF(z) = B/A with impulse respon
   RTHS case: 2 kHz sampling of motion below 50 Hz), so every history value is close to X and
   the command close to DC gain * X. See :func:`rounding_error` for the model.
 
-Float is refused (:class:`CodegenError` from :func:`check_float`) when the expected relative
-error in float exceeds ``float_bound`` (default 1e-4), unless forced.
+Float is refused (:class:`~ffgen.errors.PrecisionError` from :func:`check_float`) when the
+expected relative error in float exceeds ``float_bound`` (default 1e-4), unless forced.
 """
 
 from __future__ import annotations
@@ -27,7 +27,9 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from ffgen.errors import CodegenError
+import numpy as np
+
+from ffgen.errors import PrecisionError
 
 __all__ = ["PrecisionOptions", "PrecisionReport", "precision_report", "rounding_error",
            "impulse_response", "check_float", "UNIT_ROUNDOFF"]
@@ -52,12 +54,12 @@ class PrecisionOptions:
     def __post_init__(self):
         if isinstance(self.input_bits, bool) or not isinstance(self.input_bits, int) \
                 or not 1 <= self.input_bits <= 64:
-            raise CodegenError(f"input_bits must be an integer in 1..64, not {self.input_bits!r}")
+            raise PrecisionError(f"input_bits must be an integer in 1..64, not {self.input_bits!r}")
         for key in ("input_range_v", "metres_per_volt", "input_magnitude_m", "float_bound"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not (math.isfinite(value) and value > 0):
-                raise CodegenError(f"{key} must be a positive finite number, not {value!r}")
+                raise PrecisionError(f"{key} must be a positive finite number, not {value!r}")
 
     @property
     def lsb_m(self) -> float:
@@ -101,7 +103,8 @@ class PrecisionReport:
             out.append("  UNSTABLE denominator: noise and rounding errors grow without bound")
         out += [
             f"  cancellation ratio sum|h|/|sum h| = {_g(self.cancellation_ratio)}",
-            f"  noise gain sqrt(sum h^2) = {_g(self.noise_gain)} (input noise RMS -> command noise RMS)",
+            f"  noise gain sqrt(sum h^2) = {_g(self.noise_gain)} "
+            "(input noise RMS -> command noise RMS)",
             f"  input quantisation: {o.input_bits}-bit A/D over +-{o.input_range_v:g} V at "
             f"{o.metres_per_volt:.4g} m/V (assumed scaling), LSB {_g(o.lsb_m)} m",
             f"    -> command noise {_g(self.command_noise_rms_m)} m RMS, "
@@ -131,7 +134,6 @@ def impulse_response(b, a, max_length: int = 200_000):
     Returns ``(h, stable)``; an unstable A gives a short response and ``stable=False``.
     (A plain recursion: scipy.signal would cost a second of start-up in the CLI.)
     """
-    import numpy as np
     b = [float(v) for v in b]
     a = [float(v) for v in a]
     if len(a) == 1:
@@ -177,7 +179,6 @@ def rounding_error(b, a, precision: str, magnitude: float = 1.0) -> tuple[float,
     expected, bound : float
         Relative to |Y|; ``(inf, inf)`` when A is unstable, relative to |X| when Y = 0.
     """
-    import numpy as np
     u = UNIT_ROUNDOFF[precision]
     sigma = u / math.sqrt(3.0)
     b = np.asarray(b, float)
@@ -205,7 +206,6 @@ def rounding_error(b, a, precision: str, magnitude: float = 1.0) -> tuple[float,
 
 def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionReport:
     """The precision report of a :class:`~ffgen.derive.feedforward.DiscreteFeedforward`."""
-    import numpy as np
     o = options or PrecisionOptions()
     h, stable = impulse_response(ff.b, ff.a)
     dc = float(math.fsum(ff.b) / math.fsum(ff.a))
@@ -233,10 +233,11 @@ def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionRe
 
 
 def check_float(report: PrecisionReport, name: str, force_float: bool = False) -> None:
-    """Raise :class:`CodegenError` when float code is requested for a design that needs double."""
+    """Raise :class:`~ffgen.errors.PrecisionError` when float code is requested for a design
+    that needs double."""
     if report.float_ok or force_float:
         return
-    raise CodegenError(
+    raise PrecisionError(
         f"float refused for {name}: expected relative command error in float "
         f"{_g(report.rel_error_float)} exceeds the bound {report.options.float_bound:g} "
         f"(cancellation ratio {_g(report.cancellation_ratio)}); use double, or --force-float")

@@ -20,6 +20,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 from ffgen.errors import DataFileError, EvaluationError
 
 __all__ = ["blwn", "read_reference", "rest_problem", "taper", "smootherstep",
@@ -38,7 +40,6 @@ REST_TOLERANCE = 0.01
 def smootherstep(s):
     """Quintic ramp 6 s^5 - 15 s^4 + 10 s^3 on [0, 1]: value, slope and curvature are 0 at
     s = 0 and match 1 at s = 1."""
-    import numpy as np
     s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     return s * s * s * (s * (6.0 * s - 15.0) + 10.0)
 
@@ -48,7 +49,6 @@ def taper(x, fs: float, seconds: float, ends: str = "both"):
 
     ``ends`` is "start", "end" or "both". Returns a new array.
     """
-    import numpy as np
     x = np.array(x, dtype=float)
     if not (seconds >= 0 and math.isfinite(seconds)):
         raise EvaluationError(f"taper length {seconds!r} s must be a finite number >= 0")
@@ -93,7 +93,6 @@ def blwn(band_hz=(0.0, 5.0), rms: float = 0.254e-3, duration_s: float = 60.0, se
     >>> len(x), abs(float(x[0])), round(float((x**2).mean() ** 0.5), 12)
     (10000, 0.0, 0.001)
     """
-    import numpy as np
     lo, hi = _band(band_hz)
     for name, value in (("rms", rms), ("duration", duration_s), ("fs", fs)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -142,7 +141,6 @@ def read_reference(path):
         Missing or unreadable file, empty file, a non-numeric entry (with its line), NaN or
         infinite values, more than one column, or fewer than :data:`MIN_SAMPLES` samples.
     """
-    import numpy as np
     path = Path(path)
     if not path.is_file():
         raise DataFileError(f"reference file {str(path)!r} not found")
@@ -163,7 +161,6 @@ def read_reference(path):
 
 
 def _read_npy(path: Path):
-    import numpy as np
     try:
         data = np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError) as exc:
@@ -180,7 +177,6 @@ def _read_npy(path: Path):
 
 
 def _read_csv(path: Path):
-    import numpy as np
     try:
         text = path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError:
@@ -213,7 +209,6 @@ def rest_problem(x, fs: float, tolerance: float = REST_TOLERANCE) -> str | None:
     Near rest means: the first value is within ``tolerance`` of the peak value, and the first
     two steps are within ``tolerance`` of the largest step (no initial velocity).
     """
-    import numpy as np
     x = np.asarray(x, dtype=float)
     peak = float(np.max(np.abs(x)))
     if peak == 0:

@@ -9,38 +9,24 @@ The controller computes command u_i from the desired x_i (and, with feedback, fr
 measurement available at sample i); the measured sample y_i is compared with x_i at the
 same instant.
 
-Hold models
------------
+Hold models (:mod:`ffgen.analysis.plant_sampling`)
+---------------------------------------------------
 ``hold="zoh"`` (default, a real DAC)
-    u_i is held constant on [t_i, t_{i+1}) and the continuous plant is integrated exactly
-    (the matrix exponential of the plant augmented with the held input). The measured sample
-    y_i = C x(t_i) is the exact continuous output at t_i; it cannot depend on u_i, and the
-    hold adds about half a sample of delay (at low frequency the sampled response is
-    G(jw) e^{-jw dt/2}). Its frequency response is :func:`sampled_freqresp` (exact).
+    u_i is held constant on [t_i, t_{i+1}) and the continuous plant is integrated exactly.
+    The measured sample y_i = C x(t_i) is the exact continuous output at t_i; it cannot depend
+    on u_i, and the hold adds about half a sample of delay. Its frequency response is
+    :func:`ffgen.analysis.plant_sampling.sampled_freqresp` (exact).
 ``hold="none"`` (an ideal "no hold" plant)
-    The plant is discretised by Tustin's rule (the trapezoidal rule in state space) at fs.
-    Its sampled response is G at the *warped* frequency, exactly:
-    ``G_d(e^{j 2 pi f dt}) = G(j 2 pi f_c)``, ``f_c = (fs / pi) tan(pi f / fs)``
-    (f_c = 50.10 Hz for f = 50 Hz at 2 kHz). There is no hold delay: y_i responds to u_i at
-    the same instant, so a controller equal to 1/G (at the warped frequency) tracks perfectly.
+    The plant is discretized by Tustin's rule at fs; y_i responds to u_i at the same instant,
+    so a controller equal to 1/G (at the warped frequency) tracks perfectly.
 
 Time-varying specimen (``pulse=(plant2, freq_hz, duty)``)
 -------------------------------------------------------------
-A current pulse switches the plant between ``plant`` (base) and ``plant2``: the pulse is
-high (plant2) during the first ``duty`` fraction of each period, as a Simulink Pulse
-Generator with no phase delay. A switch takes effect at the first sample instant at or after
-it: the plant active on [t_i, t_{i+1}) is the one at t_i. Both plants must have the same
-order, and both are written in ONE state coordinate system, so the state carries across a
-switch unchanged:
-
-* all-pole models (no zeros; the paper's actuators): *physical* coordinates
-  x = [y, y', ..., y^(n-1)] (displacement, velocity, acceleration, ...), scaled by powers of
-  a fixed frequency for conditioning. A change of damper current changes the dynamics, not
-  the actuator's position or velocity, so the output and its first n-1 derivatives are
-  continuous at a switch;
-* models with zeros: the observable canonical form (y = x_1 for both models), so the
-  output is continuous at a switch (its derivatives may jump, since the state then mixes
-  input and output derivatives).
+A current pulse (:mod:`ffgen.analysis.current_pulse`) switches the plant between ``plant``
+(base) and ``plant2``. Both plants must have the same order, and both are written in ONE
+state coordinate system (:func:`ffgen.analysis.plant_sampling.common_state_space`: physical
+coordinates for all-pole models, else the observable canonical form), so the state carries
+across a switch unchanged.
 
 Feedback and measurement noise
 ------------------------------
@@ -56,13 +42,13 @@ Initial conditions
 ------------------
 ``initial="rest"`` (default): controller history, plant state and feedback at zero — the
 reference should start at rest (see :func:`ffgen.analysis.signals.rest_problem`).
-``initial="steady"``: everything initialised as if the reference had stayed at its first
+``initial="steady"``: everything initialized as if the reference had stayed at its first
 value forever (controller history = x_0, plant in equilibrium for the resulting command),
 the remedy for a record that does not start at zero.
 
 Speed: without feedback the command is known in advance, and each fixed-plant segment is
 run in modal coordinates (one first-order complex recursion per pole, evaluated by a
-vectorised scan); with feedback one lean Python loop in the same coordinates. FIR
+vectorized scan); with feedback one lean Python loop in the same coordinates. FIR
 controllers are applied with numpy's convolution, so scipy.signal (about 1 s to import) is
 not loaded.
 """
@@ -72,15 +58,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ffgen.errors import EvaluationError
+import numpy as np
+
+from ffgen.analysis.current_pulse import check_pulse, pulse_schedule
+from ffgen.analysis.metrics import tracking_metrics
+from ffgen.analysis.plant_sampling import HOLDS, common_state_space, discretize_plant
 from ffgen.derive.plant import as_plant
+from ffgen.errors import EvaluationError
 
-__all__ = ["simulate_tracking", "TrackingRun", "DiscretePlant", "discretize_plant",
-           "common_state_space", "sampled_freqresp", "pulse_schedule", "HOLDS"]
-
-HOLDS = ("zoh", "none")
-# Modal coordinates are used when the eigenvector matrix is this well conditioned.
-_MAX_MODAL_COND = 1e8
+__all__ = ["simulate_tracking", "TrackingRun"]
 
 
 @dataclass
@@ -117,152 +103,7 @@ class TrackingRun:
 
     def metrics(self, **kwargs) -> dict:
         """All tracking metrics of :func:`ffgen.analysis.metrics.tracking_metrics`."""
-        from ffgen.analysis.metrics import tracking_metrics
         return tracking_metrics(self.desired, self.measured, self.fs, **kwargs)
-
-
-# -- common state space ---------------------------------------------------------------------
-def common_state_space(plants):
-    """Continuous (A, B, C, D) of each plant in one shared state coordinate system.
-
-    All-pole plants: x_k = y^(k-1) / w^(k-1) (scaled physical coordinates, w fixed from the
-    first plant); otherwise the observable canonical form (y = x_1). See the module doc.
-
-    Returns
-    -------
-    list of (A, B, C, D) numpy arrays, and the coordinate name ("physical" or "observable").
-    """
-    import numpy as np
-    plants = [as_plant(p) for p in plants]
-    n = plants[0].n_poles
-    for p in plants:
-        if p.n_poles != n:
-            raise EvaluationError(f"plants {plants[0].name} and {p.name} have different orders "
-                                  f"({n} and {p.n_poles}); a switching specimen needs one state "
-                                  "space")
-        if p.n_zeros > p.n_poles:
-            raise EvaluationError(f"plant {p.name} is improper; it cannot be simulated")
-    if n == 0:
-        raise EvaluationError("a static gain is not a plant model to simulate")
-    physical = all(p.n_zeros == 0 for p in plants)
-    den0 = plants[0].den_float / plants[0].den_float[0]
-    w = abs(den0[-1]) ** (1.0 / n) if den0[-1] != 0 else 1.0
-    out = []
-    for p in plants:
-        den = p.den_float / p.den_float[0]
-        num = p.num_float / p.den_float[0]
-        a = den[1:]
-        if physical:
-            # y^(n) = -sum a_k y^(n-k) + b0 u, in x_k = y^(k-1) / w^(k-1)
-            A = np.diag(np.full(n - 1, w), 1)
-            A[-1, :] = -a[::-1] / w ** (n - 1 - np.arange(n))
-            B = np.zeros((n, 1))
-            B[-1, 0] = num[0] / w ** (n - 1)
-            C = np.zeros((1, n))
-            C[0, 0] = 1.0
-            D = np.zeros((1, 1))
-        else:
-            b = np.concatenate([np.zeros(n + 1 - len(num)), num])
-            beta = b[1:] - a * b[0]
-            A = np.zeros((n, n))
-            A[:, 0] = -a
-            A[:-1, 1:] = np.eye(n - 1)
-            B = beta.reshape(n, 1)
-            C = np.zeros((1, n))
-            C[0, 0] = 1.0
-            D = np.array([[b[0]]])
-        out.append((A, B, C, D))
-    return out, "physical" if physical else "observable"
-
-
-@dataclass
-class DiscretePlant:
-    """One plant sampled at fs: ``xi_{i+1} = Ad xi_i + Bd u_i``, ``y_i = Cd xi_i + Dd u_i``.
-
-    The physical (common) state is ``x_i = xi_i + E u_i`` (E = 0 for the ZOH; for Tustin the
-    explicit state xi is shifted by the trapezoidal rule's input term).
-    """
-
-    Ad: object
-    Bd: object
-    Cd: object
-    Dd: float
-    E: object
-    hold: str
-    A: object = None
-    lam: object = None
-    V: object = None
-    Vinv: object = None
-
-    @property
-    def feedthrough(self) -> bool:
-        return self.Dd != 0.0
-
-    @property
-    def modal(self) -> bool:
-        return self.lam is not None
-
-    def freqresp(self, f_hz, fs: float):
-        """Exact frequency response of the sampled plant at frequencies in Hz."""
-        import numpy as np
-        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
-        n = self.Ad.shape[0]
-        z = np.exp(2j * np.pi * f / fs)
-        out = np.empty(len(f), complex)
-        for k, zk in enumerate(z):
-            out[k] = (self.Cd @ np.linalg.solve(zk * np.eye(n) - self.Ad, self.Bd))[0, 0] + self.Dd
-        return out
-
-
-def discretize_plant(ss, fs: float, hold: str = "zoh") -> DiscretePlant:
-    """Sample one continuous (A, B, C, D) at fs with a zero-order hold or Tustin's rule."""
-    import numpy as np
-    from scipy.linalg import expm
-    A, B, C, D = ss
-    n = A.shape[0]
-    dt = 1.0 / fs
-    if hold == "zoh":
-        # exact: [[Ad, Bd], [0, I]] = expm([[A, B], [0, 0]] dt)
-        M = np.zeros((n + 1, n + 1))
-        M[:n, :n], M[:n, n:] = A * dt, B * dt
-        Phi = expm(M)
-        Ad, Bd, Cd, Dd = Phi[:n, :n], Phi[:n, n:], C, D
-        E = np.zeros((n, 1))
-    elif hold == "none":
-        # trapezoidal rule x_{i+1} = Phi x_i + Gam (u_i + u_{i+1}); explicit state xi = x - Gam u
-        h = dt / 2.0
-        P = np.linalg.inv(np.eye(n) - h * A)
-        Phi = P @ (np.eye(n) + h * A)
-        Gam = P @ (h * B)
-        Ad, Bd, Cd, Dd, E = Phi, (Phi + np.eye(n)) @ Gam, C, C @ Gam + D, Gam
-    else:
-        raise EvaluationError(f"unknown hold {hold!r}; choose one of {', '.join(HOLDS)}")
-    plant = DiscretePlant(np.asarray(Ad), np.asarray(Bd), np.asarray(Cd), float(Dd[0, 0]),
-                          np.asarray(E), hold, A=A)
-    lam, V = np.linalg.eig(plant.Ad)
-    if np.linalg.cond(V) < _MAX_MODAL_COND:
-        plant.lam, plant.V, plant.Vinv = lam, V, np.linalg.inv(V)
-    if np.max(np.abs(lam)) >= 1.0:
-        raise EvaluationError("the plant model is unstable (a pole in the right half plane or "
-                              "on the imaginary axis); a tracking simulation needs a stable plant")
-    return plant
-
-
-def sampled_freqresp(plant, fs: float, f_hz, hold: str = "zoh"):
-    """Frequency response of the plant as the controller sees it: sampled with the hold model.
-
-    ``hold="zoh"``: the exact ZOH equivalent; ``hold="none"``: Tustin, i.e. G(j 2 pi f_c)
-    with ``f_c = (fs / pi) tan(pi f / fs)``.
-    """
-    (ss,), _ = common_state_space([plant])
-    return discretize_plant(ss, fs, hold).freqresp(f_hz, fs)
-
-
-def pulse_schedule(n: int, fs: float, freq_hz: float, duty: float):
-    """0/1 per sample: 1 (pulse plant) during the first ``duty`` of each period at t_i."""
-    import numpy as np
-    phase = np.mod(np.arange(n) * (freq_hz / fs), 1.0)
-    return (phase < duty - 1e-12).astype(np.int8)
 
 
 # -- the simulation -------------------------------------------------------------------------
@@ -308,8 +149,6 @@ def simulate_tracking(controller, plant, reference, fs, *, hold: str = "zoh", pu
     >>> round(run.metrics()["rms_error_percent"], 1) > 1
     True
     """
-    import numpy as np
-
     fs = _check_fs(fs)
     desired = _check_reference(reference)
     if hold not in HOLDS:
@@ -369,10 +208,10 @@ def _controller_output(b, a, x, x0):
     FIR designs (BDM, CDM, fits) use numpy's convolution; only IIR designs need
     scipy.signal.lfilter, whose import alone costs about a second.
     """
-    import numpy as np
     if len(a) == 1:
         padded = np.concatenate([np.full(len(b) - 1, x0), x])
         return np.convolve(padded, b / a[0], mode="valid")
+    # scipy.signal costs about 1 s to import: only IIR controllers need it
     from scipy.signal import lfilter, lfilter_zi
     if x0 == 0.0:
         return lfilter(b, a, x)
@@ -388,7 +227,6 @@ def _first_order(lam: complex, x):
     A Hillis-Steele scan: after the pass with shift s every y_i holds the 2s most recent
     terms; it stops when the terms left out are below double precision.
     """
-    import numpy as np
     y = np.array(x, dtype=complex)
     s, power = 1, complex(lam)
     tail = 1.0 / max(1.0 - abs(lam), 1e-300)
@@ -400,7 +238,6 @@ def _first_order(lam: complex, x):
 
 
 def _equilibrium(ss, u0):
-    import numpy as np
     A, B, _, _ = ss
     if u0 == 0.0:
         return np.zeros(A.shape[0])
@@ -422,7 +259,6 @@ def _check_fs(fs) -> float:
 
 
 def _check_reference(reference):
-    import numpy as np
     try:
         x = np.asarray(reference, dtype=float)
     except (TypeError, ValueError):
@@ -438,25 +274,7 @@ def _check_reference(reference):
     return x.copy()
 
 
-def check_pulse(pulse, fs):
-    """(plant2, freq_hz, duty) checked: 0 < freq < Nyquist, 0 < duty < 1; EvaluationError."""
-    try:
-        plant2, freq_hz, duty = pulse
-        freq_hz, duty = float(freq_hz), float(duty)
-    except (TypeError, ValueError):
-        raise EvaluationError("pulse must be (plant2, freq_hz, duty)") from None
-    if not (math.isfinite(freq_hz) and freq_hz > 0):
-        raise EvaluationError(f"pulse frequency must be positive, got {freq_hz!r} Hz")
-    if freq_hz >= fs / 2:
-        raise EvaluationError(f"pulse frequency {freq_hz:g} Hz is at or above Nyquist "
-                              f"({fs / 2:g} Hz at fs = {fs:g} Hz)")
-    if not (0 < duty < 1):
-        raise EvaluationError(f"pulse duty must be between 0 and 1 (exclusive), got {duty!r}")
-    return as_plant(plant2), freq_hz, duty
-
-
 def _segments(schedule):
-    import numpy as np
     edges = np.flatnonzero(np.diff(schedule)) + 1
     starts = np.concatenate([[0], edges])
     stops = np.concatenate([edges, [len(schedule)]])
@@ -465,7 +283,6 @@ def _segments(schedule):
 
 def _run_open(dplants, schedule, u, x_phys):
     """Output for a known command sequence; state carried in physical coordinates."""
-    import numpy as np
     n = len(u)
     y = np.empty(n)
     x_phys = np.asarray(x_phys, float)
@@ -504,7 +321,6 @@ def _run_closed(dplants, schedule, u_ff, desired, x_phys, feedback, noise):
     Across a switch at sample b the physical state x_b = xi_b + E_p u_b needs the command
     u_b, which the feedback computes at b; the conversion is therefore made after that step.
     """
-    import numpy as np
     n = len(u_ff)
     command = np.empty(n)
     measured = np.empty(n)

@@ -1,4 +1,9 @@
-"""Shared Jinja2 environment of the code generators.
+"""What every backend shares: the protocol, the Jinja2 environment and the formatting.
+
+A backend (one package under ``ffgen/backends/``) is a :class:`Backend`: a target name, the
+templates it renders, the targets whose files its own include, and a ``render`` function
+``render(ff, *, precision, report) -> {file name: text}`` that formats every number and
+expression here, in Python, and leaves the templates only loops and conditionals.
 
 Templates live in the top-level ``templates/<target>/`` folder of the repository; the wheel
 ships the same folder as ``ffgen/templates`` (see :func:`template_root`). The
@@ -8,10 +13,56 @@ conditionals, every number or expression is formatted here in Python (SymPy prin
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
 from functools import lru_cache
 from pathlib import Path
 
-__all__ = ["environment", "render_template", "banner_lines", "c_double", "c_float"]
+import jinja2
+import sympy
+
+from ffgen.derive.naming import check_name, macro_prefix
+from ffgen.errors import CodegenError
+from ffgen.version import __version__
+
+__all__ = ["Backend", "PRECISIONS", "check_precision", "template_root", "environment",
+           "render_template", "banner_lines", "comment_lines", "comment_safe", "c_double",
+           "c_float", "coefficient_rows", "dc_gain", "exact_symbol_lines", "matlab_context"]
+
+PRECISIONS = ("double", "float")
+"""Arithmetic of the emitted code (the type of ``<name>_real``)."""
+
+
+@dataclass(frozen=True)
+class Backend:
+    """One code-generation target.
+
+    Attributes
+    ----------
+    name : str
+        The target's name on the command line (``--target NAME``).
+    render : callable
+        ``render(ff, *, precision="double", report=None) -> {file name: text}`` for a
+        :class:`~ffgen.derive.feedforward.DiscreteFeedforward`; ``report`` is the design's
+        :class:`~ffgen.analysis.precision.PrecisionReport`, computed once for all targets.
+    templates : tuple of str
+        The templates it renders, relative to the templates folder.
+    requires : tuple of str
+        Targets whose files this target's files include (generated with it).
+    """
+
+    name: str
+    render: Callable[..., dict]
+    templates: tuple[str, ...]
+    requires: tuple[str, ...] = ()
+
+
+def check_precision(precision: str) -> str:
+    """Return ``precision`` if it is one of :data:`PRECISIONS`, else raise CodegenError."""
+    if precision not in PRECISIONS:
+        raise CodegenError(f"unknown precision {precision!r}; choose double or float")
+    return precision
 
 
 def template_root() -> Path:
@@ -27,7 +78,6 @@ def template_root() -> Path:
 
 @lru_cache(maxsize=None)
 def environment():
-    import jinja2
     return jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(template_root())),
         undefined=jinja2.StrictUndefined,
@@ -45,7 +95,6 @@ def render_template(path: str, **context) -> str:
 
 def banner_lines(ff, template: str) -> list[str]:
     """The 'generated, do not edit' banner: version, design, template; no timestamp."""
-    from ffgen.version import __version__
     plant = ff.plant.describe() if ff.plant is not None else "(no plant)"
     method = ff.method + (f", accuracy {ff.accuracy}" if ff.accuracy else "")
     if ff.discretization:
@@ -73,97 +122,65 @@ def c_float(value) -> str:
     return text + "f"
 
 
-# -- generation: targets -> files -> folder ----------------------------------------------------
+def comment_safe(text: str) -> str:
+    """Text that cannot end or nest a C comment."""
+    return str(text).replace("*/", "* /").replace("/*", "/ *")
 
-NEEDS_C = ("sfunction", "mex")
-"""Targets whose files ``#include "<name>.h"``: they imply the ``c`` target."""
+
+def comment_lines(ff, template: str) -> list[str]:
+    """The banner, safe inside a C block comment and on MATLAB '%' comment lines."""
+    return [" ".join(comment_safe(line).split()) for line in banner_lines(ff, template)]
 
 
-def resolve_targets(targets) -> list:
-    """Validated target names in the order of ``TARGETS``, with ``c`` added when implied.
+def matlab_context(ff, precision: str, template: str) -> dict:
+    """Template variables shared by the MEX gateway and the S-function.
 
-    ``targets`` is a list of names or a comma-separated string.
+    The design name passes :func:`ffgen.derive.naming.check_name` (a C identifier, no
+    keyword, no leading underscore, at most 48 characters), so ``<name>_mex`` and
+    ``<name>_sfun`` are valid MATLAB function names (a letter first, at most 63 characters).
     """
-    from ffgen.errors import CodegenError
-    from ffgen.backends import TARGETS
-    if isinstance(targets, str):
-        targets = [t for t in targets.split(",")]
-    wanted = [str(t).strip() for t in targets]
-    if not wanted or any(not t for t in wanted):
-        raise CodegenError("no target given; choose from " + ", ".join(TARGETS))
-    unknown = [t for t in wanted if t not in TARGETS]
-    if unknown:
-        raise CodegenError(f"unknown target {unknown[0]!r}; choose from " + ", ".join(TARGETS))
-    if any(t in NEEDS_C for t in wanted):
-        wanted.append("c")
-    return [t for t in TARGETS if t in wanted]
+    name = check_name(ff.name)
+    check_precision(precision)
+    return {"name": name,
+            "NAME": macro_prefix(name),
+            "precision": precision,
+            "banner": comment_lines(ff, template)}
 
 
-def target_module(target: str):
-    """The generator module of a (resolved) target."""
-    import importlib
-
-    from ffgen.backends import TARGETS
-    return importlib.import_module(TARGETS[target])
+def _closed_text(expr) -> str:
+    return comment_safe(sympy.ccode(expr, standard="C99"))
 
 
-def render_files(ff, targets, *, precision="double", force_float=False, options=None):
-    """Render every target into one ``{file name: text}`` dict, after all checks.
-
-    Returns ``(files, report)``; raises CodegenError for a bad name, an unknown target, a
-    refused float request or two targets that disagree on a file.
-    """
-    from ffgen.errors import CodegenError
-    from ffgen.analysis.precision import check_float, precision_report
-    from ffgen.derive.naming import check_name
-    check_name(ff.name)
-    if precision not in ("double", "float"):
-        raise CodegenError(f"unknown precision {precision!r}; choose double or float")
-    names = resolve_targets(targets)
-    modules = {t: target_module(t) for t in names}
-    report = precision_report(ff, options)
-    if precision == "float":
-        check_float(report, ff.name, force_float)
-    files = {}
-    for target, module in modules.items():
-        if target == "c":
-            rendered = module.render(ff, precision=precision, report=report)
-        else:
-            rendered = module.render(ff, precision=precision)
-        for fname, text in rendered.items():
-            if fname in files and files[fname] != text:
-                raise CodegenError(f"targets disagree on the content of {fname!r}")
-            files[fname] = text
-    return files, report
+def _exact_text(value) -> str:
+    value = sympy.sympify(value)
+    text = str(value)
+    if not (value.is_Integer or value.is_Float):
+        text += f" = {sympy.N(value, 25)}"
+    return comment_safe(text)
 
 
-def generate(ff, targets, out_dir, *, force=False, precision="double", force_float=False,
-             options=None) -> list:
-    """Render ``targets`` for ``ff`` and write them into ``out_dir`` (all files or none).
+def coefficient_rows(ff, literal) -> list[dict]:
+    """One row per tap: label, macro suffix, literal, closed form and exact value (or None)."""
+    rows = []
+    for kind, values, closed, exact, start in (
+            ("b", ff.b, ff.b_closed, ff.b_exact, 0),
+            ("a", ff.a, ff.a_closed, ff.a_exact, 1)):
+        for k in range(start, len(values)):
+            rows.append({
+                "kind": kind, "index": k, "label": f"{kind}[{k}]",
+                "macro": f"{kind.upper()}{k}", "literal": literal(values[k]),
+                "closed": _closed_text(closed[k]) if closed is not None else None,
+                "exact": _exact_text(exact[k]) if exact is not None else None})
+    return rows
 
-    Parameters
-    ----------
-    ff : DiscreteFeedforward
-        The design; its ``name`` names files and symbols (a C identifier, not a keyword).
-    targets : list of str or str
-        Any of ``ffgen.backends.TARGETS`` ("c", "sfunction", "python", "mex"); "sfunction"
-        and "mex" imply "c" since they include ``<name>.h``.
-    out_dir : path-like
-        Folder, created if missing.
-    force : bool
-        Overwrite existing files that differ (otherwise refuse before writing anything).
-    precision : {"double", "float"}
-    force_float : bool
-        Generate float code even when the precision report refuses it.
-    options : ffgen.analysis.precision.PrecisionOptions, optional
-        Assumptions of the precision report printed in the header.
 
-    Returns
-    -------
-    list of pathlib.Path
-        Every generated file (written, or already identical).
-    """
-    from ffgen.files.atomic import write_files
-    files, _ = render_files(ff, targets, precision=precision, force_float=force_float,
-                            options=options)
-    return write_files(out_dir, files, force=force).paths
+def exact_symbol_lines(ff) -> list[str]:
+    """``a_0 = 16095370`` lines of the model values the closed forms are evaluated at."""
+    return [f"{comment_safe(k)} = {_exact_text(v)}" for k, v in ff.symbols]
+
+
+def dc_gain(ff) -> float:
+    """B(1)/A(1), from the exact values when the design has them (rounded once)."""
+    if ff.b_exact is not None and ff.a_exact is not None:
+        return float(sympy.N(sympy.Add(*ff.b_exact) / sympy.Add(*ff.a_exact), 40))
+    return float(sum(map(Fraction, ff.b)) / sum(map(Fraction, ff.a)))

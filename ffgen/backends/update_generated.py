@@ -16,6 +16,11 @@ import argparse
 import sys
 from pathlib import Path
 
+from ffgen import design
+from ffgen.backends import TARGETS
+from ffgen.backends.generate import render_files
+from ffgen.files.atomic import write_files
+
 __all__ = ["designs", "expected_tree", "differences", "update", "main"]
 
 PLANTS = ("0.0A", "2.5A", "avgA")
@@ -26,7 +31,6 @@ README = "README.md"
 
 def designs() -> list:
     """The DiscreteFeedforward objects of ``generated/``."""
-    from ffgen import design
     out = []
     for plant in PLANTS:
         for method, accuracy in METHODS:
@@ -49,8 +53,6 @@ def _readme(items, targets) -> str:
 
 def expected_tree() -> dict:
     """``{relative path: text}`` of the whole generated/ folder."""
-    from ffgen.backends import TARGETS
-    from ffgen.backends.base import render_files
     targets = list(TARGETS)
     items = designs()
     tree = {README: _readme(items, targets)}
@@ -85,7 +87,6 @@ def differences(root, tree: dict | None = None) -> list:
 
 def update(root, tree: dict | None = None) -> list:
     """Write the tree into ``root`` (each folder all-or-nothing); returns the paths changed."""
-    from ffgen.files.atomic import write_files
     root = Path(root)
     tree = expected_tree() if tree is None else tree
     changed = differences(root, tree)

@@ -13,10 +13,11 @@ import os
 import sys
 import warnings
 
-from ffgen.version import __version__
 from ffgen.errors import FFGenError, FFGenWarning
+from ffgen.version import __version__
 
-COMMANDS = ("stencil", "table", "design", "generate", "fit", "track", "report", "identify")
+COMMANDS = ("stencil", "table", "design", "generate", "fit", "track", "report", "identify",
+            "rths")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -24,11 +25,14 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"ffgen: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv=None) -> argparse.ArgumentParser:
+    """The parser of ``ffgen``; with ``argv`` naming a command, only that command's."""
     parser = _Parser(prog="ffgen", description="Feedforward actuator controllers for RTHS.")
     parser.add_argument("--version", action="version", version=f"ffgen {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in COMMANDS:
+    first = next((a for a in argv or () if not a.startswith("-")), None)
+    for name in [first] if first in COMMANDS else COMMANDS:
+        # importing a command module is what costs time: only the one that runs
         importlib.import_module(f"ffgen.cli.{name}").register(sub)
     return parser
 
@@ -45,7 +49,8 @@ _default_showwarning = warnings.showwarning
 
 def main(argv=None) -> int:
     warnings.showwarning = _show_warning
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "run", None):
         parser.print_help(sys.stderr)

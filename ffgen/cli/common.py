@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
-from pathlib import Path
+from dataclasses import replace
 
-from ffgen.errors import DesignError, DesignFileError
+from ffgen.config.designfile import DesignSpec, load_design_file
+from ffgen.derive.design import DISCRETIZATIONS, METHODS
+from ffgen.derive.plant import as_plant
 
 __all__ = ["add_design_arguments", "spec_from_args", "add_format_argument", "emit",
            "positive_float"]
@@ -15,7 +18,6 @@ __all__ = ["add_design_arguments", "spec_from_args", "add_format_argument", "emi
 
 def positive_float(text: str) -> float:
     """argparse type: a finite number > 0 (fs, frequencies)."""
-    import argparse
     try:
         value = float(text)
     except ValueError:
@@ -32,10 +34,10 @@ def add_design_arguments(parser, model_required: bool = True) -> None:
                         help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s such "
                              "as '1.6e7/((s+151.7)*(s^2+250.4*s+1.061e5))', or a TOML design file")
     parser.add_argument("--fs", type=positive_float, help="sampling rate in Hz (default 2000)")
-    parser.add_argument("--method", choices=("bdm", "cdm", "lowpass", "proper"),
+    parser.add_argument("--method", choices=METHODS,
                         help="how the improper inverse is made causal (default bdm)")
     parser.add_argument("--accuracy", type=int, help="BDM accuracy order (default 2)")
-    parser.add_argument("--discretization", choices=("tustin", "matched"),
+    parser.add_argument("--discretization", choices=DISCRETIZATIONS,
                         help="discretisation of the proper parts (default tustin)")
     parser.add_argument("--prewarp", type=float, metavar="HZ", help="Tustin prewarp frequency")
     parser.add_argument("--zpetc", action="store_true", default=None,
@@ -46,20 +48,16 @@ def add_design_arguments(parser, model_required: bool = True) -> None:
     parser.add_argument("--name", help="design name (a C identifier)")
 
 
+def load_model_or_file(model: str) -> DesignSpec:
+    """The settings of MODEL: a TOML design file (``*.toml``), or a plant with the defaults."""
+    if model.endswith(".toml"):
+        return load_design_file(model)
+    return DesignSpec(plant=as_plant(model))
+
+
 def spec_from_args(args):
     """A DesignSpec from MODEL (name, expression or TOML file) and the options given."""
-    from dataclasses import replace
-
-    from ffgen.config.designfile import DesignSpec, load_design_file
-    from ffgen.derive.plant import as_plant
-
-    model = args.model
-    if model.endswith(".toml"):
-        if not Path(model).is_file():
-            raise DesignFileError(f"design file {model!r} not found")
-        spec = load_design_file(model)
-    else:
-        spec = DesignSpec(plant=as_plant(model))
+    spec = load_model_or_file(args.model)
     overrides = {k: v for k, v in dict(
         fs=args.fs, method=args.method, accuracy=args.accuracy,
         discretization=args.discretization, prewarp_hz=args.prewarp, zpetc=args.zpetc,

@@ -1,6 +1,14 @@
 """ffgen design MODEL|DESIGN.toml [options]: the discrete feedforward controller."""
 
-from ffgen.cli.common import add_design_arguments, add_format_argument, emit, positive_float
+from ffgen.analysis.precision import precision_report
+from ffgen.cli.common import (
+    add_design_arguments,
+    add_format_argument,
+    emit,
+    positive_float,
+    spec_from_args,
+)
+from ffgen.report.tables import coefficient_table
 
 
 def register(sub):
@@ -13,9 +21,6 @@ def register(sub):
 
 
 def run(args) -> int:
-    from ffgen.analysis.precision import precision_report
-    from ffgen.report.tables import coefficient_table
-    from ffgen.cli.common import spec_from_args
     ff = spec_from_args(args).design()
     errors = ff.max_errors(args.band)
     precision = precision_report(ff)

@@ -6,20 +6,26 @@ command line wins). See docs/fit.md.
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import math
-from pathlib import Path
 
+import numpy as np
+
+from ffgen.cli.common import (
+    add_format_argument,
+    emit,
+    load_model_or_file,
+    positive_float,
+)
+from ffgen.config.designfile import DesignSpec
+from ffgen.derive.plant import as_plant
 from ffgen.errors import DesignFileError, FitError
-from ffgen.cli.common import add_format_argument, emit, positive_float
-
-FIT_KEYS = {"taps": int, "iir": list, "band": list, "grid": int, "objective": str,
-            "delay_s": float, "zoh": bool, "frf": str, "plants": list, "rho": float,
-            "noise_gain_max": float, "dc": bool, "name": str}
+from ffgen.fit import fit
 
 
 def _pair(kind):
     def parse(text: str):
-        import argparse
         parts = [p.strip() for p in text.split(",")]
         try:
             values = [kind(p) for p in parts]
@@ -32,7 +38,6 @@ def _pair(kind):
 
 
 def _nonnegative_float(text: str) -> float:
-    import argparse
     try:
         value = float(text)
     except ValueError:
@@ -81,35 +86,13 @@ def register(subparsers) -> None:
     parser.set_defaults(run=run)
 
 
-def _type_ok(value, kind) -> bool:
-    if isinstance(value, bool):
-        return kind is bool
-    if kind is float:
-        return isinstance(value, (int, float))
-    return isinstance(value, kind)
-
-
-def _fit_table(spec) -> dict:
-    """The [fit] table of a design file, type-checked."""
-    table = spec.sections.get("fit", {})
-    where = f"{spec.path}: [fit]"
-    if not isinstance(table, dict):
-        raise DesignFileError(f"{where} must be a table")
-    unknown = sorted(set(table) - set(FIT_KEYS))
-    if unknown:
-        raise DesignFileError(f"{where}: unknown keys {', '.join(unknown)} "
-                              f"(known: {', '.join(FIT_KEYS)})")
-    for key, value in table.items():
-        kind = FIT_KEYS[key]
-        if not _type_ok(value, kind):
-            raise DesignFileError(f"{where}: {key} must be {kind.__name__}, not {value!r}")
+def _fit_table(spec: DesignSpec) -> dict:
+    """The [fit] table of a design file as keyword options (keys not given left out)."""
+    table = {k: v for k, v in dataclasses.asdict(spec.fit).items() if v is not None}
     for key in ("iir", "band"):
         if key in table and len(table[key]) != 2:
-            raise DesignFileError(f"{where}: {key} must have two entries")
-    out = dict(table)
-    if "frf" in out:
-        out["frf"] = str((Path(spec.path).parent / out["frf"]).resolve())
-    return out
+            raise DesignFileError(f"{spec.path}: [fit] {key} must have two entries")
+    return table
 
 
 def fit_from_spec(spec):
@@ -117,7 +100,6 @@ def fit_from_spec(spec):
 
     For commands (generate, table, report) that want the fitted controller of a design file.
     """
-    from ffgen.fit.fitting import fit
     opts = _finish(_fit_table(spec), spec.plant)
     name = opts.pop("name", spec.name)
     return fit(spec.plant, spec.fs, name=name, **opts)
@@ -125,7 +107,6 @@ def fit_from_spec(spec):
 
 def _finish(opts: dict, plant) -> dict:
     """Check and convert merged options into keyword arguments of :func:`ffgen.fit.fit`."""
-    from ffgen.derive.plant import as_plant
     if "taps" not in opts and "iir" not in opts:
         raise FitError("give --taps N (FIR) or --iir NB,NA (IIR), or taps/iir in [fit]")
     if plant is None and not opts.get("plants") and not opts.get("frf"):
@@ -141,19 +122,13 @@ def _finish(opts: dict, plant) -> dict:
 
 def fit_options(args) -> dict:
     """Keyword arguments of :func:`ffgen.fit.fit` from MODEL/TOML and the command line."""
-    from ffgen.config.designfile import load_design_file
-    from ffgen.derive.plant import as_plant
-
     opts, plant, fs, name = {}, None, 2000.0, None
-    if args.model and args.model.endswith(".toml"):
-        if not Path(args.model).is_file():
-            raise DesignFileError(f"design file {args.model!r} not found")
-        spec = load_design_file(args.model)
+    if args.model:
+        spec = load_model_or_file(args.model)
         plant, fs, name = spec.plant, spec.fs, spec.name
-        opts = _fit_table(spec)
-        name = opts.pop("name", name)
-    elif args.model:
-        plant = as_plant(args.model)
+        if spec.fit is not None:
+            opts = _fit_table(spec)
+            name = opts.pop("name", name)
     cli = {"taps": args.taps, "iir": args.iir, "band": args.band, "grid": args.grid,
            "objective": args.objective, "delay_s": args.delay, "zoh": args.zoh,
            "frf": args.frf, "rho": args.rho, "noise_gain_max": args.noise_gain_max,
@@ -172,7 +147,6 @@ def fit_options(args) -> dict:
 
 def result_dict(ff) -> dict:
     """JSON result: the design plus the fit record's headline figures at the top level."""
-    import numpy as np
     info = ff.info_dict()
     out = ff.to_dict(closed_forms=False)
     out.update(max_rel_error=info["max_rel_error"], rms_rel_error=info["rms_rel_error"],
@@ -205,7 +179,6 @@ def result_text(ff) -> str:
 
 
 def run(args) -> int:
-    from ffgen.fit.fitting import fit
     opts = fit_options(args)
     ff = fit(opts.pop("plant"), opts.pop("fs"), **opts)
     emit(result_dict(ff), result_text(ff), args.format)

@@ -7,16 +7,26 @@ files) before anything is written; on bad input one line on stderr, exit 2, no f
 
 from __future__ import annotations
 
-from ffgen.cli.common import add_design_arguments, add_format_argument, emit, positive_float
+import dataclasses
 
-# [codegen] keys and the TOML types they accept
-CODEGEN_KEYS = {
-    "name": str, "targets": (str, list), "out": str, "precision": str, "force_float": bool,
-    "input_bits": int, "input_range_v": (int, float), "metres_per_volt": (int, float),
-    "input_magnitude_m": (int, float), "float_bound": (int, float),
-}
-_PRECISION_KEYS = ("input_bits", "input_range_v", "metres_per_volt", "input_magnitude_m",
-                   "float_bound")
+from ffgen.analysis.lqg import design_lqg
+from ffgen.analysis.precision import PrecisionOptions
+from ffgen.backends import lqg as lqg_codegen
+from ffgen.backends.generate import render_files, resolve_targets
+from ffgen.cli.common import (
+    add_design_arguments,
+    add_format_argument,
+    emit,
+    positive_float,
+    spec_from_args,
+)
+from ffgen.cli.fit import fit_from_spec
+from ffgen.config.schema import CodegenTable
+from ffgen.derive.naming import check_name
+from ffgen.errors import CodegenError
+from ffgen.files.atomic import write_files
+
+_PRECISION_KEYS = tuple(f.name for f in dataclasses.fields(PrecisionOptions))
 
 
 def register(sub):
@@ -54,22 +64,11 @@ def register(sub):
 
 def codegen_settings(args, spec) -> dict:
     """Merged settings: [codegen] table of the design file, overridden by the command line."""
-    from ffgen.errors import DesignFileError
-    table = spec.sections.get("codegen", {})
-    if not isinstance(table, dict):
-        raise DesignFileError(f"{spec.path}: [codegen] must be a table")
-    for key, value in table.items():
-        if key not in CODEGEN_KEYS:
-            raise DesignFileError(f"{spec.path}: [codegen]: unknown key {key!r}; known keys: "
-                                  + ", ".join(CODEGEN_KEYS))
-        kind = CODEGEN_KEYS[key]
-        bad_bool = isinstance(value, bool) and kind is not bool
-        if bad_bool or not isinstance(value, kind):
-            raise DesignFileError(f"{spec.path}: [codegen]: {key} has the wrong type")
-    settings = dict(table)
+    table = spec.codegen or CodegenTable()
+    settings = {k: v for k, v in dataclasses.asdict(table).items() if v is not None}
     targets = settings.get("targets", "c")
     if isinstance(targets, list):
-        targets = ",".join(str(t) for t in targets)
+        targets = ",".join(targets)
     settings["targets"] = args.target if args.target is not None else targets
     for key in ("out", "precision") + _PRECISION_KEYS:
         value = getattr(args, key, None)
@@ -84,19 +83,10 @@ def codegen_settings(args, spec) -> dict:
 
 
 def run(args) -> int:
-    from dataclasses import replace
-
-    from ffgen.derive.naming import check_name
-    from ffgen.backends.base import render_files, resolve_targets
-    from ffgen.files.atomic import write_files
-    from ffgen.errors import CodegenError
-    from ffgen.analysis.precision import PrecisionOptions
-    from ffgen.cli.common import spec_from_args
-
     spec = spec_from_args(args)
     settings = codegen_settings(args, spec)
     if settings.get("name") is not None:
-        spec = replace(spec, name=check_name(settings["name"]))
+        spec = dataclasses.replace(spec, name=check_name(settings["name"]))
     if not settings.get("out"):
         raise CodegenError("no output folder: give --out DIR (or out in [codegen])")
     targets = resolve_targets(settings["targets"])  # fail fast, before the design
@@ -122,8 +112,7 @@ def run(args) -> int:
 
 def _controller(spec):
     """The design's controller: fitted when the design file has a [fit] table."""
-    if "fit" in spec.sections:
-        from ffgen.cli.fit import fit_from_spec
+    if spec.fit is not None:
         ff = fit_from_spec(spec)
         return ff if spec.name is None else ff.with_name(spec.name)
     return spec.design()
@@ -131,7 +120,5 @@ def _controller(spec):
 
 def _lqg_files(spec, ff, precision) -> dict:
     """C and Python of the LQG feedback for the design's plant (same fs)."""
-    from ffgen.backends import lqg as lqg_codegen
-    from ffgen.analysis.lqg import design_lqg
     feedback = design_lqg(spec.plant, ff.fs, name=f"{ff.name}_lqg")
     return lqg_codegen.render(feedback, precision=precision)

@@ -16,16 +16,20 @@ describes). Everything is computed before anything is written; files are written
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
 from ffgen.cli.common import add_format_argument, emit, positive_float
+from ffgen.errors import IdentificationError
+from ffgen.files.atomic import write_atomic
+from ffgen.files.records import read_record
+from ffgen.identify import identify, plot_identification
 
 __all__ = ["register", "run", "plant_toml"]
 
 
 def _band(text: str):
-    import argparse
     parts = text.split(",")
     try:
         lo, hi = (float(p) for p in parts)
@@ -35,7 +39,6 @@ def _band(text: str):
 
 
 def _columns(text: str):
-    import argparse
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 2 or not all(parts):
         raise argparse.ArgumentTypeError(f"{text!r} is not COMMAND,MEASURED (indices or names)")
@@ -78,7 +81,6 @@ def register(subparsers) -> None:
 
 
 def _check_outputs(args):
-    from ffgen.errors import IdentificationError
     outs = [Path(x) for x in (args.plot, args.plant_out, args.frf_out) if x]
     for path in outs:
         if not path.parent.is_dir():
@@ -97,9 +99,6 @@ def _check_outputs(args):
 
 
 def run(args) -> int:
-    from ffgen.errors import IdentificationError
-    from ffgen.identify.identification import identify, plot_identification, write_atomic
-    from ffgen.files.records import read_record
 
     _check_outputs(args)
     if args.label is not None and len(args.label) != len(args.records):

@@ -1,7 +1,13 @@
 """ffgen report [DESIGN.toml|MODEL] [--out DIR]: Markdown evaluation report with plots and a
-virtual Table 3 (see ffgen/report.py and docs/lqg-report.md)."""
+virtual Table 3 (see ffgen.report and docs/lqg-report.md)."""
 
-from ffgen.cli.common import add_format_argument, positive_float
+from ffgen.cli.common import (
+    add_format_argument,
+    emit,
+    load_model_or_file,
+    positive_float,
+)
+from ffgen.config.report_table import write_design_report as write_report
 
 
 def register(sub):
@@ -22,8 +28,6 @@ def register(sub):
 
 
 def run(args) -> int:
-    from ffgen.report.document import write_report
-    from ffgen.cli.common import emit
     result = write_report(_spec(args.design), args.out, force=args.force, seconds=args.seconds)
     ratios = ", ".join(f"{r['condition']} {r['band'][1]:g} Hz {r['ratio']:.2f}"
                        for r in result["lqg_ratios"])
@@ -35,15 +39,4 @@ def run(args) -> int:
 
 
 def _spec(design):
-    if design is None:
-        return None
-    from pathlib import Path
-
-    from ffgen.config.designfile import DesignSpec, load_design_file
-    from ffgen.errors import DesignFileError
-    from ffgen.derive.plant import as_plant
-    if design.endswith(".toml"):
-        if not Path(design).is_file():
-            raise DesignFileError(f"design file {design!r} not found")
-        return load_design_file(design)
-    return DesignSpec(plant=as_plant(design))
+    return None if design is None else load_model_or_file(design)

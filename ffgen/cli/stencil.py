@@ -1,6 +1,8 @@
 """ffgen stencil --derivative K --accuracy P [--method bdm|cdm]: one finite-difference stencil."""
 
 from ffgen.cli.common import add_format_argument, emit
+from ffgen.derive.stencils import stencil
+from ffgen.report.tables import format_stencil_weights
 
 
 def register(sub):
@@ -13,8 +15,6 @@ def register(sub):
 
 
 def run(args) -> int:
-    from ffgen.derive.stencils import stencil
-    from ffgen.report.tables import format_stencil_weights
     st = stencil(args.method, args.derivative, args.accuracy)
     data = st.as_dict()
     data["multiplies"] = f"x[i+offset] / dt^{st.derivative}"

@@ -1,6 +1,7 @@
 """ffgen table: Table 1 for any orders, or --errata (the printed Table 1 checked)."""
 
 from ffgen.cli.common import add_format_argument, emit
+from ffgen.report import tables
 
 
 def register(sub):
@@ -15,7 +16,6 @@ def register(sub):
 
 
 def run(args) -> int:
-    from ffgen.report import tables
     if args.errata:
         errata = tables.table1_errata()
         lines = [f"The printed Table 1 has {len(errata)} wrong cell(s):"]

@@ -7,11 +7,30 @@ import math
 import sys
 from pathlib import Path
 
-from ffgen.errors import DesignFileError, EvaluationError
-from ffgen.cli.common import add_design_arguments, add_format_argument, emit
+import numpy as np
 
-TRACK_KEYS = {"plant", "reference", "blwn", "hold", "pulse", "noise", "feedback", "initial",
-              "taper", "feedforward"}
+from ffgen.analysis.current_pulse import check_pulse
+from ffgen.analysis.freqeval import figures_of_merit, frequency_grid
+from ffgen.analysis.lqg import design_lqg
+from ffgen.analysis.metrics import tracking_metrics
+from ffgen.analysis.plant_sampling import sampled_freqresp
+from ffgen.analysis.signals import (
+    DEFAULT_BLWN,
+    blwn,
+    read_reference,
+    rest_problem,
+    taper,
+)
+from ffgen.analysis.simulate import simulate_tracking
+from ffgen.cli.common import (
+    add_design_arguments,
+    add_format_argument,
+    emit,
+    spec_from_args,
+)
+from ffgen.config.schema import BlwnTable, TrackTable
+from ffgen.derive.plant import as_plant
+from ffgen.errors import EvaluationError
 
 
 def register(sub):
@@ -56,28 +75,22 @@ def register(sub):
 
 
 def run(args) -> int:
-    from ffgen.analysis.metrics import tracking_metrics
-    from ffgen.analysis.simulate import simulate_tracking
-
-    spec = _spec(args)
-    track = _track_section(spec)
+    spec = spec_from_args(args)
+    track = spec.track or TrackTable()
     ff = spec.design()
     fs = ff.fs
-    plant = _plant(args.plant if args.plant is not None else track.get("plant"), spec.plant)
-    hold = args.hold or track.get("hold", "zoh")
-    if hold not in ("zoh", "none"):
-        raise DesignFileError(f"[track] hold must be 'zoh' or 'none', got {hold!r}")
-    initial = args.initial or track.get("initial", "rest")
-    pulse = _pulse(args.pulse, track.get("pulse"), fs)
-    noise = args.noise if args.noise is not None else _float(track.get("noise", 0.0), "noise")
+    plant = as_plant(args.plant) if args.plant is not None else (
+        as_plant(track.plant) if track.plant is not None else spec.plant)
+    hold = args.hold or track.hold or "zoh"
+    initial = args.initial or track.initial or "rest"
+    pulse = _pulse(args.pulse, track.pulse, fs)
+    noise = args.noise if args.noise is not None else (track.noise or 0.0)
     if not (math.isfinite(noise) and noise >= 0):
         raise EvaluationError(f"--noise must be a finite number >= 0, got {noise!r}")
-    feedback_name = "lqg" if args.lqg else (args.feedback or track.get("feedback", "none"))
-    if feedback_name not in ("none", "lqg"):
-        raise DesignFileError(f"[track] feedback must be 'none' or 'lqg', got {feedback_name!r}")
-    use_ff = not args.no_feedforward and bool(track.get("feedforward", True))
-    reference, ref_info, band = _reference(args, track, spec, fs, initial)
-    feedback = _lqg(ff.plant or spec.plant, fs) if feedback_name == "lqg" else None
+    feedback_name = "lqg" if args.lqg else (args.feedback or track.feedback or "none")
+    use_ff = not args.no_feedforward and track.feedforward is not False
+    reference, ref_info, band = _reference(args, track, fs, initial)
+    feedback = design_lqg(ff.plant or spec.plant, fs) if feedback_name == "lqg" else None
     if args.save:
         save_path = _check_save(args.save)
 
@@ -98,34 +111,6 @@ def run(args) -> int:
 
 
 # -- pieces -----------------------------------------------------------------------------------
-def _spec(args):
-    from ffgen.cli.common import spec_from_args
-    return spec_from_args(args)
-
-
-def _track_section(spec) -> dict:
-    track = spec.sections.get("track", {}) if spec.sections else {}
-    if not isinstance(track, dict):
-        raise DesignFileError("[track] must be a table")
-    unknown = set(track) - TRACK_KEYS
-    if unknown:
-        raise DesignFileError(f"[track]: unknown key(s) {', '.join(sorted(unknown))}; known: "
-                              + ", ".join(sorted(TRACK_KEYS)))
-    if spec.path and "reference" in track:
-        track = dict(track)
-        track["reference"] = str(Path(spec.path).parent / str(track["reference"]))
-    return track
-
-
-def _plant(text, default):
-    from ffgen.derive.plant import as_plant
-    if text is None:
-        return default
-    if not isinstance(text, str):
-        raise DesignFileError("[track] plant must be a model string")
-    return as_plant(text)
-
-
 def _float(value, what) -> float:
     try:
         out = float(value)
@@ -137,27 +122,21 @@ def _float(value, what) -> float:
 
 
 def _pulse(text, table, fs):
-    from ffgen.derive.plant import as_plant
+    """(plant, Hz, duty) of --pulse PLANT2,HZ,DUTY or the [track] pulse table, checked."""
     if text is not None:
         parts = text.rsplit(",", 2)
         if len(parts) != 3:
             raise EvaluationError(f"--pulse {text!r}: expected PLANT2,HZ,DUTY (e.g. 2.5A,0.5,0.5)")
         model, hz, duty = parts
     elif table is not None:
-        if not isinstance(table, dict) or set(table) - {"plant", "hz", "duty"}:
-            raise DesignFileError("[track] pulse must be a table with plant, hz, duty")
-        model, hz, duty = table.get("plant"), table.get("hz", 0.5), table.get("duty", 0.5)
-        if not isinstance(model, str):
-            raise DesignFileError("[track] pulse needs plant = \"MODEL\"")
+        model, hz, duty = table.plant, table.hz, table.duty
     else:
         return None
-    from ffgen.analysis.simulate import check_pulse
     pulse = (as_plant(model.strip()), _float(hz, "pulse frequency"), _float(duty, "pulse duty"))
     return check_pulse(pulse, fs)
 
 
 def _parse_blwn(text):
-    from ffgen.analysis.signals import DEFAULT_BLWN
     (lo, hi), rms, seconds, seed = DEFAULT_BLWN
     if text is None:
         return (lo, hi), rms, seconds, seed
@@ -183,35 +162,29 @@ def _parse_blwn(text):
     return (lo, hi), rms, seconds, seed
 
 
-def _blwn_from_table(table):
+def _blwn_from_table(table: str | BlwnTable):
     if isinstance(table, str):
         return _parse_blwn(table)
-    if not isinstance(table, dict) or set(table) - {"band", "rms", "seconds", "seed"}:
-        raise DesignFileError("[track] blwn must be a string or a table with band, rms, "
-                              "seconds, seed")
-    from ffgen.analysis.signals import DEFAULT_BLWN
-    band = table.get("band", DEFAULT_BLWN[0])
-    if isinstance(band, (int, float)):
-        band = (0.0, band)
-    try:
-        lo, hi = (float(v) for v in band)
-    except (TypeError, ValueError):
-        raise DesignFileError("[track] blwn band must be [low, high] in Hz") from None
-    return ((lo, hi), _float(table.get("rms", DEFAULT_BLWN[1]), "BLWN RMS"),
-            _float(table.get("seconds", DEFAULT_BLWN[2]), "BLWN duration"),
-            int(table.get("seed", DEFAULT_BLWN[3])))
+    (lo, hi), rms, seconds, seed = DEFAULT_BLWN
+    if table.band is not None:
+        band = (0.0, table.band) if isinstance(table.band, float) else table.band
+        if len(band) != 2:
+            raise EvaluationError("[track] blwn band must be [low, high] in Hz")
+        lo, hi = band
+    return ((lo, hi), table.rms if table.rms is not None else rms,
+            table.seconds if table.seconds is not None else seconds,
+            table.seed if table.seed is not None else seed)
 
 
-def _reference(args, track, spec, fs, initial):
+def _reference(args, track, fs, initial):
     """(signal, description, band in Hz or None)."""
-    from ffgen.analysis.signals import blwn, read_reference, rest_problem, taper
     path = args.reference
-    if path is None and args.blwn is None and "reference" in track:
-        path = track["reference"]
+    if path is None and args.blwn is None:
+        path = track.reference
     if path is not None:
         x = read_reference(path)
         info = {"file": str(path), "samples": int(x.size)}
-        taper_s = args.taper if args.taper is not None else track.get("taper")
+        taper_s = args.taper if args.taper is not None else track.taper
         if taper_s is not None:
             taper_s = _float(taper_s, "taper")
             if taper_s < 0:
@@ -231,8 +204,8 @@ def _reference(args, track, spec, fs, initial):
         raise EvaluationError("--taper applies to --reference files (BLWN is tapered already)")
     if args.blwn is not None:
         (lo, hi), rms, seconds, seed = _parse_blwn(args.blwn)
-    elif "blwn" in track:
-        (lo, hi), rms, seconds, seed = _blwn_from_table(track["blwn"])
+    elif track.blwn is not None:
+        (lo, hi), rms, seconds, seed = _blwn_from_table(track.blwn)
     else:
         (lo, hi), rms, seconds, seed = _parse_blwn(None)
     x = blwn((lo, hi), rms, seconds, seed, fs)
@@ -241,16 +214,8 @@ def _reference(args, track, spec, fs, initial):
     return x, info, hi
 
 
-def _lqg(plant, fs):
-    from ffgen.analysis.lqg import design_lqg
-    return design_lqg(plant, fs)
-
-
 def _frequency(ff, plant, hold, band):
     """Loop figures of merit (controller x sampled plant vs 1) over 0-band Hz."""
-    import numpy as np
-    from ffgen.analysis.freqeval import figures_of_merit, frequency_grid
-    from ffgen.analysis.simulate import sampled_freqresp
     if not (math.isfinite(band) and band > 0):
         raise EvaluationError(f"--band must be a positive frequency, got {band!r}")
     fs = ff.fs if ff is not None else None
@@ -271,7 +236,6 @@ def _check_save(path):
 
 
 def _write_run(path, run_):
-    import numpy as np
     try:
         if path.suffix.lower() == ".npz":
             np.savez(path, t=run_.t, desired=run_.desired, command=run_.command,

@@ -1,49 +1,42 @@
 """Design settings (:class:`DesignSpec`) from a TOML design file or from CLI options.
 
-Schema (all keys optional except the plant; see the README)::
-
-    name = "avgA_bdm2"          # design name, a C identifier
-    fs = 2000.0                 # Hz
-    method = "bdm"              # bdm | cdm | lowpass | proper
-    accuracy = 2                # BDM accuracy order
-    discretization = "tustin"   # tustin | matched, for the proper parts
-    prewarp_hz = 0.0            # Tustin prewarp frequency (0: none)
-    zpetc = false               # ZPETC (Eqs. 16-20) for right-half-plane zeros
-
-    [plant]                     # exactly one of: model | num + den | zeros + poles + gain
-    model = "avgA"              #   | physical | file
-    # num = [1.6e7]; den = [1, 402.1, 144085.68, 16095370]   (descending powers of s)
-    # zeros = []; poles = [-151.7, ...]; gain = 1.6e7
-    # physical = {K_p = .., K_q = .., K_c = .., A = .., V_t = .., beta_e = .., m = .., c = .., k = ..}
-    # file = "plant.toml"       # another TOML file with a [plant] table (relative to this file)
-
-    [lowpass]                   # method = "lowpass" (Eq. 11)
-    order = 3
-    cutoff_hz = 100.0
-
-Other tables (``[codegen]``, ``[fit]``, ``[track]``, ...) are passed through untouched in
-``DesignSpec.sections`` for the commands that read them.
+The schema is :mod:`ffgen.config.schema` (one dataclass per table, see the README for an
+example); :func:`load_design_file` reads the file with the strict loader of
+:mod:`ffgen.config.loader`, resolves the ``[plant]`` table into a :class:`Plant` and keeps the
+other tables, typed, for the commands that read them.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
 
-from ffgen.errors import DesignFileError, FFGenError
-from ffgen.derive.design import DISCRETIZATIONS, METHODS
+from ffgen.config.loader import load_table
+from ffgen.config.schema import (
+    CodegenTable,
+    DesignTable,
+    FitTable,
+    PlantTable,
+    ReportTable,
+    TrackTable,
+)
+from ffgen.derive.design import design
 from ffgen.derive.plant import Plant, as_plant
+from ffgen.errors import DesignFileError, FFGenError
+from ffgen.files.limits import read_bytes_limited
 
-__all__ = ["DesignSpec", "load_design_file", "plant_from_table", "METHODS", "DISCRETIZATIONS"]
+__all__ = ["DesignSpec", "load_design_file", "plant_from_table", "MAX_DESIGN_FILE_BYTES"]
 
-_TOP_KEYS = {"name", "fs", "method", "accuracy", "discretization", "prewarp_hz", "zpetc",
-             "plant", "lowpass"}
+MAX_DESIGN_FILE_BYTES = 1 << 20
+"""A design file (or a plant file it references) larger than 1 MiB is refused unread."""
+
+_PLANT_FORMS = (("model",), ("num", "den"), ("zeros", "poles", "gain"), ("physical",), ("file",))
 
 
 @dataclass(frozen=True)
 class DesignSpec:
-    """Everything :func:`ffgen.derive.design.design` needs, plus pass-through tables."""
+    """Everything :func:`ffgen.derive.design.design` needs, plus the other tables, typed."""
 
     plant: Plant
     fs: float = 2000.0
@@ -55,7 +48,10 @@ class DesignSpec:
     lowpass_order: int | None = None
     lowpass_cutoff_hz: float | None = None
     name: str | None = None
-    sections: dict = field(default_factory=dict, compare=False)
+    codegen: CodegenTable | None = None
+    fit: FitTable | None = None
+    track: TrackTable | None = None
+    report: ReportTable | None = None
     path: str | None = None
 
     def design_kwargs(self) -> dict:
@@ -64,9 +60,22 @@ class DesignSpec:
                     zpetc=self.zpetc, lowpass_order=self.lowpass_order,
                     lowpass_cutoff_hz=self.lowpass_cutoff_hz, name=self.name)
 
+    @property
+    def sections(self) -> dict:
+        """The [report] table as a plain dict (what the report's settings parser reads)."""
+        return {"report": _plain(self.report)} if self.report is not None else {}
+
     def design(self):
-        from ffgen.derive.design import design
+        """The stencil design these settings describe."""
         return design(self.plant, **self.design_kwargs())
+
+
+def _plain(table):
+    """A loaded table as the dict it came from (keys not given left out)."""
+    if dataclasses.is_dataclass(table):
+        return {f.name: _plain(getattr(table, f.name)) for f in dataclasses.fields(table)
+                if getattr(table, f.name) is not None}
+    return table
 
 
 def _read_toml(path: Path) -> dict:
@@ -74,91 +83,68 @@ def _read_toml(path: Path) -> dict:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
         import tomli as tomllib
+    data = read_bytes_limited(path, MAX_DESIGN_FILE_BYTES, "design file", DesignFileError)
     try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except OSError as exc:
-        raise DesignFileError(f"cannot read design file {str(path)!r}: {exc.strerror}") from None
+        return tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise DesignFileError(f"{path}: not a text file (not UTF-8)") from None
     except tomllib.TOMLDecodeError as exc:
         raise DesignFileError(f"{path}: not valid TOML ({exc})") from None
 
 
-def plant_from_table(table, base: Path, name: str = "plant", depth: int = 0) -> Plant:
-    """A plant from a ``[plant]`` table (see the module docstring)."""
+def plant_from_table(table: str | PlantTable, path, name: str = "plant",
+                     depth: int = 0) -> Plant:
+    """The plant of a (loaded) ``[plant]`` table of the design file ``path``."""
     if isinstance(table, str):
         return as_plant(table)
-    if not isinstance(table, dict):
-        raise DesignFileError("[plant] must be a table or a model string")
-    name = str(table.get("name", name))
-    keys = {"model", "num", "den", "zeros", "poles", "gain", "physical", "file"} & table.keys()
-    try:
-        if keys == {"model"}:
-            plant = as_plant(str(table["model"]))
-            return plant.with_name(str(table["name"])) if "name" in table else plant
-        if keys == {"num", "den"}:
-            return Plant.from_coeffs(table["num"], table["den"], name, "design file")
-        if keys == {"zeros", "poles", "gain"}:
-            return Plant.from_zpk(table["zeros"], table["poles"], table["gain"], name)
-        if keys == {"physical"}:
-            return Plant.from_physical(**table["physical"], name=name)
-        if keys == {"file"}:
-            if depth > 4:
-                raise DesignFileError("[plant] file references nest too deeply")
-            path = (base / str(table["file"])).resolve()
-            inner = _read_toml(path).get("plant")
-            if inner is None:
-                raise DesignFileError(f"{path}: no [plant] table")
-            return plant_from_table(inner, path.parent, name, depth + 1)
-    except TypeError as exc:
-        raise DesignFileError(f"[plant]: {exc}") from None
-    raise DesignFileError("[plant] needs exactly one of: model, num+den, zeros+poles+gain, "
-                          f"physical, file (found: {', '.join(sorted(keys)) or 'none'})")
+    given = tuple(f.name for f in dataclasses.fields(table)
+                  if f.name not in ("name", "source") and getattr(table, f.name) is not None)
+    name = table.name or name
+    source = table.source or "design file"
+    if given == ("model",):
+        plant = as_plant(table.model)
+        return plant.with_name(table.name) if table.name else plant
+    if given == ("num", "den"):
+        return Plant.from_coeffs(table.num, table.den, name, source)
+    if given == ("zeros", "poles", "gain"):
+        return Plant.from_zpk(table.zeros, table.poles, table.gain, name)
+    if given == ("physical",):
+        return Plant.from_physical(**dataclasses.asdict(table.physical), name=name)
+    if given == ("file",):
+        if depth > 4:
+            raise DesignFileError("[plant] file references nest too deeply")
+        inner_path = Path(table.file).resolve()
+        data = _read_toml(inner_path)
+        if "plant" not in data:
+            raise DesignFileError(f"{inner_path}: no [plant] table")
+        inner = data["plant"]
+        if isinstance(inner, dict):
+            inner = load_table(PlantTable, inner, inner_path, "plant")
+        elif not isinstance(inner, str):
+            raise DesignFileError(f"{inner_path}: [plant] must be a table or a model string")
+        return plant_from_table(inner, inner_path, name, depth + 1)
+    forms = ", ".join("+".join(f) for f in _PLANT_FORMS)
+    raise DesignFileError(f"{path}: [plant] needs exactly one of: {forms} "
+                          f"(found: {', '.join(given) or 'none'})")
 
 
 def load_design_file(path) -> DesignSpec:
-    """Read and validate a TOML design file."""
+    """Read and check a TOML design file (every table, strictly)."""
     path = Path(path)
     data = _read_toml(path)
     if "plant" not in data:
         raise DesignFileError(f"{path}: no [plant] table")
+    top = load_table(DesignTable, data, path)
     try:
-        plant = plant_from_table(data["plant"], path.parent)
+        plant = plant_from_table(top.plant, path)
     except DesignFileError:
         raise
     except FFGenError as exc:
         raise type(exc)(f"{path}: [plant]: {exc}") from None
-    lowpass = data.get("lowpass", {})
-    if not isinstance(lowpass, dict):
-        raise DesignFileError(f"{path}: [lowpass] must be a table")
-    sections = {k: v for k, v in data.items() if k not in _TOP_KEYS}
-    spec = DesignSpec(
-        plant=plant,
-        fs=_number(data, "fs", 2000.0, path),
-        method=str(data.get("method", "bdm")),
-        accuracy=_integer(data, "accuracy", 2, path),
-        discretization=str(data.get("discretization", "tustin")),
-        prewarp_hz=_number(data, "prewarp_hz", 0.0, path),
-        zpetc=bool(data.get("zpetc", False)),
-        lowpass_order=_integer(lowpass, "order", None, path),
-        lowpass_cutoff_hz=_number(lowpass, "cutoff_hz", None, path),
-        name=str(data["name"]) if "name" in data else None,
-        sections=sections, path=str(path))
-    return spec
-
-
-def _number(table, key, default, path):
-    value = table.get(key, default)
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise DesignFileError(f"{path}: {key} must be a finite number")
-    return float(value)
-
-
-def _integer(table, key, default, path):
-    value = table.get(key, default)
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise DesignFileError(f"{path}: {key} must be an integer")
-    return value
+    given = {k: getattr(top, k) for k in ("fs", "method", "accuracy", "discretization",
+                                          "prewarp_hz", "zpetc", "name")
+             if getattr(top, k) is not None}
+    if top.lowpass is not None:
+        given.update(lowpass_order=top.lowpass.order, lowpass_cutoff_hz=top.lowpass.cutoff_hz)
+    return DesignSpec(plant=plant, codegen=top.codegen, fit=top.fit, track=top.track,
+                      report=top.report, path=str(path), **given)

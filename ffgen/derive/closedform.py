@@ -1,4 +1,4 @@
-"""Normalise raw discretised polynomials into closed forms and exact values.
+"""Normalize raw discretized polynomials into closed forms and exact values.
 
 :func:`ffgen.derive.discretize.discretize` returns B(w), A(w) with A[0] != 1, over either a SymPy
 polynomial ring (fast path: Tustin without prewarp, or FIR designs) or SymPy expressions
@@ -14,18 +14,16 @@ from fractions import Fraction
 
 import sympy as sp
 
+from ffgen.derive.exact import to_fraction, to_rational
+
 __all__ = ["finish_ring", "finish_expr"]
-
-
-def _rational(v) -> sp.Rational:
-    return sp.Rational(int(v.numerator), int(v.denominator))
 
 
 def _evaluate(elem, point) -> Fraction:
     """A ring element at exact Fraction values (much faster than PolyElement.evaluate)."""
     total = Fraction(0)
     for monom, coeff in elem.terms():
-        term = Fraction(int(coeff.numerator), int(coeff.denominator))
+        term = to_fraction(coeff)
         for v, e in zip(point, monom):
             if e:
                 term *= v**e
@@ -37,7 +35,7 @@ def _ring_expr(elem, symbols, dt, clear_power):
     """Expression of a ring element in ``symbols`` + inverse dt, times dt**clear_power."""
     terms = []
     for monom, coeff in elem.terms():
-        factors = [_rational(coeff)]
+        factors = [to_rational(coeff)]
         factors += [s**e for s, e in zip(symbols, monom[:-1]) if e]
         factors.append(dt ** (clear_power - monom[-1]))
         terms.append(sp.Mul(*factors))
@@ -51,7 +49,7 @@ def finish_ring(raw, gens, symbols, dt, values, clear_power):
     symbols standing for all but the last, ``values`` the exact value of every generator and
     ``clear_power`` the power of dt that clears 1/dt from A_0 (the degree m of N for Tustin).
     """
-    point = [Fraction(int(v.p), int(v.q)) for v in values]
+    point = [to_fraction(v) for v in values]
     a0 = raw.a[0]
     a0_value = _evaluate(a0, point)
     a0_expr = _ring_expr(a0, symbols, dt, clear_power)
@@ -66,8 +64,7 @@ def finish_ring(raw, gens, symbols, dt, values, clear_power):
         return expr / a0_expr
 
     def exact(elem):
-        value = _evaluate(elem, point) / a0_value
-        return sp.Rational(value.numerator, value.denominator)
+        return to_rational(_evaluate(elem, point) / a0_value)
 
     return (tuple(closed(e) for e in raw.b), tuple(closed(e) for e in raw.a),
             tuple(exact(e) for e in raw.b), tuple(exact(e) for e in raw.a))

@@ -16,63 +16,28 @@ Examples
 from __future__ import annotations
 
 import math
-import re
 from fractions import Fraction
 
 import sympy as sp
 
+from ffgen.checks import integer_in, positive_number
 from ffgen.derive.closedform import finish_expr, finish_ring
 from ffgen.derive.discretize import discretize, tustin_constant
-from ffgen.errors import DesignError, FFGenWarning
+from ffgen.derive.exact import decimal_fraction, to_float, to_rational
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.inverse import ROOT_DIGITS, continuous_target, polynomial_roots
+from ffgen.derive.naming import default_design_name
 from ffgen.derive.plant import as_plant
+from ffgen.errors import DesignError, FFGenWarning
 
-__all__ = ["design", "default_name", "FFGenWarning"]
-
-EVAL_DIGITS = 40  # working precision for coefficients that are not rational
+__all__ = ["design", "METHODS", "DISCRETIZATIONS", "MAX_ACCURACY", "FFGenWarning"]
 
 METHODS = ("bdm", "cdm", "lowpass", "proper")
 """How the improper inverse is made causal."""
 DISCRETIZATIONS = ("tustin", "matched")
-"""How the proper parts are discretised."""
-
-
-def default_name(plant_name: str, method: str, accuracy: int | None) -> str:
-    """A C identifier such as ``ff_avgA_bdm2`` or ``ff_0p0A_cdm``."""
-    stem = re.sub(r"[^A-Za-z0-9_]", "_", plant_name.replace(".", "p")) or "plant"
-    return f"ff_{stem}_{method}{accuracy if accuracy is not None else ''}"
-
-
-def _check_fs(fs) -> Fraction:
-    if isinstance(fs, bool):
-        raise DesignError(f"fs must be a number, got {fs!r}")
-    try:
-        value = float(fs)
-    except (TypeError, ValueError):
-        raise DesignError(f"fs must be a number, got {fs!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise DesignError(f"fs must be positive and finite, got {fs!r}")
-    return Fraction(repr(value))
-
-
-def _check_accuracy(accuracy) -> int:
-    if isinstance(accuracy, bool) or not isinstance(accuracy, int):
-        raise DesignError(f"accuracy must be an integer >= 1, got {accuracy!r}")
-    if not 1 <= accuracy <= 20:
-        raise DesignError(f"accuracy must be between 1 and 20, got {accuracy}")
-    return accuracy
-
-
-def _to_float(value) -> float:
-    """Round an exact SymPy number once to the nearest double."""
-    if value.is_Rational:
-        return float(Fraction(int(value.p), int(value.q)))
-    approx = sp.N(value, EVAL_DIGITS)
-    re_part, im_part = approx.as_real_imag()
-    if abs(im_part) > sp.Float(10) ** (-(EVAL_DIGITS - 10)) * max(1, abs(re_part)):
-        raise DesignError("internal error: a discrete coefficient is complex")
-    return float(Fraction(str(sp.Float(re_part, EVAL_DIGITS))))
+"""How the proper parts are discretized."""
+MAX_ACCURACY = 20
+"""Highest BDM accuracy order a design accepts."""
 
 
 def _root_values(asc, prefix):
@@ -94,7 +59,8 @@ def design(plant, fs=2000.0, method: str = "bdm", accuracy: int = 2,
     Parameters
     ----------
     plant : Plant, str, scipy/python-control system or (num, den)
-        G(s); coefficient lists in descending powers of s (see :func:`ffgen.derive.plant.as_plant`).
+        G(s); coefficient lists in descending powers of s (see
+    :func:`ffgen.derive.plant.as_plant`).
     fs : float
         Sampling rate in Hz.
     method : {"bdm", "cdm", "lowpass", "proper"}
@@ -117,7 +83,7 @@ def design(plant, fs=2000.0, method: str = "bdm", accuracy: int = 2,
         ``b``, ``a`` in ascending powers of z^-1 with closed forms and exact values.
     """
     plant = as_plant(plant)
-    fs_exact, prewarp, lowpass_order = _check_options(
+    fs_exact, prewarp, accuracy, lowpass_order = _check_options(
         plant, fs, method, discretization, accuracy, prewarp_hz, lowpass_order, lowpass_cutoff_hz)
     lowpass = method == "lowpass"
     target = continuous_target(plant, zpetc=zpetc, lowpass_order=lowpass_order if lowpass else None,
@@ -142,26 +108,27 @@ def design(plant, fs=2000.0, method: str = "bdm", accuracy: int = 2,
         info.append(("zpetc_note", "no right-half-plane zeros: plain inverse"))
     tnum, tden = target.descending()
     return DiscreteFeedforward(
-        b=tuple(_to_float(v) for v in b_exact), a=tuple(_to_float(v) for v in a_exact),
+        b=tuple(to_float(v) for v in b_exact), a=tuple(to_float(v) for v in a_exact),
         fs=float(fs_exact), method=method, plant=plant,
-        name=name or default_name(plant.name, method, accuracy if uses_accuracy else None),
+        name=name or default_design_name(plant.name, method, accuracy if uses_accuracy else None),
         accuracy=accuracy if uses_accuracy else None,
         discretization=discretization if m > 0 else None,
-        target_num=tuple(_fraction(c) for c in tnum), target_den=tuple(_fraction(c) for c in tden),
+        target_num=tuple(decimal_fraction(c) for c in tnum),
+        target_den=tuple(decimal_fraction(c) for c in tden),
         b_exact=b_exact, a_exact=a_exact, b_closed=b_closed, a_closed=a_closed,
         symbols=tuple((str(k), v) for k, v in values.items()), info=tuple(info))
 
 
 def _check_options(plant, fs, method, discretization, accuracy, prewarp_hz, lowpass_order,
                    lowpass_cutoff_hz):
-    """Validate the design options: (exact fs, prewarp in Hz, low-pass order)."""
-    fs_exact = _check_fs(fs)
+    """Validate the design options: (exact fs, prewarp in Hz, accuracy, low-pass order)."""
+    fs_exact = Fraction(repr(positive_number(fs, "fs", DesignError)))
     nyquist = float(fs_exact) / 2
     if method not in METHODS:
         raise DesignError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     if discretization not in DISCRETIZATIONS:
         raise DesignError(f"unknown discretization {discretization!r}; choose tustin or matched")
-    _check_accuracy(accuracy)
+    accuracy = integer_in(accuracy, "accuracy", 1, MAX_ACCURACY, DesignError)
     prewarp = float(prewarp_hz or 0.0)
     if not (math.isfinite(prewarp) and 0 <= prewarp < nyquist):
         raise DesignError("prewarp frequency must be between 0 and the Nyquist frequency")
@@ -172,11 +139,11 @@ def _check_options(plant, fs, method, discretization, accuracy, prewarp_hz, lowp
             raise DesignError("method lowpass needs a cut-off frequency (--lowpass-cutoff)")
         if lowpass_order is None:  # just enough poles to make the inverse proper (Eq. 11)
             lowpass_order = max(plant.relative_degree, 1)
-        if not lowpass_cutoff_hz < nyquist:
+        if not positive_number(lowpass_cutoff_hz, "low-pass cut-off", DesignError) < nyquist:
             raise DesignError("low-pass cut-off must be below the Nyquist frequency")
     elif lowpass_order is not None or lowpass_cutoff_hz is not None:
         raise DesignError("low-pass filter options need method 'lowpass'")
-    return fs_exact, prewarp, lowpass_order
+    return fs_exact, prewarp, accuracy, lowpass_order
 
 
 def _derive(target, fs_exact, derivative_method, accuracy, discretization, prewarp):
@@ -186,7 +153,7 @@ def _derive(target, fs_exact, derivative_method, accuracy, discretization, prewa
     b_syms = sp.symbols(f"b_0:{m + 1}")
     dt = sp.Symbol("dt", positive=True)
     values = dict(zip(a_syms + b_syms, list(target.num) + list(target.den)))
-    values[dt] = sp.Rational(fs_exact.denominator, fs_exact.numerator)
+    values[dt] = to_rational(1 / fs_exact)
     options = dict(derivative_method=derivative_method, accuracy=accuracy,
                    discretization=discretization)
     rational = all(c.is_Rational for c in target.num + target.den)
@@ -207,10 +174,3 @@ def _derive(target, fs_exact, derivative_method, accuracy, discretization, prewa
                      dt=dt, pole_syms=pole_syms, zero_syms=zero_syms, **options)
     clear = dt**m if discretization == "tustin" and not prewarp else 1
     return (*finish_expr(raw, values, clear), values, raw.stencils)
-
-
-def _fraction(c) -> Fraction:
-    if c.is_Rational:
-        return Fraction(int(c.p), int(c.q))
-    return Fraction(str(sp.N(c, EVAL_DIGITS)))
-

@@ -1,16 +1,16 @@
-"""Discretise a continuous controller num(s)/den(s) into B(w)/A(w), w = z^-1.
+"""Discretize a continuous controller num(s)/den(s) into B(w)/A(w), w = z^-1.
 
 Improper case (Eqs. 12-13): the proper part P/N and the filters a_{m+j} s^m / N are
-discretised by Tustin or matched pole-zero (they share N, hence one denominator A), and each
+discretized by Tustin or matched pole-zero (they share N, hence one denominator A), and each
 derivative s^j is replaced by a causal stencil S_j(w)/dt^j (BDM or CDM):
 
     B(w) = P~(w) + sum_j H~_j(w) S_j(w) / dt^j,       A(w) = N~(w).
 
 With m = 0 the filters are constants and the result is an FIR (Eqs. 31 and 34).
-Proper case: the whole num/den is discretised directly.
+Proper case: the whole num/den is discretized directly.
 
 Everything is exact and symbolic (ascending coefficient lists), so one code path yields the
-closed forms; :mod:`ffgen.derive.closedform` normalises them and substitutes the model's values.
+closed forms; :mod:`ffgen.derive.closedform` normalizes them and substitutes the model's values.
 """
 
 from __future__ import annotations
@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ffgen.errors import DesignError
 from ffgen.derive.inverse import split_improper
 from ffgen.derive.polynomials import padd, pmul, ppow
 from ffgen.derive.stencils import prepare, stencil
+from ffgen.errors import DesignError
 
 __all__ = ["Discretized", "discretize", "tustin_constant"]
 
@@ -30,7 +30,7 @@ __all__ = ["Discretized", "discretize", "tustin_constant"]
 @dataclass(frozen=True)
 class Discretized:
     b: tuple         # B(w) coefficients, ascending powers of w = z^-1
-    a: tuple         # A(w) coefficients (not normalised: see ffgen.derive.closedform)
+    a: tuple         # A(w) coefficients (not normalized: see ffgen.derive.closedform)
     stencils: tuple  # the Stencil used for each derivative term
 
 

@@ -19,7 +19,7 @@ Conventions
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ffgen.derive.plant import Plant
 
@@ -98,30 +98,28 @@ class DiscreteFeedforward:
     def info_dict(self) -> dict:
         return dict(self.info)
 
-    def with_name(self, name: str) -> "DiscreteFeedforward":
-        from dataclasses import replace
+    def with_name(self, name: str) -> DiscreteFeedforward:
         return replace(self, name=name)
 
     # -- responses ---------------------------------------------------------------------------
     def freqresp(self, f_hz):
         """G_FF(e^{j w dt}) at frequencies in Hz (numpy array)."""
-        import numpy as np
-        w = np.exp(-2j * np.pi * np.asarray(f_hz, dtype=float) / self.fs)
-        return np.polyval(np.asarray(self.b)[::-1], w) / np.polyval(np.asarray(self.a)[::-1], w)
+        # lazy: frequency_response imports NumPy, and import ffgen stays free of it (0.12 s)
+        from ffgen.derive.frequency_response import discrete_response
+        return discrete_response(self.b, self.a, f_hz, self.fs)
 
     def target_freqresp(self, f_hz):
         """The continuous controller this design approximates, at frequencies in Hz."""
-        import numpy as np
+        # lazy: frequency_response imports NumPy, and import ffgen stays free of it (0.12 s)
+        from ffgen.derive.frequency_response import continuous_response
         if self.target_num is None:
             raise ValueError("this design has no continuous target")
-        s = 2j * np.pi * np.asarray(f_hz, dtype=float)
-        num = np.array([float(c) for c in self.target_num])
-        den = np.array([float(c) for c in self.target_den])
-        return np.polyval(num, s) / np.polyval(den, s)
+        return continuous_response([float(c) for c in self.target_num],
+                                   [float(c) for c in self.target_den], f_hz)
 
     def max_errors(self, band_hz: float = 50.0, points: int = 501) -> dict:
         """Largest relative magnitude error and phase error (deg) against the target."""
-        import numpy as np
+        import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
         f = np.linspace(0.0, band_hz, points)
         ratio = self.freqresp(f) / self.target_freqresp(f)
         return {"band_hz": band_hz,
@@ -131,17 +129,17 @@ class DiscreteFeedforward:
 
     def to_scipy(self):
         """scipy.signal.TransferFunction in z (b, a padded to one length), dt = 1/fs."""
-        from scipy import signal
+        from scipy import signal  # lazy: scipy.signal costs about 1 s to import
         n = max(len(self.b), len(self.a))
         pad = lambda c: list(c) + [0.0] * (n - len(c))  # noqa: E731 - z^-1 -> z powers
         return signal.TransferFunction(pad(self.b), pad(self.a), dt=self.dt)
 
     def filter(self, x):
         """Run the controller over a sequence from rest (scipy.signal.lfilter)."""
-        from scipy.signal import lfilter
+        from scipy.signal import lfilter  # lazy: scipy.signal costs about 1 s to import
         return lfilter(self.b, self.a, x)
 
-    # -- serialisation -------------------------------------------------------------------------
+    # -- serialization -------------------------------------------------------------------------
     def to_dict(self, closed_forms: bool = True) -> dict:
         """JSON-ready summary: floats at full double precision (repr round-trips)."""
         out = {"name": self.name, "fs": self.fs, "dt": self.dt, "method": self.method,
@@ -155,7 +153,8 @@ class DiscreteFeedforward:
             out["closed_forms"] = {"b": [str(e) for e in self.b_closed],
                                    "a": [str(e) for e in self.a_closed],
                                    "symbols": {k: str(v) for k, v in self.symbols}}
-            out["exact"] = {"b": [str(e) for e in self.b_exact], "a": [str(e) for e in self.a_exact]}
+            out["exact"] = {"b": [str(e) for e in self.b_exact],
+                            "a": [str(e) for e in self.a_exact]}
         info = self.info_dict()
         if info:
             out["info"] = {k: _jsonable(v) for k, v in info.items()}

@@ -17,17 +17,20 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 
+import mpmath  # loaded by SymPy anyway
 import sympy as sp
 
-from ffgen.errors import DesignError, FFGenWarning
+from ffgen.checks import integer_in, positive_number
+from ffgen.derive.exact import ascending_rationals
 from ffgen.derive.plant import Plant
 from ffgen.derive.polynomials import pmul
+from ffgen.errors import DesignError, FFGenWarning
 
 __all__ = ["Target", "continuous_target", "split_improper", "Split", "butterworth_asc",
-           "polynomial_roots",
-           "FFGenWarning"]
+           "polynomial_roots", "FFGenWarning", "ROOT_DIGITS", "MAX_LOWPASS_ORDER"]
 
 ROOT_DIGITS = 50  # precision of the roots behind ZPETC factors
+MAX_LOWPASS_ORDER = 12
 
 
 @dataclass(frozen=True)
@@ -56,14 +59,8 @@ class Split:
     terms: tuple        # ((j, a_{m+j}), ...) for j = 1..n-m
 
 
-def _asc(coeffs_desc) -> tuple:
-    """A Plant's exact Fractions (descending) as SymPy Rationals, ascending."""
-    return tuple(sp.Rational(c.numerator, c.denominator) for c in reversed(coeffs_desc))
-
-
 def polynomial_roots(asc):
     """Roots of an ascending exact polynomial, at ROOT_DIGITS digits (mpmath)."""
-    import mpmath
     if len(asc) < 2:
         return []
     with mpmath.workdps(ROOT_DIGITS + 10):
@@ -74,7 +71,6 @@ def polynomial_roots(asc):
 
 def _poly_from_roots(roots, lead) -> tuple:
     """Ascending exact (Rational at ROOT_DIGITS) real polynomial lead * prod(s - r)."""
-    import mpmath
     with mpmath.workdps(ROOT_DIGITS + 10):
         poly = [mpmath.mpc(1)]
         for r in roots:
@@ -100,8 +96,8 @@ def continuous_target(plant: Plant, *, zpetc: bool = False, lowpass_order: int |
     at s = 0 (its inverse is an integrator). An unstable plant pole gives an
     :class:`FFGenWarning`: the inverse cancels it, which is legitimate but worth knowing.
     """
-    num = _asc(plant.den)   # G_FF numerator: the plant's D
-    den = _asc(plant.num)   # G_FF denominator: the plant's N
+    num = ascending_rationals(plant.den)   # G_FF numerator: the plant's D
+    den = ascending_rationals(plant.num)   # G_FF denominator: the plant's N
     if den[0] == 0:
         raise DesignError("the plant has a zero at s = 0; its inverse would be an integrator")
     unstable = [p for p in plant.poles() if p.real >= 0]
@@ -161,10 +157,8 @@ def butterworth_asc(order: int, cutoff_hz) -> tuple:
 def _lowpass(num, den, order, cutoff_hz):
     if order is None or cutoff_hz is None:
         raise DesignError("the low-pass inverse needs both a filter order and a cut-off")
-    if isinstance(order, bool) or not isinstance(order, int) or not 1 <= order <= 12:
-        raise DesignError(f"low-pass filter order must be an integer 1..12, got {order!r}")
-    if not cutoff_hz > 0:
-        raise DesignError("low-pass cut-off must be positive")
+    order = integer_in(order, "low-pass filter order", 1, MAX_LOWPASS_ORDER, DesignError)
+    positive_number(cutoff_hz, "low-pass cut-off", DesignError)
     filt = butterworth_asc(order, cutoff_hz)
     return num, pmul(den, filt), [("lowpass_order", order), ("lowpass_cutoff_hz", cutoff_hz),
                                    ("lowpass_type", "butterworth")]

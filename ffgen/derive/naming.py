@@ -13,7 +13,8 @@ import re
 
 from ffgen.errors import CodegenError
 
-__all__ = ["C_KEYWORDS", "check_name", "default_name", "macro_prefix", "MAX_NAME_LENGTH"]
+__all__ = ["C_KEYWORDS", "check_name", "default_design_name", "default_name", "macro_prefix",
+           "MAX_NAME_LENGTH"]
 
 C89_KEYWORDS = frozenset("""
     auto break case char const continue default do double else enum extern float for goto if
@@ -60,11 +61,24 @@ def check_name(name) -> str:
     return name
 
 
+def default_design_name(plant_name: str, method: str, accuracy: int | None) -> str:
+    """The name :func:`ffgen.derive.design.design` gives a design when the user gives none.
+
+    Examples
+    --------
+    >>> default_design_name("0.0A", "cdm", None), default_design_name("avgA", "bdm", 2)
+    ('ff_0p0A_cdm', 'ff_avgA_bdm2')
+    """
+    stem = re.sub(r"[^A-Za-z0-9_]", "_", plant_name.replace(".", "p")) or "plant"
+    return f"ff_{stem}_{method}{accuracy if accuracy is not None else ''}"
+
+
 def default_name(ff) -> str:
     """The name of a design when the user gives none: the design's own name."""
     return ff.name
 
 
 def macro_prefix(name: str) -> str:
-    """Prefix of the generated macros: the name upper-cased (``ff_avgA_bdm2`` -> ``FF_AVGA_BDM2``)."""
+    """Prefix of the generated macros: the name upper-cased (``ff_avgA_bdm2`` ->
+    ``FF_AVGA_BDM2``)."""
     return name.upper()

@@ -21,10 +21,11 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
+from ffgen.checks import integer_in
 from ffgen.errors import StencilError
 
 __all__ = ["Stencil", "bdm_stencil", "cdm_stencil", "stencil", "CDM_MAX_DERIVATIVE"]
@@ -55,16 +56,6 @@ class Stencil:
         return tuple(out)
 
 
-def _check_order(value, what: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise StencilError(f"{what} must be an integer, got {value!r}")
-    if value < minimum:
-        raise StencilError(f"{what} must be >= {minimum}, got {value}")
-    if value > MAX_ORDER:
-        raise StencilError(f"{what} must be <= {MAX_ORDER}, got {value}")
-    return value
-
-
 _TABLE = []  # cache: [Fornberg table]; one table serves every smaller request
 
 
@@ -83,15 +74,15 @@ def prepare(max_points: int) -> None:
 
 def bdm_stencil(derivative: int, accuracy: int) -> Stencil:
     """Backward-difference stencil of ``derivative`` with error O(dt^accuracy)."""
-    k = _check_order(derivative, "derivative order", 1)
-    p = _check_order(accuracy, "accuracy order", 1)
+    k = integer_in(derivative, "derivative order", 1, MAX_ORDER, StencilError)
+    p = integer_in(accuracy, "accuracy order", 1, MAX_ORDER, StencilError)
     n = k + p
     table = _fornberg(max(n, 8))
     weights = tuple(sp.Rational(w) for w in table[k][n - 1][:n])
     return Stencil("bdm", k, p, tuple(range(0, -n, -1)), weights)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _cdm_table():
     """Eqs. 26-30 as exact linear combinations of x_i..x_{i-3} (times dt^-k)."""
     dt = sp.Symbol("dt", positive=True)
@@ -113,8 +104,7 @@ def _cdm_table():
 
 def cdm_stencil(derivative: int) -> Stencil:
     """CDM with linear acceleration extrapolation: derivative 0..3 from x_i..x_{i-3}."""
-    if isinstance(derivative, bool) or not isinstance(derivative, int) or derivative < 0:
-        raise StencilError(f"derivative order must be a nonnegative integer, got {derivative!r}")
+    derivative = integer_in(derivative, "derivative order", 0, None, StencilError)
     if derivative > CDM_MAX_DERIVATIVE:
         raise StencilError(f"CDM with linear acceleration extrapolation has no derivative of "
                            f"order {derivative} (it gives up to the third); use BDM")

@@ -3,7 +3,7 @@
 :func:`write_files` checks everything first (folder writable, no existing file that differs
 unless ``force``), then writes each file to a temporary sibling and renames it into place.
 If anything fails, files already replaced are restored and temporaries removed, so a failed
-generation leaves the folder as it was.
+generation leaves the folder as it was. :func:`write_atomic` does the same for one file.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from ffgen.errors import CodegenError
 
-__all__ = ["WriteResult", "write_files"]
+__all__ = ["WriteResult", "write_files", "write_atomic"]
 
 
 @dataclass(frozen=True)
@@ -146,3 +146,49 @@ def _remove_empty_tree(top: Path) -> None:
         top.rmdir()
     except OSError:
         pass
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def write_atomic(path, data, *, error: type[Exception] = CodegenError) -> None:
+    """Write ``data`` (bytes, or str written as UTF-8) to ``path`` all or nothing.
+
+    The bytes go to a temporary file in the same folder, which is then renamed over ``path``
+    (``os.replace``); on any failure the temporary file is removed and ``path`` is as before.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination file; its folder must exist.
+    data : bytes or str
+    error : exception type
+        Raised (with the reason) when the folder is missing or the write fails.
+    """
+    path = Path(path)
+    if isinstance(data, str):
+        data = data.encode("utf-8")
+    elif not isinstance(data, (bytes, bytearray, memoryview)):
+        raise TypeError(f"write_atomic writes bytes or str, not {type(data).__name__}")
+    if not path.parent.is_dir():
+        raise error(f"folder {str(path.parent)!r} does not exist")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise error(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
+        os.replace(tmp, path)
+    except BaseException as exc:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(exc, OSError):
+            raise error(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
+        raise

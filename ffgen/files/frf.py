@@ -35,6 +35,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from ffgen.errors import DataFileError
 
 __all__ = ["FrequencyResponse", "read_frf_csv", "parse_frf_csv", "write_frf_csv"]
@@ -84,13 +86,11 @@ class FrequencyResponse:
     @property
     def f(self):
         """Frequencies as a numpy array (Hz)."""
-        import numpy as np
         return np.array(self.f_hz, dtype=float)
 
     @property
     def response(self):
         """Values as a complex numpy array."""
-        import numpy as np
         return np.array(self.values, dtype=complex)
 
 
@@ -187,7 +187,6 @@ def write_frf_csv(path, f_hz, values, layout: str = "reim") -> None:
 
     Numbers are written with ``repr`` so that a "reim" file reads back bit for bit.
     """
-    import numpy as np
     f = np.asarray(f_hz, dtype=float)
     h = np.asarray(values, dtype=complex)
     if f.shape != h.shape or f.ndim != 1:

@@ -39,11 +39,13 @@ Examples
 from __future__ import annotations
 
 import io
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
+from ffgen.checks import positive_number
 from ffgen.errors import DataFileError, IdentificationError
 
 __all__ = ["Record", "read_record", "check_segment", "MIN_SAMPLES", "MIN_SEGMENTS"]
@@ -81,10 +83,9 @@ class Record:
 
     @classmethod
     def from_arrays(cls, command, measured, fs, label: str = "record",
-                    source: str = "arrays") -> "Record":
+                    source: str = "arrays") -> Record:
         """Validate two equal-length sequences into a record (see the module docstring)."""
-        import numpy as np
-        fs = _check_fs(fs)
+        fs = positive_number(fs, "sampling rate", DataFileError)
         where = source if source != "arrays" else f"record {label!r}"
         try:
             cmd = np.asarray(command, dtype=float)
@@ -124,18 +125,7 @@ class Record:
 
     def rms(self) -> tuple[float, float]:
         """RMS of command and measured displacement (after removing the mean)."""
-        import numpy as np
         return (float(np.std(self.command)), float(np.std(self.measured)))
-
-
-def _check_fs(fs) -> float:
-    try:
-        value = float(fs)
-    except (TypeError, ValueError):
-        raise DataFileError(f"sampling rate {fs!r} is not a number") from None
-    if isinstance(fs, bool) or not (math.isfinite(value) and value > 0):
-        raise DataFileError(f"sampling rate must be a positive finite number, got {fs!r}")
-    return value
 
 
 def check_segment(record: Record, nperseg: int, noverlap: int) -> int:
@@ -171,7 +161,7 @@ def read_record(path, fs, label: str | None = None, columns=None) -> Record:
     Record
     """
     path = Path(path)
-    fs = _check_fs(fs)
+    fs = positive_number(fs, "sampling rate", DataFileError)
     label = path.stem if label is None else str(label)
     if columns is not None:
         columns = _check_columns(columns, path)
@@ -207,7 +197,6 @@ def _check_columns(columns, path):
 
 
 def _read_npy(path, columns):
-    import numpy as np
     try:
         data = np.load(path, allow_pickle=False)
     except (OSError, ValueError) as exc:
@@ -233,7 +222,6 @@ def _read_npy(path, columns):
 
 
 def _read_csv(path, columns):
-    import numpy as np
     try:
         text = path.read_text(encoding="utf-8-sig")
     except OSError as exc:

@@ -1,5 +1,14 @@
-"""CasADi fits of discrete controllers to the inverse (Eqs. 36-37) -> DiscreteFeedforward."""
+"""CasADi fits of discrete controllers to the inverse (Eqs. 36-37) -> DiscreteFeedforward.
 
-from ffgen.fit.fitting import fit
+Modules: :mod:`~ffgen.fit.fitting` (the :func:`fit` driver and its record),
+:mod:`~ffgen.fit.target` (what is fitted: plants, FRF, delay, band and grid),
+:mod:`~ffgen.fit.fir` and :mod:`~ffgen.fit.iir` (the two controller shapes),
+:mod:`~ffgen.fit.sanathanan_koerner` (the linearized rational least squares shared with
+:mod:`ffgen.identify`), :mod:`~ffgen.fit.solver` (Ipopt options and success).
+"""
 
-__all__ = ["fit"]
+from ffgen.fit.fitting import OBJECTIVES, fit, fit_fir, fit_iir
+from ffgen.fit.target import FitTarget, build_target, default_band, relative_errors
+
+__all__ = ["fit", "fit_fir", "fit_iir", "OBJECTIVES", "FitTarget", "build_target",
+           "default_band", "relative_errors"]

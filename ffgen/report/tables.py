@@ -14,6 +14,7 @@ from math import gcd
 import sympy as sp
 
 from ffgen.derive.stencils import bdm_stencil
+from ffgen.errors import StencilError
 
 __all__ = ["stencil_table", "coefficient_table", "table1_errata", "PRINTED_TABLE_1",
            "format_stencil", "format_stencil_weights", "parse_range"]
@@ -50,7 +51,6 @@ def _den(den: int, k: int) -> str:
 
 def parse_range(text: str, what: str) -> list[int]:
     """'1-4' -> [1, 2, 3, 4]; '2' -> [2]; '1,3' -> [1, 3]."""
-    from ffgen.errors import StencilError
     out = []
     try:
         for part in str(text).split(","):
@@ -109,7 +109,8 @@ def format_stencil_weights(st, latex: bool = False) -> str:
 
 def _derivative_label(k: int, latex: bool) -> str:
     if latex:
-        return {1: r"$\dot{x}_i$", 2: r"$\ddot{x}_i$", 3: r"$\dddot{x}_i$"}.get(k, f"$x_i^{{({k})}}$")
+        return {1: r"$\dot{x}_i$", 2: r"$\ddot{x}_i$",
+                3: r"$\dddot{x}_i$"}.get(k, f"$x_i^{{({k})}}$")
     return {1: "x'_i", 2: "x''_i", 3: "x'''_i"}.get(k, f"x_i^({k})")
 
 
@@ -146,7 +147,7 @@ def coefficient_table(ff, fmt: str = "markdown"):
     latex = fmt == "latex"
     header = ["Coefficient", "Closed form", "Value"]
     rows = []
-    for label, k, letter, closed, exact, value in rows_data:
+    for label, k, letter, closed, _exact, value in rows_data:
         name = f"{label} ({letter})" if letter else label
         if latex:
             greek = (r"\beta" if label.startswith("b") else r"\alpha") + f"_{{{k}}}"

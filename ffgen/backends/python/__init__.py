@@ -10,11 +10,20 @@ from __future__ import annotations
 
 import keyword
 
-from ffgen.backends.c import coefficient_rows, dc_gain
+from ffgen.backends.base import (
+    Backend,
+    banner_lines,
+    check_precision,
+    coefficient_rows,
+    dc_gain,
+    render_template,
+)
 from ffgen.derive.naming import check_name
-from ffgen.backends.base import banner_lines, render_template
+from ffgen.errors import CodegenError
 
-__all__ = ["render", "py_float"]
+__all__ = ["render", "py_float", "BACKEND"]
+
+TEMPLATE = "python/module.py.j2"
 
 
 def py_float(value) -> str:
@@ -33,12 +42,11 @@ def _term(sign: int, value, variable: str) -> str:
     return f"{op} {py_float(abs(value))} * {variable}"
 
 
-def render(ff, *, precision: str = "double") -> dict:
+def render(ff, *, precision: str = "double", report=None) -> dict:
     """``{"<name>.py": text}``. Python floats are IEEE double: ``precision`` is accepted for a
-    uniform interface and only "double" is meaningful (float is recorded in the docstring)."""
-    from ffgen.errors import CodegenError
-    if precision not in ("double", "float"):
-        raise CodegenError(f"unknown precision {precision!r}; choose double or float")
+    uniform interface and only "double" is meaningful (float is recorded in the docstring);
+    ``report`` is not printed in the module."""
+    check_precision(precision)
     name = check_name(ff.name)
     if keyword.iskeyword(name):
         raise CodegenError(f"design name {name!r} is a Python keyword; the module could not "
@@ -50,7 +58,7 @@ def render(ff, *, precision: str = "double") -> dict:
     nb, na = len(ff.b), len(ff.a) - 1
     ctx = {
         "name": name,
-        "banner": banner_lines(ff, "python/module.py.j2"),
+        "banner": banner_lines(ff, TEMPLATE),
         "precision_note": precision != "double",
         "nb": nb, "na": na, "fs": py_float(ff.fs),
         "b_rows": [r for r in rows if r["kind"] == "b"],
@@ -64,4 +72,7 @@ def render(ff, *, precision: str = "double") -> dict:
         "terms": [_term(+1, v, f"x{k}") for k, v in enumerate(ff.b) if k]
                  + [_term(-1, v, f"u{k}") for k, v in enumerate(ff.a) if k],
     }
-    return {f"{name}.py": render_template("python/module.py.j2", **ctx)}
+    return {f"{name}.py": render_template(TEMPLATE, **ctx)}
+
+
+BACKEND = Backend(name="python", render=render, templates=(TEMPLATE,))

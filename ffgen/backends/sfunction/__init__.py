@@ -15,17 +15,22 @@ spike. See docs/sfunction-mex.md.
 
 from __future__ import annotations
 
-from ffgen.backends.mex import comment_lines, matlab_context
-from ffgen.backends.base import c_double, render_template
+from ffgen.backends.base import (
+    Backend,
+    c_double,
+    comment_lines,
+    matlab_context,
+    render_template,
+)
 
-__all__ = ["render"]
+__all__ = ["render", "BACKEND"]
 
 TEMPLATE_SOURCE = "sfunction/sfun.c.j2"
 TEMPLATE_BUILD = "sfunction/build_sfun.m.j2"
 
 
-def render(ff, *, precision: str = "double") -> dict[str, str]:
-    """Render the S-function of a design.
+def render(ff, *, precision: str = "double", report=None) -> dict[str, str]:
+    """Render the S-function of a design (``report`` is printed by the C core, not here).
 
     Parameters
     ----------
@@ -52,3 +57,7 @@ def render(ff, *, precision: str = "double") -> dict[str, str]:
     build = dict(ctx, banner=comment_lines(ff, TEMPLATE_BUILD))
     return {f"{name}_sfun.c": render_template(TEMPLATE_SOURCE, **ctx),
             f"build_{name}_sfun.m": render_template(TEMPLATE_BUILD, **build)}
+
+
+BACKEND = Backend(name="sfunction", render=render, templates=(TEMPLATE_SOURCE, TEMPLATE_BUILD),
+                  requires=("c",))

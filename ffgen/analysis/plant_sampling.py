@@ -1,0 +1,221 @@
+"""Sampling a continuous plant at fs: the state spaces a discrete loop runs and the frequency
+response a discrete controller sees.
+
+Hold models
+-----------
+``hold="zoh"`` (default, a real DAC)
+    The command is held constant over each sample and the continuous plant is integrated
+    exactly (:func:`zoh`, the matrix exponential of the plant augmented with the held input).
+    The output sampled at t_i cannot depend on the command sent at t_i, and the hold adds about
+    half a sample of delay (at low frequency the sampled response is G(jw) e^{-jw dt/2}).
+``hold="none"`` (an ideal "no hold" plant)
+    The plant is discretized by Tustin's rule (the trapezoidal rule in state space) at fs.
+    Its sampled response is G at the *warped* frequency, exactly:
+    ``G_d(e^{j 2 pi f dt}) = G(j 2 pi f_c)``, ``f_c = (fs / pi) tan(pi f / fs)``
+    (f_c = 50.10 Hz for f = 50 Hz at 2 kHz). There is no hold delay: the output responds to
+    the command at the same instant.
+
+One state space for several plants
+----------------------------------
+:func:`common_state_space` writes plants of the same order in ONE state coordinate system,
+so that a state can carry across a switch from one plant to another unchanged:
+
+* all-pole models (no zeros; the paper's actuators): *physical* coordinates
+  x = [y, y', ..., y^(n-1)] (displacement, velocity, acceleration, ...), scaled by powers of
+  a fixed frequency for conditioning. A change of damper current changes the dynamics, not
+  the actuator's position or velocity, so the output and its first n-1 derivatives are
+  continuous at a switch;
+* models with zeros: the observable canonical form (y = x_1 for every model), so the
+  output is continuous at a switch (its derivatives may jump, since the state then mixes
+  input and output derivatives).
+
+Examples
+--------
+>>> from ffgen.derive.plant import Plant
+>>> g = sampled_freqresp(Plant.builtin("avgA"), 2000.0, [1.0])
+>>> bool(abs(abs(g[0]) / abs(Plant.builtin("avgA").freqresp(1.0)) - 1) < 1e-4)
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from ffgen.derive.frequency_response import state_space_response
+from ffgen.derive.plant import as_plant
+from ffgen.errors import EvaluationError
+
+__all__ = ["HOLDS", "common_state_space", "zoh", "DiscretePlant", "discretize_plant",
+           "sampled_freqresp"]
+
+HOLDS = ("zoh", "none")
+# Modal coordinates are used when the eigenvector matrix is this well conditioned.
+_MAX_MODAL_COND = 1e8
+
+
+def common_state_space(plants):
+    """Continuous (A, B, C, D) of each plant in one shared state coordinate system.
+
+    All-pole plants: x_k = y^(k-1) / w^(k-1) (scaled physical coordinates, w fixed from the
+    first plant); otherwise the observable canonical form (y = x_1). See the module doc.
+
+    Parameters
+    ----------
+    plants : sequence of Plant (or anything :func:`ffgen.derive.plant.as_plant` takes)
+        Proper models of one order.
+
+    Returns
+    -------
+    list of (A, B, C, D) numpy arrays, and the coordinate name ("physical" or "observable").
+
+    Raises
+    ------
+    EvaluationError
+        Plants of different orders, an improper plant or a static gain.
+    """
+    plants = [as_plant(p) for p in plants]
+    n = plants[0].n_poles
+    for p in plants:
+        if p.n_poles != n:
+            raise EvaluationError(f"plants {plants[0].name} and {p.name} have different orders "
+                                  f"({n} and {p.n_poles}); a switching specimen needs one state "
+                                  "space")
+        if p.n_zeros > p.n_poles:
+            raise EvaluationError(f"plant {p.name} is improper; it cannot be simulated")
+    if n == 0:
+        raise EvaluationError("a static gain is not a plant model to simulate")
+    physical = all(p.n_zeros == 0 for p in plants)
+    den0 = plants[0].den_float / plants[0].den_float[0]
+    w = abs(den0[-1]) ** (1.0 / n) if den0[-1] != 0 else 1.0
+    out = []
+    for p in plants:
+        den = p.den_float / p.den_float[0]
+        num = p.num_float / p.den_float[0]
+        a = den[1:]
+        if physical:
+            # y^(n) = -sum a_k y^(n-k) + b0 u, in x_k = y^(k-1) / w^(k-1)
+            A = np.diag(np.full(n - 1, w), 1)
+            A[-1, :] = -a[::-1] / w ** (n - 1 - np.arange(n))
+            B = np.zeros((n, 1))
+            B[-1, 0] = num[0] / w ** (n - 1)
+            C = np.zeros((1, n))
+            C[0, 0] = 1.0
+            D = np.zeros((1, 1))
+        else:
+            b = np.concatenate([np.zeros(n + 1 - len(num)), num])
+            beta = b[1:] - a * b[0]
+            A = np.zeros((n, n))
+            A[:, 0] = -a
+            A[:-1, 1:] = np.eye(n - 1)
+            B = beta.reshape(n, 1)
+            C = np.zeros((1, n))
+            C[0, 0] = 1.0
+            D = np.array([[b[0]]])
+        out.append((A, B, C, D))
+    return out, "physical" if physical else "observable"
+
+
+def zoh(A, B, fs: float):
+    """Exact zero-order-hold sampling of ``x' = A x + B u`` at fs.
+
+    ``expm([[A, B], [0, 0]] / fs) = [[Ad, Bd], [0, I]]``, so ``x_{i+1} = Ad x_i + Bd u_i``
+    when u is held constant over each sample.
+
+    Parameters
+    ----------
+    A : numpy.ndarray, (n, n)
+    B : numpy.ndarray, (n, m)
+    fs : float
+        Sampling rate in Hz.
+
+    Returns
+    -------
+    Ad, Bd : numpy.ndarray
+    """
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A / fs, B / fs
+    Phi = expm(M)
+    return Phi[:n, :n], Phi[:n, n:]
+
+
+@dataclass
+class DiscretePlant:
+    """One plant sampled at fs: ``xi_{i+1} = Ad xi_i + Bd u_i``, ``y_i = Cd xi_i + Dd u_i``.
+
+    The physical (common) state is ``x_i = xi_i + E u_i`` (E = 0 for the ZOH; for Tustin the
+    explicit state xi is shifted by the trapezoidal rule's input term). ``lam``, ``V``,
+    ``Vinv`` are the eigenvalues and eigenvectors of Ad when V is well conditioned (modal
+    coordinates), else None.
+    """
+
+    Ad: object
+    Bd: object
+    Cd: object
+    Dd: float
+    E: object
+    hold: str
+    A: object = None
+    lam: object = None
+    V: object = None
+    Vinv: object = None
+
+    @property
+    def feedthrough(self) -> bool:
+        return self.Dd != 0.0
+
+    @property
+    def modal(self) -> bool:
+        return self.lam is not None
+
+    def freqresp(self, f_hz, fs: float):
+        """Exact frequency response of the sampled plant at frequencies in Hz."""
+        return state_space_response(self.Ad, self.Bd, self.Cd, self.Dd, f_hz, fs)
+
+
+def discretize_plant(ss, fs: float, hold: str = "zoh") -> DiscretePlant:
+    """Sample one continuous (A, B, C, D) at fs with a zero-order hold or Tustin's rule.
+
+    Raises
+    ------
+    EvaluationError
+        Unknown hold, or an unstable plant.
+    """
+    A, B, C, D = ss
+    n = A.shape[0]
+    dt = 1.0 / fs
+    if hold == "zoh":
+        Ad, Bd = zoh(A, B, fs)
+        Cd, Dd = C, D
+        E = np.zeros((n, 1))
+    elif hold == "none":
+        # trapezoidal rule x_{i+1} = Phi x_i + Gam (u_i + u_{i+1}); explicit state xi = x - Gam u
+        h = dt / 2.0
+        P = np.linalg.inv(np.eye(n) - h * A)
+        Phi = P @ (np.eye(n) + h * A)
+        Gam = P @ (h * B)
+        Ad, Bd, Cd, Dd, E = Phi, (Phi + np.eye(n)) @ Gam, C, C @ Gam + D, Gam
+    else:
+        raise EvaluationError(f"unknown hold {hold!r}; choose one of {', '.join(HOLDS)}")
+    plant = DiscretePlant(np.asarray(Ad), np.asarray(Bd), np.asarray(Cd), float(Dd[0, 0]),
+                          np.asarray(E), hold, A=A)
+    lam, V = np.linalg.eig(plant.Ad)
+    if np.linalg.cond(V) < _MAX_MODAL_COND:
+        plant.lam, plant.V, plant.Vinv = lam, V, np.linalg.inv(V)
+    if np.max(np.abs(lam)) >= 1.0:
+        raise EvaluationError("the plant model is unstable (a pole in the right half plane or "
+                              "on the imaginary axis); a tracking simulation needs a stable plant")
+    return plant
+
+
+def sampled_freqresp(plant, fs: float, f_hz, hold: str = "zoh"):
+    """Frequency response of the plant as the controller sees it: sampled with the hold model.
+
+    ``hold="zoh"``: the exact ZOH equivalent; ``hold="none"``: Tustin, i.e. G(j 2 pi f_c)
+    with ``f_c = (fs / pi) tan(pi f / fs)``.
+    """
+    (ss,), _ = common_state_space([plant])
+    return discretize_plant(ss, fs, hold).freqresp(f_hz, fs)

@@ -1,0 +1,70 @@
+"""Conversions between the exact number types of a design, and the one rounding to double.
+
+A :class:`~ffgen.derive.plant.Plant` holds :class:`fractions.Fraction` coefficients in
+descending powers of s; the derivation works on SymPy Rationals (or polynomial-ring
+coefficients) in ascending powers; a :class:`~ffgen.derive.feedforward.DiscreteFeedforward`
+carries floats rounded once from the exact values. Every conversion between them is here.
+
+Examples
+--------
+>>> to_rational(Fraction(3, 4))
+3/4
+>>> ascending_rationals((Fraction(1), Fraction(5, 2), Fraction(0)))
+(0, 5/2, 1)
+>>> to_float(sp.Rational(1, 3)) == 1 / 3
+True
+>>> decimal_fraction(sp.sqrt(2)) == Fraction("1.414213562373095048801688724209698078570")
+True
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import sympy as sp
+
+from ffgen.errors import DesignError
+
+__all__ = ["EVAL_DIGITS", "to_rational", "to_fraction", "ascending_rationals",
+           "decimal_fraction", "to_float"]
+
+EVAL_DIGITS = 40  # working precision (significant digits) for values that are not rational
+
+
+def to_rational(value) -> sp.Rational:
+    """An exact rational (Fraction, int, SymPy or polynomial-ring coefficient) as a SymPy
+    Rational."""
+    return sp.Rational(int(value.numerator), int(value.denominator))
+
+
+def to_fraction(value) -> Fraction:
+    """An exact rational (SymPy Rational, int, polynomial-ring coefficient) as a Fraction."""
+    return Fraction(int(value.numerator), int(value.denominator))
+
+
+def ascending_rationals(coeffs_desc) -> tuple:
+    """Fractions in descending powers (a Plant's) as SymPy Rationals in ascending powers."""
+    return tuple(to_rational(c) for c in reversed(coeffs_desc))
+
+
+def decimal_fraction(value) -> Fraction:
+    """A real SymPy number as a Fraction: exact when rational, else its value at
+    :data:`EVAL_DIGITS` significant digits."""
+    if value.is_Rational:
+        return to_fraction(value)
+    return Fraction(str(sp.N(value, EVAL_DIGITS)))
+
+
+def to_float(value) -> float:
+    """An exact SymPy number rounded once to the nearest double.
+
+    Rationals are rounded correctly; other values are evaluated at :data:`EVAL_DIGITS`
+    digits first. An imaginary part above that precision (relative to the real part) is an
+    error: the discrete coefficients of a real controller are real.
+    """
+    if value.is_Rational:
+        return float(to_fraction(value))
+    re_part, im_part = sp.N(value, EVAL_DIGITS).as_real_imag()
+    if abs(im_part) > sp.Float(10) ** (-(EVAL_DIGITS - 10)) * max(1, abs(re_part)):
+        raise DesignError("internal error: a discrete coefficient is complex")
+    return float(decimal_fraction(re_part))

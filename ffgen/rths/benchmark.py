@@ -1,0 +1,274 @@
+"""The benchmark: controllers x (nominal + perturbed plants) on one frame and ground motion.
+
+:func:`evaluate` validates everything first (nothing runs on bad input), builds each
+controller's code once, runs the nominal plant here (with time histories for figures) and
+the perturbed plants on the chosen executor, and adds the ideal transfer system's J2 and J4
+of the same run (same plant, same noise) for the ratios J2/J2_ideal and J4/J4_ideal.
+
+Examples
+--------
+>>> result = evaluate(["sample"], case=1, motion="elcentro")     # doctest: +SKIP
+>>> result.controllers[0]["nominal"]["J"][1]                    # doctest: +SKIP
+10.37...
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import re
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ffgen.derive.design import design
+from ffgen.derive.feedforward import DiscreteFeedforward
+from ffgen.derive.plant import as_plant
+from ffgen.errors import FFGenWarning, RTHSError
+from ffgen.rths import controllers as ctl
+from ffgen.rths import native
+from ffgen.rths.evaluation import J_NAMES, summarize
+from ffgen.rths.executors import check_executor, connect_dask, map_tasks
+from ffgen.rths.frames import Frame, load_case, load_motion, read_frame
+from ffgen.rths.loop import CODES
+from ffgen.rths.model import FS, NOMINAL, control_plant, draw_parameters
+from ffgen.rths.runs import Setup, Task, run_task
+
+__all__ = ["evaluate", "Benchmark", "controller", "design_controller", "make_setup"]
+
+MAX_PERTURBED = 10000
+
+
+def design_controller(model=None, method: str = "bdm", accuracy: int = 2, **options):
+    """``ffgen.design`` at 4096 Hz of ``model`` (default: the nominal control plant)."""
+    plant = control_plant() if model is None else as_plant(model)
+    return design(plant, fs=FS, method=method, accuracy=accuracy, **options)
+
+
+def controller(spec, feedback: str | None = None, *, pi_gains=ctl.PI_GAINS,
+               **design_options) -> ctl.Controller:
+    """A :class:`~ffgen.rths.controllers.Controller` from what a user names.
+
+    ``spec``: a Controller; ``"sample"``; ``"ideal"``; a DiscreteFeedforward; ``"plant"``
+    (a design of the nominal control plant with ``design_options``); ``"bdmN"`` (BDM of
+    accuracy N of the control plant) or ``"cdm"``; a built-in model name or an expression in
+    s (designed at 4096 Hz with ``design_options``). A suffix ``+pi`` or ``+lqg`` adds
+    feedback, as does ``feedback`` (``pi_gains``: Kp, Ki of the PI).
+    """
+    if isinstance(spec, ctl.Controller):
+        return spec
+    if isinstance(spec, DiscreteFeedforward):
+        return ctl.feedforward(spec, feedback, pi_gains=pi_gains)
+    if not isinstance(spec, str) or not spec.strip():
+        raise RTHSError(f"unknown controller {spec!r}")
+    token = spec.strip()
+    match = re.fullmatch(r"(.*)\+(pi|lqg)", token)
+    if match:
+        token, feedback = match[1].strip(), match[2]
+    key = token.lower()
+    if key in ("sample", "ideal"):
+        if feedback:
+            raise RTHSError(f"controller {key!r} takes no added feedback")
+        return ctl.sample() if key == "sample" else ctl.ideal()
+    options = dict(design_options)
+    shorthand = re.fullmatch(r"(bdm)(\d+)|(cdm)", key)
+    if shorthand:
+        options.update(method="bdm", accuracy=int(shorthand[2])) if shorthand[1] \
+            else options.update(method="cdm")
+    model = None if key == "plant" or shorthand else token
+    ff = design_controller(model, **options)
+    return ctl.feedforward(ff, feedback, label=spec.strip(), pi_gains=pi_gains)
+
+
+def make_setup(case=1, frame=None, motion="elcentro", intensity=0.4, noise=True,
+               quantization=True, seed=0) -> Setup:
+    """The validated settings shared by every run (RTHSError on bad input)."""
+    if frame is None:
+        frame_obj = load_case(case)
+    elif isinstance(frame, Frame):
+        frame_obj = frame
+    else:
+        frame_obj = read_frame(frame)
+    motion_obj = load_motion(motion)
+    if isinstance(intensity, bool) or not isinstance(intensity, numbers.Real) \
+            or not math.isfinite(intensity) or intensity <= 0:
+        raise RTHSError(f"intensity must be a positive finite number, got {intensity!r}")
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise RTHSError(f"seed must be an integer >= 0, got {seed!r}")
+    setup = Setup(frame_obj, motion_obj, float(intensity), bool(noise), bool(quantization),
+                  int(seed))
+    from ffgen.rths.model import partition
+    partition(frame_obj, NOMINAL)        # refuses a frame the specimen leaves indefinite
+    return setup
+
+
+@dataclass
+class Benchmark:
+    """Result of :func:`evaluate`: settings, one result per controller, nominal traces."""
+
+    settings: dict
+    controllers: list
+    traces: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def any_failed(self) -> bool:
+        return any(c["summary"]["failed"] for c in self.controllers)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: one controller's keys at the top level, or ``controllers`` (several)."""
+        out = dict(self.settings)
+        if len(self.controllers) == 1:
+            out.update(self.controllers[0])
+        else:
+            out["controllers"] = self.controllers
+        return out
+
+    def text(self) -> str:
+        """The table of J1-J9, the ratios, peak force, saturation and failures."""
+        from ffgen.rths.table import text_table
+        return text_table(self)
+
+
+def _check_code(code: str) -> str:
+    if code not in ("auto",) + CODES:
+        raise RTHSError(f"unknown code {code!r}; choose auto, c or python")
+    if code == "c" and not native.available():
+        raise RTHSError("code 'c' needs a C compiler (cc/gcc or $CC) and cffi")
+    if code == "auto":
+        return "c" if native.available() else "python"
+    return code
+
+
+def _build(ctrl: ctl.Controller, kind: str):
+    """The controller's code and the path it runs on (auto: C unless the build fails)."""
+    code = ctl.build_code(ctrl)
+    if kind == "c":
+        try:
+            native.load(code)
+        except RTHSError as exc:
+            warnings.warn(f"{exc}; running the generated Python instead", FFGenWarning)
+            return code, "python"
+    return code, kind
+
+
+def evaluate(controllers=("sample",), *, case=1, frame=None, motion="elcentro",
+             intensity=0.4, noise=True, quantization=True, seed=0, perturbed=0,
+             jobs=1, executor="local", scheduler=None, code="auto", feedback=None,
+             progress=False, design_options=None) -> Benchmark:
+    """Run the benchmark loop for each controller on the nominal and ``perturbed`` plants.
+
+    Parameters
+    ----------
+    controllers : sequence
+        Anything :func:`controller` takes ("sample", "ideal", a DiscreteFeedforward, "bdm3",
+        a model, a Controller); all see the same plants and the same noise.
+    case, frame : int, Frame or path
+        Case 1-4, or a frame (a :class:`Frame` or a TOML file) instead.
+    motion : str or path
+        "elcentro", "kobe", "morgan" or a file in the same layout.
+    intensity : float
+        Scale of the ground acceleration (the benchmark's 0.4).
+    noise, quantization : bool
+        Sensor noise; 18-bit quantisation of the converters (their +-3.8 clipping stays).
+    seed : int
+        Seeds the perturbed plants and each run's noise.
+    perturbed : int
+        Perturbed plants drawn from Table 2 (the benchmark asks for at least 20).
+    jobs, executor, scheduler
+        ``jobs`` local processes, or ``executor="dask"`` on ``scheduler`` (an address,
+        a cluster or a Client; None: a new local cluster of ``jobs`` workers).
+    code : {"auto", "c", "python"}
+        Run the emitted C (compiled, needs a compiler and cffi) or the emitted Python.
+    feedback : {None, "pi", "lqg"}
+        Feedback added to every feedforward controller.
+    progress : bool
+        A progress bar (tqdm) on stderr.
+    design_options : dict, optional
+        Options of ``ffgen.design`` for controllers named by a model (method, accuracy...).
+
+    Returns
+    -------
+    Benchmark
+    """
+    setup = make_setup(case, frame, motion, intensity, noise, quantization, seed)
+    if isinstance(perturbed, bool) or not isinstance(perturbed, numbers.Integral) \
+            or not 0 <= perturbed <= MAX_PERTURBED:
+        raise RTHSError(f"the number of perturbed runs must be an integer in 0..{MAX_PERTURBED},"
+                        f" got {perturbed!r}")
+    jobs = check_executor(executor, jobs)
+    kind = _check_code(code)
+    if isinstance(controllers, (str, DiscreteFeedforward, ctl.Controller)):
+        controllers = [controllers]
+    specs = [controller(c, feedback, **(design_options or {})) for c in controllers]
+    if not specs:
+        raise RTHSError("no controller to run")
+    labels = [s.label for s in specs]
+    if len(set(labels)) != len(labels):
+        raise RTHSError(f"controller names repeat: {', '.join(labels)}")
+    client, owned = connect_dask(scheduler, jobs) if executor == "dask" else (None, False)
+    try:
+        return _evaluate(setup, specs, int(perturbed), kind, executor, jobs, client, progress)
+    finally:
+        if owned:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+def _evaluate(setup, specs, perturbed, kind, executor, jobs, client, progress) -> Benchmark:
+    rng = np.random.default_rng([setup.seed, 0])
+    params = [NOMINAL] + [draw_parameters(rng) for _ in range(perturbed)]
+    ideal = next((s for s in specs if s.kind == "ideal"), ctl.ideal())
+    runs = [ideal] + [s for s in specs if s is not ideal]
+    built = [_build(s, kind) for s in runs[1:]]
+    # the ideal transfer system calls no controller: it runs in any controller's library
+    built.insert(0, built[0] if built else _build(ideal, kind))
+    nominal = {s.label: run_task(Task(setup, code, 0, NOMINAL, k, s.kind == "ideal", True))
+               for s, (code, k) in zip(runs, built)}
+    tasks = [Task(setup, code, i, params[i], k, s.kind == "ideal")
+             for s, (code, k) in zip(runs, built) for i in range(1, perturbed + 1)]
+    done = map_tasks(tasks, executor, jobs, client, progress)
+    by_label = {s.label: [nominal[s.label]] + done[j * perturbed:(j + 1) * perturbed]
+                for j, s in enumerate(runs)}
+    floor = by_label[ideal.label]
+    traces = {}
+    results = []
+    for spec, (code, k) in zip(runs, built):
+        records = by_label[spec.label]
+        for record, base in zip(records, floor):
+            _ratios(record, base)
+        traces[spec.label] = records[0].pop("traces", None)
+        if spec in specs:
+            results.append((specs.index(spec), {
+                "controller": spec.label, "code": k,
+                "structure": "ideal" if spec.kind == "ideal" else code.structure,
+                "nominal": records[0], "perturbed": records[1:],
+                "summary": summarize(records)}))
+    results = [r for _, r in sorted(results, key=lambda item: item[0])]
+    settings = {"benchmark": "RTHS benchmark (Silva et al. 2020), virtual loop of ffgen.rths",
+                "case": _case_label(setup), "frame": setup.frame.name,
+                "specimen_floor": setup.frame.floor, "motion": setup.motion.name,
+                "intensity": setup.intensity, "noise": setup.noise,
+                "quantization": setup.quantization, "seed": setup.seed, "fs": FS,
+                "steps": setup.steps, "perturbed_runs": perturbed, "J_names": list(J_NAMES)}
+    return Benchmark(settings, results, {label: traces[label] for label in
+                                         [s.label for s in specs]})
+
+
+def _case_label(setup):
+    name = setup.frame.name
+    return int(name.split()[1]) if re.fullmatch(r"case [1-4]", name) else name
+
+
+def _ratios(record: dict, base: dict) -> None:
+    """J2/J2_ideal and J4/J4_ideal of the same run (None where undefined)."""
+    ideal_j = base.get("J")
+    record["J2_ideal"] = ideal_j[1] if ideal_j else None
+    record["J4_ideal"] = ideal_j[3] if ideal_j else None
+    for key, i in (("J2_ratio", 1), ("J4_ratio", 3)):
+        value = None
+        if record["J"] is not None and ideal_j and ideal_j[i] and record["J"][i] is not None:
+            value = record["J"][i] / ideal_j[i]
+        record[key] = value

@@ -1,0 +1,113 @@
+"""One run of the benchmark loop, in compiled C (:mod:`ffgen.rths.native`) or in Python.
+
+Both paths compute the same steps in the same order (see ``kernel.c``): at sample k the
+controller sees y^(floor)_k and x_m,k = x_e,k + n_x,k; the command u_k and the force measured
+one sample earlier, f_m,k-1 = F_{k-1} + n_f,k-1, are held over the step while the ground
+acceleration goes linearly from ag_k to ag_k+1. The ideal transfer system has x_e = y at
+every instant and the force that motion implies, F = m_e y'' + c_e y' + k_e y.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ffgen.rths.controllers import python_step
+
+__all__ = ["Converters", "run_python", "run_loop", "CODES"]
+
+CODES = ("c", "python")
+FULL_SCALE = 3.8
+STEPS_PER_UNIT = 262144.0  # 2^18
+
+
+class Converters:
+    """The 18-bit converters of the Python path, with the same arithmetic as ``kernel.c``."""
+
+    def __init__(self, quantize: bool):
+        self.quantize = bool(quantize)
+        self.ad_clips = 0
+        self.da_clips = 0
+
+    @staticmethod
+    def _quantize(v: float) -> float:
+        if not math.isfinite(v):
+            return v
+        return math.copysign(math.floor(abs(v) * STEPS_PER_UNIT + 0.5) / STEPS_PER_UNIT, v)
+
+    def ad(self, v: float) -> float:
+        """Clip to +-3.8, then quantise."""
+        if v > FULL_SCALE or v < -FULL_SCALE:
+            self.ad_clips += 1
+            v = FULL_SCALE if v > 0.0 else -FULL_SCALE
+        return self._quantize(v) if self.quantize else v
+
+    def da(self, v: float) -> float:
+        """Quantise, then clip to +-3.8 (a NaN passes)."""
+        if self.quantize:
+            v = self._quantize(v)
+        if v > FULL_SCALE or v < -FULL_SCALE:
+            self.da_clips += 1
+            v = FULL_SCALE if v > 0.0 else -FULL_SCALE
+        return v
+
+
+def run_python(code, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity: float):
+    """The loop in Python on the generated Python modules (the path without a C compiler)."""
+    conv = Converters(quantize)
+    step = python_step(code, conv)
+    n = nx.size
+    fi = model.floor
+    nstates = 6 if ideal else 11
+    Ad = model.Ad[:nstates, :nstates]
+    Bd = model.Bd[:nstates]
+    acc = [float(v) for v in model.acc]
+    m_e, c_e, k_e = model.m_e, model.c_e, model.k_e
+    y_out = np.zeros((n, 3))
+    xm_out, f_out, u_out = np.zeros(n), np.zeros(n), np.zeros(n)
+    X = np.zeros(nstates)
+    w = np.zeros(4)
+    f_used, over, bad, k = 0.0, -1, -1, 0
+    ag_list, nx_list, nf_list = ag.tolist(), nx.tolist(), nf.tolist()
+    for k in range(n):
+        state = X.tolist()
+        y = state[fi]
+        if ideal:
+            a = 0.0
+            for j in range(6):
+                a += acc[j] * state[j]
+            a += acc[6] * f_used
+            a += acc[7] * ag_list[k]
+            force = m_e * a + c_e * state[3 + fi] + k_e * y
+            xe = y
+        else:
+            force, xe = state[8], state[9]
+        xm = xe + nx_list[k]
+        u = 0.0 if ideal else step(y, xm)
+        y_out[k] = state[:3]
+        xm_out[k], f_out[k], u_out[k] = xm, force, u
+        if not (math.isfinite(y) and math.isfinite(force) and math.isfinite(xm)
+                and math.isfinite(u)):
+            bad = k
+            break
+        if over < 0 and abs(force) >= capacity:
+            over = k
+        w[0], w[1], w[2], w[3] = u, f_used, ag_list[k], ag_list[k + 1]
+        X = Ad @ X + Bd @ w
+        f_used = force + nf_list[k]
+    recorded = k + 1 if bad >= 0 else n
+    return {"y": y_out[:recorded], "xm": xm_out[:recorded], "force": f_out[:recorded],
+            "u": u_out[:recorded], "ad_clips": conv.ad_clips, "da_clips": conv.da_clips,
+            "over": over, "bad": bad}
+
+
+def run_loop(code, model, ag, nx, nf, *, kind: str, ideal: bool, quantize: bool,
+             capacity: float):
+    """One run on the path ``kind`` ("c" or "python")."""
+    if kind == "c":
+        from ffgen.rths.native import load
+        return load(code).run(model, ag, nx, nf, ideal=ideal, quantize=quantize,
+                              capacity=capacity)
+    return run_python(code, model, ag, nx, nf, ideal=ideal, quantize=quantize,
+                      capacity=capacity)
