@@ -54,6 +54,7 @@ nav:
       - Fitting: fit.md
       - Evaluation: evaluation.md
       - LQG and reports: lqg-report.md
+      - RTHS benchmark: rths.md
       - Identification: identify.md
       - Design notes: design-notes.md
   - API reference:

@@ -12,12 +12,12 @@ The fence's language tag says how a block runs (docs/index.md explains it for wr
     run with :func:`exec`; a block whose first line starts with ``>>>`` (or tagged
     ``pycon``) is a doctest instead (ELLIPSIS, NORMALIZE_WHITESPACE).
 ``console``, ``sh``, ``bash``, ``shell``
-    each line starting with ``ffgen `` or ``$ ffgen `` runs as ``python -m ffgen ...``, each
-    ``$ python ...`` line with this interpreter; it must exit 0, or N when the line ends with
-    the comment ``# exit N``. A trailing backslash continues a command; comment lines (``#``)
-    are not run. In ``console`` blocks the other lines are the output of the command above
-    them, compared with its stdout and stderr (``...`` matches anything); in the other shell
-    blocks every line is a command.
+    command lines: ``ffgen ...`` runs as ``python -m ffgen ...``, ``python ...`` with this
+    interpreter, anything else is refused. A command must exit 0, or N when the line ends
+    with the comment ``# exit N``; a trailing backslash continues it. In a ``console`` block
+    with ``$ `` prompts the prompted lines are the commands and the lines after one are its
+    expected output, compared with its stdout and stderr (``...`` matches anything);
+    otherwise every line that is not blank or a comment (``#``) is a command.
 ``toml``
     written to a file and loaded with the design-file loader.
 ``text``
@@ -43,6 +43,7 @@ Also here: the wording rules of the docs, and that docs/api/ documents every mod
 from __future__ import annotations
 
 import doctest
+import importlib
 import os
 import re
 import shlex
@@ -54,6 +55,7 @@ from pathlib import Path
 import pytest
 
 import ffgen
+from ffgen.config.designfile import load_design_file
 
 try:
     import tomllib
@@ -67,6 +69,7 @@ PYTHON_TAGS = {"python", "py", "pycon"}
 SHELL_TAGS = {"console", "sh", "bash", "shell"}
 TEXT_TAGS = {"text"}
 TOML_TAGS = {"toml"}
+MARKERS = ("not executed", "file", "fragment")
 COMMAND_TIMEOUT_S = 120
 DOCTEST_FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE | doctest.REPORT_ONLY_FIRST_FAILURE
 
@@ -229,30 +232,30 @@ def _split_comment(line: str) -> tuple[str, str]:
 
 
 def _commands(block: Block):
-    """(line, argv, expected status, expected output lines) of each command of a shell block."""
-    commands = []
+    """(line, argv, expected status, expected output lines) of each command of a shell block.
+
+    In a ``console`` block with ``$ `` prompts only the prompted lines are commands and every
+    other line is output; otherwise every line that is not blank or a comment is a command.
+    """
     lines = block.text.splitlines()
+    prompts = block.tag == "console" and any(line.startswith("$ ") for line in lines)
+    commands = []
     k = 0
     while k < len(lines):
         number, line = block.line + k, lines[k].rstrip()
-        while line.endswith("\\") and k + 1 < len(lines):
-            k += 1
-            line = line[:-1] + " " + lines[k].strip()
         k += 1
-        text = line.strip()
-        if not text or text.startswith("#"):
-            continue
-        prompt = text.startswith("$ ")
-        if prompt:
-            text = text[2:].strip()
-        if not (prompt or text.startswith("ffgen ") or text == "ffgen" or block.tag != "console"):
+        if prompts and not line.startswith("$ "):
             if not commands:
-                raise MarkupError(f"line {number}: output before any command: {text!r}")
+                raise MarkupError(f"line {number}: output before any command: {line!r}")
             commands[-1][3].append(line)
             continue
-        text, comment = _split_comment(text)
+        while line.endswith("\\") and k < len(lines):
+            line = line[:-1] + " " + lines[k].strip()
+            k += 1
+        text, comment = _split_comment(line.removeprefix("$ ").strip())
+        if not text:
+            continue
         words = shlex.split(text)
-        status = _EXIT_COMMENT.match(comment)
         if words[0] == "ffgen":
             argv = [sys.executable, "-m", "ffgen", *words[1:]]
         elif words[0] in ("python", "python3"):
@@ -262,6 +265,7 @@ def _commands(block: Block):
                 f"line {number}: {words[0]!r} is not ffgen or python; mark "
                 "the block <!-- not executed: REASON --> if it is not run"
             )
+        status = _EXIT_COMMENT.match(comment)
         commands.append((number, argv, int(status["status"]) if status else 0, []))
     return commands
 
@@ -296,14 +300,6 @@ def _run_shell(block: Block, state: FileState) -> None:
             )
 
 
-def _load_design_file():
-    try:
-        from ffgen.config import load_design_file
-    except ImportError:
-        from ffgen.config.designfile import load_design_file
-    return load_design_file
-
-
 def _run_toml(block: Block, state: FileState) -> None:
     data = tomllib.loads(block.text)
     if "fragment" in block.markers:
@@ -311,7 +307,7 @@ def _run_toml(block: Block, state: FileState) -> None:
         return
     path = state.folder / (block.markers.get("file") or f"block_{block.line}.toml")
     path.write_text(block.text, encoding="utf-8")
-    _load_design_file()(path)
+    load_design_file(path)
 
 
 def _check_text(block: Block) -> None:
@@ -325,9 +321,13 @@ def _check_text(block: Block) -> None:
 
 def run_block(block: Block, state: FileState) -> None:
     """Run one block in its file's folder and namespace (markers decide what runs)."""
+    unknown = sorted(set(block.markers) - set(MARKERS))
+    if unknown:
+        raise MarkupError(f"unknown marker {unknown[0]!r}; the markers are {MARKERS}")
+    for key in ("not executed", "fragment"):
+        if key in block.markers and not block.markers[key]:
+            raise MarkupError(f"<!-- {key}: REASON --> needs a reason")
     if "not executed" in block.markers:
-        if not block.markers["not executed"]:
-            raise MarkupError("<!-- not executed: REASON --> needs a reason")
         return
     if "file" in block.markers:
         name = block.markers["file"]
@@ -436,3 +436,31 @@ def test_api_reference_covers_every_module():
 def test_api_reference_names_only_existing_modules():
     stale = sorted(_documented_modules() - _package_modules())
     assert not stale, f"docs/api/*.md document modules that do not exist: {stale}"
+
+
+_DOTTED = re.compile(r"\bffgen(?:\.[A-Za-z_]\w*)+")
+
+
+def _resolves(name: str) -> bool:
+    """True when ``name`` is a module, or an attribute path inside one."""
+    parts = name.split(".")
+    for k in range(len(parts), 0, -1):
+        try:
+            target = importlib.import_module(".".join(parts[:k]))
+        except ImportError:
+            continue
+        try:
+            for part in parts[k:]:
+                target = getattr(target, part)
+        except AttributeError:
+            return False
+        return True
+    return False
+
+
+@pytest.mark.parametrize("path", DOC_FILES, ids=[str(p.relative_to(ROOT)) for p in DOC_FILES])
+def test_dotted_names_resolve(path):
+    """Module and function names in the prose (``ffgen.analysis.lqg.design_lqg``) exist."""
+    text = path.read_text(encoding="utf-8")
+    stale = sorted({m[0] for m in _DOTTED.finditer(text) if not _resolves(m[0])})
+    assert not stale, f"{path.name} names what does not exist: {stale}"

@@ -60,6 +60,14 @@ def main(argv=None) -> int:
     except FFGenError as exc:
         print(f"ffgen: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `ffgen ... | head`: the reader has what it wanted
+        _silence_stdout()
+        return 0
+    except OSError as exc:  # the user's environment: a full disk, a read-only folder, ...
+        where = f" {exc.filename!r}" if exc.filename else " (standard output)"
+        print(f"ffgen: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+        _silence_stdout()
+        return 2
     except KeyboardInterrupt:
         print("ffgen: interrupted", file=sys.stderr)
         return 130
@@ -69,6 +77,15 @@ def main(argv=None) -> int:
         print(f"ffgen: internal error: {type(exc).__name__}: {exc} "
               "(set FFGEN_DEBUG=1 for the traceback)", file=sys.stderr)
         return 1
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":

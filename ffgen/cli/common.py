@@ -71,10 +71,32 @@ def add_format_argument(parser, choices=("text", "json")) -> None:
                         help=f"output format (default {choices[0]})")
 
 
+def finite_json(data) -> str:
+    """``data`` as JSON text, built whole before anything is printed.
+
+    JSON has no NaN or infinity: such a value is written as null and its place listed, with
+    the value, under the top-level key ``"not_finite"`` (e.g. the DC gain of an integrator).
+    """
+    places = {}
+
+    def clean(value, place):
+        if isinstance(value, float) and not math.isfinite(value):
+            places[place or "$"] = repr(value)
+            return None
+        if isinstance(value, dict):
+            return {k: clean(v, f"{place}.{k}" if place else str(k)) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [clean(v, f"{place}[{i}]") for i, v in enumerate(value)]
+        return value
+
+    cleaned = clean(data, "")
+    if places and isinstance(cleaned, dict):
+        cleaned["not_finite"] = places
+    return json.dumps(cleaned, indent=2, allow_nan=False) + "\n"
+
+
 def emit(data, text: str, fmt: str) -> None:
-    """Print the result: JSON (full double precision) or the text form."""
-    if fmt == "json":
-        json.dump(data, sys.stdout, indent=2, allow_nan=False)
-        sys.stdout.write("\n")
-    else:
-        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+    """Print the result: JSON (full double precision) or the text form, in one write."""
+    out = finite_json(data) if fmt == "json" else (text if text.endswith("\n") else text + "\n")
+    sys.stdout.write(out)
+    sys.stdout.flush()

@@ -7,7 +7,7 @@ from ffgen.cli.common import (
     load_model_or_file,
     positive_float,
 )
-from ffgen.config.report_table import write_design_report as write_report
+from ffgen.config.report_table import write_design_report
 
 
 def register(sub):
@@ -28,7 +28,7 @@ def register(sub):
 
 
 def run(args) -> int:
-    result = write_report(_spec(args.design), args.out, force=args.force, seconds=args.seconds)
+    result = write_design_report(_spec(args.design), args.out, force=args.force, seconds=args.seconds)
     ratios = ", ".join(f"{r['condition']} {r['band'][1]:g} Hz {r['ratio']:.2f}"
                        for r in result["lqg_ratios"])
     text = (f"report written to {result['report']} ({len(result['files'])} files, "

@@ -60,22 +60,9 @@ class DesignSpec:
                     zpetc=self.zpetc, lowpass_order=self.lowpass_order,
                     lowpass_cutoff_hz=self.lowpass_cutoff_hz, name=self.name)
 
-    @property
-    def sections(self) -> dict:
-        """The [report] table as a plain dict (what the report's settings parser reads)."""
-        return {"report": _plain(self.report)} if self.report is not None else {}
-
     def design(self):
         """The stencil design these settings describe."""
         return design(self.plant, **self.design_kwargs())
-
-
-def _plain(table):
-    """A loaded table as the dict it came from (keys not given left out)."""
-    if dataclasses.is_dataclass(table):
-        return {f.name: _plain(getattr(table, f.name)) for f in dataclasses.fields(table)
-                if getattr(table, f.name) is not None}
-    return table
 
 
 def _read_toml(path: Path) -> dict:

@@ -23,10 +23,12 @@ of a spec (None: the paper's setting).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from ffgen.analysis.current_pulse import check_pulse
-from ffgen.derive.plant import Plant, as_plant
+from ffgen.config.schema import LqgTable, ReportTable
+from ffgen.derive.plant import as_plant
 from ffgen.errors import DesignFileError, EvaluationError, FFGenError
 from ffgen.report.document import ReportSetup, write_report
 from ffgen.report.virtual_table3 import (
@@ -40,16 +42,10 @@ from ffgen.report.virtual_table3 import (
 
 __all__ = ["settings_from_spec", "report_setup", "write_design_report"]
 
-_REPORT_KEYS = {"plants", "pulse", "pulse_hz", "duty", "rms_m", "seconds", "seed", "noise_std",
-                "fit", "lqg"}
-_LQG_KEYS = {"q", "r", "process_noise", "measurement_noise"}
-
-
-def _number(table, key, default, positive=True):
-    """``table[key]`` (or ``default``) as a float, checked positive (or non-negative)."""
-    value = table.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or (value <= 0 if positive else value < 0):
+def _positive(value, key, default, positive=True) -> float:
+    """A [report] number (or its default), checked positive (or non-negative)."""
+    value = default if value is None else value
+    if not (math.isfinite(value) and (value > 0 if positive else value >= 0)):
         sign = "positive" if positive else "non-negative"
         raise DesignFileError(f"[report] {key} must be a {sign} number, got {value!r}")
     return float(value)
@@ -58,54 +54,47 @@ def _number(table, key, default, positive=True):
 def settings_from_spec(spec):
     """(conditions, design model, TableSettings) of a DesignSpec and its ``[report]`` table.
 
+    The loader has checked keys and types (:class:`~ffgen.config.schema.ReportTable`); this
+    checks ranges and what needs the plants.
+
     Raises
     ------
     DesignFileError
-        Unknown keys, a value of the wrong type or range, a pulse without two plants or at or
+        A value out of range, a plant that does not parse, a pulse without two plants or at or
         above Nyquist.
     """
-    table = spec.sections.get("report", {}) if spec.sections else {}
-    if not isinstance(table, dict):
-        raise DesignFileError("[report] must be a table")
-    unknown = set(table) - _REPORT_KEYS
-    if unknown:
-        raise DesignFileError(f"[report]: unknown keys {', '.join(sorted(unknown))} "
-                              f"(known: {', '.join(sorted(_REPORT_KEYS))})")
-    plants = table.get("plants")
-    if plants is None:
+    table = spec.report or ReportTable()
+    if table.plants is None:
         plants = [spec.plant]
-    elif not isinstance(plants, list) or not plants:
+    elif not table.plants:
         raise DesignFileError("[report] plants must be a non-empty list of models")
-    try:
-        plants = [p if isinstance(p, Plant) else as_plant(str(p)) for p in plants]
-    except FFGenError as exc:
-        raise DesignFileError(f"[report] plants: {exc}") from None
+    else:
+        try:
+            plants = [as_plant(p) for p in table.plants]
+        except FFGenError as exc:
+            raise DesignFileError(f"[report] plants: {exc}") from None
     # an expression has the generic name "plant": number them for the table
     plants = [p.with_name(f"plant{i + 1}") if p.name == "plant" else p
               for i, p in enumerate(plants)]
-    lqg = table.get("lqg", {})
-    if not isinstance(lqg, dict) or set(lqg) - _LQG_KEYS:
-        raise DesignFileError(f"[report] lqg must be a table with keys among "
-                              f"{', '.join(sorted(_LQG_KEYS))}")
-    lqg = {k: _number(lqg, k, None) for k in lqg}
-    fit_row = table.get("fit", True)
-    if not isinstance(fit_row, bool):
-        raise DesignFileError("[report] fit must be true or false")
-    settings = TableSettings(fs=spec.fs, rms_m=_number(table, "rms_m", DEFAULT_RMS_M),
-                             seconds=_number(table, "seconds", DEFAULT_SECONDS),
-                             seed=int(_number(table, "seed", DEFAULT_SEED, positive=False)),
-                             noise_std=_number(table, "noise_std", 0.0, positive=False),
-                             fit=fit_row, lqg=lqg, accuracy=spec.accuracy,
+    lqg = {f.name: _positive(getattr(table.lqg, f.name), f.name, None)
+           for f in dataclasses.fields(LqgTable)
+           if table.lqg is not None and getattr(table.lqg, f.name) is not None}
+    seed = DEFAULT_SEED if table.seed is None else table.seed
+    if seed < 0:
+        raise DesignFileError(f"[report] seed must be a non-negative integer, got {seed}")
+    settings = TableSettings(fs=spec.fs, rms_m=_positive(table.rms_m, "rms_m", DEFAULT_RMS_M),
+                             seconds=_positive(table.seconds, "seconds", DEFAULT_SECONDS),
+                             seed=seed,
+                             noise_std=_positive(table.noise_std, "noise_std", 0.0, False),
+                             fit=table.fit is not False, lqg=lqg, accuracy=spec.accuracy,
                              discretization=spec.discretization)
     conditions = [Condition(p.name, f"plant {p.name}", p, spec.plant) for p in plants]
-    pulse = table.get("pulse", len(plants) >= 2)
-    if not isinstance(pulse, bool):
-        raise DesignFileError("[report] pulse must be true or false")
+    pulse = table.pulse if table.pulse is not None else len(plants) >= 2
     if pulse:
         if len(plants) < 2:
             raise DesignFileError("[report] pulse needs two plants in [report] plants")
-        hz = _number(table, "pulse_hz", DEFAULT_PULSE[0])
-        duty = _number(table, "duty", DEFAULT_PULSE[1])
+        hz = _positive(table.pulse_hz, "pulse_hz", DEFAULT_PULSE[0])
+        duty = _positive(table.duty, "duty", DEFAULT_PULSE[1])
         try:
             check_pulse((plants[1], hz, duty), spec.fs)
         except EvaluationError as exc:  # a setting of the file: say where it came from

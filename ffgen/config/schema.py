@@ -15,7 +15,8 @@ from typing import Literal, Optional, Union
 from ffgen.derive.design import DISCRETIZATIONS, METHODS
 
 __all__ = ["DesignTable", "PlantTable", "PhysicalTable", "LowpassTable", "CodegenTable",
-           "FitTable", "TrackTable", "BlwnTable", "PulseTable", "ReportTable", "LqgTable"]
+           "FitTable", "TrackTable", "BlwnTable", "PulseTable", "ReportTable", "LqgTable",
+           "IdentificationTable"]
 
 Method = Literal[METHODS]
 Discretization = Literal[DISCRETIZATIONS]
@@ -162,6 +163,23 @@ class ReportTable:
 
 
 @dataclass(frozen=True)
+class IdentificationTable:
+    """``[identification]``: how ``ffgen identify`` made the plant (a record; not read back)."""
+
+    records: Optional[list[str]] = None
+    fs: Optional[float] = None
+    poles: Optional[int] = None
+    zeros: Optional[int] = None
+    band: Optional[list[float]] = None
+    segment: Optional[int] = None
+    window: Optional[str] = None
+    weighting: Optional[str] = None
+    dc_gain: Optional[float] = None
+    fit_error_percent: Optional[float] = None
+    max_error_percent: Optional[float] = None
+
+
+@dataclass(frozen=True)
 class DesignTable:
     """The top level of a design file."""
 
@@ -178,3 +196,4 @@ class DesignTable:
     fit: Optional[FitTable] = None
     track: Optional[TrackTable] = None
     report: Optional[ReportTable] = None
+    identification: Optional[IdentificationTable] = None

@@ -104,10 +104,10 @@ def write_files(out_dir, files: dict, *, force: bool = False) -> WriteResult:
             out_dir.mkdir(parents=True)
         for path, data in changed:
             fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=out_dir)
+            temps.append((Path(tmp), path))  # before the write: a full disk fails there
             with os.fdopen(fd, "wb") as fh:
                 fh.write(data)
             os.chmod(tmp, 0o644)
-            temps.append((Path(tmp), path))
         for tmp, path in temps:
             backup = path.read_bytes() if path.exists() else None
             os.replace(tmp, path)

@@ -11,17 +11,33 @@ Examples
 >>> from ffgen import rths
 >>> rths.control_plant().n_poles
 5
->>> result = rths.evaluate(["sample", "bdm3"], case=1)          # doctest: +SKIP
->>> print(result.text())                                         # doctest: +SKIP
+>>> result = rths.evaluate(["sample", "ideal"], case=2)
+>>> [round(c["nominal"]["J"][3], 1) for c in result.controllers]
+[33.1, 2.9]
 """
 
 from ffgen.rths.benchmark import Benchmark, controller, design_controller, evaluate, make_setup
 from ffgen.rths.controllers import Controller, feedforward, ideal, sample
 from ffgen.rths.evaluation import J_NAMES, criteria
 from ffgen.rths.external import is_external_file, read_external
-from ffgen.rths.frames import CASES, MOTIONS, Frame, GroundMotion, load_case, load_motion, read_frame
-from ffgen.rths.model import (CAPACITY_N, FS, NOMINAL, PERTURBATION_STD, Parameters,
-                              control_plant, draw_parameters)
+from ffgen.rths.frames import (
+    CASES,
+    MOTIONS,
+    Frame,
+    GroundMotion,
+    load_case,
+    load_motion,
+    read_frame,
+)
+from ffgen.rths.model import (
+    CAPACITY_N,
+    FS,
+    NOMINAL,
+    PERTURBATION_STD,
+    Parameters,
+    control_plant,
+    draw_parameters,
+)
 
 __all__ = ["evaluate", "Benchmark", "controller", "design_controller", "make_setup",
            "Controller", "sample", "ideal", "feedforward", "criteria", "J_NAMES",

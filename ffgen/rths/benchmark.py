@@ -7,9 +7,10 @@ of the same run (same plant, same noise) for the ratios J2/J2_ideal and J4/J4_id
 
 Examples
 --------
->>> result = evaluate(["sample"], case=1, motion="elcentro")     # doctest: +SKIP
->>> result.controllers[0]["nominal"]["J"][1]                    # doctest: +SKIP
-10.37...
+>>> result = evaluate(["sample"], case=1, motion="elcentro")
+>>> nominal = result.controllers[0]["nominal"]
+>>> round(nominal["J"][1], 1), round(nominal["J2_ratio"], 1), nominal["failed"]
+(10.4, 4.1, False)
 """
 
 from __future__ import annotations
@@ -147,7 +148,8 @@ def _build(ctrl: ctl.Controller, kind: str):
         try:
             native.load(code)
         except RTHSError as exc:
-            warnings.warn(f"{exc}; running the generated Python instead", FFGenWarning)
+            warnings.warn(f"{exc}; running the generated Python instead", FFGenWarning,
+                          stacklevel=3)
             return code, "python"
     return code, kind
 

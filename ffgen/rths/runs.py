@@ -17,8 +17,14 @@ from ffgen.errors import RTHSError
 from ffgen.rths.evaluation import criteria
 from ffgen.rths.frames import Frame, GroundMotion
 from ffgen.rths.loop import run_loop
-from ffgen.rths.model import (CAPACITY_N, FS, Parameters, loop_model, reference_response,
-                              sensor_noise)
+from ffgen.rths.model import (
+    CAPACITY_N,
+    FS,
+    Parameters,
+    loop_model,
+    reference_response,
+    sensor_noise,
+)
 
 __all__ = ["Setup", "Task", "run_task", "finite_or_none"]
 

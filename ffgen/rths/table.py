@@ -41,9 +41,9 @@ def text_table(bench) -> str:
         summary = result["summary"]
         if s["perturbed_runs"] and summary["J"] is not None:
             for stat in ("mean", "std", "worst"):
-                ratio = lambda key: (summary[key] or {}).get(stat)  # noqa: E731
-                rows.append(_row(f"  {stat}", "", summary["J"][stat], ratio("J2_ratio"),
-                                 ratio("J4_ratio"), ratio("peak_force_N"), "",
+                ratio = [(summary[key] or {}).get(stat)
+                         for key in ("J2_ratio", "J4_ratio", "peak_force_N")]
+                rows.append(_row(f"  {stat}", "", summary["J"][stat], *ratio, "",
                                  f"{summary['failed']}/{summary['runs']} failed"
                                  if stat == "mean" else ""))
     widths = [max(len(str(r[i])) for r in rows + [cols]) for i in range(len(cols))]

@@ -1,20 +1,30 @@
 """Code generation for the LQG feedback compensator (:class:`ffgen.analysis.lqg.LQGController`).
 
-``render(lqg, name)`` returns ``{file name: text}``: ``<name>.h`` / ``<name>.c`` (C89 and C99
-clean; caller-owned state struct; ``<name>_init``, ``<name>_reset``,
-``<name>_step(state, desired, measured)``; no allocation, no mutable statics, no libm) and
-``<name>.py`` (standard library only). Numbers are formatted here; the templates only loop.
-The arithmetic order of the generated step is that of :meth:`LQGController.step`, so double
-results agree to the last bits.
+``render(lqg, name)`` returns ``{file name: text}``: ``<name>.h`` / ``<name>.c`` and
+``<name>.py``. The C follows the feedforward core's conventions: the arithmetic type
+``<name>_real``, a caller-owned ``<name>_state``, ``<name>_init``, ``<name>_reset(state, x0)``
+(rest at the displacement x0), ``<name>_step(state, desired, measured)`` and
+``<name>_process(state, desired, measured, u, n)`` over arrays; C89 and C99 clean, no
+allocation, no statics, no library calls (the step is unrolled with the gains as literal
+macros, so not even a loop idiom can become ``memcpy``). The Python module uses the standard
+library only. The arithmetic order of the generated step is that of
+:meth:`LQGController.step`, so double results agree to the last bit.
+
+``render_ffl(ff, lqg)`` returns ``<ff.name>_ffl.h`` / ``.c``: the loop of Fig. 3 of the paper
+in one call, ``<ff.name>_ffl_step(state, x_desired, x_measured)`` = feedforward command of
+``x_desired`` + LQG correction of the error (see :mod:`ffgen.backends.lqg.combined`).
 """
 
 from __future__ import annotations
 
 from ffgen.backends.base import c_double, c_float, check_precision, render_template
+from ffgen.backends.lqg.combined import render_ffl
 from ffgen.derive.naming import check_name, macro_prefix
 from ffgen.version import __version__
 
-__all__ = ["render", "banner_lines"]
+__all__ = ["render", "render_ffl", "banner_lines", "TEMPLATES"]
+
+TEMPLATES = ("lqg_c/lqg.h.j2", "lqg_c/lqg.c.j2", "lqg_python/lqg.py.j2")
 
 
 def banner_lines(lqg, template: str) -> list[str]:
@@ -27,12 +37,24 @@ def banner_lines(lqg, template: str) -> list[str]:
             f"Sampling: fs = {lqg.fs:g} Hz (ZOH model); weights: {weights}"]
 
 
-def _context(lqg, name: str, number) -> dict:
-    return {"name": name, "macro": macro_prefix(name), "n": lqg.n_states,
-            "fs_literal": c_double(lqg.fs),
-            "Ac": [[number(v) for v in row] for row in lqg.Ac],
-            "Bc": [number(v) for v in lqg.Bc], "Cc": [number(v) for v in lqg.Cc],
-            "Dc": number(lqg.Dc)}
+def _c_context(lqg, name: str, precision: str) -> dict:
+    """Macros (name, literal) and the unrolled sums of the step, formatted here."""
+    number = c_double if precision == "double" else c_float
+    macro = macro_prefix(name)
+    n = lqg.n_states
+    s = [f"state->s[{j}]" for j in range(n)]
+    gains = [(f"{macro}_DC", number(lqg.Dc), "Dc")]
+    gains += [(f"{macro}_CC{j}", number(v), f"Cc[{j}]") for j, v in enumerate(lqg.Cc)]
+    gains += [(f"{macro}_BC{i}", number(v), f"Bc[{i}]") for i, v in enumerate(lqg.Bc)]
+    gains += [(f"{macro}_AC{i}_{j}", number(v), f"Ac[{i}][{j}]")
+              for i, row in enumerate(lqg.Ac) for j, v in enumerate(row)]
+    # each sum as [(gain macro, operand), ...], evaluated left to right as LQGController.step
+    output = [(f"{macro}_DC", "m")] + [(f"{macro}_CC{j}", s[j]) for j in range(n)]
+    update = [[(f"{macro}_BC{i}", "m")] + [(f"{macro}_AC{i}_{j}", s[j]) for j in range(n)]
+              for i in range(n)]
+    return {"name": name, "macro": macro, "n": n, "real": precision,
+            "zero": number(0.0), "fs_literal": c_double(lqg.fs), "dt_literal": c_double(1 / lqg.fs),
+            "gains": gains, "output": output, "update": update}
 
 
 def render(lqg, name: str | None = None, *, precision: str = "double") -> dict:
@@ -44,19 +66,34 @@ def render(lqg, name: str | None = None, *, precision: str = "double") -> dict:
     name : str, optional
         Symbol prefix and file stem (a C identifier); default ``lqg.name``.
     precision : {"double", "float"}
-        C arithmetic type (the Python module always uses Python floats, i.e. double).
+        C arithmetic type ``<name>_real`` (the Python module always computes in double).
+
+    Returns
+    -------
+    dict
+        ``{"<name>.h": text, "<name>.c": text, "<name>.py": text}``.
+
+    Raises
+    ------
+    CodegenError
+        A name that is not a usable C identifier, an unknown precision.
     """
     name = check_name(lqg.name if name is None else name)
     check_precision(precision)
-    number = c_double if precision == "double" else c_float
-    c_ctx = dict(_context(lqg, name, number), real=precision,
-                 zero="0.0" if precision == "double" else "0.0f")
+    c_ctx = _c_context(lqg, name, precision)
     files = {}
     for template, out in (("lqg_c/lqg.h.j2", f"{name}.h"), ("lqg_c/lqg.c.j2", f"{name}.c")):
         files[out] = render_template(template, banner=banner_lines(lqg, template), **c_ctx)
     template = "lqg_python/lqg.py.j2"
-    py_ctx = dict(_context(lqg, name, lambda v: repr(float(v))),
-                  class_name=_class_name(name), fs_literal=repr(float(lqg.fs)))
+
+    def number(v):
+        return repr(float(v))
+
+    py_ctx = {"name": name, "n": lqg.n_states, "class_name": _class_name(name),
+              "fs_literal": repr(float(lqg.fs)),
+              "Ac": [[number(v) for v in row] for row in lqg.Ac],
+              "Bc": [number(v) for v in lqg.Bc], "Cc": [number(v) for v in lqg.Cc],
+              "Dc": number(lqg.Dc)}
     files[f"{name}.py"] = render_template(template, banner=banner_lines(lqg, template), **py_ctx)
     return files
 
