@@ -11,6 +11,7 @@ import pytest
 import ffgen
 from ffgen import rths
 from ffgen.cli import main
+from ffgen.config.rths_files import read_external
 from ffgen.errors import FFGenError, RTHSError
 from ffgen.rths.model import DT, loop_model, reference_response
 
@@ -143,7 +144,7 @@ def test_external_controller_equals_the_design_it_copies(tmp_path, short_motion,
     ff = rths.design_controller(method="bdm", accuracy=1)
     path = tmp_path / "copy.toml"
     path.write_text(f"b = {list(ff.b)!r}\na = {list(ff.a)!r}\nfs = 4096.0\n")
-    ext = rths.read_external(path)
+    ext = read_external(path)
     result = rths.evaluate([ff, ext], motion=short_motion)
     first, second = (c["nominal"]["J"] for c in result.controllers)
     assert first == second
@@ -155,7 +156,7 @@ def test_controller_at_another_rate_is_refused(tmp_path):
     path = tmp_path / "slow.toml"
     path.write_text("fs = 2000.0\nb = [1.0]\n")
     with pytest.raises(RTHSError, match="4096"):
-        rths.read_external(path)
+        read_external(path)
 
 
 def test_capacity_is_a_result_and_exit_status_3(tmp_path, short_motion, capsys, tool):

@@ -1,61 +1,94 @@
 """Precision report of a discrete feedforward controller: how much its taps amplify noise and
-rounding, and whether single precision (float) is good enough.
+rounding, which realization of the step keeps the arithmetic exact enough, and whether single
+precision (float) is good enough.
 
-BDM/CDM taps grow like dt^-k and alternate in sign, so the command is a small difference of
-large products. The report gives, for a design G_FF(z) = B/A with impulse response h
-(h = b for a FIR design):
+BDM/CDM taps grow like dt^-k and alternate in sign, so the expanded direct form computes the
+command as a small difference of large products. The report separates two causes of error,
+for a design G_FF(z) = B/A with impulse response h (h = b for a FIR design), judged against the
+**exact** taps and the **exact** DC gain B(1)/A(1) (never against their rounded values):
 
-* cancellation ratio ``sum|h| / |sum h|``: how much larger the partial products are than the
-  command at rest (``sum h`` is the DC gain);
-* noise gain ``sqrt(sum h^2)``: the factor from white input noise (RMS) to command noise (RMS);
-* the command error caused by quantising the desired displacement: an A/D of ``input_bits``
-  bits over ``+-input_range_v`` volts, scaled by ``metres_per_volt`` (default: full scale
-  ``+-3.8 V`` spans the ``+-152.4 mm`` stroke of the paper's actuator, i.e. 0.0401 m/V — an
-  assumption; give your lab's scaling). Quantisation error is modelled as white, uniform on
-  +-LSB/2: command noise RMS = LSB/sqrt(12) * noise gain; its worst case is LSB/2 * sum|h|;
-* the expected relative error of the command from rounding in float and double arithmetic, for
-  a desired displacement near ``input_magnitude_m`` that varies slowly compared with fs (the
-  RTHS case: 2 kHz sampling of motion below 50 Hz), so every history value is close to X and
-  the command close to DC gain * X. See :func:`rounding_error` for the model.
+* **realization error**, the rounding inside the step. The direct form
+  ``u = sum b_k x_{i-k} - sum a_k u_{i-k}`` loses about ``u * sum|b| / |sum b|`` (the
+  cancellation ratio), and its rounded taps no longer sum to the DC gain. The difference form
+  ``u = sum w_k nabla^k x_i - sum a_k u_{i-k}`` (``nabla x_i = x_i - x_{i-1}``, the taps of B in
+  powers of ``nabla = 1 - z^-1``, see :func:`difference_weights`) keeps every term well scaled:
+  the differences of nearby samples are exact (Sterbenz), ``nabla^k`` of a constant is exactly 0
+  and ``w_0 = B(1)`` is the DC numerator rounded once. Both are predicted
+  (:func:`rounding_error`); the difference form fixes this cause.
+* **input-precision error**, the input's own rounding in the working precision (relative
+  ``u``) through the noise gain ``sqrt(sum h^2)``. No realization fixes it: only fewer
+  derivatives from samples do (lower accuracy, lower fs, a fit with a noise bound).
 
-Float is refused (:class:`~ffgen.errors.PrecisionError` from :func:`check_float`) when the
-expected relative error in float exceeds ``float_bound`` (default 1e-4), unless forced.
+The "noise gain" is ``sqrt(sum h^2)`` everywhere: white input noise RMS -> command noise RMS.
+The same gain turns the quantization of the desired displacement (an A/D of ``input_bits``
+over ``+-input_range_v`` volts at ``metres_per_volt``; default: full scale = the paper's
++-152.4 mm stroke, an assumption) into command noise; a warning is due when that noise exceeds
+``noise_warn_fraction`` of the command range (the same +-range: the command is a displacement
+of the same actuator).
+
+Model regime: a desired displacement near ``input_magnitude_m`` that varies slowly compared
+with fs (every history value close to X, the command close to DC gain * X), as in RTHS.
+
+Rules (``ffgen.backends.generate``): the default realization is the direct form unless its
+predicted error exceeds the bound of the precision (``double_bound``, ``float_bound``); code
+whose predicted error (realization + input precision) exceeds it is refused unless forced.
+Float is refused on the input-precision error (:func:`check_float`), never on the realization
+error, which the difference form removes.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from fractions import Fraction
+from math import comb
 
 import numpy as np
+import sympy as sp
 
 from ffgen.errors import PrecisionError
 
-__all__ = ["PrecisionOptions", "PrecisionReport", "precision_report", "rounding_error",
-           "impulse_response", "check_float", "UNIT_ROUNDOFF"]
+__all__ = ["PrecisionOptions", "PrecisionReport", "REALIZATIONS", "precision_report",
+           "rounding_error", "input_error", "impulse_response", "exact_taps",
+           "difference_weights", "rounded_taps", "check_float", "check_error",
+           "UNIT_ROUNDOFF"]
 
 UNIT_ROUNDOFF = {"float": 2.0 ** -24, "double": 2.0 ** -53}
 """Unit roundoff u of IEEE binary32 and binary64 (round to nearest): |fl(v) - v| <= u |v|."""
 
+REALIZATIONS = ("direct", "difference")
+"""How the step is evaluated: expanded taps b_k, or weights w_k of backward differences."""
+
 STROKE_M = 0.1524
 """Half-stroke of the paper's actuator (+-152.4 mm, +-6 in), used for the default scaling."""
+
+_SIGMA = 1.0 / math.sqrt(3.0)  # a relative rounding error uniform on [-u, u] has RMS u/sqrt(3)
 
 
 @dataclass(frozen=True)
 class PrecisionOptions:
-    """Assumptions of the precision report (all SI; see the module docstring)."""
+    """Assumptions and bounds of the precision report (all SI; see the module docstring).
+
+    ``double_bound`` (default 1e-6: a fraction of one step of an 18-bit converter, 3.8e-6 of
+    its range) and ``float_bound`` (1e-4) bound the expected relative command error of double
+    and float code; ``noise_warn_fraction`` (1 %) is the share of the command range that
+    quantization noise may take before ``ffgen generate`` warns.
+    """
 
     input_bits: int = 18
     input_range_v: float = 3.8
     metres_per_volt: float = STROKE_M / 3.8
     input_magnitude_m: float = 0.01
     float_bound: float = 1e-4
+    double_bound: float = 1e-6
+    noise_warn_fraction: float = 0.01
 
     def __post_init__(self):
         if isinstance(self.input_bits, bool) or not isinstance(self.input_bits, int) \
                 or not 1 <= self.input_bits <= 64:
             raise PrecisionError(f"input_bits must be an integer in 1..64, not {self.input_bits!r}")
-        for key in ("input_range_v", "metres_per_volt", "input_magnitude_m", "float_bound"):
+        for key in ("input_range_v", "metres_per_volt", "input_magnitude_m", "float_bound",
+                    "double_bound", "noise_warn_fraction"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not (math.isfinite(value) and value > 0):
@@ -66,25 +99,48 @@ class PrecisionOptions:
         """One A/D step in metres: 2 * range / 2^bits * scaling."""
         return 2.0 * self.input_range_v / 2.0 ** self.input_bits * self.metres_per_volt
 
+    @property
+    def command_range_m(self) -> float:
+        """Half-range of the command in metres (the converter's +-range at the same scaling)."""
+        return self.input_range_v * self.metres_per_volt
+
+    def bound(self, precision: str) -> float:
+        """The bound on the expected relative command error of ``precision`` code."""
+        return self.double_bound if precision == "double" else self.float_bound
+
 
 @dataclass(frozen=True)
 class PrecisionReport:
-    """Figures of :func:`precision_report`; ``None`` stands for 'unbounded' (unstable A)."""
+    """Figures of :func:`precision_report`; ``None`` stands for 'unbounded' (unstable A).
+
+    ``rel_error_<p>`` / ``rel_error_bound_<p>`` are the expected / worst-case relative command
+    errors of the direct form in precision p (realization and input precision together);
+    ``<realization>_error_<p>`` the realization part alone and ``input_error_<p>`` the
+    input-precision part, for either realization.
+    """
 
     n_taps: int
     is_fir: bool
     impulse_length: int
     stable: bool
     dc_gain: float
+    dc_gain_direct: float
     cancellation_ratio: float | None
     noise_gain: float | None
     lsb_m: float
     command_noise_rms_m: float | None
     command_error_max_m: float | None
+    noise_fraction: float | None
     rel_error_float: float | None
     rel_error_double: float | None
     rel_error_bound_float: float | None
     rel_error_bound_double: float | None
+    direct_error_float: float | None
+    direct_error_double: float | None
+    difference_error_float: float | None
+    difference_error_double: float | None
+    input_error_float: float | None
+    input_error_double: float | None
     float_ok: bool
     options: PrecisionOptions
 
@@ -93,32 +149,85 @@ class PrecisionReport:
         out["options"] = asdict(self.options)
         return out
 
-    def lines(self, precision: str | None = None) -> list[str]:
-        """Human-readable report (used in the C header and by ``ffgen generate``)."""
+    def realization_error(self, realization: str, precision: str) -> float | None:
+        """Expected relative command error of the step's arithmetic alone."""
+        return getattr(self, f"{realization}_error_{precision}")
+
+    def predicted_error(self, realization: str, precision: str) -> float | None:
+        """Expected relative command error of the code: realization and input precision
+        (None: unbounded, an unstable A or coefficients beyond the range of ``precision``)."""
+        parts = (self.realization_error(realization, precision),
+                 getattr(self, f"input_error_{precision}"))
+        return None if None in parts else math.hypot(*parts)
+
+    def default_realization(self, precision: str) -> str:
+        """"direct", unless its predicted error exceeds the bound of ``precision``."""
+        direct = self.predicted_error("direct", precision)
+        if direct is None or direct > self.options.bound(precision):
+            return "difference"
+        return "direct"
+
+    @property
+    def noise_warning(self) -> bool:
+        """True when quantization noise takes more than ``noise_warn_fraction`` of the range."""
+        return self.noise_fraction is not None \
+            and self.noise_fraction > self.options.noise_warn_fraction
+
+    def warning_text(self, name: str) -> str | None:
+        """The one-line warning about command noise, or None when there is nothing to say."""
+        if not self.noise_warning:
+            return None
+        o = self.options
+        return (f"{name}: {o.input_bits}-bit input quantization gives "
+                f"{_g(self.command_noise_rms_m)} m RMS of command noise "
+                f"({100 * self.noise_fraction:.2g}% of the +-{o.command_range_m:.4g} m command "
+                f"range, noise gain {_g(self.noise_gain)}); fewer derivatives from samples "
+                "(lower accuracy or fs) or a fit with a noise bound reduce it")
+
+    def lines(self, precision: str | None = None, realization: str | None = None,
+              forced: bool = False) -> list[str]:
+        """Human-readable report (the C header and ``ffgen generate`` print it)."""
         o = self.options
         kind = "FIR" if self.is_fir else f"IIR, impulse response of {self.impulse_length} samples"
         out = [f"Precision report ({self.n_taps} numerator taps, {kind}; h = impulse response):",
-               f"  DC gain sum(h) = {self.dc_gain:.10g}"]
+               f"  DC gain sum(h) = {self.dc_gain:.10g} (exact); the rounded taps of the direct "
+               f"form give {self.dc_gain_direct:.10g}"]
         if not self.stable:
             out.append("  UNSTABLE denominator: noise and rounding errors grow without bound")
         out += [
             f"  cancellation ratio sum|h|/|sum h| = {_g(self.cancellation_ratio)}",
             f"  noise gain sqrt(sum h^2) = {_g(self.noise_gain)} "
             "(input noise RMS -> command noise RMS)",
-            f"  input quantisation: {o.input_bits}-bit A/D over +-{o.input_range_v:g} V at "
+            f"  input quantization: {o.input_bits}-bit A/D over +-{o.input_range_v:g} V at "
             f"{o.metres_per_volt:.4g} m/V (assumed scaling), LSB {_g(o.lsb_m)} m",
             f"    -> command noise {_g(self.command_noise_rms_m)} m RMS, "
             f"at most {_g(self.command_error_max_m)} m",
-            f"  rounding, desired displacement near {o.input_magnitude_m:g} m, slowly varying:",
-            f"    expected relative command error: float {_g(self.rel_error_float)}, "
-            f"double {_g(self.rel_error_double)}",
-            f"    worst case (first order):        float {_g(self.rel_error_bound_float)}, "
-            f"double {_g(self.rel_error_bound_double)}",
         ]
+        if self.noise_warning:
+            out.append(f"    WARNING: that is {100 * self.noise_fraction:.2g}% of the "
+                       f"+-{o.command_range_m:.4g} m command range (warning above "
+                       f"{100 * o.noise_warn_fraction:g}%)")
+        out += [
+            f"  expected relative command error, desired displacement near "
+            f"{o.input_magnitude_m:g} m, slowly varying:",
+            f"    direct form rounding:         float {_g(self.direct_error_float)}, "
+            f"double {_g(self.direct_error_double)}",
+            f"    difference form rounding:     float {_g(self.difference_error_float)}, "
+            f"double {_g(self.difference_error_double)}",
+            f"    input precision (any form):   float {_g(self.input_error_float)}, "
+            f"double {_g(self.input_error_double)}",
+            f"    direct form in all:           float {_g(self.rel_error_float)}, "
+            f"double {_g(self.rel_error_double)}; worst case float "
+            f"{_g(self.rel_error_bound_float)}, double {_g(self.rel_error_bound_double)}",
+        ]
+        if realization is not None and precision is not None:
+            out.append(f"  realization: {realization} form, predicted {precision} error "
+                       f"{_g(self.predicted_error(realization, precision))} (bound "
+                       f"{o.bound(precision):g})")
         verdict = "acceptable" if self.float_ok else "REFUSED unless forced"
         out.append(f"  float: {verdict} (bound {o.float_bound:g} on the expected relative error)")
         if precision is not None:
-            forced = precision == "float" and not self.float_ok
+            forced = forced or (precision == "float" and not self.float_ok)
             out.append(f"  this code: {precision}" + (", FORCED against this report" if forced
                                                       else ""))
         return out
@@ -127,6 +236,55 @@ class PrecisionReport:
 def _g(value) -> str:
     return "unbounded" if value is None else f"{value:.3g}"
 
+
+# -- exact taps and their backward-difference form ---------------------------------------------
+
+def _exact_fraction(value) -> Fraction:
+    """An exact SymPy value as a Fraction: rationals exactly, others at 45 digits."""
+    value = sp.sympify(value)
+    if value.is_Rational:
+        return Fraction(int(value.p), int(value.q))
+    return Fraction(str(sp.N(value, 45).as_real_imag()[0]))
+
+
+def exact_taps(ff) -> tuple[tuple[Fraction, ...], tuple[Fraction, ...]]:
+    """``(b, a)`` as Fractions: the design's exact values, or its floats when it has none
+    (a fitted design *is* its floats)."""
+    if ff.b_exact is not None and ff.a_exact is not None:
+        return (tuple(map(_exact_fraction, ff.b_exact)),
+                tuple(map(_exact_fraction, ff.a_exact)))
+    return tuple(map(Fraction, ff.b)), tuple(map(Fraction, ff.a))
+
+
+def difference_weights(b) -> tuple:
+    """The taps of B(z^-1) in powers of ``nabla = 1 - z^-1``: ``B = sum_k w_k nabla^k``.
+
+    ``w_k = (-1)^k sum_{n >= k} C(n, k) b_n`` (substitute z^-1 = 1 - nabla); exact for exact
+    input (Fractions, SymPy numbers or expressions), ``w_0 = B(1)``. For a FIR BDM design
+    ``w_k`` collects the backward-difference coefficients of every derivative stencil times
+    its weight a_j/(b_0 dt^j) (Fornberg's ``(-ln(1 - nabla))^j`` truncated at the accuracy).
+
+    Examples
+    --------
+    >>> difference_weights([3, -4, 1])          # 3 - 4 z^-1 + z^-2 = nabla^2 + 2 nabla
+    (0, 2, 1)
+    """
+    n = len(b)
+    return tuple((-1) ** k * sum(comb(j, k) * b[j] for j in range(k, n)) for k in range(n))
+
+
+def rounded_taps(values, precision: str) -> list[Fraction]:
+    """Exact values rounded once to double (and then to float): what the code multiplies by."""
+    doubles = [float(v) for v in values]
+    if precision == "float":
+        with np.errstate(over="ignore"):  # beyond the float range: infinite, refused later
+            doubles = [float(v) for v in np.asarray(doubles, np.float32)]
+    if not all(map(math.isfinite, doubles)):
+        raise OverflowError("a coefficient is out of the range of " + precision)
+    return [Fraction(v) for v in doubles]
+
+
+# -- impulse response and the two error causes ---------------------------------------------------
 
 def impulse_response(b, a, max_length: int = 200_000):
     """Impulse response of B/A, long enough that the neglected tail is below 1e-17 relative.
@@ -154,90 +312,190 @@ def impulse_response(b, a, max_length: int = 200_000):
     return np.asarray(h), stable
 
 
-def rounding_error(b, a, precision: str, magnitude: float = 1.0) -> tuple[float, float]:
+def input_error(h, precision: str, magnitude: float, dc_gain: float) -> tuple[float, float]:
+    """Expected and worst-case relative command error from the input's own rounding.
+
+    Each input sample carries a relative error uniform on [-u, u] (RMS u/sqrt(3)); through
+    B/A that is ``u/sqrt(3) |X| sqrt(sum h^2)`` RMS and at most ``u |X| sum|h|``, relative to
+    ``|Y| = |DC gain * X|`` (to |X| when the DC gain is 0).
+    """
+    u, x = UNIT_ROUNDOFF[precision], abs(float(magnitude))
+    scale = abs(dc_gain * x) if abs(dc_gain * x) > 1e-300 else x
+    return (_SIGMA * u * x * math.sqrt(float(np.sum(h * h))) / scale,
+            u * x * float(np.sum(np.abs(h))) / scale)
+
+
+def rounding_error(b, a, precision: str, magnitude: float = 1.0, *, realization="direct",
+                   exact=None) -> tuple[float, float]:
     """Expected and worst-case relative error of the command from rounding.
 
     Model (first order in the unit roundoff u, each rounding an independent relative error
-    uniform on [-u, u], so of standard deviation sigma = u/sqrt(3)). The generated step
-    evaluates, left to right, ``u = b0*x0 + ... + b_{nb-1}*x_{nb-1} - a1*u1 - ... - a_na*u_na``
-    with every x near X and every u near Y = DC gain * X. The error sources are
+    uniform on [-u, u], so of standard deviation sigma = u/sqrt(3)). The step evaluates, left
+    to right, ``u = c_0 v_0 + ... - a_1 u_1 - ... - a_na u_na`` with every x near X and every u
+    near Y = DC gain * X; the direct form multiplies the taps b_k by x_{i-k}, the difference
+    form the weights w_k by nabla^k x_i (0 for k >= 1 in this regime: exact differences of
+    nearby samples, so only w_0 X remains). The error sources are
 
-    1. rounding the input to the working precision: each x carries sigma*|X| of white error,
-       which reaches the command through B/A: RMS sigma*|X|*sqrt(sum h^2);
-    2. rounding the coefficients (fixed, so it shifts the DC gain by
-       (sum db_k X - Y sum da_k)/A(1)): RMS sigma*sqrt(sum (b_k X)^2 + sum (a_k Y)^2)/|A(1)|;
+    1. rounding the input to the working precision: see :func:`input_error`;
+    2. rounding the coefficients (fixed, so it shifts the DC gain): without ``exact``
+       statistically, RMS sigma*sqrt(sum (c_k v_k)^2 + sum (a_k Y)^2)/|A(1)|; with ``exact``
+       (the exact ``(b, a)``) the actual DC error of the rounded coefficients, computed exactly;
     3. rounding every product |c_j v_j| and every partial sum |S_j| (j >= 1) in the step:
        white error of RMS sigma*sqrt(sum of squares) per step, fed back through 1/A
        (impulse response g): times sqrt(sum g^2).
 
-    The expected relative error is the RMS of the sum over |Y|; the worst case replaces the
-    root-sum-square by sums of magnitudes (sum|h|, sum|g|). For a FIR design the dominant terms
-    are u * sqrt(sum b^2) and, worst case, u * sum|b| / |sum b|: the cancellation ratio.
+    The expected relative error is the RMS of the sum over |Y| (Y from the exact DC gain when
+    ``exact`` is given); the worst case replaces the root-sum-square by sums of magnitudes
+    (sum|h|, sum|g|). For a FIR design in direct form the dominant terms are u * sqrt(sum b^2)
+    and, worst case, u * sum|b| / |sum b|: the cancellation ratio.
 
     Returns
     -------
     expected, bound : float
         Relative to |Y|; ``(inf, inf)`` when A is unstable, relative to |X| when Y = 0.
     """
-    u = UNIT_ROUNDOFF[precision]
-    sigma = u / math.sqrt(3.0)
-    b = np.asarray(b, float)
-    a = np.asarray(a, float)
     h, stable = impulse_response(b, a)
     if not stable:
         return math.inf, math.inf
+    dc = float(sum(map(Fraction, exact[0])) / sum(map(Fraction, exact[1]))) if exact \
+        else float(np.sum(np.asarray(b, float)) / np.sum(np.asarray(a, float)))
+    parts = _realization_parts(b, a, precision, magnitude, realization, exact, dc)
+    inp = input_error(h, precision, magnitude, dc)
+    return math.hypot(parts[0], inp[0]), parts[1] + inp[1]
+
+
+def _realization_parts(b, a, precision, magnitude, realization, exact, dc):
+    """Expected and worst-case relative error of the step's arithmetic (2. and 3. above)."""
+    u = UNIT_ROUNDOFF[precision]
+    b, a = np.asarray(b, float), np.asarray(a, float)
     g = impulse_response([1.0], a)[0]
     x = float(magnitude)
-    dc = float(np.sum(b) / np.sum(a))
     y = dc * x
-    coeffs = np.r_[b, -a[1:]]
-    values = np.r_[np.full(len(b), x), np.full(len(a) - 1, y)]
-    terms = coeffs * values
-    partial = np.cumsum(terms)[1:]
-    step = np.r_[np.abs(terms), np.abs(partial)]
-    coef = np.r_[np.abs(b * x), np.abs(a[1:] * y)] / abs(float(np.sum(a)))
-    rms = sigma * math.sqrt((x * x) * float(np.sum(h * h)) + float(np.sum(coef ** 2))
-                            + float(np.sum(step ** 2)) * float(np.sum(g * g)))
-    worst = u * (abs(x) * float(np.sum(np.abs(h))) + float(np.sum(coef))
-                 + float(np.sum(step)) * float(np.sum(np.abs(g))))
     scale = abs(y) if abs(y) > 1e-300 else abs(x)
+    if realization == "difference":
+        first = float(difference_weights(list(exact[0]))[0]) if exact else float(np.sum(b))
+        coeffs, values = np.r_[first, -a[1:]], np.r_[x, np.full(len(a) - 1, y)]
+    else:
+        coeffs = np.r_[b, -a[1:]]
+        values = np.r_[np.full(len(b), x), np.full(len(a) - 1, y)]
+    terms = coeffs * values
+    step = np.r_[np.abs(terms), np.abs(np.cumsum(terms)[1:])]
+    if exact:
+        coef_rms = coef_worst = abs(_rounded_dc(exact, precision, realization) - dc) * abs(x)
+    else:
+        coef = np.abs(terms) / abs(float(np.sum(a)))
+        coef_rms, coef_worst = _SIGMA * u * math.sqrt(float(np.sum(coef ** 2))), \
+            u * float(np.sum(coef))
+    rms = math.hypot(coef_rms, _SIGMA * u * math.sqrt(float(np.sum(step ** 2))
+                                                      * float(np.sum(g * g))))
+    worst = coef_worst + u * float(np.sum(step)) * float(np.sum(np.abs(g)))
     return rms / scale, worst / scale
+
+
+def _rounded_dc(exact, precision, realization) -> float:
+    """The DC gain the code computes: its rounded coefficients' B(1)/A(1), in exact arithmetic."""
+    b, a = exact
+    try:
+        den = sum(rounded_taps(a, precision))
+        num = rounded_taps([difference_weights(list(b))[0]], precision)[0] \
+            if realization == "difference" else sum(rounded_taps(b, precision))
+        return float(num / den)
+    except (OverflowError, ZeroDivisionError):
+        return math.inf
 
 
 def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionReport:
     """The precision report of a :class:`~ffgen.derive.feedforward.DiscreteFeedforward`."""
     o = options or PrecisionOptions()
+    exact = exact_taps(ff)
     h, stable = impulse_response(ff.b, ff.a)
-    dc = float(math.fsum(ff.b) / math.fsum(ff.a))
+    dc_exact = sum(exact[0]) / sum(exact[1])
+    dc = float(dc_exact)
     abs_sum = float(np.sum(np.abs(h))) if stable else None
     noise = float(math.sqrt(np.sum(h * h))) if stable else None
     ratio = None
     if stable:
         ratio = abs_sum / abs(dc) if dc != 0 else math.inf
-    figures = {p: rounding_error(ff.b, ff.a, p, o.input_magnitude_m) for p in ("float", "double")}
+        if ff.is_fir:  # exactly, from the exact taps
+            ratio = float(sum(map(abs, exact[0])) / abs(dc_exact)) if dc else math.inf
+    x = o.input_magnitude_m
 
     def finite(v):
         return None if v is None or not math.isfinite(v) else v
 
-    rel_float = finite(figures["float"][0])
+    fig = {}
+    for p in ("float", "double"):
+        for r in REALIZATIONS:
+            fig[r, p] = _realization_parts(ff.b, ff.a, p, x, r, exact, dc) if stable \
+                else (None, None)
+        fig["input", p] = input_error(h, p, x, dc) if stable else (None, None)
+
+    def total(p, which):
+        direct, inp = fig["direct", p][which], fig["input", p][which]
+        if direct is None:
+            return None
+        return finite(math.hypot(direct, inp) if which == 0 else direct + inp)
+
+    rms = None if noise is None else o.lsb_m / math.sqrt(12.0) * noise
+    input_float = finite(fig["input", "float"][0])
     return PrecisionReport(
-        n_taps=len(ff.b), is_fir=len(ff.a) == 1, impulse_length=len(h), stable=stable,
-        dc_gain=dc, cancellation_ratio=finite(ratio), noise_gain=noise, lsb_m=o.lsb_m,
-        command_noise_rms_m=None if noise is None else o.lsb_m / math.sqrt(12.0) * noise,
+        n_taps=len(ff.b), is_fir=ff.is_fir, impulse_length=len(h), stable=stable,
+        dc_gain=dc, dc_gain_direct=_rounded_dc(exact, "double", "direct"),
+        cancellation_ratio=finite(ratio), noise_gain=noise, lsb_m=o.lsb_m,
+        command_noise_rms_m=rms,
         command_error_max_m=None if abs_sum is None else o.lsb_m / 2.0 * abs_sum,
-        rel_error_float=rel_float, rel_error_double=finite(figures["double"][0]),
-        rel_error_bound_float=finite(figures["float"][1]),
-        rel_error_bound_double=finite(figures["double"][1]),
-        float_ok=rel_float is not None and rel_float <= o.float_bound,
+        noise_fraction=None if rms is None else rms / o.command_range_m,
+        rel_error_float=total("float", 0), rel_error_double=total("double", 0),
+        rel_error_bound_float=total("float", 1), rel_error_bound_double=total("double", 1),
+        direct_error_float=finite(fig["direct", "float"][0]),
+        direct_error_double=finite(fig["direct", "double"][0]),
+        difference_error_float=finite(fig["difference", "float"][0]),
+        difference_error_double=finite(fig["difference", "double"][0]),
+        input_error_float=input_float, input_error_double=finite(fig["input", "double"][0]),
+        float_ok=input_float is not None and input_float <= o.float_bound,
         options=o)
 
 
+# -- refusals --------------------------------------------------------------------------------------
+
 def check_float(report: PrecisionReport, name: str, force_float: bool = False) -> None:
     """Raise :class:`~ffgen.errors.PrecisionError` when float code is requested for a design
-    that needs double."""
+    whose input precision in float is not enough (the realization cannot fix that)."""
     if report.float_ok or force_float:
         return
     raise PrecisionError(
-        f"float refused for {name}: expected relative command error in float "
-        f"{_g(report.rel_error_float)} exceeds the bound {report.options.float_bound:g} "
-        f"(cancellation ratio {_g(report.cancellation_ratio)}); use double, or --force-float")
+        f"float refused for {name}: the input's own float rounding through the noise gain "
+        f"{_g(report.noise_gain)} gives an expected relative command error of "
+        f"{_g(report.input_error_float)}, above the bound {report.options.float_bound:g}, in any "
+        "realization (lower accuracy or fs would reduce it); use double, or --force-float")
+
+
+def check_error(report: PrecisionReport, name: str, precision: str, realization: str,
+                force: bool = False) -> None:
+    """Raise :class:`~ffgen.errors.PrecisionError` when the predicted error of the code (the
+    chosen realization plus the input precision) exceeds the bound of ``precision``.
+
+    The message names the cause and the remedy: the input precision (lower accuracy or fs:
+    fewer derivatives from samples) or the direct form's rounding (``--realization
+    difference``). ``force`` generates anyway.
+    """
+    bound = report.options.bound(precision)
+    predicted = report.predicted_error(realization, precision)
+    if force or (predicted is not None and predicted <= bound):
+        return
+    head = (f"{precision} code refused for {name}: predicted relative command error "
+            f"{_g(predicted)} in the {realization} form exceeds the bound {bound:g}")
+    inp = getattr(report, f"input_error_{precision}")
+    if not report.stable:
+        why = "the denominator A is unstable, so errors grow without bound"
+    elif inp is None or inp > bound:
+        why = (f"the input's own {precision} rounding through the noise gain "
+               f"{_g(report.noise_gain)} gives {_g(inp)} in any realization; lower the accuracy "
+               "or fs (fewer derivatives from samples)")
+    elif realization == "direct":
+        why = (f"the direct form's taps cancel {_g(report.cancellation_ratio)}-fold (their "
+               f"rounded sum gives the DC gain {report.dc_gain_direct:.4g} instead of "
+               f"{report.dc_gain:.4g}); use --realization difference")
+    else:
+        why = "rounding in the recursion over A; lower fs or the filter order"
+    raise PrecisionError(f"{head}: {why}, or --force")

@@ -43,7 +43,8 @@ def register(sub):
     p.add_argument("--force", action="store_true", help="overwrite existing files that differ")
     p.add_argument("--lqg", action="store_true",
                    help="also emit the LQG feedback (Section 3.2) of the plant as <name>_lqg "
-                        "(C and Python)")
+                        "(C and Python) and, with the c target, <name>_ffl.h/.c: "
+                        "feedforward + LQG in one call")
     p.add_argument("--force-float", action="store_true", default=None,
                    help="generate float code even when the precision report refuses it")
     p.add_argument("--input-bits", type=int, metavar="N",
@@ -95,7 +96,7 @@ def run(args) -> int:
     files, report = render_files(ff, targets, precision=settings["precision"],
                                  force_float=settings["force_float"], options=options)
     if args.lqg:
-        files.update(_lqg_files(spec, ff, settings["precision"]))
+        files.update(_lqg_files(spec, ff, settings["precision"], with_ffl="c" in targets))
     result = write_files(settings["out"], files, force=args.force)
     data = {"name": ff.name, "targets": targets, "precision": settings["precision"],
             "out": str(settings["out"]),
@@ -118,7 +119,11 @@ def _controller(spec):
     return spec.design()
 
 
-def _lqg_files(spec, ff, precision) -> dict:
-    """C and Python of the LQG feedback for the design's plant (same fs)."""
+def _lqg_files(spec, ff, precision, with_ffl=False) -> dict:
+    """C and Python of the LQG feedback for the design's plant (same fs); with the C core,
+    also the feedforward + LQG unit <name>_ffl.h/.c."""
     feedback = design_lqg(spec.plant, ff.fs, name=f"{ff.name}_lqg")
-    return lqg_codegen.render(feedback, precision=precision)
+    files = lqg_codegen.render(feedback, precision=precision)
+    if with_ffl:
+        files.update(lqg_codegen.render_ffl(ff, feedback, precision=precision))
+    return files

@@ -8,10 +8,15 @@ failed (capacity exceeded or diverged: the results are still printed, with the f
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from dataclasses import replace
 from pathlib import Path
 
-from ffgen.cli.common import add_format_argument, emit, positive_float
+from ffgen import rths
+from ffgen.cli.common import add_format_argument, emit, positive_float, spec_from_args
+from ffgen.cli.fit import fit_from_spec
+from ffgen.config.rths_files import is_external_file, read_external, read_frame
 from ffgen.errors import RTHSError
 
 EXIT_FAILED_RUNS = 3
@@ -110,26 +115,18 @@ def _design_options(args) -> dict:
 
 def _from_file(path: str, args):
     """The feedforward of a TOML file: an external b, a, a design or a fit."""
-    from ffgen import rths
     if not Path(path).is_file():
         raise RTHSError(f"controller file {path!r} not found")
-    if rths.is_external_file(path):
-        return rths.read_external(path)
-    from ffgen.cli.common import spec_from_args
-    from ffgen.cli.fit import fit_from_spec
+    if is_external_file(path):
+        return read_external(path)
     spec = spec_from_args(argparse.Namespace(
         model=path, fs=None, method=args.method, accuracy=args.accuracy,
         discretization=args.discretization, prewarp=None, zpetc=args.zpetc,
         lowpass_order=args.lowpass_order, lowpass_cutoff=args.lowpass_cutoff, name=None))
-    fitted = getattr(spec, "fit", None) is not None or "fit" in (getattr(spec, "sections", None)
-                                                                  or {})
-    return fit_from_spec(spec) if fitted else spec.design()
+    return fit_from_spec(spec) if spec.fit is not None else spec.design()
 
 
 def _controller(token: str, args):
-    from dataclasses import replace
-
-    from ffgen import rths
     token = token.strip()
     base, suffix = token, None
     for tail in ("+pi", "+lqg"):
@@ -147,7 +144,6 @@ def _controller(token: str, args):
 
 
 def run(args) -> int:
-    from ffgen import rths
     tokens = [t for t in (args.compare.split(",") if args.compare else [args.controller])
               if t.strip()]
     if not tokens:
@@ -157,7 +153,8 @@ def run(args) -> int:
         _check_out(args.out)
     progress = sys.stderr.isatty() and args.format != "json"
     result = rths.evaluate(
-        controllers, case=args.case, frame=args.frame, motion=args.motion,
+        controllers, case=args.case, frame=read_frame(args.frame) if args.frame else None,
+        motion=args.motion,
         intensity=args.intensity, noise=not args.no_noise,
         quantization=not args.no_quantization, seed=args.seed, perturbed=args.perturbed,
         jobs=args.jobs, executor=args.executor, scheduler=args.scheduler, code=args.code,
@@ -176,6 +173,5 @@ def _check_out(out: str) -> None:
     if path.exists() and not path.is_dir():
         raise RTHSError(f"--out {out!r} exists and is not a folder")
     parent = path if path.exists() else next((q for q in path.parents if q.exists()), Path("."))
-    import os
     if not os.access(parent, os.W_OK | os.X_OK):
         raise RTHSError(f"--out {out!r}: {str(parent)!r} is not writable")

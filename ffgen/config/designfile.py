@@ -24,11 +24,12 @@ from ffgen.config.schema import (
 from ffgen.derive.design import design
 from ffgen.derive.plant import Plant, as_plant
 from ffgen.errors import DesignFileError, FFGenError
-from ffgen.files.limits import read_bytes_limited
+from ffgen.files.limits import MiB
+from ffgen.files.toml import read_toml
 
 __all__ = ["DesignSpec", "load_design_file", "plant_from_table", "MAX_DESIGN_FILE_BYTES"]
 
-MAX_DESIGN_FILE_BYTES = 1 << 20
+MAX_DESIGN_FILE_BYTES = 1 * MiB
 """A design file (or a plant file it references) larger than 1 MiB is refused unread."""
 
 _PLANT_FORMS = (("model",), ("num", "den"), ("zeros", "poles", "gain"), ("physical",), ("file",))
@@ -66,17 +67,7 @@ class DesignSpec:
 
 
 def _read_toml(path: Path) -> dict:
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
-    data = read_bytes_limited(path, MAX_DESIGN_FILE_BYTES, "design file", DesignFileError)
-    try:
-        return tomllib.loads(data.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise DesignFileError(f"{path}: not a text file (not UTF-8)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise DesignFileError(f"{path}: not valid TOML ({exc})") from None
+    return read_toml(path, "design file", DesignFileError, MAX_DESIGN_FILE_BYTES)
 
 
 def plant_from_table(table: str | PlantTable, path, name: str = "plant",

@@ -16,7 +16,7 @@ from ffgen.derive.design import DISCRETIZATIONS, METHODS
 
 __all__ = ["DesignTable", "PlantTable", "PhysicalTable", "LowpassTable", "CodegenTable",
            "FitTable", "TrackTable", "BlwnTable", "PulseTable", "ReportTable", "LqgTable",
-           "IdentificationTable"]
+           "IdentificationTable", "FrameFile", "ControllerFile"]
 
 Method = Literal[METHODS]
 Discretization = Literal[DISCRETIZATIONS]
@@ -177,6 +177,27 @@ class IdentificationTable:
     dc_gain: Optional[float] = None
     fit_error_percent: Optional[float] = None
     max_error_percent: Optional[float] = None
+
+
+@dataclass(frozen=True)
+class FrameFile:
+    """A frame file for ``ffgen rths --frame``: the full structure with the specimen's floor."""
+
+    M: list[list[float]]  # kg
+    K: list[list[float]]  # N/m
+    C: list[list[float]]  # N s/m
+    name: Optional[str] = None
+    floor: Optional[int] = None
+
+
+@dataclass(frozen=True)
+class ControllerFile:
+    """A controller made elsewhere: b, a in ascending powers of z^-1."""
+
+    b: list[float]
+    a: Optional[list[float]] = None
+    fs: Optional[float] = None
+    name: Optional[str] = None
 
 
 @dataclass(frozen=True)

@@ -56,7 +56,7 @@ def _plan(out_dir: Path, files: dict, force: bool):
     for name in sorted(files):
         if Path(name).name != name or name in ("", ".", ".."):
             raise CodegenError(f"generated file name {name!r} is not a plain file name")
-        data = files[name].encode("utf-8")
+        data = files[name] if isinstance(files[name], bytes) else files[name].encode("utf-8")
         path = out_dir / name
         if path.is_dir():
             raise CodegenError(f"{str(path)!r} is a folder; cannot write a file there")
@@ -76,14 +76,15 @@ def _plan(out_dir: Path, files: dict, force: bool):
 
 
 def write_files(out_dir, files: dict, *, force: bool = False) -> WriteResult:
-    """Write ``{file name: text}`` into ``out_dir`` atomically (all files or none).
+    """Write ``{file name: text or bytes}`` into ``out_dir`` atomically (all files or none).
 
     Parameters
     ----------
     out_dir : path-like
         Destination folder; created (with parents) if missing.
-    files : dict of str to str
-        Plain file names (no folders) and their text (written as UTF-8, newlines as given).
+    files : dict of str to str or bytes
+        Plain file names (no folders) and their text (written as UTF-8, newlines as given)
+        or, for binary files such as an FMU, their bytes (written as they are).
     force : bool
         Overwrite existing files whose bytes differ; otherwise refuse before writing anything.
 

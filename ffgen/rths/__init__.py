@@ -19,7 +19,7 @@ Examples
 from ffgen.rths.benchmark import Benchmark, controller, design_controller, evaluate, make_setup
 from ffgen.rths.controllers import Controller, feedforward, ideal, sample
 from ffgen.rths.evaluation import J_NAMES, criteria
-from ffgen.rths.external import is_external_file, read_external
+from ffgen.rths.external import external_feedforward
 from ffgen.rths.frames import (
     CASES,
     MOTIONS,
@@ -27,7 +27,6 @@ from ffgen.rths.frames import (
     GroundMotion,
     load_case,
     load_motion,
-    read_frame,
 )
 from ffgen.rths.model import (
     CAPACITY_N,
@@ -41,8 +40,8 @@ from ffgen.rths.model import (
 
 __all__ = ["evaluate", "Benchmark", "controller", "design_controller", "make_setup",
            "Controller", "sample", "ideal", "feedforward", "criteria", "J_NAMES",
-           "read_external", "is_external_file", "Frame", "GroundMotion", "load_case",
-           "load_motion", "read_frame", "CASES", "MOTIONS", "FS", "NOMINAL", "CAPACITY_N",
+           "external_feedforward", "Frame", "GroundMotion", "load_case",
+           "load_motion", "CASES", "MOTIONS", "FS", "NOMINAL", "CAPACITY_N",
            "PERTURBATION_STD", "Parameters", "control_plant", "draw_parameters",
            "write_figures"]
 

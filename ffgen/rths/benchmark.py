@@ -31,10 +31,11 @@ from ffgen.rths import controllers as ctl
 from ffgen.rths import native
 from ffgen.rths.evaluation import J_NAMES, summarize
 from ffgen.rths.executors import check_executor, connect_dask, map_tasks
-from ffgen.rths.frames import Frame, load_case, load_motion, read_frame
+from ffgen.rths.frames import Frame, load_case, load_motion
 from ffgen.rths.loop import CODES
-from ffgen.rths.model import FS, NOMINAL, control_plant, draw_parameters
+from ffgen.rths.model import FS, NOMINAL, control_plant, draw_parameters, partition
 from ffgen.rths.runs import Setup, Task, run_task
+from ffgen.rths.table import text_table
 
 __all__ = ["evaluate", "Benchmark", "controller", "design_controller", "make_setup"]
 
@@ -90,7 +91,8 @@ def make_setup(case=1, frame=None, motion="elcentro", intensity=0.4, noise=True,
     elif isinstance(frame, Frame):
         frame_obj = frame
     else:
-        frame_obj = read_frame(frame)
+        raise RTHSError(f"frame must be a Frame (read a frame file with "
+                        f"ffgen.config.rths_files.read_frame), got {frame!r}")
     motion_obj = load_motion(motion)
     if isinstance(intensity, bool) or not isinstance(intensity, numbers.Real) \
             or not math.isfinite(intensity) or intensity <= 0:
@@ -99,7 +101,6 @@ def make_setup(case=1, frame=None, motion="elcentro", intensity=0.4, noise=True,
         raise RTHSError(f"seed must be an integer >= 0, got {seed!r}")
     setup = Setup(frame_obj, motion_obj, float(intensity), bool(noise), bool(quantization),
                   int(seed))
-    from ffgen.rths.model import partition
     partition(frame_obj, NOMINAL)        # refuses a frame the specimen leaves indefinite
     return setup
 
@@ -127,7 +128,6 @@ class Benchmark:
 
     def text(self) -> str:
         """The table of J1-J9, the ratios, peak force, saturation and failures."""
-        from ffgen.rths.table import text_table
         return text_table(self)
 
 

@@ -30,12 +30,13 @@ import types
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
+from ffgen.analysis.lqg import design_lqg
 from ffgen.backends.c import render as render_c
 from ffgen.backends.lqg import render as render_lqg
 from ffgen.backends.python import render as render_python
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.errors import RTHSError
-from ffgen.rths.model import FS
+from ffgen.rths.model import FS, control_plant
 
 __all__ = ["Controller", "sample", "ideal", "feedforward", "ControllerCode", "build_code",
            "tustin_first_order", "LEAD", "PI_GAINS", "FEEDBACKS"]
@@ -140,8 +141,6 @@ def feedforward(ff: DiscreteFeedforward, feedback: str | None = None, *, label: 
     except (TypeError, ValueError):
         raise RTHSError(f"PI gains must be two numbers Kp, Ki, got {pi_gains!r}") from None
     if feedback == "lqg" and lqg is None:
-        from ffgen.analysis.lqg import design_lqg
-        from ffgen.rths.model import control_plant
         model = plant if plant is not None else ff.plant if ff.plant is not None \
             else control_plant()
         lqg = design_lqg(model, FS, name="rths_lqg")

@@ -6,7 +6,9 @@ do not depend on where or in which order the tasks ran; they are put back in tas
 
 from __future__ import annotations
 
+import multiprocessing
 import sys
+from concurrent.futures import ProcessPoolExecutor
 
 from ffgen.errors import RTHSError
 from ffgen.rths.runs import run_task
@@ -74,8 +76,6 @@ def map_tasks(tasks: list, executor: str = "local", jobs: int = 1, client=None,
                 out.append(run_task(task))
                 bar(1)
             return out
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
         # spawn: no fork of a process that may hold BLAS or Dask threads
         with ProcessPoolExecutor(max_workers=jobs,
                                  mp_context=multiprocessing.get_context("spawn")) as pool:

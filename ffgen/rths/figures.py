@@ -14,6 +14,8 @@ import re
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 from ffgen.errors import RTHSError
 
 __all__ = ["write_figures", "file_stem"]
@@ -66,7 +68,6 @@ def _error(plt, label, tr):
 
 
 def _compare(plt, bench):
-    import numpy as np
     names = bench.settings["J_names"][1:]
     fig, ax = plt.subplots(figsize=(9, 4))
     width = 0.8 / len(bench.controllers)

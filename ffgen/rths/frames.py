@@ -4,13 +4,8 @@ A :class:`Frame` is the full 3-story structure (M, K, C, SI units) with the floo
 experimental substructure; a :class:`GroundMotion` is a record of time (s) and ground
 acceleration (m/s^2), linearly interpolated between its samples.
 
-Frame file (TOML)::
-
-    name = "stiff frame"      # optional
-    floor = 1                 # the specimen's floor, 1..3 (default 1)
-    M = [[1000.0, 0, 0], [0, 1000.0, 0], [0, 0, 1000.0]]    # kg
-    K = [[...], [...], [...]]                               # N/m
-    C = [[...], [...], [...]]                               # N s/m
+A frame may also come from a TOML file (:func:`ffgen.config.rths_files.read_frame`, declared
+by :class:`ffgen.config.schema.FrameFile`).
 
 Ground-motion files have the layout of the benchmark's ``*AccelNoScaling.mat``: a 2 x N
 array, row 0 the time (s, starting at 0, strictly increasing), row 1 the acceleration (m/s^2):
@@ -39,7 +34,7 @@ import numpy as np
 from ffgen.errors import RTHSError
 from ffgen.files.limits import MiB, read_bytes_limited
 
-__all__ = ["Frame", "GroundMotion", "load_case", "read_frame", "load_motion", "CASES",
+__all__ = ["Frame", "GroundMotion", "load_case", "load_motion", "CASES",
            "MOTIONS", "DATA_DIR"]
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
@@ -119,37 +114,6 @@ def load_case(case) -> Frame:
         raise RTHSError(f"unknown case {case!r}; the benchmark has cases 1, 2, 3 and 4")
     data = _loadmat(DATA_DIR / f"Case_{int(case)}.mat", "case file")
     return Frame(data["M"], data["K"], data["C"], floor=1, name=f"case {int(case)}")
-
-
-def read_frame(path) -> Frame:
-    """A frame from a TOML file (see the module docstring)."""
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
-    path = Path(path)
-    raw = read_bytes_limited(path, MiB, "frame file", RTHSError)
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise RTHSError(f"{path}: not valid TOML ({exc})") from None
-    unknown = sorted(set(data) - {"name", "floor", "M", "K", "C"})
-    if unknown:
-        raise RTHSError(f"{path}: unknown keys {', '.join(unknown)} (known: name, floor, M, K, C)")
-    missing = [k for k in ("M", "K", "C") if k not in data]
-    if missing:
-        raise RTHSError(f"{path}: missing {', '.join(missing)} (3 x 3 matrices, SI units)")
-    matrices = {}
-    for key in ("M", "K", "C"):
-        try:
-            matrices[key] = np.array(data[key], dtype=float)
-        except (TypeError, ValueError):
-            raise RTHSError(f"{path}: {key} must be a 3 x 3 array of numbers") from None
-    name = data.get("name", path.stem)
-    if not isinstance(name, str):
-        raise RTHSError(f"{path}: name must be a string")
-    return Frame(matrices["M"], matrices["K"], matrices["C"], floor=data.get("floor", 1),
-                 name=name)
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ffgen.rths.controllers import python_step
+from ffgen.rths.native import load
 
 __all__ = ["Converters", "run_python", "run_loop", "CODES"]
 
@@ -106,7 +107,6 @@ def run_loop(code, model, ag, nx, nf, *, kind: str, ideal: bool, quantize: bool,
              capacity: float):
     """One run on the path ``kind`` ("c" or "python")."""
     if kind == "c":
-        from ffgen.rths.native import load
         return load(code).run(model, ag, nx, nf, ideal=ideal, quantize=quantize,
                               capacity=capacity)
     return run_python(code, model, ag, nx, nf, ideal=ideal, quantize=quantize,

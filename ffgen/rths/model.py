@@ -110,6 +110,11 @@ def _pmul(p, q):
     return out
 
 
+def _exact(value) -> Fraction:
+    """A decimal string exactly, a float at its shortest repr."""
+    return Fraction(value) if isinstance(value, str) else Fraction(repr(float(value)))
+
+
 def control_plant(params: Parameters = NOMINAL, name: str = "rths_plant") -> Plant:
     """The 5-pole transfer function u -> x_e of the control plant (descending powers of s).
 
@@ -117,13 +122,12 @@ def control_plant(params: Parameters = NOMINAL, name: str = "rths_plant") -> Pla
     ``N = g a1b0``; exact from the decimal parameters except c_e (a square root, taken at
     its double value).
     """
-    exact = lambda v: Fraction(v) if isinstance(v, str) else Fraction(repr(float(v)))  # noqa: E731
-    specimen = [exact(M_E), exact(params.c_e), exact(params.k_e)]
-    den = _pmul(specimen, [Fraction(1), exact(params.a3)])
-    den[-2] += exact(A2)
-    den = _pmul(den, [Fraction(1), exact(params.beta1), exact(params.beta2)])
-    den[-1] += exact(A1B0)
-    return Plant.from_coeffs([exact(G) * exact(A1B0)], den, name=name,
+    specimen = [_exact(M_E), _exact(params.c_e), _exact(params.k_e)]
+    den = _pmul(specimen, [Fraction(1), _exact(params.a3)])
+    den[-2] += _exact(A2)
+    den = _pmul(den, [Fraction(1), _exact(params.beta1), _exact(params.beta2)])
+    den[-1] += _exact(A1B0)
+    return Plant.from_coeffs([_exact(G) * _exact(A1B0)], den, name=name,
                              source="RTHS benchmark control plant (Silva et al. 2020)")
 
 

@@ -1,0 +1,134 @@
+"""FMU export: ``<name>.fmu``, an FMI 2.0 co-simulation unit of the feedforward controller.
+
+The archive holds ``modelDescription.xml``, ``sources/`` (the C core of the ``c`` target,
+byte for byte, plus the FMI wrapper ``<name>_fmi2.c``) and ``binaries/linux64/<name>.so``
+compiled from them at generation time (:mod:`ffgen.backends.fmu.build`). Variables: input
+``x_desired``, output ``u``, parameter ``sample_time`` (fixed at the design's ``dt``; another
+value, or a communication step other than ``dt``, is refused with fmi2Error).
+
+One ``fmi2DoStep(t, dt)`` runs one controller step on the ``x_desired`` set at ``t``; ``u``
+then holds that command (no direct feedthrough at a communication point, so the unit never
+closes an algebraic loop). FMPy records the value after the step at ``t + dt``, so its result
+``u[1:]`` is ``ff.filter(x)[:-1]`` for an input that starts at rest at 0. Leaving
+initialization puts the controller at rest at the initial ``x_desired``.
+
+A binary target in the backend protocol: :func:`render` returns ``{"<name>.fmu": bytes}``
+(text targets return str); :func:`ffgen.files.atomic.write_files` writes bytes as they are.
+:func:`sources` gives the text files of the archive without compiling anything.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import uuid
+from xml.sax.saxutils import escape, quoteattr
+
+from ffgen.backends import c as c_backend
+from ffgen.backends.base import (
+    Backend,
+    banner_lines,
+    c_double,
+    check_precision,
+    comment_safe,
+    render_template,
+    template_root,
+)
+from ffgen.backends.fmu.build import (
+    compile_shared,
+    deterministic_zip,
+    find_compiler,
+    fmi2_headers,
+    platform_binary,
+)
+from ffgen.derive.naming import check_name
+from ffgen.version import __version__
+
+__all__ = ["render", "sources", "guid", "BACKEND", "TEMPLATES", "STEP_TOLERANCE"]
+
+TEMPLATES = ("fmu/fmi2.c.j2", "fmu/modelDescription.xml.j2")
+
+STEP_TOLERANCE = 1e-6
+"""Relative tolerance of a communication step against ``dt``: a master computes the step as
+``t_{k+1} - t_k`` from rounded times, which can miss ``dt`` by a few ulps of ``t``."""
+
+
+def guid(ff, core: dict, precision: str) -> str:
+    """The FMU's GUID: a UUID5 of everything that goes into the binary (name, dt,
+    precision, the core's sources, the wrapper's template and ffgen's version), so the same
+    design gives the same GUID and any change gives a new one."""
+    digest = hashlib.sha256()
+    for part in (ff.name, repr(float(ff.dt)), precision, __version__,
+                 *(f"{k}\n{core[k]}" for k in sorted(core)),
+                 *((template_root() / t).read_text(encoding="utf-8") for t in TEMPLATES)):
+        digest.update(part.encode("utf-8") + b"\0")
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "ffgen:fmu:" + digest.hexdigest())) + "}"
+
+
+def _xml_comment(line: str) -> str:
+    """Text that is safe inside an XML comment (no '--')."""
+    text = escape(line)
+    while "--" in text:
+        text = text.replace("--", "- -")
+    return text
+
+
+def sources(ff, *, precision: str = "double", report=None) -> dict:
+    """The text files of the FMU, ``{path in the archive: text}``, without compiling.
+
+    ``modelDescription.xml`` and ``sources/<name>.h``, ``sources/<name>.c`` (the ``c``
+    target's files, unchanged) and ``sources/<name>_fmi2.c`` (the FMI 2.0 functions).
+    """
+    name = check_name(ff.name)
+    check_precision(precision)
+    core = c_backend.render(ff, precision=precision, report=report)
+    ident = guid(ff, core, precision)
+    wrapper = f"{name}_fmi2.c"
+    plant = ff.plant.name if ff.plant is not None else "a fitted model"
+    common = {"name": name, "guid": ident, "dt": c_double(ff.dt),
+              "tolerance": c_double(STEP_TOLERANCE)}
+    c_text = render_template(
+        TEMPLATES[0], banner=[comment_safe(x) for x in banner_lines(ff, TEMPLATES[0])],
+        **common)
+    xml = render_template(
+        TEMPLATES[1], banner=[_xml_comment(x) for x in banner_lines(ff, TEMPLATES[1])],
+        model_name=quoteattr(name), tool=quoteattr(f"ffgen {__version__}"),
+        description=quoteattr(f"Feedforward actuator controller {name} for {plant} at "
+                              f"{ff.fs:g} Hz ({ff.method}): command u for the desired "
+                              "displacement x_desired"),
+        compiled=sorted([f"{name}.c", wrapper]), **common)
+    files = {"modelDescription.xml": xml, f"sources/{wrapper}": c_text}
+    files.update({f"sources/{k}": v for k, v in core.items()})
+    return files
+
+
+def render(ff, *, precision: str = "double", report=None) -> dict:
+    """``{"<name>.fmu": bytes}``: the FMU of ``ff``, compiled for this machine.
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward
+    precision : {"double", "float"}
+        Arithmetic of the controller core inside (the FMI interface is double).
+    report : PrecisionReport, optional
+        Printed in the core's header, as for the ``c`` target.
+
+    Raises
+    ------
+    CodegenError
+        Bad name or precision; no C compiler; FMPy (the FMI 2.0 headers) not installed;
+        not Linux; the compiler fails.
+    """
+    name = check_name(ff.name)
+    check_precision(precision)
+    compiler, include = find_compiler(), fmi2_headers()  # refuse before any work
+    folder, suffix = platform_binary()
+    text = sources(ff, precision=precision, report=report)
+    build = {path.split("/", 1)[1]: body for path, body in text.items()
+             if path.startswith("sources/")}
+    binary = compile_shared(build, f"{name}{suffix}", compiler=compiler, include=include)
+    entries = {path: body.encode("utf-8") for path, body in text.items()}
+    entries[f"binaries/{folder}/{name}{suffix}"] = binary
+    return {f"{name}.fmu": deterministic_zip(entries)}
+
+
+BACKEND = Backend(name="fmu", render=render, templates=TEMPLATES)
