@@ -50,6 +50,7 @@ nav:
   - Guides:
       - Code generation: codegen.md
       - S-function and MEX: sfunction-mex.md
+      - "Lab code: LQG, FMU": lab-lqg-fmu.md
       - Adding a target: adding-a-target.md
       - Fitting: fit.md
       - Evaluation: evaluation.md

@@ -26,8 +26,12 @@ from ffgen.files.atomic import write_files
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy import simulate_fmu  # noqa: E402  (after the skip: FMPy is optional)
+from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
+
+# generate() warns about the avgA design's input quantization; not what these tests check
+pytestmark = pytest.mark.filterwarnings("ignore::ffgen.errors.FFGenWarning")
 
 FS = 2000.0
 EPS = 2.0 ** -53
@@ -43,20 +47,21 @@ def iir_design():
                         lowpass_cutoff_hz=100.0, name="ff_avgA_lp3")
 
 
-@pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    """``{design name: (ff, path of its .fmu)}`` written by ffgen.backends.generate."""
-    try:
-        build.find_compiler()
-    except CodegenError as exc:  # the FMU's binary needs a compiler at generation time
-        pytest.skip(str(exc))
-    out = tmp_path_factory.mktemp("fmu")
-    designs = {}
-    for ff in (fir_design(), iir_design()):
-        paths = generate(ff, ["fmu"], out)
-        assert [p.name for p in paths] == [f"{ff.name}.fmu"]
-        designs[ff.name] = (ff, paths[0])
-    return designs
+_BUILT = {}
+
+
+@pytest.fixture
+def fmus(tool, tmp_path_factory):
+    """``{design name: (ff, path of its .fmu)}`` written by ffgen.backends.generate (built
+    once per session; the binary is compiled at generation time, hence the compiler)."""
+    tool("gcc")
+    if not _BUILT:
+        out = tmp_path_factory.mktemp("fmu")
+        for ff in (fir_design(), iir_design()):
+            paths = generate(ff, ["fmu"], out)
+            assert [p.name for p in paths] == [f"{ff.name}.fmu"]
+            _BUILT[ff.name] = (ff, paths[0])
+    return _BUILT
 
 
 def signal(n=1500, x0=0.0, seed=5):
@@ -129,7 +134,7 @@ def test_fmi_calls_one_by_one(fmus, tmp_path):
     try:
         slave.instantiate()
         slave.setReal([vr["sample_time"]], [ff.dt])              # the design's value: accepted
-        with pytest.raises(Exception):
+        with pytest.raises(FMICallException, match="fmi2SetReal"):
             slave.setReal([vr["sample_time"]], [2 * ff.dt])
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
@@ -141,12 +146,12 @@ def test_fmi_calls_one_by_one(fmus, tmp_path):
             got.append(slave.getReal([vr["u"]])[0])
         assert np.max(np.abs(np.array(got) - ff.filter(x))) <= fir_bound(ff, x)
         assert slave.getReal([vr["sample_time"]]) == [ff.dt]
-        with pytest.raises(Exception):
+        with pytest.raises(FMICallException, match="fmi2DoStep"):
             slave.doStep(currentCommunicationPoint=len(x) * ff.dt,
                          communicationStepSize=1.5 * ff.dt)
-        with pytest.raises(Exception):
+        with pytest.raises(FMICallException, match="fmi2SetReal"):
             slave.setReal([vr["u"]], [1.0])
-        with pytest.raises(Exception):
+        with pytest.raises(FMICallException, match="fmi2SetReal"):
             slave.setReal([vr["sample_time"]], [ff.dt])           # fixed after initialization
         slave.terminate()
     finally:
@@ -156,9 +161,9 @@ def test_fmi_calls_one_by_one(fmus, tmp_path):
 def test_other_step_sizes_are_refused(fmus):
     ff, path = fmus["ff_avgA_bdm2"]
     x = signal(200)
-    with pytest.raises(Exception, match="fmi2DoStep"):
+    with pytest.raises(FMICallException, match="fmi2DoStep"):
         fmpy_run(path, x, output_interval=2 * ff.dt)
-    with pytest.raises(Exception, match="fmi2SetReal|Error"):
+    with pytest.raises(FMICallException, match="fmi2SetReal"):
         fmpy_run(path, x, start_values={"sample_time": 1e-3})
     assert len(fmpy_run(path, x, start_values={"sample_time": ff.dt})) == len(x)
 
@@ -211,7 +216,8 @@ def test_archive_layout_and_reproducible_bytes(fmus, tmp_path):
 def test_sources_are_the_c_target_and_a_wrapper():
     ff = fir_design()
     files = fmu.sources(ff)
-    core = c_backend.render(ff)
+    core = {k: v for k, v in c_backend.render(ff).items() if k.endswith((".c", ".h"))}
+    assert sorted(core) == [f"{ff.name}.c", f"{ff.name}.h"]
     for name, body in core.items():
         assert files[f"sources/{name}"] == body          # the C target's files, unchanged
     wrapper = files[f"sources/{ff.name}_fmi2.c"]
@@ -220,7 +226,7 @@ def test_sources_are_the_c_target_and_a_wrapper():
     assert files == fmu.sources(fir_design())          # deterministic
     guid = fmu.guid(ff, core, "double")
     assert f'guid="{guid}"' in files["modelDescription.xml"] and f'"{guid}"' in wrapper
-    assert fmu.guid(iir_design(), c_backend.render(iir_design()), "double") != guid
+    assert fmu.guid(iir_design(), core, "double") != guid
     assert fmu.sources(ff, precision="float")["modelDescription.xml"] != \
         files["modelDescription.xml"]                   # another binary, another GUID
 
@@ -300,7 +306,8 @@ def test_no_compiler_exit_2(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_missing_fmpy_and_failing_compiler_are_refused(monkeypatch):
+def test_missing_fmpy_and_failing_compiler_are_refused(tool, monkeypatch):
+    tool("gcc")
     monkeypatch.setattr(build.importlib.util, "find_spec", lambda name: None)
     with pytest.raises(CodegenError, match="FMPy"):
         fmu.render(fir_design())

@@ -142,11 +142,12 @@ def numbers(text):
 
 # -- the LQG C ------------------------------------------------------------------------------------
 
+@pytest.mark.parametrize("compiler", ["gcc", "clang"])
 @pytest.mark.parametrize("std", ["c89", "c99"])
-def test_c_matches_python_step_by_step(tool, tmp_path, lqg, inputs, std):
-    gcc = tool("gcc")
+def test_c_matches_python_step_by_step(tool, tmp_path, lqg, inputs, compiler, std):
+    cc = tool(compiler)
     folder = write_all(tmp_path, render(lqg, NAME))
-    exe = build_driver(gcc, folder, NAME, [f"{NAME}.c"], tmp_path / "drv", std)
+    exe = build_driver(cc, folder, NAME, [f"{NAME}.c"], tmp_path / "drv", std)
     got = numbers(drive(exe, write_pairs(tmp_path / "in.txt", *inputs)))
     want = expected(lqg, *inputs)
     assert len(got) == len(want)
@@ -163,15 +164,6 @@ def test_process_equals_the_steps(tool, tmp_path, lqg, inputs):
     for reset_at in (150, -1):
         got = numbers(drive(exe, data, "process", reset_at))
         assert got.tolist() == expected(lqg, *inputs, reset_at=reset_at).tolist()
-
-
-def test_c_builds_with_clang_as_well(tool, tmp_path, lqg, inputs):
-    clang = tool("clang")
-    folder = write_all(tmp_path, render(lqg, NAME))
-    for std in ("c89", "c99"):
-        exe = build_driver(clang, folder, NAME, [f"{NAME}.c"], tmp_path / f"drv_{std}", std)
-        got = numbers(drive(exe, write_pairs(tmp_path / "in.txt", *inputs)))
-        np.testing.assert_allclose(got, expected(lqg, *inputs), rtol=1e-12, atol=1e-18)
 
 
 def test_float_build_is_close(tool, tmp_path, lqg, inputs):
@@ -433,6 +425,18 @@ def test_ffl_powerpc_750_bit_identical(tool, tmp_path, pair, closed_loop, precis
     assert drive(ppc, data, "step", 3000, qemu=qemu) == on_x86
 
 
+def test_ffl_sanitizers_clean(tool, tmp_path, pair, closed_loop):
+    gcc = tool("gcc")
+    ff, feedback = pair
+    _, loop = closed_loop
+    folder = write_all(tmp_path, ffl_files(ff, feedback))
+    exe = build_driver(gcc, folder, f"{ff.name}_ffl", ffl_sources(ff), tmp_path / "drv",
+                       flags=["-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
+    data = write_pairs(tmp_path / "loop.txt", loop.desired, loop.sensor)
+    for mode in ("step", "process"):
+        assert len(drive(exe, data, mode, 3000).split()) == len(loop.desired)
+
+
 def test_ffl_text_and_refusals(pair):
     ff, feedback = pair
     files = render_ffl(ff, feedback)
@@ -451,9 +455,9 @@ def test_ffl_text_and_refusals(pair):
 def test_generate_lqg_emits_the_ffl_unit_with_the_c_core(tool, tmp_path, capsys):
     gcc = tool("gcc")
     assert main(["generate", "avgA", "--target", "c", "--lqg", "--out", str(tmp_path)]) == 0
-    names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == sorted(f"ff_avgA_bdm2{s}" for s in (".c", ".h", "_lqg.c", "_lqg.h",
-                                                         "_lqg.py", "_ffl.c", "_ffl.h"))
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {f"ff_avgA_bdm2{s}" for s in (".c", ".h", "_lqg.c", "_lqg.h", "_lqg.py", "_ffl.c",
+                                         "_ffl.h")} <= names
     run([gcc, "-std=c89", *STRICT, "-c", "ff_avgA_bdm2.c", "ff_avgA_bdm2_lqg.c",
          "ff_avgA_bdm2_ffl.c"], cwd=tmp_path)
     assert main(["generate", "avgA", "--target", "python", "--lqg", "--out",

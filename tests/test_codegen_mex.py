@@ -7,6 +7,7 @@ from scipy.signal.lfilter.
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -62,7 +63,7 @@ def test_gateway_wraps_the_core_api():
     assert re.search(r"^void mexFunction\(int nlhs, mxArray \*plhs\[\], int nrhs, "
                      r"const mxArray \*prhs\[\]\)$", src, re.M)
     for call in ("ff_zero_bdm2_init(&state)", "ff_zero_bdm2_reset(&state,",
-                 "ff_zero_bdm2_step(&state,"):
+                 "ff_zero_bdm2_process(&state,"):
         assert call in src
     assert "malloc" not in src
 
@@ -72,9 +73,10 @@ def test_build_script_compiles_the_gateway_with_the_core():
     files = {**c_target.render(ff), **mex.render(ff)}
     script = files["build_ff_avgA_bdm2_mex.m"]
     assert script.startswith("function build_ff_avgA_bdm2_mex()")
-    lines = [line.split() for line in script.splitlines() if line.startswith("mex ")]
-    assert lines == [["mex", "ff_avgA_bdm2_mex.c", "ff_avgA_bdm2.c"]]
-    assert all(name in files for name in lines[0][1:])
+    sources = re.findall(r"^sources = \{ (.*) \};$", script, re.M)
+    assert sources == ["'ff_avgA_bdm2_mex.c', 'ff_avgA_bdm2.c'"]
+    assert all(name.strip("'") in files for name in sources[0].split(", "))
+    assert "flags = '-std=c99 -ffp-contract=off';" in script.splitlines()
 
 
 def test_render_is_deterministic_and_marked_generated():
@@ -207,3 +209,60 @@ def test_octave_mex_rejects_bad_arguments(octave_run):
     prefix = f"ffgen:{ff.name}_mex:"
     assert (folder / "errors.txt").read_text().split() == [
         prefix + what for what in ("nargin", "x", "x", "x", "x0", "x0", "nargin", "nargout")]
+
+
+# -- the build script's flags, the float gateway, the difference form ----------------------------
+def test_octave_build_passes_the_flags_that_keep_the_bits(tool, tmp_path):
+    """Octave's mex runs mkoctfile with $CC: a logging wrapper shows -std=c99
+    -ffp-contract=off on both compilations; the script leaves CFLAGS as it found it."""
+    octave = shutil.which("octave-cli") or tool("octave")
+    tool("mkoctfile")
+    gcc = tool("gcc")
+    ff = design("fir")
+    for name, text in {**c_target.render(ff), **mex.render(ff)}.items():
+        (tmp_path / name).write_text(text)
+    wrapper = tmp_path / "logcc"
+    wrapper.write_text(f'#!/bin/sh\necho "$@" >> "{tmp_path}/cc.log"\nexec {gcc} "$@"\n')
+    wrapper.chmod(0o755)
+    script = ("build_ff_avgA_bdm2_mex(); fid = fopen('env.txt', 'w'); "
+              "fprintf(fid, '[%s]', getenv('CFLAGS')); fclose(fid);")
+    env = {k: v for k, v in os.environ.items() if k != "CFLAGS"}
+    done = subprocess.run([octave, "--norc", "--no-history", "--quiet", "--eval", script],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                          env={**env, "CC": str(wrapper)})
+    assert done.returncode == 0, done.stdout + done.stderr
+    compiles = (tmp_path / "cc.log").read_text().splitlines()
+    assert len(compiles) == 2
+    assert all(" -std=c99 -ffp-contract=off " in f" {line} " for line in compiles)
+    assert sorted(line.split()[-3] for line in compiles) == ["ff_avgA_bdm2.c",
+                                                             "ff_avgA_bdm2_mex.c"]
+    assert (tmp_path / "env.txt").read_text() == "[]"
+
+
+def test_octave_float_gateway_equals_the_float_core(tool, tmp_path):
+    """A float core: the gateway converts block by block (256 samples) and equals the
+    standalone float core driven sample by sample (the test driver, %.17g)."""
+    octave = shutil.which("octave-cli") or tool("octave")
+    tool("mkoctfile")
+    gcc = tool("gcc")
+    ff = design("iir")
+    files = {**c_target.render(ff, precision="float", realization="difference"),
+             **mex.render(ff, precision="float", realization="difference")}
+    assert "core arithmetic in float, difference form" in files["ff_zero_bdm2_mex.c"]
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    x = desired(14, n=1000)
+    (tmp_path / "x.txt").write_text("".join(f"{float(v)!r}\n" for v in x))
+    script = ("build_ff_zero_bdm2_mex(); x = load('x.txt'); "
+              "dlmwrite('u.txt', ff_zero_bdm2_mex(x), 'precision', '%.17g');")
+    done = subprocess.run([octave, "--norc", "--no-history", "--quiet", "--eval", script],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    driver = Path(__file__).parent / "drivers" / "driver.c"
+    exe = tmp_path / "drv"
+    subprocess.run([gcc, "-std=c99", "-O2", "-ffp-contract=off", "-DCTRL=ff_zero_bdm2",
+                    '-DCTRL_HEADER="ff_zero_bdm2.h"', f"-I{tmp_path}", str(driver),
+                    str(tmp_path / "ff_zero_bdm2.c"), "-o", str(exe)], check=True)
+    core = subprocess.run([str(exe), str(tmp_path / "x.txt"), "g"], capture_output=True,
+                          text=True, check=True).stdout.split()
+    assert np.array_equal(_load(tmp_path / "u.txt"), np.array(core, dtype=float))

@@ -13,6 +13,7 @@ from scipy.signal import lfilter
 
 import ffgen
 from ffgen import DiscreteFeedforward
+from ffgen.analysis.precision import exact_taps
 from ffgen.backends import c as cgen
 from ffgen.backends import python as pygen
 from ffgen.errors import CodegenError
@@ -173,3 +174,67 @@ def test_random_designs_equal_lfilter(tmp_path, nb, poles, seed):
     if h_sum * terms <= 1e3 * max(1.0, np.max(np.abs(exact))):  # well conditioned
         ref = lfilter(b, a, x)
         assert np.max(np.abs(got - ref)) <= 1e-12 * max(1.0, np.max(np.abs(ref)))
+
+
+# -- the difference realization -------------------------------------------------------------------
+def load_as(ff, folder, realization):
+    path = folder / f"{ff.name}.py"
+    path.write_text(pygen.render(ff, realization=realization)[path.name])
+    spec = importlib.util.spec_from_file_location(f"gen_{ff.name}_{realization}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("key", ["bdm", "cdm", "iir", "gain", "pole"])
+def test_difference_form_equals_lfilter_and_the_c_core(tool, key, tmp_path):
+    """The difference-form module: within 1e-13 of the exact filter (exact taps, exact
+    arithmetic on the same doubles), W the binomial transform of B (computed here from the
+    exact taps), and the C difference core bit for bit."""
+    from fractions import Fraction
+    from math import comb
+    from pathlib import Path
+    gcc = tool("gcc")
+    ff = DESIGNS[key]()
+    mod = load_as(ff, tmp_path, "difference")
+    assert mod.REALIZATION == "difference" and mod.B == tuple(ff.b)
+    exact = [Fraction(v) for v in ff.b] if ff.b_exact is None else \
+        [Fraction(str(value)) for value in map(_decimal, ff.b_exact)]
+    weights = [(-1) ** k * sum(comb(j, k) * exact[j] for j in range(k, len(exact)))
+               for k in range(len(exact))]
+    assert mod.W == pytest.approx([float(w) for w in weights], rel=1e-15, abs=1e-300)
+    x = signal(4000, seed=6)
+    got = mod.Controller().filter(x)
+    exact_b, exact_a = exact_taps(ff)
+    ref = REFERENCE.exact_filter(exact_b, exact_a, x)
+    assert REFERENCE.relative_error(got, ref) <= 1e-13
+    for name, text in cgen.render(ff, realization="difference").items():
+        (tmp_path / name).write_text(text)
+    inp = tmp_path / "x.txt"
+    inp.write_text("".join(f"{float(v)!r}\n" for v in x))
+    driver = Path(__file__).parent / "drivers" / "driver.c"
+    exe = tmp_path / "drv"
+    subprocess.run([gcc, "-std=c99", "-O2", "-ffp-contract=off", f"-DCTRL={ff.name}",
+                    f'-DCTRL_HEADER="{ff.name}.h"', f"-I{tmp_path}", str(driver),
+                    str(tmp_path / f"{ff.name}.c"), "-o", str(exe)], check=True)
+    out = subprocess.run([str(exe), str(inp), "a"], capture_output=True, text=True,
+                         check=True).stdout
+    assert [float.fromhex(v) for v in out.split()] == list(got)
+
+
+def _decimal(value):
+    import sympy as sp
+    return sp.N(value, 40) if not value.is_Rational else value
+
+
+def _support(module):
+    """A module of tests/support (the tests run with --import-mode=importlib)."""
+    from pathlib import Path
+    path = Path(__file__).parent / "support" / f"{module}.py"
+    spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+REFERENCE = _support("reference")

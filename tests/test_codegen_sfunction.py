@@ -197,9 +197,10 @@ def test_build_script_compiles_the_sfunction_with_the_core():
     files = {**c_target.render(ff), **sfunction.render(ff)}
     script = files["build_ff_avgA_bdm2_sfun.m"]
     assert script.startswith("function build_ff_avgA_bdm2_sfun()")
-    mex = [line.split() for line in script.splitlines() if line.startswith("mex ")]
-    assert mex == [["mex", "ff_avgA_bdm2_sfun.c", "ff_avgA_bdm2.c"]]
-    assert all(name in files for name in mex[0][1:])
+    sources = re.findall(r"^sources = \{ (.*) \};$", script, re.M)
+    assert sources == ["'ff_avgA_bdm2_sfun.c', 'ff_avgA_bdm2.c'"]
+    assert all(name.strip("'") in files for name in sources[0].split(", "))
+    assert "flags = '-std=c99 -ffp-contract=off';" in script.splitlines()
 
 
 @pytest.mark.parametrize("name", ["2fast", "double", "_hidden", "a-b", ""])
@@ -249,8 +250,8 @@ def test_block_sizes_ports_and_dwork(build):
 
 
 @pytest.mark.parametrize("params, expected", [
-    ((), 0.0005), (("-1",), 0.0005), (("[]",), 0.0005), (("0.001",), 0.001),
-    (("0.00025", "[]"), 0.00025), (("-1", "0.5"), 0.0005)])
+    ((), 0.0005), (("-1",), 0.0005), (("[]",), 0.0005), (("0.0005",), 0.0005),
+    (("0.0005", "[]"), 0.0005), (("-1", "0.5"), 0.0005)])
 def test_sample_time_from_design_or_parameter(build, params, expected):
     args = [a for p in params for a in ("-p", p)]
     blk = info(build("fir"), *args)
@@ -268,6 +269,54 @@ def test_bad_parameters_set_the_error_status(build, tmp_path, params):
     done = run(build("fir"), "run", x, *[a for p in params for a in ("-p", p)], check=False)
     assert done.returncode == 3
     assert "error status after mdlInitializeSizes: ff_avgA_bdm2_sfun:" in done.stderr
+
+
+@pytest.mark.parametrize("mexfile, where", [(True, "mdlInitializeSizes"),
+                                             (False, "mdlInitializeSampleTimes")])
+@pytest.mark.parametrize("ts", ["0.001", "0.00025", "0.00050001"])
+def test_a_sample_time_other_than_the_designs_is_refused(build, tmp_path, mexfile, where, ts):
+    """The coefficients hold at the design's rate only: another Ts sets one clear message,
+    in the simulation build (mdlCheckParameters) and in generated code (sample times)."""
+    x = write_input(tmp_path, "x.txt", [0.0, 1.0])
+    done = run(build("fir", mexfile=mexfile), "run", x, "-p", ts, check=False)
+    assert done.returncode == 3
+    message = done.stderr.strip().splitlines()
+    assert message == [f"harness: error status after {where}: ff_avgA_bdm2_sfun: Ts must be "
+                       "-1, [] or the design's sample time 0.0005 s (fs = 2000 Hz): the "
+                       "coefficients hold at that rate only"]
+
+
+def test_difference_form_block_equals_its_core_and_lfilter(tool, tmp_path):
+    """An S-function over the difference-form core gives the core's bits (same compiler and
+    flags), and the filter."""
+    gcc = tool("gcc")
+    ff = design("iir")
+    folder = tmp_path / "diff"
+    folder.mkdir()
+    files = {**c_target.render(ff, realization="difference"),
+             **sfunction.render(ff, realization="difference")}
+    assert "core arithmetic in double, difference form" in files["ff_zero_bdm2_sfun.c"]
+    for name, text in files.items():
+        (folder / name).write_text(text)
+    (folder / "simulink.c").write_text("/* test stand-in of simulink.c: empty */\n")
+    (folder / "cg_sfun.h").write_text("/* test stand-in of cg_sfun.h: empty */\n")
+    exe = compile_harness(folder, ff, gcc, "c99", True)
+    x = desired(13)
+    xin = write_input(tmp_path, "x.txt", x)
+    block = lines(exe, "run", xin, "-p", "-1", "-p", "0")
+    assert block == lines(exe, "core", xin, "0")
+    assert rel_error(np.array(block, dtype=float), lfilter(ff.b, ff.a, x)) <= 1e-12
+
+
+def test_every_function_has_doxygen():
+    src = sfunction.render(design("fir"))["ff_avgA_bdm2_sfun.c"]
+    functions = re.findall(r"^static \w[\w\s\*]*?\b(\w+)\(", src, re.M)
+    assert len(functions) >= 12
+    for fn in functions:
+        head = src[:src.index(f" {fn}(") if f" *{fn}(" not in src else src.index(f"*{fn}(")]
+        block = head.rsplit("*/", 1)
+        assert block[0].rsplit("/**", 1)[1].strip().startswith("* @brief"), fn
+        assert block[1].strip().startswith("static"), fn
 
 
 # -- outputs ------------------------------------------------------------------------------------

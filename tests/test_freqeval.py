@@ -1,14 +1,18 @@
 """Frequency-domain evaluation: controller vs continuous inverse, loop vs 1, plots."""
 
 import math
+import struct
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
 
 from ffgen.analysis.freqeval import (
     controller_response,
+    error_band,
+    evaluate_design,
     evaluate_designs,
     figures_of_merit,
     frequency_grid,
@@ -19,7 +23,8 @@ from ffgen.analysis.freqeval import (
 )
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import Plant
-from ffgen.errors import EvaluationError
+from ffgen.errors import EvaluationError, FFGenWarning
+from ffgen.identify.plotting import REFERENCE_STYLE, PlotOptions, trace_style
 
 AVG = Plant.builtin("avgA")
 
@@ -131,3 +136,66 @@ def test_bad_band():
         frequency_grid(-1.0)
     with pytest.raises(EvaluationError):
         frequency_grid(10.0, f_min=20.0)
+
+
+# -- band above Nyquist, figure formats and styles ---------------------------------------------
+def test_band_above_nyquist_warns_and_stops_below_it():
+    ff = bdm2(AVG, 2000.0)
+    with pytest.warns(FFGenWarning, match="above Nyquist"):
+        out = evaluate_design(ff, band_hz=5000.0)
+    assert out["loop"]["band_hz"][1] == pytest.approx(999.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert error_band(50.0, 2000.0) == 50.0
+
+
+def _png_size(data):
+    return struct.unpack(">II", data[16:24])     # width, height in the IHDR chunk
+
+
+@pytest.mark.parametrize("fmt, magic", [("png", b"\x89PNG"), ("svg", b"<?xml"),
+                                        ("pdf", b"%PDF")])
+def test_plot_formats_are_reproducible(tmp_path, fmt, magic):
+    designs = [bdm2(AVG, fs) for fs in (1000.0, 2000.0)]
+    first = plot_controllers(designs, tmp_path / f"a.{fmt}", points=60,
+                             options=PlotOptions(fmt, style="bode"))
+    second = plot_loops(designs, tmp_path / f"b.{fmt}", points=60, options=PlotOptions(fmt))
+    assert first.read_bytes()[:len(magic)] == magic
+    assert second.read_bytes()[:len(magic)] == magic
+    again = plot_controllers(designs, tmp_path / f"c.{fmt}", points=60,
+                             options=PlotOptions(fmt, style="bode"))
+    assert again.read_bytes() == first.read_bytes()     # no timestamp in the file
+
+
+def test_dpi_scales_the_png(tmp_path):
+    designs = [bdm2(AVG, 2000.0)]
+    small = plot_loops(designs, tmp_path / "s.png", points=20, options=PlotOptions(dpi=50))
+    large = plot_loops(designs, tmp_path / "l.png", points=20, options=PlotOptions(dpi=100))
+    (w1, h1), (w2, h2) = _png_size(small.read_bytes()), _png_size(large.read_bytes())
+    assert (w2, h2) == (2 * w1, 2 * h1) == (700, 800)
+
+
+@pytest.mark.parametrize("kwargs, match", [(dict(format="gif"), "format"),
+                                           (dict(style="nyquist"), "style"),
+                                           (dict(dpi=5), "dpi"), (dict(dpi=1e3), "dpi")])
+def test_bad_plot_options(kwargs, match):
+    with pytest.raises(EvaluationError, match=match):
+        PlotOptions(**kwargs)
+
+
+def test_plot_options_for_a_path():
+    assert PlotOptions.for_path("fig.svg").format == "svg"
+    assert PlotOptions.for_path("fig").format == "png"
+    assert PlotOptions.for_path("fig.data", "pdf").format == "pdf"
+    with pytest.raises(EvaluationError, match="names a .png file"):
+        PlotOptions.for_path("fig.png", "svg")
+
+
+def test_no_trace_hides_another():
+    """Neighbouring traces differ in line style and marker, their markers are offset, and the
+    reference lies underneath every trace."""
+    styles = [trace_style(i) for i in range(6)]
+    assert len({(s["linestyle"], s["marker"]) for s in styles}) == 6
+    assert len({s["markevery"] for s in styles[:4]}) == 4
+    assert all(REFERENCE_STYLE["zorder"] < s["zorder"] for s in styles)
+    assert REFERENCE_STYLE["linewidth"] > max(s["linewidth"] for s in styles)

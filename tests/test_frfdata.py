@@ -2,11 +2,17 @@
 
 import cmath
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ffgen.errors import DataFileError
+from ffgen.files import atomic as atomic_module
+from ffgen.files import frf as frf_module
 from ffgen.files.frf import FrequencyResponse, parse_frf_csv, read_frf_csv, write_frf_csv
 
 
@@ -94,3 +100,55 @@ def test_missing_file(tmp_path):
 def test_write_rejects_bad_layout(tmp_path):
     with pytest.raises(DataFileError, match="layout"):
         write_frf_csv(tmp_path / "x.csv", [1.0], [1.0], layout="polar")
+
+
+# -- bounded reading, atomic writing ---------------------------------------------------------
+@pytest.mark.parametrize("special", ["/dev/zero", "fifo", "folder"])
+def test_only_regular_files_are_read(tmp_path, special):
+    path = {"/dev/zero": Path("/dev/zero"), "fifo": tmp_path / "f.csv",
+            "folder": tmp_path / "d.csv"}[special]
+    if special == "fifo":
+        os.mkfifo(path)        # opening it for reading would block until a writer comes
+    elif special == "folder":
+        path.mkdir()
+    with pytest.raises(DataFileError, match="not a regular file|is a folder"):
+        read_frf_csv(path)
+
+
+@pytest.mark.parametrize("special", ["/dev/zero", "fifo"])
+def test_cli_fit_frf_from_a_device_or_fifo_exits_2(tmp_path, special):
+    path = "/dev/zero" if special == "/dev/zero" else tmp_path / "f.csv"
+    if special == "fifo":
+        os.mkfifo(path)
+    out = subprocess.run([sys.executable, "-m", "ffgen", "fit", "avgA", "--taps", "5",
+                          "--frf", str(path)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr.count("\n") == 1 and "not a regular file" in out.stderr
+
+
+def test_size_limit(tmp_path, monkeypatch):
+    path = _write(tmp_path, "freq_hz,re,im\n1,1,0\n2,1,0\n")
+    monkeypatch.setattr(frf_module, "MAX_FRF_BYTES", 10)
+    with pytest.raises(DataFileError, match="MiB ffgen reads"):
+        read_frf_csv(path)
+
+
+def test_a_huge_field_is_a_data_file_error(tmp_path):
+    path = _write(tmp_path, "freq_hz,re,im\n1,1," + "9" * 200_000 + "\n2,1,0\n")
+    with pytest.raises(DataFileError, match="not a CSV file"):
+        read_frf_csv(path)
+
+
+def test_write_is_atomic(tmp_path, monkeypatch):
+    """A write that fails leaves the old file as it was and no temporary file behind."""
+    path = tmp_path / "x.csv"
+    write_frf_csv(path, [1.0, 2.0], [1.0, 0.5j])
+    before = path.read_bytes()
+
+    def refuse(src, dst):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(atomic_module.os, "replace", refuse)
+    with pytest.raises(DataFileError, match="No space left"):
+        write_frf_csv(path, [1.0, 2.0, 3.0], [2.0, 1.0, 0.5])
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["x.csv"]

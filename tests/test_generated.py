@@ -13,7 +13,7 @@ import ffgen
 from ffgen.cli import main
 from ffgen.backends import TARGETS, generate, resolve_targets
 from ffgen.derive.naming import check_name
-from ffgen.backends.update_generated import differences, expected_tree, update
+from ffgen.backends.update_generated import BANK, EXTRAS, differences, expected_tree, update
 from ffgen.files.atomic import write_files
 from ffgen.errors import CodegenError
 
@@ -43,10 +43,11 @@ def test_generated_folder_is_up_to_date(tree, tmp_path):
 
 def test_generated_covers_paper_designs_and_every_available_target(tree):
     folders = {rel.split("/")[0] for rel in tree if "/" in rel}
-    assert folders == {f"ff_{p}_{m}" for p in ("0p0A", "2p5A", "avgA") for m in ("cdm", "bdm2")}
+    paper = {f"ff_{p}_{m}" for p in ("0p0A", "2p5A", "avgA") for m in ("cdm", "bdm2")}
+    assert folders == paper | set(EXTRAS) | {BANK[0]}
     targets = list(TARGETS)
     assert "c" in targets and "python" in targets
-    for folder in folders:
+    for folder in folders - {BANK[0]}:
         names = {rel.split("/")[1] for rel in tree if rel.startswith(folder + "/")}
         assert {f"{folder}.h", f"{folder}.c", f"{folder}.py"} <= names
     print("targets in generated/:", ", ".join(targets))
@@ -80,7 +81,7 @@ def test_targets_resolved_in_order_with_c_implied():
     assert resolve_targets("python") == ["python"]
     assert resolve_targets("mex,python") == ["c", "python", "mex"]
     assert resolve_targets(["sfunction"]) == ["c", "sfunction"]
-    assert list(TARGETS) == ["c", "sfunction", "python", "mex"]
+    assert list(TARGETS) == ["c", "sfunction", "python", "mex", "fmu"]
     for bad in ("", "c,", "java", ["c", "rust"]):
         with pytest.raises(CodegenError):
             resolve_targets(bad)
@@ -182,7 +183,7 @@ def test_cli_generates_all_available_targets(tmp_path, capsys):
     data = json.loads(out)
     assert status == 0 and data["name"] == "my_ff" and data["targets"] == ["c"]
     assert data["precision_report"]["cancellation_ratio"] > 1e3
-    assert sorted(Path(p).name for p in data["written"]) == ["my_ff.c", "my_ff.h"]
+    assert sorted(Path(p).name for p in data["written"]) == ["my_ff.c", "my_ff.h", "my_ff.mk"]
 
 
 @pytest.mark.parametrize("extra,message", [
@@ -236,6 +237,7 @@ def test_cli_codegen_table_in_design_file(tmp_path, capsys):
     status, out, err = cli(["generate", str(toml)], capsys)
     assert status == 0, err
     assert sorted(p.name for p in (tmp_path / "gen").iterdir()) == ["lab_ff.c", "lab_ff.h",
+                                                                   "lab_ff.mk",
                                                                    "lab_ff.py"]
     assert "typedef float lab_ff_real;" in (tmp_path / "gen" / "lab_ff.h").read_text()
     status, _, err = cli(["generate", str(toml), "--name", "cli_name", "--precision", "double",

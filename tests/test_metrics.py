@@ -1,6 +1,8 @@
 """Tracking metrics against hand-computed cases."""
 
 import math
+import tracemalloc
+import warnings
 
 import numpy as np
 import pytest
@@ -137,3 +139,54 @@ def test_bad_input():
         rms_error_percent([0, 0, 0], [1, 2, 3])
     with pytest.raises(EvaluationError, match="constant"):
         j1_delay(np.ones(100), np.ones(100), 100.0)
+
+
+# -- blockwise sums, bounded memory, overflow ------------------------------------------------
+@pytest.fixture(scope="module")
+def long_pair():
+    """A record several blocks long and a delayed, scaled, noisy measurement of it."""
+    rng = np.random.default_rng(11)
+    r = blwn((0, 20), 1e-3, 100.0, seed=2, fs=FS)           # 200 000 samples
+    y = 0.95 * np.roll(r, 7) + 1e-6 * rng.standard_normal(r.size) + 2e-6
+    return r, y
+
+
+def test_blockwise_metrics_equal_the_formulas(long_pair):
+    r, y = long_pair
+    e = y - r
+    m = tracking_metrics(r, y, FS)
+    assert m["rms_error_percent"] == pytest.approx(100 * np.sqrt(np.sum(e ** 2) / np.sum(r ** 2)),
+                                                   rel=1e-12)
+    assert m["J2_percent"] == pytest.approx(100 * np.std(e) / np.std(r), rel=1e-12)
+    assert m["peak_error_m"] == np.max(np.abs(e))
+    assert m["rms_error_m"] == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-12)
+    ti = 0.5 * np.sum(0.5 * (r[1:] + r[:-1]) * np.diff(y) - 0.5 * (y[1:] + y[:-1]) * np.diff(r))
+    assert m["TI_m2"] == pytest.approx(ti, rel=1e-9)
+    assert m["J1_ms"] == 1000.0 * 7 / FS
+    assert m["J1_correlation"] == pytest.approx(np.corrcoef(y[7:], r[:-7])[0, 1], rel=1e-10)
+    xd, xm = np.fft.rfft(r), np.fft.rfft(y)
+    w = np.abs(xd) ** 2
+    f = np.fft.rfftfreq(r.size, 1 / FS)
+    assert m["fei_f_eq_hz"] == pytest.approx(np.sum(f * w) / np.sum(w), rel=1e-12)
+    assert m["fei_amplitude"] == pytest.approx(abs(np.sum(xm * np.conj(xd)) / np.sum(w)),
+                                               rel=1e-12)
+
+
+def test_metrics_memory_is_bounded(long_pair):
+    """Temporaries of all the metrics <= the two signals' size (16 bytes a sample); J1's
+    whole-record FFT of 4 n samples alone took about 8 times that."""
+    r, y = long_pair
+    tracemalloc.start()
+    try:
+        tracking_metrics(r, y, FS)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak <= 2 * 16 * r.size
+
+
+def test_huge_displacements_are_refused_without_runtime_warnings(reference):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")      # an overflow RuntimeWarning would fail here
+        with pytest.raises(EvaluationError, match="overflows beyond 1e\\+150 m"):
+            tracking_metrics(1e300 * reference, 1e300 * reference, FS)

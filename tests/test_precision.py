@@ -15,7 +15,10 @@ import ffgen
 from ffgen import DiscreteFeedforward
 from ffgen.analysis.precision import (
     PrecisionOptions,
+    check_error,
     check_float,
+    difference_weights,
+    exact_taps,
     impulse_response,
     precision_report,
     rounding_error,
@@ -202,3 +205,165 @@ def test_report_text_and_json_ready():
     text = "\n".join(report.lines("float"))
     assert "cancellation ratio" in text and "noise gain" in text and "this code: float" in text
     json.dumps(report.to_dict(), allow_nan=False)
+
+
+# -- exact DC gain, two causes, the difference form, refusals ------------------------------------
+
+def _support(module):
+    """A module of tests/support (the tests run with --import-mode=importlib)."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).parent / "support" / f"{module}.py"
+    spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+REFERENCE = _support("reference")
+
+
+def test_dc_gain_is_the_exact_one_not_the_rounded_taps():
+    """At fs = 1e12 the taps of avgA BDM2 round to a sum of about -7.0e13; the report gives the
+    exact DC gain d_0/n_0 and the rounded taps' sum beside it."""
+    ff = ffgen.design("avgA", fs=1e12)
+    report = precision_report(ff)
+    plant = ffgen.Plant.builtin("avgA")
+    assert report.dc_gain == float(plant.den[-1] / plant.num[-1]) == 1.005960625
+    rounded = float(sum(Fraction(v) for v in ff.b))
+    assert report.dc_gain_direct == rounded and -8e13 < rounded < -6e13
+    assert report.direct_error_double > 1e13 and report.difference_error_double < 1e-15
+
+
+def _nabla_series_weights(ff, p):
+    """sum_j (d_j / n_0) D^j with D^j = (-ln(1 - nabla))^j / dt^j truncated at nabla^(j+p-1):
+    the backward-difference form of the BDM stencils, from the plant alone."""
+    nabla = sp.Symbol("nabla")
+    plant = ff.plant
+    d = [sp.Rational(c.numerator, c.denominator) for c in reversed(plant.den)]
+    n0 = sp.Rational(plant.num[-1].numerator, plant.num[-1].denominator)
+    dt = sp.Rational(1, int(ff.fs))
+    total = d[0] / n0
+    for j in range(1, len(d)):
+        series = sp.series((-sp.log(1 - nabla)) ** j, nabla, 0, j + p).removeO()
+        total += d[j] / n0 * sp.expand(series) / dt ** j
+    poly = sp.Poly(sp.expand(total), nabla)
+    return [poly.coeff_monomial(nabla ** k) for k in range(poly.degree() + 1)]
+
+
+@pytest.mark.parametrize("plant, fs, p", [("avgA", 2000, 2), ("0.0A", 2000, 4),
+                                          ("bench", 4096, 3)])
+def test_difference_weights_are_the_stencils_in_backward_differences(plant, fs, p):
+    model = REFERENCE.benchmark_plant() if plant == "bench" else plant
+    ff = ffgen.design(model, fs=fs, method="bdm", accuracy=p)
+    assert list(difference_weights(list(ff.b_exact))) == _nabla_series_weights(ff, p)
+
+
+def test_the_two_causes_are_separated():
+    """Ten poles at accuracy 6 at 4096 Hz: the direct form's rounding is at least its rounded
+    taps' DC error (about 4e9 relative); the difference form's is a few units of roundoff; the input
+    precision is sigma u |X| sqrt(sum b^2) / |Y| in either, and float's is 2^29 times double's."""
+    ff = ffgen.design(REFERENCE.ten_pole_plant(), fs=4096, accuracy=6)
+    r = precision_report(ff)
+    b = [Fraction(str(sp.N(v, 50))) if not v.is_Rational else Fraction(int(v.p), int(v.q))
+         for v in ff.b_exact]
+    dc = sum(b)
+    assert dc == 1
+    rounded_dc = sum(Fraction(v) for v in ff.b)
+    assert float(abs(rounded_dc - dc)) <= r.direct_error_double <= 2 * float(abs(rounded_dc - dc))
+    assert r.difference_error_double < 4 * 2.0 ** -53
+    noise = math.sqrt(sum(float(v) ** 2 for v in b))
+    assert r.noise_gain == pytest.approx(noise, rel=1e-12)
+    assert r.input_error_double == pytest.approx(2.0 ** -53 / math.sqrt(3) * noise, rel=1e-9)
+    assert r.input_error_float == pytest.approx(2.0 ** 29 * r.input_error_double, rel=1e-12)
+    assert r.default_realization("double") == "difference"
+
+
+@pytest.mark.parametrize("case", [("avgA", "bdm", 2000), ("0.0A", "cdm", 2000),
+                                  ("bench", "bdm", 4096)])
+def test_realization_models_against_double_computations(case):
+    """Both realizations computed in double (the generated evaluation order) against the
+    exact filter on the same doubles: measured RMS relative error within a factor 3 of each
+    prediction."""
+    plant, method, fs = case
+    model = REFERENCE.benchmark_plant() if plant == "bench" else plant
+    ff = ffgen.design(model, fs=fs, method=method, accuracy=3 if plant == "bench" else 2)
+    report = precision_report(ff)
+    b, a = exact_taps(ff)
+    x = _slow_input(6000, 0.01, seed=3)
+    exact = np.array(REFERENCE.exact_filter(b, a, x, x0=x[0]))
+    w = [float(v) for v in difference_weights(list(b))]
+    direct, difference = [], []
+    xs, ds = [x[0]] * (len(b) - 1), [x[0]] + [0.0] * (len(b) - 2)
+    for xi in x:
+        u = ff.b[0] * xi
+        for k in range(1, len(b)):
+            u = u + ff.b[k] * xs[k - 1]
+        xs = [xi] + xs[:-1]
+        direct.append(u)
+        e = [xi]
+        for k in range(1, len(w)):
+            e.append(e[k - 1] - ds[k - 1])
+        u = w[0] * e[0]
+        for k in range(1, len(w)):
+            u = u + w[k] * e[k]
+        ds = e[:len(w) - 1]
+        difference.append(u)
+    for got, predicted in ((direct, report.direct_error_double),
+                           (difference, report.difference_error_double)):
+        measured = math.sqrt(np.mean(((np.asarray(got) - exact) / exact) ** 2))
+        assert predicted / 3 <= measured <= predicted * 3
+
+
+def test_refusals_name_the_cause_and_the_remedy():
+    big = precision_report(ffgen.design("avgA", fs=1e12))
+    assert big.default_realization("double") == "difference"
+    with pytest.raises(CodegenError, match=r"in any realization; lower the accuracy or fs"):
+        check_error(big, "big", "double", "difference")
+    check_error(big, "big", "double", "difference", force=True)
+    # avgA BDM2 with a bound between its difference-form and direct-form predictions
+    tight = precision_report(ffgen.design("avgA", fs=2000),
+                             PrecisionOptions(double_bound=7e-13))
+    assert tight.predicted_error("difference", "double") < 7e-13 \
+        < tight.predicted_error("direct", "double")
+    assert tight.default_realization("double") == "difference"
+    check_error(tight, "tight", "double", "difference")
+    with pytest.raises(CodegenError, match=r"cancel 1.72e\+04-fold.*use --realization "
+                                           r"difference, or --force"):
+        check_error(tight, "tight", "double", "direct")
+    paper = precision_report(ffgen.design("avgA", fs=2000))
+    assert paper.default_realization("double") == "direct"
+    check_error(paper, "paper", "double", "direct")
+    with pytest.raises(CodegenError, match=r"^float refused for paper: .*use double, or "
+                                           r"--force-float$"):
+        check_float(paper, "paper")
+    assert paper.default_realization("float") == "difference"
+
+
+def test_input_quantization_warning():
+    """avgA BDM2: LSB/sqrt(12) * noise gain = 3.0 mm RMS, 2% of the +-152.4 mm range: warned;
+    with a 24-bit converter it is 64 times smaller and not."""
+    ff = ffgen.design("avgA", fs=2000)
+    report = precision_report(ff)
+    lsb = 2 * 3.8 / 2**18 * (0.1524 / 3.8)
+    noise = math.sqrt(sum(v * v for v in ff.b))
+    assert report.noise_fraction == pytest.approx(lsb / math.sqrt(12) * noise / 0.1524,
+                                                  rel=1e-12)
+    text = report.warning_text(ff.name)
+    assert text.startswith("ff_avgA_bdm2: 18-bit input quantization gives 0.00304 m RMS of "
+                           "command noise (2% of the +-0.1524 m command range")
+    assert "\n" not in text and "WARNING" in "\n".join(report.lines("double", "direct"))
+    quiet = precision_report(ff, PrecisionOptions(input_bits=24))
+    assert not quiet.noise_warning and quiet.warning_text(ff.name) is None
+
+
+def test_report_names_the_realization_and_json_has_both():
+    report = precision_report(iir())
+    text = "\n".join(report.lines("double", "difference"))
+    assert "realization: difference form, predicted double error" in text
+    assert text.endswith("  this code: double")
+    data = report.to_dict()
+    for key in ("direct_error_double", "difference_error_double", "input_error_double",
+                "dc_gain_direct", "noise_fraction"):
+        assert key in data
+    json.dumps(data, allow_nan=False)

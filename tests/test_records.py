@@ -1,9 +1,18 @@
 """Reading test records (CSV, .npy): column choice, labels and every kind of bad input."""
 
+import os
+import subprocess
+import sys
+import tracemalloc
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from ffgen.errors import DataFileError, FFGenError, IdentificationError
+from ffgen.files import columns as columns_module
+from ffgen.files import records as records_module
+from ffgen.files.columns import MAX_LINE_BYTES
 from ffgen.files.records import MIN_SAMPLES, MIN_SEGMENTS, Record, check_segment, read_record
 
 N = 200
@@ -201,3 +210,109 @@ def test_file_problems(tmp_path):
 
 def test_errors_are_ffgen_errors():
     assert issubclass(DataFileError, FFGenError) and issubclass(IdentificationError, FFGenError)
+
+
+# -- bounded, streamed reading ----------------------------------------------------------------
+def _cli(*argv, timeout=60):
+    """``python -m ffgen`` in a fresh process; a hang fails the test instead of stalling it."""
+    return subprocess.run([sys.executable, "-m", "ffgen", *map(str, argv)],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize("special", ["/dev/zero", "fifo", "folder"])
+def test_only_regular_files_are_read(tmp_path, special):
+    path = {"/dev/zero": Path("/dev/zero"), "fifo": tmp_path / "r.csv",
+            "folder": tmp_path / "d.csv"}[special]
+    if special == "fifo":
+        os.mkfifo(path)        # opening it for reading would block until a writer comes
+    elif special == "folder":
+        path.mkdir()
+    with pytest.raises(DataFileError, match="not a regular file|is a folder"):
+        read_record(path, 2000)
+    out = _cli("identify", path, "--fs", 2000, "--poles", 3)
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr.count("\n") == 1 and "record file" in out.stderr
+
+
+def test_size_limit_is_checked_before_reading(tmp_path, columns, monkeypatch):
+    _, u, y = columns
+    path = write_rows(tmp_path / "r.csv", zip(u, y))
+    monkeypatch.setattr(records_module, "MAX_RECORD_BYTES", path.stat().st_size - 1)
+    with pytest.raises(DataFileError, match="MiB ffgen reads"):
+        read_record(path, 2000)
+    np.save(tmp_path / "r.npy", np.column_stack([u, y]))
+    monkeypatch.setattr(records_module, "MAX_RECORD_BYTES", 100)
+    with pytest.raises(DataFileError, match="MiB ffgen reads"):
+        read_record(tmp_path / "r.npy", 2000)
+
+
+def test_a_file_without_line_breaks_is_refused_before_decoding(tmp_path):
+    path = tmp_path / "r.csv"
+    path.write_bytes(b"1" * (MAX_LINE_BYTES + 10))
+    with pytest.raises(DataFileError, match="longer than 64 KiB"):
+        read_record(path, 2000)
+
+
+def test_csv_read_in_many_blocks(tmp_path, monkeypatch):
+    """Values and the line named in an error are right across block boundaries."""
+    monkeypatch.setattr(columns_module, "CHUNK_BYTES", 1000)
+    rng = np.random.default_rng(7)
+    u, y = rng.standard_normal(3000), rng.standard_normal(3000)
+    lines = ["# a comment", "command,measured"]
+    for k, (a, b) in enumerate(zip(u, y)):
+        lines.append(f"{float(a)!r},{float(b)!r}")
+        if k % 500 == 0:
+            lines += ["", "# gap"]
+    path = tmp_path / "r.csv"
+    path.write_text("\n".join(lines) + "\n")
+    rec = read_record(path, 2000)
+    np.testing.assert_array_equal(rec.command, u)
+    np.testing.assert_array_equal(rec.measured, y)
+    bad = lines[:]
+    bad[2500] = "1.0,oops"
+    path.write_text("\n".join(bad) + "\n")
+    with pytest.raises(DataFileError, match=r"line 2501 .*'oops' is not a number"):
+        read_record(path, 2000)
+    bad[2500] = "1.0"
+    path.write_text("\n".join(bad) + "\n")
+    with pytest.raises(DataFileError, match=r"line 2501 .*mismatched column lengths"):
+        read_record(path, 2000)
+
+
+def test_csv_reader_memory_is_about_the_record(tmp_path, monkeypatch):
+    """Peak memory of reading <= 3x the record's binary size (16 bytes a row); reading the
+    whole text and splitting it into lines took about 24x."""
+    monkeypatch.setattr(columns_module, "CHUNK_BYTES", 1 << 16)
+    n = 200_000
+    rng = np.random.default_rng(1)
+    data = np.column_stack([rng.standard_normal(n), rng.standard_normal(n)])
+    path = tmp_path / "r.csv"
+    np.savetxt(path, data, delimiter=",", fmt="%.17g", header="command,measured", comments="")
+    tracemalloc.start()
+    try:
+        rec = read_record(path, 2000)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    np.testing.assert_array_equal(rec.command, data[:, 0])
+    assert peak <= 3 * 16 * n
+
+
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_npy_columns_read_in_chunks_any_layout(tmp_path, monkeypatch, order):
+    monkeypatch.setattr(columns_module, "CHUNK_BYTES", 256)
+    rng = np.random.default_rng(2)
+    data = np.asarray(rng.standard_normal((1000, 3)), order=order).astype(">f8")
+    np.save(tmp_path / "r.npy", data)
+    rec = read_record(tmp_path / "r.npy", 2000, columns=(2, 0))
+    np.testing.assert_array_equal(rec.command, data[:, 2].astype(float))
+    np.testing.assert_array_equal(rec.measured, data[:, 0].astype(float))
+
+
+def test_truncated_npy_is_refused(tmp_path, columns):
+    _, u, y = columns
+    path = tmp_path / "r.npy"
+    np.save(path, np.column_stack([u, y]))
+    path.write_bytes(path.read_bytes()[:-8])
+    with pytest.raises(DataFileError, match="truncated"):
+        read_record(path, 2000)

@@ -1,10 +1,27 @@
 """Reference signals: BLWN that starts and ends at rest, user reference files."""
 
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from ffgen.analysis.signals import blwn, read_reference, rest_problem, smootherstep, taper
+from ffgen.analysis import signals
+from ffgen.analysis.signals import (
+    MAX_SAMPLES,
+    blwn,
+    check_length,
+    read_reference,
+    rest_problem,
+    smootherstep,
+    taper,
+)
+from ffgen.cli import main
 from ffgen.errors import DataFileError, EvaluationError
+from ffgen.files import columns as columns_module
 
 
 def test_blwn_rms_rest_and_reproducible():
@@ -107,3 +124,65 @@ def test_rest_problem_and_taper():
     assert rest_problem(blwn((0, 5), 1e-3, 10.0, 0, fs), fs) is None
     tapered = taper(moving, fs, 0.5, ends="start")
     assert np.array_equal(tapered[500:], moving[500:])   # only the start is touched
+
+
+# -- limits: bounded files, records ffgen can simulate -----------------------------------------
+@pytest.mark.parametrize("special", ["/dev/zero", "fifo", "folder"])
+def test_reference_must_be_a_regular_file(tmp_path, special):
+    path = {"/dev/zero": Path("/dev/zero"), "fifo": tmp_path / "r.csv",
+            "folder": tmp_path / "d.csv"}[special]
+    if special == "fifo":
+        os.mkfifo(path)        # opening it for reading would block until a writer comes
+    elif special == "folder":
+        path.mkdir()
+    with pytest.raises(DataFileError, match="not a regular file|is a folder"):
+        read_reference(path)
+    out = subprocess.run([sys.executable, "-m", "ffgen", "track", "avgA", "--reference",
+                          str(path)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and out.stdout == "" and out.stderr.count("\n") == 1
+
+
+def test_reference_size_and_length_limits(tmp_path, monkeypatch):
+    path = tmp_path / "r.csv"
+    path.write_text("0.0\n" * 40)
+    monkeypatch.setattr(signals, "MAX_REFERENCE_BYTES", 100)
+    with pytest.raises(DataFileError, match="MiB ffgen reads"):
+        read_reference(path)
+    monkeypatch.setattr(signals, "MAX_REFERENCE_BYTES", 1 << 20)
+    monkeypatch.setattr(signals, "MAX_SAMPLES", 30)
+    with pytest.raises(DataFileError, match="more than the 30"):
+        read_reference(path)
+    np.save(tmp_path / "r.npy", np.zeros(40))
+    with pytest.raises(DataFileError, match="more than the 30"):
+        read_reference(tmp_path / "r.npy")
+
+
+def test_reference_csv_in_many_blocks(tmp_path, monkeypatch):
+    monkeypatch.setattr(columns_module, "CHUNK_BYTES", 500)
+    values = np.sin(np.linspace(0, 3, 2000)) ** 2 * 1e-3
+    lines = [repr(float(v)) for v in values]
+    lines[1500] += ","            # a trailing comma is allowed, in any block
+    path = tmp_path / "r.csv"
+    path.write_text("\n".join(lines) + "\n")
+    assert np.array_equal(read_reference(path), values)
+    lines[1700] = "0.0 1.0"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DataFileError, match="line 1701 has 2 columns"):
+        read_reference(path)
+
+
+def test_runaway_blwn_is_refused_before_allocating():
+    start = time.perf_counter()
+    with pytest.raises(EvaluationError, match=r"2e\+12 samples, more than the 5e\+07"):
+        blwn((0, 5), 0.254e-3, 1e9, 0, 2000.0)
+    assert time.perf_counter() - start < 1.0
+    with pytest.raises(EvaluationError, match="shorter"):
+        check_length(MAX_SAMPLES + 1, 2000.0, "a record", "use a shorter one")
+    check_length(1000, 2000.0, "a record", "use a shorter one")
+
+
+def test_cli_runaway_blwn_exits_2_with_the_limit(capsys):
+    assert main(["track", "avgA", "--blwn", "0-5,0.000254,1e9,0"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1
+    assert "5e+07 samples" in err and "shorter duration" in err

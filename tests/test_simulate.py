@@ -1,20 +1,26 @@
 """Virtual tracking simulation: hold models, switching specimen, feedback, noise."""
 
+import json
 import math
+import tracemalloc
+import warnings
 
 import numpy as np
 import pytest
 from scipy import signal
 from scipy.integrate import solve_ivp
 
+from ffgen.analysis import plant_sampling, signals
 from ffgen.analysis.current_pulse import pulse_schedule
 from ffgen.analysis.metrics import fei
 from ffgen.analysis.plant_sampling import common_state_space, discretize_plant, sampled_freqresp
 from ffgen.analysis.signals import blwn
-from ffgen.analysis.simulate import simulate_tracking
+from ffgen.analysis.simulate import simulate_tracking, write_run
+from ffgen.cli import main
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import Plant
-from ffgen.errors import EvaluationError
+from ffgen.errors import EvaluationError, FFGenWarning
+from ffgen.files import atomic as atomic_module
 
 FS = 2000.0
 AVG = Plant.builtin("avgA")
@@ -274,3 +280,142 @@ def test_repeated_poles_use_the_matrix_fallback():
     loop_run = simulate_tracking(None, triple, x, FS, feedback=Proportional(k))
     expected = signal.lfilter(num, den + k * num, (1 + k) * x)
     assert np.max(np.abs(loop_run.measured - expected)) < 1e-9 * np.max(np.abs(expected))
+
+
+# -- blocks, limits, checks of the input, atomic saving ----------------------------------------
+@pytest.mark.parametrize("pulse", [None, (P25, 0.5, 0.5)])
+def test_blocks_give_the_same_run_as_scipy(monkeypatch, pulse):
+    """Runs cut into many blocks (and segments) against scipy's ZOH equivalent, open and
+    closed loop: the state carries across every block boundary."""
+    monkeypatch.setattr(plant_sampling, "CHUNK_SAMPLES", 700)
+    x = blwn((0, 10), 1e-3, 3.0, seed=9, fs=FS)
+    plant = P00 if pulse else AVG
+    k = 0.3
+    for feedback in (None, Proportional(k)):
+        run = simulate_tracking(None, plant, x, FS, pulse=pulse, feedback=feedback)
+        if pulse is None:
+            num, den, _ = signal.cont2discrete((AVG.num_float, AVG.den_float), 1 / FS,
+                                               method="zoh")
+            num = num.ravel()
+            expected = (signal.lfilter(num, den, x) if feedback is None
+                        else signal.lfilter(num, den + k * num, (1 + k) * x))
+        else:
+            monkeypatch.setattr(plant_sampling, "CHUNK_SAMPLES", 1 << 16)
+            expected = simulate_tracking(None, plant, x, FS, pulse=pulse,
+                                         feedback=feedback).measured
+            monkeypatch.setattr(plant_sampling, "CHUNK_SAMPLES", 700)
+        assert np.max(np.abs(run.measured - expected)) < 1e-9 * np.max(np.abs(expected))
+
+
+def test_blas_runs_on_one_thread_during_the_loop():
+    from threadpoolctl import threadpool_info
+
+    class Probe(Proportional):
+        def step(self, desired, measured):
+            self.threads = {lib["num_threads"] for lib in threadpool_info()
+                            if lib["user_api"] == "blas"}
+            return 0.0
+    probe = Probe(0.0)
+    simulate_tracking(None, AVG, blwn((0, 5), 1e-3, 0.5, seed=0, fs=FS), FS, feedback=probe)
+    assert probe.threads <= {1}
+
+
+def test_track_memory_is_bounded():
+    """Peak memory of a run and its metrics <= 3x the run's binary size (t, desired, command,
+    measured: 32 bytes a sample); whole-record temporaries took 125-165 bytes a sample."""
+    ff = bdm2(AVG, FS)
+    x = blwn((0, 5), 1e-3, 300.0, seed=0, fs=FS)
+    tracemalloc.start()
+    try:
+        run = simulate_tracking(ff, P00, x, FS, pulse=(P25, 0.5, 0.5))
+        run.metrics()
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak <= 3 * 32 * x.size
+
+
+def test_absurd_reference_is_refused_without_runtime_warnings():
+    x = blwn((0, 5), 1e-3, 1.0, seed=0, fs=FS)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a RuntimeWarning (overflow) would fail here
+        with pytest.raises(EvaluationError, match="give the displacement in metres"):
+            simulate_tracking(bdm2(AVG, FS), AVG, 1e303 * x, FS)
+    with pytest.warns(FFGenWarning, match="ffgen works in metres"):
+        simulate_tracking(None, AVG, 200.0 * x / np.max(np.abs(x)), FS)
+
+
+def test_sampling_rate_below_the_plant_warns():
+    x = blwn((0, 5), 1e-3, 2.0, seed=0, fs=FS)
+    with pytest.warns(FFGenWarning, match="below the plant's fastest pole"):
+        simulate_tracking(None, AVG, x[:200], 20.0)
+
+
+def test_runaway_reference_length_is_refused(monkeypatch):
+    monkeypatch.setattr(signals, "MAX_SAMPLES", 100)
+    with pytest.raises(EvaluationError, match="more than the 100 samples"):
+        simulate_tracking(None, AVG, np.zeros(101), FS)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".npz"])
+def test_write_run_is_atomic_and_complete(tmp_path, monkeypatch, suffix):
+    run = simulate_tracking(None, AVG, blwn((0, 5), 1e-3, 1.0, seed=0, fs=FS), FS)
+    path = tmp_path / f"run{suffix}"
+    write_run(path, run)
+    if suffix == ".csv":
+        data = np.loadtxt(path, delimiter=",", skiprows=1)
+        assert path.read_text().splitlines()[0] == "t_s,desired_m,command_m,measured_m"
+        np.testing.assert_array_equal(data, np.column_stack([run.t, run.desired, run.command,
+                                                             run.measured]))
+    else:
+        with np.load(path) as data:
+            np.testing.assert_array_equal(data["measured"], run.measured)
+    before = path.read_bytes()
+
+    def refuse(src, dst):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(atomic_module.os, "replace", refuse)
+    with pytest.raises(EvaluationError, match="No space left"):
+        write_run(path, run)
+    assert path.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == [path.name]
+
+
+def _track(capsys, *argv):
+    code = main(["track", *argv, "--format", "json"])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_integrator_plant_is_one_line(capsys):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        code, out, err = _track(capsys, "avgA", "--plant", "1/(s*(s+10))", "--blwn",
+                                "0-5,0.000254,4,0")
+    assert code == 2 and out == "" and err.count("\n") == 1 and "unstable" in err
+
+
+def test_cli_reference_of_1e300_says_what_is_wrong(capsys, tmp_path):
+    x = blwn((0, 5), 1e-3, 2.0, seed=0, fs=FS) * 1e303
+    ref = tmp_path / "ref.npy"
+    np.save(ref, x)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        code, out, err = _track(capsys, "avgA", "--reference", str(ref))
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "metres" in err and "J1" not in err
+
+
+def test_cli_band_above_nyquist_warns_once(capsys):
+    code, out, err = _track(capsys, "avgA", "--band", "5000", "--blwn", "0-5,0.000254,2,0")
+    assert code == 0 and err.count("\n") == 1 and "above Nyquist" in err
+    assert json.loads(out)["frequency"]["loop"]["band_hz"][1] < 1000.0
+
+
+def test_cli_save_failure_leaves_nothing(capsys, tmp_path, monkeypatch):
+    def refuse(src, dst):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(atomic_module.os, "replace", refuse)
+    code, out, err = _track(capsys, "avgA", "--blwn", "0-5,0.000254,2,0", "--save",
+                            str(tmp_path / "run.csv"))
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []

@@ -14,25 +14,43 @@ Figures of merit over the band (``figures_of_merit``): the largest magnitude err
 |H/H_ref| - 1, and in dB), the largest phase error (deg) and the largest time-lag error (ms).
 The band starts above 0 Hz, where the time lag is defined (default: band / 500).
 
+The band stops below Nyquist: a band above it draws a :class:`~ffgen.errors.FFGenWarning`
+and the figures stop just below Nyquist (:func:`error_band`), since a discrete response is
+periodic in frequency and errors beyond Nyquist mean nothing.
+
 Several designs at once (Fig. 6: one method at several sampling rates) go through
-:func:`evaluate_designs`; :func:`plot_controllers` and :func:`plot_loops` write PNGs with
-matplotlib's Agg backend, imported only there.
+:func:`evaluate_designs`; :func:`plot_controllers` and :func:`plot_loops` write figures (PNG,
+SVG or PDF, on the paper's linear axes or Bode-style: :class:`ffgen.identify.plotting.
+PlotOptions`) atomically, with matplotlib imported only there. Each design has its own line
+style and marker; the reference (continuous target, ideal 1) is a wide pale line underneath.
 """
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
+import warnings
 
 import numpy as np
 
 from ffgen.analysis.plant_sampling import sampled_freqresp
 from ffgen.derive.plant import as_plant
-from ffgen.errors import EvaluationError
+from ffgen.errors import EvaluationError, FFGenWarning
+from ffgen.identify.plotting import (
+    REFERENCE_STYLE,
+    PlotOptions,
+    frequency_axis,
+    magnitude,
+    new_figure,
+    save_figure,
+    trace_style,
+)
 
 __all__ = ["frequency_grid", "response_curves", "controller_response", "loop_response",
            "figures_of_merit", "evaluate_design", "evaluate_designs", "plot_controllers",
-           "plot_loops", "agg_pyplot"]
+           "plot_loops", "agg_pyplot", "error_band"]
+
+#: The error figures stop at this fraction of Nyquist.
+NYQUIST_MARGIN = 0.999
 
 
 def frequency_grid(band_hz: float = 50.0, points: int = 500, f_min: float | None = None):
@@ -45,6 +63,16 @@ def frequency_grid(band_hz: float = 50.0, points: int = 500, f_min: float | None
     if not (0 < lo < band_hz):
         raise EvaluationError(f"band start must be between 0 and {band_hz:g} Hz, got {lo!r}")
     return np.linspace(lo, band_hz, int(points))
+
+
+def error_band(band_hz: float, fs: float) -> float:
+    """Upper edge (Hz) of the error figures of a design at ``fs``: ``band_hz``, or just below
+    Nyquist when it reaches that far -- with a warning when it passes Nyquist."""
+    top = NYQUIST_MARGIN * fs / 2
+    if band_hz > fs / 2:
+        warnings.warn(f"band {band_hz:g} Hz is above Nyquist ({fs / 2:g} Hz at fs = {fs:g} Hz); "
+                      f"the error figures stop at {top:.4g} Hz", FFGenWarning, stacklevel=2)
+    return min(band_hz, top)
 
 
 def response_curves(f_hz, h) -> dict:
@@ -99,8 +127,9 @@ def figures_of_merit(f_hz, h, h_ref=1.0) -> dict:
 
 def evaluate_design(ff, band_hz: float = 50.0, plant=None, hold: str = "zoh",
                     points: int = 500) -> dict:
-    """Figures of merit of one design: controller vs target and loop vs 1."""
-    f = frequency_grid(band_hz, points)
+    """Figures of merit of one design: controller vs target and loop vs 1, from band/500 to
+    ``band_hz`` (at most just below Nyquist, :func:`error_band`)."""
+    f = frequency_grid(error_band(band_hz, ff.fs), points)
     out = {"name": ff.name, "fs": ff.fs, "method": ff.method, "hold": hold}
     if ff.target_num is not None:
         out["controller"] = figures_of_merit(f, ff.freqresp(f), ff.target_freqresp(f))
@@ -120,77 +149,82 @@ def evaluate_designs(designs, band_hz: float = 50.0, plant=None, hold: str = "zo
 
 
 # -- plots --------------------------------------------------------------------------------
+def _label(ff) -> str:
+    return f"{ff.name} ({ff.method}, {ff.fs:g} Hz)"
+
+
+def _three_panels(title, options):
+    fig, axes = new_figure(3, 8.0)
+    frequency_axis(axes, options)
+    axes[1].set_ylabel("phase (deg)")
+    axes[2].set_ylabel("time lag (ms)")
+    fig.suptitle(title)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return fig, axes
+
+
+def _draw(axes, curves, label, style, options):
+    line, = axes[0].plot(curves["f_hz"], magnitude(curves["response"], options), label=label,
+                         **style)
+    style = {**style, "color": line.get_color()}   # the same colour in every panel
+    axes[1].plot(curves["f_hz"], curves["phase_deg"], **style)
+    axes[2].plot(curves["f_hz"], curves["lag_ms"], **style)
+
+
+def _save(fig, axes, path, options):
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    return save_figure(fig, path, options, EvaluationError)
+
+
+def plot_controllers(designs, path, band_hz: float = 50.0, points: int = 500,
+                     title: str = "Feedforward controller vs continuous inverse",
+                     options: PlotOptions | None = None):
+    """Figure: each discrete controller and its continuous target (Figs. 5 and 6).
+
+    ``options`` sets format, dpi and axes style (default PNG, paper axes)."""
+    options = options or PlotOptions()
+    designs = list(designs)
+    f = frequency_grid(error_band(band_hz, min(d.fs for d in designs)), points)
+    fig, axes = _three_panels(title, options)
+    drawn = set()
+    for i, ff in enumerate(designs):
+        curves = controller_response(ff, f)
+        key = (ff.target_num, ff.target_den)
+        if key not in drawn:
+            model = ff.plant.name if ff.plant else ""
+            _draw(axes, curves["target"], f"continuous target ({model})", REFERENCE_STYLE,
+                  options)
+            drawn.add(key)
+        _draw(axes, curves["discrete"], _label(ff), trace_style(i), options)
+    return _save(fig, axes, path, options)
+
+
+def plot_loops(designs, path, plant=None, band_hz: float = 50.0, hold: str = "zoh",
+               points: int = 500, title: str | None = None,
+               options: PlotOptions | None = None):
+    """Figure: controller x sampled plant against the ideal 1 (Figs. 9 and 10, virtually).
+
+    ``options`` sets format, dpi and axes style (default PNG, paper axes)."""
+    options = options or PlotOptions()
+    designs = list(designs)
+    f = frequency_grid(error_band(band_hz, min(d.fs for d in designs)), points)
+    name = getattr(plant, "name", None) or (designs[0].plant.name if designs[0].plant else "")
+    fig, axes = _three_panels(title or f"Controller x plant {name} ({hold} hold) vs ideal 1",
+                              options)
+    _draw(axes, response_curves(f, np.ones(len(f))), "ideal", REFERENCE_STYLE, options)
+    for i, ff in enumerate(designs):
+        _draw(axes, loop_response(ff, plant, f, hold), _label(ff), trace_style(i), options)
+    return _save(fig, axes, path, options)
+
+
 def agg_pyplot():
-    """matplotlib.pyplot on the Agg backend, imported only when something is plotted."""
+    """matplotlib.pyplot on the Agg backend, imported only when something is plotted.
+
+    ffgen's own figures use :func:`ffgen.identify.plotting.new_figure` (no pyplot state)."""
     # matplotlib.pyplot costs about 0.4 s to import and only plots need it
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
-
-
-def _label(ff) -> str:
-    return f"{ff.name} ({ff.method}, {ff.fs:g} Hz)"
-
-
-def _three_panels(title):
-    plt = agg_pyplot()
-    fig, axes = plt.subplots(3, 1, figsize=(7.0, 8.0), sharex=True)
-    axes[0].set_ylabel("magnitude")
-    axes[1].set_ylabel("phase (deg)")
-    axes[2].set_ylabel("time lag (ms)")
-    axes[2].set_xlabel("frequency (Hz)")
-    fig.suptitle(title)
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    return plt, fig, axes
-
-
-def _draw(axes, curves, label, style="-"):
-    axes[0].plot(curves["f_hz"], curves["magnitude"], style, label=label)
-    axes[1].plot(curves["f_hz"], curves["phase_deg"], style, label=label)
-    axes[2].plot(curves["f_hz"], curves["lag_ms"], style, label=label)
-
-
-def _save(plt, fig, axes, path):
-    axes[0].legend(fontsize=7)
-    fig.tight_layout()
-    path = Path(path)
-    try:
-        fig.savefig(path, dpi=110)
-    except OSError as exc:
-        raise EvaluationError(f"cannot write plot {str(path)!r}: {exc.strerror}") from None
-    finally:
-        plt.close(fig)
-    return path
-
-
-def plot_controllers(designs, path, band_hz: float = 50.0, points: int = 500,
-                     title: str = "Feedforward controller vs continuous inverse"):
-    """PNG: each discrete controller and its continuous target (Figs. 5 and 6)."""
-    designs = list(designs)
-    f = frequency_grid(band_hz, points)
-    plt, fig, axes = _three_panels(title)
-    drawn = set()
-    for ff in designs:
-        curves = controller_response(ff, f)
-        key = (ff.target_num, ff.target_den)
-        if key not in drawn:
-            model = ff.plant.name if ff.plant else ""
-            _draw(axes, curves["target"], f"continuous target ({model})", "k--")
-            drawn.add(key)
-        _draw(axes, curves["discrete"], _label(ff))
-    return _save(plt, fig, axes, path)
-
-
-def plot_loops(designs, path, plant=None, band_hz: float = 50.0, hold: str = "zoh",
-               points: int = 500, title: str | None = None):
-    """PNG: controller x sampled plant against the ideal 1 (Figs. 9 and 10, virtually)."""
-    designs = list(designs)
-    f = frequency_grid(band_hz, points)
-    name = getattr(plant, "name", None) or (designs[0].plant.name if designs[0].plant else "")
-    plt, fig, axes = _three_panels(title or f"Controller x plant {name} ({hold} hold) vs ideal 1")
-    _draw(axes, response_curves(f, np.ones(len(f))), "ideal", "k--")
-    for ff in designs:
-        _draw(axes, loop_response(ff, plant, f, hold), _label(ff))
-    return _save(plt, fig, axes, path)

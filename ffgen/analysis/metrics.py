@@ -40,7 +40,10 @@ Definitions (e_i = y_i - r_i)
     the relative weight of the DC and Nyquist bins.
 
 All functions take array_likes of equal length and raise :class:`EvaluationError` on bad
-input.
+input: different lengths, NaN or infinity, or a displacement beyond :data:`MAX_METRIC_M`
+(its square would overflow double precision). Memory beyond the two signals is bounded: every
+sum, and J1's FFT correlations, go block by block (:data:`BLOCK` samples); the FEI holds the
+two spectra.
 """
 
 from __future__ import annotations
@@ -52,7 +55,12 @@ import numpy as np
 from ffgen.errors import EvaluationError
 
 __all__ = ["rms_error_percent", "peak_error_percent", "j1_delay", "j2_percent", "j3_percent",
-           "tracking_indicator", "fei", "tracking_metrics"]
+           "tracking_indicator", "fei", "tracking_metrics", "MAX_METRIC_M", "BLOCK"]
+
+#: Largest displacement (m) the metrics take: sums of squares of larger values overflow.
+MAX_METRIC_M = 1e150
+#: Samples per block of the blockwise sums (and of J1's FFT correlations).
+BLOCK = 1 << 16
 
 
 def _pair(desired, measured):
@@ -64,6 +72,11 @@ def _pair(desired, measured):
         raise EvaluationError("metrics need at least two samples")
     if not (np.all(np.isfinite(r)) and np.all(np.isfinite(y))):
         raise EvaluationError("desired or measured contains NaN or infinite values")
+    peak = max(float(r.max()), -float(r.min()), float(y.max()), -float(y.min()))
+    if peak > MAX_METRIC_M:
+        raise EvaluationError(f"desired or measured displacement reaches {peak:.3g} m; the "
+                              f"metrics square displacements, which overflows beyond "
+                              f"{MAX_METRIC_M:g} m (metres expected)")
     return r, y
 
 
@@ -73,6 +86,35 @@ def _nonzero(value, what):
     return value
 
 
+def _blockwise(reduce, fn, *arrays):
+    """``reduce`` (math.fsum or max) of ``fn`` over blocks of the arrays: the temporaries of
+    ``fn`` hold one block, never a copy of a whole signal."""
+    n = arrays[0].size
+    return reduce(float(fn(*(x[a:a + BLOCK] for x in arrays))) for a in range(0, n, BLOCK))
+
+
+def _sum_sq(x, center=0.0) -> float:
+    return _blockwise(math.fsum, lambda xb: np.sum((xb - center) ** 2), x)
+
+
+def _error_sum_sq(r, y, center=0.0) -> float:
+    return _blockwise(math.fsum, lambda rb, yb: np.sum((yb - rb - center) ** 2), r, y)
+
+
+def _error_peak(r, y) -> float:
+    return _blockwise(max, lambda rb, yb: np.max(np.abs(yb - rb)), r, y)
+
+
+def _std(x) -> float:
+    mean = _blockwise(math.fsum, np.sum, x) / x.size
+    return math.sqrt(_sum_sq(x, mean) / x.size)
+
+
+def _error_std(r, y) -> float:
+    mean = _blockwise(math.fsum, lambda rb, yb: np.sum(yb - rb), r, y) / r.size
+    return math.sqrt(_error_sum_sq(r, y, mean) / r.size)
+
+
 def rms_error_percent(desired, measured) -> float:
     """Eq. 41: 100 sqrt(sum (r - y)^2 / sum r^2).
 
@@ -80,19 +122,20 @@ def rms_error_percent(desired, measured) -> float:
     10.0
     """
     r, y = _pair(desired, measured)
-    return float(100.0 * np.sqrt(np.sum((y - r) ** 2) / _nonzero(np.sum(r * r), "energy")))
+    return 100.0 * math.sqrt(_error_sum_sq(r, y) / _nonzero(_sum_sq(r), "energy"))
 
 
 def peak_error_percent(desired, measured) -> float:
     """100 max|y - r| / max|r|."""
     r, y = _pair(desired, measured)
-    return float(100.0 * np.max(np.abs(y - r)) / _nonzero(np.max(np.abs(r)), "peak"))
+    peak = max(float(r.max()), -float(r.min()))
+    return 100.0 * _error_peak(r, y) / _nonzero(peak, "peak")
 
 
 def j2_percent(desired, measured) -> float:
     """RTHS benchmark J2: 100 std(y - r) / std(r)."""
     r, y = _pair(desired, measured)
-    return float(100.0 * np.std(y - r) / _nonzero(np.std(r), "standard deviation"))
+    return 100.0 * _error_std(r, y) / _nonzero(_std(r), "standard deviation")
 
 
 def j3_percent(desired, measured) -> float:
@@ -116,17 +159,16 @@ def j1_delay(desired, measured, fs: float, max_lag_s: float = 0.1) -> dict:
     n = r.size
     max_lag = max(1, min(int(round(max_lag_s * fs)), n // 2))
     lags = np.arange(-max_lag, max_lag + 1)
-    # sum_i y[i+k] r[i] over the overlap, for every lag k at once
-    size = 1 << int(2 * n - 1).bit_length()
-    full = np.fft.irfft(np.fft.rfft(y, size) * np.conj(np.fft.rfft(r, size)), size)
-    sxy = full[lags % size]       # full[k] = sum_i y[i + k] r[i] (circular index for k < 0)
-    cy, cy2 = _cumsums(y)
-    cr, cr2 = _cumsums(r)
+    sxy = _lagged_products(y, r, max_lag)   # sum_i y[i + k] r[i] over the overlap
+    head_y, tail_y, total_y = _edge_sums(y, max_lag, 1)
+    head_r, tail_r, total_r = _edge_sums(r, max_lag, 1)
+    head_y2, tail_y2, total_y2 = _edge_sums(y, max_lag, 2)
+    head_r2, tail_r2, total_r2 = _edge_sums(r, max_lag, 2)
     m = n - np.abs(lags)
     kp = np.maximum(lags, 0)    # k >= 0: y[k:] against r[:n-k]
     kn = np.maximum(-lags, 0)   # k < 0:  y[:n+k] against r[-k:]
-    sy, sy2 = cy[n - kn] - cy[kp], cy2[n - kn] - cy2[kp]
-    sr, sr2 = cr[n - kp] - cr[kn], cr2[n - kp] - cr2[kn]
+    sy, sy2 = total_y - tail_y[kn] - head_y[kp], total_y2 - tail_y2[kn] - head_y2[kp]
+    sr, sr2 = total_r - tail_r[kp] - head_r[kn], total_r2 - tail_r2[kp] - head_r2[kn]
     cov = sxy - sy * sr / m
     var = np.maximum(sy2 - sy * sy / m, 0.0) * np.maximum(sr2 - sr * sr / m, 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -145,8 +187,31 @@ def j1_delay(desired, measured, fs: float, max_lag_s: float = 0.1) -> dict:
             "correlation": float(rho[best])}
 
 
-def _cumsums(x):
-    return (np.concatenate([[0.0], np.cumsum(x)]), np.concatenate([[0.0], np.cumsum(x * x)]))
+def _lagged_products(y, r, max_lag):
+    """``out[L + k] = sum_i y[i + k] r[i]`` (i and i + k in range) for k = -L..L, by FFT
+    correlations of blocks of r against y around them: O(n log block) time, O(block) memory."""
+    n, lag = r.size, max_lag
+    block = max(BLOCK, 4 * lag)
+    size = 1 << int(block + 2 * lag - 1).bit_length()
+    out = np.zeros(2 * lag + 1)
+    ext = np.zeros(block + 2 * lag)
+    for a in range(0, n, block):
+        rb = r[a:a + block]
+        lo, hi = a - lag, a + rb.size + lag           # y[lo:hi], zero outside 0..n
+        ext[:] = 0.0
+        ext[max(0, -lo):max(0, -lo) + min(hi, n) - max(lo, 0)] = y[max(lo, 0):min(hi, n)]
+        full = np.fft.irfft(np.fft.rfft(ext, size) * np.conj(np.fft.rfft(rb, size)), size)
+        out += full[:2 * lag + 1]                     # full[L + k] = sum_i y[a+i+k] r[a+i]
+    return out
+
+
+def _edge_sums(x, lag, power):
+    """Sums of x**power over x[:j] (head) and x[n-j:] (tail) for j = 0..lag, and in all."""
+    head = np.concatenate([[0.0], np.cumsum(x[:lag] ** power)])
+    tail = np.concatenate([[0.0], np.cumsum(x[::-1][:lag] ** power)])
+    total = math.fsum(float(np.sum(x[a:a + BLOCK] ** power))
+                      for a in range(0, x.size, BLOCK))
+    return head, tail, total
 
 
 def tracking_indicator(desired, measured, history: bool = False):
@@ -159,10 +224,15 @@ def tracking_indicator(desired, measured, history: bool = False):
     1.0
     """
     r, y = _pair(desired, measured)
-    dA = 0.5 * (r[1:] + r[:-1]) * np.diff(y)
-    dTA = 0.5 * (y[1:] + y[:-1]) * np.diff(r)
-    ti = 0.5 * np.concatenate([[0.0], np.cumsum(dA - dTA)])
-    return ti if history else float(ti[-1])
+    if not history:  # the last value only: a blockwise sum, blocks overlapping by one sample
+        return 0.5 * math.fsum(float(_ti_steps(r[a:a + BLOCK + 1], y[a:a + BLOCK + 1]).sum())
+                               for a in range(0, r.size - 1, BLOCK))
+    return 0.5 * np.concatenate([[0.0], np.cumsum(_ti_steps(r, y))])
+
+
+def _ti_steps(r, y):
+    """(A_i - A_{i-1}) - (TA_i - TA_{i-1}) for each step of r, y."""
+    return 0.5 * (r[1:] + r[:-1]) * np.diff(y) - 0.5 * (y[1:] + y[:-1]) * np.diff(r)
 
 
 def fei(desired, measured, fs: float, l: float = 2.0) -> dict:  # noqa: E741 - the paper's l
@@ -175,14 +245,21 @@ def fei(desired, measured, fs: float, l: float = 2.0) -> dict:  # noqa: E741 - t
         raise EvaluationError(f"FEI exponent l must be positive, got {l!r}")
     xd = np.fft.rfft(r)
     xm = np.fft.rfft(y)
-    f = np.fft.rfftfreq(r.size, 1.0 / fs)
-    mag = np.abs(xd)
-    weight = mag ** l
+    weight = np.abs(xd)
+    mag = weight.copy() if l != 2.0 else None     # |X_d|, for the weights' l - 2 power
+    weight **= l
     total = _nonzero(float(np.sum(weight)), "spectrum")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.where(mag > 0, mag ** (l - 2.0), 0.0)
-    index = np.sum(xm * np.conj(xd) * scale) / total
-    f_eq = float(np.sum(f * weight) / total)
+    # sum f_j w_j with f_j = j fs / n, without an array of frequencies
+    f_eq = math.fsum(float(np.sum(np.arange(a, min(a + BLOCK, weight.size)) *
+                                  weight[a:a + BLOCK]))
+                     for a in range(0, weight.size, BLOCK)) * fs / r.size / total
+    np.conjugate(xd, out=xd)
+    xd *= xm                                       # X_m conj(X_d), in place
+    del xm
+    if l != 2.0:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            xd *= np.where(mag > 0, mag ** (l - 2.0), 0.0)
+    index = np.sum(xd) / total
     phase = float(np.angle(index))
     delay = -phase / (2 * math.pi * f_eq) if f_eq > 0 else math.nan
     return {"amplitude": float(abs(index)), "phase_rad": phase, "f_eq_hz": f_eq,
@@ -195,7 +272,6 @@ def tracking_metrics(desired, measured, fs: float, *, fei_exponent: float = 2.0,
     r, y = _pair(desired, measured)
     j1 = j1_delay(r, y, fs, max_lag_s)
     index = fei(r, y, fs, fei_exponent)
-    e = y - r
     return {
         "rms_error_percent": rms_error_percent(r, y),
         "peak_error_percent": peak_error_percent(r, y),
@@ -210,9 +286,9 @@ def tracking_metrics(desired, measured, fs: float, *, fei_exponent: float = 2.0,
         "fei_f_eq_hz": index["f_eq_hz"],
         "fei_delay_ms": index["delay_ms"],
         "fei_exponent": float(fei_exponent),
-        "rms_error_m": float(np.sqrt(np.mean(e * e))),
-        "peak_error_m": float(np.max(np.abs(e))),
-        "desired_rms_m": float(np.sqrt(np.mean(r * r))),
+        "rms_error_m": math.sqrt(_error_sum_sq(r, y) / r.size),
+        "peak_error_m": _error_peak(r, y),
+        "desired_rms_m": math.sqrt(_sum_sq(r) / r.size),
         "samples": int(r.size),
         "duration_s": r.size / fs,
     }

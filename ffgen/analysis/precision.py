@@ -184,9 +184,20 @@ class PrecisionReport:
                 f"range, noise gain {_g(self.noise_gain)}); fewer derivatives from samples "
                 "(lower accuracy or fs) or a fit with a noise bound reduce it")
 
-    def lines(self, precision: str | None = None, realization: str | None = None,
-              forced: bool = False) -> list[str]:
-        """Human-readable report (the C header and ``ffgen generate`` print it)."""
+    def refused(self, precision: str, realization: str) -> bool:
+        """True when code in ``precision`` and ``realization`` goes against this report (see
+        :func:`check_float` and :func:`check_error`)."""
+        if precision == "float":
+            predicted = self.realization_error(realization, precision)
+            if not self.float_ok:
+                return True
+        else:
+            predicted = self.predicted_error(realization, precision)
+        return predicted is None or predicted > self.options.bound(precision)
+
+    def lines(self, precision: str | None = None, realization: str | None = None) -> list[str]:
+        """Human-readable report (the C header and ``ffgen generate`` print it); with
+        ``precision`` and ``realization`` it ends with the verdict on that code."""
         o = self.options
         kind = "FIR" if self.is_fir else f"IIR, impulse response of {self.impulse_length} samples"
         out = [f"Precision report ({self.n_taps} numerator taps, {kind}; h = impulse response):",
@@ -227,7 +238,8 @@ class PrecisionReport:
         verdict = "acceptable" if self.float_ok else "REFUSED unless forced"
         out.append(f"  float: {verdict} (bound {o.float_bound:g} on the expected relative error)")
         if precision is not None:
-            forced = forced or (precision == "float" and not self.float_ok)
+            forced = self.refused(precision, realization) if realization is not None \
+                else precision == "float" and not self.float_ok
             out.append(f"  this code: {precision}" + (", FORCED against this report" if forced
                                                       else ""))
         return out
@@ -472,23 +484,26 @@ def check_float(report: PrecisionReport, name: str, force_float: bool = False) -
 
 def check_error(report: PrecisionReport, name: str, precision: str, realization: str,
                 force: bool = False) -> None:
-    """Raise :class:`~ffgen.errors.PrecisionError` when the predicted error of the code (the
-    chosen realization plus the input precision) exceeds the bound of ``precision``.
+    """Raise :class:`~ffgen.errors.PrecisionError` when the predicted error of the code
+    exceeds the bound of ``precision``.
 
-    The message names the cause and the remedy: the input precision (lower accuracy or fs:
-    fewer derivatives from samples) or the direct form's rounding (``--realization
-    difference``). ``force`` generates anyway.
+    Double: the chosen realization's error and the input precision together; the message
+    names the cause and the remedy (the input precision: lower accuracy or fs, i.e. fewer
+    derivatives from samples; the direct form's rounding: ``--realization difference``).
+    Float: the realization's error only (the input precision is :func:`check_float`'s).
+    ``force`` generates anyway.
     """
     bound = report.options.bound(precision)
-    predicted = report.predicted_error(realization, precision)
+    inp = getattr(report, f"input_error_{precision}")
+    predicted = report.predicted_error(realization, precision) if precision == "double" \
+        else report.realization_error(realization, precision)
     if force or (predicted is not None and predicted <= bound):
         return
     head = (f"{precision} code refused for {name}: predicted relative command error "
             f"{_g(predicted)} in the {realization} form exceeds the bound {bound:g}")
-    inp = getattr(report, f"input_error_{precision}")
     if not report.stable:
         why = "the denominator A is unstable, so errors grow without bound"
-    elif inp is None or inp > bound:
+    elif precision == "double" and (inp is None or inp > bound):
         why = (f"the input's own {precision} rounding through the noise gain "
                f"{_g(report.noise_gain)} gives {_g(inp)} in any realization; lower the accuracy "
                "or fs (fewer derivatives from samples)")

@@ -7,7 +7,12 @@
   A BDM/CDM controller differentiates the reference up to three times; a reference that
   starts moving makes those derivative terms spike at t = 0 and dominate any RMS figure.
 * :func:`read_reference` — a user file: one column of desired displacement in metres at fs,
-  a CSV without header or a ``.npy`` array. Bad content raises :class:`DataFileError`.
+  a CSV without header or a ``.npy`` array, a regular file of at most
+  :data:`MAX_REFERENCE_BYTES`, read in blocks into a preallocated array. Bad content raises
+  :class:`DataFileError`.
+* :func:`check_length` — the one limit on the length of a simulated record,
+  :data:`MAX_SAMPLES` (and the memory it needs, :data:`BYTES_PER_SAMPLE` each), checked
+  before anything of that length is allocated.
 * :func:`rest_problem` / :func:`taper` — detect a reference that does not start near rest,
   and the remedy (a start taper); the other remedy, initialising the controller and plant
   at the first value, is ``simulate_tracking(..., initial="steady")``.
@@ -18,20 +23,32 @@ Units: metres and seconds; fs in Hz.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 
 from ffgen.errors import DataFileError, EvaluationError
+from ffgen.files.columns import count_text_lines, npy_header, read_npy_columns, text_blocks
+from ffgen.files.limits import MiB, check_regular_file
 
-__all__ = ["blwn", "read_reference", "rest_problem", "taper", "smootherstep",
-           "DEFAULT_BLWN", "MIN_SAMPLES"]
+__all__ = ["blwn", "read_reference", "rest_problem", "taper", "smootherstep", "check_length",
+           "DEFAULT_BLWN", "MIN_SAMPLES", "MAX_SAMPLES", "BYTES_PER_SAMPLE",
+           "MAX_REFERENCE_BYTES"]
 
 #: Default BLWN of ``ffgen track``: 0-5 Hz, 0.254 mm RMS (the paper's identification RMS),
 #: 60 s, seed 0.
 DEFAULT_BLWN = ((0.0, 5.0), 0.254e-3, 60.0, 0)
 #: Shortest reference accepted (the metrics need a few cycles of data).
 MIN_SAMPLES = 16
+#: Longest record ffgen simulates: 5e7 samples (almost 7 hours at 2 kHz). A track of that
+#: length needs about MAX_SAMPLES * BYTES_PER_SAMPLE bytes and minutes of work.
+MAX_SAMPLES = 50_000_000
+#: Peak memory of ``ffgen track`` per sample (run arrays, metrics, controller output; measured
+#: by bench/bench_track.py), used to refuse a record that cannot fit in memory.
+BYTES_PER_SAMPLE = 100
+#: Largest reference file ffgen reads: 1 GiB (a CSV of about 40 million numbers).
+MAX_REFERENCE_BYTES = 1024 * MiB
 #: A reference "starts near rest" when its first value and first steps are within this
 #: fraction of its peak value / largest step.
 REST_TOLERANCE = 0.01
@@ -50,17 +67,21 @@ def taper(x, fs: float, seconds: float, ends: str = "both"):
     ``ends`` is "start", "end" or "both". Returns a new array.
     """
     x = np.array(x, dtype=float)
+    _taper_in_place(x, fs, seconds, ends)
+    return x
+
+
+def _taper_in_place(x, fs, seconds, ends):
     if not (seconds >= 0 and math.isfinite(seconds)):
         raise EvaluationError(f"taper length {seconds!r} s must be a finite number >= 0")
     n = min(int(round(seconds * fs)), len(x) // 2)
     if n < 2:
-        return x
+        return
     ramp = smootherstep(np.arange(n) / (n - 1))
     if ends in ("start", "both"):
         x[:n] *= ramp
     if ends in ("end", "both"):
         x[len(x) - n:] *= ramp[::-1]
-    return x
 
 
 def blwn(band_hz=(0.0, 5.0), rms: float = 0.254e-3, duration_s: float = 60.0, seed: int = 0,
@@ -99,24 +120,80 @@ def blwn(band_hz=(0.0, 5.0), rms: float = 0.254e-3, duration_s: float = 60.0, se
             raise EvaluationError(f"BLWN {name} must be a positive number, got {value!r}")
     if hi > fs / 2:
         raise EvaluationError(f"BLWN band {lo:g}-{hi:g} Hz reaches above Nyquist ({fs / 2:g} Hz)")
-    n = int(round(duration_s * fs))
+    n = round(duration_s * fs)
+    check_length(n, fs, f"a BLWN of {duration_s:g} s", "use a shorter duration or a lower fs")
     if n < MIN_SAMPLES:
         raise EvaluationError(f"BLWN of {duration_s:g} s at {fs:g} Hz has fewer than "
                               f"{MIN_SAMPLES} samples")
-    f = np.fft.rfftfreq(n, 1.0 / fs)
-    inband = (f >= lo) & (f <= hi) & (f > 0)
-    if not inband.any():
+    # the bins of numpy.fft.rfftfreq(n, 1 / fs) in the band, without the array of them
+    step = 1.0 / (n * (1.0 / fs))
+    first = max(1, math.ceil(lo / step) - 1)
+    while first * step < lo:
+        first += 1
+    last = min(n // 2, math.floor(hi / step) + 1)
+    while last * step > hi:
+        last -= 1
+    if last < first:
         raise EvaluationError(f"BLWN band {lo:g}-{hi:g} Hz holds no frequency bin of a "
                               f"{duration_s:g} s record (resolution {fs / n:g} Hz)")
     rng = np.random.default_rng(int(seed))
-    spectrum = np.zeros(len(f), complex)
-    k = int(inband.sum())
-    spectrum[inband] = rng.standard_normal(k) + 1j * rng.standard_normal(k)
+    spectrum = np.zeros(n // 2 + 1, complex)
+    k = last - first + 1
+    spectrum[first:last + 1] = rng.standard_normal(k) + 1j * rng.standard_normal(k)
     x = np.fft.irfft(spectrum, n)
+    del spectrum
     if taper_s is None:
         taper_s = min(1.0, duration_s / 10.0)
-    x = taper(x, fs, taper_s)
-    return x * (rms / np.sqrt(np.mean(x * x)))
+    _taper_in_place(x, fs, taper_s, "both")
+    x *= rms / np.sqrt(np.mean(x * x))
+    return x
+
+
+def check_length(n_samples: int, fs: float, what: str, remedy: str) -> None:
+    """Refuse a record of ``n_samples`` that ffgen cannot simulate: more than
+    :data:`MAX_SAMPLES`, or more memory (``BYTES_PER_SAMPLE`` each) than the machine has free.
+
+    Parameters
+    ----------
+    n_samples : int
+    fs : float
+        Sampling rate in Hz (for the message).
+    what : str
+        The record, e.g. "a BLWN of 1e+09 s" (the message adds "at <fs> Hz is <n> samples").
+    remedy : str
+        What to change, e.g. "use a shorter duration or a lower fs".
+
+    Raises
+    ------
+    EvaluationError
+        One sentence with the limit and the remedy.
+    """
+    need = n_samples * BYTES_PER_SAMPLE
+    head = f"{what} at {fs:g} Hz is {n_samples:.3g} samples"
+    if n_samples > MAX_SAMPLES:
+        raise EvaluationError(f"{head}, more than the {MAX_SAMPLES:.3g} samples ffgen simulates "
+                              f"(about {MAX_SAMPLES * BYTES_PER_SAMPLE / 2 ** 30:.1f} GiB of "
+                              f"memory); {remedy}")
+    free = _available_memory()
+    if free is not None and need > free:
+        raise EvaluationError(f"{head} needs about {need / 2 ** 30:.1f} GiB of memory "
+                              f"({BYTES_PER_SAMPLE} bytes a sample), more than the "
+                              f"{free / 2 ** 30:.1f} GiB available; {remedy}")
+
+
+def _available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux MemAvailable), or None."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
 
 
 def _band(band_hz):
@@ -135,15 +212,18 @@ def _band(band_hz):
 def read_reference(path):
     """Read a reference displacement history (metres): one column, CSV without header or .npy.
 
+    The file must be a regular file of at most :data:`MAX_REFERENCE_BYTES` holding at most
+    :data:`MAX_SAMPLES` samples; it is read in blocks (memory: the result, 8 bytes a sample).
+
     Raises
     ------
     DataFileError
-        Missing or unreadable file, empty file, a non-numeric entry (with its line), NaN or
-        infinite values, more than one column, or fewer than :data:`MIN_SAMPLES` samples.
+        Missing, unreadable, not a regular file or too large; empty; a non-numeric entry
+        (with its line), NaN or infinite values, more than one column, or fewer than
+        :data:`MIN_SAMPLES` samples.
     """
     path = Path(path)
-    if not path.is_file():
-        raise DataFileError(f"reference file {str(path)!r} not found")
+    check_regular_file(path, MAX_REFERENCE_BYTES, "reference file", DataFileError)
     if path.suffix.lower() == ".npy":
         x = _read_npy(path)
     else:
@@ -160,32 +240,62 @@ def read_reference(path):
     return x
 
 
+def _too_long(path, n):
+    return DataFileError(f"{path}: reference has {n:.3g} samples, more than the "
+                         f"{MAX_SAMPLES:.3g} ffgen simulates")
+
+
 def _read_npy(path: Path):
-    try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as exc:
-        raise DataFileError(f"{path}: not a readable .npy array ({exc})") from None
-    if not isinstance(data, np.ndarray):
-        raise DataFileError(f"{path}: expected one array, found an archive")
-    if data.dtype.kind not in "iuf":
-        raise DataFileError(f"{path}: array of {data.dtype} values; real numbers expected")
-    if data.ndim == 2 and data.shape[1] == 1:
-        data = data[:, 0]
-    if data.ndim != 1:
-        raise DataFileError(f"{path}: array of shape {data.shape}; one column expected")
-    return data.astype(float)
+    shape, dtype = npy_header(path)
+    if dtype.kind not in "iuf":
+        raise DataFileError(f"{path}: array of {dtype} values; real numbers expected")
+    if len(shape) != 1 and not (len(shape) == 2 and shape[1] == 1):
+        raise DataFileError(f"{path}: array of shape {shape}; one column expected")
+    if shape[0] > MAX_SAMPLES:
+        raise _too_long(path, shape[0])
+    return read_npy_columns(path, [0])[0]
 
 
 def _read_csv(path: Path):
+    size = min(count_text_lines(path, "reference (one column of numbers)"), MAX_SAMPLES + 1)
+    values = np.empty(size)
+    done = 0
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        with open(path, encoding="utf-8-sig") as fh:
+            for number, block in text_blocks(fh):
+                lines = [line for line in block if line.strip()]
+                if not lines:
+                    continue
+                part = _parse_lines(lines)
+                if part is None:
+                    part = _parse_slowly(path, number, block)
+                if done + part.size > MAX_SAMPLES:
+                    raise _too_long(path, done + part.size)
+                values[done:done + part.size] = part
+                done += part.size
     except UnicodeDecodeError:
         raise DataFileError(f"{path}: not a text file (CSV without header or .npy expected)") \
             from None
     except OSError as exc:
         raise DataFileError(f"cannot read {str(path)!r}: {exc.strerror}") from None
+    values.resize(done, refcheck=False)  # in place: the array owns its memory
+    return values
+
+
+def _parse_lines(lines):
+    """The numbers of lines holding one number each (numpy's parser), or None otherwise."""
+    try:
+        part = np.loadtxt(lines, delimiter=",", comments=None, dtype=float, ndmin=1)
+    except ValueError:
+        return None
+    return part if part.ndim == 1 else None
+
+
+def _parse_slowly(path, number, block):
+    """The numbers of a block line by line (a trailing comma or ';' allowed), or the error
+    naming the first bad line."""
     values = []
-    for number, line in enumerate(text.splitlines(), start=1):
+    for offset, line in enumerate(block):
         line = line.strip()
         if not line:
             continue
@@ -193,13 +303,14 @@ def _read_csv(path: Path):
         if len(fields) == 2 and fields[1] == "":
             fields = fields[:1]  # tolerate a trailing comma
         if len(fields) != 1 or len(line.split()) != 1:
-            raise DataFileError(f"{path}: line {number} has {max(len(fields), len(line.split()))} "
-                                "columns; one column of displacement (m) expected")
+            raise DataFileError(f"{path}: line {number + offset} has "
+                                f"{max(len(fields), len(line.split()))} columns; one column of "
+                                "displacement (m) expected")
         try:
             values.append(float(fields[0]))
         except ValueError:
-            raise DataFileError(f"{path}: line {number}: {fields[0][:40]!r} is not a number "
-                                "(CSV without header expected)") from None
+            raise DataFileError(f"{path}: line {number + offset}: {fields[0][:40]!r} is not a "
+                                "number (CSV without header expected)") from None
     return np.array(values, dtype=float)
 
 

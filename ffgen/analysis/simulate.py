@@ -46,27 +46,57 @@ reference should start at rest (see :func:`ffgen.analysis.signals.rest_problem`)
 value forever (controller history = x_0, plant in equilibrium for the resulting command),
 the remedy for a record that does not start at zero.
 
-Speed: without feedback the command is known in advance, and each fixed-plant segment is
-run in modal coordinates (one first-order complex recursion per pole, evaluated by a
-vectorized scan); with feedback one lean Python loop in the same coordinates. FIR
-controllers are applied with numpy's convolution, so scipy.signal (about 1 s to import) is
-not loaded.
+Speed and size: without feedback the command is known in advance, and each fixed-plant
+segment is run in modal coordinates (one first-order complex recursion per pole, evaluated by a
+vectorized scan); with feedback one lean Python loop in the same coordinates
+(:func:`ffgen.analysis.plant_sampling.run_open` / ``run_closed``, block by block, so memory
+beyond the run's arrays stays bounded). FIR controllers are applied with numpy's convolution,
+so scipy.signal (about 1 s to import) is not loaded. A record longer than
+:data:`ffgen.analysis.signals.MAX_SAMPLES` is refused before anything is allocated. BLAS
+threads are pinned to one (threadpoolctl) while the loop runs: the matrices are small, and
+the results must not depend on the machine's thread count.
+
+Input checks: a reference beyond :data:`MAX_DISPLACEMENT_M` is refused (squares and the
+controller's taps would overflow double precision) and one beyond :data:`PLAUSIBLE_M` draws a
+:class:`~ffgen.errors.FFGenWarning` (ffgen works in metres); a sampling rate whose Nyquist
+frequency lies below the plant's fastest pole draws a warning too. Overflow during the run is
+an :class:`~ffgen.errors.EvaluationError` naming the cause, never a numpy RuntimeWarning.
 """
 
 from __future__ import annotations
 
+import io
 import math
+import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ffgen.analysis.current_pulse import check_pulse, pulse_schedule
 from ffgen.analysis.metrics import tracking_metrics
-from ffgen.analysis.plant_sampling import HOLDS, common_state_space, discretize_plant
+from ffgen.analysis.plant_sampling import (
+    HOLDS,
+    common_state_space,
+    discretize_plant,
+    run_closed,
+    run_open,
+)
+from ffgen.analysis.signals import check_length
 from ffgen.derive.plant import as_plant
-from ffgen.errors import EvaluationError
+from ffgen.errors import EvaluationError, FFGenWarning
+from ffgen.files.atomic import write_atomic
 
-__all__ = ["simulate_tracking", "TrackingRun"]
+__all__ = ["simulate_tracking", "TrackingRun", "write_run", "MAX_DISPLACEMENT_M",
+           "PLAUSIBLE_M"]
+
+#: References beyond this (m) are refused: squared, or through the controller's taps (up to
+#: 1e15 in sum), they would overflow double precision.
+MAX_DISPLACEMENT_M = 1e100
+#: References beyond this (m) draw a warning: ffgen works in metres, an actuator's stroke is
+#: millimetres.
+PLAUSIBLE_M = 10.0
 
 
 @dataclass
@@ -109,7 +139,7 @@ class TrackingRun:
 # -- the simulation -------------------------------------------------------------------------
 def simulate_tracking(controller, plant, reference, fs, *, hold: str = "zoh", pulse=None,
                       feedback=None, noise_std: float = 0.0, seed: int = 0,
-                      initial: str = "rest") -> TrackingRun:
+                      initial: str = "rest", progress: bool = False) -> TrackingRun:
     """Run a virtual tracking test.
 
     Parameters
@@ -134,6 +164,8 @@ def simulate_tracking(controller, plant, reference, fs, *, hold: str = "zoh", pu
         Seed of the noise.
     initial : {"rest", "steady"}
         Start from rest, or in equilibrium at the first reference value.
+    progress : bool
+        Show a progress bar on stderr for a long run (:func:`ffgen.progress.progress`).
 
     Returns
     -------
@@ -150,7 +182,7 @@ def simulate_tracking(controller, plant, reference, fs, *, hold: str = "zoh", pu
     True
     """
     fs = _check_fs(fs)
-    desired = _check_reference(reference)
+    desired = _check_reference(reference, fs)
     if hold not in HOLDS:
         raise EvaluationError(f"unknown hold {hold!r}; choose one of {', '.join(HOLDS)}")
     if initial not in ("rest", "steady"):
@@ -167,29 +199,30 @@ def simulate_tracking(controller, plant, reference, fs, *, hold: str = "zoh", pu
         plant2, freq_hz, duty = check_pulse(pulse, fs)
         plants.append(plant2)
         schedule = pulse_schedule(n, fs, freq_hz, duty)
+    _check_rate(fs, plants)
     sss, coords = common_state_space(plants)
-    dplants = [discretize_plant(ss, fs, hold) for ss in sss]
-
-    x0 = float(desired[0]) if initial == "steady" else 0.0
-    if controller is None:
-        u_ff = desired.copy()
-        u0 = x0
-    else:
-        b, a = np.asarray(controller.b, float), np.asarray(controller.a, float)
-        u_ff = _controller_output(b, a, desired, x0)
-        u0 = x0 * float(np.sum(b) / np.sum(a))
-    state = _equilibrium(sss[schedule[0]], u0) if initial == "steady" else np.zeros(len(sss[0][0]))
-
-    if feedback is None:
-        command = u_ff
-        measured = _run_open(dplants, schedule, command, state)
-        sensor = measured
-    else:
-        noise = (np.random.default_rng(seed).normal(0.0, noise_std, n) if noise_std > 0
-                 else np.zeros(n))
-        feedback.reset(x0=x0)
-        command, measured, sensor = _run_closed(dplants, schedule, u_ff, desired, state,
-                                                feedback, noise)
+    # the matrices are small: one BLAS thread, the same results on every machine
+    with threadpool_limits(limits=1, user_api="blas"), np.errstate(all="ignore"):
+        dplants = [discretize_plant(ss, fs, hold) for ss in sss]
+        x0 = float(desired[0]) if initial == "steady" else 0.0
+        if controller is None:
+            u_ff = desired.copy()
+            u0 = x0
+        else:
+            b, a = np.asarray(controller.b, float), np.asarray(controller.a, float)
+            u_ff = _controller_output(b, a, desired, x0)
+            u0 = x0 * float(np.sum(b) / np.sum(a))
+        state = (_equilibrium(sss[schedule[0]], u0) if initial == "steady"
+                 else np.zeros(len(sss[0][0])))
+        if feedback is None:
+            command = u_ff
+            measured = run_open(dplants, schedule, command, state, progress)
+            sensor = measured
+        else:
+            feedback.reset(x0=x0)
+            command, measured, sensor = run_closed(dplants, schedule, u_ff, desired, state,
+                                                   feedback, noise_std, seed, progress)
+    _check_finite(command, measured, desired)
     info = {"hold": hold, "plant": plants[0].name, "coordinates": coords, "initial": initial,
             "noise_std": float(noise_std), "seed": int(seed),
             "controller": controller.name if controller is not None else "none",
@@ -197,7 +230,8 @@ def simulate_tracking(controller, plant, reference, fs, *, hold: str = "zoh", pu
     if pulse is not None:
         info["pulse"] = {"plant": plants[1].name, "freq_hz": float(pulse[1]),
                          "duty": float(pulse[2])}
-    t = np.arange(n) / fs
+    t = np.arange(n, dtype=float)
+    t /= fs
     return TrackingRun(t, desired, np.asarray(command, float), np.asarray(measured, float), fs,
                        sensor=np.asarray(sensor, float), plant_index=schedule, info=info)
 
@@ -221,22 +255,6 @@ def _controller_output(b, a, x, x0):
     return lfilter(b, a, x, zi=lfilter_zi(bb, aa) * x0)[0]
 
 
-def _first_order(lam: complex, x):
-    """y_i = lam y_{i-1} + x_i from y_{-1} = 0, for |lam| < 1, without a Python loop.
-
-    A Hillis-Steele scan: after the pass with shift s every y_i holds the 2s most recent
-    terms; it stops when the terms left out are below double precision.
-    """
-    y = np.array(x, dtype=complex)
-    s, power = 1, complex(lam)
-    tail = 1.0 / max(1.0 - abs(lam), 1e-300)
-    while s < len(y) and abs(power) * tail > 1e-18:
-        y[s:] = y[s:] + power * y[:-s]
-        s *= 2
-        power = power * power
-    return y
-
-
 def _equilibrium(ss, u0):
     A, B, _, _ = ss
     if u0 == 0.0:
@@ -258,7 +276,7 @@ def _check_fs(fs) -> float:
     return fs
 
 
-def _check_reference(reference):
+def _check_reference(reference, fs):
     try:
         x = np.asarray(reference, dtype=float)
     except (TypeError, ValueError):
@@ -269,124 +287,60 @@ def _check_reference(reference):
         raise EvaluationError(f"reference must be one column, got shape {x.shape}")
     if x.size < 2:
         raise EvaluationError("reference needs at least two samples")
+    check_length(x.size, fs, "the reference", "use a shorter record")
     if not np.all(np.isfinite(x)):
         raise EvaluationError("reference contains NaN or infinite values")
+    peak = float(np.max(np.abs(x)))
+    if peak > MAX_DISPLACEMENT_M:
+        raise EvaluationError(f"reference peaks at {peak:.3g} m, beyond the "
+                              f"{MAX_DISPLACEMENT_M:g} m double precision can simulate; give "
+                              "the displacement in metres")
+    if peak > PLAUSIBLE_M:
+        warnings.warn(f"reference peaks at {peak:.3g} m; ffgen works in metres (is it in mm?)",
+                      FFGenWarning, stacklevel=3)
     return x.copy()
 
 
-def _segments(schedule):
-    edges = np.flatnonzero(np.diff(schedule)) + 1
-    starts = np.concatenate([[0], edges])
-    stops = np.concatenate([edges, [len(schedule)]])
-    return [(int(a), int(b), int(schedule[a])) for a, b in zip(starts, stops)]
+def _check_rate(fs, plants):
+    """Warn when the Nyquist frequency lies below the fastest pole of a plant: the sampled
+    loop cannot follow the dynamics it is meant to cancel."""
+    fastest = max((float(np.max(np.abs(p.poles()))) / (2 * math.pi) for p in plants
+                   if p.n_poles), default=0.0)
+    if fastest > fs / 2:
+        warnings.warn(f"fs = {fs:g} Hz: its Nyquist frequency {fs / 2:.3g} Hz is below the "
+                      f"plant's fastest pole ({fastest:.3g} Hz); is fs in Hz?", FFGenWarning,
+                      stacklevel=3)
 
 
-def _run_open(dplants, schedule, u, x_phys):
-    """Output for a known command sequence; state carried in physical coordinates."""
-    n = len(u)
-    y = np.empty(n)
-    x_phys = np.asarray(x_phys, float)
-    for a, b, k in _segments(schedule):
-        p = dplants[k]
-        xi = x_phys - p.E[:, 0] * u[a]
-        seg = u[a:b]
-        if p.modal:
-            z0 = p.Vinv @ xi
-            g = p.Vinv @ p.Bd[:, 0]
-            c = p.Cd[0] @ p.V
-            acc = np.zeros(b - a)
-            z_end = np.empty(len(z0), complex)
-            steps = np.arange(1, b - a + 1)
-            for m, lam in enumerate(p.lam):
-                # z_{i+1} = lam z_i + g u_i from z_a = z0: the states a+1..b
-                zs = _first_order(lam, g[m] * seg) + z0[m] * lam ** steps
-                acc += (c[m] * np.concatenate([[z0[m]], zs[:-1]])).real
-                z_end[m] = zs[-1]
-            y[a:b] = acc + p.Dd * seg
-            xi_end = (p.V @ z_end).real
-        else:
-            xi_end = xi.copy()
-            Ad, Bd, Cd = p.Ad, p.Bd[:, 0], p.Cd[0]
-            for i in range(a, b):
-                y[i] = Cd @ xi_end + p.Dd * u[i]
-                xi_end = Ad @ xi_end + Bd * u[i]
-        if b < n:
-            x_phys = xi_end + p.E[:, 0] * u[b]
-    return y
+def _check_finite(command, measured, desired):
+    for what, x in (("command", command), ("measured displacement", measured)):
+        if not np.all(np.isfinite(x)):
+            peak = float(np.max(np.abs(desired)))
+            raise EvaluationError(f"the simulated {what} overflowed double precision (the "
+                                  f"reference peaks at {peak:.3g} m); check the units of the "
+                                  "reference and the plant's gain")
 
 
-def _run_closed(dplants, schedule, u_ff, desired, x_phys, feedback, noise):
-    """Sample-by-sample loop with feedback (lean Python on per-pole complex states).
+def write_run(path, run: TrackingRun, error: type[Exception] = EvaluationError) -> None:
+    """Write a run atomically (:func:`ffgen.files.atomic.write_atomic`): ``.npz`` (t, desired,
+    command, measured, sensor, plant_index) or ``.csv`` (t_s, desired_m, command_m,
+    measured_m; 17 significant digits).
 
-    Across a switch at sample b the physical state x_b = xi_b + E_p u_b needs the command
-    u_b, which the feedback computes at b; the conversion is therefore made after that step.
+    The file's bytes are built in memory first (.npz: the arrays' size; .csv: about 95 bytes a
+    sample), then renamed into place, so a failure leaves no partial file.
     """
-    n = len(u_ff)
-    command = np.empty(n)
-    measured = np.empty(n)
-    sensor = np.empty(n)
-    u_ff_l = u_ff.tolist()
-    desired_l = desired.tolist()
-    noise_l = noise.tolist()
-    step = feedback.step
-    x_phys = np.asarray(x_phys, float)
-    y_prev = float(dplants[schedule[0]].Cd[0] @ x_phys)  # output at rest before the record
-    carry_xi, carry_E = x_phys, np.zeros_like(x_phys)   # x_a = carry_xi + carry_E u_a
-    for a, b, k in _segments(schedule):
-        p = dplants[k]
-        delayed = p.feedthrough or bool(np.any(p.E))
-        Dd = p.Dd
-        shift = carry_E - p.E[:, 0]                        # xi_a = carry_xi + shift u_a
-        if p.modal:
-            # w_m = c_m z_m, so that y = Re(sum w) (modes with c_m = 0 keep c_m = 1 and are
-            # left out of the sum through `seen`)
-            c = p.Cd[0] @ p.V
-            scale = np.where(c != 0, c, 1.0)
-            seen = bool(np.all(c != 0))
-            weight = np.where(c != 0, 1.0, 0.0).tolist()
-            gw = (scale * (p.Vinv @ p.Bd[:, 0])).tolist()
-            lam = p.lam.tolist()
-            w = (scale * (p.Vinv @ carry_xi)).tolist()
-            dw = (scale * (p.Vinv @ shift)).tolist()
-            out_u, out_y, out_s = [], [], []
-            for i in range(a, b):
-                if delayed:
-                    y_avail = y_prev
-                elif seen:
-                    y_avail = sum(w).real
-                else:
-                    y_avail = sum(q * wm for q, wm in zip(weight, w)).real
-                sv = y_avail + noise_l[i]
-                u = u_ff_l[i] + step(desired_l[i], sv)
-                if i == a:
-                    w = [wm + dm * u for wm, dm in zip(w, dw)]
-                    y = (sum(q * wm for q, wm in zip(weight, w)).real if not seen
-                         else sum(w).real) + Dd * u
-                elif delayed or not seen:
-                    y = (sum(q * wm for q, wm in zip(weight, w)).real if not seen
-                         else sum(w).real) + Dd * u
-                else:
-                    y = y_avail
-                out_u.append(u)
-                out_y.append(y)
-                out_s.append(sv)
-                y_prev = y
-                w = [lm * wm + gm * u for lm, wm, gm in zip(lam, w, gw)]
-            command[a:b], measured[a:b], sensor[a:b] = out_u, out_y, out_s
-            xi_end = (p.V @ (np.array(w) / scale)).real
-        else:
-            Ad, Bd, Cd = p.Ad, p.Bd[:, 0], p.Cd[0]
-            xi = carry_xi.copy()
-            for i in range(a, b):
-                y_avail = y_prev if delayed else float(Cd @ xi)
-                s = y_avail + noise_l[i]
-                u = u_ff_l[i] + step(desired_l[i], s)
-                if i == a:
-                    xi = xi + shift * u
-                y = float(Cd @ xi) + Dd * u
-                command[i], measured[i], sensor[i] = u, y, s
-                y_prev = y
-                xi = Ad @ xi + Bd * u
-            xi_end = xi
-        carry_xi, carry_E = xi_end, p.E[:, 0]
-    return command, measured, sensor
+    path = Path(path)
+    buffer = io.BytesIO()
+    if path.suffix.lower() == ".npz":
+        np.savez(buffer, t=run.t, desired=run.desired, command=run.command,
+                 measured=run.measured, sensor=run.sensor, plant_index=run.plant_index)
+    elif path.suffix.lower() == ".csv":
+        buffer.write(b"t_s,desired_m,command_m,measured_m\n")
+        step = 1 << 16
+        for a in range(0, len(run.t), step):  # a block at a time: no n x 4 copy
+            block = np.column_stack([run.t[a:a + step], run.desired[a:a + step],
+                                     run.command[a:a + step], run.measured[a:a + step]])
+            np.savetxt(buffer, block, delimiter=",", fmt="%.17g")
+    else:
+        raise error(f"cannot write {str(path)!r}: use a .csv or .npz file name")
+    write_atomic(path, buffer.getbuffer(), error=error)

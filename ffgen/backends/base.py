@@ -13,22 +13,29 @@ conditionals, every number or expression is formatted here in Python (SymPy prin
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache
+from math import comb
 from pathlib import Path
 
 import jinja2
 import sympy
 
+from ffgen.analysis.precision import REALIZATIONS, difference_weights, precision_report
+from ffgen.derive.exact import to_float
 from ffgen.derive.naming import check_name, macro_prefix
 from ffgen.errors import CodegenError
 from ffgen.version import __version__
 
-__all__ = ["Backend", "PRECISIONS", "check_precision", "template_root", "environment",
-           "render_template", "banner_lines", "comment_lines", "comment_safe", "c_double",
-           "c_float", "coefficient_rows", "dc_gain", "exact_symbol_lines", "matlab_context"]
+__all__ = ["Backend", "PRECISIONS", "REALIZATIONS", "check_precision", "check_realization",
+           "resolve_realization", "template_root", "environment", "render_template",
+           "banner_lines", "comment_lines", "comment_safe", "c_double", "c_float", "wrap",
+           "math_text", "plant_symbol", "doxygen", "rewrap_comments", "Coefficients", "coefficients",
+           "numerator_values", "coefficient_rows", "dc_gain", "exact_symbol_lines",
+           "matlab_context", "COMMENT_WIDTH"]
 
 PRECISIONS = ("double", "float")
 """Arithmetic of the emitted code (the type of ``<name>_real``)."""
@@ -50,12 +57,17 @@ class Backend:
         The templates it renders, relative to the templates folder.
     requires : tuple of str
         Targets whose files this target's files include (generated with it).
+    accepts : tuple of str
+        Further keywords ``render`` takes, passed by ``ffgen.backends.generate`` when given:
+        ``"realization"`` (``"direct"`` or ``"difference"``, see
+        :data:`ffgen.analysis.precision.REALIZATIONS`; None: the report's default).
     """
 
     name: str
     render: Callable[..., dict]
     templates: tuple[str, ...]
     requires: tuple[str, ...] = ()
+    accepts: tuple[str, ...] = ()
 
 
 def check_precision(precision: str) -> str:
@@ -63,6 +75,23 @@ def check_precision(precision: str) -> str:
     if precision not in PRECISIONS:
         raise CodegenError(f"unknown precision {precision!r}; choose double or float")
     return precision
+
+
+def check_realization(realization: str) -> str:
+    """Return ``realization`` if it is one of :data:`REALIZATIONS`, else raise CodegenError."""
+    if realization not in REALIZATIONS:
+        raise CodegenError(f"unknown realization {realization!r}; choose direct or difference")
+    return realization
+
+
+def resolve_realization(ff, precision: str, report=None, realization=None, options=None):
+    """``(report, realization)``: the precision report (computed when not given) and the
+    realization (the report's default for ``precision`` when None)."""
+    check_precision(precision)
+    report = report if report is not None else precision_report(ff, options)
+    realization = realization if realization is not None \
+        else report.default_realization(precision)
+    return report, check_realization(realization)
 
 
 def template_root() -> Path:
@@ -76,7 +105,7 @@ def template_root() -> Path:
     raise RuntimeError(f"ffgen's templates are missing (looked in {installed} and {checkout})")
 
 
-@lru_cache(maxsize=None)
+@cache
 def environment():
     return jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(template_root())),
@@ -147,36 +176,192 @@ def matlab_context(ff, precision: str, template: str) -> dict:
             "banner": comment_lines(ff, template)}
 
 
-def _closed_text(expr) -> str:
-    return comment_safe(sympy.ccode(expr, standard="C99"))
+# -- closed forms and exact values as an engineer reads them -----------------------------------
+
+COMMENT_WIDTH = 100
+"""Generated lines stay within 100 columns (comments are wrapped)."""
+
+_PLANT_SYMBOL = re.compile(r"([ab])_(\d+)\Z")
+
+
+def plant_symbol(name: str) -> str:
+    """The comment name of a design symbol: ``a_k`` (coefficient of s^k in the plant's D(s))
+    is ``d_k``, ``b_k`` (of N(s)) is ``n_k``, so they never read like the taps b[k], a[k]."""
+    m = _PLANT_SYMBOL.match(str(name))
+    if not m:
+        return str(name)
+    return ("d_" if m.group(1) == "a" else "n_") + m.group(2)
+
+
+def _renamed(expr):
+    expr = sympy.sympify(expr)
+    return expr.xreplace({s: sympy.Symbol(plant_symbol(s.name), **s.assumptions0)
+                          for s in expr.free_symbols if plant_symbol(s.name) != s.name})
+
+
+def math_text(expr) -> str:
+    """An expression as mathematics: ``3*d_3/(2*n_0*dt^3)`` (SymPy's str with ^, plant
+    symbols renamed by :func:`plant_symbol`), safe inside a C comment."""
+    return comment_safe(str(_renamed(expr)).replace("**", "^"))
+
+
+def wrap(text: str, first: str, rest: str, width: int = COMMENT_WIDTH) -> list[str]:
+    """``text`` wrapped at spaces into lines of at most ``width`` columns (when its words
+    allow): the first line starts with ``first``, the others with ``rest``."""
+    words, lines, line = str(text).split(), [], first
+    for word in words:
+        if line not in (first, rest) and len(line) + 1 + len(word) > width:
+            lines.append(line)
+            line = rest
+        line += ("" if line in (first, rest) else " ") + word
+    lines.append(line)
+    return lines
+
+
+_COMMENT_LINE = re.compile(r"(\s*(?:\*|%|#)\s+)(.*)")
+
+
+def rewrap_comments(text: str, width: int = COMMENT_WIDTH) -> str:
+    """Comment lines (`` * ...``, ``% ...``, ``# ...``) longer than ``width`` broken at spaces,
+    the continuation aligned with the text (long design names lengthen template lines)."""
+    out = []
+    for line in text.split("\n"):
+        m = _COMMENT_LINE.match(line)
+        if len(line) <= width or not m or " " not in m.group(2):
+            out.append(line)
+            continue
+        out += wrap(m.group(2), m.group(1), m.group(1), width)
+    return "\n".join(out)
+
+
+def doxygen(brief: str, params=(), returns: str | None = None, indent: str = "") -> str:
+    """A Doxygen block ``/** @brief ... @param ... @return ... */`` wrapped at 100 columns."""
+    lines = [indent + "/**"]
+    lines += wrap(brief, indent + " * @brief ", indent + " *        ")
+    for pname, text in params:
+        lines += wrap(text, f"{indent} * @param {pname} ", indent + " *        ")
+    if returns:
+        lines += wrap(returns, indent + " * @return ", indent + " *        ")
+    return "\n".join(lines + [indent + " */"])
+
+
+def _common_sums(exprs):
+    """Common subexpressions an engineer would name: sums and exponentials that occur two
+    or more times in ``exprs`` (``r_1 = n_0 dt^3 + 2 n_1 dt^2 + ...``, ``r_2 = exp(dt p_1)``).
+
+    Returns ``([(r_k, definition)], expressions in terms of r_k)``; a definition uses the
+    smaller ones.
+    """
+    counts = {}
+    for x in exprs:
+        for e in sympy.preorder_traversal(x):
+            if (e.is_Add or isinstance(e, sympy.exp)) and e is not x:
+                counts[e] = counts.get(e, 0) + 1
+    candidates = sorted((e for e, n in counts.items() if n >= 2),
+                        key=lambda e: (sympy.count_ops(e), sympy.default_sort_key(e)))
+    names = [sympy.Symbol(f"r_{k}") for k in range(1, len(candidates) + 1)]
+    defs = [e.xreplace(dict(zip(candidates[:k], names[:k]))) for k, e in enumerate(candidates)]
+    table = dict(zip(candidates, names))
+    return list(zip(names, defs)), [x.xreplace(table) for x in exprs]
 
 
 def _exact_text(value) -> str:
+    """An exact value: ``p/q = 25 digits`` (rationals longer than 60 characters as their
+    first 40 digits only)."""
     value = sympy.sympify(value)
-    text = str(value)
-    if not (value.is_Integer or value.is_Float):
-        text += f" = {sympy.N(value, 25)}"
-    return comment_safe(text)
+    if value.is_Integer:
+        return str(value)
+    if value.is_Float:
+        return str(sympy.N(value, 25))
+    text = str(value).replace("**", "^")
+    if value.is_Rational and len(text) > 60:  # a ratio of long integers: its 40 digits
+        return str(sympy.N(value, 40))
+    return comment_safe(f"{text} = {sympy.N(value, 25)}")
+
+
+@dataclass(frozen=True)
+class Coefficients:
+    """The coefficients a realization multiplies by, for comments and literals.
+
+    ``rows``: one dict per coefficient (kind "b", "w" or "a", index, label like ``b[2]``,
+    macro suffix like ``B2``, literal, closed form text or None, exact text or None);
+    ``definitions``: ``(r_k, text)`` of the common subexpressions the closed forms use;
+    ``symbols``: ``d_0 = ...`` lines of the model values they are evaluated at.
+    """
+
+    realization: str
+    rows: tuple
+    definitions: tuple
+    symbols: tuple
+
+    def of(self, kind: str) -> list:
+        return [r for r in self.rows if r["kind"] == kind]
+
+
+def numerator_values(ff, realization: str):
+    """(floats, exact values or None, closed forms or None) of the numerator coefficients the
+    realization multiplies by: the taps b_k, or the weights w_k of B in powers of nabla."""
+    if realization == "direct":
+        return tuple(ff.b), ff.b_exact, ff.b_closed
+    exact = closed = None
+    if ff.b_exact is not None:
+        exact = tuple(sympy.sympify(w) if sympy.sympify(w).is_Rational
+                      else sympy.together(w) for w in difference_weights(list(ff.b_exact)))
+        floats = tuple(to_float(w) for w in exact)
+    else:  # a fitted design is its floats: their weights, rounded once from exact arithmetic
+        floats = tuple(float(w) for w in difference_weights([Fraction(v) for v in ff.b]))
+    if ff.b_closed is not None:
+        closed = tuple(_combine(t) for t in _weight_terms(ff.b_closed))
+    return floats, exact, closed
+
+
+def _weight_terms(b):
+    n = len(b)
+    return [[((-1) ** k * comb(j, k), b[j]) for j in range(k, n)] for k in range(n)]
+
+
+def _combine(terms):
+    """sum c * expr, tidy: over a shared denominator when the expressions have one."""
+    parts = [sympy.fraction(sympy.sympify(e)) for _, e in terms]
+    dens = {d for _, d in parts}
+    if len(dens) == 1:
+        (den,) = dens
+        return sympy.expand(sum(c * n for (c, _), (n, _) in zip(terms, parts))) / den
+    return sympy.expand(sum(c * e for c, e in terms))
+
+
+def coefficients(ff, literal, realization: str = "direct") -> Coefficients:
+    """The rows of :class:`Coefficients` of a design in a realization (literals by
+    ``literal``, e.g. :func:`c_double`)."""
+    check_realization(realization)
+    floats, exact, closed = numerator_values(ff, realization)
+    kind = "b" if realization == "direct" else "w"
+    groups = [(kind, floats, closed, exact, 0),
+              ("a", ff.a, ff.a_closed, ff.a_exact, 1)]
+    flat = [e for _, v, c, _, start in groups if c is not None for e in c[start:]]
+    definitions, reduced = _common_sums([sympy.sympify(e) for e in flat])
+    reduced = iter(reduced)
+    rows = []
+    for kind_, values, closed_, exact_, start in groups:
+        for k in range(start, len(values)):
+            rows.append({
+                "kind": kind_, "index": k, "label": f"{kind_}[{k}]",
+                "macro": f"{kind_.upper()}{k}", "literal": literal(values[k]),
+                "closed": math_text(next(reduced)) if closed_ is not None else None,
+                "exact": _exact_text(exact_[k]) if exact_ is not None else None})
+    return Coefficients(realization, tuple(rows),
+                        tuple((str(n), math_text(d)) for n, d in definitions),
+                        tuple(exact_symbol_lines(ff)))
 
 
 def coefficient_rows(ff, literal) -> list[dict]:
-    """One row per tap: label, macro suffix, literal, closed form and exact value (or None)."""
-    rows = []
-    for kind, values, closed, exact, start in (
-            ("b", ff.b, ff.b_closed, ff.b_exact, 0),
-            ("a", ff.a, ff.a_closed, ff.a_exact, 1)):
-        for k in range(start, len(values)):
-            rows.append({
-                "kind": kind, "index": k, "label": f"{kind}[{k}]",
-                "macro": f"{kind.upper()}{k}", "literal": literal(values[k]),
-                "closed": _closed_text(closed[k]) if closed is not None else None,
-                "exact": _exact_text(exact[k]) if exact is not None else None})
-    return rows
+    """One row per tap of the direct form (see :func:`coefficients`)."""
+    return list(coefficients(ff, literal, "direct").rows)
 
 
 def exact_symbol_lines(ff) -> list[str]:
-    """``a_0 = 16095370`` lines of the model values the closed forms are evaluated at."""
-    return [f"{comment_safe(k)} = {_exact_text(v)}" for k, v in ff.symbols]
+    """``d_0 = 16095370`` lines of the model values the closed forms are evaluated at."""
+    return [f"{comment_safe(plant_symbol(k))} = {_exact_text(v)}" for k, v in ff.symbols]
 
 
 def dc_gain(ff) -> float:

@@ -1,15 +1,28 @@
-"""Targets -> files -> folder: check everything, render every backend, write all or nothing."""
+"""Targets -> files -> folder: check everything, render every backend, write all or nothing.
+
+Before anything is rendered, the design's precision report decides (see
+:mod:`ffgen.analysis.precision`): float is refused when the input's own rounding through the
+noise gain is too large (``force_float`` overrides), the realization defaults to the direct
+form unless its predicted error exceeds the bound, and code whose predicted error still
+exceeds it is refused (``force_precision`` overrides). A warning (:class:`FFGenWarning`, one
+line) follows the writing when input quantization noise takes a sizeable part of the command
+range.
+"""
 
 from __future__ import annotations
 
-from ffgen.analysis.precision import check_float, precision_report
-from ffgen.backends.base import check_precision
+import warnings
+
+from ffgen.analysis.precision import check_error, check_float, precision_report
+from ffgen.backends import c as c_backend
+from ffgen.backends.base import check_precision, check_realization
 from ffgen.backends.registry import BACKENDS
 from ffgen.derive.naming import check_name
-from ffgen.errors import CodegenError
+from ffgen.errors import CodegenError, FFGenWarning
 from ffgen.files.atomic import write_files
 
-__all__ = ["TARGETS", "resolve_targets", "render_files", "generate"]
+__all__ = ["TARGETS", "resolve_targets", "render_files", "render_bank_files", "generate",
+           "checked_report", "bank_realization", "warn_noise"]
 
 TARGETS = tuple(BACKENDS)
 """Target names, in the order their files are rendered and listed."""
@@ -33,30 +46,85 @@ def resolve_targets(targets) -> list:
     return [t for t in TARGETS if t in wanted]
 
 
-def render_files(ff, targets, *, precision="double", force_float=False, options=None):
-    """Render every target into one ``{file name: text}`` dict, after all checks.
+def checked_report(ff, *, precision="double", force_float=False, options=None,
+                   realization=None, force_precision=False):
+    """``(report, realization)`` of a design after the precision checks.
 
-    Returns ``(files, report)``; raises CodegenError for a bad name, an unknown target, a
-    refused float request or two targets that disagree on a file.
+    Raises :class:`~ffgen.errors.PrecisionError` for refused float (unless ``force_float``) or
+    a predicted error above the bound (unless ``force_precision``).
     """
     check_name(ff.name)
     check_precision(precision)
-    names = resolve_targets(targets)
+    if realization is not None:
+        check_realization(realization)
     report = precision_report(ff, options)
     if precision == "float":
         check_float(report, ff.name, force_float)
+    realization = realization or report.default_realization(precision)
+    check_error(report, ff.name, precision, realization, force_precision)
+    return report, realization
+
+
+def render_files(ff, targets, *, precision="double", force_float=False, options=None,
+                 realization=None, force_precision=False):
+    """Render every target into one ``{file name: text}`` dict, after all checks.
+
+    Returns ``(files, report)``; raises CodegenError for a bad name, an unknown target, a
+    refused float request, a refused precision or two targets that disagree on a file.
+    ``realization`` (``"direct"`` or ``"difference"``; default: the report's choice) goes to
+    every backend that accepts it.
+    """
+    names = resolve_targets(targets)
+    report, realization = checked_report(ff, precision=precision, force_float=force_float,
+                                         options=options, realization=realization,
+                                         force_precision=force_precision)
     files = {}
     for target in names:
-        for fname, text in BACKENDS[target].render(ff, precision=precision,
-                                                   report=report).items():
+        backend = BACKENDS[target]
+        extra = {"realization": realization} if "realization" in backend.accepts else {}
+        for fname, text in backend.render(ff, precision=precision, report=report,
+                                          **extra).items():
             if fname in files and files[fname] != text:
                 raise CodegenError(f"targets disagree on the content of {fname!r}")
             files[fname] = text
     return files, report
 
 
+def render_bank_files(name, designs, labels, targets=("c",), *, precision="double",
+                      force_float=False, options=None, realization=None,
+                      force_precision=False):
+    """One C unit of a bank of designs (:func:`ffgen.backends.c.render_bank`), after the
+    checks of every design; returns ``(files, reports)``. Only target ``c`` takes a bank."""
+    if [t for t in resolve_targets(targets) if t != "c"]:
+        raise CodegenError("a bank generates one C unit: give --target c")
+    checked = [checked_report(ff, precision=precision, force_float=force_float,
+                              options=options, realization=realization,
+                              force_precision=force_precision) for ff in designs]
+    reports = [r for r, _ in checked]
+    if realization is None:
+        realization = bank_realization(reports, precision)
+        for ff, report in zip(designs, reports):
+            check_error(report, ff.name, precision, realization, force_precision)
+    files = c_backend.render_bank(name, designs, labels, precision=precision,
+                                  reports=reports, realization=realization)
+    return files, reports
+
+
+def bank_realization(reports, precision: str) -> str:
+    """One realization for a bank: "difference" when any design's report asks for it."""
+    return "difference" if any(r.default_realization(precision) == "difference"
+                               for r in reports) else "direct"
+
+
+def warn_noise(report, name: str) -> None:
+    """Warn (:class:`FFGenWarning`) when quantization noise is a sizeable part of the range."""
+    text = report.warning_text(name)
+    if text:
+        warnings.warn(text, FFGenWarning, stacklevel=3)
+
+
 def generate(ff, targets, out_dir, *, force=False, precision="double", force_float=False,
-             options=None) -> list:
+             options=None, realization=None, force_precision=False) -> list:
     """Render ``targets`` for ``ff`` and write them into ``out_dir`` (all files or none).
 
     Parameters
@@ -74,13 +142,20 @@ def generate(ff, targets, out_dir, *, force=False, precision="double", force_flo
     force_float : bool
         Generate float code even when the precision report refuses it.
     options : ffgen.analysis.precision.PrecisionOptions, optional
-        Assumptions of the precision report printed in the header.
+        Assumptions and bounds of the precision report printed in the header.
+    realization : {"direct", "difference"}, optional
+        How the step is evaluated; by default the precision report's choice.
+    force_precision : bool
+        Generate even when the predicted error exceeds the bound.
 
     Returns
     -------
     list of pathlib.Path
         Every generated file (written, or already identical).
     """
-    files, _ = render_files(ff, targets, precision=precision, force_float=force_float,
-                            options=options)
-    return write_files(out_dir, files, force=force).paths
+    files, report = render_files(ff, targets, precision=precision, force_float=force_float,
+                                 options=options, realization=realization,
+                                 force_precision=force_precision)
+    paths = write_files(out_dir, files, force=force).paths
+    warn_noise(report, ff.name)
+    return paths

@@ -6,8 +6,10 @@
 
 The designs are the paper's three identified models (Eqs. 38-40: 0.0A, 2.5A, avgA) with CDM
 and second-order BDM at 2000 Hz, each in ``generated/<design name>/`` with every target
-(``ffgen.backends.TARGETS``). Files no longer generated are
-removed from those folders.
+(``ffgen.backends.TARGETS``), and the examples of :data:`EXTRAS`: an IIR fit, a matched
+pole-zero design, a low-pass design, a forced float design, a difference-form design and a
+bank of the three paper models (C only). Files no longer generated are removed from those
+folders.
 """
 
 from __future__ import annotations
@@ -18,19 +20,27 @@ from pathlib import Path
 
 from ffgen import design
 from ffgen.backends import TARGETS
-from ffgen.backends.generate import render_files
+from ffgen.backends.generate import bank_realization, render_bank_files, render_files
 from ffgen.files.atomic import write_files
 
-__all__ = ["designs", "expected_tree", "differences", "update", "main"]
+__all__ = ["designs", "extras", "expected_tree", "differences", "update", "main", "EXTRAS",
+           "BANK"]
 
 PLANTS = ("0.0A", "2.5A", "avgA")
 METHODS = (("cdm", None), ("bdm", 2))
 FS = 2000.0
 README = "README.md"
+ZERO_PLANT = "1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))"
+
+EXTRAS = ("ff_avgA_iir3x2", "ff_zero_matched", "ff_avgA_lp3", "ff_avgA_bdm2_float",
+          "ff_avgA_bdm2_diff")
+"""Folders of the examples beyond the paper designs (besides the bank, :data:`BANK`)."""
+BANK = ("ff_paper_bank", ("a0p0", "a2p5", "avg"))
+"""The bank of the paper's three models (BDM2): its name and the labels of its designs."""
 
 
 def designs() -> list:
-    """The DiscreteFeedforward objects of ``generated/``."""
+    """The DiscreteFeedforward objects of the paper designs in ``generated/``."""
     out = []
     for plant in PLANTS:
         for method, accuracy in METHODS:
@@ -39,27 +49,61 @@ def designs() -> list:
     return out
 
 
-def _readme(items, targets) -> str:
+def extras() -> list:
+    """``(design, render_files options)`` of the examples of :data:`EXTRAS`."""
+    # casadi costs 0.15 s and a fit 0.4 s: only the regeneration needs them
+    from ffgen.derive.plant import Plant
+    from ffgen.fit.fitting import fit
+    bdm2 = design("avgA", fs=FS, method="bdm", accuracy=2)
+    return [
+        (fit(Plant.builtin("avgA"), FS, iir=(3, 2), objective="ls"), {}),
+        (design(ZERO_PLANT, fs=FS, discretization="matched", name="ff_zero_matched"), {}),
+        (design("avgA", fs=FS, method="lowpass", lowpass_order=3, lowpass_cutoff_hz=100.0,
+                name="ff_avgA_lp3"), {}),
+        (bdm2.with_name("ff_avgA_bdm2_float"), {"precision": "float", "force_float": True}),
+        (bdm2.with_name("ff_avgA_bdm2_diff"), {"realization": "difference"}),
+    ]
+
+
+def _readme(rows, targets) -> str:
     lines = ["# generated/ — committed output of ffgen (generated, do not edit)", "",
              "Regenerate with `python -m ffgen.backends.update_generated` (check with `--check`);",
              "`tests/test_generated.py` fails when this folder is out of date.", "",
-             f"Targets: {', '.join(targets)}. Sampling rate {FS:g} Hz.", "",
-             "| folder | plant | method | taps b | a |", "|---|---|---|---|---|"]
-    for ff in items:
-        method = ff.method + (f" (accuracy {ff.accuracy})" if ff.accuracy else "")
-        lines.append(f"| {ff.name} | {ff.plant.name} | {method} | {len(ff.b)} | {len(ff.a)} |")
+             f"Targets: {', '.join(targets)} (a bank: c only). Sampling rate {FS:g} Hz.", "",
+             "| folder | plant | method | taps b | a | code |", "|---|---|---|---|---|---|"]
+    lines += [f"| {' | '.join(row)} |" for row in rows]
     return "\n".join(lines) + "\n"
+
+
+def _row(ff, report, precision, realization) -> list[str]:
+    method = ff.method + (f" (accuracy {ff.accuracy})" if ff.accuracy else "")
+    method += f", {ff.discretization}" if ff.discretization else ""
+    plant = ff.plant.name if ff.plant is not None else "-"
+    code = f"{precision}, {realization}" + (", forced" if report.refused(precision, realization)
+                                            else "")
+    return [ff.name, plant, method, str(len(ff.b)), str(len(ff.a)), code]
 
 
 def expected_tree() -> dict:
     """``{relative path: text}`` of the whole generated/ folder."""
     targets = list(TARGETS)
-    items = designs()
-    tree = {README: _readme(items, targets)}
-    for ff in items:
-        files, _ = render_files(ff, targets)
+    tree, rows = {}, []
+    for ff, options in [(ff, {}) for ff in designs()] + extras():
+        files, report = render_files(ff, targets, **options)
+        precision = options.get("precision", "double")
+        realization = options.get("realization") or report.default_realization(precision)
+        rows.append(_row(ff, report, precision, realization))
         for name, text in files.items():
             tree[f"{ff.name}/{name}"] = text
+    bank_name, labels = BANK
+    members = [design(p, fs=FS, method="bdm", accuracy=2) for p in PLANTS]
+    files, reports = render_bank_files(bank_name, members, labels, ["c"])
+    realization = bank_realization(reports, "double")
+    rows.append([bank_name, " / ".join(PLANTS), "bank of bdm (accuracy 2)",
+                 "/".join(str(len(ff.b)) for ff in members), "1", f"double, {realization}"])
+    for name, text in files.items():
+        tree[f"{bank_name}/{name}"] = text
+    tree[README] = _readme(rows, targets)
     return tree
 
 
@@ -82,7 +126,12 @@ def differences(root, tree: dict | None = None) -> list:
     actual = _actual_tree(root, folders)
     names = sorted(set(tree) | set(actual))
     return [n for n in names if n not in actual or n not in tree
-            or actual[n] != tree[n].encode("utf-8")]
+            or actual[n] != _bytes(tree[n])]
+
+
+def _bytes(content) -> bytes:
+    """A file's content as bytes (text targets give str, binary ones bytes)."""
+    return content if isinstance(content, bytes) else content.encode("utf-8")
 
 
 def update(root, tree: dict | None = None) -> list:

@@ -38,7 +38,7 @@ def add_design_arguments(parser, model_required: bool = True) -> None:
                         help="how the improper inverse is made causal (default bdm)")
     parser.add_argument("--accuracy", type=int, help="BDM accuracy order (default 2)")
     parser.add_argument("--discretization", choices=DISCRETIZATIONS,
-                        help="discretisation of the proper parts (default tustin)")
+                        help="discretization of the proper parts (default tustin)")
     parser.add_argument("--prewarp", type=float, metavar="HZ", help="Tustin prewarp frequency")
     parser.add_argument("--zpetc", action="store_true", default=None,
                         help="use ZPETC (Eqs. 16-20) for right-half-plane zeros of the plant")

@@ -33,9 +33,10 @@ def run(args) -> int:
              + (f", proper parts by {ff.discretization}" if ff.discretization else ""),
              "b (ascending powers of z^-1) = [" + ", ".join(repr(v) for v in ff.b) + "]",
              "a = [" + ", ".join(repr(v) for v in ff.a) + "]", "",
-             coefficient_table(ff, "markdown"),
-             f"Against the continuous inverse over 0-{errors['band_hz']:g} Hz: largest magnitude "
-             f"error {100 * errors['max_rel_error']:.4g}% ({errors['max_mag_error_db']:.4g} dB), "
+             coefficient_table(ff, "markdown") if args.format == "text" else "",
+             f"Against the continuous inverse over 0-{errors['band_hz']:g} Hz: largest complex "
+             f"error |H/Hd - 1| {100 * errors['max_rel_error']:.4g}%, largest magnitude error "
+             f"{100 * errors['max_mag_error']:.4g}% ({errors['max_mag_error_db']:.4g} dB), "
              f"largest phase error {errors['max_phase_error_deg']:.4g} deg", ""]
     lines += precision.lines()
     emit(data, "\n".join(lines), args.format)

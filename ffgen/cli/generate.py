@@ -7,12 +7,19 @@ files) before anything is written; on bad input one line on stderr, exit 2, no f
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 
 from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.precision import PrecisionOptions
 from ffgen.backends import lqg as lqg_codegen
-from ffgen.backends.generate import render_files, resolve_targets
+from ffgen.backends.generate import (
+    bank_realization,
+    render_bank_files,
+    render_files,
+    resolve_targets,
+    warn_noise,
+)
 from ffgen.cli.common import (
     add_design_arguments,
     add_format_argument,
@@ -23,6 +30,7 @@ from ffgen.cli.common import (
 from ffgen.cli.fit import fit_from_spec
 from ffgen.config.schema import CodegenTable
 from ffgen.derive.naming import check_name
+from ffgen.derive.plant import as_plant
 from ffgen.errors import CodegenError
 from ffgen.files.atomic import write_files
 
@@ -40,13 +48,26 @@ def register(sub):
     p.add_argument("--out", metavar="DIR", help="output folder (created if missing)")
     p.add_argument("--precision", choices=("double", "float"),
                    help="arithmetic of the C code (default double)")
-    p.add_argument("--force", action="store_true", help="overwrite existing files that differ")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite existing files that differ, and generate even when the "
+                        "predicted error exceeds the bound (float: see --force-float)")
     p.add_argument("--lqg", action="store_true",
                    help="also emit the LQG feedback (Section 3.2) of the plant as <name>_lqg "
                         "(C and Python) and, with the c target, <name>_ffl.h/.c: "
                         "feedforward + LQG in one call")
     p.add_argument("--force-float", action="store_true", default=None,
                    help="generate float code even when the precision report refuses it")
+    p.add_argument("--realization", choices=("direct", "difference"),
+                   help="how the step is evaluated: expanded taps (direct) or backward "
+                        "differences (difference; exact DC gain, no cancellation); default: "
+                        "direct unless its predicted error exceeds the bound")
+    p.add_argument("--bank", metavar="NAME=MODEL,...",
+                   help="one C unit for several designs, switched with <name>_select: each "
+                        "MODEL designed with the same options, its index macro <NAME>; MODEL "
+                        "(the positional) is then 'bank' or a design file for the settings")
+    p.add_argument("--double-bound", type=positive_float, metavar="REL",
+                   help="largest expected relative command error accepted in double "
+                        "(default 1e-6)")
     p.add_argument("--input-bits", type=int, metavar="N",
                    help="precision report: A/D bits of the desired displacement (default 18)")
     p.add_argument("--input-range", type=positive_float, metavar="V", dest="input_range_v",
@@ -80,10 +101,14 @@ def codegen_settings(args, spec) -> dict:
     settings.setdefault("precision", "double")
     settings["force_float"] = bool(args.force_float) if args.force_float is not None \
         else bool(settings.get("force_float", False))
+    if getattr(args, "realization", None) is not None:
+        settings["realization"] = args.realization
     return settings
 
 
 def run(args) -> int:
+    if args.bank is not None:
+        return _run_bank(args)
     spec = spec_from_args(args)
     settings = codegen_settings(args, spec)
     if settings.get("name") is not None:
@@ -94,21 +119,91 @@ def run(args) -> int:
     options = PrecisionOptions(**{k: settings[k] for k in _PRECISION_KEYS if k in settings})
     ff = _controller(spec)
     files, report = render_files(ff, targets, precision=settings["precision"],
-                                 force_float=settings["force_float"], options=options)
+                                 force_float=settings["force_float"], options=options,
+                                 realization=settings.get("realization"),
+                                 force_precision=args.force)
+    realization = settings.get("realization") or report.default_realization(
+        settings["precision"])
     if args.lqg:
         files.update(_lqg_files(spec, ff, settings["precision"], with_ffl="c" in targets))
     result = write_files(settings["out"], files, force=args.force)
     data = {"name": ff.name, "targets": targets, "precision": settings["precision"],
-            "out": str(settings["out"]),
+            "realization": realization, "out": str(settings["out"]),
             "written": [str(p) for p in result.written],
             "unchanged": [str(p) for p in result.unchanged],
             "precision_report": report.to_dict()}
     lines = [f"{ff.name}: {', '.join(targets)} ({settings['precision']}) in {settings['out']}"]
     lines += [f"  wrote {p}" for p in result.written]
     lines += [f"  unchanged {p}" for p in result.unchanged]
-    lines += [""] + report.lines(settings["precision"])
+    lines += [""] + report.lines(settings["precision"], realization)
     emit(data, "\n".join(lines), args.format)
+    warn_noise(report, ff.name)
     return 0
+
+
+def parse_bank(text: str) -> list:
+    """``NAME=MODEL,NAME=MODEL`` -> [(name, model)]; models may contain commas in
+    parentheses, names are C identifiers."""
+    items, depth, start = [], 0, 0
+    for k, ch in enumerate(text + ","):
+        depth += (ch == "(") - (ch == ")")
+        if ch == "," and depth == 0:
+            items.append(text[start:k].strip())
+            start = k + 1
+    pairs = []
+    for item in items:
+        label, sep, model = item.partition("=")
+        if not sep or not label.strip() or not model.strip():
+            raise CodegenError(f"--bank wants NAME=MODEL,NAME=MODEL,...; not {item!r}")
+        pairs.append((check_name(label.strip()), model.strip()))
+    return pairs
+
+
+def _run_bank(args) -> int:
+    """``--bank``: one C unit of several designs (target c only)."""
+    if args.model != "bank" and not args.model.endswith(".toml"):
+        raise CodegenError("with --bank, MODEL is 'bank' or a design file for the settings, "
+                           f"not {args.model!r}")
+    pairs = parse_bank(args.bank)
+    base = spec_from_args(args) if args.model.endswith(".toml") else None
+    settings = codegen_settings(args, base or _bank_spec(args, pairs[0][1]))
+    if not settings.get("out"):
+        raise CodegenError("no output folder: give --out DIR (or out in [codegen])")
+    name = check_name(settings.get("name") or "ff_bank")
+    options = PrecisionOptions(**{k: settings[k] for k in _PRECISION_KEYS if k in settings})
+    designs = [_bank_spec(args, model, base).design() for _, model in pairs]
+    files, reports = render_bank_files(
+        name, designs, [label for label, _ in pairs], settings["targets"],
+        precision=settings["precision"], force_float=settings["force_float"], options=options,
+        realization=settings.get("realization"), force_precision=args.force)
+    result = write_files(settings["out"], files, force=args.force)
+    realization = settings.get("realization") or bank_realization(reports,
+                                                                   settings["precision"])
+    data = {"name": name, "targets": ["c"], "precision": settings["precision"],
+            "realization": realization, "out": str(settings["out"]),
+            "designs": {label: ff.name for (label, _), ff in zip(pairs, designs)},
+            "written": [str(p) for p in result.written],
+            "unchanged": [str(p) for p in result.unchanged],
+            "precision_reports": {label: r.to_dict() for (label, _), r in zip(pairs, reports)}}
+    lines = [f"{name}: bank of {len(designs)} ({', '.join(label for label, _ in pairs)}), c "
+             f"({settings['precision']}, {realization}) in {settings['out']}"]
+    lines += [f"  wrote {p}" for p in result.written]
+    lines += [f"  unchanged {p}" for p in result.unchanged]
+    for (label, _), ff, report in zip(pairs, designs, reports):
+        lines += ["", f"{label} ({ff.name}):"] + report.lines(settings["precision"], realization)
+    emit(data, "\n".join(lines), args.format)
+    for ff, report in zip(designs, reports):
+        warn_noise(report, ff.name)
+    return 0
+
+
+def _bank_spec(args, model, base=None):
+    """The DesignSpec of one design of a bank: ``model`` with the settings of ``base`` (a
+    design file's) or of the command line."""
+    if base is not None:
+        return dataclasses.replace(base, plant=as_plant(model), name=None)
+    member = argparse.Namespace(**{**vars(args), "model": model, "name": None})
+    return spec_from_args(member)
 
 
 def _controller(spec):

@@ -25,6 +25,8 @@ from ffgen.errors import IdentificationError
 from ffgen.files.atomic import write_atomic
 from ffgen.files.records import read_record
 from ffgen.identify import identify, plot_identification
+from ffgen.identify.plotting import PLOT_FORMATS, PLOT_STYLES, PlotOptions
+from ffgen.progress import show_progress
 
 __all__ = ["register", "run"]
 
@@ -70,7 +72,12 @@ def register(subparsers) -> None:
     p.add_argument("--columns", type=_columns, metavar="C,M",
                    help="command and measured columns (0-based indices or header names)")
     p.add_argument("--name", help="model name (default: the label, or 'avg' with --average)")
-    p.add_argument("--plot", metavar="FILE.png", help="write a Fig. 8 style plot")
+    p.add_argument("--plot", metavar="FILE", help="write a Fig. 8 style plot (.png, .svg, .pdf)")
+    p.add_argument("--plot-format", choices=PLOT_FORMATS,
+                   help="format of --plot (default: from its suffix, else png)")
+    p.add_argument("--dpi", type=int, help="resolution of --plot (default 120)")
+    p.add_argument("--plot-style", choices=PLOT_STYLES,
+                   help="paper: linear axes as in the paper (default); bode: dB, log frequency")
     p.add_argument("--plant-out", metavar="FILE.toml",
                    help="write the model as a plant TOML ([plant] num/den) for design files")
     p.add_argument("--frf-out", metavar="FILE.csv",
@@ -105,18 +112,21 @@ def _check_outputs(args):
 def run(args) -> int:
 
     _check_outputs(args)
+    plot_options = (PlotOptions.for_path(args.plot, args.plot_format, args.dpi, args.plot_style)
+                    if args.plot else None)
+    show = show_progress(args.format)
     if args.label is not None and len(args.label) != len(args.records):
         raise IdentificationError(f"{len(args.label)} --label value(s) for "
                                   f"{len(args.records)} record(s)")
     labels = args.label or [None] * len(args.records)
-    records = [read_record(path, args.fs, label, args.columns)
+    records = [read_record(path, args.fs, label, args.columns, progress=show)
                for path, label in zip(args.records, labels)]
     results = identify(records, args.poles, args.zeros, args.band, segment=args.segment,
                        window=args.window, weighting=args.weighting, dc_gain=args.dc_gain,
-                       average=args.average, name=args.name)
+                       average=args.average, name=args.name, progress=show)
     primary = results[-1] if (args.average or len(results) == 1) else None
 
-    png = plot_identification(results) if args.plot else None
+    png = plot_identification(results, options=plot_options) if args.plot else None
     outputs = [(args.plot, png),
                (args.plant_out, plant_toml(primary) if args.plant_out else None),
                (args.frf_out, primary.frf.to_csv() if args.frf_out else None)]

@@ -7,7 +7,10 @@ from ffgen.cli.common import (
     load_model_or_file,
     positive_float,
 )
-from ffgen.config.report_table import write_design_report
+from ffgen.config.report_table import report_setup
+from ffgen.identify.plotting import PLOT_FORMATS, PLOT_STYLES, PlotOptions
+from ffgen.progress import show_progress
+from ffgen.report.document import write_report
 
 
 def register(sub):
@@ -23,12 +26,21 @@ def register(sub):
                    help="replace an existing non-empty report folder")
     p.add_argument("--seconds", type=positive_float, metavar="S",
                    help="BLWN record length in seconds (default 30)")
+    p.add_argument("--plot-format", choices=PLOT_FORMATS, default="png",
+                   help="format of the figures (default png)")
+    p.add_argument("--dpi", type=int, default=120, help="resolution of the figures (default 120)")
+    p.add_argument("--plot-style", choices=PLOT_STYLES, default="paper",
+                   help="paper: linear axes as in the paper (default); bode: dB, log frequency")
     add_format_argument(p)
     p.set_defaults(run=run)
 
 
 def run(args) -> int:
-    result = write_design_report(_spec(args.design), args.out, force=args.force, seconds=args.seconds)
+    spec = _spec(args.design)
+    result = write_report(None if spec is None else report_setup(spec), args.out,
+                          force=args.force, seconds=args.seconds,
+                          plots=PlotOptions(args.plot_format, args.dpi, args.plot_style),
+                          progress=show_progress(args.format))
     ratios = ", ".join(f"{r['condition']} {r['band'][1]:g} Hz {r['ratio']:.2f}"
                        for r in result["lqg_ratios"])
     text = (f"report written to {result['report']} ({len(result['files'])} files, "

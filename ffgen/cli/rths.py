@@ -26,7 +26,9 @@ CONTROLLER_HELP = (
     "ffgen design of the nominal control plant with the design options), bdmN (BDM of "
     "accuracy N of it), cdm, a built-in model or an expression in s (designed at 4096 Hz), a "
     "TOML design file (a [fit] table makes it a fit), or a TOML file with b, a at 4096 Hz; "
-    "append +pi or +lqg for feedback")
+    "append +pi or +lqg for feedback; auto: the candidate with the best predicted J2 and J4 "
+    "(designed on the nominal plant, checked on plants of Table 2; auto+pi, auto+lqg fix the "
+    "feedback)")
 
 
 def _count(text: str) -> int:
@@ -134,6 +136,8 @@ def _controller(token: str, args):
             base, suffix = token[: -len(tail)].strip(), tail[1:]
     if base.lower() in ("sample", "ideal"):   # --feedback is for feedforward controllers
         return rths.controller(token)
+    if base.lower() == "auto":
+        return _auto(suffix, args)
     feedback = suffix or (None if args.feedback == "none" else args.feedback)
     label = token if suffix or not feedback else f"{token}+{feedback}"
     pi = {"pi_gains": args.pi} if args.pi else {}
@@ -141,6 +145,18 @@ def _controller(token: str, args):
         return rths.feedforward(_from_file(base, args), feedback, label=label, **pi)
     ctrl = rths.controller(base, feedback, **pi, **_design_options(args))
     return replace(ctrl, label=label)
+
+
+def _auto(feedback, args):
+    """The chooser's controller (ffgen.rths.auto); its table goes with the results."""
+    from ffgen.rths.auto import choose
+    setup = rths.make_setup(args.case, read_frame(args.frame) if args.frame else None,
+                            args.motion, args.intensity, not args.no_noise,
+                            not args.no_quantization, args.seed)
+    choice = choose(setup, feedbacks=(feedback,) if feedback else (None, "pi", "lqg"),
+                    seed=args.seed)
+    args.auto_choices = getattr(args, "auto_choices", []) + [choice]
+    return choice.controller
 
 
 def run(args) -> int:
@@ -163,7 +179,12 @@ def run(args) -> int:
         written = rths.write_figures(result, args.out)
         if args.format != "json":
             print("\n".join(f"wrote {p}" for p in written), file=sys.stderr)
-    emit(result.to_dict(), result.text(), args.format)
+    data, text = result.to_dict(), result.text()
+    choices = getattr(args, "auto_choices", [])
+    if choices:
+        data["auto"] = [c.to_dict() for c in choices]
+        text = "\n\n".join([c.text() for c in choices] + [text])
+    emit(data, text, args.format)
     return EXIT_FAILED_RUNS if result.any_failed else 0
 
 

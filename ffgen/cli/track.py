@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ffgen.analysis.current_pulse import check_pulse
-from ffgen.analysis.freqeval import figures_of_merit, frequency_grid
+from ffgen.analysis.freqeval import error_band, figures_of_merit, frequency_grid
 from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.metrics import tracking_metrics
 from ffgen.analysis.plant_sampling import sampled_freqresp
@@ -21,7 +21,7 @@ from ffgen.analysis.signals import (
     rest_problem,
     taper,
 )
-from ffgen.analysis.simulate import simulate_tracking
+from ffgen.analysis.simulate import simulate_tracking, write_run
 from ffgen.cli.common import (
     add_design_arguments,
     add_format_argument,
@@ -31,6 +31,7 @@ from ffgen.cli.common import (
 from ffgen.config.schema import BlwnTable, TrackTable
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
+from ffgen.progress import show_progress
 
 
 def register(sub):
@@ -95,7 +96,8 @@ def run(args) -> int:
         save_path = _check_save(args.save)
 
     run_ = simulate_tracking(ff if use_ff else None, plant, reference, fs, hold=hold, pulse=pulse,
-                             feedback=feedback, noise_std=noise, initial=initial)
+                             feedback=feedback, noise_std=noise, initial=initial,
+                             progress=show_progress(args.format))
     metrics = tracking_metrics(run_.desired, run_.measured, fs, fei_exponent=args.fei_exponent)
     freq_band = args.band or band or 50.0
     data = {"design": ff.name, "method": ff.method if use_ff else "none", "fs": fs,
@@ -105,7 +107,7 @@ def run(args) -> int:
     data.update(metrics)
     data["frequency"] = _frequency(ff if use_ff else None, plant, hold, freq_band)
     if args.save:
-        _write_run(save_path, run_)
+        write_run(save_path, run_)
     emit(data, _text(data), args.format)
     return 0
 
@@ -221,7 +223,7 @@ def _frequency(ff, plant, hold, band):
     fs = ff.fs if ff is not None else None
     if fs is None:
         return None
-    f = frequency_grid(min(band, 0.999 * fs / 2), 400)
+    f = frequency_grid(error_band(band, fs), 400)
     h = ff.freqresp(f) * sampled_freqresp(plant, fs, f, hold)
     return {"loop": figures_of_merit(f, np.asarray(h), 1.0)}
 
@@ -233,19 +235,6 @@ def _check_save(path):
     if not path.parent.is_dir():
         raise EvaluationError(f"--save: folder {str(path.parent)!r} does not exist")
     return path
-
-
-def _write_run(path, run_):
-    try:
-        if path.suffix.lower() == ".npz":
-            np.savez(path, t=run_.t, desired=run_.desired, command=run_.command,
-                     measured=run_.measured, sensor=run_.sensor, plant_index=run_.plant_index)
-        else:
-            table = np.column_stack([run_.t, run_.desired, run_.command, run_.measured])
-            np.savetxt(path, table, delimiter=",", fmt="%.17g",
-                       header="t_s,desired_m,command_m,measured_m", comments="")
-    except OSError as exc:
-        raise EvaluationError(f"cannot write {str(path)!r}: {exc.strerror}") from None
 
 
 def _text(d) -> str:

@@ -60,7 +60,7 @@ def design(plant, fs=2000.0, method: str = "bdm", accuracy: int = 2,
     ----------
     plant : Plant, str, scipy/python-control system or (num, den)
         G(s); coefficient lists in descending powers of s (see
-    :func:`ffgen.derive.plant.as_plant`).
+        :func:`ffgen.derive.plant.as_plant`).
     fs : float
         Sampling rate in Hz.
     method : {"bdm", "cdm", "lowpass", "proper"}

@@ -21,7 +21,7 @@ import sympy as sp
 
 from ffgen.derive.inverse import split_improper
 from ffgen.derive.polynomials import padd, pmul, ppow
-from ffgen.derive.stencils import prepare, stencil
+from ffgen.derive.stencils import stencil
 from ffgen.errors import DesignError
 
 __all__ = ["Discretized", "discretize", "tustin_constant"]
@@ -104,8 +104,6 @@ def discretize(num, den, *, c, inv_dt, dt=None, derivative_method="bdm", accurac
     if n <= m:
         return Discretized(tuple(proper(list(num))), tuple(a), ())
     split = split_improper(num, den)
-    if derivative_method == "bdm":
-        prepare(n - m + accuracy)
     b = proper(list(split.proper_num))
     if matched:  # a_{m+j} s^m / N: m zeros at the origin, no finite ones
         h = _matched([0] * m + [sp.Integer(1)], den, dt, pole_syms, ())

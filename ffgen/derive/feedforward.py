@@ -118,13 +118,25 @@ class DiscreteFeedforward:
                                    [float(c) for c in self.target_den], f_hz)
 
     def max_errors(self, band_hz: float = 50.0, points: int = 501) -> dict:
-        """Largest relative magnitude error and phase error (deg) against the target."""
+        """Largest errors against the target over 0..``band_hz`` Hz (``points`` frequencies).
+
+        Keys: ``max_rel_error``, the complex relative error max |H/H_t - 1| (magnitude and
+        phase together); ``max_mag_error``, the magnitude error max ||H/H_t| - 1|, and the
+        same in dB, ``max_mag_error_db``; ``max_phase_error_deg``. Frequencies where the
+        target is zero (the inverse of a plant pole on the imaginary axis, e.g. an integrator
+        at 0 Hz) have no relative error and are left out.
+        """
         import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
         f = np.linspace(0.0, band_hz, points)
-        ratio = self.freqresp(f) / self.target_freqresp(f)
+        target = self.target_freqresp(f)
+        defined = target != 0
+        ratio = self.freqresp(f[defined]) / target[defined]
+        with np.errstate(divide="ignore"):   # a zero of the controller: an infinite dB error
+            mag_db = np.abs(20 * np.log10(np.abs(ratio)))
         return {"band_hz": band_hz,
                 "max_rel_error": float(np.max(np.abs(ratio - 1))),
-                "max_mag_error_db": float(np.max(np.abs(20 * np.log10(np.abs(ratio))))),
+                "max_mag_error": float(np.max(np.abs(np.abs(ratio) - 1))),
+                "max_mag_error_db": float(np.max(mag_db)),
                 "max_phase_error_deg": float(np.max(np.abs(np.degrees(np.angle(ratio)))))}
 
     def to_scipy(self):
@@ -150,11 +162,13 @@ class DiscreteFeedforward:
             out["target"] = {"num": [str(c) for c in self.target_num],
                              "den": [str(c) for c in self.target_den]}
         if closed_forms and self.b_closed is not None:
-            out["closed_forms"] = {"b": [str(e) for e in self.b_closed],
-                                   "a": [str(e) for e in self.a_closed],
-                                   "symbols": {k: str(v) for k, v in self.symbols}}
-            out["exact"] = {"b": [str(e) for e in self.b_exact],
-                            "a": [str(e) for e in self.a_exact]}
+            # lazy: printing needs SymPy, and import ffgen stays free of it (0.35 s)
+            from ffgen.derive.printing import expr_str
+            out["closed_forms"] = {"b": [expr_str(e) for e in self.b_closed],
+                                   "a": [expr_str(e) for e in self.a_closed],
+                                   "symbols": {k: expr_str(v) for k, v in self.symbols}}
+            out["exact"] = {"b": [expr_str(e) for e in self.b_exact],
+                            "a": [expr_str(e) for e in self.a_exact]}
         info = self.info_dict()
         if info:
             out["info"] = {k: _jsonable(v) for k, v in info.items()}

@@ -16,12 +16,13 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from fractions import Fraction
 
 import mpmath  # loaded by SymPy anyway
 import sympy as sp
 
 from ffgen.checks import integer_in, positive_number
-from ffgen.derive.exact import ascending_rationals
+from ffgen.derive.exact import ascending_rationals, to_rational
 from ffgen.derive.plant import Plant
 from ffgen.derive.polynomials import pmul
 from ffgen.errors import DesignError, FFGenWarning
@@ -154,12 +155,33 @@ def butterworth_asc(order: int, cutoff_hz) -> tuple:
     return tuple(coeffs)
 
 
+def _butterworth_at_root_digits(order: int, cutoff_hz) -> tuple:
+    """:func:`butterworth_asc` to ROOT_DIGITS significant digits, as exact Rationals.
+
+    The coefficients are irrational (cosines and sines of multiples of pi/(2 order)); like the
+    ZPETC factors they enter the design as decimals of ROOT_DIGITS digits, which keeps the
+    design rational: exact polynomial arithmetic instead of nested radicals, and every tap
+    still rounded once from a value good to far more digits than a double holds.
+    """
+    fc = sp.nsimplify(cutoff_hz, rational=True)
+    with mpmath.workdps(ROOT_DIGITS + 10):
+        g = mpmath.pi / (2 * order)
+        wc = 2 * mpmath.pi * mpmath.mpf(int(fc.p)) / int(fc.q)
+        coeffs, c = [], mpmath.mpf(1)
+        for k in range(order + 1):
+            if k:
+                c = c * mpmath.cos((k - 1) * g) / mpmath.sin(k * g)
+            value = c / wc**k
+            coeffs.append(to_rational(Fraction(mpmath.nstr(value, ROOT_DIGITS))))
+    return tuple(coeffs)
+
+
 def _lowpass(num, den, order, cutoff_hz):
     if order is None or cutoff_hz is None:
         raise DesignError("the low-pass inverse needs both a filter order and a cut-off")
     order = integer_in(order, "low-pass filter order", 1, MAX_LOWPASS_ORDER, DesignError)
     positive_number(cutoff_hz, "low-pass cut-off", DesignError)
-    filt = butterworth_asc(order, cutoff_hz)
+    filt = _butterworth_at_root_digits(order, cutoff_hz)
     return num, pmul(den, filt), [("lowpass_order", order), ("lowpass_cutoff_hz", cutoff_hz),
                                    ("lowpass_type", "butterworth")]
 

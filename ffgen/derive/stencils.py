@@ -5,7 +5,12 @@ A stencil of derivative k estimates x_i^(k) as ``sum_j w_j x_{i+o_j} / dt^k`` wi
 
 * BDM (Section 4.2): backward differences of any derivative order k >= 1 and accuracy order
   p >= 1 on the k + p points x_i ... x_{i-k-p+1}; the weights solve the Taylor system of
-  Eq. 33 exactly (SymPy's Fornberg recursion, ``finite_diff_weights``).
+  Eq. 33 exactly. They are computed in exact Fractions from the operator identity
+  dt D = -ln(1 - nabla) = nabla + nabla^2/2 + nabla^3/3 + ...: (dt D)^k is that series to the
+  k-th power, truncated after nabla^(k+p-1), and nabla^j = (1 - z^-1)^j gives the weights on
+  x_{i-l}. The truncated series is exact on polynomials of degree k + p - 1, so it is the one
+  stencil on those points with that accuracy (the same weights as Fornberg's recursion, SymPy's
+  ``finite_diff_weights``, at a small fraction of its cost).
 * CDM (Section 4.1): central differences at step i-1 with linear acceleration extrapolation,
   Eqs. 26-30, derived here symbolically; it gives x_i and its first three derivatives from
   x_i..x_{i-3}, and nothing higher.
@@ -20,7 +25,9 @@ Examples
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from fractions import Fraction
 from functools import cache
 
 import sympy as sp
@@ -28,7 +35,8 @@ import sympy as sp
 from ffgen.checks import integer_in
 from ffgen.errors import StencilError
 
-__all__ = ["Stencil", "bdm_stencil", "cdm_stencil", "stencil", "CDM_MAX_DERIVATIVE"]
+__all__ = ["Stencil", "bdm_stencil", "cdm_stencil", "stencil",
+           "CDM_MAX_DERIVATIVE"]
 
 CDM_MAX_DERIVATIVE = 3
 MAX_ORDER = 40  # derivative or accuracy order; beyond this the taps are meaningless in double
@@ -56,30 +64,52 @@ class Stencil:
         return tuple(out)
 
 
-_TABLE = []  # cache: [Fornberg table]; one table serves every smaller request
+@cache
+def _log_series_power(k: int, length: int) -> tuple:
+    """Coefficients of nabla^0..nabla^(length-1) in (-ln(1 - nabla) / nabla)^k, exact.
+
+    f = sum_j nabla^j / (j + 1) has f_0 = 1, and g = f^k follows from J. C. P. Miller's
+    recurrence g_n = (1/n) sum_{j=1..n} ((k + 1) j - n) f_j g_{n-j}.
+    """
+    f = [Fraction(1, j + 1) for j in range(length)]
+    g = [Fraction(1)]
+    for n in range(1, length):
+        g.append(sum(((k + 1) * j - n) * f[j] * g[n - j] for j in range(1, n + 1)) / n)
+    return tuple(g)
 
 
-def _fornberg(points: int):
-    """All backward weights on x_i..x_{i-points+1}: table[k][n-1] uses the first n points."""
-    if not _TABLE or len(_TABLE[0][0]) < points:
-        grid = [sp.Integer(-j) for j in range(points)]
-        _TABLE[:] = [sp.finite_diff_weights(points - 1, grid, 0)]
-    return _TABLE[0]
+@cache
+def _binomials(n: int) -> tuple:
+    """Rows 0..n-1 of Pascal's triangle."""
+    rows = [(1,)]
+    for _ in range(1, n):
+        prev = rows[-1]
+        rows.append((1,) + tuple(prev[i] + prev[i + 1] for i in range(len(prev) - 1)) + (1,))
+    return tuple(rows)
 
 
-def prepare(max_points: int) -> None:
-    """Compute the weights for up to ``max_points`` points in one go (a speed-up only)."""
-    _fornberg(max_points)
+def _bdm_weights(derivative: int, accuracy: int) -> tuple:
+    """Exact BDM weights (Fractions) on x_i, x_{i-1}, ..., x_{i-k-p+1}, times dt^-k.
+
+    (dt D)^k = nabla^k g(nabla) with g = (-ln(1 - nabla)/nabla)^k, truncated after
+    nabla^(k+p-1); nabla^j x_i = sum_l (-1)^l C(j, l) x_{i-l}. Sums run in integers over the
+    common denominator of g.
+    """
+    k, n = derivative, derivative + accuracy
+    g = _log_series_power(k, accuracy)            # nabla^j has the coefficient g_{j-k}
+    den = math.lcm(*(c.denominator for c in g))
+    num = [c.numerator * (den // c.denominator) for c in g]
+    rows = _binomials(n)
+    return tuple(Fraction((-1) ** l * sum(num[j - k] * rows[j][l] for j in range(max(l, k), n)),
+                          den) for l in range(n))
 
 
 def bdm_stencil(derivative: int, accuracy: int) -> Stencil:
     """Backward-difference stencil of ``derivative`` with error O(dt^accuracy)."""
     k = integer_in(derivative, "derivative order", 1, MAX_ORDER, StencilError)
     p = integer_in(accuracy, "accuracy order", 1, MAX_ORDER, StencilError)
-    n = k + p
-    table = _fornberg(max(n, 8))
-    weights = tuple(sp.Rational(w) for w in table[k][n - 1][:n])
-    return Stencil("bdm", k, p, tuple(range(0, -n, -1)), weights)
+    weights = tuple(sp.Rational(w.numerator, w.denominator) for w in _bdm_weights(k, p))
+    return Stencil("bdm", k, p, tuple(range(0, -(k + p), -1)), weights)
 
 
 @cache

@@ -30,7 +30,9 @@ Examples
 from __future__ import annotations
 
 import csv
+import io
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,10 +40,16 @@ from pathlib import Path
 import numpy as np
 
 from ffgen.errors import DataFileError
+from ffgen.files.atomic import write_atomic
+from ffgen.files.limits import MiB, check_regular_file
 
-__all__ = ["FrequencyResponse", "read_frf_csv", "parse_frf_csv", "write_frf_csv"]
+__all__ = ["FrequencyResponse", "read_frf_csv", "parse_frf_csv", "write_frf_csv", "MAX_ROWS",
+           "MAX_FRF_BYTES"]
 
+#: Most frequency points a file may hold.
 MAX_ROWS = 1_000_000
+#: Largest FRF file ffgen reads: 64 MiB, room for MAX_ROWS rows of three full-precision numbers.
+MAX_FRF_BYTES = 64 * MiB
 
 _ALIASES = {
     "freq": ("f", "freq", "frequency", "f_hz", "freq_hz", "frequency_hz", "hz"),
@@ -132,31 +140,37 @@ def _number(text: str, what: str, where: str) -> float:
 
 
 def parse_frf_csv(stream, name: str = "frf", source: str = "<stream>") -> FrequencyResponse:
-    """Parse CSV text (an open text stream) into a :class:`FrequencyResponse`."""
-    rows = [(n, row) for n, row in enumerate(csv.reader(stream), start=1)
-            if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
-    if not rows:
-        raise DataFileError(f"{source}: empty FRF file (a header row and data rows are needed)")
-    header_line, header = rows[0]
-    roles = _column_roles(header, f"{source}:{header_line}")
-    needed = max(roles["freq"], roles["x"], roles["y"]) + 1
+    """Parse CSV text (an open text stream) into a :class:`FrequencyResponse`, row by row."""
+    roles = header = None
+    needed = 0
     f, values = [], []
-    for line, row in rows[1:]:
-        where = f"{source}:{line}"
-        if len(row) < needed:
-            raise DataFileError(f"{where}: {len(row)} columns, {needed} expected")
-        freq = _number(row[roles["freq"]], "frequency", where)
-        x = _number(row[roles["x"]], header[roles["x"]].strip(), where)
-        y = _number(row[roles["y"]], header[roles["y"]].strip(), where)
-        if freq < 0:
-            raise DataFileError(f"{where}: negative frequency {freq}")
-        if f and freq <= f[-1]:
-            raise DataFileError(f"{where}: frequencies must increase strictly "
-                                f"({freq} after {f[-1]})")
-        f.append(freq)
-        values.append(_complex(x, y, roles))
-        if len(f) > MAX_ROWS:
-            raise DataFileError(f"{source}: more than {MAX_ROWS} rows")
+    try:
+        for line, row in enumerate(csv.reader(stream), start=1):
+            if not row or not any(c.strip() for c in row) or row[0].lstrip().startswith("#"):
+                continue
+            where = f"{source}:{line}"
+            if roles is None:
+                header, roles = row, _column_roles(row, where)
+                needed = max(roles["freq"], roles["x"], roles["y"]) + 1
+                continue
+            if len(row) < needed:
+                raise DataFileError(f"{where}: {len(row)} columns, {needed} expected")
+            freq = _number(row[roles["freq"]], "frequency", where)
+            x = _number(row[roles["x"]], header[roles["x"]].strip(), where)
+            y = _number(row[roles["y"]], header[roles["y"]].strip(), where)
+            if freq < 0:
+                raise DataFileError(f"{where}: negative frequency {freq}")
+            if f and freq <= f[-1]:
+                raise DataFileError(f"{where}: frequencies must increase strictly "
+                                    f"({freq} after {f[-1]})")
+            f.append(freq)
+            values.append(_complex(x, y, roles))
+            if len(f) > MAX_ROWS:
+                raise DataFileError(f"{source}: more than {MAX_ROWS} rows")
+    except csv.Error as exc:
+        raise DataFileError(f"{source}: not a CSV file ({exc})") from None
+    if roles is None:
+        raise DataFileError(f"{source}: empty FRF file (a header row and data rows are needed)")
     if len(f) < 2:
         raise DataFileError(f"{source}: at least two frequency points are needed")
     return FrequencyResponse(tuple(f), tuple(values), name, source, roles["layout"])
@@ -171,8 +185,18 @@ def _complex(x: float, y: float, roles: dict) -> complex:
 
 
 def read_frf_csv(path) -> FrequencyResponse:
-    """Read a measured plant FRF from a CSV file (see the module docstring for the columns)."""
+    """Read a measured plant FRF from a CSV file (see the module docstring for the columns).
+
+    Raises
+    ------
+    DataFileError
+        A missing file, one that is not a regular file or larger than :data:`MAX_FRF_BYTES`,
+        or malformed content.
+    """
     path = Path(path)
+    if not os.path.lexists(path):
+        raise DataFileError(f"cannot read FRF file {str(path)!r}: no such file")
+    check_regular_file(path, MAX_FRF_BYTES, "FRF file", DataFileError)
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             return parse_frf_csv(fh, name=path.stem, source=str(path))
@@ -183,7 +207,7 @@ def read_frf_csv(path) -> FrequencyResponse:
 
 
 def write_frf_csv(path, f_hz, values, layout: str = "reim") -> None:
-    """Write an FRF as CSV in one of the layouts "reim", "magphase" or "dbphase".
+    """Write an FRF as CSV in one of the layouts "reim", "magphase" or "dbphase", atomically.
 
     Numbers are written with ``repr`` so that a "reim" file reads back bit for bit.
     """
@@ -195,13 +219,14 @@ def write_frf_csv(path, f_hz, values, layout: str = "reim") -> None:
                "dbphase": ("freq_hz", "mag_db", "phase_deg")}
     if layout not in headers:
         raise DataFileError(f"write_frf_csv: layout must be one of {', '.join(headers)}")
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        out = csv.writer(fh, lineterminator="\n")
-        out.writerow(headers[layout])
-        for fk, hk in zip(f, h):
-            if layout == "reim":
-                x, y = hk.real, hk.imag
-            else:
-                x = abs(hk) if layout == "magphase" else 20.0 * math.log10(abs(hk))
-                y = math.degrees(math.atan2(hk.imag, hk.real))
-            out.writerow((repr(float(fk)), repr(float(x)), repr(float(y))))
+    text = io.StringIO()
+    out = csv.writer(text, lineterminator="\n")
+    out.writerow(headers[layout])
+    for fk, hk in zip(f, h):
+        if layout == "reim":
+            x, y = hk.real, hk.imag
+        else:
+            x = abs(hk) if layout == "magphase" else 20.0 * math.log10(abs(hk))
+            y = math.degrees(math.atan2(hk.imag, hk.real))
+        out.writerow((repr(float(fk)), repr(float(x)), repr(float(y))))
+    write_atomic(path, text.getvalue(), error=DataFileError)

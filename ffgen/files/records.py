@@ -22,6 +22,11 @@ CSV (``.csv``, ``.txt``, ``.dat``)
 NumPy (``.npy``)
     An N x 2 array (command, measured); an N x K array needs ``columns``.
 
+Size: a record file is a regular file of at most :data:`MAX_RECORD_BYTES` (1 GiB), with lines
+of at most :data:`ffgen.files.columns.MAX_LINE_BYTES`; anything else (a FIFO, a device, a
+folder, a larger file) is refused before it is read. Reading streams the file in blocks into
+preallocated arrays of the two chosen columns: about 16 bytes per sample, linear time.
+
 Validation (:class:`~ffgen.errors.DataFileError`): unreadable file, ragged rows (mismatched
 column lengths), non-finite values, fewer than :data:`MIN_SAMPLES` samples, a constant (e.g.
 all-zero) command or measurement. Whether a record is long enough for a given Welch segment
@@ -38,18 +43,30 @@ Examples
 
 from __future__ import annotations
 
-import io
-import re
 from dataclasses import dataclass
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
 
 from ffgen.checks import positive_number
 from ffgen.errors import DataFileError, IdentificationError
+from ffgen.files.columns import (
+    CHUNK_BYTES,
+    count_text_lines,
+    npy_header,
+    read_npy_columns,
+    text_blocks,
+)
+from ffgen.files.limits import MiB, check_regular_file
+from ffgen.progress import progress
 
-__all__ = ["Record", "read_record", "check_segment", "MIN_SAMPLES", "MIN_SEGMENTS"]
+__all__ = ["Record", "read_record", "check_segment", "MIN_SAMPLES", "MIN_SEGMENTS",
+           "MAX_RECORD_BYTES"]
 
+#: Largest record file ffgen reads (CSV or .npy): 1 GiB, about 20 million CSV rows of two
+#: full-precision numbers (almost 3 hours at 2 kHz); a larger file is refused before reading.
+MAX_RECORD_BYTES = 1024 * MiB
 MIN_SAMPLES = 16
 MIN_SEGMENTS = 4  # Welch averages needed for a coherence worth reading
 
@@ -142,8 +159,13 @@ def check_segment(record: Record, nperseg: int, noverlap: int) -> int:
     return n_seg
 
 
-def read_record(path, fs, label: str | None = None, columns=None) -> Record:
+def read_record(path, fs, label: str | None = None, columns=None, *,
+                progress: bool = False) -> Record:
     """Read a test record from a CSV or .npy file.
+
+    The file must be a regular file of at most :data:`MAX_RECORD_BYTES`; it is read in blocks
+    into two preallocated arrays (command, measured), so reading holds little more than the
+    record itself (16 bytes per sample) and takes time linear in the file's size.
 
     Parameters
     ----------
@@ -155,6 +177,8 @@ def read_record(path, fs, label: str | None = None, columns=None) -> Record:
         Specimen condition; defaults to the file stem.
     columns : (int or str, int or str), optional
         Command and measured columns: 0-based indices, or header names for a CSV file.
+    progress : bool
+        Show a progress bar on stderr while a CSV file is read (:func:`ffgen.progress.progress`).
 
     Returns
     -------
@@ -165,13 +189,12 @@ def read_record(path, fs, label: str | None = None, columns=None) -> Record:
     label = path.stem if label is None else str(label)
     if columns is not None:
         columns = _check_columns(columns, path)
-    if not path.is_file():
-        raise DataFileError(f"record file {str(path)!r} not found")
+    size = check_regular_file(path, MAX_RECORD_BYTES, "record file", DataFileError)
     suffix = path.suffix.lower()
     if suffix == ".npy":
         command, measured = _read_npy(path, columns)
     elif suffix in _CSV_SUFFIXES:
-        command, measured = _read_csv(path, columns)
+        command, measured = _read_csv(path, columns, size, progress)
     else:
         raise DataFileError(f"{path}: unknown record format {suffix or '(no suffix)'!r}; "
                             "use .csv/.txt/.dat or .npy")
@@ -197,64 +220,108 @@ def _check_columns(columns, path):
 
 
 def _read_npy(path, columns):
-    try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise DataFileError(f"{path}: not a readable .npy array ({exc})") from None
-    if data.ndim != 2 or data.shape[1] < 2:
+    shape, dtype = npy_header(path)
+    if len(shape) != 2 or shape[1] < 2:
         raise DataFileError(f"{path}: expected an N x 2 array (command, measured), "
-                            f"found shape {data.shape}")
-    if not np.issubdtype(data.dtype, np.number) or np.iscomplexobj(data):
-        raise DataFileError(f"{path}: array must be real numbers, found dtype {data.dtype}")
+                            f"found shape {shape}")
+    if dtype.kind not in "iuf":
+        raise DataFileError(f"{path}: array must be real numbers, found dtype {dtype}")
     if columns is None:
-        if data.shape[1] != 2:
-            raise DataFileError(f"{path}: {data.shape[1]} columns; say which are command and "
+        if shape[1] != 2:
+            raise DataFileError(f"{path}: {shape[1]} columns; say which are command and "
                                 "measured (columns / --columns)")
         columns = (0, 1)
-    idx = []
     for c in columns:
         if not isinstance(c, int):
             raise DataFileError(f"{path}: a .npy array has no column names; use indices")
-        if c >= data.shape[1]:
-            raise DataFileError(f"{path}: column {c} out of range ({data.shape[1]} columns)")
-        idx.append(c)
-    return data[:, idx[0]], data[:, idx[1]]
+        if c >= shape[1]:
+            raise DataFileError(f"{path}: column {c} out of range ({shape[1]} columns)")
+    return read_npy_columns(path, columns)
 
 
-def _read_csv(path, columns):
+# -- CSV ------------------------------------------------------------------------------------
+def _data_lines(block):
+    """The lines of a block that hold data: not blank, not a # comment."""
+    return [line for line in block if (s := line.lstrip()) and s[0] != "#"]
+
+
+def _read_csv(path, columns, size, show):
+    rows = count_text_lines(path, "CSV record")
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        with open(path, encoding="utf-8-sig") as fh:
+            return _parse_csv(fh, path, columns, rows, (size // CHUNK_BYTES + 1, show))
     except OSError as exc:
         raise DataFileError(f"cannot read record {str(path)!r}: {exc.strerror}") from None
     except UnicodeDecodeError:
         raise DataFileError(f"{path}: not a text (UTF-8) file") from None
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    if not lines:
+
+
+def _parse_csv(fh, path, columns, rows, bar):
+    """(command, measured) of the CSV text in ``fh`` with at most ``rows`` rows; ``bar`` is
+    (expected blocks, show a progress bar)."""
+    blocks = ((number, block, _data_lines(block))
+              for number, block in progress(text_blocks(fh), bar[0], "reading", bar[1], "block"))
+    first_block = next((b for b in blocks if b[2]), None)
+    if first_block is None:
         raise DataFileError(f"{path}: no data")
+    start, first_lines, lines = first_block
     delimiter = _delimiter(lines[0])
     first = _split(lines[0], delimiter)
     header = None
     if not all(_is_number(f) for f in first):
         header = [f.strip().strip('"').strip("'") for f in first]
-        lines = lines[1:]
-        if not lines:
-            raise DataFileError(f"{path}: a header but no data")
-    n_cols = len(header) if header else len(_split(lines[0], delimiter))
+    n_cols = len(header) if header else len(first)
     idx = _choose_columns(header, n_cols, columns, path)
+    command, measured = np.empty(rows), np.empty(rows)
+    done = 0
+    for number, block, data in chain([(start, first_lines, lines[1:] if header else lines)],
+                                     blocks):
+        if not data:
+            continue
+        values = _parse_block(data, delimiter, n_cols)
+        if values is None:
+            _raise_row_error(path, number, block, header is not None, done, delimiter, n_cols)
+        m = values.shape[0]
+        command[done:done + m] = values[:, idx[0]]
+        measured[done:done + m] = values[:, idx[1]]
+        done += m
+    if done == 0:
+        raise DataFileError(f"{path}: a header but no data")
+    command.resize(done, refcheck=False)   # in place: the arrays own their memory
+    measured.resize(done, refcheck=False)
+    return command, measured
+
+
+def _parse_block(lines, delimiter, n_cols):
+    """The numbers of some data lines as an (m, n_cols) array, or None if any line is bad."""
     try:
-        data = np.loadtxt(io.StringIO("\n".join(lines)), delimiter=delimiter, ndmin=2,
-                          dtype=float, comments=None)
-    except ValueError as exc:
-        message = str(exc).split(";")[0]
-        offset = 2 if header else 1
-        message = re.sub(r"at row (\d+)", lambda m: f"at data row {int(m.group(1)) + offset - 1}",
-                         message)
-        raise DataFileError(f"{path}: {message} (mismatched column lengths or a bad value)") \
-            from None
-    if data.shape[1] != n_cols:
-        raise DataFileError(f"{path}: the header has {n_cols} columns but rows have "
-                            f"{data.shape[1]} (mismatched column lengths)")
-    return data[:, idx[0]], data[:, idx[1]]
+        values = np.loadtxt(lines, delimiter=delimiter, ndmin=2, dtype=float, comments=None)
+    except ValueError:
+        return None
+    return values if values.shape[1] == n_cols else None
+
+
+def _raise_row_error(path, number, block, has_header, done, delimiter, n_cols):
+    """Find the first bad line of a block that did not parse and say what is wrong with it."""
+    row = done
+    skip_header = has_header and done == 0
+    for offset, line in enumerate(block):
+        if not ((s := line.lstrip()) and s[0] != "#"):
+            continue
+        if skip_header:
+            skip_header = False
+            continue
+        row += 1
+        fields = _split(line, delimiter)
+        where = f"{path}: line {number + offset} (data row {row})"
+        if len(fields) != n_cols:
+            raise DataFileError(f"{where} has {len(fields)} columns, {n_cols} expected "
+                                "(mismatched column lengths)")
+        for field in fields:
+            if not _is_number(field):
+                raise DataFileError(f"{where}: {field.strip()[:40]!r} is not a number")
+    raise DataFileError(f"{path}: lines {number}-{number + len(block) - 1} cannot be read as "
+                        "numbers")
 
 
 def _delimiter(line: str):

@@ -2,8 +2,9 @@
 
 :func:`estimate_frf` computes ``H(f) = P_uy(f) / P_uu(f)``, the displacement transfer function
 from command ``u`` to measured displacement ``y``, with Welch averaging
-(``scipy.signal.csd``/``welch``: chosen window, segment length, 50 % overlap, segment means
-removed) and the coherence ``|P_uy|^2 / (P_uu P_yy)``. H1 assumes the noise is on the
+(as ``scipy.signal.csd``/``welch``: chosen window, segment length, 50 % overlap, segment
+means removed) and the coherence ``|P_uy|^2 / (P_uu P_yy)``, batch by batch of segments (memory
+beyond the record: one batch; time linear in its length). H1 assumes the noise is on the
 measurement only, which holds for a digitally generated command.
 
 :func:`average_frfs` is the complex mean of several records' responses (same fs and segment):
@@ -20,9 +21,14 @@ import numpy as np
 from ffgen.checks import integer_in
 from ffgen.errors import IdentificationError
 from ffgen.files.records import Record, check_segment
+from ffgen.progress import progress
 
 __all__ = ["FRFEstimate", "estimate_frf", "default_segment", "average_frfs",
-           "response_time_lag"]
+           "response_time_lag", "BATCH_SAMPLES"]
+
+#: Welch segments are transformed this many samples at a time (memory for a batch: about
+#: 50 bytes per sample).
+BATCH_SAMPLES = 1 << 18
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,8 +120,13 @@ def _check_window(window: str, nperseg: int):
 
 
 def estimate_frf(record: Record, segment: int | None = None, window: str = "hann",
-                 overlap: float = 0.5) -> FRFEstimate:
+                 overlap: float = 0.5, *, progress: bool = False) -> FRFEstimate:
     """H1 frequency response estimate of ``record`` with Welch averaging and its coherence.
+
+    The segments are processed in batches of about :data:`BATCH_SAMPLES` samples, so the
+    estimate needs memory for one batch beyond the record, and time linear in its length.
+    The result equals ``scipy.signal.csd(u, y) / scipy.signal.welch(u)`` (same window,
+    segments, overlap and segment means removed) to rounding.
 
     Parameters
     ----------
@@ -127,12 +138,13 @@ def estimate_frf(record: Record, segment: int | None = None, window: str = "hann
         Window name for ``scipy.signal.get_window`` ("hann", "hamming", "boxcar", ...).
     overlap : float
         Segment overlap as a fraction in [0, 1).
+    progress : bool
+        Show a progress bar on stderr (:func:`ffgen.progress.progress`).
 
     Returns
     -------
     FRFEstimate
     """
-    from scipy import signal  # scipy.signal costs about 1 s to import: only an estimate needs it
     if not isinstance(record, Record):
         raise IdentificationError("estimate_frf needs a Record (see ffgen.files.records)")
     if not (isinstance(overlap, (int, float)) and 0 <= overlap < 1):
@@ -145,18 +157,42 @@ def estimate_frf(record: Record, segment: int | None = None, window: str = "hann
         noverlap = nperseg - 1
     n_seg = check_segment(record, nperseg, noverlap)
     win = _check_window(window, nperseg)
-    u, y = record.command, record.measured
-    opts = dict(fs=record.fs, window=win, nperseg=nperseg, noverlap=noverlap,
-                detrend="constant")
-    f, p_uu = signal.welch(u, **opts)
-    _, p_yy = signal.welch(y, **opts)
-    _, p_uy = signal.csd(u, y, **opts)  # conj(U) Y: H1 = P_uy / P_uu is y over u
+    p_uu, p_yy, p_uy = _welch_sums(record.command, record.measured, win, nperseg,
+                                   nperseg - noverlap, n_seg, progress)
+    f = np.fft.rfftfreq(nperseg, 1.0 / record.fs)
     tiny = np.finfo(float).tiny
     H = p_uy / np.maximum(p_uu, tiny)
     coherence = np.clip(np.abs(p_uy) ** 2 / np.maximum(p_uu * p_yy, tiny), 0.0, 1.0)
     source = record.source if record.source != "arrays" else f"arrays ({record.label})"
     return FRFEstimate(f, H, coherence, record.fs, nperseg, noverlap, str(window), n_seg,
                        record.label, (source,))
+
+
+def _welch_sums(u, y, win, nperseg, step, n_seg, show):
+    """Mean over the Welch segments of |U|^2, |Y|^2 and conj(U) Y (segment means removed,
+    windowed), batch by batch.
+
+    scipy's density scaling and one-sided doubling are left out: they are the same factors
+    in all three and cancel in H1 and the coherence.
+    """
+    segments_u = np.lib.stride_tricks.sliding_window_view(u, nperseg)[::step]
+    segments_y = np.lib.stride_tricks.sliding_window_view(y, nperseg)[::step]
+    batch = max(1, BATCH_SAMPLES // nperseg)
+    bins = nperseg // 2 + 1
+    s_uu, s_yy, s_uy = np.zeros(bins), np.zeros(bins), np.zeros(bins, complex)
+    starts = range(0, n_seg, batch)
+    for first in progress(starts, len(starts), "H1 estimate", show, "batch"):
+        spectra = []
+        for segments in (segments_u, segments_y):
+            seg = segments[first:first + batch] - segments[first:first + batch].mean(
+                axis=1, keepdims=True)
+            seg *= win
+            spectra.append(np.fft.rfft(seg, axis=1))
+        U, Y = spectra
+        s_uu += np.sum(U.real ** 2 + U.imag ** 2, axis=0)
+        s_yy += np.sum(Y.real ** 2 + Y.imag ** 2, axis=0)
+        s_uy += np.sum(np.conj(U) * Y, axis=0)
+    return s_uu / n_seg, s_yy / n_seg, s_uy / n_seg
 
 
 def average_frfs(frfs, label: str = "avg") -> FRFEstimate:

@@ -12,7 +12,12 @@ It returns :class:`IdentificationResult` objects whose ``plant`` is an ordinary
 :func:`ffgen.identify.plot.plot_identification` draws a Fig. 8 style figure.
 
 Warnings (:class:`~ffgen.errors.FFGenWarning`): coherence below ``LOW_COHERENCE`` inside
-the band, and a refinement that stopped without converging.
+the band, a refinement that stopped without converging, an imposed DC gain that contradicts
+the measured low-frequency response, and a fit error above ``POOR_FIT_PERCENT`` (a model that
+does not describe the measurement).
+
+The fit runs with one BLAS thread (threadpoolctl): its least-squares problems are small, and
+the identified coefficients must not depend on the machine's thread count.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ffgen.checks import frequency_band
 from ffgen.derive.plant import Plant
@@ -30,9 +36,11 @@ from ffgen.fit.solver import succeeded
 from ffgen.identify.frf import FRFEstimate, average_frfs, default_segment, estimate_frf
 from ffgen.identify.rational import RationalFit, fit_rational
 
-__all__ = ["IdentificationResult", "identify", "identify_frf", "LOW_COHERENCE"]
+__all__ = ["IdentificationResult", "identify", "identify_frf", "LOW_COHERENCE",
+           "POOR_FIT_PERCENT"]
 
 LOW_COHERENCE = 0.5  # coherence below this inside the band draws a warning
+POOR_FIT_PERCENT = 20.0  # a weighted RMS fit error above this draws a warning
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,18 +185,20 @@ def identify_frf(frf: FRFEstimate, n_poles: int, n_zeros: int = 0, band=(0.0, 40
                  name: str | None = None, refine: bool = True) -> IdentificationResult:
     """Fit a model to a measured frequency response; see :func:`fit_rational`."""
     band = frequency_band(band, frf.fs / 2, IdentificationError)
-    fit = fit_rational(frf.f, frf.H, n_poles, n_zeros, band, frf.coherence, weighting,
-                       dc_gain, refine)
+    # small least-squares problems: one BLAS thread, the same model on every machine
+    with threadpool_limits(limits=1, user_api="blas"):
+        fit = fit_rational(frf.f, frf.H, n_poles, n_zeros, band, frf.coherence, weighting,
+                           dc_gain, refine)
     what = ", ".join(frf.sources) if len(frf.sources) == 1 else \
         "the average of " + ", ".join(frf.sources)
     source = (f"identified from {what} ({n_poles} poles, {n_zeros} zeros, "
               f"{fit.band[0]:g}-{fit.band[1]:g} Hz, fit error {fit.error_percent:.3g} %)")
     plant = Plant.from_coeffs(fit.num, fit.den, name=name or frf.label, source=source)
-    _warn_about(frf, fit)
+    _warn_about(frf, fit, dc_gain)
     return IdentificationResult(plant, frf, fit, int(n_poles), int(n_zeros), dc_gain, weighting)
 
 
-def _warn_about(frf: FRFEstimate, fit: RationalFit) -> None:
+def _warn_about(frf: FRFEstimate, fit: RationalFit, dc_gain) -> None:
     """Warn (FFGenWarning; the CLI prints one line) about a fit worth a second look."""
     lo, hi = fit.band
     sel = np.flatnonzero((frf.f > 0) & (frf.f >= lo) & (frf.f <= hi))
@@ -201,12 +211,22 @@ def _warn_about(frf: FRFEstimate, fit: RationalFit) -> None:
     if status != "not refined" and not succeeded(status):
         warnings.warn(f"{frf.label}: the nonlinear refinement ended with "
                       f"{fit.solver_status}", FFGenWarning, stacklevel=3)
+    low = complex(frf.H[sel[0]])
+    if dc_gain is not None and not 0.5 <= dc_gain / low.real <= 2.0:
+        warnings.warn(f"{frf.label}: the imposed DC gain {dc_gain:g} contradicts the measured "
+                      f"response at {frf.f[sel[0]]:g} Hz ({low.real:.3g}{low.imag:+.3g}j); fit "
+                      f"error {fit.error_percent:.3g} %", FFGenWarning, stacklevel=3)
+    elif fit.error_percent > POOR_FIT_PERCENT:
+        warnings.warn(f"{frf.label}: fit error {fit.error_percent:.3g} % RMS over "
+                      f"{lo:g}-{hi:g} Hz; the model does not describe the measurement (try "
+                      "other orders or another band)", FFGenWarning, stacklevel=3)
 
 
 def identify(records, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0),
              segment: int | None = None, window: str = "hann", overlap: float = 0.5,
              weighting: str = "coherence", dc_gain: float | None = None,
-             average: bool = False, name: str | None = None, refine: bool = True):
+             average: bool = False, name: str | None = None, refine: bool = True,
+             progress: bool = False):
     """Identify models from one or more records.
 
     Parameters
@@ -223,6 +243,8 @@ def identify(records, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0),
     name : str, optional
         Name of the averaged model (default "avg"), or of the model of a single record
         (default its label).
+    progress : bool
+        Progress bars on stderr for the H1 estimates (:func:`ffgen.progress.progress`).
 
     Returns
     -------
@@ -242,7 +264,7 @@ def identify(records, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0),
         raise IdentificationError("records have different sampling rates")
     if segment is None:
         segment = default_segment(records[0].fs, min(r.n_samples for r in records))
-    frfs = [estimate_frf(r, segment, window, overlap) for r in records]
+    frfs = [estimate_frf(r, segment, window, overlap, progress=progress) for r in records]
     single_name = name if (name and len(records) == 1) else None
     results = [identify_frf(frf, n_poles, n_zeros, band, weighting, dc_gain, single_name,
                             refine) for frf in frfs]

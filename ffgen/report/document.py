@@ -1,6 +1,8 @@
 """Evaluation report of a design: Markdown with frequency plots and a virtual Table 3.
 
-``write_report(setup, out_dir)`` writes ``out_dir/report.md`` and the PNGs it links:
+``write_report(setup, out_dir)`` writes ``out_dir/report.md`` and the figures it links (PNG,
+SVG or PDF, on the paper's linear axes or Bode-style: ``plots``, a
+:class:`~ffgen.identify.plotting.PlotOptions`):
 
 * the design (plant, sampling, method) and its coefficient table (:mod:`ffgen.report.tables`);
 * frequency plots (:mod:`ffgen.analysis.freqeval`): the discrete controllers against the
@@ -20,6 +22,12 @@ reproduces the paper's setting (:func:`paper_setup`, Section 5.2). A design file
 The folder is written atomically (:mod:`ffgen.report.atomic_folder`): everything goes to a
 temporary sibling folder that is renamed into place at the end; on any error nothing is left
 behind.
+
+Before anything is computed the work is estimated: a BLWN longer than
+:data:`ffgen.analysis.signals.MAX_SAMPLES`, or more than :data:`MAX_REPORT_SAMPLES` simulated
+samples over all the report's simulations, is refused with the largest ``seconds`` that fits.
+The computation runs with one BLAS thread (threadpoolctl), so the figures do not depend on the
+machine; ``progress=True`` shows a progress bar on stderr.
 """
 
 from __future__ import annotations
@@ -30,11 +38,15 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from threadpoolctl import threadpool_limits
+
 from ffgen.analysis.freqeval import evaluate_design, plot_controllers, plot_loops
+from ffgen.analysis.signals import check_length
 from ffgen.derive.design import design
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import Plant
 from ffgen.errors import EvaluationError, FFGenError
+from ffgen.identify.plotting import PlotOptions
 from ffgen.report.atomic_folder import check_report_folder, staged_folder
 from ffgen.report.figures import plot_lqg_tracking, plot_pulse_history
 from ffgen.report.tables import coefficient_table
@@ -46,11 +58,16 @@ from ffgen.report.virtual_table3 import (
     hold_delay_floor_percent,
     lqg_ratios,
     paper_conditions,
+    simulations,
     table3_markdown,
     virtual_table3,
 )
 
-__all__ = ["ReportSetup", "paper_setup", "write_report"]
+__all__ = ["ReportSetup", "paper_setup", "write_report", "MAX_REPORT_SAMPLES"]
+
+#: Most samples simulated over all of a report's tracking simulations (about 40 of them):
+#: 4e8, some 45 minutes of work; the paper's setting (30 s at 2 kHz) simulates 2.6e6.
+MAX_REPORT_SAMPLES = 400_000_000
 
 
 @dataclass(frozen=True)
@@ -92,7 +109,8 @@ def paper_setup() -> ReportSetup:
 
 
 def write_report(setup: ReportSetup | None, out_dir, *, force: bool = False,
-                 seconds: float | None = None) -> dict:
+                 seconds: float | None = None, plots: PlotOptions | None = None,
+                 progress: bool = False) -> dict:
     """Write the report folder; returns {"report": path, "files": [...], "table": [...], ...}.
 
     Parameters
@@ -105,14 +123,20 @@ def write_report(setup: ReportSetup | None, out_dir, *, force: bool = False,
         Replace an existing folder's content.
     seconds : float, optional
         Override the BLWN duration (e.g. for quick tests).
+    plots : PlotOptions, optional
+        Format, dpi and axes style of the figures (default PNG, 120 dpi, the paper's axes).
+    progress : bool
+        Show a progress bar on stderr (:func:`ffgen.progress.progress`).
 
     Raises
     ------
     EvaluationError
-        Existing folder without ``force``, unwritable location, or a failed evaluation.
+        Existing folder without ``force``, unwritable location, work beyond the limits
+        (module docstring), or a failed evaluation.
     """
     start = time.perf_counter()
     out_dir = Path(out_dir)
+    plots = plots or PlotOptions()
     check_report_folder(out_dir, force)
     if setup is None:
         setup = paper_setup()
@@ -121,8 +145,10 @@ def write_report(setup: ReportSetup | None, out_dir, *, force: bool = False,
         if not (math.isfinite(seconds) and seconds > 0):
             raise EvaluationError(f"seconds must be positive, got {seconds!r}")
         settings = dataclasses.replace(settings, seconds=float(seconds))
-    with staged_folder(out_dir) as folder:
-        table, files = _build(setup, settings, folder)
+    _check_work(setup, settings)
+    # small matrices throughout: one BLAS thread, the same report on every machine
+    with threadpool_limits(limits=1, user_api="blas"), staged_folder(out_dir) as folder:
+        table, files = _build(setup, settings, folder, plots, progress)
     return {"report": str(out_dir / "report.md"), "files": sorted(files),
             "seconds_wall": time.perf_counter() - start,
             "table": [{k: r[k] for k in ("condition", "row", "controller", "lqg", "paper_key",
@@ -133,8 +159,22 @@ def write_report(setup: ReportSetup | None, out_dir, *, force: bool = False,
             "notes": table.notes}
 
 
-def _build(setup: ReportSetup, settings: TableSettings, folder: Path):
-    """Compute everything and write report.md + PNGs into ``folder``."""
+def _check_work(setup: ReportSetup, settings: TableSettings) -> None:
+    """Refuse a report whose simulations cannot fit in memory or finish in reasonable time."""
+    n = round(settings.seconds * settings.fs)
+    remedy = "lower --seconds (or [report] seconds)"
+    check_length(n, settings.fs, f"a report BLWN of {settings.seconds:g} s", remedy)
+    runs = simulations(setup.conditions, setup.model, settings, extra=setup.design) + 2
+    if runs * n > MAX_REPORT_SAMPLES:
+        most = MAX_REPORT_SAMPLES / runs / settings.fs
+        raise EvaluationError(f"the report runs {runs} simulations of {n:.3g} samples "
+                              f"({runs * n:.3g} in all), more than the {MAX_REPORT_SAMPLES:.3g} "
+                              f"ffgen simulates for one report; {remedy} to at most {most:.0f} s")
+
+
+def _build(setup: ReportSetup, settings: TableSettings, folder: Path, plots: PlotOptions,
+           progress: bool):
+    """Compute everything and write report.md + figures into ``folder``."""
     main, model, conditions, paper = setup.design, setup.model, setup.conditions, setup.paper
     fs = settings.fs
     designs = DesignCache(settings)
@@ -143,7 +183,9 @@ def _build(setup: ReportSetup, settings: TableSettings, folder: Path):
         plain = (plain.b, plain.a) == (main.b, main.a)
     except FFGenError:
         plain = False
-    table = virtual_table3(conditions, model, settings, extra=None if plain else main)
+    table = virtual_table3(conditions, model, settings, progress=progress,
+                           extra=None if plain else main)
+    ext = plots.suffix
     files = []
     md = [f"# ffgen evaluation report: {setup.title}", "",
           "Generated by ffgen; virtual tests on the plant models, not measurements.", ""]
@@ -169,23 +211,24 @@ def _build(setup: ReportSetup, settings: TableSettings, folder: Path):
     md += ["## Frequency domain", ""]
     with_target = [ff for ff in ffs if ff.target_num is not None]
     if with_target:
-        plot_controllers(with_target, folder / "controllers.png", band_hz=band)
-        files.append("controllers.png")
+        plot_controllers(with_target, folder / f"controllers{ext}", band_hz=band, options=plots)
+        files.append(f"controllers{ext}")
         md += [f"Discrete controllers against the continuous inverse of {model.name} "
-               f"(0-{band:g} Hz):", "", "![controllers](controllers.png)", ""]
+               f"(0-{band:g} Hz):", "", f"![controllers](controllers{ext})", ""]
     rates = _rate_designs(model, fs, settings)
     if len(rates) > 1:
-        plot_controllers(rates, folder / "controllers_fs.png", band_hz=band,
-                         title="BDM controllers at several sampling rates (Fig. 6)")
-        files.append("controllers_fs.png")
+        plot_controllers(rates, folder / f"controllers_fs{ext}", band_hz=band,
+                         title="BDM controllers at several sampling rates (Fig. 6)",
+                         options=plots)
+        files.append(f"controllers_fs{ext}")
         md += ["The BDM design at several sampling rates approaches the continuous inverse as fs "
-               "grows (Fig. 6):", "", "![sampling rates](controllers_fs.png)", ""]
+               "grows (Fig. 6):", "", f"![sampling rates](controllers_fs{ext})", ""]
     md += ["| Controller | plant | max magnitude error (%) | max phase error (deg) | "
            "max time-lag error (ms) |", "|---|---|---|---|---|"]
     plants = _unique([c.plant for c in conditions] + [c.pulse[0] for c in conditions if c.pulse])
     for plant in plants:
-        name = f"loop_{_slug(plant.name)}.png"
-        plot_loops(ffs, folder / name, plant=plant, band_hz=band)
+        name = f"loop_{_slug(plant.name)}{ext}"
+        plot_loops(ffs, folder / name, plant=plant, band_hz=band, options=plots)
         files.append(name)
         for ff in ffs:
             m = evaluate_design(ff, band, plant)["loop"]
@@ -194,10 +237,11 @@ def _build(setup: ReportSetup, settings: TableSettings, folder: Path):
     md += ["", "Controller x sampled plant (ZOH) against the ideal 1, 0-"
            f"{band:g} Hz: the hold adds half a sample of delay ({500 / fs:.3g} ms) that "
            "the stencil designs do not compensate.", ""]
-    md += [f"![loop {p.name}](loop_{_slug(p.name)}.png)" for p in plants] + [""]
+    md += [f"![loop {p.name}](loop_{_slug(p.name)}{ext})" for p in plants] + [""]
     if table.lqg is not None:
-        name = "lqg_tracking.png"
-        plot_lqg_tracking(table.lqg, designs.get(model, "bdm"), plants, band, folder / name)
+        name = f"lqg_tracking{ext}"
+        plot_lqg_tracking(table.lqg, designs.get(model, "bdm"), plants, band, folder / name,
+                          plots)
         files.append(name)
         md += ["## LQG feedback", "", _lqg_text(table.lqg, plants), "",
                f"![LQG tracking response]({name})", ""]
@@ -209,7 +253,7 @@ def _build(setup: ReportSetup, settings: TableSettings, folder: Path):
            f"{1e3 * s.rms_m:g} mm RMS, {s.seconds:g} s, seed {s.seed}, tapered to start and end "
            f"at rest; plant driven through a zero-order hold at {s.fs:g} Hz; measured sample "
            "compared with the desired one at the same instant"
-           + (f"; {1e6 * s.noise_std:g} um RMS noise on the fed-back measurement" if s.noise_std
+           + (f"; {1e6 * s.noise_std:g} µm RMS noise on the fed-back measurement" if s.noise_std
               else "") + ".", ""]
     md.append(table3_markdown(table, paper=paper))
     if paper:
@@ -222,9 +266,9 @@ def _build(setup: ReportSetup, settings: TableSettings, folder: Path):
     # -- time history during the pulse
     pulsed = [c for c in conditions if c.pulse]
     if pulsed and table.lqg is not None:
-        name = "pulse_time_history.png"
+        name = f"pulse_time_history{ext}"
         plot_pulse_history(pulsed[0], designs.get(model, "bdm"), table.lqg, settings,
-                           folder / name)
+                           folder / name, plots, progress)
         files.append(name)
         md += ["## Tracking during the current pulse (Fig. 11, virtually)", "",
                f"![pulse]({name})", ""]

@@ -13,6 +13,7 @@ from math import gcd
 
 import sympy as sp
 
+from ffgen.derive.printing import expr_str
 from ffgen.derive.stencils import bdm_stencil
 from ffgen.errors import StencilError
 
@@ -141,8 +142,8 @@ def coefficient_table(ff, fmt: str = "markdown"):
     rows_data = _coefficient_rows(ff)
     if fmt == "json":
         return [{"coefficient": label, "power": k, "paper": letter,
-                 "closed_form": str(c) if c is not None else None,
-                 "exact": str(e) if e is not None else None, "value": v}
+                 "closed_form": expr_str(c) if c is not None else None,
+                 "exact": expr_str(e) if e is not None else None, "value": v}
                 for label, k, letter, c, e, v in rows_data]
     latex = fmt == "latex"
     header = ["Coefficient", "Closed form", "Value"]
@@ -156,7 +157,7 @@ def coefficient_table(ff, fmt: str = "markdown"):
                     if closed is not None else "--")
             rows.append([name, form, "$" + sp.latex(sp.Float(value, 10)) + "$"])
         else:
-            rows.append([name, str(closed) if closed is not None else "-", repr(value)])
+            rows.append([name, expr_str(closed) if closed is not None else "-", repr(value)])
     title = (f"Coefficients of {ff.name} (fs = {ff.fs:g} Hz, method {ff.method}): "
              "G_FF(z) = sum b[k] z^-k / (1 + sum a[k] z^-k)")
     return _render(header, rows, fmt, title)

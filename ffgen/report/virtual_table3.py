@@ -30,11 +30,12 @@ from ffgen.derive.design import design
 from ffgen.derive.plant import Plant
 from ffgen.errors import FFGenError
 from ffgen.fit.fitting import fit
+from ffgen.progress import progress as progress_bar
 
 __all__ = ["BANDS", "DEFAULT_RMS_M", "DEFAULT_SECONDS", "DEFAULT_SEED", "DEFAULT_PULSE",
            "FIT_TAPS", "PAPER_TABLE3", "Condition", "TableSettings", "Table3", "DesignCache",
-           "paper_conditions", "virtual_table3", "hold_delay_floor_percent", "lqg_ratios",
-           "band_label", "table3_markdown"]
+           "paper_conditions", "virtual_table3", "simulations", "hold_delay_floor_percent",
+           "lqg_ratios", "band_label", "table3_markdown"]
 
 BANDS = ((0.0, 5.0), (0.0, 15.0))
 # The paper gives no RMS for the tracking records; 0.254 mm is its identification RMS. In a
@@ -191,12 +192,22 @@ def _paper_key(label: str) -> str:
     return "none" if label == "None" else ""
 
 
+def simulations(conditions, design_model: Plant, settings: TableSettings | None = None,
+                extra=None) -> int:
+    """Number of tracking simulations :func:`virtual_table3` runs at most (rows that cannot
+    be built are left out, so it may run fewer)."""
+    settings = settings or TableSettings()
+    return len(settings.bands) * sum(len(_row_plan(c, design_model, settings.fit, extra))
+                                     for c in conditions)
+
+
 def virtual_table3(conditions, design_model: Plant, settings: TableSettings | None = None,
                    progress=None, extra=None) -> Table3:
     """Run every row x band x condition; RMS error of Eq. 41 in percent.
 
     ``extra``: a further DiscreteFeedforward (the user's own design, e.g. a low-pass inverse)
-    evaluated on every condition.
+    evaluated on every condition. ``progress``: True draws a progress bar on stderr
+    (:func:`ffgen.progress.progress`); a callable is called with each finished row.
 
     Rows that cannot be built (a CDM for a model that is not three-pole, a fit that fails, an
     LQG the model does not allow) are left out with a note.
@@ -208,32 +219,34 @@ def virtual_table3(conditions, design_model: Plant, settings: TableSettings | No
         designs.cache[(design_model.num, design_model.den, "extra")] = extra
     refs = [blwn(band, settings.rms_m, settings.seconds, settings.seed, settings.fs)
             for band in settings.bands]
+    plan = [(cond, row) for cond in conditions
+            for row in _row_plan(cond, design_model, settings.fit, extra)]
     rows, notes, lqg = [], [], None
-    for cond in conditions:
-        for label, model, kind, with_lqg in _row_plan(cond, design_model, settings.fit, extra):
-            try:
-                ff = designs.get(model, kind) if kind else None
-                feedback = designs.get(design_model, "lqg") if with_lqg else None
-            except FFGenError as exc:
-                note = f"row '{label}' left out: {exc}"
-                if note not in notes:
-                    notes.append(note)
-                continue
-            if feedback is not None:
-                lqg = feedback
-            metrics = []
-            for ref in refs:
-                run = simulate_tracking(ff, cond.plant, ref, settings.fs, pulse=cond.pulse,
-                                        feedback=feedback,
-                                        noise_std=settings.noise_std if feedback else 0.0,
-                                        seed=settings.seed)
-                metrics.append(run.metrics())
-            rows.append({"condition": cond.key, "condition_label": cond.label, "row": label,
-                         "controller": ff.name if ff is not None else "none",
-                         "lqg": with_lqg, "paper_key": _paper_key(label),
-                         "rms": [m["rms_error_percent"] for m in metrics], "metrics": metrics})
-            if progress:
-                progress(rows[-1])
+    for cond, (label, model, kind, with_lqg) in progress_bar(
+            plan, len(plan), "virtual Table 3", progress is True, "row"):
+        try:
+            ff = designs.get(model, kind) if kind else None
+            feedback = designs.get(design_model, "lqg") if with_lqg else None
+        except FFGenError as exc:
+            note = f"row '{label}' left out: {exc}"
+            if note not in notes:
+                notes.append(note)
+            continue
+        if feedback is not None:
+            lqg = feedback
+        metrics = []
+        for ref in refs:
+            run = simulate_tracking(ff, cond.plant, ref, settings.fs, pulse=cond.pulse,
+                                    feedback=feedback,
+                                    noise_std=settings.noise_std if feedback else 0.0,
+                                    seed=settings.seed)
+            metrics.append(run.metrics())
+        rows.append({"condition": cond.key, "condition_label": cond.label, "row": label,
+                     "controller": ff.name if ff is not None else "none",
+                     "lqg": with_lqg, "paper_key": _paper_key(label),
+                     "rms": [m["rms_error_percent"] for m in metrics], "metrics": metrics})
+        if callable(progress):
+            progress(rows[-1])
     return Table3(settings, design_model, rows, notes, lqg, time.perf_counter() - start)
 
 

@@ -26,6 +26,7 @@ import numpy as np
 from ffgen.derive.design import design
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import as_plant
+from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import FFGenWarning, RTHSError
 from ffgen.rths import controllers as ctl
 from ffgen.rths import native
@@ -60,7 +61,7 @@ def controller(spec, feedback: str | None = None, *, pi_gains=ctl.PI_GAINS,
     """
     if isinstance(spec, ctl.Controller):
         return spec
-    if isinstance(spec, DiscreteFeedforward):
+    if isinstance(spec, (DiscreteFeedforward, SourcedFeedforward)):
         return ctl.feedforward(spec, feedback, pi_gains=pi_gains)
     if not isinstance(spec, str) or not spec.strip():
         raise RTHSError(f"unknown controller {spec!r}")
@@ -200,7 +201,7 @@ def evaluate(controllers=("sample",), *, case=1, frame=None, motion="elcentro",
                         f" got {perturbed!r}")
     jobs = check_executor(executor, jobs)
     kind = _check_code(code)
-    if isinstance(controllers, (str, DiscreteFeedforward, ctl.Controller)):
+    if isinstance(controllers, (str, DiscreteFeedforward, SourcedFeedforward, ctl.Controller)):
         controllers = [controllers]
     specs = [controller(c, feedback, **(design_options or {})) for c in controllers]
     if not specs:

@@ -14,7 +14,11 @@ and the benchmark's 18-bit converters (``AD``: clip then quantise; ``DA``: quant
 ``ideal``
     a perfect transfer system: no controller, x_e = y at every instant (see the loop).
 feedforward (an ffgen design, a fit, or an external b, a)
-    ``x_d = AD(y); u = DA(G_FF x_d + u_fb)``: G_FF maps desired displacement (m) to command
+    ``x_d = AD(y); u = DA(G_FF x_d + u_fb)``; with derivative sources (a
+    :class:`~ffgen.derive.sources.SourcedFeedforward`) also ``v_d = AD(y')``,
+    ``a_d = AD(y'')`` from the integrator, each through its own converter, and
+    ``u = DA(G_0 x_d + G_1 v_d + G_2 a_d + u_fb)`` (see :mod:`ffgen.rths.glue`). G_FF maps
+    desired displacement (m) to command
     (V); the control plant has x_e/u = 1.0075 m/V at DC and the benchmark's displacement
     channels count 1 V as 1 m, so a design on the plant needs no scaling. Feedback (Fig. 3 of
     the paper) on the measured displacement ``x_q = AD(x_m)``: ``u_fb = LQG(x_d, x_q)``
@@ -26,7 +30,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import types
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
@@ -35,7 +38,9 @@ from ffgen.backends.c import render as render_c
 from ffgen.backends.lqg import render as render_lqg
 from ffgen.backends.python import render as render_python
 from ffgen.derive.feedforward import DiscreteFeedforward
+from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import RTHSError
+from ffgen.rths.glue import c_glue
 from ffgen.rths.model import FS, control_plant
 
 __all__ = ["Controller", "sample", "ideal", "feedforward", "ControllerCode", "build_code",
@@ -77,7 +82,7 @@ class Controller:
     kind : {"sample", "ideal", "feedforward"}
     label : str
         Shown in tables, JSON ("controller") and figure names.
-    feedforward : DiscreteFeedforward or None
+    feedforward : DiscreteFeedforward, SourcedFeedforward or None
     feedback : {None, "pi", "lqg"}
     pi_gains : (float, float)
         Kp, Ki of the feedback PI.
@@ -87,7 +92,7 @@ class Controller:
 
     kind: str
     label: str
-    feedforward: DiscreteFeedforward | None = None
+    feedforward: DiscreteFeedforward | SourcedFeedforward | None = None
     feedback: str | None = None
     pi_gains: tuple = PI_GAINS
     lqg: object = field(default=None, compare=False)
@@ -103,14 +108,15 @@ def ideal() -> Controller:
     return Controller("ideal", "ideal")
 
 
-def feedforward(ff: DiscreteFeedforward, feedback: str | None = None, *, label: str | None = None,
+def feedforward(ff, feedback: str | None = None, *, label: str | None = None,
                 pi_gains=PI_GAINS, lqg=None, plant=None) -> Controller:
     """A feedforward controller (desired displacement in m -> command in V) at 4096 Hz.
 
     Parameters
     ----------
-    ff : DiscreteFeedforward
-        Designed at fs = 4096 Hz (anything else is refused).
+    ff : DiscreteFeedforward or SourcedFeedforward
+        Designed at fs = 4096 Hz (anything else is refused); a SourcedFeedforward reads
+        x, x' and x'' (at most) of the specimen floor.
     feedback : {None, "pi", "lqg"}
         Feedback added to the feedforward command (Fig. 3 of the paper).
     label : str, optional
@@ -123,17 +129,21 @@ def feedforward(ff: DiscreteFeedforward, feedback: str | None = None, *, label: 
         Model for the LQG design: default the design's own plant, else the nominal control
         plant.
     """
-    if not isinstance(ff, DiscreteFeedforward):
-        raise RTHSError(f"a feedforward controller must be a DiscreteFeedforward, got "
-                        f"{type(ff).__name__}")
+    if not isinstance(ff, (DiscreteFeedforward, SourcedFeedforward)):
+        raise RTHSError(f"a feedforward controller must be a DiscreteFeedforward or a "
+                        f"SourcedFeedforward, got {type(ff).__name__}")
     if ff.fs != FS:
         raise RTHSError(f"controller {ff.name!r} runs at {ff.fs:g} Hz; the benchmark loop runs "
                         f"at {FS:g} Hz (design it with fs=4096)")
-    if not all(math.isfinite(v) for v in tuple(ff.b) + tuple(ff.a)):
-        raise RTHSError(f"controller {ff.name!r} has non-finite coefficients")
-    if math.fsum(ff.a) == 0.0:
-        raise RTHSError(f"controller {ff.name!r} has a pole at z = 1 (an integrator); give the "
-                        "feedforward without it and add --feedback pi")
+    if isinstance(ff, SourcedFeedforward) and ff.highest > 2:
+        raise RTHSError(f"controller {ff.name!r} reads derivative {ff.highest}; the loop's "
+                        "integrator provides x, x' and x''")
+    for part in ff.parts if isinstance(ff, SourcedFeedforward) else (ff,):
+        if not all(math.isfinite(v) for v in tuple(part.b) + tuple(part.a)):
+            raise RTHSError(f"controller {ff.name!r} has non-finite coefficients")
+        if math.fsum(part.a) == 0.0:
+            raise RTHSError(f"controller {ff.name!r} has a pole at z = 1 (an integrator); give "
+                            "the feedforward without it and add --feedback pi")
     if feedback not in FEEDBACKS:
         raise RTHSError(f"unknown feedback {feedback!r}; choose none, pi or lqg")
     try:
@@ -159,8 +169,9 @@ class ControllerCode:
 
     ``c_files``: ffgen's emitted C of every filter plus ``rths_glue.h``/``rths_glue.c``;
     ``py_modules``: ffgen's emitted Python module of every filter; ``parts``: the role of each
-    filter ("lead", "pi", "ff", "fbpi", "lqg") -> module name; ``structure``: "sample",
-    "ideal" or "ff" with the feedback ("ff", "ff+pi", "ff+lqg").
+    filter ("lead", "pi", "ff", "ff0".."ff2", "fbpi", "lqg") -> module name; ``structure``:
+    "sample", "ideal", "ff" (one input) or "src" (derivative sources) with the feedback
+    ("ff", "ff+pi", "ff+lqg", "src", "src+pi", "src+lqg").
     """
 
     label: str
@@ -185,7 +196,12 @@ def _filters(ctrl: Controller) -> dict:
                 "pi": _pi_increment(*PI_GAINS, "rths_pi")}
     if ctrl.kind == "ideal":
         return {}
-    parts = {"ff": _light(ctrl.feedforward).with_name("rths_ff")}
+    ff = ctrl.feedforward
+    if isinstance(ff, SourcedFeedforward):
+        parts = {f"ff{k}": _light(p).with_name(f"rths_ff_d{k}")
+                 for k, p in zip(ff.derivatives, ff.parts)}
+    else:
+        parts = {"ff": _light(ff).with_name("rths_ff")}
     if ctrl.feedback == "pi":
         parts["fbpi"] = _pi_increment(*ctrl.pi_gains, "rths_fbpi")
     return parts
@@ -204,117 +220,13 @@ def build_code(ctrl: Controller) -> ControllerCode:
         c_files.update(render_c(ff))
         py_modules[ff.name] = render_python(ff)[f"{ff.name}.py"]
     parts = {role: ff.name for role, ff in filters.items()}
+    base = "src" if isinstance(ctrl.feedforward, SourcedFeedforward) else "ff"
     structure = ctrl.kind if ctrl.kind != "feedforward" else \
-        "ff" + (f"+{ctrl.feedback}" if ctrl.feedback else "")
+        base + (f"+{ctrl.feedback}" if ctrl.feedback else "")
     if ctrl.feedback == "lqg":
         files = render_lqg(ctrl.lqg, "rths_lqg")
         py_modules["rths_lqg"] = files.pop("rths_lqg.py")
         c_files.update(files)
         parts["lqg"] = "rths_lqg"
-    c_files["rths_glue.h"], c_files["rths_glue.c"] = _glue(structure, parts)
+    c_files["rths_glue.h"], c_files["rths_glue.c"] = c_glue(structure, parts)
     return ControllerCode(ctrl.label, structure, c_files, py_modules, parts)
-
-
-_GLUE_STEPS = {
-    "ideal": ("int unused;", ["s->unused = 0;"],
-              ["(void)s; (void)cv; (void)y; (void)xm;", "return 0.0;"]),
-    "sample": ("rths_lead_state lead; rths_pi_state pi; double u;",
-               ["rths_lead_init(&s->lead);", "rths_pi_init(&s->pi);", "s->u = 0.0;"],
-               ["double y1 = rths_ad(cv, y);",
-                "double yp = rths_da(cv, rths_lead_step(&s->lead, y1));",
-                "double e = rths_ad(cv, yp - xm);",
-                "s->u = s->u + rths_pi_step(&s->pi, e);",
-                "return rths_da(cv, s->u);"]),
-    "ff": ("rths_ff_state ff;", ["rths_ff_init(&s->ff);"],
-           ["double xd = rths_ad(cv, y);", "(void)xm;",
-            "return rths_da(cv, rths_ff_step(&s->ff, xd));"]),
-    "ff+pi": ("rths_ff_state ff; rths_fbpi_state pi; double ufb;",
-              ["rths_ff_init(&s->ff);", "rths_fbpi_init(&s->pi);", "s->ufb = 0.0;"],
-              ["double xd = rths_ad(cv, y);", "double xq = rths_ad(cv, xm);",
-               "double uff = rths_ff_step(&s->ff, xd);",
-               "s->ufb = s->ufb + rths_fbpi_step(&s->pi, xd - xq);",
-               "return rths_da(cv, uff + s->ufb);"]),
-    "ff+lqg": ("rths_ff_state ff; rths_lqg_state lqg;",
-               ["rths_ff_init(&s->ff);", "rths_lqg_init(&s->lqg);"],
-               ["double xd = rths_ad(cv, y);", "double xq = rths_ad(cv, xm);",
-                "double uff = rths_ff_step(&s->ff, xd);",
-                "return rths_da(cv, uff + rths_lqg_step(&s->lqg, xd, xq));"]),
-}
-
-
-def _glue(structure: str, parts: dict):
-    members, init, step = _GLUE_STEPS[structure]
-    includes = "".join(f'#include "{name}.h"\n' for name in parts.values())
-    header = (
-        "/* Glue of ffgen.rths: the controller of one run, from ffgen's generated filters. */\n"
-        "#ifndef RTHS_GLUE_H\n#define RTHS_GLUE_H\n" + includes +
-        "typedef struct { int quantize; long ad_clips; long da_clips; } rths_conv;\n"
-        f"typedef struct {{ {members} }} rths_ctrl_state;\n"
-        "double rths_ad(rths_conv *cv, double v);\n"
-        "double rths_da(rths_conv *cv, double v);\n"
-        "void rths_ctrl_init(rths_ctrl_state *s);\n"
-        "double rths_ctrl_step(rths_ctrl_state *s, rths_conv *cv, double y, double xm);\n"
-        "#endif\n")
-    body = (
-        '#include "rths_glue.h"\n\n'
-        "void rths_ctrl_init(rths_ctrl_state *s)\n{\n"
-        + "".join(f"    {line}\n" for line in init) + "}\n\n"
-        "double rths_ctrl_step(rths_ctrl_state *s, rths_conv *cv, double y, double xm)\n{\n"
-        + "".join(f"    {line}\n" for line in step) + "}\n")
-    return header, body
-
-
-# -- the same glue in Python, on the generated Python modules ---------------------------------
-
-def load_python_module(name: str, text: str) -> types.ModuleType:
-    """Import a generated module from its text (ffgen's own output, never user text)."""
-    module = types.ModuleType(name)
-    exec(compile(text, f"<ffgen generated {name}.py>", "exec"), module.__dict__)  # noqa: S102
-    return module
-
-
-def _instance(module: types.ModuleType):
-    classes = [v for k, v in vars(module).items()
-               if isinstance(v, type) and v.__module__ == module.__name__ and not k.startswith("_")]
-    return classes[0]()
-
-
-def python_step(code: ControllerCode, conv):
-    """``step(y, x_m) -> u`` of the controller on the generated Python modules; ``conv`` has
-    ``ad(v)`` and ``da(v)`` (the converters, with their counters)."""
-    mods = {role: _instance(load_python_module(name, code.py_modules[name]))
-            for role, name in code.parts.items()}
-    ad, da = conv.ad, conv.da
-    if code.structure == "ideal":
-        return lambda y, xm: 0.0
-    if code.structure == "sample":
-        lead, pi = mods["lead"].step, mods["pi"].step
-        acc = [0.0]
-
-        def step(y, xm):
-            e = ad(da(lead(ad(y))) - xm)
-            acc[0] = acc[0] + pi(e)
-            return da(acc[0])
-        return step
-    ff = mods["ff"].step
-    if code.structure == "ff":
-        return lambda y, xm: da(ff(ad(y)))
-    if code.structure == "ff+pi":
-        pi = mods["fbpi"].step
-        acc = [0.0]
-
-        def step(y, xm):
-            xd = ad(y)
-            xq = ad(xm)
-            uff = ff(xd)
-            acc[0] = acc[0] + pi(xd - xq)
-            return da(uff + acc[0])
-        return step
-    lqg = mods["lqg"].step
-
-    def step(y, xm):
-        xd = ad(y)
-        xq = ad(xm)
-        uff = ff(xd)
-        return da(uff + lqg(xd, xq))
-    return step

@@ -9,7 +9,8 @@
  *   y      = X[floor]                          desired displacement y^(floor)
  *   F, x_e = X[8], X[9]                        (ideal: x_e = y, F = m_e a + c_e v + k_e y)
  *   x_m    = x_e + nx[k],   f_m = F + nf[k]    sensors
- *   u      = rths_ctrl_step(y, x_m)            controller with its converters (not ideal)
+ *   v, a   = X[3 + floor], acc . [X, f_used, ag[k]]   velocity and acceleration of that floor
+ *   u      = rths_ctrl_step(y, v, a, x_m)      controller with its converters (not ideal)
  *   X     <- Ad X + Bd [u, f_used, ag[k], ag[k+1]],   f_used <- f_m (one sample late)
  */
 #include <math.h>
@@ -57,7 +58,8 @@ double rths_da(rths_conv *cv, double v)
 /*
  * One run of n samples. Ad: 11 x 11, Bd: 11 x 4 (row-major); ag: n + 1 samples; nx, nf: n.
  * par = {m_e, c_e, k_e, capacity}; acc: floor acceleration on [X[0..5], f_used, ag].
- * Outputs (n each; y: n x 3): floor displacements, x_m, F, u.
+ * Outputs (n each; y: n x 3, va: n x 2): floor displacements, x_m, F, u, the specimen floor's
+ * velocity and acceleration.
  * info = {A/D clips, D/A clips, first sample with |F| >= capacity (-1: none),
  *         first non-finite sample (-1: none)}.
  * Returns the number of samples recorded (n, or fewer when the loop stopped at a
@@ -67,7 +69,7 @@ RTHS_EXPORT long rths_run(long n, const double *Ad, const double *Bd, const doub
                           const double *nx, const double *nf, int ideal, int quantize,
                           int floor_index, const double *par, const double *acc,
                           double *y_out, double *xm_out, double *f_out, double *u_out,
-                          long *info)
+                          double *va_out, long *info)
 {
     double X[RTHS_NX] = {0.0};
     double next[RTHS_NX];
@@ -86,28 +88,31 @@ RTHS_EXPORT long rths_run(long n, const double *Ad, const double *Bd, const doub
     rths_ctrl_init(&state);
     for (k = 0; k < n; ++k) {
         double y = X[floor_index];
+        double v = X[3 + floor_index];
+        double a = 0.0;
         double xe, force, xm, u, w[4];
+        for (j = 0; j < 6; ++j) {
+            a += acc[j] * X[j];
+        }
+        a += acc[6] * f_used;
+        a += acc[7] * ag[k];
         if (ideal) {
-            double a = 0.0;
-            for (j = 0; j < 6; ++j) {
-                a += acc[j] * X[j];
-            }
-            a += acc[6] * f_used;
-            a += acc[7] * ag[k];
-            force = par[0] * a + par[1] * X[3 + floor_index] + par[2] * y;
+            force = par[0] * a + par[1] * v + par[2] * y;
             xe = y;
         } else {
             force = X[8];
             xe = X[9];
         }
         xm = xe + nx[k];
-        u = ideal ? 0.0 : rths_ctrl_step(&state, &cv, y, xm);
+        u = ideal ? 0.0 : rths_ctrl_step(&state, &cv, y, v, a, xm);
         y_out[3 * k] = X[0];
         y_out[3 * k + 1] = X[1];
         y_out[3 * k + 2] = X[2];
         xm_out[k] = xm;
         f_out[k] = force;
         u_out[k] = u;
+        va_out[2 * k] = v;
+        va_out[2 * k + 1] = a;
         if (!(isfinite(y) && isfinite(force) && isfinite(xm) && isfinite(u))) {
             info[3] = k;
             break;

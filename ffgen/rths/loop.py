@@ -1,7 +1,8 @@
 """One run of the benchmark loop, in compiled C (:mod:`ffgen.rths.native`) or in Python.
 
 Both paths compute the same steps in the same order (see ``kernel.c``): at sample k the
-controller sees y^(floor)_k and x_m,k = x_e,k + n_x,k; the command u_k and the force measured
+controller sees y^(floor)_k (with its velocity and acceleration, for controllers that read
+them) and x_m,k = x_e,k + n_x,k; the command u_k and the force measured
 one sample earlier, f_m,k-1 = F_{k-1} + n_f,k-1, are held over the step while the ground
 acceleration goes linearly from ag_k to ag_k+1. The ideal transfer system has x_e = y at
 every instant and the force that motion implies, F = m_e y'' + c_e y' + k_e y.
@@ -13,7 +14,7 @@ import math
 
 import numpy as np
 
-from ffgen.rths.controllers import python_step
+from ffgen.rths.glue import python_step
 from ffgen.rths.native import load
 
 __all__ = ["Converters", "run_python", "run_loop", "CODES"]
@@ -67,6 +68,7 @@ def run_python(code, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity
     m_e, c_e, k_e = model.m_e, model.c_e, model.k_e
     y_out = np.zeros((n, 3))
     xm_out, f_out, u_out = np.zeros(n), np.zeros(n), np.zeros(n)
+    va_out = np.zeros((n, 2))
     X = np.zeros(nstates)
     w = np.zeros(4)
     f_used, over, bad, k = 0.0, -1, -1, 0
@@ -74,20 +76,22 @@ def run_python(code, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity
     for k in range(n):
         state = X.tolist()
         y = state[fi]
+        v = state[3 + fi]
+        a = 0.0
+        for j in range(6):
+            a += acc[j] * state[j]
+        a += acc[6] * f_used
+        a += acc[7] * ag_list[k]
         if ideal:
-            a = 0.0
-            for j in range(6):
-                a += acc[j] * state[j]
-            a += acc[6] * f_used
-            a += acc[7] * ag_list[k]
-            force = m_e * a + c_e * state[3 + fi] + k_e * y
+            force = m_e * a + c_e * v + k_e * y
             xe = y
         else:
             force, xe = state[8], state[9]
         xm = xe + nx_list[k]
-        u = 0.0 if ideal else step(y, xm)
+        u = 0.0 if ideal else step(y, v, a, xm)
         y_out[k] = state[:3]
         xm_out[k], f_out[k], u_out[k] = xm, force, u
+        va_out[k, 0], va_out[k, 1] = v, a
         if not (math.isfinite(y) and math.isfinite(force) and math.isfinite(xm)
                 and math.isfinite(u)):
             bad = k
@@ -99,7 +103,8 @@ def run_python(code, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity
         f_used = force + nf_list[k]
     recorded = k + 1 if bad >= 0 else n
     return {"y": y_out[:recorded], "xm": xm_out[:recorded], "force": f_out[:recorded],
-            "u": u_out[:recorded], "ad_clips": conv.ad_clips, "da_clips": conv.da_clips,
+            "u": u_out[:recorded], "va": va_out[:recorded], "ad_clips": conv.ad_clips,
+            "da_clips": conv.da_clips,
             "over": over, "bad": bad}
 
 

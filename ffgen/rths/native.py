@@ -17,7 +17,6 @@ from __future__ import annotations
 import atexit
 import hashlib
 import os
-import shlex
 import shutil
 import stat
 import subprocess
@@ -28,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ffgen.errors import RTHSError
+from ffgen.toolchain import c_compiler
 
 __all__ = ["compiler", "available", "NativeLoop", "load", "CFLAGS"]
 
@@ -39,7 +39,8 @@ _CDEF = """
 long rths_run(long n, const double *Ad, const double *Bd, const double *ag,
               const double *nx, const double *nf, int ideal, int quantize,
               int floor_index, const double *par, const double *acc,
-              double *y_out, double *xm_out, double *f_out, double *u_out, long *info);
+              double *y_out, double *xm_out, double *f_out, double *u_out, double *va_out,
+              long *info);
 """
 
 _LOCK = threading.Lock()
@@ -48,16 +49,8 @@ _FOLDER: list = []
 
 
 def compiler() -> list | None:
-    """The C compiler command (``$CC`` split into words, ``cc`` or ``gcc``), or None."""
-    env = os.environ.get("CC", "").strip()
-    if env:
-        words = shlex.split(env)
-        return words if shutil.which(words[0]) else None
-    for name in ("cc", "gcc"):
-        path = shutil.which(name)
-        if path:
-            return [path]
-    return None
+    """The C compiler command (see :func:`ffgen.toolchain.c_compiler`), or None."""
+    return c_compiler()
 
 
 def available() -> bool:
@@ -109,10 +102,11 @@ class NativeLoop:
         self._ffi, self._lib, self.path = ffi, lib, path
 
     def run(self, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity: float):
-        """Arrays (y n x 3, x_m, F, u), the converter counts and the failure indices."""
+        """Arrays (y n x 3, x_m, F, u, va n x 2), the converter counts and the failure
+        indices."""
         n = nx.size
         ffi = self._ffi
-        y = np.zeros((n, 3))
+        y, va = np.zeros((n, 3)), np.zeros((n, 2))
         xm, force, u = np.zeros(n), np.zeros(n), np.zeros(n)
         info = np.zeros(4, dtype=np.int64) if ffi.sizeof("long") == 8 \
             else np.zeros(4, dtype=np.int32)
@@ -122,10 +116,11 @@ class NativeLoop:
         buf = lambda a: ffi.from_buffer("double[]", a)  # noqa: E731
         recorded = self._lib.rths_run(
             n, *(buf(a) for a in inputs[:5]), int(ideal), int(quantize), int(model.floor),
-            buf(inputs[5]), buf(inputs[6]), buf(y), buf(xm), buf(force), buf(u),
+            buf(inputs[5]), buf(inputs[6]), buf(y), buf(xm), buf(force), buf(u), buf(va),
             ffi.from_buffer("long[]", info))
         return {"y": y[:recorded], "xm": xm[:recorded], "force": force[:recorded],
-                "u": u[:recorded], "ad_clips": int(info[0]), "da_clips": int(info[1]),
+                "u": u[:recorded], "va": va[:recorded],
+                "ad_clips": int(info[0]), "da_clips": int(info[1]),
                 "over": int(info[2]), "bad": int(info[3])}
 
 

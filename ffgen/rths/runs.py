@@ -116,6 +116,6 @@ def run_task(task: Task) -> dict:
     if task.traces:
         m = raw["xm"].size
         record["traces"] = {"t": np.arange(m) / FS, "y": raw["y"], "xm": raw["xm"],
-                            "xr": xr[:m], "u": raw["u"], "force": force,
+                            "xr": xr[:m], "u": raw["u"], "force": force, "va": raw["va"],
                             "floor": model.floor}
     return record

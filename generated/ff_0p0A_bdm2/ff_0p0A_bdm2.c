@@ -6,37 +6,47 @@
  */
 #include "ff_0p0A_bdm2.h"
 
+/* The same bits on every IEEE 754 machine need a fixed evaluation order (written out below)
+ * and no fused multiply-add: build with -std=c99 (or c89) or -ffp-contract=off (see
+ * ff_0p0A_bdm2.mk); clang and MSVC also honour the pragma. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(_MSC_VER)
+#pragma fp_contract(off)
+#endif
+
 /*
- * Taps, ascending powers of z^-1, each rounded once from its exact value.
- * Symbols of the closed forms:
- *   a_0 = 17354673
- *   a_1 = 13615231/100 = 136152.3100000000000000000
- *   a_2 = 408
- *   a_3 = 1
- *   b_0 = 17300000
+ * Taps b[k], a[k] in ascending powers of z^-1, each rounded once from its exact value (a ratio of
+ *   long integers is shown by its first 40 digits).
+ * Symbols of the closed forms (d_k: coefficient of s^k in the plant's D(s), n_k: in N(s)):
+ *   d_0 = 17354673
+ *   d_1 = 13615231/100 = 136152.3100000000000000000
+ *   d_2 = 408
+ *   d_3 = 1
+ *   n_0 = 17300000
  *   dt = 1/2000 = 0.0005000000000000000000000000
  */
-/* b[0] = a_0/b_0 + (3.0/2.0)*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + (5.0/2.0)*a_3/(b_0*pow(dt, 3))
+/* b[0] = d_0/n_0 + 3*d_1/(2*dt*n_0) + 2*d_2/(dt^2*n_0) + 5*d_3/(2*dt^3*n_0)
  *      = 23689811603/17300000 = 1369.353271849710982658960
  */
 #define FF_0P0A_BDM2_B0 (1369.353271849711)
-/* b[1] = -2*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 9*a_3/(b_0*pow(dt, 3))
+/* b[1] = -2*d_1/(dt*n_0) - 5*d_2/(dt^2*n_0) - 9*d_3/(dt^3*n_0)
  *      = -2017615231/432500 = -4665.006314450867052023121
  */
 #define FF_0P0A_BDM2_B1 (-4665.006314450867)
-/* b[2] = (1.0/2.0)*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 12*a_3/(b_0*pow(dt, 3))
+/* b[2] = d_1/(2*dt*n_0) + 4*d_2/(dt^2*n_0) + 12*d_3/(dt^3*n_0)
  *      = 10266415231/1730000 = 5934.344064161849710982659
  */
 #define FF_0P0A_BDM2_B2 (5934.34406416185)
-/* b[3] = -a_2/(b_0*pow(dt, 2)) - 7*a_3/(b_0*pow(dt, 3))
+/* b[3] = -d_2/(dt^2*n_0) - 7*d_3/(dt^3*n_0)
  *      = -576320/173 = -3331.329479768786127167630
  */
 #define FF_0P0A_BDM2_B3 (-3331.3294797687863)
-/* b[4] = (3.0/2.0)*a_3/(b_0*pow(dt, 3))
+/* b[4] = 3*d_3/(2*dt^3*n_0)
  *      = 120000/173 = 693.6416184971098265895954
  */
 #define FF_0P0A_BDM2_B4 (693.6416184971098)
-/* DC gain B(1)/A(1), for reset */
+/* DC gain B(1)/A(1) (rounded once from its exact value 17354673/17300000), for reset */
 #define FF_0P0A_BDM2_DC_GAIN (1.003160289017341)
 
 void ff_0p0A_bdm2_init(ff_0p0A_bdm2_state *state)
@@ -58,8 +68,7 @@ void ff_0p0A_bdm2_reset(ff_0p0A_bdm2_state *state, ff_0p0A_bdm2_real x0)
 ff_0p0A_bdm2_real ff_0p0A_bdm2_step(ff_0p0A_bdm2_state *state, ff_0p0A_bdm2_real x_desired)
 {
     ff_0p0A_bdm2_real u;
-    /* evaluated left to right as written (build without FMA contraction for the same bits
-     * on every IEEE 754 machine) */
+    /* evaluated left to right as written */
     u = FF_0P0A_BDM2_B0 * x_desired
         + FF_0P0A_BDM2_B1 * state->x[0]
         + FF_0P0A_BDM2_B2 * state->x[1]
@@ -70,4 +79,13 @@ ff_0p0A_bdm2_real ff_0p0A_bdm2_step(ff_0p0A_bdm2_state *state, ff_0p0A_bdm2_real
     state->x[1] = state->x[0];
     state->x[0] = x_desired;
     return u;
+}
+
+void ff_0p0A_bdm2_process(ff_0p0A_bdm2_state *state, const ff_0p0A_bdm2_real *x,
+                          ff_0p0A_bdm2_real *u, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        u[i] = ff_0p0A_bdm2_step(state, x[i]);
+    }
 }

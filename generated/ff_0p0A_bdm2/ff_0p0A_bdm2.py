@@ -7,8 +7,9 @@
     u_i = sum_{k=0}^{NB-1} B[k] x_{i-k} - sum_{k=1}^{NA} A[k] u_{i-k}
 
 x is the desired displacement, u the command. B and A are in ascending powers of z^-1, as
-scipy.signal.lfilter(B, A, x) takes them. Python floats are IEEE double; the step evaluates
-in the same order as the generated C, so it returns the same values bit for bit.
+scipy.signal.lfilter(B, A, x) takes them.
+Python floats are IEEE double; the step evaluates in the same order as the generated C
+(direct form), so it returns the same values bit for bit.
 
 Example
 -------
@@ -19,20 +20,28 @@ Example
 
 import sys
 
-__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN"]
+__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN",
+           "REALIZATION"]
 
 NB = 5
 NA = 0
 FS = 2000.0
 DT = 1.0 / FS
+REALIZATION = "direct"
 
-# Taps, each rounded once from its exact value (closed form = exact value):
-#   b[0] = 1369.353271849711 = a_0/b_0 + (3.0/2.0)*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + (5.0/2.0)*a_3/(b_0*pow(dt, 3)) = 23689811603/17300000 = 1369.353271849710982658960
-#   b[1] = -4665.006314450867 = -2*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 9*a_3/(b_0*pow(dt, 3)) = -2017615231/432500 = -4665.006314450867052023121
-#   b[2] = 5934.34406416185 = (1.0/2.0)*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 12*a_3/(b_0*pow(dt, 3)) = 10266415231/1730000 = 5934.344064161849710982659
-#   b[3] = -3331.3294797687863 = -a_2/(b_0*pow(dt, 2)) - 7*a_3/(b_0*pow(dt, 3)) = -576320/173 = -3331.329479768786127167630
-#   b[4] = 693.6416184971098 = (3.0/2.0)*a_3/(b_0*pow(dt, 3)) = 120000/173 = 693.6416184971098265895954
-B = (1369.353271849711, -4665.006314450867, 5934.34406416185, -3331.3294797687863, 693.6416184971098,)
+# Coefficients, each rounded once from its exact value (literal = closed form = exact value;
+# d_k, n_k: coefficients of s^k in the plant's D(s) and N(s)):
+#   b[0] = 1369.353271849711 = d_0/n_0 + 3*d_1/(2*dt*n_0) + 2*d_2/(dt^2*n_0) + 5*d_3/(2*dt^3*n_0) =
+#       23689811603/17300000 = 1369.353271849710982658960
+#   b[1] = -4665.006314450867 = -2*d_1/(dt*n_0) - 5*d_2/(dt^2*n_0) - 9*d_3/(dt^3*n_0) =
+#       -2017615231/432500 = -4665.006314450867052023121
+#   b[2] = 5934.34406416185 = d_1/(2*dt*n_0) + 4*d_2/(dt^2*n_0) + 12*d_3/(dt^3*n_0) =
+#       10266415231/1730000 = 5934.344064161849710982659
+#   b[3] = -3331.3294797687863 = -d_2/(dt^2*n_0) - 7*d_3/(dt^3*n_0) = -576320/173 =
+#       -3331.329479768786127167630
+#   b[4] = 693.6416184971098 = 3*d_3/(2*dt^3*n_0) = 120000/173 = 693.6416184971098265895954
+B = (1369.353271849711, -4665.006314450867, 5934.34406416185, -3331.3294797687863,
+     693.6416184971098,)
 A = (1.0,)
 DC_GAIN = 1.003160289017341
 

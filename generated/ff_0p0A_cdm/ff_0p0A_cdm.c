@@ -6,33 +6,43 @@
  */
 #include "ff_0p0A_cdm.h"
 
+/* The same bits on every IEEE 754 machine need a fixed evaluation order (written out below)
+ * and no fused multiply-add: build with -std=c99 (or c89) or -ffp-contract=off (see
+ * ff_0p0A_cdm.mk); clang and MSVC also honour the pragma. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(_MSC_VER)
+#pragma fp_contract(off)
+#endif
+
 /*
- * Taps, ascending powers of z^-1, each rounded once from its exact value.
- * Symbols of the closed forms:
- *   a_0 = 17354673
- *   a_1 = 13615231/100 = 136152.3100000000000000000
- *   a_2 = 408
- *   a_3 = 1
- *   b_0 = 17300000
+ * Taps b[k], a[k] in ascending powers of z^-1, each rounded once from its exact value (a ratio of
+ *   long integers is shown by its first 40 digits).
+ * Symbols of the closed forms (d_k: coefficient of s^k in the plant's D(s), n_k: in N(s)):
+ *   d_0 = 17354673
+ *   d_1 = 13615231/100 = 136152.3100000000000000000
+ *   d_2 = 408
+ *   d_3 = 1
+ *   n_0 = 17300000
  *   dt = 1/2000 = 0.0005000000000000000000000000
  */
-/* b[0] = a_0/b_0 + 2*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + a_3/(b_0*pow(dt, 3))
+/* b[0] = d_0/n_0 + 2*d_1/(dt*n_0) + 2*d_2/(dt^2*n_0) + d_3/(dt^3*n_0)
  *      = 11825963913/17300000 = 683.5817290751445086705202
  */
 #define FF_0P0A_CDM_B0 (683.5817290751445)
-/* b[1] = -7.0/2.0*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 3*a_3/(b_0*pow(dt, 3))
+/* b[1] = -7*d_1/(2*dt*n_0) - 5*d_2/(dt^2*n_0) - 3*d_3/(dt^3*n_0)
  *      = -3311306617/1730000 = -1914.050067630057803468208
  */
 #define FF_0P0A_CDM_B1 (-1914.0500676300578)
-/* b[2] = 2*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 3*a_3/(b_0*pow(dt, 3))
+/* b[2] = 2*d_1/(dt*n_0) + 4*d_2/(dt^2*n_0) + 3*d_3/(dt^3*n_0)
  *      = 776815231/432500 = 1796.104580346820809248555
  */
 #define FF_0P0A_CDM_B2 (1796.1045803468207)
-/* b[3] = -1.0/2.0*a_1/(b_0*dt) - a_2/(b_0*pow(dt, 2)) - a_3/(b_0*pow(dt, 3))
+/* b[3] = -d_1/(2*dt*n_0) - d_2/(dt^2*n_0) - d_3/(dt^3*n_0)
  *      = -976815231/1730000 = -564.6330815028901734104046
  */
 #define FF_0P0A_CDM_B3 (-564.6330815028901)
-/* DC gain B(1)/A(1), for reset */
+/* DC gain B(1)/A(1) (rounded once from its exact value 17354673/17300000), for reset */
 #define FF_0P0A_CDM_DC_GAIN (1.003160289017341)
 
 void ff_0p0A_cdm_init(ff_0p0A_cdm_state *state)
@@ -52,8 +62,7 @@ void ff_0p0A_cdm_reset(ff_0p0A_cdm_state *state, ff_0p0A_cdm_real x0)
 ff_0p0A_cdm_real ff_0p0A_cdm_step(ff_0p0A_cdm_state *state, ff_0p0A_cdm_real x_desired)
 {
     ff_0p0A_cdm_real u;
-    /* evaluated left to right as written (build without FMA contraction for the same bits
-     * on every IEEE 754 machine) */
+    /* evaluated left to right as written */
     u = FF_0P0A_CDM_B0 * x_desired
         + FF_0P0A_CDM_B1 * state->x[0]
         + FF_0P0A_CDM_B2 * state->x[1]
@@ -62,4 +71,13 @@ ff_0p0A_cdm_real ff_0p0A_cdm_step(ff_0p0A_cdm_state *state, ff_0p0A_cdm_real x_d
     state->x[1] = state->x[0];
     state->x[0] = x_desired;
     return u;
+}
+
+void ff_0p0A_cdm_process(ff_0p0A_cdm_state *state, const ff_0p0A_cdm_real *x, ff_0p0A_cdm_real *u,
+                         size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        u[i] = ff_0p0A_cdm_step(state, x[i]);
+    }
 }

@@ -7,8 +7,9 @@
     u_i = sum_{k=0}^{NB-1} B[k] x_{i-k} - sum_{k=1}^{NA} A[k] u_{i-k}
 
 x is the desired displacement, u the command. B and A are in ascending powers of z^-1, as
-scipy.signal.lfilter(B, A, x) takes them. Python floats are IEEE double; the step evaluates
-in the same order as the generated C, so it returns the same values bit for bit.
+scipy.signal.lfilter(B, A, x) takes them.
+Python floats are IEEE double; the step evaluates in the same order as the generated C
+(direct form), so it returns the same values bit for bit.
 
 Example
 -------
@@ -19,18 +20,25 @@ Example
 
 import sys
 
-__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN"]
+__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN",
+           "REALIZATION"]
 
 NB = 4
 NA = 0
 FS = 2000.0
 DT = 1.0 / FS
+REALIZATION = "direct"
 
-# Taps, each rounded once from its exact value (closed form = exact value):
-#   b[0] = 683.5817290751445 = a_0/b_0 + 2*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + a_3/(b_0*pow(dt, 3)) = 11825963913/17300000 = 683.5817290751445086705202
-#   b[1] = -1914.0500676300578 = -7.0/2.0*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 3*a_3/(b_0*pow(dt, 3)) = -3311306617/1730000 = -1914.050067630057803468208
-#   b[2] = 1796.1045803468207 = 2*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 3*a_3/(b_0*pow(dt, 3)) = 776815231/432500 = 1796.104580346820809248555
-#   b[3] = -564.6330815028901 = -1.0/2.0*a_1/(b_0*dt) - a_2/(b_0*pow(dt, 2)) - a_3/(b_0*pow(dt, 3)) = -976815231/1730000 = -564.6330815028901734104046
+# Coefficients, each rounded once from its exact value (literal = closed form = exact value;
+# d_k, n_k: coefficients of s^k in the plant's D(s) and N(s)):
+#   b[0] = 683.5817290751445 = d_0/n_0 + 2*d_1/(dt*n_0) + 2*d_2/(dt^2*n_0) + d_3/(dt^3*n_0) =
+#       11825963913/17300000 = 683.5817290751445086705202
+#   b[1] = -1914.0500676300578 = -7*d_1/(2*dt*n_0) - 5*d_2/(dt^2*n_0) - 3*d_3/(dt^3*n_0) =
+#       -3311306617/1730000 = -1914.050067630057803468208
+#   b[2] = 1796.1045803468207 = 2*d_1/(dt*n_0) + 4*d_2/(dt^2*n_0) + 3*d_3/(dt^3*n_0) =
+#       776815231/432500 = 1796.104580346820809248555
+#   b[3] = -564.6330815028901 = -d_1/(2*dt*n_0) - d_2/(dt^2*n_0) - d_3/(dt^3*n_0) =
+#       -976815231/1730000 = -564.6330815028901734104046
 B = (683.5817290751445, -1914.0500676300578, 1796.1045803468207, -564.6330815028901,)
 A = (1.0,)
 DC_GAIN = 1.003160289017341

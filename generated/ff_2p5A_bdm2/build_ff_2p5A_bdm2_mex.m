@@ -8,8 +8,34 @@ function build_ff_2p5A_bdm2_mex()
 % from ff_2p5A_bdm2_mex.c and the standalone core ff_2p5A_bdm2.c, in this file's folder.
 % MATLAB: needs a supported C compiler (mex -setup C). GNU Octave: needs mkoctfile
 % (Debian/Ubuntu package liboctave-dev); Octave's mex runs mkoctfile --mex.
+% gcc and clang (Linux, macOS, MinGW; Octave's mkoctfile) get -std=c99 -ffp-contract=off, so
+% the gateway computes the same bits as the standalone core; MSVC does not contract a*b + c
+% into a fused multiply-add by default (the core also sets #pragma fp_contract(off)).
 here = fileparts(mfilename('fullpath'));
 previous = cd(here);
 restore = onCleanup(@() cd(previous));
-mex ff_2p5A_bdm2_mex.c ff_2p5A_bdm2.c
+sources = { 'ff_2p5A_bdm2_mex.c', 'ff_2p5A_bdm2.c' };
+flags = '-std=c99 -ffp-contract=off';
+if exist('OCTAVE_VERSION', 'builtin')
+    % Octave's mex runs mkoctfile, which reads CFLAGS from the environment.
+    saved = getenv('CFLAGS');
+    cflags = saved;
+    if isempty(cflags)
+        cflags = strtrim(mkoctfile('-p', 'CFLAGS'));
+    end
+    setenv('CFLAGS', [cflags ' ' flags]);
+    if isempty(saved)
+        environment = onCleanup(@() unsetenv('CFLAGS'));
+    else
+        environment = onCleanup(@() setenv('CFLAGS', saved));
+    end
+    mex(sources{:});
+else
+    compiler = mex.getCompilerConfigurations('C', 'Selected');
+    if isempty(compiler) || isempty(strfind(lower(compiler.ShortName), 'msvc'))
+        mex(['CFLAGS=$CFLAGS ' flags], sources{:});
+    else
+        mex(sources{:});
+    end
+end
 end

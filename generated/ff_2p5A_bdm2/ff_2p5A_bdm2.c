@@ -6,37 +6,47 @@
  */
 #include "ff_2p5A_bdm2.h"
 
+/* The same bits on every IEEE 754 machine need a fixed evaluation order (written out below)
+ * and no fused multiply-add: build with -std=c99 (or c89) or -ffp-contract=off (see
+ * ff_2p5A_bdm2.mk); clang and MSVC also honour the pragma. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(_MSC_VER)
+#pragma fp_contract(off)
+#endif
+
 /*
- * Taps, ascending powers of z^-1, each rounded once from its exact value.
- * Symbols of the closed forms:
- *   a_0 = 16251620
- *   a_1 = 4116533/25 = 164661.3200000000000000000
- *   a_2 = 2294/5 = 458.8000000000000000000000
- *   a_3 = 1
- *   b_0 = 16130000
+ * Taps b[k], a[k] in ascending powers of z^-1, each rounded once from its exact value (a ratio of
+ *   long integers is shown by its first 40 digits).
+ * Symbols of the closed forms (d_k: coefficient of s^k in the plant's D(s), n_k: in N(s)):
+ *   d_0 = 16251620
+ *   d_1 = 4116533/25 = 164661.3200000000000000000
+ *   d_2 = 2294/5 = 458.8000000000000000000000
+ *   d_3 = 1
+ *   n_0 = 16130000
  *   dt = 1/2000 = 0.0005000000000000000000000000
  */
-/* b[0] = a_0/b_0 + (3.0/2.0)*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + (5.0/2.0)*a_3/(b_0*pow(dt, 3))
+/* b[0] = d_0/n_0 + 3*d_1/(2*dt*n_0) + 2*d_2/(dt^2*n_0) + 5*d_3/(2*dt^3*n_0)
  *      = 1209031779/806500 = 1499.109459392436453812771
  */
 #define FF_2P5A_BDM2_B0 (1499.1094593924365)
-/* b[1] = -2*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 9*a_3/(b_0*pow(dt, 3))
+/* b[1] = -2*d_1/(dt*n_0) - 5*d_2/(dt^2*n_0) - 9*d_3/(dt^3*n_0)
  *      = -1022933066/201625 = -5073.443600743955362678239
  */
 #define FF_2P5A_BDM2_B1 (-5073.443600743955)
-/* b[2] = (1.0/2.0)*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 12*a_3/(b_0*pow(dt, 3))
+/* b[2] = d_1/(2*dt*n_0) + 4*d_2/(dt^2*n_0) + 12*d_3/(dt^3*n_0)
  *      = 2587636533/403250 = 6416.953584624922504649721
  */
 #define FF_2P5A_BDM2_B2 (6416.953584624923)
-/* b[3] = -a_2/(b_0*pow(dt, 2)) - 7*a_3/(b_0*pow(dt, 3))
+/* b[3] = -d_2/(dt^2*n_0) - 7*d_3/(dt^3*n_0)
  *      = -5783520/1613 = -3585.567265964042157470552
  */
 #define FF_2P5A_BDM2_B3 (-3585.5672659640422)
-/* b[4] = (3.0/2.0)*a_3/(b_0*pow(dt, 3))
+/* b[4] = 3*d_3/(2*dt^3*n_0)
  *      = 1200000/1613 = 743.9553626782393056416615
  */
 #define FF_2P5A_BDM2_B4 (743.9553626782393)
-/* DC gain B(1)/A(1), for reset */
+/* DC gain B(1)/A(1) (rounded once from its exact value 812581/806500), for reset */
 #define FF_2P5A_BDM2_DC_GAIN (1.007539987600744)
 
 void ff_2p5A_bdm2_init(ff_2p5A_bdm2_state *state)
@@ -58,8 +68,7 @@ void ff_2p5A_bdm2_reset(ff_2p5A_bdm2_state *state, ff_2p5A_bdm2_real x0)
 ff_2p5A_bdm2_real ff_2p5A_bdm2_step(ff_2p5A_bdm2_state *state, ff_2p5A_bdm2_real x_desired)
 {
     ff_2p5A_bdm2_real u;
-    /* evaluated left to right as written (build without FMA contraction for the same bits
-     * on every IEEE 754 machine) */
+    /* evaluated left to right as written */
     u = FF_2P5A_BDM2_B0 * x_desired
         + FF_2P5A_BDM2_B1 * state->x[0]
         + FF_2P5A_BDM2_B2 * state->x[1]
@@ -70,4 +79,13 @@ ff_2p5A_bdm2_real ff_2p5A_bdm2_step(ff_2p5A_bdm2_state *state, ff_2p5A_bdm2_real
     state->x[1] = state->x[0];
     state->x[0] = x_desired;
     return u;
+}
+
+void ff_2p5A_bdm2_process(ff_2p5A_bdm2_state *state, const ff_2p5A_bdm2_real *x,
+                          ff_2p5A_bdm2_real *u, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        u[i] = ff_2p5A_bdm2_step(state, x[i]);
+    }
 }

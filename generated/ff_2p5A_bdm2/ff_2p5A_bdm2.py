@@ -7,8 +7,9 @@
     u_i = sum_{k=0}^{NB-1} B[k] x_{i-k} - sum_{k=1}^{NA} A[k] u_{i-k}
 
 x is the desired displacement, u the command. B and A are in ascending powers of z^-1, as
-scipy.signal.lfilter(B, A, x) takes them. Python floats are IEEE double; the step evaluates
-in the same order as the generated C, so it returns the same values bit for bit.
+scipy.signal.lfilter(B, A, x) takes them.
+Python floats are IEEE double; the step evaluates in the same order as the generated C
+(direct form), so it returns the same values bit for bit.
 
 Example
 -------
@@ -19,20 +20,28 @@ Example
 
 import sys
 
-__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN"]
+__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN",
+           "REALIZATION"]
 
 NB = 5
 NA = 0
 FS = 2000.0
 DT = 1.0 / FS
+REALIZATION = "direct"
 
-# Taps, each rounded once from its exact value (closed form = exact value):
-#   b[0] = 1499.1094593924365 = a_0/b_0 + (3.0/2.0)*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + (5.0/2.0)*a_3/(b_0*pow(dt, 3)) = 1209031779/806500 = 1499.109459392436453812771
-#   b[1] = -5073.443600743955 = -2*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 9*a_3/(b_0*pow(dt, 3)) = -1022933066/201625 = -5073.443600743955362678239
-#   b[2] = 6416.953584624923 = (1.0/2.0)*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 12*a_3/(b_0*pow(dt, 3)) = 2587636533/403250 = 6416.953584624922504649721
-#   b[3] = -3585.5672659640422 = -a_2/(b_0*pow(dt, 2)) - 7*a_3/(b_0*pow(dt, 3)) = -5783520/1613 = -3585.567265964042157470552
-#   b[4] = 743.9553626782393 = (3.0/2.0)*a_3/(b_0*pow(dt, 3)) = 1200000/1613 = 743.9553626782393056416615
-B = (1499.1094593924365, -5073.443600743955, 6416.953584624923, -3585.5672659640422, 743.9553626782393,)
+# Coefficients, each rounded once from its exact value (literal = closed form = exact value;
+# d_k, n_k: coefficients of s^k in the plant's D(s) and N(s)):
+#   b[0] = 1499.1094593924365 = d_0/n_0 + 3*d_1/(2*dt*n_0) + 2*d_2/(dt^2*n_0) + 5*d_3/(2*dt^3*n_0) =
+#       1209031779/806500 = 1499.109459392436453812771
+#   b[1] = -5073.443600743955 = -2*d_1/(dt*n_0) - 5*d_2/(dt^2*n_0) - 9*d_3/(dt^3*n_0) =
+#       -1022933066/201625 = -5073.443600743955362678239
+#   b[2] = 6416.953584624923 = d_1/(2*dt*n_0) + 4*d_2/(dt^2*n_0) + 12*d_3/(dt^3*n_0) =
+#       2587636533/403250 = 6416.953584624922504649721
+#   b[3] = -3585.5672659640422 = -d_2/(dt^2*n_0) - 7*d_3/(dt^3*n_0) = -5783520/1613 =
+#       -3585.567265964042157470552
+#   b[4] = 743.9553626782393 = 3*d_3/(2*dt^3*n_0) = 1200000/1613 = 743.9553626782393056416615
+B = (1499.1094593924365, -5073.443600743955, 6416.953584624923, -3585.5672659640422,
+     743.9553626782393,)
 A = (1.0,)
 DC_GAIN = 1.007539987600744
 

@@ -10,17 +10,20 @@
  * Ports:      input 0, width 1: desired displacement x (direct feedthrough);
  *             output 0, width 1: command u.
  * Parameters: both optional and not tunable, in this order:
- *             1. Ts: sample time in s; -1, [] or absent: the design's dt = 0.0005 s
- *                (the coefficients hold for fs = 2000 Hz only);
+ *             1. Ts: sample time in s; -1, [] or absent: the design's dt = 0.0005 s;
+ *                any other value is refused (the coefficients hold for fs = 2000 Hz
+ *                only);
  *             2. x0: rest position the history is reset to when the block initialises its
  *                states; [] or absent: the first input sample (no start-up spike).
  * State:      DWork 0 holds this block's ff_2p5A_bdm2_state (as real_T, so it is aligned),
  *             DWork 1 flags a reset that waits for the first input. No static data: any
  *             number of blocks, code reuse safe.
  * Timing:     mdlOutputs computes u from a copy of the state (calling it twice in a step is
- *             harmless); mdlUpdate advances the state with the same input. The output
- *             sequence equals ff_2p5A_bdm2_step() called once per sample.
- * Build:      build_ff_2p5A_bdm2_sfun.m (mex ff_2p5A_bdm2_sfun.c ff_2p5A_bdm2.c).
+ *             harmless); mdlUpdate advances the state with the same input, both through
+ *             ff_2p5A_bdm2_process(). The output sequence equals ff_2p5A_bdm2_step() called once
+ *             per sample.
+ * Build:      build_ff_2p5A_bdm2_sfun.m (mex with -std=c99 -ffp-contract=off where the compiler
+ *             is gcc or clang: the same bits as the standalone core).
  */
 #define S_FUNCTION_NAME  ff_2p5A_bdm2_sfun
 #define S_FUNCTION_LEVEL 2
@@ -28,10 +31,27 @@
 #include "simstruc.h"
 #include "ff_2p5A_bdm2.h"
 
-/* The design's sample time in s (1 / 2000 Hz). */
+/* The design's sample time in s (1 / 2000 Hz), and the relative tolerance of a given
+ * Ts against it (a Ts computed as 1/2000 in MATLAB is exactly this double). */
 #define FF_2P5A_BDM2_SFUN_DT 0.0005
+#define FF_2P5A_BDM2_SFUN_DT_TOLERANCE 1e-9
 
 #define FF_2P5A_BDM2_SFUN_N_PARAMS 2
+
+/* The messages of ssSetErrorStatus (static strings, one line each). */
+#define FF_2P5A_BDM2_SFUN_MSG_COUNT \
+    "ff_2p5A_bdm2_sfun: " \
+    "at most 2 parameters (Ts, x0)"
+#define FF_2P5A_BDM2_SFUN_MSG_TS \
+    "ff_2p5A_bdm2_sfun: " \
+    "Ts must be [], -1 or a positive finite scalar"
+#define FF_2P5A_BDM2_SFUN_MSG_RATE \
+    "ff_2p5A_bdm2_sfun: " \
+    "Ts must be -1, [] or the design's sample time 0.0005 s (fs = 2000 Hz): " \
+    "the coefficients hold at that rate only"
+#define FF_2P5A_BDM2_SFUN_MSG_X0 \
+    "ff_2p5A_bdm2_sfun: " \
+    "x0 must be [] or a finite real scalar"
 #define FF_2P5A_BDM2_SFUN_TS(S) ssGetSFcnParam(S, 0)
 #define FF_2P5A_BDM2_SFUN_X0(S) ssGetSFcnParam(S, 1)
 
@@ -39,17 +59,31 @@
 #define FF_2P5A_BDM2_SFUN_STATE_WIDTH \
     ((int_T) ((sizeof(ff_2p5A_bdm2_state) + sizeof(real_T) - 1) / sizeof(real_T)))
 
+/**
+ * @brief The block's ff_2p5A_bdm2_state, kept in DWork 0.
+ * @param S the SimStruct of this block instance
+ * @return a pointer into the DWork of this block
+ */
 static ff_2p5A_bdm2_state *sfun_state(SimStruct *S)
 {
     return (ff_2p5A_bdm2_state *) ssGetDWork(S, 0);
 }
 
+/**
+ * @brief The flag of a reset that waits for the first input, in DWork 1.
+ * @param S the SimStruct of this block instance
+ * @return a pointer into the DWork of this block
+ */
 static boolean_T *sfun_reset_pending(SimStruct *S)
 {
     return (boolean_T *) ssGetDWork(S, 1);
 }
 
-/* Block parameter 1, or the design's sample time when it is absent, [] or -1. */
+/**
+ * @brief Block parameter 1, or the design's sample time when it is absent, [] or -1.
+ * @param S the SimStruct of this block instance
+ * @return the sample time in s
+ */
 static real_T sfun_sample_time(SimStruct *S)
 {
     if (ssGetSFcnParamsCount(S) >= 1
@@ -62,14 +96,36 @@ static real_T sfun_sample_time(SimStruct *S)
     return FF_2P5A_BDM2_SFUN_DT;
 }
 
-/* True when block parameter 2 gives a rest position. */
+/**
+ * @brief Whether ts is the design's sample time 0.0005 s (to a relative 1e-9).
+ * @param ts a sample time in s
+ * @return 1 if it is, else 0
+ */
+static int_T sfun_is_design_sample_time(real_T ts)
+{
+    real_T d = ts - FF_2P5A_BDM2_SFUN_DT;
+    if (d < 0.0) {
+        d = -d;
+    }
+    return d <= FF_2P5A_BDM2_SFUN_DT_TOLERANCE * FF_2P5A_BDM2_SFUN_DT;
+}
+
+/**
+ * @brief Whether block parameter 2 gives a rest position.
+ * @param S the SimStruct of this block instance
+ * @return 1 if it does, else 0
+ */
 static int_T sfun_has_rest_position(SimStruct *S)
 {
     return ssGetSFcnParamsCount(S) >= 2
         && mxGetNumberOfElements(FF_2P5A_BDM2_SFUN_X0(S)) > 0;
 }
 
-/* Do the reset that waits for the first input (no parameter x0), once. */
+/**
+ * @brief Do the reset that waits for the first input (no parameter x0), once.
+ * @param S the SimStruct of this block instance
+ * @param x the first input sample: the rest position
+ */
 static void sfun_settle(SimStruct *S, real_T x)
 {
     boolean_T *pending = sfun_reset_pending(S);
@@ -81,6 +137,12 @@ static void sfun_settle(SimStruct *S, real_T x)
 
 #define MDL_CHECK_PARAMETERS
 #if defined(MDL_CHECK_PARAMETERS) && defined(MATLAB_MEX_FILE)
+/**
+ * @brief Whether a parameter is one finite real double (x - x == 0 holds for finite x only: no libm
+ *        needed).
+ * @param p the parameter
+ * @return 1 if it is, else 0
+ */
 static int_T sfun_is_real_scalar(const mxArray *p)
 {
     /* x - x == 0 holds for finite x only (no libm needed). */
@@ -88,31 +150,46 @@ static int_T sfun_is_real_scalar(const mxArray *p)
         && mxGetPr(p)[0] - mxGetPr(p)[0] == 0.0;
 }
 
+/**
+ * @brief Check the dialog parameters (simulation builds): at most 2; Ts [], -1 or the design's
+ *        sample time; x0 [] or a finite real scalar. Sets the error status with a one-line message
+ *        on a bad value.
+ * @param S the SimStruct of this block instance
+ */
 static void mdlCheckParameters(SimStruct *S)
 {
     int_T n = ssGetSFcnParamsCount(S);
     if (n > FF_2P5A_BDM2_SFUN_N_PARAMS) {
-        ssSetErrorStatus(S, "ff_2p5A_bdm2_sfun: at most 2 parameters (Ts, x0)");
+        ssSetErrorStatus(S, FF_2P5A_BDM2_SFUN_MSG_COUNT);
         return;
     }
     if (n >= 1) {
         const mxArray *ts = FF_2P5A_BDM2_SFUN_TS(S);
         if (mxGetNumberOfElements(ts) > 0
             && (!sfun_is_real_scalar(ts) || !(mxGetPr(ts)[0] > 0.0 || mxGetPr(ts)[0] == -1.0))) {
-            ssSetErrorStatus(S, "ff_2p5A_bdm2_sfun: Ts must be [], -1 or a positive finite scalar");
+            ssSetErrorStatus(S, FF_2P5A_BDM2_SFUN_MSG_TS);
+            return;
+        }
+        if (mxGetNumberOfElements(ts) > 0 && mxGetPr(ts)[0] != -1.0
+            && !sfun_is_design_sample_time(mxGetPr(ts)[0])) {
+            ssSetErrorStatus(S, FF_2P5A_BDM2_SFUN_MSG_RATE);
             return;
         }
     }
     if (n >= 2) {
         const mxArray *x0 = FF_2P5A_BDM2_SFUN_X0(S);
         if (mxGetNumberOfElements(x0) > 0 && !sfun_is_real_scalar(x0)) {
-            ssSetErrorStatus(S, "ff_2p5A_bdm2_sfun: x0 must be [] or a finite real scalar");
+            ssSetErrorStatus(S, FF_2P5A_BDM2_SFUN_MSG_X0);
             return;
         }
     }
 }
 #endif
 
+/**
+ * @brief Ports, parameters, sample times and DWork of the block.
+ * @param S the SimStruct of this block instance
+ */
 static void mdlInitializeSizes(SimStruct *S)
 {
     int_T n_params = ssGetSFcnParamsCount(S);
@@ -128,7 +205,7 @@ static void mdlInitializeSizes(SimStruct *S)
     }
 #endif
     if (n_params > FF_2P5A_BDM2_SFUN_N_PARAMS) {
-        ssSetErrorStatus(S, "ff_2p5A_bdm2_sfun: at most 2 parameters (Ts, x0)");
+        ssSetErrorStatus(S, FF_2P5A_BDM2_SFUN_MSG_COUNT);
         return;
     }
     for (i = 0; i < n_params; i++) {
@@ -165,46 +242,80 @@ static void mdlInitializeSizes(SimStruct *S)
     ssSetOptions(S, SS_OPTION_EXCEPTION_FREE_CODE | SS_OPTION_WORKS_WITH_CODE_REUSE);
 }
 
+/**
+ * @brief The design's sample time, offset 0; another Ts sets the error status.
+ * @param S the SimStruct of this block instance
+ */
 static void mdlInitializeSampleTimes(SimStruct *S)
 {
-    ssSetSampleTime(S, 0, sfun_sample_time(S));
+    real_T ts = sfun_sample_time(S);
+    if (!sfun_is_design_sample_time(ts)) {
+        ssSetErrorStatus(S, FF_2P5A_BDM2_SFUN_MSG_RATE);
+        return;
+    }
+    ssSetSampleTime(S, 0, ts);
     ssSetOffsetTime(S, 0, 0.0);
 }
 
-/* Called at the start and whenever Simulink resets the block's states (enabled subsystems). */
 #define MDL_INITIALIZE_CONDITIONS
+/**
+ * @brief Called at the start and whenever Simulink resets the block's states (enabled subsystems):
+ *        init, then rest at x0 or at the first input.
+ * @param S the SimStruct of this block instance
+ */
 static void mdlInitializeConditions(SimStruct *S)
 {
     ff_2p5A_bdm2_state *state = sfun_state(S);
     ff_2p5A_bdm2_init(state);
     if (sfun_has_rest_position(S)) {
-        ff_2p5A_bdm2_reset(state, (ff_2p5A_bdm2_real) mxGetPr(FF_2P5A_BDM2_SFUN_X0(S))[0]);
+        real_T x0 = mxGetPr(FF_2P5A_BDM2_SFUN_X0(S))[0];
+        ff_2p5A_bdm2_reset(state, (ff_2p5A_bdm2_real) x0);
         *sfun_reset_pending(S) = 0;
     } else {
         *sfun_reset_pending(S) = 1;
     }
 }
 
+/**
+ * @brief The command for this step, from a copy of the state (calling it twice in a step is
+ *        harmless).
+ * @param S the SimStruct of this block instance
+ * @param tid the task id (unused: one sample time)
+ */
 static void mdlOutputs(SimStruct *S, int_T tid)
 {
     InputRealPtrsType x = ssGetInputPortRealSignalPtrs(S, 0);
     real_T *u = ssGetOutputPortRealSignal(S, 0);
     ff_2p5A_bdm2_state scratch;
+    ff_2p5A_bdm2_real xin = (ff_2p5A_bdm2_real) *x[0];
+    ff_2p5A_bdm2_real uout;
     (void) tid;
     sfun_settle(S, *x[0]);
     scratch = *sfun_state(S);
-    u[0] = (real_T) ff_2p5A_bdm2_step(&scratch, (ff_2p5A_bdm2_real) *x[0]);
+    ff_2p5A_bdm2_process(&scratch, &xin, &uout, 1);
+    u[0] = (real_T) uout;
 }
 
 #define MDL_UPDATE
+/**
+ * @brief Advance the state with this step's input.
+ * @param S the SimStruct of this block instance
+ * @param tid the task id (unused: one sample time)
+ */
 static void mdlUpdate(SimStruct *S, int_T tid)
 {
     InputRealPtrsType x = ssGetInputPortRealSignalPtrs(S, 0);
+    ff_2p5A_bdm2_real xin = (ff_2p5A_bdm2_real) *x[0];
+    ff_2p5A_bdm2_real uout;
     (void) tid;
     sfun_settle(S, *x[0]);
-    (void) ff_2p5A_bdm2_step(sfun_state(S), (ff_2p5A_bdm2_real) *x[0]);
+    ff_2p5A_bdm2_process(sfun_state(S), &xin, &uout, 1);
 }
 
+/**
+ * @brief Nothing to free: the state is DWork, owned by Simulink.
+ * @param S the SimStruct of this block instance
+ */
 static void mdlTerminate(SimStruct *S)
 {
     (void) S; /* nothing to free: the state is DWork, owned by Simulink */

@@ -6,33 +6,43 @@
  */
 #include "ff_2p5A_cdm.h"
 
+/* The same bits on every IEEE 754 machine need a fixed evaluation order (written out below)
+ * and no fused multiply-add: build with -std=c99 (or c89) or -ffp-contract=off (see
+ * ff_2p5A_cdm.mk); clang and MSVC also honour the pragma. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(_MSC_VER)
+#pragma fp_contract(off)
+#endif
+
 /*
- * Taps, ascending powers of z^-1, each rounded once from its exact value.
- * Symbols of the closed forms:
- *   a_0 = 16251620
- *   a_1 = 4116533/25 = 164661.3200000000000000000
- *   a_2 = 2294/5 = 458.8000000000000000000000
- *   a_3 = 1
- *   b_0 = 16130000
+ * Taps b[k], a[k] in ascending powers of z^-1, each rounded once from its exact value (a ratio of
+ *   long integers is shown by its first 40 digits).
+ * Symbols of the closed forms (d_k: coefficient of s^k in the plant's D(s), n_k: in N(s)):
+ *   d_0 = 16251620
+ *   d_1 = 4116533/25 = 164661.3200000000000000000
+ *   d_2 = 2294/5 = 458.8000000000000000000000
+ *   d_3 = 1
+ *   n_0 = 16130000
  *   dt = 1/2000 = 0.0005000000000000000000000000
  */
-/* b[0] = a_0/b_0 + 2*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + a_3/(b_0*pow(dt, 3))
+/* b[0] = d_0/n_0 + 2*d_1/(dt*n_0) + 2*d_2/(dt^2*n_0) + d_3/(dt^3*n_0)
  *      = 123452969/161300 = 765.3624860508369497830130
  */
 #define FF_2P5A_CDM_B0 (765.362486050837)
-/* b[1] = -7.0/2.0*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 3*a_3/(b_0*pow(dt, 3))
+/* b[1] = -7*d_1/(2*dt*n_0) - 5*d_2/(dt^2*n_0) - 3*d_3/(dt^3*n_0)
  *      = -858215731/403250 = -2128.247318040917544947303
  */
 #define FF_2P5A_CDM_B1 (-2128.2473180409174)
-/* b[2] = 2*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 3*a_3/(b_0*pow(dt, 3))
+/* b[2] = 2*d_1/(dt*n_0) + 4*d_2/(dt^2*n_0) + 3*d_3/(dt^3*n_0)
  *      = 399993066/201625 = 1983.846576565406075635462
  */
 #define FF_2P5A_CDM_B2 (1983.8465765654062)
-/* b[3] = -1.0/2.0*a_1/(b_0*dt) - a_2/(b_0*pow(dt, 2)) - a_3/(b_0*pow(dt, 3))
+/* b[3] = -d_1/(2*dt*n_0) - d_2/(dt^2*n_0) - d_3/(dt^3*n_0)
  *      = -249996533/403250 = -619.9542045877247365158090
  */
 #define FF_2P5A_CDM_B3 (-619.9542045877247)
-/* DC gain B(1)/A(1), for reset */
+/* DC gain B(1)/A(1) (rounded once from its exact value 812581/806500), for reset */
 #define FF_2P5A_CDM_DC_GAIN (1.007539987600744)
 
 void ff_2p5A_cdm_init(ff_2p5A_cdm_state *state)
@@ -52,8 +62,7 @@ void ff_2p5A_cdm_reset(ff_2p5A_cdm_state *state, ff_2p5A_cdm_real x0)
 ff_2p5A_cdm_real ff_2p5A_cdm_step(ff_2p5A_cdm_state *state, ff_2p5A_cdm_real x_desired)
 {
     ff_2p5A_cdm_real u;
-    /* evaluated left to right as written (build without FMA contraction for the same bits
-     * on every IEEE 754 machine) */
+    /* evaluated left to right as written */
     u = FF_2P5A_CDM_B0 * x_desired
         + FF_2P5A_CDM_B1 * state->x[0]
         + FF_2P5A_CDM_B2 * state->x[1]
@@ -62,4 +71,13 @@ ff_2p5A_cdm_real ff_2p5A_cdm_step(ff_2p5A_cdm_state *state, ff_2p5A_cdm_real x_d
     state->x[1] = state->x[0];
     state->x[0] = x_desired;
     return u;
+}
+
+void ff_2p5A_cdm_process(ff_2p5A_cdm_state *state, const ff_2p5A_cdm_real *x, ff_2p5A_cdm_real *u,
+                         size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        u[i] = ff_2p5A_cdm_step(state, x[i]);
+    }
 }

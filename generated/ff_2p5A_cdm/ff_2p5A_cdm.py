@@ -7,8 +7,9 @@
     u_i = sum_{k=0}^{NB-1} B[k] x_{i-k} - sum_{k=1}^{NA} A[k] u_{i-k}
 
 x is the desired displacement, u the command. B and A are in ascending powers of z^-1, as
-scipy.signal.lfilter(B, A, x) takes them. Python floats are IEEE double; the step evaluates
-in the same order as the generated C, so it returns the same values bit for bit.
+scipy.signal.lfilter(B, A, x) takes them.
+Python floats are IEEE double; the step evaluates in the same order as the generated C
+(direct form), so it returns the same values bit for bit.
 
 Example
 -------
@@ -19,18 +20,25 @@ Example
 
 import sys
 
-__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN"]
+__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN",
+           "REALIZATION"]
 
 NB = 4
 NA = 0
 FS = 2000.0
 DT = 1.0 / FS
+REALIZATION = "direct"
 
-# Taps, each rounded once from its exact value (closed form = exact value):
-#   b[0] = 765.362486050837 = a_0/b_0 + 2*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + a_3/(b_0*pow(dt, 3)) = 123452969/161300 = 765.3624860508369497830130
-#   b[1] = -2128.2473180409174 = -7.0/2.0*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 3*a_3/(b_0*pow(dt, 3)) = -858215731/403250 = -2128.247318040917544947303
-#   b[2] = 1983.8465765654062 = 2*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 3*a_3/(b_0*pow(dt, 3)) = 399993066/201625 = 1983.846576565406075635462
-#   b[3] = -619.9542045877247 = -1.0/2.0*a_1/(b_0*dt) - a_2/(b_0*pow(dt, 2)) - a_3/(b_0*pow(dt, 3)) = -249996533/403250 = -619.9542045877247365158090
+# Coefficients, each rounded once from its exact value (literal = closed form = exact value;
+# d_k, n_k: coefficients of s^k in the plant's D(s) and N(s)):
+#   b[0] = 765.362486050837 = d_0/n_0 + 2*d_1/(dt*n_0) + 2*d_2/(dt^2*n_0) + d_3/(dt^3*n_0) =
+#       123452969/161300 = 765.3624860508369497830130
+#   b[1] = -2128.2473180409174 = -7*d_1/(2*dt*n_0) - 5*d_2/(dt^2*n_0) - 3*d_3/(dt^3*n_0) =
+#       -858215731/403250 = -2128.247318040917544947303
+#   b[2] = 1983.8465765654062 = 2*d_1/(dt*n_0) + 4*d_2/(dt^2*n_0) + 3*d_3/(dt^3*n_0) =
+#       399993066/201625 = 1983.846576565406075635462
+#   b[3] = -619.9542045877247 = -d_1/(2*dt*n_0) - d_2/(dt^2*n_0) - d_3/(dt^3*n_0) =
+#       -249996533/403250 = -619.9542045877247365158090
 B = (765.362486050837, -2128.2473180409174, 1983.8465765654062, -619.9542045877247,)
 A = (1.0,)
 DC_GAIN = 1.007539987600744

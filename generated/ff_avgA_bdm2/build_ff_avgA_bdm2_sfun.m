@@ -7,9 +7,35 @@ function build_ff_avgA_bdm2_sfun()
 % Compiles the Simulink Level-2 C MEX S-function ff_avgA_bdm2_sfun from ff_avgA_bdm2_sfun.c and
 % the standalone core ff_avgA_bdm2.c, in this file's folder (needs mex -setup C). Use it in an
 % S-Function block: S-function name ff_avgA_bdm2_sfun; parameters (optional) Ts, x0, e.g.
-% "-1, []" (design sample time 0.0005 s, rest at the first input sample).
+% "-1, []" (the design's sample time 0.0005 s, rest at the first input sample).
+% gcc and clang (Linux, macOS, MinGW; GNU Octave's mkoctfile) get -std=c99 -ffp-contract=off,
+% so the block computes the same bits as the standalone core; MSVC does not contract a*b + c
+% into a fused multiply-add by default (the core also sets #pragma fp_contract(off)).
 here = fileparts(mfilename('fullpath'));
 previous = cd(here);
 restore = onCleanup(@() cd(previous));
-mex ff_avgA_bdm2_sfun.c ff_avgA_bdm2.c
+sources = { 'ff_avgA_bdm2_sfun.c', 'ff_avgA_bdm2.c' };
+flags = '-std=c99 -ffp-contract=off';
+if exist('OCTAVE_VERSION', 'builtin')
+    % Octave's mex runs mkoctfile, which reads CFLAGS from the environment.
+    saved = getenv('CFLAGS');
+    cflags = saved;
+    if isempty(cflags)
+        cflags = strtrim(mkoctfile('-p', 'CFLAGS'));
+    end
+    setenv('CFLAGS', [cflags ' ' flags]);
+    if isempty(saved)
+        environment = onCleanup(@() unsetenv('CFLAGS'));
+    else
+        environment = onCleanup(@() setenv('CFLAGS', saved));
+    end
+    mex(sources{:});
+else
+    compiler = mex.getCompilerConfigurations('C', 'Selected');
+    if isempty(compiler) || isempty(strfind(lower(compiler.ShortName), 'msvc'))
+        mex(['CFLAGS=$CFLAGS ' flags], sources{:});
+    else
+        mex(sources{:});
+    end
+end
 end

@@ -6,37 +6,47 @@
  */
 #include "ff_avgA_bdm2.h"
 
+/* The same bits on every IEEE 754 machine need a fixed evaluation order (written out below)
+ * and no fused multiply-add: build with -std=c99 (or c89) or -ffp-contract=off (see
+ * ff_avgA_bdm2.mk); clang and MSVC also honour the pragma. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(_MSC_VER)
+#pragma fp_contract(off)
+#endif
+
 /*
- * Taps, ascending powers of z^-1, each rounded once from its exact value.
- * Symbols of the closed forms:
- *   a_0 = 16095370
- *   a_1 = 3602142/25 = 144085.6800000000000000000
- *   a_2 = 4021/10 = 402.1000000000000000000000
- *   a_3 = 1
- *   b_0 = 16000000
+ * Taps b[k], a[k] in ascending powers of z^-1, each rounded once from its exact value (a ratio of
+ *   long integers is shown by its first 40 digits).
+ * Symbols of the closed forms (d_k: coefficient of s^k in the plant's D(s), n_k: in N(s)):
+ *   d_0 = 16095370
+ *   d_1 = 3602142/25 = 144085.6800000000000000000
+ *   d_2 = 4021/10 = 402.1000000000000000000000
+ *   d_3 = 1
+ *   n_0 = 16000000
  *   dt = 1/2000 = 0.0005000000000000000000000000
  */
-/* b[0] = a_0/b_0 + (3.0/2.0)*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + (5.0/2.0)*a_3/(b_0*pow(dt, 3))
+/* b[0] = d_0/n_0 + 3*d_1/(2*dt*n_0) + 2*d_2/(dt^2*n_0) + 5*d_3/(2*dt^3*n_0)
  *      = 2366515241/1600000 = 1479.072025625000000000000
  */
 #define FF_AVGA_BDM2_B0 (1479.072025625)
-/* b[1] = -2*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 9*a_3/(b_0*pow(dt, 3))
+/* b[1] = -2*d_1/(dt*n_0) - 5*d_2/(dt^2*n_0) - 9*d_3/(dt^3*n_0)
  *      = -251932321/50000 = -5038.646420000000000000000
  */
 #define FF_AVGA_BDM2_B1 (-5038.64642)
-/* b[2] = (1.0/2.0)*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 12*a_3/(b_0*pow(dt, 3))
+/* b[2] = d_1/(2*dt*n_0) + 4*d_2/(dt^2*n_0) + 12*d_3/(dt^3*n_0)
  *      = 1282221071/200000 = 6411.105355000000000000000
  */
 #define FF_AVGA_BDM2_B2 (6411.105355)
-/* b[3] = -a_2/(b_0*pow(dt, 2)) - 7*a_3/(b_0*pow(dt, 3))
+/* b[3] = -d_2/(dt^2*n_0) - 7*d_3/(dt^3*n_0)
  *      = -144021/40 = -3600.525000000000000000000
  */
 #define FF_AVGA_BDM2_B3 (-3600.525)
-/* b[4] = (3.0/2.0)*a_3/(b_0*pow(dt, 3))
+/* b[4] = 3*d_3/(2*dt^3*n_0)
  *      = 750
  */
 #define FF_AVGA_BDM2_B4 (750.0)
-/* DC gain B(1)/A(1), for reset */
+/* DC gain B(1)/A(1) (rounded once from its exact value 1609537/1600000), for reset */
 #define FF_AVGA_BDM2_DC_GAIN (1.005960625)
 
 void ff_avgA_bdm2_init(ff_avgA_bdm2_state *state)
@@ -58,8 +68,7 @@ void ff_avgA_bdm2_reset(ff_avgA_bdm2_state *state, ff_avgA_bdm2_real x0)
 ff_avgA_bdm2_real ff_avgA_bdm2_step(ff_avgA_bdm2_state *state, ff_avgA_bdm2_real x_desired)
 {
     ff_avgA_bdm2_real u;
-    /* evaluated left to right as written (build without FMA contraction for the same bits
-     * on every IEEE 754 machine) */
+    /* evaluated left to right as written */
     u = FF_AVGA_BDM2_B0 * x_desired
         + FF_AVGA_BDM2_B1 * state->x[0]
         + FF_AVGA_BDM2_B2 * state->x[1]
@@ -70,4 +79,13 @@ ff_avgA_bdm2_real ff_avgA_bdm2_step(ff_avgA_bdm2_state *state, ff_avgA_bdm2_real
     state->x[1] = state->x[0];
     state->x[0] = x_desired;
     return u;
+}
+
+void ff_avgA_bdm2_process(ff_avgA_bdm2_state *state, const ff_avgA_bdm2_real *x,
+                          ff_avgA_bdm2_real *u, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        u[i] = ff_avgA_bdm2_step(state, x[i]);
+    }
 }

@@ -5,55 +5,92 @@
  * Sampling: fs = 2000 Hz (dt = 0.0005 s); method: bdm, accuracy 2
  *
  * Precision report (5 numerator taps, FIR; h = impulse response):
- *   DC gain sum(h) = 1.005960625
+ *   DC gain sum(h) = 1.005960625 (exact); the rounded taps of the direct form give 1.005960625
  *   cancellation ratio sum|h|/|sum h| = 1.72e+04
  *   noise gain sqrt(sum h^2) = 9.07e+03 (input noise RMS -> command noise RMS)
- *   input quantisation: 18-bit A/D over +-3.8 V at 0.04011 m/V (assumed scaling), LSB 1.16e-06 m
+ *   input quantization: 18-bit A/D over +-3.8 V at 0.04011 m/V (assumed scaling), LSB 1.16e-06 m
  *     -> command noise 0.00304 m RMS, at most 0.01 m
- *   rounding, desired displacement near 0.01 m, slowly varying:
- *     expected relative command error: float 0.00056, double 1.04e-12
- *     worst case (first order):        float 0.0035, double 6.51e-12
+ *     WARNING: that is 2% of the +-0.1524 m command range (warning above 1%)
+ *   expected relative command error, desired displacement near 0.01 m, slowly varying:
+ *     direct form rounding: float 0.000376, double 8.24e-13
+ *     difference form rounding: float 5.36e-08, double 6.41e-17
+ *     input precision (any form): float 0.00031, double 5.78e-13
+ *     direct form in all: float 0.000487, double 1.01e-12; worst case float 0.00261, double
+ *       5.11e-12
+ *   realization: direct form, predicted double error 1.01e-12 (bound 1e-06)
  *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
  *   this code: double
  */
 #ifndef FF_AVGA_BDM2_H
 #define FF_AVGA_BDM2_H
 
+#include <stddef.h> /* size_t; a freestanding header: no library code */
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
+/** @brief Version of ffgen that generated this controller. */
+#define FF_AVGA_BDM2_FFGEN_VERSION "0.1.0"
+
 /*
- * Feedforward controller G_FF(z) = B(z^-1) / A(z^-1), taps b[k], a[k] in ascending powers
- * of z^-1 (a[0] = 1), listed with closed forms and exact values in ff_avgA_bdm2.c:
+ * Feedforward controller G_FF(z) = B(z^-1) / A(z^-1), taps b[k], a[k] in ascending powers of z^-1
+ * (a[0] = 1), listed with closed forms and exact values in ff_avgA_bdm2.c:
  *
  *     u_i = sum_{k=0}^{NB-1} b[k] x_{i-k} - sum_{k=1}^{NA} a[k] u_{i-k}
  *
- * x: desired displacement, u: command (units of the plant's input and output).
- * Call ff_avgA_bdm2_step once per sample at FS; no allocation, no library calls, reentrant.
+ * x: desired displacement, u: command (units of the plant's input and output). Call
+ * ff_avgA_bdm2_step once per sample at FS, or ff_avgA_bdm2_process on a block; no allocation, no
+ * library calls, reentrant.
  */
 #define FF_AVGA_BDM2_NB 5
 #define FF_AVGA_BDM2_NA 0
 #define FF_AVGA_BDM2_FS 2000.0
 #define FF_AVGA_BDM2_DT 0.0005
+/** @brief How the step is evaluated: "direct" (taps b[k]) or "difference" (weights w[k]). */
+#define FF_AVGA_BDM2_REALIZATION "direct"
 
 typedef double ff_avgA_bdm2_real;
 
-/* Caller-owned state, one per controller instance; history newest first:
- * x[k] = x_{i-1-k}, u[k] = u_{i-1-k}. */
+/*
+ * Caller-owned state, one per controller instance: the past desired displacements.
+ */
 typedef struct {
+    /* x[k] = x_{i-1-k}: past desired displacements, newest first */
     ff_avgA_bdm2_real x[4];
 } ff_avgA_bdm2_state;
 
-/* Zero the history (at rest at x = 0). */
+/**
+ * @brief Zero the history: at rest at x = 0.
+ * @param state the caller-owned state of one controller instance
+ */
 void ff_avgA_bdm2_init(ff_avgA_bdm2_state *state);
 
-/* At rest at x0: x history = x0, u history = DC gain * x0, so the first command after a
- * start at x0 is not a derivative spike. */
+/**
+ * @brief Put the controller at rest at x0 (x history = x0), so that the first command after a start
+ *        at x0 is not a derivative spike.
+ * @param state the caller-owned state of one controller instance
+ * @param x0 the rest position (the desired displacement held before the start)
+ */
 void ff_avgA_bdm2_reset(ff_avgA_bdm2_state *state, ff_avgA_bdm2_real x0);
 
-/* One sample: the command for the desired displacement x_desired at this step. */
+/**
+ * @brief One sample: the command for the desired displacement at this step.
+ * @param state the caller-owned state of one controller instance (updated)
+ * @param x_desired the desired displacement x_i at this sample
+ * @return the command u_i
+ */
 ff_avgA_bdm2_real ff_avgA_bdm2_step(ff_avgA_bdm2_state *state, ff_avgA_bdm2_real x_desired);
+
+/**
+ * @brief A block of samples: u[k] = ff_avgA_bdm2_step(state, x[k]) for k = 0 .. n-1, in order.
+ * @param state the caller-owned state of one controller instance (updated)
+ * @param x n desired displacements
+ * @param u n commands (may be the same array as x)
+ * @param n the number of samples
+ */
+void ff_avgA_bdm2_process(ff_avgA_bdm2_state *state, const ff_avgA_bdm2_real *x,
+                          ff_avgA_bdm2_real *u, size_t n);
 
 #ifdef __cplusplus
 }

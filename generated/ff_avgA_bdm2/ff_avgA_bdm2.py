@@ -7,8 +7,9 @@
     u_i = sum_{k=0}^{NB-1} B[k] x_{i-k} - sum_{k=1}^{NA} A[k] u_{i-k}
 
 x is the desired displacement, u the command. B and A are in ascending powers of z^-1, as
-scipy.signal.lfilter(B, A, x) takes them. Python floats are IEEE double; the step evaluates
-in the same order as the generated C, so it returns the same values bit for bit.
+scipy.signal.lfilter(B, A, x) takes them.
+Python floats are IEEE double; the step evaluates in the same order as the generated C
+(direct form), so it returns the same values bit for bit.
 
 Example
 -------
@@ -19,19 +20,25 @@ Example
 
 import sys
 
-__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN"]
+__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN",
+           "REALIZATION"]
 
 NB = 5
 NA = 0
 FS = 2000.0
 DT = 1.0 / FS
+REALIZATION = "direct"
 
-# Taps, each rounded once from its exact value (closed form = exact value):
-#   b[0] = 1479.072025625 = a_0/b_0 + (3.0/2.0)*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + (5.0/2.0)*a_3/(b_0*pow(dt, 3)) = 2366515241/1600000 = 1479.072025625000000000000
-#   b[1] = -5038.64642 = -2*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 9*a_3/(b_0*pow(dt, 3)) = -251932321/50000 = -5038.646420000000000000000
-#   b[2] = 6411.105355 = (1.0/2.0)*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 12*a_3/(b_0*pow(dt, 3)) = 1282221071/200000 = 6411.105355000000000000000
-#   b[3] = -3600.525 = -a_2/(b_0*pow(dt, 2)) - 7*a_3/(b_0*pow(dt, 3)) = -144021/40 = -3600.525000000000000000000
-#   b[4] = 750.0 = (3.0/2.0)*a_3/(b_0*pow(dt, 3)) = 750
+# Coefficients, each rounded once from its exact value (literal = closed form = exact value;
+# d_k, n_k: coefficients of s^k in the plant's D(s) and N(s)):
+#   b[0] = 1479.072025625 = d_0/n_0 + 3*d_1/(2*dt*n_0) + 2*d_2/(dt^2*n_0) + 5*d_3/(2*dt^3*n_0) =
+#       2366515241/1600000 = 1479.072025625000000000000
+#   b[1] = -5038.64642 = -2*d_1/(dt*n_0) - 5*d_2/(dt^2*n_0) - 9*d_3/(dt^3*n_0) = -251932321/50000 =
+#       -5038.646420000000000000000
+#   b[2] = 6411.105355 = d_1/(2*dt*n_0) + 4*d_2/(dt^2*n_0) + 12*d_3/(dt^3*n_0) = 1282221071/200000 =
+#       6411.105355000000000000000
+#   b[3] = -3600.525 = -d_2/(dt^2*n_0) - 7*d_3/(dt^3*n_0) = -144021/40 = -3600.525000000000000000000
+#   b[4] = 750.0 = 3*d_3/(2*dt^3*n_0) = 750
 B = (1479.072025625, -5038.64642, 6411.105355, -3600.525, 750.0,)
 A = (1.0,)
 DC_GAIN = 1.005960625

@@ -6,33 +6,43 @@
  */
 #include "ff_avgA_cdm.h"
 
+/* The same bits on every IEEE 754 machine need a fixed evaluation order (written out below)
+ * and no fused multiply-add: build with -std=c99 (or c89) or -ffp-contract=off (see
+ * ff_avgA_cdm.mk); clang and MSVC also honour the pragma. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(_MSC_VER)
+#pragma fp_contract(off)
+#endif
+
 /*
- * Taps, ascending powers of z^-1, each rounded once from its exact value.
- * Symbols of the closed forms:
- *   a_0 = 16095370
- *   a_1 = 3602142/25 = 144085.6800000000000000000
- *   a_2 = 4021/10 = 402.1000000000000000000000
- *   a_3 = 1
- *   b_0 = 16000000
+ * Taps b[k], a[k] in ascending powers of z^-1, each rounded once from its exact value (a ratio of
+ *   long integers is shown by its first 40 digits).
+ * Symbols of the closed forms (d_k: coefficient of s^k in the plant's D(s), n_k: in N(s)):
+ *   d_0 = 16095370
+ *   d_1 = 3602142/25 = 144085.6800000000000000000
+ *   d_2 = 4021/10 = 402.1000000000000000000000
+ *   d_3 = 1
+ *   n_0 = 16000000
  *   dt = 1/2000 = 0.0005000000000000000000000000
  */
-/* b[0] = a_0/b_0 + 2*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + a_3/(b_0*pow(dt, 3))
+/* b[0] = d_0/n_0 + 2*d_1/(dt*n_0) + 2*d_2/(dt^2*n_0) + d_3/(dt^3*n_0)
  *      = 1180923809/1600000 = 738.0773806250000000000000
  */
 #define FF_AVGA_CDM_B0 (738.077380625)
-/* b[1] = -7.0/2.0*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 3*a_3/(b_0*pow(dt, 3))
+/* b[1] = -7*d_1/(2*dt*n_0) - 5*d_2/(dt^2*n_0) - 3*d_3/(dt^3*n_0)
  *      = -413132497/200000 = -2065.662485000000000000000
  */
 #define FF_AVGA_CDM_B1 (-2065.662485)
-/* b[2] = 2*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 3*a_3/(b_0*pow(dt, 3))
+/* b[2] = 2*d_1/(dt*n_0) + 4*d_2/(dt^2*n_0) + 3*d_3/(dt^3*n_0)
  *      = 96906071/50000 = 1938.121420000000000000000
  */
 #define FF_AVGA_CDM_B2 (1938.12142)
-/* b[3] = -1.0/2.0*a_1/(b_0*dt) - a_2/(b_0*pow(dt, 2)) - a_3/(b_0*pow(dt, 3))
+/* b[3] = -d_1/(2*dt*n_0) - d_2/(dt^2*n_0) - d_3/(dt^3*n_0)
  *      = -121906071/200000 = -609.5303550000000000000000
  */
 #define FF_AVGA_CDM_B3 (-609.530355)
-/* DC gain B(1)/A(1), for reset */
+/* DC gain B(1)/A(1) (rounded once from its exact value 1609537/1600000), for reset */
 #define FF_AVGA_CDM_DC_GAIN (1.005960625)
 
 void ff_avgA_cdm_init(ff_avgA_cdm_state *state)
@@ -52,8 +62,7 @@ void ff_avgA_cdm_reset(ff_avgA_cdm_state *state, ff_avgA_cdm_real x0)
 ff_avgA_cdm_real ff_avgA_cdm_step(ff_avgA_cdm_state *state, ff_avgA_cdm_real x_desired)
 {
     ff_avgA_cdm_real u;
-    /* evaluated left to right as written (build without FMA contraction for the same bits
-     * on every IEEE 754 machine) */
+    /* evaluated left to right as written */
     u = FF_AVGA_CDM_B0 * x_desired
         + FF_AVGA_CDM_B1 * state->x[0]
         + FF_AVGA_CDM_B2 * state->x[1]
@@ -62,4 +71,13 @@ ff_avgA_cdm_real ff_avgA_cdm_step(ff_avgA_cdm_state *state, ff_avgA_cdm_real x_d
     state->x[1] = state->x[0];
     state->x[0] = x_desired;
     return u;
+}
+
+void ff_avgA_cdm_process(ff_avgA_cdm_state *state, const ff_avgA_cdm_real *x, ff_avgA_cdm_real *u,
+                         size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        u[i] = ff_avgA_cdm_step(state, x[i]);
+    }
 }

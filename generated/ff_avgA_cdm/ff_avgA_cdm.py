@@ -7,8 +7,9 @@
     u_i = sum_{k=0}^{NB-1} B[k] x_{i-k} - sum_{k=1}^{NA} A[k] u_{i-k}
 
 x is the desired displacement, u the command. B and A are in ascending powers of z^-1, as
-scipy.signal.lfilter(B, A, x) takes them. Python floats are IEEE double; the step evaluates
-in the same order as the generated C, so it returns the same values bit for bit.
+scipy.signal.lfilter(B, A, x) takes them.
+Python floats are IEEE double; the step evaluates in the same order as the generated C
+(direct form), so it returns the same values bit for bit.
 
 Example
 -------
@@ -19,18 +20,25 @@ Example
 
 import sys
 
-__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN"]
+__all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN",
+           "REALIZATION"]
 
 NB = 4
 NA = 0
 FS = 2000.0
 DT = 1.0 / FS
+REALIZATION = "direct"
 
-# Taps, each rounded once from its exact value (closed form = exact value):
-#   b[0] = 738.077380625 = a_0/b_0 + 2*a_1/(b_0*dt) + 2*a_2/(b_0*pow(dt, 2)) + a_3/(b_0*pow(dt, 3)) = 1180923809/1600000 = 738.0773806250000000000000
-#   b[1] = -2065.662485 = -7.0/2.0*a_1/(b_0*dt) - 5*a_2/(b_0*pow(dt, 2)) - 3*a_3/(b_0*pow(dt, 3)) = -413132497/200000 = -2065.662485000000000000000
-#   b[2] = 1938.12142 = 2*a_1/(b_0*dt) + 4*a_2/(b_0*pow(dt, 2)) + 3*a_3/(b_0*pow(dt, 3)) = 96906071/50000 = 1938.121420000000000000000
-#   b[3] = -609.530355 = -1.0/2.0*a_1/(b_0*dt) - a_2/(b_0*pow(dt, 2)) - a_3/(b_0*pow(dt, 3)) = -121906071/200000 = -609.5303550000000000000000
+# Coefficients, each rounded once from its exact value (literal = closed form = exact value;
+# d_k, n_k: coefficients of s^k in the plant's D(s) and N(s)):
+#   b[0] = 738.077380625 = d_0/n_0 + 2*d_1/(dt*n_0) + 2*d_2/(dt^2*n_0) + d_3/(dt^3*n_0) =
+#       1180923809/1600000 = 738.0773806250000000000000
+#   b[1] = -2065.662485 = -7*d_1/(2*dt*n_0) - 5*d_2/(dt^2*n_0) - 3*d_3/(dt^3*n_0) =
+#       -413132497/200000 = -2065.662485000000000000000
+#   b[2] = 1938.12142 = 2*d_1/(dt*n_0) + 4*d_2/(dt^2*n_0) + 3*d_3/(dt^3*n_0) = 96906071/50000 =
+#       1938.121420000000000000000
+#   b[3] = -609.530355 = -d_1/(2*dt*n_0) - d_2/(dt^2*n_0) - d_3/(dt^3*n_0) = -121906071/200000 =
+#       -609.5303550000000000000000
 B = (738.077380625, -2065.662485, 1938.12142, -609.530355,)
 A = (1.0,)
 DC_GAIN = 1.005960625

@@ -10,25 +10,39 @@
  *   u = ff_avgA_cdm_mex(x)       filter the real vector x offline, from rest at 0
  *   u = ff_avgA_cdm_mex(x, x0)   from rest at x0 (history filled with x0: no start-up spike)
  *
- * u is a double array of the shape of x: u(i) = ff_avgA_cdm_step(x(i)) in order, so it equals
- * the standalone C driven sample by sample (and scipy.signal.lfilter for x0 = 0).
- * Build: build_ff_avgA_cdm_mex.m (mex ff_avgA_cdm_mex.c ff_avgA_cdm.c).
+ * u is a double array of the shape of x: u(i) = ff_avgA_cdm_step(x(i)) in order (through
+ * ff_avgA_cdm_process), so it equals the standalone C driven sample by sample (and
+ * scipy.signal.lfilter for x0 = 0).
+ * Build: build_ff_avgA_cdm_mex.m (mex with -std=c99 -ffp-contract=off for gcc and clang).
  */
 #include "mex.h"
 #include "ff_avgA_cdm.h"
 
-/* Argument checks raise MATLAB errors with identifiers ffgen:ff_avgA_cdm_mex:<what>. */
+/**
+ * @brief Whether an argument is a real, full double array.
+ * @param p the argument
+ * @return 1 if it is, else 0
+ */
 static int is_real_double(const mxArray *p)
 {
     return mxIsDouble(p) && !mxIsComplex(p) && !mxIsSparse(p);
 }
 
+/**
+ * @brief u = ff_avgA_cdm_mex(x) or ff_avgA_cdm_mex(x, x0): the controller over the vector x from
+ *        rest at 0 (or at x0); u has the shape of x. Bad arguments raise errors with identifiers
+ *        ffgen:ff_avgA_cdm_mex:<what>.
+ * @param nlhs number of outputs (at most 1)
+ * @param plhs the output u
+ * @param nrhs number of inputs (1 or 2)
+ * @param prhs x, and optionally x0
+ */
 void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
 {
     ff_avgA_cdm_state state;
     const double *x;
     double *u;
-    size_t n, i;
+    size_t n;
 
     if (nrhs < 1 || nrhs > 2) {
         mexErrMsgIdAndTxt("ffgen:ff_avgA_cdm_mex:nargin",
@@ -55,7 +69,5 @@ void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
     plhs[0] = mxCreateDoubleMatrix(mxGetM(prhs[0]), mxGetN(prhs[0]), mxREAL);
     x = mxGetPr(prhs[0]);
     u = mxGetPr(plhs[0]);
-    for (i = 0; i < n; i++) {
-        u[i] = (double) ff_avgA_cdm_step(&state, (ff_avgA_cdm_real) x[i]);
-    }
+    ff_avgA_cdm_process(&state, x, u, n);
 }

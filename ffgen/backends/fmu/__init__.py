@@ -76,11 +76,12 @@ def sources(ff, *, precision: str = "double", report=None) -> dict:
     """The text files of the FMU, ``{path in the archive: text}``, without compiling.
 
     ``modelDescription.xml`` and ``sources/<name>.h``, ``sources/<name>.c`` (the ``c``
-    target's files, unchanged) and ``sources/<name>_fmi2.c`` (the FMI 2.0 functions).
+    target's C files, unchanged) and ``sources/<name>_fmi2.c`` (the FMI 2.0 functions).
     """
     name = check_name(ff.name)
     check_precision(precision)
-    core = c_backend.render(ff, precision=precision, report=report)
+    core = {k: v for k, v in c_backend.render(ff, precision=precision, report=report).items()
+            if k.endswith((".c", ".h"))}                 # not the core's makefile
     ident = guid(ff, core, precision)
     wrapper = f"{name}_fmi2.c"
     plant = ff.plant.name if ff.plant is not None else "a fitted model"

@@ -18,8 +18,6 @@ import importlib.util
 import io
 import os
 import platform
-import shlex
-import shutil
 import struct
 import subprocess
 import tempfile
@@ -27,6 +25,7 @@ import zipfile
 from pathlib import Path
 
 from ffgen.errors import CodegenError
+from ffgen.toolchain import c_compiler
 
 __all__ = ["COMPILE_FLAGS", "FMI2_HEADERS", "find_compiler", "fmi2_headers", "platform_binary",
            "compile_shared", "deterministic_zip"]
@@ -38,33 +37,27 @@ COMPILE_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared",
 """Flags of the FMU binary: C99 without FMA contraction (the bits of the C target), position
 independent, only the fmi2 functions exported (the headers mark them visible)."""
 
-_COMPILERS = ("cc", "gcc", "clang")
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)  # the earliest time a zip entry can carry
 _COMPILE_TIMEOUT_S = 300
 
 
 def find_compiler() -> list:
-    """The C compiler command: ``$CC`` (split like a shell word list) or the first of
-    cc, gcc, clang on the PATH.
+    """The C compiler command (:func:`ffgen.toolchain.c_compiler`).
 
     Raises
     ------
     CodegenError
         No compiler found, or ``$CC`` names a program that is not there.
     """
-    chosen = os.environ.get("CC", "").strip()
-    if chosen:
-        words = shlex.split(chosen)
-        if shutil.which(words[0]) is None:
+    words = c_compiler()
+    if words is None:
+        chosen = os.environ.get("CC", "").strip()
+        if chosen:
             raise CodegenError(f"the fmu target compiles the FMU's binary, but CC={chosen!r} "
                                "is not an executable on the PATH")
-        return words
-    for name in _COMPILERS:
-        path = shutil.which(name)
-        if path is not None:
-            return [path]
-    raise CodegenError("the fmu target compiles the FMU's binary and needs a C compiler: none "
-                       "found (set CC, or install cc, gcc or clang)")
+        raise CodegenError("the fmu target compiles the FMU's binary and needs a C compiler: "
+                           "none found (set CC, or install cc, gcc or clang)")
+    return words
 
 
 def fmi2_headers() -> Path:

@@ -1,16 +1,19 @@
 """Simulink Level-2 C MEX S-function (target ``sfunction``) wrapping the standalone C core.
 
 The S-function ``<name>_sfun`` has one input (desired displacement), one output (command),
-direct feedthrough and one discrete sample time: the design's ``dt`` or dialog parameter 1.
-The core's caller-owned ``<name>_state`` lives in DWork 0 of each block instance (no static
-data, so any number of blocks and code reuse work). The command is computed in mdlOutputs
-from a copy of the state, and the history is advanced in mdlUpdate with the same input, so
-the output sequence equals ``<name>_step`` called once per sample.
+direct feedthrough and one discrete sample time: the design's ``dt``. Dialog parameter 1 may
+state it (``-1``, ``[]`` or the same value); any other sample time is refused with one message
+through ``ssSetErrorStatus``, since the coefficients hold at the design's rate only. The core's
+caller-owned ``<name>_state`` lives in DWork 0 of each block instance (no static data, so any
+number of blocks and code reuse work). The command is computed in mdlOutputs from a copy of the
+state, and the history is advanced in mdlUpdate with the same input (both through
+``<name>_process``), so the output sequence equals ``<name>_step`` called once per sample.
 
 Dialog parameter 2 is the rest position ``x0`` the history is reset to in
 mdlInitializeConditions; absent or ``[]`` means the first input sample (reset at the first
 mdlOutputs, when the input is known), so a block that starts away from 0 gives no derivative
-spike. See docs/sfunction-mex.md.
+spike. ``build_<name>_sfun.m`` compiles with ``-std=c99 -ffp-contract=off`` for gcc and clang
+(MATLAB's MinGW and Linux/macOS compilers, Octave's mkoctfile). See docs/sfunction-mex.md.
 """
 
 from __future__ import annotations
@@ -19,8 +22,11 @@ from ffgen.backends.base import (
     Backend,
     c_double,
     comment_lines,
+    doxygen,
     matlab_context,
     render_template,
+    resolve_realization,
+    rewrap_comments,
 )
 
 __all__ = ["render", "BACKEND"]
@@ -29,16 +35,56 @@ TEMPLATE_SOURCE = "sfunction/sfun.c.j2"
 TEMPLATE_BUILD = "sfunction/build_sfun.m.j2"
 
 
-def render(ff, *, precision: str = "double", report=None) -> dict[str, str]:
+def _docs(name: str, dt: str) -> dict:
+    s = [("S", "the SimStruct of this block instance")]
+    return {
+        "state": doxygen(f"The block's {name}_state, kept in DWork 0.", s,
+                         "a pointer into the DWork of this block"),
+        "pending": doxygen("The flag of a reset that waits for the first input, in DWork 1.",
+                           s, "a pointer into the DWork of this block"),
+        "sample_time": doxygen("Block parameter 1, or the design's sample time when it is "
+                               "absent, [] or -1.", s, "the sample time in s"),
+        "is_design_sample_time": doxygen(
+            f"Whether ts is the design's sample time {dt} s (to a relative 1e-9).",
+            [("ts", "a sample time in s")], "1 if it is, else 0"),
+        "has_rest": doxygen("Whether block parameter 2 gives a rest position.", s,
+                            "1 if it does, else 0"),
+        "settle": doxygen("Do the reset that waits for the first input (no parameter x0), "
+                          "once.", s + [("x", "the first input sample: the rest position")]),
+        "is_real_scalar": doxygen("Whether a parameter is one finite real double (x - x == 0 "
+                                  "holds for finite x only: no libm needed).",
+                                  [("p", "the parameter")], "1 if it is, else 0"),
+        "check": doxygen("Check the dialog parameters (simulation builds): at most 2; Ts [], "
+                         "-1 or the design's sample time; x0 [] or a finite real scalar. Sets "
+                         "the error status with a one-line message on a bad value.", s),
+        "sizes": doxygen("Ports, parameters, sample times and DWork of the block.", s),
+        "sample_times": doxygen("The design's sample time, offset 0; another Ts sets the "
+                                "error status.", s),
+        "conditions": doxygen("Called at the start and whenever Simulink resets the block's "
+                              "states (enabled subsystems): init, then rest at x0 or at the "
+                              "first input.", s),
+        "outputs": doxygen("The command for this step, from a copy of the state (calling it "
+                           "twice in a step is harmless).",
+                           s + [("tid", "the task id (unused: one sample time)")]),
+        "mdl_update": doxygen("Advance the state with this step's input.",
+                          s + [("tid", "the task id (unused: one sample time)")]),
+        "terminate": doxygen("Nothing to free: the state is DWork, owned by Simulink.", s),
+    }
+
+
+def render(ff, *, precision: str = "double", report=None, realization=None) -> dict[str, str]:
     """Render the S-function of a design (``report`` is printed by the C core, not here).
 
     Parameters
     ----------
     ff : DiscreteFeedforward
-        The design; its ``dt`` is the block's default sample time.
+        The design; its ``dt`` is the block's sample time.
     precision : {"double", "float"}
         Arithmetic of the C core the S-function is compiled with (the block's ports are
         double either way; the S-function converts through ``<name>_real``).
+    realization : {"direct", "difference"}, optional
+        The C core's realization (recorded in the comment; the S-function calls the core's
+        API either way).
 
     Returns
     -------
@@ -52,12 +98,24 @@ def render(ff, *, precision: str = "double", report=None) -> dict[str, str]:
         For a design name refused by ``naming.check_name``, or an unknown precision.
     """
     ctx = matlab_context(ff, precision, TEMPLATE_SOURCE)
-    ctx.update(dt=c_double(ff.dt), fs=f"{ff.fs:g}")
+    _, realization = resolve_realization(ff, precision, report, realization)
+    dt = c_double(ff.dt)
     name = ctx["name"]
-    build = dict(ctx, banner=comment_lines(ff, TEMPLATE_BUILD))
-    return {f"{name}_sfun.c": render_template(TEMPLATE_SOURCE, **ctx),
-            f"build_{name}_sfun.m": render_template(TEMPLATE_BUILD, **build)}
+    head = f"{name}_sfun: "
+    ctx.update(dt=dt, fs=f"{ff.fs:g}", doc=_docs(name, dt),
+               core_note=", difference form" if realization == "difference" else "",
+               messages=[("COUNT", [head, "at most 2 parameters (Ts, x0)"]),
+                         ("TS", [head, "Ts must be [], -1 or a positive finite scalar"]),
+                         ("RATE", [head, f"Ts must be -1, [] or the design's sample time {dt} s "
+                                         f"(fs = {ff.fs:g} Hz): ",
+                                   "the coefficients hold at that rate only"]),
+                         ("X0", [head, "x0 must be [] or a finite real scalar"])])
+    build = dict(ctx, banner=comment_lines(ff, TEMPLATE_BUILD), sources=[f"{name}_sfun.c",
+                                                                        f"{name}.c"])
+    return {f"{name}_sfun.c": rewrap_comments(render_template(TEMPLATE_SOURCE, **ctx)),
+            f"build_{name}_sfun.m": rewrap_comments(render_template(TEMPLATE_BUILD, **build))}
 
 
-BACKEND = Backend(name="sfunction", render=render, templates=(TEMPLATE_SOURCE, TEMPLATE_BUILD),
-                  requires=("c",))
+BACKEND = Backend(name="sfunction", render=render,
+                  templates=(TEMPLATE_SOURCE, TEMPLATE_BUILD, "mex/build_body.m.j2"),
+                  requires=("c",), accepts=("realization",))

@@ -1,0 +1,158 @@
+"""The benchmark loop as one linear map, for stability and frequency-domain predictions.
+
+Without quantization and noise the loop is linear: the 11 states of the numerical
+substructure and the control plant (the exact RK4 step of :func:`ffgen.rths.model.loop_model`),
+the force held for the next step, and the controller's filters. :func:`closed_loop_matrix`
+writes the whole step as ``z_{k+1} = M z_k``; its spectral radius says whether the hybrid
+loop (specimen force fed back one sample late into the substructure, the feedforward's
+|G_FF G| at the frequencies where that loop has gain, the feedback) is stable, before any
+run. :func:`plant_response` is the exact sampled response u -> x_e of the loop's plant (the
+RK4 step with the command held), which the predictions use.
+
+Examples
+--------
+>>> from ffgen.rths.frames import load_case
+>>> from ffgen.rths.model import NOMINAL
+>>> from ffgen.rths.controllers import sample
+>>> radius = spectral_radius(sample(), load_case(1), NOMINAL)
+>>> bool(radius < 1)
+True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ffgen.derive.sources import SourcedFeedforward
+from ffgen.rths.controllers import LEAD, PI_GAINS, tustin_first_order
+from ffgen.rths.model import FS, loop_model, plant_matrices, rk4_map
+
+__all__ = ["closed_loop_matrix", "spectral_radius", "plant_response", "feedback_response",
+           "lead_response"]
+
+
+def _companion(b, a):
+    """(A, B, C, D) of B(z^-1)/A(z^-1) (ascending powers), controllable canonical form."""
+    b = np.asarray(b, float)
+    a = np.asarray(a, float) / float(a[0])
+    n = max(len(b), len(a)) - 1
+    b = np.concatenate([b, np.zeros(n + 1 - len(b))]) / 1.0
+    a = np.concatenate([a, np.zeros(n + 1 - len(a))])
+    if n == 0:
+        return np.zeros((0, 0)), np.zeros(0), np.zeros(0), float(b[0])
+    A = np.zeros((n, n))
+    A[0, :] = -a[1:]
+    A[1:, :-1] = np.eye(n - 1)
+    B = np.zeros(n)
+    B[0] = 1.0
+    C = b[1:] - b[0] * a[1:]
+    return A, B, C, float(b[0])
+
+
+def _filters(ctrl, lqg=None):
+    """[(kind, (A, B, C, D), input)] of the controller's linear parts: input is "x", "v", "a",
+    "e" (x_d - x_m) or "lead-e" for the sample controller's cascade."""
+    if ctrl.kind == "sample":
+        lead = _companion(*tustin_first_order(*LEAD))
+        pi_b, _ = tustin_first_order(PI_GAINS[0], PI_GAINS[1], 1, 0)
+        return [("lead", lead, "x"), ("pi", _companion(pi_b, (1.0, -1.0)), "lead-e")]
+    out = []
+    ff = ctrl.feedforward
+    parts = zip(ff.derivatives, ff.parts) if isinstance(ff, SourcedFeedforward) \
+        else [(0, ff)]
+    for k, part in parts:
+        out.append(("ff", _companion(part.b, part.a), "xva"[k]))
+    if ctrl.feedback == "pi":
+        pi_b, _ = tustin_first_order(ctrl.pi_gains[0], ctrl.pi_gains[1], 1, 0)
+        out.append(("fb", _companion(pi_b, (1.0, -1.0)), "e"))
+    elif ctrl.feedback == "lqg":
+        g = lqg or ctrl.lqg
+        # the LQG acts on m = x_m - x_d = -e
+        out.append(("fb", (np.array(g.Ac), np.array(g.Bc), -np.array(g.Cc), -float(g.Dc)),
+                    "e"))
+    return out
+
+
+def closed_loop_matrix(ctrl, frame, params, fs: float = FS):
+    """M with z_{k+1} = M z_k for the loop with controller ``ctrl`` (no noise, no
+    quantization, no ground motion): z = [11 loop states, held force, filter states]."""
+    model = loop_model(frame, params, fs)
+    fi = model.floor
+    filters = _filters(ctrl)
+    nf = sum(f[1][0].shape[0] for f in filters)
+    n = 12 + nf
+    probe = {"x": np.zeros(n), "v": np.zeros(n), "a": np.zeros(n), "xm": np.zeros(n)}
+    probe["x"][fi] = 1.0
+    probe["v"][3 + fi] = 1.0
+    probe["a"][:6] = model.acc[:6]
+    probe["a"][11] = model.acc[6]
+    probe["xm"][9] = 1.0
+    M = np.zeros((n, n))
+    u_row = np.zeros(n)
+    i = 12
+    lead_out = None
+    for kind, (A, B, C, D), src in filters:
+        m = A.shape[0]
+        if src == "lead-e":                         # e = DA(lead(x)) - x_m
+            w = lead_out - probe["xm"]
+        elif src == "e":
+            w = probe["x"] - probe["xm"]
+        else:
+            w = probe[src]
+        out = np.zeros(n)
+        out[i:i + m] = C
+        out += D * w
+        M[i:i + m, i:i + m] = A
+        M[i:i + m] += np.outer(B, w)
+        if kind == "lead":
+            lead_out = out
+        else:
+            u_row += out
+        i += m
+    M[:11, :11] = model.Ad
+    M[:11] += np.outer(model.Bd[:, 0], u_row)
+    M[:11, 11] += model.Bd[:, 1]
+    M[11, 8] = 1.0                                  # the force, held for the next step
+    return M
+
+
+def spectral_radius(ctrl, frame, params, fs: float = FS) -> float:
+    """Largest |eigenvalue| of :func:`closed_loop_matrix` (< 1: the loop is stable)."""
+    if ctrl.kind == "ideal":
+        return 0.0
+    return float(np.max(np.abs(np.linalg.eigvals(closed_loop_matrix(ctrl, frame, params, fs)))))
+
+
+def plant_response(params, f_hz, fs: float = FS):
+    """The loop plant's sampled response x_e,k / u_k (RK4 step, command held) at f_hz."""
+    A, B = plant_matrices(params)
+    Ad, Bd = rk4_map(A, B[:, None], np.zeros(5), 1.0 / fs)
+    z = np.exp(2j * np.pi * np.asarray(f_hz, float) / fs)
+    x = np.linalg.solve(z[:, None, None] * np.eye(5) - Ad,
+                        np.broadcast_to(Bd[:, 0][:, None], (z.size, 5, 1)))
+    return x[:, 3, 0]
+
+
+def feedback_response(ctrl, f_hz, fs: float = FS):
+    """C(e^{j w dt}) of the feedback on e = x_d - x_m (0 without feedback; the sample
+    controller's PI)."""
+    f = np.asarray(f_hz, float)
+    roles = ("fb",) if ctrl.kind == "feedforward" else ("pi",) if ctrl.kind == "sample" else ()
+    fb = [flt for flt in _filters(ctrl) if flt[0] in roles] if roles else []
+    if not fb:
+        return np.zeros(f.shape, dtype=complex)
+    return _response(*fb[0][1], f, fs)
+
+
+def lead_response(f_hz, fs: float = FS):
+    """The sample controller's phase lead G_T(e^{j w dt}) (Tustin)."""
+    return _response(*_companion(*tustin_first_order(*LEAD)), np.asarray(f_hz, float), fs)
+
+
+def _response(A, B, C, D, f, fs):
+    z = np.exp(2j * np.pi * f / fs)
+    if A.shape[0] == 0:
+        return np.full(f.shape, D, dtype=complex)
+    x = np.linalg.solve(z[:, None, None] * np.eye(A.shape[0]) - A,
+                        np.broadcast_to(B[:, None], (z.size, A.shape[0], 1)))
+    return (x[:, :, 0] @ C) + D
