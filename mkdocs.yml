@@ -50,12 +50,14 @@ nav:
   - Guides:
       - Code generation: codegen.md
       - S-function and MEX: sfunction-mex.md
+      - "Lab code: realizations, banks, builds": lab-code.md
       - "Lab code: LQG, FMU": lab-lqg-fmu.md
       - Adding a target: adding-a-target.md
       - Fitting: fit.md
       - Evaluation: evaluation.md
       - LQG and reports: lqg-report.md
       - RTHS benchmark: rths.md
+      - RTHS controllers: rths-controllers.md
       - Identification: identify.md
       - Design notes: design-notes.md
   - API reference:

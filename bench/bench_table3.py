@@ -9,7 +9,9 @@ Prints (one run):
   against the requirement (at least a 30 % cut for the 0-5 Hz BLWN);
 * the same ratio with noise on the fed-back measurement;
 * the figures that explain the table: the ZOH half-sample-delay floor, the static gain
-  mismatch of the models, the LQG loop margins.
+  mismatch of the models, the LQG loop margins;
+* the report's work: simulations, samples simulated, wall time per simulated sample, and the
+  longest --seconds the work limit (ffgen.report.document.MAX_REPORT_SAMPLES) accepts.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from ffgen.analysis.lqg import design_lqg
 from ffgen.derive.plant import Plant
 from ffgen.report import virtual_table3 as t3
-from ffgen.report.document import write_report
+from ffgen.report.document import MAX_REPORT_SAMPLES, paper_setup, write_report
 
 
 def main() -> int:
@@ -43,6 +45,14 @@ def main() -> int:
         wall = time.perf_counter() - t0
     print(f"default report (ffgen report --out DIR): {wall:.1f} s wall "
           f"(target < 30 s), {len(result['files'])} files")
+    setup = paper_setup()
+    runs = t3.simulations(setup.conditions, setup.model, setup.settings) + 2
+    samples = runs * round(setup.settings.seconds * setup.settings.fs)
+    print(f"report work: {runs} simulations (at most), {samples:.3g} samples simulated, "
+          f"{1e6 * wall / samples:.2f} us wall per sample; the limit "
+          f"{MAX_REPORT_SAMPLES:.3g} samples allows --seconds up to "
+          f"{MAX_REPORT_SAMPLES / runs / setup.settings.fs:.0f} (about "
+          f"{wall * MAX_REPORT_SAMPLES / samples / 60:.0f} min at this speed)")
     if args.seconds != t3.DEFAULT_SECONDS:
         settings = t3.TableSettings(seconds=args.seconds)
         table = t3.virtual_table3(t3.paper_conditions(), Plant.builtin("avgA"), settings)
@@ -87,7 +97,7 @@ def main() -> int:
         settings = t3.TableSettings(seconds=args.seconds, noise_std=noise, fit=False)
         table = t3.virtual_table3(t3.paper_conditions()[:1], Plant.builtin("avgA"), settings)
         qs = [q for c, k, q in t3.lqg_ratios(table)]
-        print(f"  {1e6 * noise:g} um RMS noise: ratios " + ", ".join(f"{q:.3f}" for q in qs))
+        print(f"  {1e6 * noise:g} µm RMS noise: ratios " + ", ".join(f"{q:.3f}" for q in qs))
 
     print()
     print("Explaining the figures:")

@@ -1,6 +1,7 @@
 """The design-file schema and its strict loader (ffgen.config)."""
 
 import dataclasses
+import json
 import subprocess
 import sys
 
@@ -158,3 +159,20 @@ def test_cli_reports_one_line_and_exit_2(tmp_path):
                          capture_output=True, text=True)
     assert out.returncode == 2 and out.stdout == ""
     assert out.stderr.count("\n") == 1 and "zpetc" in out.stderr
+
+
+def test_codegen_bank_table_generates_one_unit(tmp_path):
+    path = write(tmp_path, 'fs = 2000.0\n' + PLANT + '[codegen]\nname = "lab_bank"\n'
+                 'bank = ["slow=0.0A", "fast=2.5A"]\nrealization = "difference"\nout = "gen"\n')
+    spec = load_design_file(path)
+    assert spec.codegen.bank == ["slow=0.0A", "fast=2.5A"]
+    assert spec.codegen.realization == "difference"
+    out = subprocess.run([sys.executable, "-m", "ffgen", "generate", str(path), "--format",
+                          "json"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["designs"] == {"slow": "ff_0p0A_bdm2", "fast": "ff_2p5A_bdm2"}
+    assert data["realization"] == "difference"
+    header = (tmp_path / "gen" / "lab_bank.h").read_text()
+    assert "lab_bank_select" in header
+    refused(tmp_path, PLANT + '[codegen]\nrealization = "expanded"\n', "realization must be one of")

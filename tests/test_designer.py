@@ -257,3 +257,143 @@ def test_matched_lowpass_with_irrational_butterworth_coefficients():
     _, p, _ = signal.butter(3, 2 * np.pi * 80, analog=True, output="zpk")
     np.testing.assert_allclose(poles, np.sort_complex(np.exp(p / 4096)), rtol=1e-12)
     assert ff.max_errors(40.0)["max_rel_error"] < 0.005
+
+
+# -- exactness of the fast paths ---------------------------------------------------------------
+FAST_PATH_DESIGNS = [
+    ("avgA", dict(accuracy=3)), ("0.0A", dict(method="cdm")),
+    ("1e20*(s+50)*(s+80)/((s+10)*(s+20)*(s+30)*(s+40)*(s+60)*(s+70)*(s+90)*(s+100)*(s+110)"
+     "*(s+120))", dict(accuracy=6)),
+    ("(s+2)/((s+1)*(s+3))", dict(discretization="matched")),
+    ("(s+2)/((s+1)*(s+3))", dict(prewarp_hz=20.0)),
+    ("1e6*(s+15)*(s+40)/((s+10)*(s+20)*(s+30)*(s+50)*(s+60))",
+     dict(accuracy=3, discretization="matched")),
+    ("1e6*(s-15)/((s+10)*(s+20)*(s+30))", dict(zpetc=True, discretization="matched")),
+    ("(s^2+2*s+10)/((s+2)^3*(s+4))", dict(accuracy=5, discretization="matched")),
+    ("(s^2+3*s+1)/(s^2+s+7)", dict(method="proper", discretization="matched")),
+    ("avgA", dict(method="lowpass", lowpass_cutoff_hz=100.0, lowpass_order=4)),
+]
+
+
+@pytest.mark.parametrize("model,kwargs", FAST_PATH_DESIGNS)
+def test_closed_form_text_is_sympys_str(model, kwargs):
+    """The fast printer gives SymPy's own str() for every closed form and exact value."""
+    from ffgen.derive.printing import expr_str
+    ff = ffgen.design(model, fs=2000, **kwargs)
+    exprs = list(ff.b_closed) + list(ff.a_closed) + list(ff.b_exact) + list(ff.a_exact)
+    exprs += [v for _, v in ff.symbols]
+    assert [expr_str(e) for e in exprs] == [str(e) for e in exprs]
+
+
+def test_fast_expand_is_sympys_expand(monkeypatch):
+    """Every expansion of the closed forms equals sympy.expand, as an expression and as text."""
+    from ffgen.derive import closedform
+    fast, checked = closedform.expand, []
+
+    def compare(expr, products=None):
+        got = fast(expr, products)
+        ref = sp.expand(expr)
+        assert got == ref and str(got) == str(ref)
+        checked.append(expr)
+        return got
+
+    monkeypatch.setattr(closedform, "expand", compare)
+    for model, kwargs in FAST_PATH_DESIGNS:
+        ffgen.design(model, fs=2000, **kwargs)
+    assert len(checked) > 40
+
+
+def _cpu(fn):
+    import time
+    start = time.process_time()
+    fn()
+    return time.process_time() - start
+
+
+def test_large_designs_are_fast():
+    """CPU seconds in process (SymPy imported); before: 2.7 s, 1.4 s and 2.6 s."""
+    poles = lambda n: "*".join(f"(s+{10 * k})" for k in range(1, n + 1))  # noqa: E731
+    ffgen.design("avgA", fs=2000)                         # imports and caches out of the way
+    big = _cpu(lambda: ffgen.design(f"1e60/({poles(40)})", fs=2000, accuracy=20).to_dict())
+    matched = _cpu(lambda: ffgen.design(f"1e20*(s+15)*(s+25)*(s+35)/({poles(12)})", fs=2000,
+                                        discretization="matched").to_dict())
+    lowpass = _cpu(lambda: ffgen.design(f"1e20/({poles(12)})", fs=2000, method="lowpass",
+                                        lowpass_cutoff_hz=100.0, lowpass_order=12).to_dict())
+    assert big < 1.2 and matched < 0.9 and lowpass < 1.0, (big, matched, lowpass)
+
+
+def test_lowpass_taps_against_scipy_bilinear():
+    """The low-pass inverse (Butterworth at 50 digits) against scipy: butter, then Tustin."""
+    plant = Plant.from_string("1e6/((s+10)*(s+20)*(s+30))")
+    ff = ffgen.design(plant, fs=2000, method="lowpass", lowpass_cutoff_hz=100.0,
+                      lowpass_order=4)
+    _, bw = signal.butter(4, 2 * np.pi * 100.0, analog=True)
+    num = plant.den_float
+    den = np.polymul(plant.num_float, bw / bw[-1])
+    b, a = signal.bilinear(num, den, fs=2000)
+    np.testing.assert_allclose(ff.b, b / a[0], rtol=1e-9)
+    np.testing.assert_allclose(ff.a, a / a[0], rtol=1e-9, atol=1e-12)
+
+
+# -- bad or useless results --------------------------------------------------------------------
+def test_taps_beyond_double_range_are_a_design_error():
+    plant = Plant.from_coeffs([1.0], [1e308, 1e308, 1e308])
+    with pytest.raises(DesignError, match=r"b\[0\] is about 1e314, beyond the range of a "
+                                          r"double.*rescale the model"):
+        ffgen.design(plant, fs=2000)
+
+
+def test_taps_beyond_double_range_cli_exit_2(tmp_path, capsys):
+    from ffgen.cli import main
+    path = tmp_path / "big.toml"
+    path.write_text("fs = 2000.0\n[plant]\nnum = [1.0]\nden = [1e308, 1e308, 1e308]\n")
+    assert main(["design", str(path), "--format", "json"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and "beyond the range of a double" in err
+
+
+@pytest.mark.parametrize("discretization", ["tustin", "matched"])
+def test_repeated_zeros_and_poles(discretization):
+    """(s+1)^3 in N: the roots behind the check for right-half-plane zeros and behind matched
+    pole-zero are found factor by factor (mpmath alone does not converge on them)."""
+    ff = ffgen.design("(s+1)^3/((s+2)^3*(s+4))", fs=2000, discretization=discretization)
+    if discretization == "matched":
+        np.testing.assert_allclose(np.roots(ff.a), [math.exp(-1 / 2000)] * 3, rtol=1e-4)
+    assert ff.max_errors(20.0)["max_rel_error"] < 0.01
+
+
+def test_max_errors_magnitude_and_complex_error():
+    """The complex error |H/Hd - 1| and the magnitude error ||H/Hd| - 1|, from scipy.freqz and
+    numpy's polyval (avgA, BDM2: 4.988 % and 2.164 %)."""
+    ff = ffgen.design("avgA", fs=2000)
+    f = np.linspace(0.0, 50.0, 501)
+    _, h = signal.freqz(ff.b, ff.a, worN=2 * np.pi * f / 2000)
+    s = 2j * np.pi * f
+    target = np.polyval(ff.plant.den_float, s) / np.polyval(ff.plant.num_float, s)
+    ratio = h / target
+    errors = ff.max_errors(50.0)
+    assert errors["max_rel_error"] == pytest.approx(np.max(np.abs(ratio - 1)), rel=1e-9)
+    assert errors["max_mag_error"] == pytest.approx(np.max(np.abs(np.abs(ratio) - 1)), rel=1e-9)
+    assert errors["max_mag_error_db"] == pytest.approx(
+        np.max(np.abs(20 * np.log10(np.abs(ratio)))), rel=1e-9)
+    assert round(100 * errors["max_rel_error"], 3) == 4.988
+    assert round(100 * errors["max_mag_error"], 3) == 2.164
+
+
+def test_design_text_labels_both_errors(capsys):
+    from ffgen.cli import main
+    assert main(["design", "avgA"]) == 0
+    out = capsys.readouterr().out
+    assert "largest complex error |H/Hd - 1| 4.988%" in out
+    assert "largest magnitude error 2.164% (0.186 dB)" in out
+
+
+def test_integrator_plant_errors_without_warnings():
+    """D/N = s (s + 10) is zero at 0 Hz: that point has no relative error, and no warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FFGenWarning)     # the pole at s = 0 is cancelled
+        ff = ffgen.design("1/(s*(s+10))", fs=2000)
+        warnings.simplefilter("error")
+        errors = ff.max_errors(50.0)
+    assert all(math.isfinite(v) for v in errors.values())
+    assert errors["max_rel_error"] < 0.05

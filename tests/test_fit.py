@@ -174,7 +174,8 @@ def test_iir_beats_fir_of_its_numerator(fig5):
 def test_noise_gain_bound(fig5):
     free = fit(fig5, FS, taps=5, objective="minimax")
     bound = 0.5 * math.fsum(v * v for v in free.b)
-    ff = fit(fig5, FS, taps=5, objective="minimax", noise_gain_max=bound)
+    # noise_gain_max bounds the noise gain sqrt(sum b^2): the square root of this bound
+    ff = fit(fig5, FS, taps=5, objective="minimax", noise_gain_max=math.sqrt(bound))
     assert math.fsum(v * v for v in ff.b) <= bound
     assert math.fsum(v * v for v in ff.b) > 0.999 * bound           # the bound is active
     assert abs(math.fsum(ff.b) - 1.0) <= math.ulp(max(abs(v) for v in ff.b))
@@ -182,9 +183,10 @@ def test_noise_gain_bound(fig5):
 
 
 def test_noise_gain_infeasible(fig5):
-    # sum(b) = 1 with 5 taps needs sum(b^2) >= 1/5 (Cauchy-Schwarz)
+    # sum(b) = 1 with 5 taps needs sum(b^2) >= 1/5 (Cauchy-Schwarz); the bound is on the
+    # noise gain sqrt(sum b^2)
     with pytest.raises(FitError, match="infeasible"):
-        fit(fig5, FS, taps=5, noise_gain_max=0.19)
+        fit(fig5, FS, taps=5, noise_gain_max=math.sqrt(0.19))
 
 
 # -- robust and measured targets --------------------------------------------------------------
@@ -375,7 +377,7 @@ def test_cli_toml_fit_table(capsys, tmp_path):
     design = tmp_path / "design.toml"
     design.write_text('name = "lab_fit"\nfs = 4000.0\n[plant]\nmodel = "fig5"\n'
                       '[fit]\ntaps = 5\nobjective = "minimax"\nband = [0, 80]\n'
-                      'noise_gain_max = 1e12\n')
+                      'noise_gain_max = 1e6\n')
     code, out, _ = run_cli(capsys, str(design), "--format", "json")
     assert code == 0
     data = json.loads(out)
@@ -435,7 +437,7 @@ def test_fit_from_spec_and_codegen(tmp_path):
     assert ff.name == "ff_lab" and ff.method == "fit-iir"
     assert np.max(np.abs(np.roots(ff.a))) < 0.95
     # the code generators take a fitted design unchanged
-    assert set(c.render(ff)) == {"ff_lab.h", "ff_lab.c"}
+    assert set(c.render(ff)) == {"ff_lab.h", "ff_lab.c", "ff_lab.mk"}
     assert "ff_lab.py" in python.render(ff)
 
 
@@ -445,3 +447,135 @@ def test_solver_prints_nothing(capfd, fig5):
         fit(fig5, FS, taps=5, objective="minimax", max_iter=2)
     out, err = capfd.readouterr()        # file-descriptor level: catches Ipopt's C output too
     assert out == "" and err == ""
+
+
+# -- the work a fit may need, its runs, its record ---------------------------------------------
+def test_runaway_fit_is_refused_before_any_solve(monkeypatch):
+    """IIR (16,16) minimax on 20000 points: hours and 3 GB (dense K x K fill); refused at once,
+    saying the limit and a grid that fits."""
+    import time
+
+    from ffgen.fit import solver
+    monkeypatch.setattr(solver, "run_ipopt", lambda *a: pytest.fail("a solve was started"))
+    start = time.process_time()
+    with pytest.raises(FitError, match=r"could take up to .* h .*limit 10 min.* GB.*coarser grid "
+                                       r"\(at most about \d+ points\)"):
+        fit("avgA", FS, iir=(16, 16), grid=20000, objective="minimax")
+    assert time.process_time() - start < 5.0
+
+
+def test_runaway_fit_cli_exit_2(capsys):
+    code, out, err = run_cli(capsys, "avgA", "--iir", "16,16", "--grid", "20000",
+                             "--objective", "minimax")
+    assert code == 2 and out == "" and err.count("\n") == 1 and "coarser grid" in err
+
+
+def test_work_estimate_leaves_ordinary_fits_alone():
+    from ffgen.fit.budget import MAX_WORST_CASE_S, check_work
+    for rows, nb, na, objective in [(200, 16, 16, "minimax"), (20000, 4, 0, "minimax"),
+                                    (2000, 63, 0, "minimax"), (200, 3, 3, "minimax")]:
+        assert check_work(rows, nb, na, objective, True, 1000) <= MAX_WORST_CASE_S
+
+
+def test_every_run_is_recorded(fig5):
+    """Minimax IIR: two least-squares starts, then three minimax starts, each recorded with
+    status, iterations and time; the iterations of the record are theirs all."""
+    ff = fit(fig5, FS, iir=(2, 1), objective="minimax")
+    info = ff.info_dict()
+    runs = info["runs"]
+    assert [(r["stage"], r["start"]) for r in runs] == [
+        ("least squares", "steiglitz-mcbride"), ("least squares", "zero poles"),
+        ("minimax", "steiglitz-mcbride"), ("minimax", "zero poles"),
+        ("minimax", "least-squares optimum")]
+    assert all(isinstance(r["status"], str) and r["iterations"] > 0 and r["time_s"] > 0
+               for r in runs)
+    assert info["iterations"] == sum(r["iterations"] for r in runs)
+    fir = fit(fig5, FS, taps=5, objective="minimax").info_dict()
+    assert [(r["stage"], r["start"]) for r in fir["runs"]] == [("minimax", "least-squares taps")]
+    json.dumps(ff.to_dict())
+
+
+def test_cli_lists_every_run(capsys):
+    code, out, _ = run_cli(capsys, "fig5", "--iir", "2,1", "--objective", "minimax")
+    assert code == 0
+    assert out.count("    run ") == 5 and "run minimax from least-squares optimum: " in out
+    code, out, _ = run_cli(capsys, "fig5", "--iir", "2,1", "--format", "json")
+    assert [r["stage"] for r in json.loads(out)["runs"]] == ["least squares"] * 2
+
+
+def test_failure_names_the_stages_and_starts(fig5):
+    """A minimax fit where no start converges names every run, minimax ones included (before:
+    the message of its least-squares stage, 'IIR fit (2,1, ls)')."""
+    with pytest.raises(FitError) as caught:
+        fit(fig5, FS, iir=(2, 1), objective="minimax", max_iter=2)
+    message = str(caught.value)
+    assert message.startswith("IIR fit (2,1, minimax): no start converged")
+    for run in ("least squares from steiglitz-mcbride", "least squares from zero poles",
+                "minimax from steiglitz-mcbride", "minimax from zero poles"):
+        assert f"{run}: Maximum_Iterations_Exceeded, 2 iterations" in message
+    with pytest.raises(FitError, match=r"FIR fit \(5 taps, minimax\) \(minimax from "
+                                       r"least-squares taps\): the solver did not converge"):
+        fit(fig5, FS, taps=5, objective="minimax", max_iter=2)
+
+
+def test_solves_run_single_threaded(fig5, monkeypatch):
+    """Every BLAS pool (NumPy's and CasADi's own OpenBLAS) has one thread during the solves."""
+    from threadpoolctl import threadpool_info
+
+    from ffgen.fit import solver
+    real, seen = solver.run_ipopt, []
+
+    def spy(opti, options):
+        seen.append({(d["internal_api"], d["filepath"]): d["num_threads"]
+                     for d in threadpool_info()})
+        return real(opti, options)
+
+    monkeypatch.setattr(solver, "run_ipopt", spy)
+    fit(fig5, FS, iir=(2, 1))
+    assert seen and all(n == 1 for pools in seen for n in pools.values())
+    assert any("casadi" in path for pools in seen for _, path in pools)
+
+
+def test_delay_of_many_periods_is_refused(fig5, capsys):
+    with pytest.raises(FitError, match=r"5e\+07 periods of the band's top frequency 50 Hz"):
+        fit(fig5, FS, taps=5, delay=1e6)
+    code, out, err = run_cli(capsys, "fig5", "--taps", "5", "--delay", "1e6")
+    assert code == 2 and out == "" and err.count("\n") == 1
+
+
+def test_useless_fit_is_a_warning(fig5):
+    """A 20 ms delay at 50 Hz (one period) is beyond 5 taps: 171 % error, and a warning."""
+    from ffgen.errors import FFGenWarning
+    with pytest.warns(FFGenWarning, match=r"misses its target by up to 1\d\d(\.\d+)?% .*delay"):
+        ff = fit("avgA", FS, taps=5, delay=0.02)
+    assert ff.info_dict()["max_rel_error"] > 1
+
+
+def test_noise_gain_is_sqrt_sum_b2_as_in_the_precision_report(fig5):
+    """One definition: the fit record, the bound and the precision report all use
+    sqrt(sum b^2), the RMS of the command for white input noise of RMS 1."""
+    from ffgen.analysis.precision import precision_report
+    ff = fit(fig5, FS, taps=5, objective="minimax")
+    expected = float(np.sqrt(np.sum(np.square(ff.b))))
+    assert ff.info_dict()["noise_gain"] == pytest.approx(expected, rel=1e-12)
+    assert precision_report(ff).noise_gain == pytest.approx(expected, rel=1e-12)
+    bounded = fit(fig5, FS, taps=5, objective="minimax", noise_gain_max=0.5 * expected)
+    assert float(np.sqrt(np.sum(np.square(bounded.b)))) <= 0.5 * expected
+
+
+def test_progress_bar_on_a_terminal(fig5, monkeypatch):
+    import io
+    import sys
+
+    from ffgen.fit import budget
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    terminal = Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+    monkeypatch.setattr(budget, "PROGRESS_DELAY_S", 0.0)
+    fit(fig5, FS, iir=(2, 1), objective="minimax")
+    shown = terminal.getvalue()
+    assert "fit iir2x1" in shown and "5/5" in shown and "minimax from" in shown

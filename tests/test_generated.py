@@ -252,3 +252,27 @@ def test_cli_subprocess_has_no_traceback(tmp_path):
     res = subprocess.run([sys.executable, "-m", "ffgen", "generate", "avgA", "--name", "int",
                           "--out", str(tmp_path / "o")], capture_output=True, text=True)
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
+
+
+def test_generated_c_compiles_clean_and_fits_100_columns(tool, tmp_path):
+    """Every core of generated/ (difference form, bank and float included) compiles without a
+    warning as C89 and C99 with gcc and clang, passes cppcheck, and no generated text line is
+    longer than 100 columns."""
+    cores = sorted(p for p in GENERATED.glob("*/*.c")
+                   if p.stem == p.parent.name)
+    assert len(cores) == len({p.parent for p in GENERATED.glob("*/*.c")})
+    for compiler in ("gcc", "clang"):
+        cc = tool(compiler)
+        for std in ("c89", "c99"):
+            done = subprocess.run([cc, f"-std={std}", "-Wall", "-Wextra", "-Wpedantic",
+                                   "-Werror", "-O2", "-c", *map(str, cores)], cwd=tmp_path,
+                                  capture_output=True, text=True)
+            assert done.returncode == 0, done.stderr
+    done = subprocess.run([tool("cppcheck"), "--error-exitcode=1", "--quiet", "--std=c89",
+                           "--enable=warning,style,performance,portability",
+                           *map(str, cores)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    for path in GENERATED.rglob("*"):
+        if path.suffix in (".c", ".h", ".py", ".m", ".mk"):
+            longest = max(map(len, path.read_text().splitlines()))
+            assert longest <= 100, f"{path.relative_to(GENERATED)}: {longest} columns"

@@ -14,8 +14,10 @@ band-limited command. The ZOH delay itself is checked by test_zoh_record_shows_h
 
 import json
 import math
+import os
 import subprocess
 import sys
+import tracemalloc
 import warnings
 
 import numpy as np
@@ -29,6 +31,7 @@ from ffgen.derive.plant import Plant
 from ffgen.errors import FFGenError, FFGenWarning, IdentificationError
 from ffgen.files.records import Record
 from ffgen.identify import average_frfs, estimate_frf, fit_rational, identify, plot_identification
+from ffgen.identify import frf as frf_module
 
 FS = 2000.0
 DURATION = 40.0
@@ -459,3 +462,79 @@ def test_cli_several_records_without_average_lists_models(capsys, record_files):
 
 def test_errors_are_typed():
     assert issubclass(IdentificationError, FFGenError)
+
+
+# -- long records: batched Welch, warnings, bounded reading, figure options --------------------
+def test_batched_h1_equals_scipy_welch_and_csd(monkeypatch, records):
+    """The batch-by-batch estimate against scipy.signal.welch / csd on the whole record."""
+    monkeypatch.setattr(frf_module, "BATCH_SAMPLES", 3 * 1024)   # a few segments a batch
+    rec = records["2.5A"]
+    frf = estimate_frf(rec, 1024, "hamming", overlap=0.5)
+    opts = dict(fs=FS, window="hamming", nperseg=1024, noverlap=512)
+    _, p_uu = signal.welch(rec.command, **opts)
+    _, p_yy = signal.welch(rec.measured, **opts)
+    f, p_uy = signal.csd(rec.command, rec.measured, **opts)
+    assert np.array_equal(frf.f, f)
+    np.testing.assert_allclose(frf.H, p_uy / p_uu, rtol=1e-10)   # sums in another order
+    np.testing.assert_allclose(frf.coherence, np.abs(p_uy) ** 2 / (p_uu * p_yy), atol=1e-12)
+
+
+def test_dc_gain_against_the_measurement_warns(records):
+    with pytest.warns(FFGenWarning, match="imposed DC gain -1 contradicts"):
+        result = identify(records["avgA"], 3, dc_gain=-1.0, refine=False)[0]
+    assert result.fit_error_percent > 50
+
+
+def test_a_fit_that_misses_the_measurement_warns(records):
+    with pytest.warns(FFGenWarning, match="does not describe the measurement"):
+        identify(records["avgA"], 1, band=(0, 40), refine=False)
+
+
+@pytest.mark.parametrize("special", ["/dev/zero", "fifo"])
+def test_cli_device_or_fifo_record_exits_2(tmp_path, special):
+    path = "/dev/zero" if special == "/dev/zero" else tmp_path / "r.csv"
+    if special == "fifo":
+        os.mkfifo(path)
+    out = subprocess.run([sys.executable, "-m", "ffgen", "identify", str(path), "--fs", "2000",
+                          "--poles", "3"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr.count("\n") == 1 and "not a regular file" in out.stderr
+
+
+@pytest.mark.parametrize("name, argv, magic", [
+    ("fig.svg", [], b"<?xml"), ("fig.pdf", ["--plot-style", "bode"], b"%PDF"),
+    ("fig", ["--plot-format", "svg", "--dpi", "80"], b"<?xml"),
+    ("fig.png", ["--dpi", "60", "--plot-style", "bode"], b"\x89PNG")])
+def test_cli_plot_formats(tmp_path, capsys, record_files, name, argv, magic):
+    code, _, err = run_cli(capsys, "identify", record_files["0.0A"], "--fs", 2000, "--poles", 3,
+                           "--plot", tmp_path / name, *argv)
+    assert code == 0, err
+    assert (tmp_path / name).read_bytes()[:len(magic)] == magic
+    assert [p.name for p in tmp_path.iterdir()] == [name]
+
+
+@pytest.mark.parametrize("argv, match", [(["--plot-format", "svg"], "names a .png file"),
+                                         (["--dpi", "5"], "dpi")])
+def test_cli_bad_plot_options_write_nothing(tmp_path, capsys, record_files, argv, match):
+    code, out, err = run_cli(capsys, "identify", record_files["0.0A"], "--fs", 2000,
+                             "--poles", 3, "--plot", tmp_path / "fig.png", *argv)
+    assert code == 2 and out == "" and match in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_identification_memory_is_about_the_record(monkeypatch):
+    """Batched Welch: the H1 estimate of a long record needs little beyond the record; scipy's
+    welch and csd held several copies of it."""
+    monkeypatch.setattr(frf_module, "BATCH_SAMPLES", 1 << 15)
+    n = 400_000
+    rng = np.random.default_rng(4)
+    u = rng.standard_normal(n)
+    y = np.convolve(u, [0.5, 0.3, 0.2])[:n] + 0.01 * rng.standard_normal(n)
+    rec = Record.from_arrays(u, y, FS)
+    tracemalloc.start()
+    try:
+        estimate_frf(rec, 2048)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak <= 16 * n      # the record's own size

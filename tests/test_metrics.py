@@ -190,3 +190,15 @@ def test_huge_displacements_are_refused_without_runtime_warnings(reference):
         warnings.simplefilter("error")      # an overflow RuntimeWarning would fail here
         with pytest.raises(EvaluationError, match="overflows beyond 1e\\+150 m"):
             tracking_metrics(1e300 * reference, 1e300 * reference, FS)
+
+
+def test_tiny_reference_is_refused_and_large_fei_exponents_stay_finite(reference):
+    with pytest.raises(EvaluationError, match="underflows below 1e-150 m"):
+        tracking_metrics(1e-300 * reference, 1e-300 * reference, FS)
+    y = 0.9 * np.roll(reference, 3)          # a pure delay of 3 samples, scaled
+    # l -> infinity weights the largest bin alone: exactly the gain and the delay
+    index = fei(reference, y, FS, l=1e300)
+    assert index["amplitude"] == pytest.approx(0.9, rel=1e-12)
+    assert index["delay_ms"] == pytest.approx(1000 * 3 / FS, rel=1e-9)
+    for l in (1.0, 4.0, 50.0):  # noqa: E741 - the paper's l
+        assert math.isfinite(fei(reference, y, FS, l=l)["amplitude"])

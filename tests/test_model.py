@@ -169,3 +169,18 @@ def test_exact_rationals_stay_exact():
     g = Plant.from_coeffs([sp.Rational(1, 3)], [np.int64(2**60 + 1), sp.Integer(7)])
     assert g.num == (Fraction(1, 3),)
     assert g.den == (Fraction(2**60 + 1), Fraction(7))
+
+
+@pytest.mark.parametrize("text", [
+    "\uff11/(s+1)",              # fullwidth digit one
+    "1/(s+\u0661)",              # Arabic-Indic digit one
+    "1/(s+1\u0660)",             # Arabic-Indic zero after an ASCII digit
+    "1/(s^\u00b2+1)",            # superscript two as an exponent
+    "1/(s+1)\u00a0*s",           # no-break space between tokens
+    "1/(s\u2212 1)",             # minus sign
+])
+def test_model_strings_are_ascii_only(text):
+    """Python's \\d, str.isdigit and Fraction accept non-ASCII digits; the grammar does not."""
+    with pytest.raises(ModelError, match="unknown token"):
+        parse_model(text)
+    assert parse_model("1/(s+1)") == ((Fraction(1),), (Fraction(1), Fraction(1)))

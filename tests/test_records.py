@@ -316,3 +316,12 @@ def test_truncated_npy_is_refused(tmp_path, columns):
     path.write_bytes(path.read_bytes()[:-8])
     with pytest.raises(DataFileError, match="truncated"):
         read_record(path, 2000)
+
+
+def test_error_in_the_block_after_the_header(tmp_path, monkeypatch):
+    """The header alone in the first block: the first data line is still a data line."""
+    monkeypatch.setattr(columns_module, "CHUNK_BYTES", 16)
+    path = tmp_path / "r.csv"
+    path.write_text("command,measured\n" + "1.0,x\n" + "1.0,2.0\n" * 20)
+    with pytest.raises(DataFileError, match=r"line 2 \(data row 1\): 'x' is not a number"):
+        read_record(path, 2000)

@@ -2,17 +2,21 @@
 virtual Table 3 values, atomic writing, bad input."""
 
 import re
+import sys
+import time
 
 import numpy as np
 import pytest
 from scipy import signal
 
+from ffgen import progress as progress_module
 from ffgen.analysis.signals import blwn
 from ffgen.cli import main
 from ffgen.config.designfile import load_design_file
 from ffgen.config.report_table import write_design_report
 from ffgen.derive.plant import Plant
 from ffgen.errors import DesignFileError, EvaluationError
+from ffgen.progress import progress, show_progress
 from ffgen.report import document as rep
 from ffgen.report import virtual_table3 as t3
 
@@ -206,3 +210,76 @@ def test_cli_bad_input(tmp_path, monkeypatch, capsys, argv):
     assert status == 2
     assert capsys.readouterr().err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
+
+
+# -- work limits, figure options, progress -----------------------------------------------------
+@pytest.mark.parametrize("seconds, match", [("1e9", "more than the 5e+07 samples"),
+                                            ("20000", "lower --seconds")])
+def test_cli_runaway_report_is_refused_at_once(tmp_path, monkeypatch, capsys, seconds, match):
+    monkeypatch.chdir(tmp_path)
+    start = time.perf_counter()
+    assert main(["report", "--out", "o", "--seconds", seconds]) == 2
+    assert time.perf_counter() - start < 20    # the paper setting's designs, no simulation
+    err = capsys.readouterr().err
+    assert match in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_report_work_counts_every_simulation():
+    conditions = t3.paper_conditions()
+    model = Plant.builtin("avgA")
+    settings = t3.TableSettings(seconds=1.0)
+    table = t3.virtual_table3(conditions, model, settings)
+    assert t3.simulations(conditions, model, settings) >= 2 * len(table.rows)
+
+
+def test_report_figures_in_svg_bode_style(tmp_path):
+    path = tmp_path / "d.toml"
+    path.write_text('[plant]\nmodel = "avgA"\n[report]\nplants = ["2.5A", "0.0A"]\n'
+                    'fit = false\nnoise_std = 1e-6\n')
+    out = tmp_path / "o"
+    assert main(["report", str(path), "--out", str(out), "--seconds", "2", "--plot-format",
+                 "svg", "--plot-style", "bode", "--dpi", "80"]) == 0
+    md = (out / "report.md").read_text()
+    linked = links(md)
+    assert linked and all(name.endswith(".svg") for name in linked)
+    assert sorted(linked) == sorted(p.name for p in out.glob("*.svg"))
+    assert not list(out.glob("*.png"))
+    for name in linked:
+        assert (out / name).read_bytes()[:5] == b"<?xml"
+    assert "µm RMS noise" in md and " um " not in md
+
+
+def test_bad_plot_options_write_nothing(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "--out", "o", "--seconds", "2", "--dpi", "0"]) == 2
+    assert "dpi" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_show_progress_only_on_a_terminal_and_not_for_json():
+    class Stream:
+        def __init__(self, tty):
+            self.tty = tty
+
+        def isatty(self):
+            return self.tty
+    assert show_progress("text", Stream(True))
+    assert not show_progress("json", Stream(True))
+    assert not show_progress("text", Stream(False))
+    assert not show_progress("text", object())          # no isatty at all
+    assert list(progress(range(3), 3, "x", enabled=False)) == [0, 1, 2]
+
+
+@pytest.mark.parametrize("fmt", ["text", "json"])
+def test_cli_report_bar_on_a_terminal_only(tmp_path, monkeypatch, capsys, fmt):
+    monkeypatch.setattr(progress_module, "DELAY_S", 0.0)    # draw at once, however short
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    path = tmp_path / "d.toml"
+    path.write_text('[plant]\nmodel = "avgA"\n[report]\nplants = ["2.5A"]\nfit = false\n')
+    assert main(["report", str(path), "--out", str(tmp_path / "o"), "--seconds", "2",
+                 "--format", fmt]) == 0
+    err = capsys.readouterr().err
+    assert ("virtual Table 3" in err) == (fmt == "text")
+    if fmt == "json":
+        assert err == ""

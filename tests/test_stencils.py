@@ -1,6 +1,7 @@
 """Stencils against independent computations: numpy's float solve of the Taylor system,
 findiff, exactness on polynomials (exact Fractions), and the paper's Eqs. 26-31."""
 
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -91,3 +92,21 @@ def test_bad_orders_raise(k, p):
 def test_accuracy_below_one_rejected():
     with pytest.raises(StencilError, match="accuracy"):
         stencil("bdm", 2, 0)
+
+
+def test_bdm_weights_equal_sympy_fornberg_for_every_order_up_to_30_points():
+    """The Fraction recursion (-ln(1 - nabla))^k gives exactly SymPy's Fornberg weights."""
+    points = 30
+    table = sp.finite_diff_weights(points - 1, [sp.Integer(-j) for j in range(points)], 0)
+    for k in range(1, points):
+        for p in range(1, points - k + 1):
+            assert bdm_stencil(k, p).weights == tuple(table[k][k + p - 1][:k + p]), (k, p)
+
+
+def test_bdm_highest_orders_are_exact_on_polynomials():
+    """k = p = 40 (80 points): exact on t^d for d < 80 at a few degrees, exactly."""
+    st = bdm_stencil(40, 40)
+    w = [Fraction(int(x.p), int(x.q)) for x in st.weights]
+    for d in (0, 39, 40, 41, 79):
+        got = sum(wj * Fraction(o) ** d for wj, o in zip(w, st.offsets))
+        assert got == (math.factorial(40) if d == 40 else 0)

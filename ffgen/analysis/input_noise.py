@@ -42,13 +42,13 @@ Examples
 --------
 >>> adc = Converter(bits=18, full_scale=3.8)
 >>> round(adc.interval * 2 ** 18, 12), round(white_rms(adc.interval) * 1e6, 4)
-(1.0, 1.1013)
+(1.0, 1.1012)
 >>> model = NoiseModel((InputNoise(0, adc),), output=adc, fs=4096.0)
 >>> from ffgen.derive.feedforward import DiscreteFeedforward
 >>> ff = DiscreteFeedforward(b=(2.0, -1.0), a=(1.0,), fs=4096.0, method="fit-fir")
->>> p = predict(ff, model)
->>> round(p.command_noise_rms / white_rms(adc.interval), 3)   # sqrt(2^2 + 1 + 1/4...)
-2.236
+>>> p = predict(ff, model)      # white input rounding through 2, -1, plus the D/A's own
+>>> round(p.command_noise_rms / white_rms(adc.interval) / 6 ** 0.5, 9)
+1.0
 """
 
 from __future__ import annotations
@@ -82,8 +82,9 @@ def _nonnegative(value, what: str) -> float:
 
 
 def _positive(value, what: str) -> float:
-    if _nonnegative(value, what) == 0:
-        raise EvaluationError(f"{what} must be positive, got {value!r}")
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(value) or value <= 0:
+        raise EvaluationError(f"{what} must be a positive finite number, got {value!r}")
     return float(value)
 
 
@@ -364,8 +365,7 @@ def predict(controller, noise: NoiseModel, *, plant=None, band=None, trajectory=
     share = cmd / noise.output.full_scale if noise.output is not None else 0.0
     peak = None
     if x is not None:
-        from scipy.signal import lfilter  # scipy.signal costs about 1 s: only this path
-        u = sum(lfilter(b, a, _derivative(x, k, fs)) for k, b, a in parts)
+        u = sum(_run(b, a, _derivative(x, k, fs)) for k, b, a in parts)
         peak = float(np.max(np.abs(u)))
     f_band = np.linspace(lo, hi, 400)
     in_max, in_rms, model_rms, noise_track, track = math.nan, None, None, 0.0, None
@@ -388,6 +388,14 @@ def predict(controller, noise: NoiseModel, *, plant=None, band=None, trajectory=
             track = math.sqrt(model_rms ** 2 + noise_track ** 2)
     return Prediction(cmd, tuple(math.sqrt(v) for v in per_input), share, peak, in_max, in_rms,
                       model_rms, noise_track, track, (float(lo), float(hi)))
+
+
+def _run(b, a, x):
+    """The filter over x from rest (a convolution for an FIR)."""
+    if a.size == 1:
+        return np.convolve(x, b / a[0])[: x.size]
+    from scipy.signal import lfilter  # scipy.signal costs about 1 s: only IIR filters need it
+    return lfilter(b, a, x)
 
 
 def _derivative(x, k: int, fs: float):

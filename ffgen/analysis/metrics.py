@@ -40,10 +40,10 @@ Definitions (e_i = y_i - r_i)
     the relative weight of the DC and Nyquist bins.
 
 All functions take array_likes of equal length and raise :class:`EvaluationError` on bad
-input: different lengths, NaN or infinity, or a displacement beyond :data:`MAX_METRIC_M`
-(its square would overflow double precision). Memory beyond the two signals is bounded: every
-sum, and J1's FFT correlations, go block by block (:data:`BLOCK` samples); the FEI holds the
-two spectra.
+input: different lengths, NaN or infinity, a displacement beyond :data:`MAX_METRIC_M` or a
+desired signal below :data:`MIN_METRIC_M` (their squares would overflow or underflow). Memory
+beyond the two signals is bounded: every sum, and J1's FFT correlations, go block by block
+(:data:`BLOCK` samples); the FEI holds the two spectra.
 """
 
 from __future__ import annotations
@@ -55,10 +55,12 @@ import numpy as np
 from ffgen.errors import EvaluationError
 
 __all__ = ["rms_error_percent", "peak_error_percent", "j1_delay", "j2_percent", "j3_percent",
-           "tracking_indicator", "fei", "tracking_metrics", "MAX_METRIC_M", "BLOCK"]
+           "tracking_indicator", "fei", "tracking_metrics", "MAX_METRIC_M", "MIN_METRIC_M", "BLOCK"]
 
 #: Largest displacement (m) the metrics take: sums of squares of larger values overflow.
 MAX_METRIC_M = 1e150
+#: Smallest peak (m) of a desired signal the metrics take: squares of smaller values underflow.
+MIN_METRIC_M = 1e-150
 #: Samples per block of the blockwise sums (and of J1's FFT correlations).
 BLOCK = 1 << 16
 
@@ -72,11 +74,16 @@ def _pair(desired, measured):
         raise EvaluationError("metrics need at least two samples")
     if not (np.all(np.isfinite(r)) and np.all(np.isfinite(y))):
         raise EvaluationError("desired or measured contains NaN or infinite values")
-    peak = max(float(r.max()), -float(r.min()), float(y.max()), -float(y.min()))
+    peak_r = max(float(r.max()), -float(r.min()))
+    peak = max(peak_r, float(y.max()), -float(y.min()))
     if peak > MAX_METRIC_M:
         raise EvaluationError(f"desired or measured displacement reaches {peak:.3g} m; the "
                               f"metrics square displacements, which overflows beyond "
                               f"{MAX_METRIC_M:g} m (metres expected)")
+    if 0 < peak_r < MIN_METRIC_M:
+        raise EvaluationError(f"the desired displacement peaks at only {peak_r:.3g} m; the "
+                              f"metrics square displacements, which underflows below "
+                              f"{MIN_METRIC_M:g} m (metres expected)")
     return r, y
 
 
@@ -245,21 +252,30 @@ def fei(desired, measured, fs: float, l: float = 2.0) -> dict:  # noqa: E741 - t
         raise EvaluationError(f"FEI exponent l must be positive, got {l!r}")
     xd = np.fft.rfft(r)
     xm = np.fft.rfft(y)
+    # everything relative to the largest bin M of X_d: the index is the same, and neither
+    # |X_d|^l nor X_m conj(X_d) can overflow
     weight = np.abs(xd)
-    mag = weight.copy() if l != 2.0 else None     # |X_d|, for the weights' l - 2 power
+    top = _nonzero(float(weight.max()), "spectrum")
+    weight /= top
+    mag = weight.copy() if l != 2.0 else None     # |X_d| / M, for the weights' l - 2 power
     weight **= l
-    total = _nonzero(float(np.sum(weight)), "spectrum")
+    total = float(np.sum(weight))                  # >= 1: the largest bin counts 1
     # sum f_j w_j with f_j = j fs / n, without an array of frequencies
     f_eq = math.fsum(float(np.sum(np.arange(a, min(a + BLOCK, weight.size)) *
                                   weight[a:a + BLOCK]))
                      for a in range(0, weight.size, BLOCK)) * fs / r.size / total
+    xd /= top
+    xm /= top
     np.conjugate(xd, out=xd)
-    xd *= xm                                       # X_m conj(X_d), in place
+    xd *= xm                                       # X_m conj(X_d) / M^2, in place
     del xm
     if l != 2.0:
-        with np.errstate(invalid="ignore", divide="ignore"):
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             xd *= np.where(mag > 0, mag ** (l - 2.0), 0.0)
-    index = np.sum(xd) / total
+    index = complex(np.sum(xd)) / total
+    if not (math.isfinite(index.real) and math.isfinite(index.imag)):
+        raise EvaluationError(f"the FEI with l = {l:g} is undefined for this record (its "
+                              "weights overflow on nearly empty frequency bins); use l >= 1")
     phase = float(np.angle(index))
     delay = -phase / (2 * math.pi * f_eq) if f_eq > 0 else math.nan
     return {"amplitude": float(abs(index)), "phase_rad": phase, "f_eq_hz": f_eq,

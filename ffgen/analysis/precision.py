@@ -1,51 +1,53 @@
 """Precision report of a discrete feedforward controller: how much its taps amplify noise and
-rounding, which realization of the step keeps the arithmetic exact enough, and whether single
-precision (float) is good enough.
+rounding, which realization of the step keeps the arithmetic exact enough, and whether float
+is good enough (docs/lab-code.md).
 
-BDM/CDM taps grow like dt^-k and alternate in sign, so the expanded direct form computes the
-command as a small difference of large products. The report separates two causes of error,
-for a design G_FF(z) = B/A with impulse response h (h = b for a FIR design), judged against the
-**exact** taps and the **exact** DC gain B(1)/A(1) (never against their rounded values):
+For G_FF(z) = B/A with impulse response h (h = b for a FIR design), judged against the
+**exact** taps and the **exact** DC gain B(1)/A(1), never their rounded values, the report
+separates two causes of error:
 
 * **realization error**, the rounding inside the step. The direct form
-  ``u = sum b_k x_{i-k} - sum a_k u_{i-k}`` loses about ``u * sum|b| / |sum b|`` (the
-  cancellation ratio), and its rounded taps no longer sum to the DC gain. The difference form
-  ``u = sum w_k nabla^k x_i - sum a_k u_{i-k}`` (``nabla x_i = x_i - x_{i-1}``, the taps of B in
-  powers of ``nabla = 1 - z^-1``, see :func:`difference_weights`) keeps every term well scaled:
-  the differences of nearby samples are exact (Sterbenz), ``nabla^k`` of a constant is exactly 0
-  and ``w_0 = B(1)`` is the DC numerator rounded once. Both are predicted
-  (:func:`rounding_error`); the difference form fixes this cause.
-* **input-precision error**, the input's own rounding in the working precision (relative
-  ``u``) through the noise gain ``sqrt(sum h^2)``. No realization fixes it: only fewer
-  derivatives from samples do (lower accuracy, lower fs, a fit with a noise bound).
+  ``u = sum b_k x_{i-k} - sum a_k u_{i-k}`` loses about u times the cancellation ratio
+  ``sum|b| / |sum b|``, and its rounded taps no longer sum to the DC gain. The difference form
+  ``u = sum w_k nabla^k x_i - sum a_k u_{i-k}`` (``nabla x_i = x_i - x_{i-1}``; w: the taps of
+  B in powers of ``nabla = 1 - z^-1``, :func:`difference_weights`) keeps every term well
+  scaled: differences of nearby samples are exact, ``nabla^k`` of a constant is 0 and
+  ``w_0 = B(1)``. Both are predicted (:func:`rounding_error`); the difference form fixes this.
+* **input-precision error**, the input's own rounding in the working precision through the
+  noise gain ``sqrt(sum h^2)`` (the one definition: white input noise RMS -> command noise
+  RMS). No realization fixes it; only fewer derivatives from samples do (lower accuracy or fs).
 
-The "noise gain" is ``sqrt(sum h^2)`` everywhere: white input noise RMS -> command noise RMS.
-The same gain turns the quantization of the desired displacement (an A/D of ``input_bits``
-over ``+-input_range_v`` volts at ``metres_per_volt``; default: full scale = the paper's
-+-152.4 mm stroke, an assumption) into command noise; a warning is due when that noise exceeds
-``noise_warn_fraction`` of the command range (the same +-range: the command is a displacement
-of the same actuator).
+The same noise gain turns the quantization of the desired displacement (an A/D of
+``input_bits`` over ``+-input_range_v`` volts at ``metres_per_volt``; by default full scale is
+the paper's +-152.4 mm stroke, an assumption) into command noise; above
+``noise_warn_fraction`` of the command range (the same +-range) a warning is due. Model
+regime: a displacement near ``input_magnitude_m`` varying slowly compared with fs (RTHS).
 
-Model regime: a desired displacement near ``input_magnitude_m`` that varies slowly compared
-with fs (every history value close to X, the command close to DC gain * X), as in RTHS.
-
-Rules (``ffgen.backends.generate``): the default realization is the direct form unless its
-predicted error exceeds the bound of the precision (``double_bound``, ``float_bound``); code
-whose predicted error (realization + input precision) exceeds it is refused unless forced.
-Float is refused on the input-precision error (:func:`check_float`), never on the realization
-error, which the difference form removes.
+Rules (``ffgen.backends.generate``): the realization is the direct form unless its predicted
+error exceeds the bound of the precision (``double_bound``, ``float_bound``); code whose
+predicted error still exceeds it is refused unless forced (:func:`check_error`). Float is
+refused on the input precision (:func:`check_float`), never on the realization error.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from fractions import Fraction
-from math import comb
 
 import numpy as np
-import sympy as sp
 
+from ffgen.analysis.rounding import (
+    REALIZATIONS,
+    UNIT_ROUNDOFF,
+    difference_weights,
+    exact_taps,
+    impulse_response,
+    input_error,
+    realization_error,
+    rounded_dc_gain,
+    rounded_taps,
+    rounding_error,
+)
 from ffgen.errors import PrecisionError
 
 __all__ = ["PrecisionOptions", "PrecisionReport", "REALIZATIONS", "precision_report",
@@ -53,16 +55,9 @@ __all__ = ["PrecisionOptions", "PrecisionReport", "REALIZATIONS", "precision_rep
            "difference_weights", "rounded_taps", "check_float", "check_error",
            "UNIT_ROUNDOFF"]
 
-UNIT_ROUNDOFF = {"float": 2.0 ** -24, "double": 2.0 ** -53}
-"""Unit roundoff u of IEEE binary32 and binary64 (round to nearest): |fl(v) - v| <= u |v|."""
-
-REALIZATIONS = ("direct", "difference")
-"""How the step is evaluated: expanded taps b_k, or weights w_k of backward differences."""
-
 STROKE_M = 0.1524
 """Half-stroke of the paper's actuator (+-152.4 mm, +-6 in), used for the default scaling."""
 
-_SIGMA = 1.0 / math.sqrt(3.0)  # a relative rounding error uniform on [-u, u] has RMS u/sqrt(3)
 
 
 @dataclass(frozen=True)
@@ -180,20 +175,21 @@ class PrecisionReport:
         o = self.options
         return (f"{name}: {o.input_bits}-bit input quantization gives "
                 f"{_g(self.command_noise_rms_m)} m RMS of command noise "
-                f"({100 * self.noise_fraction:.2g}% of the +-{o.command_range_m:.4g} m command "
+                f"({_share(self.noise_fraction)} the +-{o.command_range_m:.4g} m command "
                 f"range, noise gain {_g(self.noise_gain)}); fewer derivatives from samples "
                 "(lower accuracy or fs) or a fit with a noise bound reduce it")
 
+    def checked_error(self, realization: str, precision: str) -> float | None:
+        """What :func:`check_error` compares with the bound: in double the predicted error,
+        in float the realization's alone (the input precision is :func:`check_float`'s)."""
+        return (self.realization_error if precision == "float"
+                else self.predicted_error)(realization, precision)
+
     def refused(self, precision: str, realization: str) -> bool:
-        """True when code in ``precision`` and ``realization`` goes against this report (see
-        :func:`check_float` and :func:`check_error`)."""
-        if precision == "float":
-            predicted = self.realization_error(realization, precision)
-            if not self.float_ok:
-                return True
-        else:
-            predicted = self.predicted_error(realization, precision)
-        return predicted is None or predicted > self.options.bound(precision)
+        """True when code in ``precision`` and ``realization`` goes against this report."""
+        value = self.checked_error(realization, precision)
+        return (precision == "float" and not self.float_ok) or value is None \
+            or value > self.options.bound(precision)
 
     def lines(self, precision: str | None = None, realization: str | None = None) -> list[str]:
         """Human-readable report (the C header and ``ffgen generate`` print it); with
@@ -215,7 +211,7 @@ class PrecisionReport:
             f"at most {_g(self.command_error_max_m)} m",
         ]
         if self.noise_warning:
-            out.append(f"    WARNING: that is {100 * self.noise_fraction:.2g}% of the "
+            out.append(f"    WARNING: that is {_share(self.noise_fraction)} the "
                        f"+-{o.command_range_m:.4g} m command range (warning above "
                        f"{100 * o.noise_warn_fraction:g}%)")
         out += [
@@ -227,9 +223,10 @@ class PrecisionReport:
             f"double {_g(self.difference_error_double)}",
             f"    input precision (any form):   float {_g(self.input_error_float)}, "
             f"double {_g(self.input_error_double)}",
-            f"    direct form in all:           float {_g(self.rel_error_float)}, "
-            f"double {_g(self.rel_error_double)}; worst case float "
-            f"{_g(self.rel_error_bound_float)}, double {_g(self.rel_error_bound_double)}",
+            f"    direct form, all causes:      float {_g(self.rel_error_float)}, "
+            f"double {_g(self.rel_error_double)}",
+            f"    worst case (direct form):     float {_g(self.rel_error_bound_float)}, "
+            f"double {_g(self.rel_error_bound_double)}",
         ]
         if realization is not None and precision is not None:
             out.append(f"  realization: {realization} form, predicted {precision} error "
@@ -249,171 +246,9 @@ def _g(value) -> str:
     return "unbounded" if value is None else f"{value:.3g}"
 
 
-# -- exact taps and their backward-difference form ---------------------------------------------
-
-def _exact_fraction(value) -> Fraction:
-    """An exact SymPy value as a Fraction: rationals exactly, others at 45 digits."""
-    value = sp.sympify(value)
-    if value.is_Rational:
-        return Fraction(int(value.p), int(value.q))
-    return Fraction(str(sp.N(value, 45).as_real_imag()[0]))
-
-
-def exact_taps(ff) -> tuple[tuple[Fraction, ...], tuple[Fraction, ...]]:
-    """``(b, a)`` as Fractions: the design's exact values, or its floats when it has none
-    (a fitted design *is* its floats)."""
-    if ff.b_exact is not None and ff.a_exact is not None:
-        return (tuple(map(_exact_fraction, ff.b_exact)),
-                tuple(map(_exact_fraction, ff.a_exact)))
-    return tuple(map(Fraction, ff.b)), tuple(map(Fraction, ff.a))
-
-
-def difference_weights(b) -> tuple:
-    """The taps of B(z^-1) in powers of ``nabla = 1 - z^-1``: ``B = sum_k w_k nabla^k``.
-
-    ``w_k = (-1)^k sum_{n >= k} C(n, k) b_n`` (substitute z^-1 = 1 - nabla); exact for exact
-    input (Fractions, SymPy numbers or expressions), ``w_0 = B(1)``. For a FIR BDM design
-    ``w_k`` collects the backward-difference coefficients of every derivative stencil times
-    its weight a_j/(b_0 dt^j) (Fornberg's ``(-ln(1 - nabla))^j`` truncated at the accuracy).
-
-    Examples
-    --------
-    >>> difference_weights([3, -4, 1])          # 3 - 4 z^-1 + z^-2 = nabla^2 + 2 nabla
-    (0, 2, 1)
-    """
-    n = len(b)
-    return tuple((-1) ** k * sum(comb(j, k) * b[j] for j in range(k, n)) for k in range(n))
-
-
-def rounded_taps(values, precision: str) -> list[Fraction]:
-    """Exact values rounded once to double (and then to float): what the code multiplies by."""
-    doubles = [float(v) for v in values]
-    if precision == "float":
-        with np.errstate(over="ignore"):  # beyond the float range: infinite, refused later
-            doubles = [float(v) for v in np.asarray(doubles, np.float32)]
-    if not all(map(math.isfinite, doubles)):
-        raise OverflowError("a coefficient is out of the range of " + precision)
-    return [Fraction(v) for v in doubles]
-
-
-# -- impulse response and the two error causes ---------------------------------------------------
-
-def impulse_response(b, a, max_length: int = 200_000):
-    """Impulse response of B/A, long enough that the neglected tail is below 1e-17 relative.
-
-    Returns ``(h, stable)``; an unstable A gives a short response and ``stable=False``.
-    (A plain recursion: scipy.signal would cost a second of start-up in the CLI.)
-    """
-    b = [float(v) for v in b]
-    a = [float(v) for v in a]
-    if len(a) == 1:
-        return np.asarray(b) / a[0], True
-    radius = float(np.max(np.abs(np.roots(a))))
-    stable = radius < 1.0
-    if stable:
-        tail = int(math.ceil(math.log(1e-17) / math.log(max(radius, 1e-3))))
-        length = min(max(len(b) + len(a) + tail, 16), max_length)
-    else:
-        length = len(b) + len(a)
-    h = [0.0] * length
-    for n in range(length):
-        acc = b[n] if n < len(b) else 0.0
-        for k in range(1, min(len(a), n + 1)):
-            acc -= a[k] * h[n - k]
-        h[n] = acc / a[0]
-    return np.asarray(h), stable
-
-
-def input_error(h, precision: str, magnitude: float, dc_gain: float) -> tuple[float, float]:
-    """Expected and worst-case relative command error from the input's own rounding.
-
-    Each input sample carries a relative error uniform on [-u, u] (RMS u/sqrt(3)); through
-    B/A that is ``u/sqrt(3) |X| sqrt(sum h^2)`` RMS and at most ``u |X| sum|h|``, relative to
-    ``|Y| = |DC gain * X|`` (to |X| when the DC gain is 0).
-    """
-    u, x = UNIT_ROUNDOFF[precision], abs(float(magnitude))
-    scale = abs(dc_gain * x) if abs(dc_gain * x) > 1e-300 else x
-    return (_SIGMA * u * x * math.sqrt(float(np.sum(h * h))) / scale,
-            u * x * float(np.sum(np.abs(h))) / scale)
-
-
-def rounding_error(b, a, precision: str, magnitude: float = 1.0, *, realization="direct",
-                   exact=None) -> tuple[float, float]:
-    """Expected and worst-case relative error of the command from rounding.
-
-    Model (first order in the unit roundoff u, each rounding an independent relative error
-    uniform on [-u, u], so of standard deviation sigma = u/sqrt(3)). The step evaluates, left
-    to right, ``u = c_0 v_0 + ... - a_1 u_1 - ... - a_na u_na`` with every x near X and every u
-    near Y = DC gain * X; the direct form multiplies the taps b_k by x_{i-k}, the difference
-    form the weights w_k by nabla^k x_i (0 for k >= 1 in this regime: exact differences of
-    nearby samples, so only w_0 X remains). The error sources are
-
-    1. rounding the input to the working precision: see :func:`input_error`;
-    2. rounding the coefficients (fixed, so it shifts the DC gain): without ``exact``
-       statistically, RMS sigma*sqrt(sum (c_k v_k)^2 + sum (a_k Y)^2)/|A(1)|; with ``exact``
-       (the exact ``(b, a)``) the actual DC error of the rounded coefficients, computed exactly;
-    3. rounding every product |c_j v_j| and every partial sum |S_j| (j >= 1) in the step:
-       white error of RMS sigma*sqrt(sum of squares) per step, fed back through 1/A
-       (impulse response g): times sqrt(sum g^2).
-
-    The expected relative error is the RMS of the sum over |Y| (Y from the exact DC gain when
-    ``exact`` is given); the worst case replaces the root-sum-square by sums of magnitudes
-    (sum|h|, sum|g|). For a FIR design in direct form the dominant terms are u * sqrt(sum b^2)
-    and, worst case, u * sum|b| / |sum b|: the cancellation ratio.
-
-    Returns
-    -------
-    expected, bound : float
-        Relative to |Y|; ``(inf, inf)`` when A is unstable, relative to |X| when Y = 0.
-    """
-    h, stable = impulse_response(b, a)
-    if not stable:
-        return math.inf, math.inf
-    dc = float(sum(map(Fraction, exact[0])) / sum(map(Fraction, exact[1]))) if exact \
-        else float(np.sum(np.asarray(b, float)) / np.sum(np.asarray(a, float)))
-    parts = _realization_parts(b, a, precision, magnitude, realization, exact, dc)
-    inp = input_error(h, precision, magnitude, dc)
-    return math.hypot(parts[0], inp[0]), parts[1] + inp[1]
-
-
-def _realization_parts(b, a, precision, magnitude, realization, exact, dc):
-    """Expected and worst-case relative error of the step's arithmetic (2. and 3. above)."""
-    u = UNIT_ROUNDOFF[precision]
-    b, a = np.asarray(b, float), np.asarray(a, float)
-    g = impulse_response([1.0], a)[0]
-    x = float(magnitude)
-    y = dc * x
-    scale = abs(y) if abs(y) > 1e-300 else abs(x)
-    if realization == "difference":
-        first = float(difference_weights(list(exact[0]))[0]) if exact else float(np.sum(b))
-        coeffs, values = np.r_[first, -a[1:]], np.r_[x, np.full(len(a) - 1, y)]
-    else:
-        coeffs = np.r_[b, -a[1:]]
-        values = np.r_[np.full(len(b), x), np.full(len(a) - 1, y)]
-    terms = coeffs * values
-    step = np.r_[np.abs(terms), np.abs(np.cumsum(terms)[1:])]
-    if exact:
-        coef_rms = coef_worst = abs(_rounded_dc(exact, precision, realization) - dc) * abs(x)
-    else:
-        coef = np.abs(terms) / abs(float(np.sum(a)))
-        coef_rms, coef_worst = _SIGMA * u * math.sqrt(float(np.sum(coef ** 2))), \
-            u * float(np.sum(coef))
-    rms = math.hypot(coef_rms, _SIGMA * u * math.sqrt(float(np.sum(step ** 2))
-                                                      * float(np.sum(g * g))))
-    worst = coef_worst + u * float(np.sum(step)) * float(np.sum(np.abs(g)))
-    return rms / scale, worst / scale
-
-
-def _rounded_dc(exact, precision, realization) -> float:
-    """The DC gain the code computes: its rounded coefficients' B(1)/A(1), in exact arithmetic."""
-    b, a = exact
-    try:
-        den = sum(rounded_taps(a, precision))
-        num = rounded_taps([difference_weights(list(b))[0]], precision)[0] \
-            if realization == "difference" else sum(rounded_taps(b, precision))
-        return float(num / den)
-    except (OverflowError, ZeroDivisionError):
-        return math.inf
+def _share(fraction: float) -> str:
+    """``2% of`` or ``1.2e+03 times``: a share of the command range."""
+    return f"{100 * fraction:.2g}% of" if fraction < 1 else f"{fraction:.3g} times"
 
 
 def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionReport:
@@ -438,7 +273,7 @@ def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionRe
     fig = {}
     for p in ("float", "double"):
         for r in REALIZATIONS:
-            fig[r, p] = _realization_parts(ff.b, ff.a, p, x, r, exact, dc) if stable \
+            fig[r, p] = realization_error(ff.b, ff.a, p, x, r, exact, dc) if stable \
                 else (None, None)
         fig["input", p] = input_error(h, p, x, dc) if stable else (None, None)
 
@@ -452,7 +287,7 @@ def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionRe
     input_float = finite(fig["input", "float"][0])
     return PrecisionReport(
         n_taps=len(ff.b), is_fir=ff.is_fir, impulse_length=len(h), stable=stable,
-        dc_gain=dc, dc_gain_direct=_rounded_dc(exact, "double", "direct"),
+        dc_gain=dc, dc_gain_direct=rounded_dc_gain(exact, "double", "direct"),
         cancellation_ratio=finite(ratio), noise_gain=noise, lsb_m=o.lsb_m,
         command_noise_rms_m=rms,
         command_error_max_m=None if abs_sum is None else o.lsb_m / 2.0 * abs_sum,
@@ -495,8 +330,7 @@ def check_error(report: PrecisionReport, name: str, precision: str, realization:
     """
     bound = report.options.bound(precision)
     inp = getattr(report, f"input_error_{precision}")
-    predicted = report.predicted_error(realization, precision) if precision == "double" \
-        else report.realization_error(realization, precision)
+    predicted = report.checked_error(realization, precision)
     if force or (predicted is not None and predicted <= bound):
         return
     head = (f"{precision} code refused for {name}: predicted relative command error "

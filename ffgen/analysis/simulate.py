@@ -187,8 +187,9 @@ def simulate_tracking(controller, plant, reference, fs, *, hold: str = "zoh", pu
         raise EvaluationError(f"unknown hold {hold!r}; choose one of {', '.join(HOLDS)}")
     if initial not in ("rest", "steady"):
         raise EvaluationError(f"initial must be 'rest' or 'steady', got {initial!r}")
-    if not (math.isfinite(noise_std) and noise_std >= 0):
-        raise EvaluationError(f"noise standard deviation must be >= 0, got {noise_std!r}")
+    if not (math.isfinite(noise_std) and 0 <= noise_std <= MAX_DISPLACEMENT_M):
+        raise EvaluationError(f"noise standard deviation must be >= 0 m and at most "
+                              f"{MAX_DISPLACEMENT_M:g} m, got {noise_std!r}")
     if controller is not None and abs(controller.fs - fs) > 1e-9 * fs:
         raise EvaluationError(f"controller {controller.name} is designed for {controller.fs:g} Hz, "
                               f"the simulation runs at {fs:g} Hz")

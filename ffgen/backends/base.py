@@ -33,9 +33,9 @@ from ffgen.version import __version__
 __all__ = ["Backend", "PRECISIONS", "REALIZATIONS", "check_precision", "check_realization",
            "resolve_realization", "template_root", "environment", "render_template",
            "banner_lines", "comment_lines", "comment_safe", "c_double", "c_float", "wrap",
-           "math_text", "plant_symbol", "doxygen", "rewrap_comments", "Coefficients", "coefficients",
-           "numerator_values", "coefficient_rows", "dc_gain", "exact_symbol_lines",
-           "matlab_context", "COMMENT_WIDTH"]
+           "math_text", "plant_symbol", "doxygen", "rewrap_comments", "Coefficients",
+           "coefficients", "numerator_values", "coefficient_rows", "dc_gain",
+           "exact_symbol_lines", "matlab_context", "COMMENT_WIDTH"]
 
 PRECISIONS = ("double", "float")
 """Arithmetic of the emitted code (the type of ``<name>_real``)."""
@@ -61,6 +61,9 @@ class Backend:
         Further keywords ``render`` takes, passed by ``ffgen.backends.generate`` when given:
         ``"realization"`` (``"direct"`` or ``"difference"``, see
         :data:`ffgen.analysis.precision.REALIZATIONS`; None: the report's default).
+    binary : bool
+        Whether its output is bytes built by a compiler (the FMU): not reproducible across
+        toolchains, so it is not kept in the repository's generated/ folder.
     """
 
     name: str
@@ -68,6 +71,7 @@ class Backend:
     templates: tuple[str, ...]
     requires: tuple[str, ...] = ()
     accepts: tuple[str, ...] = ()
+    binary: bool = False
 
 
 def check_precision(precision: str) -> str:

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from ffgen import design
 from ffgen.backends import TARGETS
+from ffgen.backends.registry import BACKENDS
 from ffgen.backends.generate import bank_realization, render_bank_files, render_files
 from ffgen.files.atomic import write_files
 
@@ -86,7 +87,8 @@ def _row(ff, report, precision, realization) -> list[str]:
 
 def expected_tree() -> dict:
     """``{relative path: text}`` of the whole generated/ folder."""
-    targets = list(TARGETS)
+    # compiled outputs depend on the toolchain: generated/ keeps the text targets
+    targets = [t for t in TARGETS if not BACKENDS[t].binary]
     tree, rows = {}, []
     for ff, options in [(ff, {}) for ff in designs()] + extras():
         files, report = render_files(ff, targets, **options)

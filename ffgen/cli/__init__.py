@@ -17,7 +17,7 @@ from ffgen.errors import FFGenError, FFGenWarning
 from ffgen.version import __version__
 
 COMMANDS = ("stencil", "table", "design", "generate", "fit", "track", "report", "identify",
-            "rths")
+            "rths", "command")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -78,7 +78,8 @@ def register(subparsers) -> None:
     parser.add_argument("--rho", type=positive_float, metavar="R",
                         help="IIR pole radius bound, 0 < R < 1 (default 0.99)")
     parser.add_argument("--noise-gain-max", type=positive_float, metavar="G",
-                        help="FIR noise-gain bound sum(b^2) <= G")
+                        help="FIR noise-gain bound sqrt(sum(b^2)) <= G (input noise RMS to "
+                             "command noise RMS)")
     parser.add_argument("--no-dc", action="store_true", default=None,
                         help="drop the exact DC-gain constraint")
     parser.add_argument("--name", help="design name (a C identifier)")
@@ -151,7 +152,7 @@ def result_dict(ff) -> dict:
     out = ff.to_dict(closed_forms=False)
     out.update(max_rel_error=info["max_rel_error"], rms_rel_error=info["rms_rel_error"],
                band=info["band_hz"], objective=info["objective"],
-               solver_status=info["solver_status"])
+               solver_status=info["solver_status"], runs=info.get("runs", []))
     if not ff.is_fir:
         out["poles"] = [[float(p.real), float(p.imag)] for p in np.roots(ff.a)]
     return out
@@ -167,12 +168,14 @@ def result_text(ff) -> str:
              + (f", per plant {', '.join(f'{v:.4g}' for v in info['max_rel_error_per_plant'])}"
                 if len(info["plants"]) > 1 else ""),
              f"  DC gain {'unconstrained' if info['dc_gain'] is None else repr(info['dc_gain'])}"
-             + (f", noise gain sum(b^2) = {info['noise_gain']:.6g}"
+             + (f", noise gain sqrt(sum b^2) = {info['noise_gain']:.6g}"
                 if info["noise_gain"] is not None else "")
              + (f", pole radius {info['pole_radius']:.6g} < rho {info['rho']:g}"
                 if "rho" in info else ""),
              f"  {info['solver']}: {info['solver_status']}, {info['iterations']} iterations, "
              f"{info['solve_time_s']:.3f} s"]
+    lines += [f"    run {r['stage']} from {r['start']}: {r['status']}, {r['iterations']} "
+              f"iterations, {r['time_s']:.3f} s" for r in info.get("runs", ())]
     lines += [f"  b[{i}] = {v!r}" for i, v in enumerate(ff.b)]
     lines += [f"  a[{i}] = {v!r}" for i, v in enumerate(ff.a)]
     return "\n".join(lines)

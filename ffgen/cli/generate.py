@@ -43,8 +43,8 @@ def register(sub):
                                    "the [codegen] table of a TOML design file.")
     add_design_arguments(p)
     p.add_argument("--target", metavar="LIST",
-                   help="comma-separated targets: c, sfunction, python, mex (default c; "
-                        "sfunction and mex imply c)")
+                   help="comma-separated targets: c, sfunction, python, mex, fmu (default c; "
+                        "sfunction and mex imply c; fmu carries its own copy of the C core)")
     p.add_argument("--out", metavar="DIR", help="output folder (created if missing)")
     p.add_argument("--precision", choices=("double", "float"),
                    help="arithmetic of the C code (default double)")
@@ -103,10 +103,15 @@ def codegen_settings(args, spec) -> dict:
         else bool(settings.get("force_float", False))
     if getattr(args, "realization", None) is not None:
         settings["realization"] = args.realization
+    settings.pop("bank", None)  # read by run(): the bank's designs, not a setting of each
     return settings
 
 
 def run(args) -> int:
+    if args.bank is None and args.model.endswith(".toml"):
+        table = spec_from_args(args).codegen
+        if table is not None and table.bank is not None:
+            args = argparse.Namespace(**{**vars(args), "bank": ",".join(table.bank)})
     if args.bank is not None:
         return _run_bank(args)
     spec = spec_from_args(args)

@@ -80,6 +80,10 @@ class CodegenTable:
     metres_per_volt: Optional[float] = None
     input_magnitude_m: Optional[float] = None
     float_bound: Optional[float] = None
+    double_bound: Optional[float] = None
+    noise_warn_fraction: Optional[float] = None
+    realization: Optional[Literal["direct", "difference"]] = None
+    bank: Optional[list[str]] = None  # ["NAME=MODEL", ...]: one C unit switched by <name>_select
 
 
 @dataclass(frozen=True)

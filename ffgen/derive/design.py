@@ -108,7 +108,8 @@ def design(plant, fs=2000.0, method: str = "bdm", accuracy: int = 2,
         info.append(("zpetc_note", "no right-half-plane zeros: plain inverse"))
     tnum, tden = target.descending()
     return DiscreteFeedforward(
-        b=tuple(to_float(v) for v in b_exact), a=tuple(to_float(v) for v in a_exact),
+        b=tuple(to_float(v, f"the discrete coefficient b[{k}]") for k, v in enumerate(b_exact)),
+        a=tuple(to_float(v, f"the discrete coefficient a[{k}]") for k, v in enumerate(a_exact)),
         fs=float(fs_exact), method=method, plant=plant,
         name=name or default_design_name(plant.name, method, accuracy if uses_accuracy else None),
         accuracy=accuracy if uses_accuracy else None,

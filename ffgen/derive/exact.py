@@ -19,6 +19,7 @@ True
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import sympy as sp
@@ -55,16 +56,30 @@ def decimal_fraction(value) -> Fraction:
     return Fraction(str(sp.N(value, EVAL_DIGITS)))
 
 
-def to_float(value) -> float:
+def to_float(value, name: str = "a value") -> float:
     """An exact SymPy number rounded once to the nearest double.
 
     Rationals are rounded correctly; other values are evaluated at :data:`EVAL_DIGITS`
     digits first. An imaginary part above that precision (relative to the real part) is an
-    error: the discrete coefficients of a real controller are real.
+    error: the discrete coefficients of a real controller are real. So is a value beyond the
+    range of a double (:class:`~ffgen.errors.DesignError` naming it as ``name``).
     """
     if value.is_Rational:
-        return float(to_fraction(value))
+        return _rounded(to_fraction(value), name)
     re_part, im_part = sp.N(value, EVAL_DIGITS).as_real_imag()
     if abs(im_part) > sp.Float(10) ** (-(EVAL_DIGITS - 10)) * max(1, abs(re_part)):
         raise DesignError("internal error: a discrete coefficient is complex")
-    return float(decimal_fraction(re_part))
+    return _rounded(decimal_fraction(re_part), name)
+
+
+def _rounded(value: Fraction, name: str) -> float:
+    try:
+        x = float(value)
+    except OverflowError:
+        x = math.inf
+    if not math.isfinite(x):
+        digits = len(str(abs(value.numerator))) - len(str(value.denominator))
+        raise DesignError(f"{name} is about {'-' if value < 0 else ''}1e{digits}, beyond the "
+                          "range of a double (1.8e308); rescale the model (its gain or its "
+                          "time unit), or lower fs or the accuracy order")
+    return x

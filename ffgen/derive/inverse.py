@@ -22,9 +22,9 @@ import mpmath  # loaded by SymPy anyway
 import sympy as sp
 
 from ffgen.checks import integer_in, positive_number
-from ffgen.derive.exact import ascending_rationals, to_rational
+from ffgen.derive.exact import ascending_rationals, to_fraction, to_rational
 from ffgen.derive.plant import Plant
-from ffgen.derive.polynomials import pmul
+from ffgen.derive.polynomials import padd, pdiv_exact, pgcd, pmul, ptrim
 from ffgen.errors import DesignError, FFGenWarning
 
 __all__ = ["Target", "continuous_target", "split_improper", "Split", "butterworth_asc",
@@ -61,13 +61,58 @@ class Split:
 
 
 def polynomial_roots(asc):
-    """Roots of an ascending exact polynomial, at ROOT_DIGITS digits (mpmath)."""
+    """Roots of an ascending exact polynomial, at ROOT_DIGITS digits (mpmath), with their
+    multiplicities.
+
+    Repeated roots slow mpmath's simultaneous iteration down to a standstill, so a rational
+    polynomial is first split into square-free factors (Yun's algorithm, exact); each factor's
+    roots are found alone and repeated as often as the factor divides the polynomial.
+    """
     if len(asc) < 2:
         return []
+    if all(getattr(c, "is_Rational", False) for c in asc):
+        factors = _square_free([to_fraction(c) for c in asc])
+        if not (len(factors) == 1 and factors[0][1] == 1):
+            return [r for factor, times in factors
+                    for r in _simple_roots([to_rational(c) for c in factor]) * times]
+    return _simple_roots(asc)
+
+
+def _simple_roots(asc):
+    """mpmath's roots of an ascending exact polynomial of distinct roots (DesignError if its
+    iteration does not converge)."""
     with mpmath.workdps(ROOT_DIGITS + 10):
         # exact coefficients may be irrational (a Butterworth factor): evaluate them first
         coeffs = [mpmath.mpf(str(sp.N(c, ROOT_DIGITS + 10))) for c in reversed(asc)]
-        return list(mpmath.polyroots(coeffs, maxsteps=400, extraprec=4 * ROOT_DIGITS))
+        try:
+            return list(mpmath.polyroots(coeffs, maxsteps=400, extraprec=4 * ROOT_DIGITS))
+        except mpmath.libmp.NoConvergence:
+            raise DesignError(f"the roots of a polynomial of degree {len(asc) - 1} of the model "
+                              "did not converge (clustered roots?); simplify the model") from None
+
+
+def _square_free(asc) -> list:
+    """Yun's square-free factorization of an ascending Fraction polynomial:
+    [(factor, multiplicity), ...], the factors monic and without repeated roots."""
+    def deriv(p):
+        return ptrim([k * c for k, c in enumerate(p)][1:] or [Fraction(0)])
+
+    def minus(p, q):
+        return ptrim(padd(p, [-c for c in q]))
+
+    f = ptrim(asc)
+    g = pgcd(f, deriv(f))
+    b, c = pdiv_exact(f, g), pdiv_exact(deriv(f), g)
+    d = minus(c, deriv(b))
+    out, times = [], 1
+    while len(b) > 1:
+        a = pgcd(b, d)
+        if len(a) > 1:
+            out.append((a, times))
+        b, c = pdiv_exact(b, a), pdiv_exact(d, a)
+        d = minus(c, deriv(b))
+        times += 1
+    return out
 
 
 def _poly_from_roots(roots, lead) -> tuple:
@@ -85,7 +130,7 @@ def _rhp(roots):
 
 
 def _fmt_root(r) -> str:
-    re_, im_ = float(r.real), float(r.imag)
+    re_, im_ = float(r.real) + 0.0, float(r.imag) + 0.0     # + 0.0: no "-0"
     return f"{re_:.6g}" if abs(im_) < 1e-12 * max(1.0, abs(re_)) else f"{re_:.6g}{im_:+.6g}j"
 
 

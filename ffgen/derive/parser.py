@@ -52,20 +52,22 @@ def in_double_range(value: Fraction) -> bool:
 
 # Values are rational functions (num, den) with exact coefficients, ascending powers.
 
-_TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<op>\*\*|[-+*/^()])"
-                    r"|(?P<s>s)(?![A-Za-z0-9_])|(?P<bad>\S))")
+# ASCII only: no Unicode digits (Python's \d and Fraction accept "１" or "١") or blanks.
+_TOKEN = re.compile(r"[ \t\n\r\f\v]*(?:(?P<num>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)"
+                    r"|(?P<op>\*\*|[-+*/^()])|(?P<s>s)(?![A-Za-z0-9_])|(?P<bad>.))", re.DOTALL)
+_BLANKS = " \t\n\r\f\v"
 
 
 def _tokenize(text: str):
     tokens = []
     pos = 0
-    text = text.rstrip()
+    text = text.rstrip(_BLANKS)
     while pos < len(text):
         m = _TOKEN.match(text, pos)
         if m.group("bad") is not None:
-            word = re.match(r"[A-Za-z_][A-Za-z0-9_]*|\S", text[m.start("bad"):]).group(0)
+            word = re.match(r"[A-Za-z_][A-Za-z0-9_]*|.", text[m.start("bad"):], re.DOTALL).group(0)
             raise ModelSyntaxError(f"unknown token {word!r} at column {m.start('bad') + 1} "
-                                   "(allowed: numbers, s, + - * / ^ **, parentheses)")
+                                   "(allowed: ASCII numbers, s, + - * / ^ **, parentheses)")
         kind = "num" if m.group("num") is not None else "op" if m.group("op") else "s"
         tokens.append((kind, m.group(kind), m.start(kind) + 1))
         pos = m.end()

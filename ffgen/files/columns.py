@@ -101,6 +101,8 @@ def read_npy_columns(path, columns):
                     block = block.reshape(m, width)
                     for column, c in zip(out, columns):
                         column[a:a + m] = block[:, c]
+    except DataFileError:
+        raise
     except OSError as exc:
         raise DataFileError(f"cannot read {str(path)!r}: {exc.strerror}") from None
     except ValueError as exc:  # the file shrank while it was read

@@ -280,7 +280,8 @@ def _parse_csv(fh, path, columns, rows, bar):
             continue
         values = _parse_block(data, delimiter, n_cols)
         if values is None:
-            _raise_row_error(path, number, block, header is not None, done, delimiter, n_cols)
+            _raise_row_error(path, number, block, header is not None and number == start,
+                             done, delimiter, n_cols)
         m = values.shape[0]
         command[done:done + m] = values[:, idx[0]]
         measured[done:done + m] = values[:, idx[1]]
@@ -304,7 +305,7 @@ def _parse_block(lines, delimiter, n_cols):
 def _raise_row_error(path, number, block, has_header, done, delimiter, n_cols):
     """Find the first bad line of a block that did not parse and say what is wrong with it."""
     row = done
-    skip_header = has_header and done == 0
+    skip_header = has_header        # the block that holds the header line
     for offset, line in enumerate(block):
         if not ((s := line.lstrip()) and s[0] != "#"):
             continue

@@ -4,7 +4,8 @@ The relative error is linear in b, so least squares and minimax are both convex.
 constraint sum(b) = c is eliminated (b = b0 + Z y with Z an orthonormal basis of sum = 0), and
 the problem is posed in an orthonormal basis Q of the stacked error matrix (QR), which keeps it
 well conditioned although the taps themselves reach 1e3-1e4. An optional bound on the noise
-gain sum(b^2) is a convex constraint.
+gain sqrt(sum b^2) (the RMS of the command for white input noise of unit RMS, as in
+:mod:`ffgen.analysis.precision`) is a convex constraint.
 """
 
 from __future__ import annotations
@@ -30,8 +31,12 @@ def _null_basis(n: int):
 
 
 def solve_fir(target: FitTarget, fs: float, taps: int, objective: str,
-              noise_gain_max: float | None, max_iter: int, tol: float):
+              noise_gain_max: float | None, max_iter: int, tol: float, runs=None,
+              progress=None):
     """The FIR taps for ``objective`` ("ls" or "minimax") and the solver record.
+
+    ``noise_gain_max`` bounds the noise gain sqrt(sum b^2). The Ipopt run is appended to
+    ``runs`` (see :func:`ffgen.fit.solver.solve`).
 
     Returns
     -------
@@ -55,10 +60,10 @@ def solve_fir(target: FitTarget, fs: float, taps: int, objective: str,
     else:
         z_basis, b0 = np.eye(taps), np.zeros(taps)
     if noise_gain_max is not None:
-        floor = c * c / taps if c is not None else 0.0
+        floor = abs(c) / math.sqrt(taps) if c is not None else 0.0   # Cauchy-Schwarz
         if noise_gain_max <= floor:
             raise FitError(f"infeasible: the DC gain {c:g} with {taps} taps needs a noise gain "
-                           f"sum(b^2) >= {floor:.6g}, above the bound {noise_gain_max:g}")
+                           f"sqrt(sum b^2) >= {floor:.6g}, above the bound {noise_gain_max:g}")
     if z_basis.shape[1] == 0:                               # one tap, fixed by the DC gain
         return list(b0), {"solver_status": "fixed by the DC constraint", "iterations": 0}
     q, r = np.linalg.qr(m @ z_basis)
@@ -79,7 +84,7 @@ def solve_fir(target: FitTarget, fs: float, taps: int, objective: str,
     ei = ca.mtimes(ca.DM(qi_), x) + ca.DM(ei0)
     if noise_gain_max is not None:
         bx = ca.mtimes(ca.DM(t_map), x) + ca.DM(b0)
-        opti.subject_to(ca.sumsqr(bx) / noise_gain_max <= 1)
+        opti.subject_to(ca.sumsqr(bx) / noise_gain_max ** 2 <= 1)
     # Scales from the flat start b0 (an O(1) relative error), floored so that a target the
     # FIR reproduces exactly (optimum 0) stays well posed.
     e_ls2 = (qr_ @ x_ls + er0) ** 2 + (qi_ @ x_ls + ei0) ** 2
@@ -88,17 +93,20 @@ def solve_fir(target: FitTarget, fs: float, taps: int, objective: str,
     if objective == "ls":
         # Q is orthonormal: the Hessian is the identity and Newton's first step is exact.
         opti.minimize(ca.sumsqr(ca.vertcat(er, ei)) / max(float(np.sum(e_flat2)), 1e-300))
+        stage, start = "least squares", "flat taps"
     else:
+        stage, start = "minimax", "least-squares taps"
         s = opti.variable()
         opti.subject_to(er ** 2 + ei ** 2 <= s * scale)
         opti.minimize(s)
         opti.set_initial(x, x_ls)
         opti.set_initial(s, 1.0)
-    value, stats = solve(opti, f"FIR fit ({taps} taps, {objective})", max_iter, tol)
+    value, stats = solve(opti, f"FIR fit ({taps} taps, {objective})", max_iter, tol, runs,
+                         stage, start, progress)
     xs = np.atleast_1d(np.asarray(value(x), dtype=float)).reshape(-1)
     b = b0 + t_map @ xs
     if noise_gain_max is not None:
-        b = _pull_inside(b, b0, noise_gain_max)
+        b = _pull_inside(b, b0, noise_gain_max ** 2)
     return list(b), {"solver_status": stats["return_status"],
                      "iterations": int(stats["iter_count"])}
 

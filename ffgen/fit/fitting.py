@@ -17,7 +17,16 @@ is small over a band, where G_t is the target controller and H = 1/G_t the plant
 
 Constraints: the DC gain sum(b)/sum(a) equals the target's DC gain exactly (the constraint is
 eliminated, so it holds to rounding); IIR poles lie inside the radius rho < 1 by construction
-(:mod:`ffgen.fit.iir`); an optional bound on the FIR noise gain sum(b^2) (:mod:`ffgen.fit.fir`).
+(:mod:`ffgen.fit.iir`); an optional bound on the FIR noise gain sqrt(sum b^2), the factor from
+white input noise (RMS) to command noise (RMS), as the precision report defines it
+(:mod:`ffgen.fit.fir`).
+
+Before any solve, the work the fit may need is estimated and a fit that could not finish in
+reasonable time and memory is refused (:mod:`ffgen.fit.budget`). Every Ipopt run (each start
+of each stage) is limited to ``max_iter`` iterations and recorded in ``info["runs"]``; the
+solves run single-threaded (:func:`ffgen.fit.solver.single_threaded`), and on a terminal a
+progress bar appears for fits that take more than 2 s. A fit that misses its target by 100 %
+or more somewhere in the band is returned with an :class:`~ffgen.errors.FFGenWarning`.
 
 The result is the same :class:`~ffgen.derive.feedforward.DiscreteFeedforward` the stencil designs
 produce (method ``"fit-fir"`` or ``"fit-iir"``), with the fit record in ``info``.
@@ -35,20 +44,27 @@ from __future__ import annotations
 import math
 import re
 import time
+import warnings
 
 import numpy as np
 
 from ffgen.checks import integer_in, positive_number
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.naming import check_name
-from ffgen.errors import FFGenError, FitError
+from ffgen.errors import FFGenError, FFGenWarning, FitError
+from ffgen.fit.budget import Progress, check_work, planned_runs
 from ffgen.fit.fir import MAX_TAPS, solve_fir
 from ffgen.fit.iir import DEFAULT_RHO, MAX_ORDER, solve_iir
+from ffgen.fit.solver import single_threaded
 from ffgen.fit.target import DEFAULT_GRID, FitTarget, build_target, fix_dc, relative_errors
 
 __all__ = ["fit", "fit_fir", "fit_iir", "OBJECTIVES"]
 
 OBJECTIVES = ("ls", "minimax")
+MAX_ITER = 100000
+"""Largest iteration limit a fit accepts (per Ipopt run)."""
+MAX_DELAY_PERIODS = 5.0
+"""Largest delay to compensate, in periods of the band's top frequency."""
 
 
 def _default_name(target: FitTarget, shape: str) -> str:
@@ -101,11 +117,12 @@ def fit(plant=None, fs: float = 2000.0, *, taps: int | None = None, iir=None,
     rho : float
         IIR pole radius bound, 0 < rho < 1.
     noise_gain_max : float, optional
-        Bound on the FIR noise gain sum(b^2).
+        Bound on the FIR noise gain sqrt(sum b^2) (the RMS of the command for white input
+        noise of RMS 1).
     name : str, optional
         Design name (a C identifier); default like ``ff_fig5_fir5``.
     max_iter, tol : int, float
-        Ipopt's iteration limit and tolerance.
+        Ipopt's iteration limit (of every run: each start of each stage) and tolerance.
 
     Returns
     -------
@@ -115,8 +132,9 @@ def fit(plant=None, fs: float = 2000.0, *, taps: int | None = None, iir=None,
     Raises
     ------
     FitError
-        Bad orders or band, too few frequencies, infeasible constraints, a solver that did not
-        converge, or poles outside rho after the solve.
+        Bad orders or band, too few frequencies, a delay of many periods of the band, work
+        beyond the limits of :mod:`ffgen.fit.budget`, infeasible constraints, a solver that did
+        not converge (naming the stage and start), or poles outside rho after the solve.
     """
     started = time.perf_counter()
     nb, na, noise_gain_max = _check_shape(taps, iir, rho, noise_gain_max)
@@ -133,24 +151,38 @@ def fit(plant=None, fs: float = 2000.0, *, taps: int | None = None, iir=None,
     if len(target.f_hz) < nb + 1 + na:
         raise FitError(f"{len(target.f_hz)} frequencies in the band are fewer than the "
                        f"{nb + 1 + na} unknowns; use a finer grid or fewer coefficients")
-    if na == 0:
-        b, record = solve_fir(target, fs, nb + 1, objective, noise_gain_max, max_iter, tol)
-        a = [1.0]
-    else:
-        b, a, record = solve_iir(target, fs, nb, na, rho, objective, max_iter, tol)
+    _check_delay(target)
+    max_iter = integer_in(max_iter, "max_iter", 1, MAX_ITER, FitError)
+    tol = positive_number(tol, "tol", FitError)
+    check_work(int(target.response.size), nb, na, objective, target.dc is not None, max_iter,
+               plants=len(target.labels))
+    runs = []
+    shape = f"fir{nb + 1}" if na == 0 else f"iir{nb}x{na}"
+    progress = Progress(f"fit {shape}", len(planned_runs(na, objective)))
+    try:
+        with single_threaded():
+            if na == 0:
+                b, record = solve_fir(target, fs, nb + 1, objective, noise_gain_max, max_iter,
+                                      tol, runs, progress)
+                a = [1.0]
+            else:
+                b, a, record = solve_iir(target, fs, nb, na, rho, objective, max_iter, tol,
+                                         runs, progress)
+    finally:
+        progress.close()
     b = fix_dc(b, a, target.dc)
     if not (np.all(np.isfinite(b)) and np.all(np.isfinite(a))):
         raise FitError("the fit produced non-finite coefficients")
-    if noise_gain_max is not None and math.fsum(v * v for v in b) > noise_gain_max:
+    if noise_gain_max is not None and _noise_gain(b) > noise_gain_max:
         raise FitError(f"the fit misses the noise-gain bound {noise_gain_max:g}")
     pole_radius = float(np.max(np.abs(np.roots(a)))) if na else 0.0
     if na and not pole_radius < rho:
         raise FitError(f"IIR fit has a pole at radius {pole_radius:.6g}, not inside rho = {rho:g}")
     elapsed = time.perf_counter() - started
     info = _record(target, fs, b, a, objective, record, elapsed, rho if na else None,
-                   pole_radius if na else None, noise_gain_max)
+                   pole_radius if na else None, noise_gain_max, runs)
+    _warn_if_useless(info)
     first = target.plants[0] if target.plants else None
-    shape = f"fir{nb + 1}" if na == 0 else f"iir{nb}x{na}"
     return DiscreteFeedforward(
         b=tuple(float(v) for v in b), a=tuple(float(v) for v in a), fs=float(fs),
         method="fit-fir" if na == 0 else "fit-iir", plant=first,
@@ -160,7 +192,36 @@ def fit(plant=None, fs: float = 2000.0, *, taps: int | None = None, iir=None,
         info=tuple(info.items()))
 
 
-def _record(target, fs, b, a, objective, record, elapsed, rho, pole_radius, noise_max):
+def _noise_gain(b) -> float:
+    """sqrt(sum b^2): white input noise (RMS) to command noise (RMS) of an FIR."""
+    return math.sqrt(math.fsum(v * v for v in b))
+
+
+def _check_delay(target: FitTarget) -> None:
+    """FitError for a delay of many periods of the band's top frequency: no causal controller
+    predicts that far (the fit would return a useless controller)."""
+    periods = target.delay_s * float(target.f_hz[-1])
+    if periods > MAX_DELAY_PERIODS:
+        raise FitError(f"a delay of {target.delay_s:g} s is {periods:.3g} periods of the band's "
+                       f"top frequency {float(target.f_hz[-1]):g} Hz; a causal controller cannot "
+                       f"predict that far (at most {MAX_DELAY_PERIODS:g} periods, "
+                       f"{MAX_DELAY_PERIODS / float(target.f_hz[-1]):.3g} s here); give the "
+                       "delay in seconds (a few ms for a servo-hydraulic actuator)")
+
+
+def _warn_if_useless(info: dict) -> None:
+    """An FFGenWarning when the controller misses the target by 100 % or more in the band."""
+    worst = info["max_rel_error"]
+    if not worst < 1.0:
+        hint = (f"; the delay of {info['delay_s']:g} s is more than it can predict"
+                if info["delay_s"] * info["band_hz"][1] > 0.5 else
+                "; try other orders, objective, band or rho")
+        warnings.warn(f"the fitted controller misses its target by up to {100 * worst:.4g}% "
+                      f"in the band {info['band_hz'][0]:g}..{info['band_hz'][1]:g} Hz: it does "
+                      f"not track" + hint, FFGenWarning, stacklevel=3)
+
+
+def _record(target, fs, b, a, objective, record, elapsed, rho, pole_radius, noise_max, runs):
     """The fit record stored in DiscreteFeedforward.info."""
     err = relative_errors(b, a, fs, target.f_hz, target.response)
     per_plant = np.max(err, axis=1)
@@ -182,11 +243,12 @@ def _record(target, fs, b, a, objective, record, elapsed, rho, pole_radius, nois
         "max_rel_error_grid": float(np.max(err)),
         "rms_rel_error": float(np.sqrt(np.mean(err ** 2))),
         "max_rel_error_per_plant": [float(v) for v in per_plant],
-        "noise_gain": float(math.fsum(v * v for v in b)) if len(a) == 1 else None,
+        "noise_gain": _noise_gain(b) if len(a) == 1 else None,
         "noise_gain_max": noise_max,
         "solver": "casadi.Opti + ipopt",
         "solver_status": record["solver_status"],
-        "iterations": record["iterations"],
+        "iterations": sum(r.iterations for r in runs),
+        "runs": [r.as_dict() for r in runs],
         "solve_time_s": elapsed,
     }
     if rho is not None:

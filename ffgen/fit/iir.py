@@ -18,10 +18,11 @@ from ffgen.fit.solver import solve
 from ffgen.fit.target import FitTarget, fix_dc, relative_errors, weighted_rows, z_powers
 
 __all__ = ["solve_iir", "step_up", "step_down", "stabilize", "MAX_ORDER", "DEFAULT_RHO",
-           "K_MAX"]
+           "K_MAX", "STAGES"]
 
 MAX_ORDER = 16
 DEFAULT_RHO = 0.99
+STAGES = {"ls": "least squares", "minimax": "minimax"}   # stage names in the fit record
 K_MAX = 1.0 - 1e-4       # reflection-coefficient bound: poles strictly inside rho, with a
                           # margin (~1e-5 relative) that numpy.roots resolves for clustered poles
 
@@ -99,8 +100,9 @@ def _sk_start(target, fs, nb, na, rho):
 
 
 # -- the nonlinear refinement ----------------------------------------------------------------
-def _refine_start(target, fs, nb, na, rho, objective, a_start, max_iter, tol):
-    """Ipopt from one start denominator: (b, a, stats)."""
+def _refine_start(target, fs, nb, na, rho, objective, a_start, max_iter, tol, label, runs,
+                  progress):
+    """Ipopt from one start denominator (``label`` names it): (b, a, stats)."""
     import casadi as ca  # casadi costs 0.15 s to import: only fits need it
 
     c = target.dc
@@ -139,7 +141,8 @@ def _refine_start(target, fs, nb, na, rho, objective, a_start, max_iter, tol):
     opti.set_initial(kvar, _k_from_a(a_start, rho))
     if n_free:
         opti.set_initial(yb, b_start[:n_free] / sb)
-    value, stats = solve(opti, f"IIR fit ({nb},{na}, {objective})", max_iter, tol)
+    value, stats = solve(opti, f"IIR fit ({nb},{na}, {objective})", max_iter, tol, runs,
+                         STAGES[objective], label, progress)
     a_val = [float(v) for v in np.atleast_1d(value(a))]
     b_val = [float(v) for v in np.atleast_1d(value(b))]
     a_val[0] = 1.0
@@ -147,49 +150,64 @@ def _refine_start(target, fs, nb, na, rho, objective, a_start, max_iter, tol):
 
 
 def solve_iir(target: FitTarget, fs: float, nb: int, na: int, rho: float, objective: str,
-              max_iter: int, tol: float):
+              max_iter: int, tol: float, runs: list | None = None, progress=None):
     """Ipopt from several starts; the best local solution for the objective is kept.
 
-    Starts: Steiglitz-McBride (stabilized into rho), all poles at 0, and for minimax the
-    least-squares optimum (which is also a candidate: minimax is never worse than it).
+    Starts: Steiglitz-McBride (stabilized into rho) and all poles at 0; for minimax first the
+    least-squares stage from those two, whose optimum is one more start (and a candidate:
+    minimax is never worse than it). Every Ipopt run, converged or not, is appended to
+    ``runs`` (:class:`ffgen.fit.solver.SolverRun`), each limited to ``max_iter`` iterations.
 
     Returns
     -------
     (list of float, list of float, dict)
-        b, a (ascending z^-1, a_0 = 1) and ``{"solver_status", "iterations", "start"}``.
+        b, a (ascending z^-1, a_0 = 1) and ``{"solver_status", "iterations", "start"}``;
+        the iterations are those of every run.
 
     Raises
     ------
     FitError
-        When no start converged (the first failure's message).
+        When no start converged, naming every run (stage, start, status, iterations).
     """
-    def score(b, a):
-        err = relative_errors(fix_dc(b, a, target.dc), a, fs, target.f_hz,
-                              target.response) * target.weights
-        return float(np.max(err)) if objective == "minimax" else float(np.sum(err ** 2))
-
+    runs = [] if runs is None else runs
+    first = len(runs)
     starts = [("steiglitz-mcbride", _sk_start(target, fs, nb, na, rho)),
               ("zero poles", [1.0] + [0.0] * na)]
-    candidates, failures, iterations = [], [], 0
+    candidates = []
     if objective == "minimax":
-        try:
-            b, a, record = solve_iir(target, fs, nb, na, rho, "ls", max_iter, tol)
-        except FitError as exc:
-            failures.append(str(exc))
-        else:
-            iterations += record["iterations"]
+        ls = _candidates(target, fs, nb, na, rho, "ls", starts, max_iter, tol, runs, progress)
+        if ls:
+            _, b, a, status, _ = min(ls, key=lambda c: c[0])
             starts.append(("least-squares optimum", a))
-            candidates.append((score(b, a), b, a, record["solver_status"], "least squares"))
+            candidates.append((_score(target, fs, b, a, objective), b, a, status,
+                               "least squares"))
+    candidates += _candidates(target, fs, nb, na, rho, objective, starts, max_iter, tol, runs,
+                              progress)
+    mine = runs[first:]
+    if not candidates:
+        raise FitError(f"IIR fit ({nb},{na}, {objective}): no start converged: "
+                       + "; ".join(r.line() for r in mine)
+                       + "; use fewer coefficients, objective ls or a larger max_iter")
+    _, b, a, status, label = min(candidates, key=lambda c: c[0])
+    return b, a, {"solver_status": status, "iterations": sum(r.iterations for r in mine),
+                  "start": label}
+
+
+def _score(target, fs, b, a, objective) -> float:
+    """The objective of a candidate: largest or summed squared weighted relative error."""
+    err = relative_errors(fix_dc(b, a, target.dc), a, fs, target.f_hz,
+                          target.response) * target.weights
+    return float(np.max(err)) if objective == "minimax" else float(np.sum(err ** 2))
+
+
+def _candidates(target, fs, nb, na, rho, objective, starts, max_iter, tol, runs, progress):
+    """(score, b, a, status, start) of every start that converged for ``objective``."""
+    out = []
     for label, a_start in starts:
         try:
             b, a, stats = _refine_start(target, fs, nb, na, rho, objective, a_start, max_iter,
-                                        tol)
-        except FitError as exc:
-            failures.append(str(exc))
-            continue
-        iterations += int(stats["iter_count"])
-        candidates.append((score(b, a), b, a, stats["return_status"], label))
-    if not candidates:
-        raise FitError(failures[0])
-    _, b, a, status, label = min(candidates, key=lambda c: c[0])
-    return b, a, {"solver_status": status, "iterations": iterations, "start": label}
+                                        tol, label, runs, progress)
+        except FitError:
+            continue                   # recorded in runs; the message lists them all
+        out.append((_score(target, fs, b, a, objective), b, a, stats["return_status"], label))
+    return out

@@ -51,7 +51,9 @@ __all__ = ["fit_regularized", "butterworth_denominator", "MAX_TAPS", "NOISE_BINS
 MAX_TAPS = 256
 NOISE_BINS = 2048      # resolution of a noise density (normalized frequency 0..1/2)
 RCOND = 1e-13          # singular values below this (relative) are the band's null space
-OUT_ITERATIONS = 30
+OUT_ITERATIONS = 40
+MAX_OUT_WEIGHT = 1e6      # an out-of-band point may weigh this many band points, no more
+MAX_BAND_ERROR = 0.5      # a bound that leaves more relative error in the band is refused
 
 
 def butterworth_denominator(order: int, cutoff_hz: float, fs: float) -> tuple:
@@ -325,7 +327,7 @@ def _bound_out(prob, theta, lam, covs, dc, plant_w, out_cols, gamma):
     for _ in range(OUT_ITERATIONS):
         t = np.abs(np.einsum("pkn,n->pk", out_cols, theta))
         over = t > gamma * (1 + 1e-3)
-        if not over.any():
+        if not over.any() or v.max() > MAX_OUT_WEIGHT / n_band:
             break
         # a first penalty of a tenth of a band point, then grown by the excess (squared)
         v = np.where(over, np.maximum(v * (t / gamma) ** 2, 0.1 / n_band), v)
@@ -336,9 +338,11 @@ def _bound_out(prob, theta, lam, covs, dc, plant_w, out_cols, gamma):
         theta = prob.solve(lam, covs, dc, plant_w)
     prob.extra_rows, prob.extra_rhs = [], []
     peak = float(np.max(np.abs(np.einsum("pkn,n->pk", out_cols, theta))))
-    if peak > gamma * 1.01:
-        raise FitError(f"the out-of-band gain |G_FF G| reaches {peak:.3g}, above the bound "
-                       f"{gamma:g}: use more taps, a narrower band or a looser bound")
+    band_error = float(np.max(np.abs(np.einsum("pkn,n->pk", prob.cols, theta) - 1)))
+    if peak > gamma * 1.01 or band_error > MAX_BAND_ERROR:
+        raise FitError(f"the out-of-band bound {gamma:g} on |G_FF G| is not met without losing "
+                       f"the band (peak {peak:.3g}, in-band error {band_error:.3g}): use more "
+                       "taps, a narrower band or a looser bound")
     return theta, v
 
 

@@ -66,7 +66,8 @@ from ffgen.report.virtual_table3 import (
 __all__ = ["ReportSetup", "paper_setup", "write_report", "MAX_REPORT_SAMPLES"]
 
 #: Most samples simulated over all of a report's tracking simulations (about 40 of them):
-#: 4e8, some 45 minutes of work; the paper's setting (30 s at 2 kHz) simulates 2.6e6.
+#: 4e8, about 20 minutes of work at 2.5 us a sample (bench/bench_table3.py); the paper's
+#: setting (30 s at 2 kHz) simulates 2.5e6.
 MAX_REPORT_SAMPLES = 400_000_000
 
 

@@ -21,8 +21,9 @@ control plant and judged before any run, from
 The choice minimizes the predicted J2 and J4 ratios (to the ideal transfer system's) on the
 nominal plant plus their worst over the drawn plants (seeded apart from the evaluation's
 plants); the report lists every candidate with its figures and why it was kept or dropped.
-The predictions follow the loop closely: on case 1 the J2 and J4 ratios of feedforward,
-feedforward + PI and + LQG runs fall within 0.03 of the measured ones, nominal and perturbed.
+The predictions follow the loop closely: on cases 1 and 3 the J2 and J4 ratios of feedforward,
+feedforward + PI and + LQG runs fall within 2.2 % and 5.5 % of the measured ones, nominal and
+perturbed.
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ from ffgen.rths.model import (
 )
 
 __all__ = ["loop_noise_model", "Context", "context", "predict", "responses", "candidates",
-           "choose",
+           "table2_plants", "choose",
            "Choice", "CHECK_PLANTS", "HEADROOM"]
 
 CHECK_PLANTS = 8        # plants drawn from Table 2 to judge robustness (not the runs' plants)
@@ -224,6 +225,13 @@ def _fits(plant):
             plant, FS, taps=t, band=(0.0, b), noise_rms=q, noise_max=n,
             name=lb.replace(".", "p"))))
     return out
+
+
+def table2_plants(n: int, seed: int = 0) -> list:
+    """``n`` control plants drawn from the benchmark's uncertainty (Table 2), for a robust fit
+    (``fit_regularized(..., plants=table2_plants(8))``); seeded apart from the runs' plants."""
+    rng = np.random.default_rng([seed, 8])
+    return [control_plant(draw_parameters(rng), name=f"table2_{i}") for i in range(n)]
 
 
 def candidates(plant=None) -> list:

@@ -43,8 +43,8 @@ def _lines(structure: str, parts: dict):
     if structure == "sample":
         return ("rths_lead_state lead; rths_pi_state pi; double u;",
                 ["rths_lead_init(&s->lead);", "rths_pi_init(&s->pi);", "s->u = 0.0;"],
-                ["double y1 = rths_ad(cv, y);", "(void)v; (void)a;",
-                 "double yp = rths_da(cv, rths_lead_step(&s->lead, y1));",
+                ["double y1;", "double yp;", "(void)v; (void)a;", "y1 = rths_ad(cv, y);",
+                 "yp = rths_da(cv, rths_lead_step(&s->lead, y1));",
                  "double e = rths_ad(cv, yp - xm);",
                  "s->u = s->u + rths_pi_step(&s->pi, e);",
                  "return rths_da(cv, s->u);"])
@@ -57,8 +57,10 @@ def _lines(structure: str, parts: dict):
     unused = [_RAW[k] for k in range(3) if k not in used] + ([] if feedback else ["xm"])
     if unused:
         step.append(" ".join(f"(void){name};" for name in unused))
-    terms = " + ".join(f"{parts[r]}_step(&s->{r}, {_AD_NAMES[FF_INPUTS[r]]})" for r in roles)
-    step.append(f"double uff = {terms};")
+    # one statement per filter: the sum runs left to right, as in the Python glue
+    for i, r in enumerate(roles):
+        call = f"{parts[r]}_step(&s->{r}, {_AD_NAMES[FF_INPUTS[r]]})"
+        step.append(f"double uff = {call};" if i == 0 else f"uff = uff + {call};")
     if feedback == "pi":
         members.append(f"{parts['fbpi']}_state fbpi; double ufb;")
         init += [f"{parts['fbpi']}_init(&s->fbpi);", "s->ufb = 0.0;"]

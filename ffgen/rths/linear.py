@@ -6,8 +6,9 @@ the force held for the next step, and the controller's filters. :func:`closed_lo
 writes the whole step as ``z_{k+1} = M z_k``; its spectral radius says whether the hybrid
 loop (specimen force fed back one sample late into the substructure, the feedforward's
 |G_FF G| at the frequencies where that loop has gain, the feedback) is stable, before any
-run. :func:`plant_response` is the exact sampled response u -> x_e of the loop's plant (the
-RK4 step with the command held), which the predictions use.
+run (:func:`loop_matrices` adds the ground motion's input). :func:`plant_response` is the
+exact sampled response u -> x_e of the loop's plant (the RK4 step with the command held),
+which the predictions use.
 
 Examples
 --------
@@ -27,8 +28,8 @@ from ffgen.derive.sources import SourcedFeedforward
 from ffgen.rths.controllers import LEAD, PI_GAINS, tustin_first_order
 from ffgen.rths.model import FS, loop_model, plant_matrices, rk4_map
 
-__all__ = ["closed_loop_matrix", "spectral_radius", "plant_response", "feedback_response",
-           "lead_response"]
+__all__ = ["loop_matrices", "closed_loop_matrix", "spectral_radius", "plant_response",
+           "feedback_response", "lead_response"]
 
 
 def _companion(b, a):
@@ -73,22 +74,24 @@ def _filters(ctrl, lqg=None):
     return out
 
 
-def closed_loop_matrix(ctrl, frame, params, fs: float = FS):
-    """M with z_{k+1} = M z_k for the loop with controller ``ctrl`` (no noise, no
-    quantization, no ground motion): z = [11 loop states, held force, filter states]."""
+def loop_matrices(ctrl, frame, params, fs: float = FS):
+    """(M, E) with z_{k+1} = M z_k + E [ag_k, ag_k+1] for the loop with controller ``ctrl``
+    (no noise, no quantization): z = [11 loop states, held force, filter states]. The
+    ground acceleration reaches the controller too, through the floor acceleration x''."""
     model = loop_model(frame, params, fs)
     fi = model.floor
     filters = _filters(ctrl)
-    nf = sum(f[1][0].shape[0] for f in filters)
-    n = 12 + nf
-    probe = {"x": np.zeros(n), "v": np.zeros(n), "a": np.zeros(n), "xm": np.zeros(n)}
+    n = 12 + sum(f[1][0].shape[0] for f in filters)
+    # each signal the controller reads, as a row on [z, ag_k]
+    probe = {key: np.zeros(n + 1) for key in ("x", "v", "a", "xm")}
     probe["x"][fi] = 1.0
     probe["v"][3 + fi] = 1.0
     probe["a"][:6] = model.acc[:6]
     probe["a"][11] = model.acc[6]
+    probe["a"][n] = model.acc[7]
     probe["xm"][9] = 1.0
-    M = np.zeros((n, n))
-    u_row = np.zeros(n)
+    M = np.zeros((n, n + 1))
+    u_row = np.zeros(n + 1)
     i = 12
     lead_out = None
     for kind, (A, B, C, D), src in filters:
@@ -99,7 +102,7 @@ def closed_loop_matrix(ctrl, frame, params, fs: float = FS):
             w = probe["x"] - probe["xm"]
         else:
             w = probe[src]
-        out = np.zeros(n)
+        out = np.zeros(n + 1)
         out[i:i + m] = C
         out += D * w
         M[i:i + m, i:i + m] = A
@@ -113,7 +116,15 @@ def closed_loop_matrix(ctrl, frame, params, fs: float = FS):
     M[:11] += np.outer(model.Bd[:, 0], u_row)
     M[:11, 11] += model.Bd[:, 1]
     M[11, 8] = 1.0                                  # the force, held for the next step
-    return M
+    E = np.zeros((n, 2))
+    E[:, 0] = M[:, n]
+    E[:11] += model.Bd[:, 2:4]
+    return M[:, :n], E
+
+
+def closed_loop_matrix(ctrl, frame, params, fs: float = FS):
+    """M of :func:`loop_matrices`: the loop's free step."""
+    return loop_matrices(ctrl, frame, params, fs)[0]
 
 
 def spectral_radius(ctrl, frame, params, fs: float = FS) -> float:

@@ -12,11 +12,11 @@
  *     -> command noise 0.00282 m RMS, at most 0.0093 m
  *     WARNING: that is 1.8% of the +-0.1524 m command range (warning above 1%)
  *   expected relative command error, desired displacement near 0.01 m, slowly varying:
- *     direct form rounding: float 0.000323, double 7.15e-13
- *     difference form rounding: float 6.12e-08, double 6.41e-17
- *     input precision (any form): float 0.000288, double 5.36e-13
- *     direct form in all: float 0.000433, double 8.94e-13; worst case float 0.00231, double
- *       4.66e-12
+ *     direct form rounding:         float 0.000323, double 7.15e-13
+ *     difference form rounding:     float 6.12e-08, double 6.41e-17
+ *     input precision (any form):   float 0.000288, double 5.36e-13
+ *     direct form, all causes:      float 0.000433, double 8.94e-13
+ *     worst case (direct form):     float 0.00231, double 4.66e-12
  *   realization: direct form, predicted double error 8.94e-13 (bound 1e-06)
  *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
  *   this code: double

@@ -11,10 +11,11 @@
  *   input quantization: 18-bit A/D over +-3.8 V at 0.04011 m/V (assumed scaling), LSB 1.16e-06 m
  *     -> command noise 0.00093 m RMS, at most 0.00288 m
  *   expected relative command error, desired displacement near 0.01 m, slowly varying:
- *     direct form rounding: float 0.000129, double 2.08e-13
- *     difference form rounding: float 6.12e-08, double 6.41e-17
- *     input precision (any form): float 9.5e-05, double 1.77e-13
- *     direct form in all: float 0.00016, double 2.73e-13; worst case float 0.00077, double 1.36e-12
+ *     direct form rounding:         float 0.000129, double 2.08e-13
+ *     difference form rounding:     float 6.12e-08, double 6.41e-17
+ *     input precision (any form):   float 9.5e-05, double 1.77e-13
+ *     direct form, all causes:      float 0.00016, double 2.73e-13
+ *     worst case (direct form):     float 0.00077, double 1.36e-12
  *   realization: direct form, predicted double error 2.73e-13 (bound 1e-06)
  *   float: acceptable (bound 0.0001 on the expected relative error)
  *   this code: double

@@ -12,11 +12,11 @@
  *     -> command noise 0.00305 m RMS, at most 0.0101 m
  *     WARNING: that is 2% of the +-0.1524 m command range (warning above 1%)
  *   expected relative command error, desired displacement near 0.01 m, slowly varying:
- *     direct form rounding: float 0.000407, double 7.1e-13
- *     difference form rounding: float 3.44e-08, double 6.41e-17
- *     input precision (any form): float 0.00031, double 5.78e-13
- *     direct form in all: float 0.000512, double 9.16e-13; worst case float 0.00268, double
- *       4.89e-12
+ *     direct form rounding:         float 0.000407, double 7.1e-13
+ *     difference form rounding:     float 3.44e-08, double 6.41e-17
+ *     input precision (any form):   float 0.00031, double 5.78e-13
+ *     direct form, all causes:      float 0.000512, double 9.16e-13
+ *     worst case (direct form):     float 0.00268, double 4.89e-12
  *   realization: direct form, predicted double error 9.16e-13 (bound 1e-06)
  *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
  *   this code: double

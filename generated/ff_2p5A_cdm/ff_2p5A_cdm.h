@@ -11,10 +11,11 @@
  *   input quantization: 18-bit A/D over +-3.8 V at 0.04011 m/V (assumed scaling), LSB 1.16e-06 m
  *     -> command noise 0.00103 m RMS, at most 0.0032 m
  *   expected relative command error, desired displacement near 0.01 m, slowly varying:
- *     direct form rounding: float 0.000121, double 3.62e-13
- *     difference form rounding: float 3.44e-08, double 6.41e-17
- *     input precision (any form): float 0.000105, double 1.95e-13
- *     direct form in all: float 0.00016, double 4.11e-13; worst case float 0.0008, double 1.72e-12
+ *     direct form rounding:         float 0.000121, double 3.62e-13
+ *     difference form rounding:     float 3.44e-08, double 6.41e-17
+ *     input precision (any form):   float 0.000105, double 1.95e-13
+ *     direct form, all causes:      float 0.00016, double 4.11e-13
+ *     worst case (direct form):     float 0.0008, double 1.72e-12
  *   realization: direct form, predicted double error 4.11e-13 (bound 1e-06)
  *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
  *   this code: double

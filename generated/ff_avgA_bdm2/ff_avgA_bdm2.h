@@ -12,11 +12,11 @@
  *     -> command noise 0.00304 m RMS, at most 0.01 m
  *     WARNING: that is 2% of the +-0.1524 m command range (warning above 1%)
  *   expected relative command error, desired displacement near 0.01 m, slowly varying:
- *     direct form rounding: float 0.000376, double 8.24e-13
- *     difference form rounding: float 5.36e-08, double 6.41e-17
- *     input precision (any form): float 0.00031, double 5.78e-13
- *     direct form in all: float 0.000487, double 1.01e-12; worst case float 0.00261, double
- *       5.11e-12
+ *     direct form rounding:         float 0.000376, double 8.24e-13
+ *     difference form rounding:     float 5.36e-08, double 6.41e-17
+ *     input precision (any form):   float 0.00031, double 5.78e-13
+ *     direct form, all causes:      float 0.000487, double 1.01e-12
+ *     worst case (direct form):     float 0.00261, double 5.11e-12
  *   realization: direct form, predicted double error 1.01e-12 (bound 1e-06)
  *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
  *   this code: double

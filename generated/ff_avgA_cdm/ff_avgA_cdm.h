@@ -11,11 +11,11 @@
  *   input quantization: 18-bit A/D over +-3.8 V at 0.04011 m/V (assumed scaling), LSB 1.16e-06 m
  *     -> command noise 0.001 m RMS, at most 0.00311 m
  *   expected relative command error, desired displacement near 0.01 m, slowly varying:
- *     direct form rounding: float 0.000121, double 2.72e-13
- *     difference form rounding: float 5.36e-08, double 6.41e-17
- *     input precision (any form): float 0.000102, double 1.91e-13
- *     direct form in all: float 0.000158, double 3.32e-13; worst case float 0.000789, double
- *       1.56e-12
+ *     direct form rounding:         float 0.000121, double 2.72e-13
+ *     difference form rounding:     float 5.36e-08, double 6.41e-17
+ *     input precision (any form):   float 0.000102, double 1.91e-13
+ *     direct form, all causes:      float 0.000158, double 3.32e-13
+ *     worst case (direct form):     float 0.000789, double 1.56e-12
  *   realization: direct form, predicted double error 3.32e-13 (bound 1e-06)
  *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
  *   this code: double

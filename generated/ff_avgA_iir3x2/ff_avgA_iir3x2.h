@@ -10,12 +10,13 @@
  *   noise gain sqrt(sum h^2) = 5.03e+06 (input noise RMS -> command noise RMS)
  *   input quantization: 18-bit A/D over +-3.8 V at 0.04011 m/V (assumed scaling), LSB 1.16e-06 m
  *     -> command noise 1.69 m RMS, at most 41.8 m
- *     WARNING: that is 1.1e+03% of the +-0.1524 m command range (warning above 1%)
+ *     WARNING: that is 11.1 times the +-0.1524 m command range (warning above 1%)
  *   expected relative command error, desired displacement near 0.01 m, slowly varying:
- *     direct form rounding: float 0.107, double 1.99e-10
- *     difference form rounding: float 5.02e-05, double 9.36e-14
- *     input precision (any form): float 0.172, double 3.2e-10
- *     direct form in all: float 0.203, double 3.77e-10; worst case float 10.1, double 1.88e-08
+ *     direct form rounding:         float 0.107, double 1.99e-10
+ *     difference form rounding:     float 5.02e-05, double 9.36e-14
+ *     input precision (any form):   float 0.172, double 3.2e-10
+ *     direct form, all causes:      float 0.203, double 3.77e-10
+ *     worst case (direct form):     float 10.1, double 1.88e-08
  *   realization: direct form, predicted double error 3.77e-10 (bound 1e-06)
  *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
  *   this code: double

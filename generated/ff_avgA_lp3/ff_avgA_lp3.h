@@ -11,11 +11,11 @@
  *   input quantization: 18-bit A/D over +-3.8 V at 0.04011 m/V (assumed scaling), LSB 1.16e-06 m
  *     -> command noise 4.86e-06 m RMS, at most 1.8e-05 m
  *   expected relative command error, desired displacement near 0.01 m, slowly varying:
- *     direct form rounding: float 0.000125, double 5.21e-14
- *     difference form rounding: float 3.32e-06, double 6.51e-15
- *     input precision (any form): float 4.96e-07, double 9.23e-16
- *     direct form in all: float 0.000125, double 5.21e-14; worst case float 0.000543, double
- *       7.87e-13
+ *     direct form rounding:         float 0.000125, double 5.21e-14
+ *     difference form rounding:     float 3.32e-06, double 6.51e-15
+ *     input precision (any form):   float 4.96e-07, double 9.23e-16
+ *     direct form, all causes:      float 0.000125, double 5.21e-14
+ *     worst case (direct form):     float 0.000543, double 7.87e-13
  *   realization: direct form, predicted double error 5.21e-14 (bound 1e-06)
  *   float: acceptable (bound 0.0001 on the expected relative error)
  *   this code: double

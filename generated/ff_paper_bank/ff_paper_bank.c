@@ -132,24 +132,20 @@
  * designs with fewer coefficients are padded with zeros (a zero term adds exactly 0). */
 typedef struct {
     ff_paper_bank_real b[5];
-    ff_paper_bank_real dc_gain;
 } ff_paper_bank_coeffs;
 
-static const ff_paper_bank_coeffs ff_paper_bank_bank[FF_PAPER_BANK_N_DESIGNS] = {
+static const ff_paper_bank_coeffs ff_paper_bank_designs[FF_PAPER_BANK_N_DESIGNS] = {
     { /* a0p0 */
         { FF_PAPER_BANK_A0P0_B0, FF_PAPER_BANK_A0P0_B1, FF_PAPER_BANK_A0P0_B2,
-          FF_PAPER_BANK_A0P0_B3, FF_PAPER_BANK_A0P0_B4 },
-        FF_PAPER_BANK_A0P0_DC_GAIN
+          FF_PAPER_BANK_A0P0_B3, FF_PAPER_BANK_A0P0_B4 }
     },
     { /* a2p5 */
         { FF_PAPER_BANK_A2P5_B0, FF_PAPER_BANK_A2P5_B1, FF_PAPER_BANK_A2P5_B2,
-          FF_PAPER_BANK_A2P5_B3, FF_PAPER_BANK_A2P5_B4 },
-        FF_PAPER_BANK_A2P5_DC_GAIN
+          FF_PAPER_BANK_A2P5_B3, FF_PAPER_BANK_A2P5_B4 }
     },
     { /* avg */
         { FF_PAPER_BANK_AVG_B0, FF_PAPER_BANK_AVG_B1, FF_PAPER_BANK_AVG_B2, FF_PAPER_BANK_AVG_B3,
-          FF_PAPER_BANK_AVG_B4 },
-        FF_PAPER_BANK_AVG_DC_GAIN
+          FF_PAPER_BANK_AVG_B4 }
     }
 };
 
@@ -172,7 +168,7 @@ void ff_paper_bank_reset(ff_paper_bank_state *state, ff_paper_bank_real x0)
 
 ff_paper_bank_real ff_paper_bank_step(ff_paper_bank_state *state, ff_paper_bank_real x_desired)
 {
-    const ff_paper_bank_coeffs *c = &ff_paper_bank_bank[state->design];
+    const ff_paper_bank_coeffs *c = &ff_paper_bank_designs[state->design];
     ff_paper_bank_real u;
     /* evaluated left to right as written */
     u = c->b[0] * x_desired

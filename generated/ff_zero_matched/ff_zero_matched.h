@@ -12,10 +12,11 @@
  *   input quantization: 18-bit A/D over +-3.8 V at 0.04011 m/V (assumed scaling), LSB 1.16e-06 m
  *     -> command noise 6.06e-07 m RMS, at most 1.86e-06 m
  *   expected relative command error, desired displacement near 0.01 m, slowly varying:
- *     direct form rounding: float 0.000259, double 3.13e-13
- *     difference form rounding: float 1.88e-07, double 2.11e-16
- *     input precision (any form): float 1.85e-05, double 3.45e-14
- *     direct form in all: float 0.00026, double 3.15e-13; worst case float 0.00138, double 2.39e-12
+ *     direct form rounding:         float 0.000259, double 3.13e-13
+ *     difference form rounding:     float 1.88e-07, double 2.11e-16
+ *     input precision (any form):   float 1.85e-05, double 3.45e-14
+ *     direct form, all causes:      float 0.00026, double 3.15e-13
+ *     worst case (direct form):     float 0.00138, double 2.39e-12
  *   realization: direct form, predicted double error 3.15e-13 (bound 1e-06)
  *   float: acceptable (bound 0.0001 on the expected relative error)
  *   this code: double

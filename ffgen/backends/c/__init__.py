@@ -234,6 +234,8 @@ def _wrap_indented(line: str, width: int) -> list[str]:
     """A line wrapped within ``width``, continuation lines indented two more spaces."""
     if not line.strip():
         return [""]
+    if len(line) <= width:  # as it is: the report aligns its columns
+        return [line]
     indent = line[:len(line) - len(line.lstrip())]
     return wrap(line.strip(), indent, indent + "  ", width)
 
@@ -291,13 +293,16 @@ def _unit_context(name, designs, reports, precision, realization, *, bank, label
             rows = [b["num_macros"] + [zero] * (nb - b["n_num"])]
             if na:
                 rows.append(b["den_macros"] + [zero] * (na - b["n_den"]))
-            b["table"] = [line for i, r in enumerate(rows)
+            b["table"] = [line for r in rows
                           for line in wrap(", ".join(r) + " },", "{ ", "  ", 92)]
-            b["table"].append(f"{b['prefix']}_DC_GAIN")
+            if na:  # the DC gain is for reset's u history
+                b["table"].append(f"{b['prefix']}_DC_GAIN")
+            else:
+                b["table"][-1] = b["table"][-1][:-1]
 
         def coef(kind, k):
             if kind == "dc":
-                return f"{name}_bank[state->design].dc_gain"
+                return f"{name}_designs[state->design].dc_gain"
             return f"c->a[{k - 1}]" if kind == "a" else f"c->{kind}[{k}]"
     else:
         def coef(kind, k):
@@ -310,7 +315,7 @@ def _unit_context(name, designs, reports, precision, realization, *, bank, label
         fields.append({"decl": "unsigned int design",
                        "doc": f"the selected design: set by {name}_select, 0 by init"})
         init.append("state->design = 0;")
-        decls.insert(0, f"const {name}_coeffs *c = &{name}_bank[state->design];")
+        decls.insert(0, f"const {name}_coeffs *c = &{name}_designs[state->design];")
     if not fields:
         fields = [{"decl": f"{name}_real unused", "doc": "a pure gain has no history; C "
                                                          "needs one member"}]
@@ -333,8 +338,8 @@ def _unit_context(name, designs, reports, precision, realization, *, bank, label
     def comment(lines):
         return [w for line in lines for w in _wrap_indented(comment_safe(line), 97)]
 
-    table_fields = [f"{name}_real {num}[{nb}]"] + ([f"{name}_real a[{na}]"] if na else []) \
-        + [f"{name}_real dc_gain"]
+    table_fields = [f"{name}_real {num}[{nb}]"] + ([f"{name}_real a[{na}]",
+                                                     f"{name}_real dc_gain"] if na else [])
     kinds = "past differences nabla^k x_{i-1}" if realization == "difference" \
         else "past desired displacements"
     reset_doc = ("history nabla^0 = x0, higher differences 0" if realization == "difference"

@@ -72,7 +72,7 @@ def _xml_comment(line: str) -> str:
     return text
 
 
-def sources(ff, *, precision: str = "double", report=None) -> dict:
+def sources(ff, *, precision: str = "double", report=None, realization: str = "direct") -> dict:
     """The text files of the FMU, ``{path in the archive: text}``, without compiling.
 
     ``modelDescription.xml`` and ``sources/<name>.h``, ``sources/<name>.c`` (the ``c``
@@ -80,7 +80,8 @@ def sources(ff, *, precision: str = "double", report=None) -> dict:
     """
     name = check_name(ff.name)
     check_precision(precision)
-    core = {k: v for k, v in c_backend.render(ff, precision=precision, report=report).items()
+    core = {k: v for k, v in c_backend.render(ff, precision=precision, report=report,
+                                                realization=realization).items()
             if k.endswith((".c", ".h"))}                 # not the core's makefile
     ident = guid(ff, core, precision)
     wrapper = f"{name}_fmi2.c"
@@ -102,7 +103,7 @@ def sources(ff, *, precision: str = "double", report=None) -> dict:
     return files
 
 
-def render(ff, *, precision: str = "double", report=None) -> dict:
+def render(ff, *, precision: str = "double", report=None, realization: str = "direct") -> dict:
     """``{"<name>.fmu": bytes}``: the FMU of ``ff``, compiled for this machine.
 
     Parameters
@@ -112,6 +113,8 @@ def render(ff, *, precision: str = "double", report=None) -> dict:
         Arithmetic of the controller core inside (the FMI interface is double).
     report : PrecisionReport, optional
         Printed in the core's header, as for the ``c`` target.
+    realization : {"direct", "difference"}
+        Realization of the controller core inside (as for the ``c`` target).
 
     Raises
     ------
@@ -123,7 +126,7 @@ def render(ff, *, precision: str = "double", report=None) -> dict:
     check_precision(precision)
     compiler, include = find_compiler(), fmi2_headers()  # refuse before any work
     folder, suffix = platform_binary()
-    text = sources(ff, precision=precision, report=report)
+    text = sources(ff, precision=precision, report=report, realization=realization)
     build = {path.split("/", 1)[1]: body for path, body in text.items()
              if path.startswith("sources/")}
     binary = compile_shared(build, f"{name}{suffix}", compiler=compiler, include=include)
@@ -132,4 +135,5 @@ def render(ff, *, precision: str = "double", report=None) -> dict:
     return {f"{name}.fmu": deterministic_zip(entries)}
 
 
-BACKEND = Backend(name="fmu", render=render, templates=TEMPLATES)
+BACKEND = Backend(name="fmu", render=render, templates=TEMPLATES, accepts=("realization",),
+                  binary=True)

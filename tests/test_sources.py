@@ -1,0 +1,101 @@
+"""Derivative sources: exact weights per input, closed forms, the lead, the loop's inputs."""
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from ffgen import rths
+from ffgen.derive.design import design
+from ffgen.derive.plant import Plant
+from ffgen.derive.sources import SourcedFeedforward, design_sources
+from ffgen.errors import FFGenError
+from ffgen.rths.controllers import build_code
+
+FS = 4096.0
+PLANT = rths.control_plant()
+
+
+def _taylor_weights(k: int, points: int):
+    """Backward-difference weights of the k-th derivative on x_i .. x_{i-points+1} (times
+    dt^-k) from the Taylor (Vandermonde) system, solved in Fractions."""
+    offsets = [-j for j in range(points)]
+    rows = [[Fraction(o) ** p for o in offsets] for p in range(points)]
+    rhs = [Fraction(0)] * points
+    rhs[k] = Fraction(sp.factorial(k))
+    m = sp.Matrix(rows)
+    return [Fraction(str(v)) for v in m.LUsolve(sp.Matrix(rhs))]
+
+
+def test_x_only_is_the_bdm_design():
+    src = design_sources(PLANT, FS, given=0, accuracy=3)
+    ref = design(PLANT, fs=FS, method="bdm", accuracy=3)
+    assert src.derivatives == (0,) and src.parts[0].b == ref.b
+
+
+def test_weights_from_the_acceleration_are_the_stencils():
+    src = design_sources(PLANT, FS, given=2, accuracy=2)
+    a = [Fraction(c) for c in reversed(PLANT.den)]           # a_0 .. a_5
+    b0 = Fraction(PLANT.num[0])
+    dt = 1 / Fraction(repr(FS))
+    assert src.part(0).b_exact == (sp.Rational(a[0] / b0),)
+    assert src.part(1).b_exact == (sp.Rational(a[1] / b0),)
+    want = [Fraction(0)] * 5
+    want[0] = a[2] / b0
+    for j in (1, 2, 3):                                      # x''' .. x^(5) from x''
+        for i, w in enumerate(_taylor_weights(j, j + 2)):
+            want[i] += a[2 + j] / b0 * w / dt ** j
+    assert src.part(2).b_exact == tuple(sp.Rational(v) for v in want)
+    assert src.part(2).b == tuple(float(v) for v in want)
+
+
+def test_closed_forms_evaluate_to_the_exact_weights():
+    src = design_sources(PLANT, FS, given=1, accuracy=2, lead="1/2")
+    for part in src.parts:
+        values = {sp.Symbol(k, positive=True) if k == "dt" else sp.Symbol(k): v
+                  for k, v in part.symbols}
+        assert tuple(sp.nsimplify(c.subs(values)) for c in part.b_closed) == part.b_exact
+
+
+def test_lead_compensates_the_hold():
+    f = np.linspace(0.5, 16.0, 40)
+    hold = np.exp(-1j * np.pi * f / FS)
+    for lead, shift in ((0, 1.0), ("1/2", hold)):
+        src = design_sources(PLANT, FS, given=2, accuracy=2, lead=lead)
+        err = np.abs(src.freqresp(f) * PLANT.freqresp(f) * shift - 1)
+        assert np.max(err) < 2e-4, lead
+    unshifted = design_sources(PLANT, FS, given=2, accuracy=2)
+    assert np.max(np.abs(unshifted.freqresp(f) * PLANT.freqresp(f) * hold - 1)) > 5e-3
+
+
+@pytest.mark.parametrize("kwargs", [dict(given=4), dict(given=-1), dict(accuracy=0),
+                                    dict(lead=-1), dict(lead="x"), dict(name="1bad")])
+def test_bad_requests(kwargs):
+    with pytest.raises(FFGenError):
+        design_sources(PLANT, FS, **kwargs)
+
+
+def test_plant_with_zeros_is_refused():
+    with pytest.raises(FFGenError, match="all-pole"):
+        design_sources(Plant.from_string("(s + 5)/(s^3 + 2*s^2 + 3*s + 1)"), 100.0)
+
+
+def test_parts_are_emitted_one_filter_per_input():
+    src = design_sources(PLANT, FS, given=2, accuracy=2, lead="1/2", name="src2")
+    assert isinstance(src, SourcedFeedforward) and src.inputs == ("x", "x'", "x''")
+    code = build_code(rths.feedforward(src, "pi"))
+    assert code.structure == "src+pi"
+    assert set(code.parts) == {"ff0", "ff1", "ff2", "fbpi"}
+    for k in range(3):
+        assert f"rths_ff_d{k}.c" in code.c_files
+    glue = code.c_files["rths_glue.c"]
+    assert "rths_ad(cv, v)" in glue and "rths_ad(cv, a)" in glue
+    lone = build_code(rths.feedforward(design_sources(PLANT, FS, given=1)))
+    assert "rths_ad(cv, a)" not in lone.c_files["rths_glue.c"]       # x'' is not read
+
+
+def test_reading_derivatives_beyond_the_integrator_is_refused():
+    third = design_sources(PLANT, FS, given=3)
+    with pytest.raises(FFGenError, match="x''"):
+        rths.feedforward(third)
