@@ -24,7 +24,7 @@ from ffgen.analysis.freqeval import (
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import Plant
 from ffgen.errors import EvaluationError, FFGenWarning
-from ffgen.identify.plotting import REFERENCE_STYLE, PlotOptions, trace_style
+from ffgen.plotting import REFERENCE_STYLE, PlotOptions, trace_style
 
 AVG = Plant.builtin("avgA")
 

@@ -20,7 +20,7 @@ periodic in frequency and errors beyond Nyquist mean nothing.
 
 Several designs at once (Fig. 6: one method at several sampling rates) go through
 :func:`evaluate_designs`; :func:`plot_controllers` and :func:`plot_loops` write figures (PNG,
-SVG or PDF, on the paper's linear axes or Bode-style: :class:`ffgen.identify.plotting.
+SVG or PDF, on the paper's linear axes or Bode-style: :class:`ffgen.plotting.
 PlotOptions`) atomically, with matplotlib imported only there. Each design has its own line
 style and marker; the reference (continuous target, ideal 1) is a wide pale line underneath.
 """
@@ -35,7 +35,7 @@ import numpy as np
 from ffgen.analysis.plant_sampling import sampled_freqresp
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError, FFGenWarning
-from ffgen.identify.plotting import (
+from ffgen.plotting import (
     REFERENCE_STYLE,
     PlotOptions,
     frequency_axis,
@@ -222,7 +222,7 @@ def plot_loops(designs, path, plant=None, band_hz: float = 50.0, hold: str = "zo
 def agg_pyplot():
     """matplotlib.pyplot on the Agg backend, imported only when something is plotted.
 
-    ffgen's own figures use :func:`ffgen.identify.plotting.new_figure` (no pyplot state)."""
+    ffgen's own figures use :func:`ffgen.plotting.new_figure` (no pyplot state)."""
     # matplotlib.pyplot costs about 0.4 s to import and only plots need it
     import matplotlib
     matplotlib.use("Agg")

@@ -25,7 +25,7 @@ from ffgen.errors import IdentificationError
 from ffgen.files.atomic import write_atomic
 from ffgen.files.records import read_record
 from ffgen.identify import identify, plot_identification
-from ffgen.identify.plotting import PLOT_FORMATS, PLOT_STYLES, PlotOptions
+from ffgen.plotting import PLOT_FORMATS, PLOT_STYLES, PlotOptions
 from ffgen.progress import show_progress
 
 __all__ = ["register", "run"]

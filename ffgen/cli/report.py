@@ -8,7 +8,7 @@ from ffgen.cli.common import (
     positive_float,
 )
 from ffgen.config.report_table import report_setup
-from ffgen.identify.plotting import PLOT_FORMATS, PLOT_STYLES, PlotOptions
+from ffgen.plotting import PLOT_FORMATS, PLOT_STYLES, PlotOptions
 from ffgen.progress import show_progress
 from ffgen.report.document import write_report
 

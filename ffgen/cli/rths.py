@@ -18,6 +18,7 @@ from ffgen.cli.common import add_format_argument, emit, positive_float, spec_fro
 from ffgen.cli.fit import fit_from_spec
 from ffgen.config.rths_files import is_external_file, read_external, read_frame
 from ffgen.errors import RTHSError
+from ffgen.progress import show_progress
 
 EXIT_FAILED_RUNS = 3
 
@@ -167,7 +168,7 @@ def run(args) -> int:
     controllers = [_controller(t, args) for t in tokens]
     if args.out:
         _check_out(args.out)
-    progress = sys.stderr.isatty() and args.format != "json"
+    progress = show_progress(args.format)
     result = rths.evaluate(
         controllers, case=args.case, frame=read_frame(args.frame) if args.frame else None,
         motion=args.motion,

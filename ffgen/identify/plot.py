@@ -1,7 +1,7 @@
 """A Fig. 8 style figure of identified models: magnitude, phase, time lag and coherence.
 
 Written as PNG, SVG or PDF, on the paper's linear axes or Bode-style (dB over log frequency)
-(:class:`ffgen.identify.plotting.PlotOptions`). matplotlib (Agg) is imported only when a
+(:class:`ffgen.plotting.PlotOptions`). matplotlib (Agg) is imported only when a
 figure is drawn.
 """
 
@@ -12,7 +12,7 @@ import numpy as np
 from ffgen.errors import IdentificationError
 from ffgen.identify.frf import response_time_lag
 from ffgen.identify.identification import IdentificationResult
-from ffgen.identify.plotting import (
+from ffgen.plotting import (
     PlotOptions,
     figure_bytes,
     frequency_axis,

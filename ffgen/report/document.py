@@ -2,7 +2,7 @@
 
 ``write_report(setup, out_dir)`` writes ``out_dir/report.md`` and the figures it links (PNG,
 SVG or PDF, on the paper's linear axes or Bode-style: ``plots``, a
-:class:`~ffgen.identify.plotting.PlotOptions`):
+:class:`~ffgen.plotting.PlotOptions`):
 
 * the design (plant, sampling, method) and its coefficient table (:mod:`ffgen.report.tables`);
 * frequency plots (:mod:`ffgen.analysis.freqeval`): the discrete controllers against the
@@ -46,7 +46,7 @@ from ffgen.derive.design import design
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import Plant
 from ffgen.errors import EvaluationError, FFGenError
-from ffgen.identify.plotting import PlotOptions
+from ffgen.plotting import PlotOptions
 from ffgen.report.atomic_folder import check_report_folder, staged_folder
 from ffgen.report.figures import plot_lqg_tracking, plot_pulse_history
 from ffgen.report.tables import coefficient_table

@@ -1,7 +1,7 @@
 """Figures of the evaluation report that :mod:`ffgen.analysis.freqeval` does not draw: the
 tracking response with LQG feedback and the time history during the current pulse.
 
-Format, dpi and axes style come from :class:`ffgen.identify.plotting.PlotOptions`; every trace
+Format, dpi and axes style come from :class:`ffgen.plotting.PlotOptions`; every trace
 has its own line style and marker and is drawn over the reference, so none hides another.
 matplotlib is loaded only when a figure is drawn.
 """
@@ -15,7 +15,7 @@ from ffgen.analysis.plant_sampling import sampled_freqresp
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
 from ffgen.errors import EvaluationError
-from ffgen.identify.plotting import (
+from ffgen.plotting import (
     REFERENCE_STYLE,
     PlotOptions,
     frequency_axis,

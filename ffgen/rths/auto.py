@@ -66,8 +66,7 @@ from ffgen.rths.model import (
 )
 
 __all__ = ["loop_noise_model", "Context", "context", "predict", "responses", "candidates",
-           "table2_plants", "choose",
-           "Choice", "CHECK_PLANTS", "HEADROOM"]
+           "table2_plants", "choose", "Choice", "CHECK_PLANTS", "HEADROOM"]
 
 CHECK_PLANTS = 8        # plants drawn from Table 2 to judge robustness (not the runs' plants)
 HEADROOM = 0.8          # the command's peak (signal + 5 sigma of noise) within 80 % of 3.8 V
@@ -117,7 +116,8 @@ def context(setup, check_plants: int = CHECK_PLANTS, seed: int = 0) -> Context:
             sig = np.gradient(sig, 1.0 / FS)
         spectra[item.derivative] = item.spectrum(FS, sig, BINS).density
     rng = np.random.default_rng([seed, 7])          # apart from the evaluation's streams
-    plants = (NOMINAL,) + tuple(draw_parameters(rng) for _ in range(check_plants))
+    plants = (NOMINAL,) + tuple(p for p in (draw_parameters(rng) for _ in range(check_plants))
+                                if _partitions(setup.frame, p))
     da = model.output.interval ** 2 / 12.0 if model.output is not None else 0.0
     h = tuple(_compliance(setup.frame, p, nu * FS) for p in plants)
     w = 2 * np.pi * nu * FS
@@ -127,6 +127,15 @@ def context(setup, check_plants: int = CHECK_PLANTS, seed: int = 0) -> Context:
                    DISPLACEMENT_NOISE_POWER * FS if setup.noise else 0.0, plants,
                    tuple(plant_response(p, nu * FS) for p in plants),
                    FORCE_NOISE_POWER * FS if setup.noise else 0.0, h, hz, setup.frame, y)
+
+
+def _partitions(frame, params) -> bool:
+    """Whether the frame minus this specimen is a valid substructure (a draw may not be)."""
+    try:
+        partition(frame, params)
+    except RTHSError:
+        return False
+    return True
 
 
 def _compliance(frame, params, f_hz):
@@ -267,8 +276,8 @@ class Choice:
                   _f(r.get("worst_radius"), 6), r["verdict"]] for r in self.rows]
         widths = [max(len(str(x[i])) for x in table + [cols]) for i in range(len(cols))]
         line = lambda r: "  ".join(str(v).ljust(w) for v, w in zip(r, widths)).rstrip()  # noqa
-        head = ("auto: candidates designed on the nominal plant; J2 predicted from the loop's "
-                f"noise model on it and on {self.check_plants} plants drawn from Table 2")
+        head = ("auto: candidates designed on the nominal plant; J2 and J4 predicted with the "
+                f"loop's noise model on it and on {self.check_plants} plants drawn from Table 2")
         return "\n".join([head, line(cols)] + [line(r) for r in table])
 
     def to_dict(self) -> dict:

@@ -7,10 +7,10 @@ do not depend on where or in which order the tasks ran; they are put back in tas
 from __future__ import annotations
 
 import multiprocessing
-import sys
 from concurrent.futures import ProcessPoolExecutor
 
 from ffgen.errors import RTHSError
+from ffgen.progress import progress as show_bar
 from ffgen.rths.runs import run_task
 
 __all__ = ["EXECUTORS", "check_executor", "connect_dask", "map_tasks"]
@@ -57,51 +57,23 @@ def connect_dask(scheduler, jobs: int):
 def map_tasks(tasks: list, executor: str = "local", jobs: int = 1, client=None,
               progress: bool = False) -> list:
     """``[run_task(t) for t in tasks]``, in task order, on the chosen executor."""
-    bar = _progress(len(tasks), progress)
-    try:
-        if not tasks:
-            return []
-        if executor == "dask":
-            from dask.distributed import as_completed
-            futures = client.map(run_task, tasks, pure=False)
-            index = {f.key: i for i, f in enumerate(futures)}
-            out = [None] * len(tasks)
-            for future in as_completed(futures):
-                out[index[future.key]] = future.result()
-                bar(1)
-            return out
-        if jobs == 1:
-            out = []
-            for task in tasks:
-                out.append(run_task(task))
-                bar(1)
-            return out
-        # spawn: no fork of a process that may hold BLAS or Dask threads
-        with ProcessPoolExecutor(max_workers=jobs,
-                                 mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(run_task, task) for task in tasks]
-            out = []
-            for future in futures:
-                out.append(future.result())
-                bar(1)
-            return out
-    finally:
-        bar(None)
+    if not tasks:
+        return []
+    bar = {"total": len(tasks), "desc": "rths runs", "enabled": progress, "unit": "run"}
+    if executor == "dask":
+        from dask.distributed import as_completed  # optional extra: only this executor
+        futures = client.map(run_task, tasks, pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        out = [None] * len(tasks)
+        for future in show_bar(as_completed(futures), **bar):
+            out[index[future.key]] = future.result()
+        return out
+    if jobs == 1:
+        return [run_task(task) for task in show_bar(tasks, **bar)]
+    # spawn: no fork of a process that may hold BLAS or Dask threads
+    with ProcessPoolExecutor(max_workers=jobs,
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(run_task, task) for task in tasks]
+        return [future.result() for future in show_bar(futures, **bar)]
 
 
-def _progress(total: int, enabled: bool):
-    """``update(n)`` of a tqdm bar on stderr (``update(None)`` closes it), or a no-op."""
-    if not enabled or total == 0:
-        return lambda n: None
-    try:
-        from tqdm import tqdm  # only a terminal shows a bar
-    except ImportError:
-        return lambda n: None
-    bar = tqdm(total=total, file=sys.stderr, unit="run", leave=False)
-
-    def update(n):
-        if n is None:
-            bar.close()
-        else:
-            bar.update(n)
-    return update

@@ -2,7 +2,7 @@
 
 One implementation shared by the Fig. 8 style identification figure (:mod:`ffgen.identify.plot`),
 the frequency plots (:mod:`ffgen.analysis.freqeval`) and the report's figures
-(:mod:`ffgen.report`); it lives here, in the lowest layer that draws.
+(:mod:`ffgen.report`); a layer of its own beside :mod:`ffgen.derive`, above the files it writes.
 
 * :class:`PlotOptions` -- file format (png, svg, pdf), resolution (dpi) and axes style:
   ``"paper"`` (linear magnitude over linear frequency, as the paper's figures) or ``"bode"``
