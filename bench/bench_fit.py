@@ -9,6 +9,10 @@ fitted 5-tap FIR (least squares and minimax), and every IIR with at most 5 coeff
 Targets: fitted 5-tap FIR <= 0.5 % and at least 10 x better than BDM; solver
 time per fit < 2 s.
 
+Then, for the avgA inverse, the IIR minimax fits (3,3) and (4,4) with every Ipopt run of the
+fit record (stage, start, status, iterations, wall time) and their CPU time, and the time it
+takes to refuse the runaway request (16,16) minimax on 20000 points.
+
 Run: ``python bench/bench_fit.py [--runs 3] [--rho 0.99]``
 """
 
@@ -22,6 +26,7 @@ import numpy as np
 
 import ffgen
 from ffgen.derive.plant import Plant
+from ffgen.errors import FitError
 from ffgen.fit import fit
 
 FS = 2000.0
@@ -122,6 +127,23 @@ def main(argv=None) -> int:
     print(f"best IIR with <= 5 coefficients: {best_iir[0]}: {best_iir[1]:.4%}")
     print(f"slowest fit: {worst_time:.3f} s (target < 2 s: "
           f"{'met' if worst_time < 2 else 'MISSED'})")
+    print()
+    for nb, na in ((3, 3), (4, 4)):
+        start = time.process_time()
+        ff = fit(Plant.builtin("avgA"), FS, iir=(nb, na), objective="minimax")
+        info = ff.info_dict()
+        print(f"avgA IIR ({nb},{na}) minimax: max rel err {info['max_rel_error']:.4e}, "
+              f"{info['iterations']} iterations in {len(info['runs'])} runs, CPU "
+              f"{time.process_time() - start:.2f} s, best start {info['start']}")
+        for run in info["runs"]:
+            print(f"    {run['stage']} from {run['start']}: {run['status']}, "
+                  f"{run['iterations']} iterations, {run['time_s']:.3f} s")
+    start = time.process_time()
+    try:
+        fit(Plant.builtin("avgA"), FS, iir=(16, 16), grid=20000, objective="minimax")
+    except FitError as exc:
+        print(f"avgA IIR (16,16) minimax on 20000 points refused after "
+              f"{time.process_time() - start:.3f} s CPU: {exc}")
     return 0
 
 

@@ -1,15 +1,36 @@
-"""The Examples sections of the docstrings run as doctests (on the installed package)."""
+"""The Examples sections of the docstrings run as doctests (on the installed package).
+
+Every module of ffgen whose source holds an example (``>>>``) is collected, so a new module's
+examples run without a list to keep up to date.
+"""
 
 import doctest
 import importlib
+import pkgutil
+from importlib.util import find_spec
+from pathlib import Path
 
 import pytest
 
-MODULES = ["ffgen.derive.plant", "ffgen.derive.parser", "ffgen.derive.builtins", "ffgen.derive.exact", "ffgen.derive.polynomials", "ffgen.derive.stencils", "ffgen.derive.design", "ffgen.fit.fitting", "ffgen.files.frf",
-           "ffgen.identify.rational", "ffgen.fit.sanathanan_koerner", "ffgen.analysis.lqg", "ffgen.analysis.metrics", "ffgen.files.records", "ffgen.analysis.signals",
-           "ffgen.analysis.simulate", "ffgen.derive.naming", "ffgen.derive.frequency_response",
-           "ffgen.analysis.plant_sampling", "ffgen.analysis.current_pulse",
-           "ffgen.report.virtual_table3"]
+import ffgen
+
+
+def _modules_with_examples():
+    names = ["ffgen"] + [m.name for m in pkgutil.walk_packages(ffgen.__path__, "ffgen.")]
+    found = []
+    for name in names:
+        origin = find_spec(name).origin
+        if origin and origin.endswith(".py") and ">>>" in Path(origin).read_text("utf-8"):
+            found.append(name)
+    return found
+
+
+MODULES = _modules_with_examples()
+
+
+def test_the_examples_are_found():
+    # modules known to carry examples: the collection itself must not come back empty
+    assert {"ffgen.derive.plant", "ffgen.derive.stencils", "ffgen.analysis.metrics"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("name", MODULES)

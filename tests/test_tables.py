@@ -73,3 +73,32 @@ def test_parse_range(text, expected):
 def test_parse_range_rejects(text):
     with pytest.raises(StencilError):
         parse_range(text, "--derivatives")
+
+
+def test_coefficient_table_cells_are_sympys_text():
+    """Markdown and JSON cells carry str() of the closed forms and exact values."""
+    ff = ffgen.design("1e6*(s+15)/((s+10)*(s+20)*(s+30))", fs=2000, accuracy=3,
+                      discretization="matched")
+    rows = coefficient_table(ff, "json")
+    closed = list(ff.b_closed) + list(ff.a_closed[1:])
+    exact = list(ff.b_exact) + list(ff.a_exact[1:])
+    assert [r["closed_form"] for r in rows] == [str(c) for c in closed]
+    assert [r["exact"] for r in rows] == [str(e) for e in exact]
+    md = coefficient_table(ff, "markdown")
+    for c in closed:
+        assert str(c).replace("|", r"\|") in md
+
+
+def test_design_json_builds_no_markdown_table(monkeypatch, capsys):
+    """--format json prints no table, so it builds none (a 40-pole design spent 0.5 s on it)."""
+    import json
+
+    from ffgen.cli import design as design_cli
+    from ffgen.cli import main
+
+    def no_table(*args, **kwargs):
+        raise AssertionError("a Markdown table was built for JSON output")
+
+    monkeypatch.setattr(design_cli, "coefficient_table", no_table)
+    assert main(["design", "avgA", "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)["closed_forms"]["b"][4] == "3*a_3/(2*b_0*dt**3)"

@@ -22,6 +22,7 @@ def run(args) -> int:
         label = f"BDM, accuracy {st.accuracy}"
     else:
         label = "CDM with linear acceleration extrapolation (Eqs. 26-30)"
-    text = f"d^{st.derivative}x/dt^{st.derivative} at step i ~= {format_stencil_weights(st)}  [{label}]"
+    k = st.derivative
+    text = f"d^{k}x/dt^{k} at step i ~= {format_stencil_weights(st)}  [{label}]"
     emit(data, text, args.format)
     return 0

@@ -144,7 +144,8 @@ def _parse_blwn(text):
         return (lo, hi), rms, seconds, seed
     parts = [s.strip() for s in str(text).split(",")]
     if not 1 <= len(parts) <= 4 or not parts[0]:
-        raise EvaluationError(f"--blwn {text!r}: expected BAND,RMS,SECONDS,SEED (e.g. 0-5,0.000254,60,0)")
+        raise EvaluationError(f"--blwn {text!r}: expected BAND,RMS,SECONDS,SEED "
+                              "(e.g. 0-5,0.000254,60,0)")
     band = parts[0].split("-")
     if len(band) == 1:
         lo, hi = 0.0, _float(band[0], "BLWN band")
@@ -252,12 +253,14 @@ def _text(d) -> str:
              f"Reference: {source}",
              f"RMS error (Eq. 41)     {d['rms_error_percent']:10.4f} %",
              f"Peak error             {d['peak_error_percent']:10.4f} %",
-             f"J1 delay               {d['J1_ms']:10.4f} ms (interpolated {d['J1_interp_ms']:.4f} ms)",
+             f"J1 delay               {d['J1_ms']:10.4f} ms "
+             f"(interpolated {d['J1_interp_ms']:.4f} ms)",
              f"J2 normalised RMS      {d['J2_percent']:10.4f} %",
              f"J3 normalised peak     {d['J3_percent']:10.4f} %",
              f"Tracking indicator TI  {d['TI_m2']:10.4g} m^2",
              f"FEI amplitude          {d['fei_amplitude']:10.6f}",
-             f"FEI delay              {d['fei_delay_ms']:10.4f} ms (f_eq {d['fei_f_eq_hz']:.3g} Hz)"]
+             f"FEI delay              {d['fei_delay_ms']:10.4f} ms "
+             f"(f_eq {d['fei_f_eq_hz']:.3g} Hz)"]
     freq = d.get("frequency")
     if freq:
         loop = freq["loop"]

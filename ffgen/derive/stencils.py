@@ -100,8 +100,9 @@ def _bdm_weights(derivative: int, accuracy: int) -> tuple:
     den = math.lcm(*(c.denominator for c in g))
     num = [c.numerator * (den // c.denominator) for c in g]
     rows = _binomials(n)
-    return tuple(Fraction((-1) ** l * sum(num[j - k] * rows[j][l] for j in range(max(l, k), n)),
-                          den) for l in range(n))
+    return tuple(Fraction((-1) ** lag * sum(num[j - k] * rows[j][lag]
+                                            for j in range(max(lag, k), n)), den)
+                 for lag in range(n))
 
 
 def bdm_stencil(derivative: int, accuracy: int) -> Stencil:
