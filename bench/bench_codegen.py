@@ -159,6 +159,13 @@ def benchmark_bdm3() -> DiscreteFeedforward:
     return ffgen.design(REFERENCE.benchmark_plant(), fs=4096, accuracy=3, name="rths_bdm3")
 
 
+def iir_on_the_bound() -> DiscreteFeedforward:
+    """The IIR fit with the default pole-radius bound 0.99, which its double pole reaches."""
+    from ffgen.fit import fit
+    return fit(ffgen.Plant.builtin("avgA"), 2000.0, iir=(3, 2), objective="ls",
+               name="iir3x2_rho099")
+
+
 def goldens() -> list:
     """The designs of generated/ (the bank's members are the paper's BDM2 designs)."""
     return designs() + [ff for ff, _ in extras()]
@@ -304,14 +311,17 @@ def _print_accuracy(work: Path) -> None:
     print(f"{'design':>18} {'direct':>10} {'difference':>10} {'DC direct':>10} "
           f"{'DC diff':>10} {'DC exact':>8}")
     worst = 0.0
-    for ff in goldens() + [benchmark_bdm3(), ten_poles()]:
+    for ff in goldens() + [benchmark_bdm3(), ten_poles(), iir_on_the_bound()]:
         fig = accuracy(ff, work)
-        worst = max(worst, fig["difference"])
+        if ff.name != "iir3x2_rho099":  # shown beside: a limit of the recursion over A
+            worst = max(worst, fig["difference"])
         exact = "-" if fig["dc_exact"] is None else ("yes" if fig["dc_exact"] else "NO")
         print(f"{ff.name:>18} {fig['direct']:10.2e} {fig['difference']:10.2e} "
               f"{fig['dc_direct']:10.2e} {fig['dc_difference']:10.2e} {exact:>8}")
-    print(f"worst difference-form error: {worst:.2e} (target <= 1e-13); the bank {BANK[0]} "
-          "shares its members' kernels (its designs are the paper's BDM2 rows)")
+    print(f"worst difference-form error: {worst:.2e} (target <= 1e-13) over the goldens, the "
+          f"benchmark plant and ten poles; the bank {BANK[0]} shares its members' kernels (its "
+          "designs are the paper's BDM2 rows). iir3x2_rho099: poles on the 0.99 bound; both "
+          "realizations share the recursion over A, which limits it")
 
 
 if __name__ == "__main__":

@@ -578,4 +578,5 @@ def test_progress_bar_on_a_terminal(fig5, monkeypatch):
     monkeypatch.setattr(budget, "PROGRESS_DELAY_S", 0.0)
     fit(fig5, FS, iir=(2, 1), objective="minimax")
     shown = terminal.getvalue()
-    assert "fit iir2x1" in shown and "5/5" in shown and "minimax from" in shown
+    assert "fit iir2x1:" in shown and "/5 [" in shown and "run/s" in shown
+    assert shown.rstrip(" ").endswith("\r")             # cleared when the fit is done

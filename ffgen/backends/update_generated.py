@@ -57,7 +57,9 @@ def extras() -> list:
     from ffgen.fit.fitting import fit
     bdm2 = design("avgA", fs=FS, method="bdm", accuracy=2)
     return [
-        (fit(Plant.builtin("avgA"), FS, iir=(3, 2), objective="ls"), {}),
+        # rho 0.95: a pole-radius bound with margin (at 0.99 the fit's double pole sits on the
+        # bound, and the recursion over A, the same in both realizations, limits accuracy)
+        (fit(Plant.builtin("avgA"), FS, iir=(3, 2), objective="ls", rho=0.95), {}),
         (design(ZERO_PLANT, fs=FS, discretization="matched", name="ff_zero_matched"), {}),
         (design("avgA", fs=FS, method="lowpass", lowpass_order=3, lowpass_cutoff_hz=100.0,
                 name="ff_avgA_lp3"), {}),

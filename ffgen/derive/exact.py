@@ -50,26 +50,28 @@ def ascending_rationals(coeffs_desc) -> tuple:
 
 def decimal_fraction(value) -> Fraction:
     """A real SymPy number as a Fraction: exact when rational, else its value at
-    :data:`EVAL_DIGITS` significant digits."""
+    :data:`EVAL_DIGITS` significant digits.
+
+    An imaginary part below that precision (relative to the real part: the residue of
+    complex-conjugate roots, as in matched pole-zero) is dropped; a larger one is an error,
+    since the coefficients of a real controller are real.
+    """
     if value.is_Rational:
         return to_fraction(value)
-    return Fraction(str(sp.N(value, EVAL_DIGITS)))
+    re_part, im_part = sp.N(value, EVAL_DIGITS).as_real_imag()
+    if abs(im_part) > sp.Float(10) ** (-(EVAL_DIGITS - 10)) * max(1, abs(re_part)):
+        raise DesignError("internal error: a discrete coefficient is complex")
+    return Fraction(str(re_part))
 
 
 def to_float(value, name: str = "a value") -> float:
     """An exact SymPy number rounded once to the nearest double.
 
     Rationals are rounded correctly; other values are evaluated at :data:`EVAL_DIGITS`
-    digits first. An imaginary part above that precision (relative to the real part) is an
-    error: the discrete coefficients of a real controller are real. So is a value beyond the
-    range of a double (:class:`~ffgen.errors.DesignError` naming it as ``name``).
+    digits first (:func:`decimal_fraction`). A value beyond the range of a double is a
+    :class:`~ffgen.errors.DesignError` naming it as ``name``.
     """
-    if value.is_Rational:
-        return _rounded(to_fraction(value), name)
-    re_part, im_part = sp.N(value, EVAL_DIGITS).as_real_imag()
-    if abs(im_part) > sp.Float(10) ** (-(EVAL_DIGITS - 10)) * max(1, abs(re_part)):
-        raise DesignError("internal error: a discrete coefficient is complex")
-    return _rounded(decimal_fraction(re_part), name)
+    return _rounded(decimal_fraction(value), name)
 
 
 def _rounded(value: Fraction, name: str) -> float:

@@ -14,7 +14,9 @@ Examples
 >>> import sympy as sp
 >>> a_1, b_0, dt = sp.symbols("a_1 b_0 dt")
 >>> expr_str(3 * a_1 / (2 * b_0 * dt) - 1)
-'-1 + 3*a_1/(2*b_0*dt)'
+'3*a_1/(2*b_0*dt) - 1'
+>>> expr_str(1 - 2 * a_1) == str(1 - 2 * a_1) == '1 - 2*a_1'
+True
 >>> expr_str(sp.sin(a_1)) == str(sp.sin(a_1))   # not one of the shapes: str itself
 True
 """

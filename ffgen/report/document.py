@@ -19,7 +19,7 @@ are designed on, the conditions and the
 reproduces the paper's setting (:func:`paper_setup`, Section 5.2). A design file and its
 ``[report]`` table become a setup in :func:`ffgen.config.report_table.report_setup`.
 
-The folder is written atomically (:mod:`ffgen.report.atomic_folder`): everything goes to a
+The folder is written atomically (:mod:`ffgen.files.folder`): everything goes to a
 temporary sibling folder that is renamed into place at the end; on any error nothing is left
 behind.
 
@@ -47,7 +47,7 @@ from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import Plant
 from ffgen.errors import EvaluationError, FFGenError
 from ffgen.plotting import PlotOptions
-from ffgen.report.atomic_folder import check_report_folder, staged_folder
+from ffgen.files.folder import check_report_folder, staged_folder
 from ffgen.report.figures import plot_lqg_tracking, plot_pulse_history
 from ffgen.report.tables import coefficient_table
 from ffgen.report.virtual_table3 import (
