@@ -107,6 +107,10 @@ def design(plant, fs=2000.0, method: str = "bdm", accuracy: int = 2,
     if zpetc and target.kind == "inverse":
         info.append(("zpetc_note", "no right-half-plane zeros: plain inverse"))
     tnum, tden = target.descending()
+    for c in tnum + tden:   # the responses evaluate the target in double
+        to_float(c, "a coefficient of the continuous target",
+                 "rescale the model (its gain or its time unit)"
+                 + (", or raise the low-pass cut-off" if lowpass else ""))
     return DiscreteFeedforward(
         b=tuple(to_float(v, f"the discrete coefficient b[{k}]") for k, v in enumerate(b_exact)),
         a=tuple(to_float(v, f"the discrete coefficient a[{k}]") for k, v in enumerate(a_exact)),
@@ -131,7 +135,7 @@ def _check_options(plant, fs, method, discretization, accuracy, prewarp_hz, lowp
         raise DesignError(f"unknown discretization {discretization!r}; choose tustin or matched")
     accuracy = integer_in(accuracy, "accuracy", 1, MAX_ACCURACY, DesignError)
     prewarp = float(prewarp_hz or 0.0)
-    if not (math.isfinite(prewarp) and 0 <= prewarp < nyquist):
+    if prewarp and not (math.isfinite(prewarp) and 0 < prewarp < nyquist):
         raise DesignError("prewarp frequency must be between 0 and the Nyquist frequency")
     if prewarp and discretization != "tustin":
         raise DesignError("prewarping applies to Tustin only")

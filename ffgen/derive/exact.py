@@ -64,17 +64,20 @@ def decimal_fraction(value) -> Fraction:
     return Fraction(str(re_part))
 
 
-def to_float(value, name: str = "a value") -> float:
+_HINT = "rescale the model (its gain or its time unit), or lower fs or the accuracy order"
+
+
+def to_float(value, name: str = "a value", hint: str = _HINT) -> float:
     """An exact SymPy number rounded once to the nearest double.
 
     Rationals are rounded correctly; other values are evaluated at :data:`EVAL_DIGITS`
     digits first (:func:`decimal_fraction`). A value beyond the range of a double is a
-    :class:`~ffgen.errors.DesignError` naming it as ``name``.
+    :class:`~ffgen.errors.DesignError` naming it as ``name``, with ``hint`` on what to change.
     """
-    return _rounded(decimal_fraction(value), name)
+    return _rounded(decimal_fraction(value), name, hint)
 
 
-def _rounded(value: Fraction, name: str) -> float:
+def _rounded(value: Fraction, name: str, hint: str) -> float:
     try:
         x = float(value)
     except OverflowError:
@@ -82,6 +85,5 @@ def _rounded(value: Fraction, name: str) -> float:
     if not math.isfinite(x):
         digits = len(str(abs(value.numerator))) - len(str(value.denominator))
         raise DesignError(f"{name} is about {'-' if value < 0 else ''}1e{digits}, beyond the "
-                          "range of a double (1.8e308); rescale the model (its gain or its "
-                          "time unit), or lower fs or the accuracy order")
+                          f"range of a double (1.8e308); {hint}")
     return x

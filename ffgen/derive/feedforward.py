@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from ffgen.derive.plant import Plant
+from ffgen.errors import DesignError
 
 __all__ = ["DiscreteFeedforward"]
 
@@ -124,9 +125,14 @@ class DiscreteFeedforward:
         phase together); ``max_mag_error``, the magnitude error max ||H/H_t| - 1|, and the
         same in dB, ``max_mag_error_db``; ``max_phase_error_deg``. Frequencies where the
         target is zero (the inverse of a plant pole on the imaginary axis, e.g. an integrator
-        at 0 Hz) have no relative error and are left out.
+        at 0 Hz) have no relative error and are left out. A band beyond the Nyquist frequency
+        is a :class:`~ffgen.errors.DesignError`.
         """
         import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
+        nyquist = self.fs / 2
+        if not (isinstance(band_hz, (int, float)) and 0 < band_hz <= nyquist):
+            raise DesignError(f"the error band 0..{band_hz} Hz must end above 0 and at most at "
+                              f"the Nyquist frequency {nyquist:g} Hz (fs = {self.fs:g} Hz)")
         f = np.linspace(0.0, band_hz, points)
         target = self.target_freqresp(f)
         defined = target != 0

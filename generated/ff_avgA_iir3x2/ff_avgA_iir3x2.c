@@ -21,24 +21,24 @@
  */
 /* b[0]: a fitted value (no closed form)
  */
-#define FF_AVGA_IIR3X2_B0 (2400.0733094637535)
+#define FF_AVGA_IIR3X2_B0 (2312.988385976038)
 /* b[1]: a fitted value (no closed form)
  */
-#define FF_AVGA_IIR3X2_B1 (-6707.718802901769)
+#define FF_AVGA_IIR3X2_B1 (-6465.257028528204)
 /* b[2]: a fitted value (no closed form)
  */
-#define FF_AVGA_IIR3X2_B2 (6294.454677650505)
+#define FF_AVGA_IIR3X2_B2 (6067.708780145123)
 /* b[3]: a fitted value (no closed form)
  */
-#define FF_AVGA_IIR3X2_B3 (-1982.8258768580204)
+#define FF_AVGA_IIR3X2_B3 (-1911.615349757039)
 /* a[1]: a fitted value (no closed form)
  */
-#define FF_AVGA_IIR3X2_A1 (1.9797030379128455)
+#define FF_AVGA_IIR3X2_A1 (1.8997150368568163)
 /* a[2]: a fitted value (no closed form)
  */
-#define FF_AVGA_IIR3X2_A2 (0.9800019997162859)
+#define FF_AVGA_IIR3X2_A2 (0.9024097589502391)
 /* DC gain B(1)/A(1) (rounded once from its exact value B(1)/A(1) of the fitted taps), for reset */
-#define FF_AVGA_IIR3X2_DC_GAIN (1.0059606250000284)
+#define FF_AVGA_IIR3X2_DC_GAIN (1.0059606249999729)
 
 void ff_avgA_iir3x2_init(ff_avgA_iir3x2_state *state)
 {

@@ -4,20 +4,20 @@
  * Plant: avgA: G(s) = 16000000/(s^3 + (4021/10)*s^2 + (3602142/25)*s + 16095370)
  * Sampling: fs = 2000 Hz (dt = 0.0005 s); method: fit-iir
  *
- * Precision report (4 numerator taps, IIR, impulse response of 3883 samples; h = impulse response):
+ * Precision report (4 numerator taps, IIR, impulse response of 770 samples; h = impulse response):
  *   DC gain sum(h) = 1.005960625 (exact); the rounded taps of the direct form give 1.005960625
- *   cancellation ratio sum|h|/|sum h| = 7.15e+07
- *   noise gain sqrt(sum h^2) = 5.03e+06 (input noise RMS -> command noise RMS)
+ *   cancellation ratio sum|h|/|sum h| = 6.18e+06
+ *   noise gain sqrt(sum h^2) = 7.3e+05 (input noise RMS -> command noise RMS)
  *   input quantization: 18-bit A/D over +-3.8 V at 0.04011 m/V (assumed scaling), LSB 1.16e-06 m
- *     -> command noise 1.69 m RMS, at most 41.8 m
- *     WARNING: that is 11.1 times the +-0.1524 m command range (warning above 1%)
+ *     -> command noise 0.245 m RMS, at most 3.62 m
+ *     WARNING: that is 1.61 times the +-0.1524 m command range (warning above 1%)
  *   expected relative command error, desired displacement near 0.01 m, slowly varying:
- *     direct form rounding:         float 0.107, double 1.99e-10
- *     difference form rounding:     float 5.02e-05, double 9.36e-14
- *     input precision (any form):   float 0.172, double 3.2e-10
- *     direct form, all causes:      float 0.203, double 3.77e-10
- *     worst case (direct form):     float 10.1, double 1.88e-08
- *   realization: direct form, predicted double error 3.77e-10 (bound 1e-06)
+ *     direct form rounding:         float 0.0155, double 2.9e-11
+ *     difference form rounding:     float 7.28e-06, double 1.36e-14
+ *     input precision (any form):   float 0.025, double 4.65e-11
+ *     direct form, all causes:      float 0.0294, double 5.48e-11
+ *     worst case (direct form):     float 0.871, double 1.62e-09
+ *   realization: direct form, predicted double error 5.48e-11 (bound 1e-06)
  *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
  *   this code: double
  */
