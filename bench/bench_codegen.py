@@ -147,8 +147,9 @@ def fir(n: int) -> DiscreteFeedforward:
 
 
 def iir() -> DiscreteFeedforward:
-    return ffgen.design("avgA", fs=2000, method="lowpass", lowpass_order=3,
-                        lowpass_cutoff_hz=100.0, name="iir_lp3")
+    return ffgen.design(
+        "avgA", fs=2000, method="lowpass", lowpass_order=3, lowpass_cutoff_hz=100.0, name="iir_lp3"
+    )
 
 
 def ten_poles() -> DiscreteFeedforward:
@@ -162,8 +163,10 @@ def benchmark_bdm3() -> DiscreteFeedforward:
 def iir_on_the_bound() -> DiscreteFeedforward:
     """The IIR fit with the default pole-radius bound 0.99, which its double pole reaches."""
     from ffgen.fit import fit
-    return fit(ffgen.Plant.builtin("avgA"), 2000.0, iir=(3, 2), objective="ls",
-               name="iir3x2_rho099")
+
+    return fit(
+        ffgen.Plant.builtin("avgA"), 2000.0, iir=(3, 2), objective="ls", name="iir3x2_rho099"
+    )
 
 
 def goldens() -> list:
@@ -184,34 +187,67 @@ def instructions(ff, steps: int, opt: str, work: Path, realization: str) -> dict
     loop of steps and process (per sample)."""
     folder = _write(ff, work, realization)
     main = folder / "bench.c"
-    main.write_text(PLAIN.format(name=ff.name, nb=len(ff.b), na=len(ff.a) - 1, steps=steps,
-                                 b=", ".join(repr(v) for v in ff.b),
-                                 a=", ".join(repr(v) for v in ff.a)))
+    main.write_text(
+        PLAIN.format(
+            name=ff.name,
+            nb=len(ff.b),
+            na=len(ff.a) - 1,
+            steps=steps,
+            b=", ".join(repr(v) for v in ff.b),
+            a=", ".join(repr(v) for v in ff.a),
+        )
+    )
     exe = folder / "bench"
-    subprocess.run(["gcc", "-std=c99", opt, "-ffp-contract=off", "-fno-inline", f"-I{folder}",
-                    str(main), str(folder / f"{ff.name}.c"), "-o", str(exe)], check=True)
+    subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            opt,
+            "-ffp-contract=off",
+            "-fno-inline",
+            f"-I{folder}",
+            str(main),
+            str(folder / f"{ff.name}.c"),
+            "-o",
+            str(exe),
+        ],
+        check=True,
+    )
     out = folder / "callgrind.out"
-    subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe)],
-                   check=True, capture_output=True)
-    report = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out)], check=True,
-                            capture_output=True, text=True).stdout
+    subprocess.run(
+        ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe)],
+        check=True,
+        capture_output=True,
+    )
+    report = subprocess.run(
+        ["callgrind_annotate", "--inclusive=yes", str(out)],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     counts = {}
     for line in report.splitlines():
-        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+\S*:(\w+)", line) or \
-            re.match(r"\s*([\d,]+)\s+\S*:(\w+)", line)
+        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+\S*:(\w+)", line) or re.match(
+            r"\s*([\d,]+)\s+\S*:(\w+)", line
+        )
         if m:
             counts.setdefault(m.group(2), int(m.group(1).replace(",", "")))
     step = counts[f"{ff.name}_step"]
-    return {"step": step / (3 * steps), "plain": counts["plain_step"] / steps,
-            "loop": counts["loop_steps"] / steps, "process": counts[f"{ff.name}_process"] / steps}
+    return {
+        "step": step / (3 * steps),
+        "plain": counts["plain_step"] / steps,
+        "loop": counts["loop_steps"] / steps,
+        "process": counts[f"{ff.name}_process"] / steps,
+    }
 
 
 def slow_signal(n, fs, magnitude=0.01, taper_s=0.5):
     t = np.arange(n) / fs
     ramp = np.where(t < taper_s, 0.5 * (1 - np.cos(np.pi * t / taper_s)), 1.0)
     ramp = ramp * ramp * (3 - 2 * ramp)
-    return magnitude * (1 + ramp * (0.5 * np.sin(2 * np.pi * 2 * t)
-                                    + 0.25 * np.sin(2 * np.pi * 7 * t)))
+    return magnitude * (
+        1 + ramp * (0.5 * np.sin(2 * np.pi * 2 * t) + 0.25 * np.sin(2 * np.pi * 7 * t))
+    )
 
 
 def c_outputs(ff, work: Path, realization: str, x) -> np.ndarray:
@@ -220,11 +256,23 @@ def c_outputs(ff, work: Path, realization: str, x) -> np.ndarray:
     (folder / "drv.c").write_text(DRIVER.format(name=ff.name))
     (folder / "x.txt").write_text("".join(f"{float(v)!r}\n" for v in x))
     exe = folder / "drv"
-    subprocess.run(["gcc", "-std=c99", "-O2", "-ffp-contract=off", f"-I{folder}",
-                    str(folder / "drv.c"), str(folder / f"{ff.name}.c"), "-o", str(exe)],
-                   check=True)
-    out = subprocess.run([str(exe), str(folder / "x.txt")], check=True, capture_output=True,
-                         text=True).stdout
+    subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-O2",
+            "-ffp-contract=off",
+            f"-I{folder}",
+            str(folder / "drv.c"),
+            str(folder / f"{ff.name}.c"),
+            "-o",
+            str(exe),
+        ],
+        check=True,
+    )
+    out = subprocess.run(
+        [str(exe), str(folder / "x.txt")], check=True, capture_output=True, text=True
+    ).stdout
     return np.array([float.fromhex(v) for v in out.split()])
 
 
@@ -233,8 +281,10 @@ def accuracy(ff, work: Path) -> dict:
     x = slow_signal(int(2 * ff.fs), ff.fs)
     b, a = exact_taps(ff)
     exact = REFERENCE.exact_filter(b, a, x, x0=x[0])
-    out = {r: REFERENCE.relative_error(c_outputs(ff, work, r, x), exact)
-           for r in ("direct", "difference")}
+    out = {
+        r: REFERENCE.relative_error(c_outputs(ff, work, r, x), exact)
+        for r in ("direct", "difference")
+    }
     x0 = 0.0123
     dc = float(sum(b) / sum(a))
     held = {r: c_outputs(ff, work, r, [x0] * 64) for r in ("direct", "difference")}
@@ -250,8 +300,21 @@ def generate_wall_time(runs: int = 5) -> tuple[float, float, str]:
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(runs):
             start = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "ffgen", "generate", "avgA", "--target",
-                            targets, "--out", f"{tmp}/{i}"], check=True, capture_output=True)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "ffgen",
+                    "generate",
+                    "avgA",
+                    "--target",
+                    targets,
+                    "--out",
+                    f"{tmp}/{i}",
+                ],
+                check=True,
+                capture_output=True,
+            )
             times.append(time.perf_counter() - start)
     return min(times), statistics.median(times), targets
 
@@ -261,8 +324,9 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=100_000)
     parser.add_argument("--opt", default="-O2")
     args = parser.parse_args(argv)
-    missing = [exe for exe in ("gcc", "valgrind", "callgrind_annotate") if shutil.which(exe)
-               is None]
+    missing = [
+        exe for exe in ("gcc", "valgrind", "callgrind_annotate") if shutil.which(exe) is None
+    ]
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         if missing:
@@ -272,19 +336,24 @@ def main(argv=None) -> int:
         if shutil.which("gcc"):
             _print_accuracy(work)
     best, median, targets = generate_wall_time()
-    print(f"ffgen generate avgA --target {targets}: best {best:.3f} s, "
-          f"median {median:.3f} s wall, including start-up (target < 1.5 s)")
+    print(
+        f"ffgen generate avgA --target {targets}: best {best:.3f} s, "
+        f"median {median:.3f} s wall, including start-up (target < 1.5 s)"
+    )
     return 0
 
 
 def _print_instructions(args, work: Path) -> None:
     print(f"Instructions per step (callgrind, gcc {args.opt} -fno-inline, {args.steps} steps)")
-    print(f"{'design':>18} {'taps':>6} {'direct':>8} {'plain':>8} {'ratio':>6} "
-          f"{'difference':>10} {'diff/dir':>8} {'loop':>7} {'process':>7}")
+    print(
+        f"{'design':>18} {'taps':>6} {'direct':>8} {'plain':>8} {'ratio':>6} "
+        f"{'difference':>10} {'diff/dir':>8} {'loop':>7} {'process':>7}"
+    )
     worst_plain = worst_diff = worst_process = 0.0
     seen = set()
-    for ff in [fir(n) for n in range(4, 13)] + [iir()] + goldens() + [benchmark_bdm3(),
-                                                                       ten_poles()]:
+    for ff in (
+        [fir(n) for n in range(4, 13)] + [iir()] + goldens() + [benchmark_bdm3(), ten_poles()]
+    ):
         if ff.name in seen:
             continue
         seen.add(ff.name)
@@ -292,36 +361,46 @@ def _print_instructions(args, work: Path) -> None:
         diff = instructions(ff, args.steps, args.opt, work, "difference")
         taps = f"{len(ff.b)}+{len(ff.a) - 1}"
         ratio = direct["step"] / direct["plain"]
-        worst_plain = max(worst_plain, ratio) if ff.name.startswith(("fir", "iir")) \
-            else worst_plain
+        worst_plain = max(worst_plain, ratio) if ff.name.startswith(("fir", "iir")) else worst_plain
         worst_diff = max(worst_diff, diff["step"] / direct["step"])
-        worst_process = max(worst_process, direct["process"] / direct["loop"],
-                            diff["process"] / diff["loop"])
-        print(f"{ff.name:>18} {taps:>6} {direct['step']:8.1f} {direct['plain']:8.1f} "
-              f"{ratio:6.2f} {diff['step']:10.1f} {diff['step'] / direct['step']:8.2f} "
-              f"{direct['loop']:7.1f} {direct['process']:7.1f}")
+        worst_process = max(
+            worst_process, direct["process"] / direct["loop"], diff["process"] / diff["loop"]
+        )
+        print(
+            f"{ff.name:>18} {taps:>6} {direct['step']:8.1f} {direct['plain']:8.1f} "
+            f"{ratio:6.2f} {diff['step']:10.1f} {diff['step'] / direct['step']:8.2f} "
+            f"{direct['loop']:7.1f} {direct['process']:7.1f}"
+        )
     print(f"worst ratio generated/plain (fir, iir): {worst_plain:.2f} (target <= 1.5)")
     print(f"worst ratio difference/direct: {worst_diff:.2f} (target <= 1.5)")
     print(f"worst ratio process/loop of steps: {worst_process:.2f} (target <= 1.0)")
 
 
 def _print_accuracy(work: Path) -> None:
-    print("Accuracy against the exact filter, same double inputs (max|error| / max|command|); "
-          "constant input from rest")
-    print(f"{'design':>18} {'direct':>10} {'difference':>10} {'DC direct':>10} "
-          f"{'DC diff':>10} {'DC exact':>8}")
+    print(
+        "Accuracy against the exact filter, same double inputs (max|error| / max|command|); "
+        "constant input from rest"
+    )
+    print(
+        f"{'design':>18} {'direct':>10} {'difference':>10} {'DC direct':>10} "
+        f"{'DC diff':>10} {'DC exact':>8}"
+    )
     worst = 0.0
     for ff in goldens() + [benchmark_bdm3(), ten_poles(), iir_on_the_bound()]:
         fig = accuracy(ff, work)
         if ff.name != "iir3x2_rho099":  # shown beside: a limit of the recursion over A
             worst = max(worst, fig["difference"])
         exact = "-" if fig["dc_exact"] is None else ("yes" if fig["dc_exact"] else "NO")
-        print(f"{ff.name:>18} {fig['direct']:10.2e} {fig['difference']:10.2e} "
-              f"{fig['dc_direct']:10.2e} {fig['dc_difference']:10.2e} {exact:>8}")
-    print(f"worst difference-form error: {worst:.2e} (target <= 1e-13) over the goldens, the "
-          f"benchmark plant and ten poles; the bank {BANK[0]} shares its members' kernels (its "
-          "designs are the paper's BDM2 rows). iir3x2_rho099: poles on the 0.99 bound; both "
-          "realizations share the recursion over A, which limits it")
+        print(
+            f"{ff.name:>18} {fig['direct']:10.2e} {fig['difference']:10.2e} "
+            f"{fig['dc_direct']:10.2e} {fig['dc_difference']:10.2e} {exact:>8}"
+        )
+    print(
+        f"worst difference-form error: {worst:.2e} (target <= 1e-13) over the goldens, the "
+        f"benchmark plant and ten poles; the bank {BANK[0]} shares its members' kernels (its "
+        "designs are the paper's BDM2 rows). iir3x2_rho099: poles on the 0.99 bound; both "
+        "realizations share the recursion over A, which limits it"
+    )
 
 
 if __name__ == "__main__":

@@ -27,19 +27,35 @@ import subprocess
 import sys
 import time
 
-MODEL_10 = ("1e20*(s+50)*(s+80)/((s+10)*(s+20)*(s+30)*(s+40)*(s+60)*(s+70)*(s+90)*(s+100)"
-            "*(s+110)*(s+120))")
+MODEL_10 = (
+    "1e20*(s+50)*(s+80)/((s+10)*(s+20)*(s+30)*(s+40)*(s+60)*(s+70)*(s+90)*(s+100)*(s+110)*(s+120))"
+)
 POLES_12 = "*".join(f"(s+{10 * k})" for k in range(1, 13))
 DESIGNS = [
     ("10 poles, 2 zeros, accuracy 6", [MODEL_10, "--accuracy", "6"], 0.8),
-    ("40 poles, accuracy 20",
-     ["1e60/(" + "*".join(f"(s+{10 * k})" for k in range(1, 41)) + ")", "--accuracy", "20"],
-     1.5),
-    ("12 poles, 3 zeros, matched",
-     [f"1e20*(s+15)*(s+25)*(s+35)/({POLES_12})", "--discretization", "matched"], 1.0),
-    ("12 poles, low-pass order 12",
-     [f"1e20/({POLES_12})", "--method", "lowpass", "--lowpass-cutoff", "100",
-      "--lowpass-order", "12"], 1.0),
+    (
+        "40 poles, accuracy 20",
+        ["1e60/(" + "*".join(f"(s+{10 * k})" for k in range(1, 41)) + ")", "--accuracy", "20"],
+        1.5,
+    ),
+    (
+        "12 poles, 3 zeros, matched",
+        [f"1e20*(s+15)*(s+25)*(s+35)/({POLES_12})", "--discretization", "matched"],
+        1.0,
+    ),
+    (
+        "12 poles, low-pass order 12",
+        [
+            f"1e20/({POLES_12})",
+            "--method",
+            "lowpass",
+            "--lowpass-cutoff",
+            "100",
+            "--lowpass-order",
+            "12",
+        ],
+        1.0,
+    ),
 ]
 
 
@@ -68,33 +84,55 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     for label, model_args, target in DESIGNS:
-        cmd = [sys.executable, "-m", "ffgen", "design", *model_args, "--fs", "2000",
-               "--format", "json"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "ffgen",
+            "design",
+            *model_args,
+            "--fs",
+            "2000",
+            "--format",
+            "json",
+        ]
         new, old = [], []
         for _ in range(args.runs):
             new.append(run(cmd, here))
             if args.baseline:
                 old.append(run(cmd, args.baseline))
         cpu, wall = median_pair(new)
-        line = (f"{label:<32} CPU {cpu:6.3f} s, wall {wall:6.3f} s (median of {args.runs}; "
-                f"target <= {target:g} s CPU: {'met' if cpu <= target else 'MISSED'})")
+        line = (
+            f"{label:<32} CPU {cpu:6.3f} s, wall {wall:6.3f} s (median of {args.runs}; "
+            f"target <= {target:g} s CPU: {'met' if cpu <= target else 'MISSED'})"
+        )
         if old:
             cpu_old, wall_old = median_pair(old)
             line += f"; baseline CPU {cpu_old:6.3f} s, wall {wall_old:6.3f} s"
         print(line, flush=True)
     base = [run([sys.executable, "-c", "import sympy, numpy"]) for _ in range(args.runs)]
-    print(f"for scale: python -c 'import sympy, numpy': CPU {median_pair(base)[0]:.3f} s, "
-          f"wall {median_pair(base)[1]:.3f} s")
-    probe = ("import time, sympy; from ffgen.derive.stencils import bdm_stencil; "
-             "t = time.process_time(); "
-             "[bdm_stencil(k, p) for k in range(1, 11) for p in range(1, 11)]; "
-             "print(time.process_time() - t)")
+    print(
+        f"for scale: python -c 'import sympy, numpy': CPU {median_pair(base)[0]:.3f} s, "
+        f"wall {median_pair(base)[1]:.3f} s"
+    )
+    probe = (
+        "import time, sympy; from ffgen.derive.stencils import bdm_stencil; "
+        "t = time.process_time(); "
+        "[bdm_stencil(k, p) for k in range(1, 11) for p in range(1, 11)]; "
+        "print(time.process_time() - t)"
+    )
     env = dict(os.environ, PYTHONPATH=here)
-    stencil_times = [float(subprocess.run([sys.executable, "-c", probe], check=True, env=env,
-                                          capture_output=True, text=True).stdout)
-                     for _ in range(3)]
-    print(f"stencils k <= 10, p <= 10 (100 stencils, fresh process): median CPU "
-          f"{statistics.median(stencil_times):.3f} s   (target < 0.5 s)")
+    stencil_times = [
+        float(
+            subprocess.run(
+                [sys.executable, "-c", probe], check=True, env=env, capture_output=True, text=True
+            ).stdout
+        )
+        for _ in range(3)
+    ]
+    print(
+        f"stencils k <= 10, p <= 10 (100 stencils, fresh process): median CPU "
+        f"{statistics.median(stencil_times):.3f} s   (target < 0.5 s)"
+    )
     return 0
 
 

@@ -34,8 +34,9 @@ DURATION = 120.0
 TARGET_S = 5.0
 
 
-def synthetic_csv(path: Path, name: str = "avgA", seed: int = 0,
-                  duration: float = DURATION) -> None:
+def synthetic_csv(
+    path: Path, name: str = "avgA", seed: int = 0, duration: float = DURATION
+) -> None:
     """Write the synthetic record as CSV (and, beside it, as .npy)."""
     n = int(duration * FS)
     rng = np.random.default_rng(seed)
@@ -47,23 +48,46 @@ def synthetic_csv(path: Path, name: str = "avgA", seed: int = 0,
     plant = Plant.builtin(name)
     b, a, _ = signal.cont2discrete((plant.num_float, plant.den_float), 1 / FS, method="foh")
     y = signal.lfilter(np.ravel(b), a, u) + 5e-6 * rng.standard_normal(n)
-    np.savetxt(path, np.column_stack([u, y]), delimiter=",", header="command,measured",
-               comments="", fmt="%.17g")
+    np.savetxt(
+        path,
+        np.column_stack([u, y]),
+        delimiter=",",
+        header="command,measured",
+        comments="",
+        fmt="%.17g",
+    )
     np.save(path.with_suffix(".npy"), np.column_stack([u, y]))
 
 
 # VmHWM, the peak RSS of this process's own memory: ru_maxrss would also count the parent's
 # pages, which the exec inherits the high-water mark of
-_PEAK = ("import sys; from ffgen.cli import main; code = main(sys.argv[1:]); "
-         "hwm = [ln.split()[1] for ln in open('/proc/self/status') if ln.startswith('VmHWM')]; "
-         "print('peak_rss_kib', hwm[0], file=sys.stderr); raise SystemExit(code)")
+_PEAK = (
+    "import sys; from ffgen.cli import main; code = main(sys.argv[1:]); "
+    "hwm = [ln.split()[1] for ln in open('/proc/self/status') if ln.startswith('VmHWM')]; "
+    "print('peak_rss_kib', hwm[0], file=sys.stderr); raise SystemExit(code)"
+)
 
 
 def peak_rss(path: Path):
     """(peak RSS in bytes, wall s) of ``ffgen identify path`` in a fresh process."""
     start = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", _PEAK, "identify", str(path), "--fs", str(FS),
-                          "--poles", "3", "--format", "json"], capture_output=True, text=True)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            _PEAK,
+            "identify",
+            str(path),
+            "--fs",
+            str(FS),
+            "--poles",
+            "3",
+            "--format",
+            "json",
+        ],
+        capture_output=True,
+        text=True,
+    )
     wall = time.perf_counter() - start
     if out.returncode != 0:
         raise SystemExit(f"ffgen identify {path} failed: {out.stderr.strip()}")
@@ -77,17 +101,23 @@ def memory(tmp: Path, long_s: float) -> bool:
     synthetic_csv(long_, duration=long_s)
     rows = (int(DURATION * FS), int(long_s * FS))
     print()
-    print(f"memory: ffgen identify, {rows[0]} and {rows[1]} rows "
-          f"({long_.stat().st_size / 2 ** 20:.0f} MiB of CSV), peak RSS of a fresh process")
-    print(f"{'file':6s} {'peak MiB':>9s} {'(short)':>8s} {'wall s':>7s} {'B/row':>7s} "
-          f"{'x binary':>9s} {'us/row':>7s}")
+    print(
+        f"memory: ffgen identify, {rows[0]} and {rows[1]} rows "
+        f"({long_.stat().st_size / 2**20:.0f} MiB of CSV), peak RSS of a fresh process"
+    )
+    print(
+        f"{'file':6s} {'peak MiB':>9s} {'(short)':>8s} {'wall s':>7s} {'B/row':>7s} "
+        f"{'x binary':>9s} {'us/row':>7s}"
+    )
     ok = True
     for suffix in (".csv", ".npy"):
         (p0, w0), (p1, w1) = (peak_rss(f.with_suffix(suffix)) for f in (short, long_))
         per = (p1 - p0) / (rows[1] - rows[0])
         ok &= per <= 3 * 16
-        print(f"{suffix:6s} {p1 / 2 ** 20:9.1f} {p0 / 2 ** 20:8.1f} {w1:7.2f} {per:7.1f} "
-              f"{per / 16:9.2f} {1e6 * (w1 - w0) / (rows[1] - rows[0]):7.2f}")
+        print(
+            f"{suffix:6s} {p1 / 2**20:9.1f} {p0 / 2**20:8.1f} {w1:7.2f} {per:7.1f} "
+            f"{per / 16:9.2f} {1e6 * (w1 - w0) / (rows[1] - rows[0]):7.2f}"
+        )
     t0 = time.perf_counter()
     read_record(long_, FS)
     t1 = time.perf_counter()
@@ -100,8 +130,12 @@ def memory(tmp: Path, long_s: float) -> bool:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--long", type=float, default=1200.0,
-                        help="length (s) of the long record of the memory table; 0: skip it")
+    parser.add_argument(
+        "--long",
+        type=float,
+        default=1200.0,
+        help="length (s) of the long record of the memory table; 0: skip it",
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "blwn_avgA.csv"
@@ -113,8 +147,21 @@ def main() -> int:
         t2 = time.perf_counter()
         result = identify_frf(frf, n_poles=3, band=(0, 40))
         t3 = time.perf_counter()
-        cmd = [sys.executable, "-m", "ffgen", "identify", str(path), "--fs", str(FS),
-               "--poles", "3", "--plant-out", str(Path(tmp) / "plant.toml"), "--format", "json"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "ffgen",
+            "identify",
+            str(path),
+            "--fs",
+            str(FS),
+            "--poles",
+            "3",
+            "--plant-out",
+            str(Path(tmp) / "plant.toml"),
+            "--format",
+            "json",
+        ]
         c0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)
         c1 = time.perf_counter()
@@ -127,16 +174,22 @@ def main() -> int:
     true = Plant.builtin("avgA").freqresp(frf.f[sel])
     vs_true = 100 * np.max(np.abs(result.plant.freqresp(frf.f[sel]) / true - 1))
     api = t3 - t0
-    print(f"record: {record.n_samples} samples ({DURATION:g} s at {FS:g} Hz), "
-          f"{frf.n_segments} Welch segments of {frf.nperseg}")
+    print(
+        f"record: {record.n_samples} samples ({DURATION:g} s at {FS:g} Hz), "
+        f"{frf.n_segments} Welch segments of {frf.nperseg}"
+    )
     print(f"read CSV      {t1 - t0:7.3f} s")
     print(f"H1 estimate   {t2 - t1:7.3f} s")
     print(f"fit (SK+NLS)  {t3 - t2:7.3f} s   ({result.fit.solver_status})")
     print(f"API total     {api:7.3f} s")
-    print(f"CLI total     {c1 - c0:7.3f} s   (fresh process, imports included; target "
-          f"< {TARGET_S:g} s: {'ok' if c1 - c0 < TARGET_S else 'MISSED'})")
-    print(f"fit error     {result.fit_error_percent:.3f} % RMS, "
-          f"{result.fit.max_error_percent:.3f} % max over 0-40 Hz (vs the measured H1)")
+    print(
+        f"CLI total     {c1 - c0:7.3f} s   (fresh process, imports included; target "
+        f"< {TARGET_S:g} s: {'ok' if c1 - c0 < TARGET_S else 'MISSED'})"
+    )
+    print(
+        f"fit error     {result.fit_error_percent:.3f} % RMS, "
+        f"{result.fit.max_error_percent:.3f} % max over 0-40 Hz (vs the measured H1)"
+    )
     print(f"model error   {vs_true:.3f} % max over 0-40 Hz (vs the true avgA model, Eq. 40)")
     print(f"identified    {result.plant.to_string()}")
     return 0 if c1 - c0 < TARGET_S and memory_ok else 1

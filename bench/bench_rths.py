@@ -33,7 +33,7 @@ from ffgen.rths.model import (
     substructure_matrices,
 )
 
-Q = 2.0 ** -18
+Q = 2.0**-18
 
 
 def _quantize(v):
@@ -108,8 +108,7 @@ def main() -> int:
     loop_best = math.inf
     for _ in range(3):
         start = time.perf_counter()
-        run_loop(code, model, ag, nx, nf, kind="c", ideal=False, quantize=True,
-                 capacity=CAPACITY_N)
+        run_loop(code, model, ag, nx, nf, kind="c", ideal=False, quantize=True, capacity=CAPACITY_N)
         loop_best = min(loop_best, time.perf_counter() - start)
 
     start = time.perf_counter()
@@ -119,12 +118,16 @@ def main() -> int:
 
     print(f"steps: {n} (El Centro, {motion.duration:g} s at {FS:g} Hz), 11 states")
     print(f"plain per-step Python/numpy RK4 loop:  {plain:8.3f} s")
-    print(f"ffgen loop only (C, precomputed map):  {loop_best:8.3f} s  "
-          f"({plain / loop_best:.0f}x faster)")
+    print(
+        f"ffgen loop only (C, precomputed map):  {loop_best:8.3f} s  "
+        f"({plain / loop_best:.0f}x faster)"
+    )
     print("one nominal run, ffgen.rths.evaluate (sample + ideal floor + reference + J1-J9):")
     print(f"    first in this process:             {cold:8.3f} s")
-    print(f"    best of 3:                         {best:8.3f} s  "
-          f"({plain / best:.0f}x faster than the plain loop alone)")
+    print(
+        f"    best of 3:                         {best:8.3f} s  "
+        f"({plain / best:.0f}x faster than the plain loop alone)"
+    )
     print("J1-J9 ffgen: " + " ".join(f"{v:.3f}" for v in J_fast))
     print("J1-J9 plain: " + " ".join(f"{v:.3f}" for v in J_plain))
     print(f"largest difference: {np.max(np.abs(np.array(J_fast) - J_plain)):.2e}")
@@ -133,9 +136,11 @@ def main() -> int:
     mc = rths.evaluate(["sample"], case=1, perturbed=20, jobs=2)
     wall = time.perf_counter() - start
     summary = mc.controllers[0]["summary"]
-    print(f"nominal + 20 perturbed, 2 jobs:        {wall:8.3f} s  "
-          f"({summary['failed']} failed; J2 mean {summary['J']['mean'][1]:.2f}, "
-          f"J4 mean {summary['J']['mean'][3]:.2f}, worst {summary['J']['worst'][3]:.2f})")
+    print(
+        f"nominal + 20 perturbed, 2 jobs:        {wall:8.3f} s  "
+        f"({summary['failed']} failed; J2 mean {summary['J']['mean'][1]:.2f}, "
+        f"J4 mean {summary['J']['mean'][3]:.2f}, worst {summary['J']['worst'][3]:.2f})"
+    )
     ok = plain / best >= 20 and best < 1.5 and wall < 30
     print("targets (>= 20x, < 1.5 s, < 30 s):", "met" if ok else "NOT met")
     return 0 if ok else 1

@@ -14,8 +14,15 @@ from ffgen.derive.plant import Plant, as_plant
 from ffgen.errors import FFGenError
 from ffgen.version import __version__
 
-__all__ = ["design", "Plant", "as_plant", "builtin_names", "DiscreteFeedforward", "FFGenError",
-           "__version__"]
+__all__ = [
+    "design",
+    "Plant",
+    "as_plant",
+    "builtin_names",
+    "DiscreteFeedforward",
+    "FFGenError",
+    "__version__",
+]
 
 
 def design(*args, **kwargs):
@@ -24,4 +31,5 @@ def design(*args, **kwargs):
     Imported lazily: SymPy costs about 0.35 s, and ``import ffgen`` should not.
     """
     from ffgen.derive.design import design as _design
+
     return _design(*args, **kwargs)

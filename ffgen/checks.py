@@ -36,8 +36,9 @@ def integer_in(value, what: str, low: int, high: int | None, error: type[Excepti
     return value
 
 
-def frequency_band(band, f_max: float, error: type[Exception],
-                   limit: str = "the Nyquist frequency") -> tuple[float, float]:
+def frequency_band(
+    band, f_max: float, error: type[Exception], limit: str = "the Nyquist frequency"
+) -> tuple[float, float]:
     """``(low, high)`` in Hz with ``0 <= low < high <= f_max``, else ``error``.
 
     ``limit`` names what ``f_max`` is in the message (the Nyquist frequency, the data's highest

@@ -30,9 +30,21 @@ import numpy as np
 from ffgen.errors import EvaluationError
 from ffgen.files.atomic import write_atomic
 
-__all__ = ["PlotOptions", "PLOT_FORMATS", "PLOT_STYLES", "DEFAULT_DPI", "MAX_DPI", "MIN_DPI",
-           "REFERENCE_STYLE", "new_figure", "trace_style", "magnitude", "frequency_axis",
-           "figure_bytes", "save_figure"]
+__all__ = [
+    "PlotOptions",
+    "PLOT_FORMATS",
+    "PLOT_STYLES",
+    "DEFAULT_DPI",
+    "MAX_DPI",
+    "MIN_DPI",
+    "REFERENCE_STYLE",
+    "new_figure",
+    "trace_style",
+    "magnitude",
+    "frequency_axis",
+    "figure_bytes",
+    "save_figure",
+]
 
 PLOT_FORMATS = ("png", "svg", "pdf")
 PLOT_STYLES = ("paper", "bode")
@@ -45,9 +57,11 @@ _MARKERS = ("o", "s", "^", "D", "v", "P")
 #: A reference curve: wide, pale and underneath the traces drawn over it.
 REFERENCE_STYLE = {"color": "0.6", "linewidth": 3.2, "linestyle": "-", "zorder": 1}
 # what each format would otherwise stamp with the date or the library version
-_METADATA = {"png": {"Software": None},
-             "svg": {"Date": None, "Creator": None},
-             "pdf": {"CreationDate": None, "Creator": None, "Producer": None}}
+_METADATA = {
+    "png": {"Software": None},
+    "svg": {"Date": None, "Creator": None},
+    "pdf": {"CreationDate": None, "Creator": None, "Producer": None},
+}
 
 
 @dataclass(frozen=True)
@@ -75,15 +89,21 @@ class PlotOptions:
 
     def __post_init__(self):
         if self.format not in PLOT_FORMATS:
-            raise EvaluationError(f"plot format {self.format!r} is not one of "
-                                  f"{', '.join(PLOT_FORMATS)}")
+            raise EvaluationError(
+                f"plot format {self.format!r} is not one of {', '.join(PLOT_FORMATS)}"
+            )
         if self.style not in PLOT_STYLES:
-            raise EvaluationError(f"plot style {self.style!r} is not one of "
-                                  f"{', '.join(PLOT_STYLES)}")
-        if isinstance(self.dpi, bool) or not isinstance(self.dpi, (int, np.integer)) \
-                or not MIN_DPI <= self.dpi <= MAX_DPI:
-            raise EvaluationError(f"dpi must be an integer in {MIN_DPI}..{MAX_DPI}, "
-                                  f"got {self.dpi!r}")
+            raise EvaluationError(
+                f"plot style {self.style!r} is not one of {', '.join(PLOT_STYLES)}"
+            )
+        if (
+            isinstance(self.dpi, bool)
+            or not isinstance(self.dpi, (int, np.integer))
+            or not MIN_DPI <= self.dpi <= MAX_DPI
+        ):
+            raise EvaluationError(
+                f"dpi must be an integer in {MIN_DPI}..{MAX_DPI}, got {self.dpi!r}"
+            )
 
     @property
     def suffix(self) -> str:
@@ -91,16 +111,18 @@ class PlotOptions:
         return "." + self.format
 
     @classmethod
-    def for_path(cls, path, fmt: str | None = None, dpi: int | None = None,
-                 style: str | None = None) -> PlotOptions:
+    def for_path(
+        cls, path, fmt: str | None = None, dpi: int | None = None, style: str | None = None
+    ) -> PlotOptions:
         """Options for a file ``path``: the format is ``fmt`` or, without it, the path's
         suffix (png when it names none); a suffix naming another format is refused."""
         suffix = Path(path).suffix.lower().lstrip(".")
         if fmt is None:
             fmt = suffix if suffix in PLOT_FORMATS else "png"
         elif suffix in PLOT_FORMATS and suffix != fmt:
-            raise EvaluationError(f"plot file {str(path)!r} names a .{suffix} file but the "
-                                  f"plot format is {fmt}")
+            raise EvaluationError(
+                f"plot file {str(path)!r} names a .{suffix} file but the plot format is {fmt}"
+            )
         return cls(fmt, DEFAULT_DPI if dpi is None else dpi, style or "paper")
 
 
@@ -108,6 +130,7 @@ def new_figure(rows: int, height: float, width: float = 7.0):
     """``(figure, axes)``: a matplotlib Figure with ``rows`` panels sharing the x axis."""
     # matplotlib costs about 0.3 s to import: only a figure needs it
     from matplotlib.figure import Figure
+
     fig = Figure(figsize=(width, height))
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
     return fig, list(axes)
@@ -116,9 +139,14 @@ def new_figure(rows: int, height: float, width: float = 7.0):
 def trace_style(index: int) -> dict:
     """Line style, marker and z-order of the ``index``-th trace: no two neighbours alike, and
     each trace's markers offset from the others' so they do not sit on top of each other."""
-    return {"linestyle": _LINES[index % len(_LINES)],
-            "marker": _MARKERS[index % len(_MARKERS)], "markersize": 4,
-            "markevery": (0.03 * (index % 4), 0.12), "linewidth": 1.4, "zorder": 3 + index}
+    return {
+        "linestyle": _LINES[index % len(_LINES)],
+        "marker": _MARKERS[index % len(_MARKERS)],
+        "markersize": 4,
+        "markevery": (0.03 * (index % 4), 0.12),
+        "linewidth": 1.4,
+        "zorder": 3 + index,
+    }
 
 
 def magnitude(values, options: PlotOptions):
@@ -145,10 +173,12 @@ def figure_bytes(fig, options: PlotOptions) -> bytes:
     versions the formats would embed, so the same figure gives the same bytes."""
     # matplotlib costs about 0.3 s to import: only a figure needs it
     import matplotlib
+
     buffer = io.BytesIO()
     with matplotlib.rc_context({"svg.hashsalt": "ffgen"}):
-        fig.savefig(buffer, format=options.format, dpi=options.dpi,
-                    metadata=_METADATA[options.format])
+        fig.savefig(
+            buffer, format=options.format, dpi=options.dpi, metadata=_METADATA[options.format]
+        )
     return buffer.getvalue()
 
 

@@ -37,8 +37,9 @@ def show_progress(fmt: str = "text", stream=None) -> bool:
         return False
 
 
-def progress(iterable, total: int | None = None, desc: str = "", enabled: bool = False,
-             unit: str = "it"):
+def progress(
+    iterable, total: int | None = None, desc: str = "", enabled: bool = False, unit: str = "it"
+):
     """``iterable`` itself, or wrapped in a tqdm bar on ``sys.stderr`` when ``enabled``.
 
     Parameters
@@ -57,5 +58,14 @@ def progress(iterable, total: int | None = None, desc: str = "", enabled: bool =
         return iterable
     # tqdm costs about 0.1 s to import: only a bar on a terminal needs it
     from tqdm import tqdm
-    return tqdm(iterable, total=total, desc=desc, unit=unit, file=sys.stderr, delay=DELAY_S,
-                leave=False, dynamic_ncols=True)
+
+    return tqdm(
+        iterable,
+        total=total,
+        desc=desc,
+        unit=unit,
+        file=sys.stderr,
+        delay=DELAY_S,
+        leave=False,
+        dynamic_ncols=True,
+    )

@@ -11,8 +11,9 @@ import ffgen
 
 
 def ffgen_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ffgen", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "ffgen", *args], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
 
 
 def test_stencil_json():
@@ -34,8 +35,9 @@ def test_table_errata_and_latex():
 
 
 def test_design_json_full_precision():
-    out = ffgen_cli("design", "avgA", "--fs", "2000", "--method", "bdm", "--accuracy", "2",
-                    "--format", "json")
+    out = ffgen_cli(
+        "design", "avgA", "--fs", "2000", "--method", "bdm", "--accuracy", "2", "--format", "json"
+    )
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     assert data["fs"] == 2000.0 and data["method"] == "bdm" and data["a"] == [1.0]
@@ -50,8 +52,12 @@ def test_design_text_shows_band_errors():
 
 
 def test_design_file(tmp_path):
-    (tmp_path / "plant.toml").write_text('[plant]\nnum = [1.6e7]\nden = [1, 402.1, 144085.68, 16095370]\n')
-    (tmp_path / "d.toml").write_text('name = "mine"\nfs = 1000\nmethod = "cdm"\n[plant]\nfile = "plant.toml"\n')
+    (tmp_path / "plant.toml").write_text(
+        "[plant]\nnum = [1.6e7]\nden = [1, 402.1, 144085.68, 16095370]\n"
+    )
+    (tmp_path / "d.toml").write_text(
+        'name = "mine"\nfs = 1000\nmethod = "cdm"\n[plant]\nfile = "plant.toml"\n'
+    )
     out = ffgen_cli("design", str(tmp_path / "d.toml"), "--format", "json")
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)

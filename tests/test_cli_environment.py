@@ -15,8 +15,9 @@ FFGEN = [sys.executable, "-m", "ffgen"]
 
 
 def run(*args, timeout=60, **kwargs):
-    return subprocess.run([*FFGEN, *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout, **kwargs)
+    return subprocess.run(
+        [*FFGEN, *map(str, args)], capture_output=True, text=True, timeout=timeout, **kwargs
+    )
 
 
 def one_line_error(out, *needles):
@@ -42,8 +43,11 @@ def test_json_with_non_finite_values_is_valid_json():
 
 
 def test_closed_pipe_is_a_quiet_exit():
-    ffgen = subprocess.Popen([*FFGEN, "table", "--derivatives", "1-10", "--accuracy", "1-10"],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    ffgen = subprocess.Popen(
+        [*FFGEN, "table", "--derivatives", "1-10", "--accuracy", "1-10"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     ffgen.stdout.read(10)
     ffgen.stdout.close()  # like `| head -c 10`
     assert ffgen.wait(timeout=60) == 0
@@ -53,8 +57,9 @@ def test_closed_pipe_is_a_quiet_exit():
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full on this system")
 def test_stdout_on_a_full_device():
     with open("/dev/full", "w") as full:
-        out = subprocess.run([*FFGEN, "design", "avgA"], stdout=full, stderr=subprocess.PIPE,
-                             text=True, timeout=60)
+        out = subprocess.run(
+            [*FFGEN, "design", "avgA"], stdout=full, stderr=subprocess.PIPE, text=True, timeout=60
+        )
     one_line_error(out, "No space left")
 
 
@@ -102,11 +107,19 @@ def test_identify_does_not_overwrite_without_force(tmp_path):
     np.save(tmp_path / "r.npy", np.column_stack([run_.command, run_.measured]))
     existing = tmp_path / "p.toml"
     existing.write_text("# mine\n")
-    out = run("identify", tmp_path / "r.npy", "--fs", 2000, "--poles", 3,
-              "--plant-out", existing)
+    out = run("identify", tmp_path / "r.npy", "--fs", 2000, "--poles", 3, "--plant-out", existing)
     one_line_error(out, "exists", "--force")
     assert existing.read_text() == "# mine\n"
-    out = run("identify", tmp_path / "r.npy", "--fs", 2000, "--poles", 3,
-              "--plant-out", existing, "--force")
+    out = run(
+        "identify",
+        tmp_path / "r.npy",
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--plant-out",
+        existing,
+        "--force",
+    )
     assert out.returncode == 0, out.stderr
     assert "[plant]" in existing.read_text()

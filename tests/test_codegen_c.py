@@ -27,18 +27,24 @@ def paper_design(plant, method):
 
 
 def iir_design():
-    return ffgen.design("avgA", fs=2000, method="lowpass", lowpass_order=3,
-                        lowpass_cutoff_hz=100.0, name="ff_avgA_lp3")
+    return ffgen.design(
+        "avgA",
+        fs=2000,
+        method="lowpass",
+        lowpass_order=3,
+        lowpass_cutoff_hz=100.0,
+        name="ff_avgA_lp3",
+    )
 
 
 def all_designs():
     """Paper designs, an IIR, a pure gain and a hand-built 12-tap FIR (no closed forms)."""
     out = [paper_design(p, m) for p, m in PAPER] + [iir_design()]
-    out.append(DiscreteFeedforward(b=(2.5,), a=(1.0,), fs=1000.0, method="fit-fir",
-                                   name="gain_only"))
+    out.append(
+        DiscreteFeedforward(b=(2.5,), a=(1.0,), fs=1000.0, method="fit-fir", name="gain_only")
+    )
     taps = tuple(float(v) for v in np.random.default_rng(3).normal(size=12))
-    out.append(DiscreteFeedforward(b=taps, a=(1.0,), fs=4096.0, method="fit-fir",
-                                   name="fir12"))
+    out.append(DiscreteFeedforward(b=taps, a=(1.0,), fs=4096.0, method="fit-fir", name="fir12"))
     return out
 
 
@@ -70,9 +76,22 @@ def write_input(path: Path, x) -> Path:
 
 
 def build_driver(cc, folder: Path, ff, out: Path, flags=()):
-    run([cc, "-std=c99", *STRICT, "-O2", f"-DCTRL={ff.name}",
-         f'-DCTRL_HEADER="{ff.name}.h"', f"-I{folder}", *flags, DRIVER,
-         folder / f"{ff.name}.c", "-o", out])
+    run(
+        [
+            cc,
+            "-std=c99",
+            *STRICT,
+            "-O2",
+            f"-DCTRL={ff.name}",
+            f'-DCTRL_HEADER="{ff.name}.h"',
+            f"-I{folder}",
+            *flags,
+            DRIVER,
+            folder / f"{ff.name}.c",
+            "-o",
+            out,
+        ]
+    )
     return out
 
 
@@ -93,6 +112,7 @@ def sources(tmp_path_factory):
 
 # -- the text ---------------------------------------------------------------------------------
 
+
 def test_api_and_macros_as_documented():
     ff = paper_design("avgA", "bdm")
     files = cgen.render(ff)
@@ -102,8 +122,10 @@ def test_api_and_macros_as_documented():
     assert "typedef double ff_avgA_bdm2_real;" in h
     assert "void ff_avgA_bdm2_init(ff_avgA_bdm2_state *state);" in h
     assert "void ff_avgA_bdm2_reset(ff_avgA_bdm2_state *state, ff_avgA_bdm2_real x0);" in h
-    assert ("ff_avgA_bdm2_real ff_avgA_bdm2_step(ff_avgA_bdm2_state *state, "
-            "ff_avgA_bdm2_real x_desired);") in h
+    assert (
+        "ff_avgA_bdm2_real ff_avgA_bdm2_step(ff_avgA_bdm2_state *state, "
+        "ff_avgA_bdm2_real x_desired);"
+    ) in h
     assert "do not edit" in h and "ffgen " + ffgen.__version__ in h
     assert "Precision report" in h and "cancellation ratio" in h
     iir = cgen.render(iir_design(), precision="float")["ff_avgA_lp3.h"]
@@ -129,16 +151,22 @@ def test_literals_round_trip_and_comments_carry_exact_values():
         names = {str(s): s for s in symbols}
         common = {}  # the common subexpressions r_k of the comment, in the design's symbols
         block = re.search(r"Common subexpressions:\n(.*?) \*/", text, re.S)
-        for name, expr in re.findall(r" \*   (r_\d+) = (.*?)(?=\n \*   r_|\n$)",
-                                     block.group(1) if block else "", re.S):
-            common[sp.Symbol(name)] = sp.sympify(paper_names(comment_field(expr)),
-                                                 locals=names).xreplace(common)
+        for name, expr in re.findall(
+            r" \*   (r_\d+) = (.*?)(?=\n \*   r_|\n$)", block.group(1) if block else "", re.S
+        ):
+            common[sp.Symbol(name)] = sp.sympify(
+                paper_names(comment_field(expr)), locals=names
+            ).xreplace(common)
         for kind, values in (("B", ff.b), ("A", ff.a)):
             for k, value in enumerate(values):
                 if kind == "A" and k == 0:
                     continue
-                m = re.search(rf"/\* {kind.lower()}\[{k}\] = (.*?)\n \*      = (.*?)\n \*/\n"
-                              rf"#define {ff.name.upper()}_{kind}{k} \((.*?)\)\n", text, re.S)
+                m = re.search(
+                    rf"/\* {kind.lower()}\[{k}\] = (.*?)\n \*      = (.*?)\n \*/\n"
+                    rf"#define {ff.name.upper()}_{kind}{k} \((.*?)\)\n",
+                    text,
+                    re.S,
+                )
                 assert m, f"{kind}{k} missing"
                 closed, exact, literal = (comment_field(g) for g in m.groups())
                 assert float(literal) == value
@@ -146,12 +174,14 @@ def test_literals_round_trip_and_comments_carry_exact_values():
                 assert float(sp.N(exact_expr, 30)) == value
                 closed_expr = sp.sympify(paper_names(closed), locals=names).xreplace(common)
                 assert sp.N(closed_expr.subs(symbols) - exact_expr, 40) == pytest.approx(
-                    0, abs=1e-25 * max(1.0, abs(value)))
+                    0, abs=1e-25 * max(1.0, abs(value))
+                )
 
 
 def test_float_literals_are_single_precision():
-    text = cgen.render(paper_design("avgA", "cdm"), precision="float",
-                       realization="direct")["ff_avgA_cdm.c"]
+    text = cgen.render(paper_design("avgA", "cdm"), precision="float", realization="direct")[
+        "ff_avgA_cdm.c"
+    ]
     literals = re.findall(r"#define FF_AVGA_CDM_\w+ \((.*?)\)", text)
     assert literals and all(lit.endswith("f") for lit in literals)
     ff = paper_design("avgA", "cdm")
@@ -166,8 +196,10 @@ def test_deterministic_and_no_timestamp():
     assert not re.search(r"\b20\d\d-\d\d-\d\d\b|\d\d:\d\d:\d\d", "".join(first.values()))
 
 
-@pytest.mark.parametrize("name", ["2fast", "ff-avgA", "", "int", "double", "restrict",
-                                  "_Bool", "_private", "class", "a" * 49])
+@pytest.mark.parametrize(
+    "name",
+    ["2fast", "ff-avgA", "", "int", "double", "restrict", "_Bool", "_private", "class", "a" * 49],
+)
 def test_bad_names_refused(name):
     ff = paper_design("avgA", "cdm").with_name(name)
     with pytest.raises(CodegenError):
@@ -176,14 +208,24 @@ def test_bad_names_refused(name):
 
 # -- compilers and static checks ----------------------------------------------------------------
 
+
 @pytest.mark.parametrize("compiler", ["gcc", "clang"])
 @pytest.mark.parametrize("std", ["c89", "c99"])
 def test_compiles_warning_free(tool, sources, compiler, std, tmp_path):
     cc = tool(compiler)
     root, designs = sources
     for precision in ("double", "float"):
-        run([cc, f"-std={std}", *STRICT, "-O2", "-c",
-             *[root / precision / f"{ff.name}.c" for ff in designs]], cwd=tmp_path)
+        run(
+            [
+                cc,
+                f"-std={std}",
+                *STRICT,
+                "-O2",
+                "-c",
+                *[root / precision / f"{ff.name}.c" for ff in designs],
+            ],
+            cwd=tmp_path,
+        )
 
 
 def test_compiles_as_cpp(tool, sources, tmp_path):
@@ -191,9 +233,11 @@ def test_compiles_as_cpp(tool, sources, tmp_path):
     gxx = tool("g++")
     root, designs = sources
     main = tmp_path / "main.cpp"
-    main.write_text("".join(f'#include "{ff.name}.h"\n' for ff in designs)
-                    + "int main() { ff_avgA_bdm2_state s; ff_avgA_bdm2_init(&s);"
-                      " return ff_avgA_bdm2_step(&s, 0.0) != 0.0; }\n")
+    main.write_text(
+        "".join(f'#include "{ff.name}.h"\n' for ff in designs)
+        + "int main() { ff_avgA_bdm2_state s; ff_avgA_bdm2_init(&s);"
+        " return ff_avgA_bdm2_step(&s, 0.0) != 0.0; }\n"
+    )
     run([gxx, "-std=c++11", *STRICT, f"-I{root / 'double'}", "-c", main, "-o", tmp_path / "m.o"])
 
 
@@ -201,8 +245,17 @@ def test_compiles_as_cpp(tool, sources, tmp_path):
 def test_cppcheck_clean(tool, sources, std):
     cppcheck = tool("cppcheck")
     root, _ = sources
-    run([cppcheck, "--error-exitcode=1", "--enable=warning,style,performance,portability",
-         f"--std={std}", "--quiet", root / "double", root / "float"])
+    run(
+        [
+            cppcheck,
+            "--error-exitcode=1",
+            "--enable=warning,style,performance,portability",
+            f"--std={std}",
+            "--quiet",
+            root / "double",
+            root / "float",
+        ]
+    )
 
 
 @pytest.mark.parametrize("opt", ["-O0", "-O2", "-O3", "-Os"])
@@ -214,8 +267,10 @@ def test_object_is_self_contained_and_prefixed(tool, sources, opt, tmp_path):
     for precision in ("double", "float"):
         out = tmp_path / precision
         out.mkdir()
-        run([gcc, "-std=c89", opt, "-c", *[root / precision / f"{ff.name}.c" for ff in designs]],
-            cwd=out)
+        run(
+            [gcc, "-std=c89", opt, "-c", *[root / precision / f"{ff.name}.c" for ff in designs]],
+            cwd=out,
+        )
         for ff in designs:
             obj = out / f"{ff.name}.o"
             assert run([nm, "-u", obj]).strip() == ""
@@ -223,8 +278,12 @@ def test_object_is_self_contained_and_prefixed(tool, sources, opt, tmp_path):
             kinds = {row[-2] for row in table}
             assert not kinds & set("dDbBCgGsS"), f"writable data in {ff.name}: {table}"
             exported = {row[-1] for row in table if row[-2].isupper()}
-            assert exported == {f"{ff.name}_init", f"{ff.name}_reset", f"{ff.name}_step",
-                                f"{ff.name}_process"}
+            assert exported == {
+                f"{ff.name}_init",
+                f"{ff.name}_reset",
+                f"{ff.name}_step",
+                f"{ff.name}_process",
+            }
 
 
 def test_two_designs_link_together(tool, sources, tmp_path):
@@ -232,12 +291,18 @@ def test_two_designs_link_together(tool, sources, tmp_path):
     root, designs = sources
     ff = designs[0]
     # the link fails (build_driver raises) if two designs export a clashing symbol
-    exe = build_driver(gcc, root / "double", ff, tmp_path / "both",
-                       flags=[root / "double" / f"{other.name}.c" for other in designs[1:]])
+    exe = build_driver(
+        gcc,
+        root / "double",
+        ff,
+        tmp_path / "both",
+        flags=[root / "double" / f"{other.name}.c" for other in designs[1:]],
+    )
     assert exe.exists()
 
 
 # -- numbers: driver over a file of samples -----------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def signal_file(tmp_path_factory):
@@ -298,8 +363,13 @@ def test_reset_starts_at_rest_and_init_from_zero(tool, sources, tmp_path):
 
 # -- the DS1103's CPU: PowerPC 750 under qemu -----------------------------------------------------
 
-PPC_CASES = [("double", ("avgA", "bdm")), ("double", ("0.0A", "cdm")), ("double", "iir"),
-             ("float", ("avgA", "bdm")), ("float", "iir")]
+PPC_CASES = [
+    ("double", ("avgA", "bdm")),
+    ("double", ("0.0A", "cdm")),
+    ("double", "iir"),
+    ("float", ("avgA", "bdm")),
+    ("float", "iir"),
+]
 
 
 @pytest.mark.parametrize("precision,which", PPC_CASES)
@@ -311,9 +381,24 @@ def test_powerpc_750_bit_identical(tool, sources, signal_file, precision, which,
     path, _ = signal_file
     flags = ["-ffp-contract=off"]
     ppc = tmp_path / "drv_ppc"
-    run([ppc_gcc, "-mcpu=750", "-static", "-std=c99", *STRICT, "-O2", *flags,
-         f"-DCTRL={ff.name}", f'-DCTRL_HEADER="{ff.name}.h"', f"-I{folder}", DRIVER,
-         folder / f"{ff.name}.c", "-o", ppc])
+    run(
+        [
+            ppc_gcc,
+            "-mcpu=750",
+            "-static",
+            "-std=c99",
+            *STRICT,
+            "-O2",
+            *flags,
+            f"-DCTRL={ff.name}",
+            f'-DCTRL_HEADER="{ff.name}.h"',
+            f"-I{folder}",
+            DRIVER,
+            folder / f"{ff.name}.c",
+            "-o",
+            ppc,
+        ]
+    )
     native = build_driver(gcc, folder, ff, tmp_path / "drv_x86", flags)
     on_ppc = run([qemu, "-cpu", "750gx", ppc, path, "a"])
     on_x86 = run([native, path, "a"])
@@ -323,6 +408,7 @@ def test_powerpc_750_bit_identical(tool, sources, signal_file, precision, which,
 
 # -- memory and undefined behaviour over 10^6 steps -----------------------------------------------
 
+
 @pytest.mark.parametrize("which", ["fir", "iir"])
 def test_valgrind_memcheck_clean(tool, sources, signal_file, which, tmp_path):
     valgrind, gcc = tool("valgrind"), tool("gcc")
@@ -330,8 +416,7 @@ def test_valgrind_memcheck_clean(tool, sources, signal_file, which, tmp_path):
     ff = designs[len(PAPER)] if which == "iir" else designs[PAPER.index(("avgA", "bdm"))]
     path, _ = signal_file
     exe = build_driver(gcc, root / "double", ff, tmp_path / "drv", ["-g"])
-    run([valgrind, "-q", "--error-exitcode=1", "--leak-check=full", exe, path, "sum",
-         "1000000"])
+    run([valgrind, "-q", "--error-exitcode=1", "--leak-check=full", exe, path, "sum", "1000000"])
 
 
 def test_sanitizers_clean(tool, sources, signal_file, tmp_path):
@@ -340,18 +425,24 @@ def test_sanitizers_clean(tool, sources, signal_file, tmp_path):
     path, _ = signal_file
     for precision in ("double", "float"):
         for ff in designs:
-            exe = build_driver(gcc, root / precision, ff, tmp_path / f"{ff.name}_{precision}",
-                               ["-g", "-fsanitize=address,undefined",
-                                "-fno-sanitize-recover=all"])
+            exe = build_driver(
+                gcc,
+                root / precision,
+                ff,
+                tmp_path / f"{ff.name}_{precision}",
+                ["-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"],
+            )
             steps = "1000000" if ff.name in ("ff_avgA_bdm2", "ff_avgA_lp3") else "20000"
             run([exe, path, "sum", steps, "reset"])
 
 
 # -- the difference realization, process, banks, build files ------------------------------------
 
+
 def _support(module):
     """A module of tests/support (the tests run with --import-mode=importlib)."""
     import importlib.util
+
     path = Path(__file__).parent / "support" / f"{module}.py"
     spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
     mod = importlib.util.module_from_spec(spec)
@@ -369,21 +460,31 @@ def slow_signal(n, fs, magnitude=0.01, taper_s=0.5):
     t = np.arange(n) / fs
     ramp = np.where(t < taper_s, 0.5 * (1 - np.cos(np.pi * t / taper_s)), 1.0)
     ramp = ramp * ramp * (3 - 2 * ramp)
-    return magnitude * (1 + ramp * (0.5 * np.sin(2 * np.pi * 2 * t)
-                                    + 0.25 * np.sin(2 * np.pi * 7 * t)))
+    return magnitude * (
+        1 + ramp * (0.5 * np.sin(2 * np.pi * 2 * t) + 0.25 * np.sin(2 * np.pi * 7 * t))
+    )
 
 
 def difference_designs():
     """FIR (paper, benchmark plant, ten poles at accuracy 6), IIR low-pass, matched, fit."""
-    return [paper_design("avgA", "bdm"), paper_design("0.0A", "cdm"), iir_design(),
-            ffgen.design("1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))", fs=2000,
-                         discretization="matched", name="ff_zero_matched"),
-            ffgen.design(REFERENCE.benchmark_plant(), fs=4096, accuracy=3, name="rths_bdm3"),
-            ffgen.design(REFERENCE.ten_pole_plant(), fs=4096, accuracy=6, name="poles10_bdm6")]
+    return [
+        paper_design("avgA", "bdm"),
+        paper_design("0.0A", "cdm"),
+        iir_design(),
+        ffgen.design(
+            "1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))",
+            fs=2000,
+            discretization="matched",
+            name="ff_zero_matched",
+        ),
+        ffgen.design(REFERENCE.benchmark_plant(), fs=4096, accuracy=3, name="rths_bdm3"),
+        ffgen.design(REFERENCE.ten_pole_plant(), fs=4096, accuracy=6, name="poles10_bdm6"),
+    ]
 
 
 def exact_taps_of(ff):
     from ffgen.analysis.precision import exact_taps
+
     return exact_taps(ff)
 
 
@@ -408,8 +509,16 @@ def test_difference_form_within_1e13_of_the_exact_filter(tool, tmp_path, index):
         folder.mkdir()
         for name, text in cgen.render(ff, realization=realization).items():
             (folder / name).write_text(text)
-        u = run_driver(gcc, folder, ff, x, tmp_path / realization, "reset", "process",
-                       flags=["-ffp-contract=off"])
+        u = run_driver(
+            gcc,
+            folder,
+            ff,
+            x,
+            tmp_path / realization,
+            "reset",
+            "process",
+            flags=["-ffp-contract=off"],
+        )
         errors[realization] = REFERENCE.relative_error(u, exact)
     print(ff.name, errors)
     assert errors["difference"] <= 1e-13
@@ -445,21 +554,42 @@ def test_constant_input_gives_exactly_the_dc_gain(tool, tmp_path, precision):
 
 def _ppc_build(ppc_gcc, folder, ff, out, obj=None):
     sources = [obj] if obj is not None else [folder / f"{ff.name}.c"]
-    run([ppc_gcc, "-mcpu=750", "-static", "-std=c99", *STRICT, "-O2", "-ffp-contract=off",
-         f"-DCTRL={ff.name}", f'-DCTRL_HEADER="{ff.name}.h"', f"-I{folder}", DRIVER,
-         *sources, "-o", out])
+    run(
+        [
+            ppc_gcc,
+            "-mcpu=750",
+            "-static",
+            "-std=c99",
+            *STRICT,
+            "-O2",
+            "-ffp-contract=off",
+            f"-DCTRL={ff.name}",
+            f'-DCTRL_HEADER="{ff.name}.h"',
+            f"-I{folder}",
+            DRIVER,
+            *sources,
+            "-o",
+            out,
+        ]
+    )
     return out
 
 
-@pytest.mark.parametrize("precision,which", [("double", 0), ("double", 2), ("double", 4),
-                                             ("float", 0), ("float", 2)])
-def test_difference_form_bit_identical_on_powerpc_750(tool, signal_file, precision, which,
-                                                      tmp_path):
+@pytest.mark.parametrize(
+    "precision,which", [("double", 0), ("double", 2), ("double", 4), ("float", 0), ("float", 2)]
+)
+def test_difference_form_bit_identical_on_powerpc_750(
+    tool, signal_file, precision, which, tmp_path
+):
     """Built with the generated makefile (target ppc) and linked with the driver under
     qemu-ppc -cpu 750gx, the difference form gives the %a outputs of x86-64 gcc -std=c99
     -ffp-contract=off, through _step and through _process."""
-    ppc_gcc, qemu, gcc, make = (tool("powerpc-linux-gnu-gcc"), tool("qemu-ppc"), tool("gcc"),
-                                tool("make"))
+    ppc_gcc, qemu, gcc, make = (
+        tool("powerpc-linux-gnu-gcc"),
+        tool("qemu-ppc"),
+        tool("gcc"),
+        tool("make"),
+    )
     ff = difference_designs()[which]
     for name, text in cgen.render(ff, precision=precision, realization="difference").items():
         (tmp_path / name).write_text(text)
@@ -490,8 +620,20 @@ def test_clang_honours_the_pragma_without_flags(tool, signal_file, tmp_path):
     objects = {}
     for label, src in (("pragma", source), ("bare", bare)):
         obj = tmp_path / f"{label}.o"
-        run([clang, "--target=powerpc-linux-gnu", "-mcpu=750", "-O2", "-std=c99", *STRICT,
-             "-c", src, "-o", obj])
+        run(
+            [
+                clang,
+                "--target=powerpc-linux-gnu",
+                "-mcpu=750",
+                "-O2",
+                "-std=c99",
+                *STRICT,
+                "-c",
+                src,
+                "-o",
+                obj,
+            ]
+        )
         objects[label] = run([objdump, "-d", obj])
     assert not re.search(r"\bfn?m(add|sub)s?\b", objects["pragma"])
     assert re.search(r"\bfn?m(add|sub)s?\b", objects["bare"])
@@ -512,14 +654,15 @@ def test_makefile_builds_with_the_flags_that_keep_the_bits(tool, tmp_path):
     commands = [line for line in dry.splitlines() if f"{ff.name}.c" in line]
     assert len(commands) == 2 and commands[1].startswith("powerpc-linux-gnu-gcc -mcpu=750")
     assert all("-std=c99 -ffp-contract=off" in line for line in commands)
-    run([make, "-f", f"{ff.name}.mk", "CC=gcc", "CFLAGS=-O2 -Wall -Wextra -pedantic -Werror"],
-        cwd=tmp_path)
+    run(
+        [make, "-f", f"{ff.name}.mk", "CC=gcc", "CFLAGS=-O2 -Wall -Wextra -pedantic -Werror"],
+        cwd=tmp_path,
+    )
     assert (tmp_path / f"{ff.name}.o").is_file()
 
 
 @pytest.mark.parametrize("realization", ["direct", "difference"])
-def test_process_equals_step_for_every_design(tool, sources, signal_file, realization,
-                                              tmp_path):
+def test_process_equals_step_for_every_design(tool, sources, signal_file, realization, tmp_path):
     """The driver runs one instance through _step and one through _process on blocks of 1 to
     16 samples and stops at the first differing bit (exit 3)."""
     gcc = tool("gcc")
@@ -547,8 +690,7 @@ def test_bank_switches_like_the_reference_model(tool, tmp_path, realization):
     of range is refused."""
     gcc = tool("gcc")
     designs = bank_designs()
-    files = cgen.render_bank("ffbank", designs, ["low", "high", "lp"],
-                             realization=realization)
+    files = cgen.render_bank("ffbank", designs, ["low", "high", "lp"], realization=realization)
     for name, text in files.items():
         (tmp_path / name).write_text(text)
     header = files["ffbank.h"]
@@ -558,15 +700,31 @@ def test_bank_switches_like_the_reference_model(tool, tmp_path, realization):
     schedule = {0: 0, 1500: 1, 2600: 2, 3900: 0, 5000: 1}
     path = write_input(tmp_path / "x.txt", x)
     exe = tmp_path / "drv"
-    run([gcc, "-std=c99", *STRICT, "-O2", "-DCTRL=ffbank", '-DCTRL_HEADER="ffbank.h"',
-         "-DCTRL_BANK", f"-I{tmp_path}", DRIVER, tmp_path / "ffbank.c", "-o", exe])
+    run(
+        [
+            gcc,
+            "-std=c99",
+            *STRICT,
+            "-O2",
+            "-DCTRL=ffbank",
+            '-DCTRL_HEADER="ffbank.h"',
+            "-DCTRL_BANK",
+            f"-I{tmp_path}",
+            DRIVER,
+            tmp_path / "ffbank.c",
+            "-o",
+            exe,
+        ]
+    )
     switches = ",".join(f"{k}:{i}" for k, i in schedule.items())
     u = hex_outputs(run([exe, path, "a", str(len(x)), "reset", "process", switches]))
-    ref = REFERENCE.exact_filter([exact_taps_of(ff) for ff in designs], None, x, x0=x[0],
-                                 switches=schedule)
+    ref = REFERENCE.exact_filter(
+        [exact_taps_of(ff) for ff in designs], None, x, x0=x[0], switches=schedule
+    )
     assert REFERENCE.relative_error(u, ref) <= {"direct": 1e-11, "difference": 1e-13}[realization]
-    bad = subprocess.run([str(exe), str(path), "a", "10", "init", "step", "5:3"],
-                         capture_output=True, text=True)
+    bad = subprocess.run(
+        [str(exe), str(path), "a", "10", "init", "step", "5:3"], capture_output=True, text=True
+    )
     assert bad.returncode == 3 and "select 3 refused" in bad.stderr
 
 
@@ -577,15 +735,30 @@ def test_bank_switch_at_rest_moves_by_the_dc_gains_only(tool, tmp_path):
     exactly 0)."""
     gcc = tool("gcc")
     designs = bank_designs()
-    for name, text in cgen.render_bank("ffbank", designs, ["low", "high", "lp"],
-                                       realization="difference").items():
+    for name, text in cgen.render_bank(
+        "ffbank", designs, ["low", "high", "lp"], realization="difference"
+    ).items():
         (tmp_path / name).write_text(text)
     x0 = 0.02
     path = write_input(tmp_path / "rest.txt", [x0] * 40)
     exe = tmp_path / "drv"
-    run([gcc, "-std=c99", *STRICT, "-O2", "-ffp-contract=off", "-DCTRL=ffbank",
-         '-DCTRL_HEADER="ffbank.h"', "-DCTRL_BANK", f"-I{tmp_path}", DRIVER,
-         tmp_path / "ffbank.c", "-o", exe])
+    run(
+        [
+            gcc,
+            "-std=c99",
+            *STRICT,
+            "-O2",
+            "-ffp-contract=off",
+            "-DCTRL=ffbank",
+            '-DCTRL_HEADER="ffbank.h"',
+            "-DCTRL_BANK",
+            f"-I{tmp_path}",
+            DRIVER,
+            tmp_path / "ffbank.c",
+            "-o",
+            exe,
+        ]
+    )
     u = hex_outputs(run([exe, path, "a", "40", "reset", "step", "20:1"]))
     dc = [float(sum(b) / sum(a)) for b, a in map(exact_taps_of, designs)]
     assert np.all(u[:20] == u[0]) and u[0] == pytest.approx(dc[0] * x0, rel=1e-15)
@@ -597,8 +770,9 @@ def test_bank_switch_at_rest_moves_by_the_dc_gains_only(tool, tmp_path):
         single.mkdir()
         for name, text in cgen.render(ff, realization="difference").items():
             (single / name).write_text(text)
-        alone = hex_outputs(run([build_driver(gcc, single, ff, single / "drv",
-                                              ["-ffp-contract=off"]), signal, "a"]))
+        alone = hex_outputs(
+            run([build_driver(gcc, single, ff, single / "drv", ["-ffp-contract=off"]), signal, "a"])
+        )
         banked = hex_outputs(run([exe, signal, "a", str(len(x)), "init", "step", f"0:{index}"]))
         assert np.array_equal(alone, banked)
 
@@ -629,7 +803,7 @@ def test_comments_read_as_mathematics_within_100_columns():
     prototypes = re.findall(r"^\S[^\n;]*\([^;]*\);", header, re.M | re.S)
     assert len(prototypes) == 4
     for proto in prototypes:
-        block = header[:header.index(proto)].rsplit("/**", 1)[1]
+        block = header[: header.index(proto)].rsplit("/**", 1)[1]
         assert "@brief" in block and block.count("@param") == proto.count(",") + 1
     for ff in difference_designs():
         for realization in ("direct", "difference"):

@@ -34,7 +34,7 @@ from fmpy.validation import validate_fmu  # noqa: E402
 pytestmark = pytest.mark.filterwarnings("ignore::ffgen.errors.FFGenWarning")
 
 FS = 2000.0
-EPS = 2.0 ** -53
+EPS = 2.0**-53
 STRICT = ["-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 
 
@@ -43,8 +43,14 @@ def fir_design():
 
 
 def iir_design():
-    return ffgen.design("avgA", fs=FS, method="lowpass", lowpass_order=3,
-                        lowpass_cutoff_hz=100.0, name="ff_avgA_lp3")
+    return ffgen.design(
+        "avgA",
+        fs=FS,
+        method="lowpass",
+        lowpass_order=3,
+        lowpass_cutoff_hz=100.0,
+        name="ff_avgA_lp3",
+    )
 
 
 _BUILT = {}
@@ -78,8 +84,9 @@ def fmpy_run(path, x, **kw):
     t = np.arange(len(x)) / FS
     inputs = np.array(list(zip(t, x)), dtype=[("time", float), ("x_desired", float)])
     kw.setdefault("output_interval", 1 / FS)
-    return simulate_fmu(str(path), start_time=0.0, stop_time=float(t[-1]), input=inputs,
-                        output=["u"], **kw)
+    return simulate_fmu(
+        str(path), start_time=0.0, stop_time=float(t[-1]), input=inputs, output=["u"], **kw
+    )
 
 
 def fir_bound(ff, x):
@@ -91,6 +98,7 @@ def fir_bound(ff, x):
 
 # -- numbers: FMPy against the Python model -----------------------------------------------------
 
+
 @pytest.mark.parametrize("which", ["ff_avgA_bdm2", "ff_avgA_lp3"])
 def test_fmpy_simulation_equals_the_python_model(fmus, which):
     ff, path = fmus[which]
@@ -100,7 +108,7 @@ def test_fmpy_simulation_equals_the_python_model(fmus, which):
     assert np.allclose(res["time"], np.arange(len(x)) / FS, rtol=0, atol=1e-12)
     ref = ff.filter(x)
     u = res["u"]
-    assert u[0] == 0.0                    # at rest at 0 before the first step
+    assert u[0] == 0.0  # at rest at 0 before the first step
     # the value recorded at t_{k+1} is the command of x_k (held over the step)
     err = np.max(np.abs(u[1:] - ref[:-1]))
     bound = fir_bound(ff, x) if len(ff.a) == 1 else 1e-12 * np.max(np.abs(ref))
@@ -128,12 +136,16 @@ def test_fmi_calls_one_by_one(fmus, tmp_path):
     folder = fmpy.extract(str(path), str(tmp_path / "x"))
     md = fmpy.read_model_description(folder)
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=folder,
-                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="one")
+    slave = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=folder,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="one",
+    )
     x = signal(60)
     try:
         slave.instantiate()
-        slave.setReal([vr["sample_time"]], [ff.dt])              # the design's value: accepted
+        slave.setReal([vr["sample_time"]], [ff.dt])  # the design's value: accepted
         with pytest.raises(FMICallException, match="fmi2SetReal"):
             slave.setReal([vr["sample_time"]], [2 * ff.dt])
         slave.setupExperiment(startTime=0.0)
@@ -147,12 +159,13 @@ def test_fmi_calls_one_by_one(fmus, tmp_path):
         assert np.max(np.abs(np.array(got) - ff.filter(x))) <= fir_bound(ff, x)
         assert slave.getReal([vr["sample_time"]]) == [ff.dt]
         with pytest.raises(FMICallException, match="fmi2DoStep"):
-            slave.doStep(currentCommunicationPoint=len(x) * ff.dt,
-                         communicationStepSize=1.5 * ff.dt)
+            slave.doStep(
+                currentCommunicationPoint=len(x) * ff.dt, communicationStepSize=1.5 * ff.dt
+            )
         with pytest.raises(FMICallException, match="fmi2SetReal"):
             slave.setReal([vr["u"]], [1.0])
         with pytest.raises(FMICallException, match="fmi2SetReal"):
-            slave.setReal([vr["sample_time"]], [ff.dt])           # fixed after initialization
+            slave.setReal([vr["sample_time"]], [ff.dt])  # fixed after initialization
         slave.terminate()
     finally:
         slave.freeInstance()
@@ -172,14 +185,18 @@ def test_wrong_guid_is_refused(fmus, tmp_path):
     _, path = fmus["ff_avgA_bdm2"]
     folder = fmpy.extract(str(path), str(tmp_path / "x"))
     md = fmpy.read_model_description(folder)
-    slave = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=folder,
-                      modelIdentifier=md.coSimulation.modelIdentifier)
+    slave = FMU2Slave(
+        guid="{00000000-0000-0000-0000-000000000000}",
+        unzipDirectory=folder,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+    )
     with pytest.raises(Exception, match="instantiate"):
         slave.instantiate()
     slave.freeLibrary()
 
 
 # -- the archive ------------------------------------------------------------------------------
+
 
 def test_fmpy_validation_passes(fmus):
     for _, path in fmus.values():
@@ -188,8 +205,11 @@ def test_fmpy_validation_passes(fmus):
         assert md.fmiVersion == "2.0" and md.coSimulation is not None
         assert md.modelExchange is None
         by_name = {v.name: v for v in md.modelVariables}
-        assert (by_name["x_desired"].causality, by_name["u"].causality,
-                by_name["sample_time"].causality) == ("input", "output", "parameter")
+        assert (
+            by_name["x_desired"].causality,
+            by_name["u"].causality,
+            by_name["sample_time"].causality,
+        ) == ("input", "output", "parameter")
         assert float(by_name["sample_time"].start) == 1 / FS
         assert float(md.defaultExperiment.stepSize) == 1 / FS
 
@@ -200,13 +220,23 @@ def test_archive_layout_and_reproducible_bytes(fmus, tmp_path):
     with zipfile.ZipFile(io.BytesIO(data)) as archive:
         infos = archive.infolist()
         names = [i.filename for i in infos]
-        assert names == sorted(names) == sorted([
-            "modelDescription.xml", f"binaries/linux64/{ff.name}.so",
-            f"sources/{ff.name}.c", f"sources/{ff.name}.h", f"sources/{ff.name}_fmi2.c"])
+        assert (
+            names
+            == sorted(names)
+            == sorted(
+                [
+                    "modelDescription.xml",
+                    f"binaries/linux64/{ff.name}.so",
+                    f"sources/{ff.name}.c",
+                    f"sources/{ff.name}.h",
+                    f"sources/{ff.name}_fmi2.c",
+                ]
+            )
+        )
         assert {i.date_time for i in infos} == {(1980, 1, 1, 0, 0, 0)}
         text = {n: archive.read(n).decode() for n in names if not n.endswith(".so")}
         assert archive.read(f"binaries/linux64/{ff.name}.so")[:4] == b"\x7fELF"
-    assert text == fmu.sources(ff)                   # the text files, as sources() gives them
+    assert text == fmu.sources(ff)  # the text files, as sources() gives them
     # a second generation elsewhere (other temporary folders, other cwd): the same bytes
     other = generate(ff, ["fmu"], tmp_path / "again")[0]
     assert other.read_bytes() == data
@@ -219,16 +249,17 @@ def test_sources_are_the_c_target_and_a_wrapper():
     core = {k: v for k, v in c_backend.render(ff).items() if k.endswith((".c", ".h"))}
     assert sorted(core) == [f"{ff.name}.c", f"{ff.name}.h"]
     for name, body in core.items():
-        assert files[f"sources/{name}"] == body          # the C target's files, unchanged
+        assert files[f"sources/{name}"] == body  # the C target's files, unchanged
     wrapper = files[f"sources/{ff.name}_fmi2.c"]
     assert "do not edit" in wrapper.splitlines()[1]
     assert "20" + "26" not in wrapper and "20" + "26" not in files["modelDescription.xml"]
-    assert files == fmu.sources(fir_design())          # deterministic
+    assert files == fmu.sources(fir_design())  # deterministic
     guid = fmu.guid(ff, core, "double")
     assert f'guid="{guid}"' in files["modelDescription.xml"] and f'"{guid}"' in wrapper
     assert fmu.guid(iir_design(), core, "double") != guid
-    assert fmu.sources(ff, precision="float")["modelDescription.xml"] != \
-        files["modelDescription.xml"]                   # another binary, another GUID
+    assert (
+        fmu.sources(ff, precision="float")["modelDescription.xml"] != files["modelDescription.xml"]
+    )  # another binary, another GUID
 
 
 @pytest.mark.parametrize("compiler", ["gcc", "clang"])
@@ -241,9 +272,23 @@ def test_wrapper_compiles_strict(tool, tmp_path, compiler):
         for name, body in fmu.sources(fir_design(), precision=precision).items():
             (folder / Path(name).name).write_text(body)
         for std in ("c89", "c99"):
-            subprocess.run([cc, f"-std={std}", *STRICT, "-O2", "-fPIC", "-c", "-I", str(include),
-                            f"{fir_design().name}_fmi2.c", f"{fir_design().name}.c"],
-                           cwd=folder, check=True, capture_output=True)
+            subprocess.run(
+                [
+                    cc,
+                    f"-std={std}",
+                    *STRICT,
+                    "-O2",
+                    "-fPIC",
+                    "-c",
+                    "-I",
+                    str(include),
+                    f"{fir_design().name}_fmi2.c",
+                    f"{fir_design().name}.c",
+                ],
+                cwd=folder,
+                check=True,
+                capture_output=True,
+            )
 
 
 def test_wrapper_cppcheck_clean(tool, tmp_path):
@@ -251,10 +296,20 @@ def test_wrapper_cppcheck_clean(tool, tmp_path):
     for name, body in fmu.sources(fir_design()).items():
         (tmp_path / Path(name).name).write_text(body)
     for std in ("c89", "c99"):
-        res = subprocess.run([cppcheck, "--error-exitcode=1", "--quiet", f"--std={std}",
-                              "--enable=warning,style,performance,portability",
-                              f"-I{build.fmi2_headers()}", f"-I{tmp_path}", str(tmp_path)],
-                             capture_output=True, text=True)
+        res = subprocess.run(
+            [
+                cppcheck,
+                "--error-exitcode=1",
+                "--quiet",
+                f"--std={std}",
+                "--enable=warning,style,performance,portability",
+                f"-I{build.fmi2_headers()}",
+                f"-I{tmp_path}",
+                str(tmp_path),
+            ],
+            capture_output=True,
+            text=True,
+        )
         assert res.returncode == 0, res.stderr
 
 
@@ -264,19 +319,25 @@ def test_only_fmi_functions_are_exported(tool, fmus, tmp_path):
     with zipfile.ZipFile(path) as archive:
         lib = tmp_path / "lib.so"
         lib.write_bytes(archive.read(f"binaries/linux64/{ff.name}.so"))
-    rows = [line.split() for line in subprocess.run([nm, "-D", "--defined-only", str(lib)],
-                                                    capture_output=True, text=True,
-                                                    check=True).stdout.splitlines()]
+    rows = [
+        line.split()
+        for line in subprocess.run(
+            [nm, "-D", "--defined-only", str(lib)], capture_output=True, text=True, check=True
+        ).stdout.splitlines()
+    ]
     exported = {row[-1] for row in rows if row[-2] == "T"}
     assert {"fmi2Instantiate", "fmi2DoStep", "fmi2GetReal", "fmi2SetReal"} <= exported
-    assert all(name.startswith("fmi2") for name in exported)   # the core stays hidden
+    assert all(name.startswith("fmi2") for name in exported)  # the core stays hidden
 
 
 # -- the command line and refusals -------------------------------------------------------------
 
+
 def test_cli_target_fmu(fmus, tmp_path, capsys):
-    assert main(["generate", "avgA", "--target", "fmu", "--out", str(tmp_path),
-                 "--format", "json"]) == 0
+    assert (
+        main(["generate", "avgA", "--target", "fmu", "--out", str(tmp_path), "--format", "json"])
+        == 0
+    )
     data = json.loads(capsys.readouterr().out)
     assert data["targets"] == ["fmu"]
     assert [Path(p).name for p in data["written"]] == ["ff_avgA_bdm2.fmu"]
@@ -286,9 +347,14 @@ def test_cli_target_fmu(fmus, tmp_path, capsys):
 
 
 def _cli_in(env, tmp_path):
-    return subprocess.run([sys.executable, "-m", "ffgen", "generate", "avgA", "--target", "fmu",
-                           "--out", "o"], cwd=tmp_path, env=env, capture_output=True, text=True,
-                          timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "ffgen", "generate", "avgA", "--target", "fmu", "--out", "o"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 def test_no_compiler_exit_2(tmp_path):
@@ -327,6 +393,7 @@ def test_deterministic_zip_is_order_independent():
 
 
 # -- write_files with bytes ---------------------------------------------------------------------
+
 
 def test_write_files_writes_bytes_as_they_are(tmp_path):
     blob = bytes(range(256)) + b"\r\n\x00"

@@ -29,7 +29,7 @@ from ffgen.errors import CodegenError
 FS = 2000.0
 NAME = "lqg_avgA"
 STRICT = ["-Wall", "-Wextra", "-Wpedantic", "-Werror"]
-EPS = 2.0 ** -53
+EPS = 2.0**-53
 
 # Reads "desired measured" pairs; prints one command per line (%.17g round-trips a double).
 # MODE "step" calls UNIT_step per sample, "process" UNIT_process on the two halves of the
@@ -125,9 +125,23 @@ def write_pairs(path, desired, measured):
 
 def build_driver(cc, folder, unit, sources, exe, std="c99", flags=()):
     (folder / "driver.c").write_text(DRIVER)
-    run([cc, f"-std={std}", *STRICT, "-O2", "-ffp-contract=off", *flags, f"-DUNIT={unit}",
-         f'-DHEADER="{unit}.h"', f"-I{folder}", folder / "driver.c",
-         *[folder / s for s in sources], "-o", exe])
+    run(
+        [
+            cc,
+            f"-std={std}",
+            *STRICT,
+            "-O2",
+            "-ffp-contract=off",
+            *flags,
+            f"-DUNIT={unit}",
+            f'-DHEADER="{unit}.h"',
+            f"-I{folder}",
+            folder / "driver.c",
+            *[folder / s for s in sources],
+            "-o",
+            exe,
+        ]
+    )
     return exe
 
 
@@ -142,6 +156,7 @@ def numbers(text):
 
 # -- the LQG C ------------------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("compiler", ["gcc", "clang"])
 @pytest.mark.parametrize("std", ["c89", "c99"])
 def test_c_matches_python_step_by_step(tool, tmp_path, lqg, inputs, compiler, std):
@@ -152,7 +167,7 @@ def test_c_matches_python_step_by_step(tool, tmp_path, lqg, inputs, compiler, st
     want = expected(lqg, *inputs)
     assert len(got) == len(want)
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-18)
-    assert got.tolist() == want.tolist()        # same operations in the same order: same bits
+    assert got.tolist() == want.tolist()  # same operations in the same order: same bits
     assert np.max(np.abs(want)) > 1e-6  # the comparison is not of zeros
 
 
@@ -184,7 +199,7 @@ def test_no_allocation_no_libc_no_statics(tool, tmp_path, lqg, opt):
     obj = tmp_path / "lqg.o"
     run([gcc, "-std=c89", opt, "-c", "-o", obj, folder / f"{NAME}.c"])
     table = [line.split() for line in run([nm, obj]).splitlines()]
-    assert [row[-1] for row in table if row[0] == "U"] == []   # no malloc, no libm, no memcpy
+    assert [row[-1] for row in table if row[0] == "U"] == []  # no malloc, no libm, no memcpy
     kinds = {row[-1]: row[-2] for row in table if len(row) == 3}
     assert not any(k in "bBdDcCgGsS" for k in kinds.values())  # no writable data at all
     exported = sorted(s for s, k in kinds.items() if k == "T")
@@ -196,27 +211,53 @@ def test_cppcheck_clean(tool, tmp_path, lqg):
     ff = ffgen.design("avgA", fs=FS)
     feedback = design_lqg("avgA", FS, name=f"{ff.name}_lqg")
     for precision in ("double", "float"):
-        write_all(tmp_path / precision, {**render(lqg, NAME, precision=precision),
-                                         **render(feedback, precision=precision),
-                                         **render_ffl(ff, feedback, precision=precision),
-                                         **c_backend.render(ff, precision=precision)})
+        write_all(
+            tmp_path / precision,
+            {
+                **render(lqg, NAME, precision=precision),
+                **render(feedback, precision=precision),
+                **render_ffl(ff, feedback, precision=precision),
+                **c_backend.render(ff, precision=precision),
+            },
+        )
     for std in ("c89", "c99"):
-        run([cppcheck, "--error-exitcode=1", "--enable=warning,style,performance,portability",
-             f"--std={std}", "--quiet", f"-I{tmp_path / 'double'}", tmp_path / "double",
-             tmp_path / "float"])
+        run(
+            [
+                cppcheck,
+                "--error-exitcode=1",
+                "--enable=warning,style,performance,portability",
+                f"--std={std}",
+                "--quiet",
+                f"-I{tmp_path / 'double'}",
+                tmp_path / "double",
+                tmp_path / "float",
+            ]
+        )
 
 
 def test_two_generated_controllers_link_together(tool, tmp_path, lqg):
     gcc = tool("gcc")
     other = design_lqg(Plant.builtin("2.5A"), FS)
     write_all(tmp_path, {**render(lqg, "fb_a"), **render(other, "fb_b")})
-    main_c = ('#include "fb_a.h"\n#include "fb_b.h"\nint main(void){fb_a_state a; fb_b_state b;'
-              'fb_a_init(&a); fb_b_reset(&b, 0.5); return (fb_a_step(&a, 0.0, 0.0) + '
-              'fb_b_step(&b, 0.5, 0.5)) != 0.0;}\n')
+    main_c = (
+        '#include "fb_a.h"\n#include "fb_b.h"\nint main(void){fb_a_state a; fb_b_state b;'
+        "fb_a_init(&a); fb_b_reset(&b, 0.5); return (fb_a_step(&a, 0.0, 0.0) + "
+        "fb_b_step(&b, 0.5, 0.5)) != 0.0;}\n"
+    )
     (tmp_path / "main.c").write_text(main_c)
     exe = tmp_path / "both"
-    run([gcc, "-std=c89", *STRICT, "-o", exe, tmp_path / "fb_a.c", tmp_path / "fb_b.c",
-         tmp_path / "main.c"])
+    run(
+        [
+            gcc,
+            "-std=c89",
+            *STRICT,
+            "-o",
+            exe,
+            tmp_path / "fb_a.c",
+            tmp_path / "fb_b.c",
+            tmp_path / "main.c",
+        ]
+    )
     assert subprocess.run([str(exe)]).returncode == 0
 
 
@@ -225,8 +266,9 @@ def test_powerpc_750_bit_identical(tool, tmp_path, lqg, inputs, precision):
     ppc_gcc, qemu, gcc = tool("powerpc-linux-gnu-gcc"), tool("qemu-ppc"), tool("gcc")
     folder = write_all(tmp_path, render(lqg, NAME, precision=precision))
     data = write_pairs(tmp_path / "in.txt", *inputs)
-    ppc = build_driver(ppc_gcc, folder, NAME, [f"{NAME}.c"], tmp_path / "drv_ppc",
-                       flags=["-mcpu=750", "-static"])
+    ppc = build_driver(
+        ppc_gcc, folder, NAME, [f"{NAME}.c"], tmp_path / "drv_ppc", flags=["-mcpu=750", "-static"]
+    )
     x86 = build_driver(gcc, folder, NAME, [f"{NAME}.c"], tmp_path / "drv_x86")
     for mode in ("step", "process"):
         on_x86 = drive(x86, data, mode)
@@ -235,6 +277,7 @@ def test_powerpc_750_bit_identical(tool, tmp_path, lqg, inputs, precision):
 
 
 # -- the Python module ----------------------------------------------------------------------------
+
 
 def load_module(tmp_path, text, name=NAME):
     path = tmp_path / f"{name}.py"
@@ -256,19 +299,24 @@ def test_python_module_equals_the_controller(tmp_path, lqg, inputs):
         if i == 150:
             gen.reset(float(d))
         got.append(gen.step(float(d), float(y)))
-    assert got == expected(lqg, desired, measured).tolist()   # same arithmetic, bit for bit
+    assert got == expected(lqg, desired, measured).tolist()  # same arithmetic, bit for bit
     assert module.N_STATES == lqg.n_states and module.FS == FS
     gen.init()
-    assert gen.process(desired.tolist(), measured.tolist()) == \
-        expected(lqg, desired, measured, reset_at=-1).tolist()
+    assert (
+        gen.process(desired.tolist(), measured.tolist())
+        == expected(lqg, desired, measured, reset_at=-1).tolist()
+    )
 
 
 def test_python_module_runs_in_a_plain_interpreter(tmp_path, lqg):
     (tmp_path / f"{NAME}.py").write_text(render(lqg, NAME)[f"{NAME}.py"])
-    code = (f"import sys; sys.path.insert(0, {str(tmp_path)!r}); import {NAME} as m; "
-            "c = m.LqgAvgA(); print(c.step(0.0, 1e-3))")
-    out = subprocess.run([sys.executable, "-S", "-I", "-c", code], capture_output=True,
-                         text=True, check=True)
+    code = (
+        f"import sys; sys.path.insert(0, {str(tmp_path)!r}); import {NAME} as m; "
+        "c = m.LqgAvgA(); print(c.step(0.0, 1e-3))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-S", "-I", "-c", code], capture_output=True, text=True, check=True
+    )
     lqg.reset()
     assert float(out.stdout) == lqg.step(0.0, 1e-3)
 
@@ -284,9 +332,13 @@ def test_deterministic_and_marked_generated(lqg):
 
 def test_c_api_as_documented(lqg):
     header = render(lqg, NAME)[f"{NAME}.h"]
-    for declaration in (f"typedef double {NAME}_real;", f"void {NAME}_init({NAME}_state *state);",
-                        f"void {NAME}_reset({NAME}_state *state,\n    {NAME}_real x0);",
-                        f"#define LQG_AVGA_N_STATES {lqg.n_states}", "#include <stddef.h>"):
+    for declaration in (
+        f"typedef double {NAME}_real;",
+        f"void {NAME}_init({NAME}_state *state);",
+        f"void {NAME}_reset({NAME}_state *state,\n    {NAME}_real x0);",
+        f"#define LQG_AVGA_N_STATES {lqg.n_states}",
+        "#include <stddef.h>",
+    ):
         assert declaration in header
     assert "malloc" not in header and "static" not in render(lqg, NAME)[f"{NAME}.c"]
 
@@ -304,6 +356,7 @@ def test_bad_precision_is_refused(lqg):
 
 # -- feedforward + LQG in one call (<name>_ffl) ------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def pair():
     """The paper's avgA BDM2 feedforward and the LQG of the same plant, as --lqg names them."""
@@ -312,9 +365,11 @@ def pair():
 
 
 def ffl_files(ff, feedback, precision="double"):
-    return {**c_backend.render(ff, precision=precision),
-            **render(feedback, precision=precision),
-            **render_ffl(ff, feedback, precision=precision)}
+    return {
+        **c_backend.render(ff, precision=precision),
+        **render(feedback, precision=precision),
+        **render_ffl(ff, feedback, precision=precision),
+    }
 
 
 def ffl_sources(ff):
@@ -327,8 +382,9 @@ def feedforward_bound(ff, desired, u):
     final sum u_ff + u_fb one rounding of |u|; taken at the largest |x| and |u|."""
     n = len(ff.b) + len(ff.a)
     gamma = n * EPS / (1 - n * EPS)
-    return (4 * gamma * float(np.sum(np.abs(ff.b))) * float(np.max(np.abs(desired)))
-            + 2 * EPS * float(np.max(np.abs(u))))
+    return 4 * gamma * float(np.sum(np.abs(ff.b))) * float(
+        np.max(np.abs(desired))
+    ) + 2 * EPS * float(np.max(np.abs(u)))
 
 
 @pytest.fixture(scope="module")
@@ -389,23 +445,43 @@ def test_ffl_builds_strict_c89_c99_and_cpp(tool, tmp_path, pair, compiler):
     for precision in ("double", "float"):
         folder = write_all(tmp_path / precision, ffl_files(ff, feedback, precision))
         for std in ("c89", "c99"):
-            run([cc, f"-std={std}", *STRICT, "-O2", "-c", *[folder / s for s in ffl_sources(ff)]],
-                cwd=folder)
+            run(
+                [cc, f"-std={std}", *STRICT, "-O2", "-c", *[folder / s for s in ffl_sources(ff)]],
+                cwd=folder,
+            )
     gxx = tool("g++")
-    (tmp_path / "m.cpp").write_text(f'#include "{ff.name}_ffl.h"\nint main() {{ '
-                                    f'{ff.name}_ffl_state s; {ff.name}_ffl_init(&s); return '
-                                    f'{ff.name}_ffl_step(&s, 0.0, 0.0) != 0.0; }}\n')
-    run([gxx, "-std=c++11", *STRICT, f"-I{tmp_path / 'double'}", "-c", tmp_path / "m.cpp", "-o",
-         tmp_path / "m.o"])
+    (tmp_path / "m.cpp").write_text(
+        f'#include "{ff.name}_ffl.h"\nint main() {{ '
+        f"{ff.name}_ffl_state s; {ff.name}_ffl_init(&s); return "
+        f"{ff.name}_ffl_step(&s, 0.0, 0.0) != 0.0; }}\n"
+    )
+    run(
+        [
+            gxx,
+            "-std=c++11",
+            *STRICT,
+            f"-I{tmp_path / 'double'}",
+            "-c",
+            tmp_path / "m.cpp",
+            "-o",
+            tmp_path / "m.o",
+        ]
+    )
 
 
 def test_ffl_refuses_mixed_precision_at_compile_time(tool, tmp_path, pair):
     gcc = tool("gcc")
     ff, feedback = pair
-    folder = write_all(tmp_path, {**c_backend.render(ff), **render(feedback, precision="float"),
-                                  **render_ffl(ff, feedback)})
-    res = subprocess.run([gcc, "-std=c99", "-c", str(folder / f"{ff.name}_ffl.c")], cwd=folder,
-                         capture_output=True, text=True)
+    folder = write_all(
+        tmp_path,
+        {**c_backend.render(ff), **render(feedback, precision="float"), **render_ffl(ff, feedback)},
+    )
+    res = subprocess.run(
+        [gcc, "-std=c99", "-c", str(folder / f"{ff.name}_ffl.c")],
+        cwd=folder,
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode != 0 and "same_real" in res.stderr
 
 
@@ -417,8 +493,9 @@ def test_ffl_powerpc_750_bit_identical(tool, tmp_path, pair, closed_loop, precis
     folder = write_all(tmp_path, ffl_files(ff, feedback, precision))
     data = write_pairs(tmp_path / "loop.txt", loop.desired, loop.sensor)
     unit = f"{ff.name}_ffl"
-    ppc = build_driver(ppc_gcc, folder, unit, ffl_sources(ff), tmp_path / "drv_ppc",
-                       flags=["-mcpu=750", "-static"])
+    ppc = build_driver(
+        ppc_gcc, folder, unit, ffl_sources(ff), tmp_path / "drv_ppc", flags=["-mcpu=750", "-static"]
+    )
     x86 = build_driver(gcc, folder, unit, ffl_sources(ff), tmp_path / "drv_x86")
     on_x86 = drive(x86, data, "step", 3000)
     assert len(on_x86.split()) == len(loop.desired)
@@ -430,8 +507,14 @@ def test_ffl_sanitizers_clean(tool, tmp_path, pair, closed_loop):
     ff, feedback = pair
     _, loop = closed_loop
     folder = write_all(tmp_path, ffl_files(ff, feedback))
-    exe = build_driver(gcc, folder, f"{ff.name}_ffl", ffl_sources(ff), tmp_path / "drv",
-                       flags=["-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
+    exe = build_driver(
+        gcc,
+        folder,
+        f"{ff.name}_ffl",
+        ffl_sources(ff),
+        tmp_path / "drv",
+        flags=["-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"],
+    )
     data = write_pairs(tmp_path / "loop.txt", loop.desired, loop.sensor)
     for mode in ("step", "process"):
         assert len(drive(exe, data, mode, 3000).split()) == len(loop.desired)
@@ -456,11 +539,24 @@ def test_generate_lqg_emits_the_ffl_unit_with_the_c_core(tool, tmp_path, capsys)
     gcc = tool("gcc")
     assert main(["generate", "avgA", "--target", "c", "--lqg", "--out", str(tmp_path)]) == 0
     names = {p.name for p in tmp_path.iterdir()}
-    assert {f"ff_avgA_bdm2{s}" for s in (".c", ".h", "_lqg.c", "_lqg.h", "_lqg.py", "_ffl.c",
-                                         "_ffl.h")} <= names
-    run([gcc, "-std=c89", *STRICT, "-c", "ff_avgA_bdm2.c", "ff_avgA_bdm2_lqg.c",
-         "ff_avgA_bdm2_ffl.c"], cwd=tmp_path)
-    assert main(["generate", "avgA", "--target", "python", "--lqg", "--out",
-                 str(tmp_path / "py")]) == 0
-    assert not list((tmp_path / "py").glob("*_ffl.*"))   # no C core: no unit that includes it
+    assert {
+        f"ff_avgA_bdm2{s}" for s in (".c", ".h", "_lqg.c", "_lqg.h", "_lqg.py", "_ffl.c", "_ffl.h")
+    } <= names
+    run(
+        [
+            gcc,
+            "-std=c89",
+            *STRICT,
+            "-c",
+            "ff_avgA_bdm2.c",
+            "ff_avgA_bdm2_lqg.c",
+            "ff_avgA_bdm2_ffl.c",
+        ],
+        cwd=tmp_path,
+    )
+    assert (
+        main(["generate", "avgA", "--target", "python", "--lqg", "--out", str(tmp_path / "py")])
+        == 0
+    )
+    assert not list((tmp_path / "py").glob("*_ffl.*"))  # no C core: no unit that includes it
     capsys.readouterr()

@@ -35,8 +35,8 @@ def design(kind: str):
             _DESIGNS[kind] = ffgen.design("avgA", fs=2000, method="bdm", accuracy=2)
         else:
             _DESIGNS[kind] = ffgen.design(
-                "1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))", fs=2000,
-                name="ff_zero_bdm2")
+                "1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))", fs=2000, name="ff_zero_bdm2"
+            )
     return _DESIGNS[kind]
 
 
@@ -52,18 +52,24 @@ def rel_error(y, ref) -> float:
 
 # -- rendering ---------------------------------------------------------------------------------
 def test_render_gives_the_gateway_and_its_build_script():
-    assert sorted(mex.render(design("fir"))) == ["build_ff_avgA_bdm2_mex.m",
-                                                  "ff_avgA_bdm2_mex.c"]
+    assert sorted(mex.render(design("fir"))) == ["build_ff_avgA_bdm2_mex.m", "ff_avgA_bdm2_mex.c"]
 
 
 def test_gateway_wraps_the_core_api():
     src = mex.render(design("iir"))["ff_zero_bdm2_mex.c"]
     includes = re.findall(r'^#include "([^"]+)"', src, re.M)
     assert includes == ["mex.h", "ff_zero_bdm2.h"]
-    assert re.search(r"^void mexFunction\(int nlhs, mxArray \*plhs\[\], int nrhs, "
-                     r"const mxArray \*prhs\[\]\)$", src, re.M)
-    for call in ("ff_zero_bdm2_init(&state)", "ff_zero_bdm2_reset(&state,",
-                 "ff_zero_bdm2_process(&state,"):
+    assert re.search(
+        r"^void mexFunction\(int nlhs, mxArray \*plhs\[\], int nrhs, "
+        r"const mxArray \*prhs\[\]\)$",
+        src,
+        re.M,
+    )
+    for call in (
+        "ff_zero_bdm2_init(&state)",
+        "ff_zero_bdm2_reset(&state,",
+        "ff_zero_bdm2_process(&state,",
+    ):
         assert call in src
     assert "malloc" not in src
 
@@ -103,15 +109,30 @@ def test_unknown_precision_is_refused():
 def test_gateway_compiles_warning_free(tool, tmp_path, compiler):
     cc = tool(compiler)
     mkoctfile = tool("mkoctfile")
-    includes = subprocess.run([mkoctfile, "-p", "INCFLAGS"], capture_output=True,
-                              text=True, check=True).stdout.split()
+    includes = subprocess.run(
+        [mkoctfile, "-p", "INCFLAGS"], capture_output=True, text=True, check=True
+    ).stdout.split()
     ff = design("iir")
     for name, text in {**c_target.render(ff), **mex.render(ff)}.items():
         (tmp_path / name).write_text(text)
     # Octave's mex.h is not C89 (// comments, bool), so C99 is the strictest check here.
-    done = subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror",
-                           *includes, "-c", str(tmp_path / "ff_zero_bdm2_mex.c"),
-                           "-o", str(tmp_path / "gateway.o")], capture_output=True, text=True)
+    done = subprocess.run(
+        [
+            cc,
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Wpedantic",
+            "-Werror",
+            *includes,
+            "-c",
+            str(tmp_path / "ff_zero_bdm2_mex.c"),
+            "-o",
+            str(tmp_path / "gateway.o"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
 
 
@@ -166,12 +187,17 @@ def octave_run(tool, tmp_path_factory):
             x = desired(11 if kind == "fir" else 12)
             (folder / "x.txt").write_text("".join(f"{float(v)!r}\n" for v in x))
             script = OCTAVE_SCRIPT.format(name=ff.name, x0=X0)
-            done = subprocess.run([octave, "--norc", "--no-history", "--quiet",
-                                   "--eval", script], cwd=folder, capture_output=True,
-                                  text=True, timeout=300)
+            done = subprocess.run(
+                [octave, "--norc", "--no-history", "--quiet", "--eval", script],
+                cwd=folder,
+                capture_output=True,
+                text=True,
+                timeout=300,
+            )
             assert done.returncode == 0, done.stdout + done.stderr
             _OCTAVE_RUNS[kind] = (ff, x, folder)
         return _OCTAVE_RUNS[kind]
+
     return _run
 
 
@@ -199,8 +225,7 @@ def test_octave_mex_from_rest_at_x0_equals_lfilter_after_holding_x0(octave_run, 
 
 def test_octave_mex_keeps_the_shape_of_its_input(octave_run):
     ff, x, folder = octave_run("fir")
-    assert (folder / "shapes.txt").read_text().split() == [
-        "1", str(N_SAMPLES), "0", "0", "0", "1"]
+    assert (folder / "shapes.txt").read_text().split() == ["1", str(N_SAMPLES), "0", "0", "0", "1"]
     assert np.array_equal(_load(folder / "u_row.txt"), _load(folder / "u_rest.txt"))
 
 
@@ -208,7 +233,8 @@ def test_octave_mex_rejects_bad_arguments(octave_run):
     ff, x, folder = octave_run("iir")
     prefix = f"ffgen:{ff.name}_mex:"
     assert (folder / "errors.txt").read_text().split() == [
-        prefix + what for what in ("nargin", "x", "x", "x", "x0", "x0", "nargin", "nargout")]
+        prefix + what for what in ("nargin", "x", "x", "x", "x0", "x0", "nargin", "nargout")
+    ]
 
 
 # -- the build script's flags, the float gateway, the difference form ----------------------------
@@ -224,18 +250,24 @@ def test_octave_build_passes_the_flags_that_keep_the_bits(tool, tmp_path):
     wrapper = tmp_path / "logcc"
     wrapper.write_text(f'#!/bin/sh\necho "$@" >> "{tmp_path}/cc.log"\nexec {gcc} "$@"\n')
     wrapper.chmod(0o755)
-    script = ("build_ff_avgA_bdm2_mex(); fid = fopen('env.txt', 'w'); "
-              "fprintf(fid, '[%s]', getenv('CFLAGS')); fclose(fid);")
+    script = (
+        "build_ff_avgA_bdm2_mex(); fid = fopen('env.txt', 'w'); "
+        "fprintf(fid, '[%s]', getenv('CFLAGS')); fclose(fid);"
+    )
     env = {k: v for k, v in os.environ.items() if k != "CFLAGS"}
-    done = subprocess.run([octave, "--norc", "--no-history", "--quiet", "--eval", script],
-                          cwd=tmp_path, capture_output=True, text=True, timeout=300,
-                          env={**env, "CC": str(wrapper)})
+    done = subprocess.run(
+        [octave, "--norc", "--no-history", "--quiet", "--eval", script],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**env, "CC": str(wrapper)},
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     compiles = (tmp_path / "cc.log").read_text().splitlines()
     assert len(compiles) == 2
     assert all(" -std=c99 -ffp-contract=off " in f" {line} " for line in compiles)
-    assert sorted(line.split()[-3] for line in compiles) == ["ff_avgA_bdm2.c",
-                                                             "ff_avgA_bdm2_mex.c"]
+    assert sorted(line.split()[-3] for line in compiles) == ["ff_avgA_bdm2.c", "ff_avgA_bdm2_mex.c"]
     assert (tmp_path / "env.txt").read_text() == "[]"
 
 
@@ -246,23 +278,46 @@ def test_octave_float_gateway_equals_the_float_core(tool, tmp_path):
     tool("mkoctfile")
     gcc = tool("gcc")
     ff = design("iir")
-    files = {**c_target.render(ff, precision="float", realization="difference"),
-             **mex.render(ff, precision="float", realization="difference")}
+    files = {
+        **c_target.render(ff, precision="float", realization="difference"),
+        **mex.render(ff, precision="float", realization="difference"),
+    }
     assert "core arithmetic in float, difference form" in files["ff_zero_bdm2_mex.c"]
     for name, text in files.items():
         (tmp_path / name).write_text(text)
     x = desired(14, n=1000)
     (tmp_path / "x.txt").write_text("".join(f"{float(v)!r}\n" for v in x))
-    script = ("build_ff_zero_bdm2_mex(); x = load('x.txt'); "
-              "dlmwrite('u.txt', ff_zero_bdm2_mex(x), 'precision', '%.17g');")
-    done = subprocess.run([octave, "--norc", "--no-history", "--quiet", "--eval", script],
-                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    script = (
+        "build_ff_zero_bdm2_mex(); x = load('x.txt'); "
+        "dlmwrite('u.txt', ff_zero_bdm2_mex(x), 'precision', '%.17g');"
+    )
+    done = subprocess.run(
+        [octave, "--norc", "--no-history", "--quiet", "--eval", script],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     driver = Path(__file__).parent / "drivers" / "driver.c"
     exe = tmp_path / "drv"
-    subprocess.run([gcc, "-std=c99", "-O2", "-ffp-contract=off", "-DCTRL=ff_zero_bdm2",
-                    '-DCTRL_HEADER="ff_zero_bdm2.h"', f"-I{tmp_path}", str(driver),
-                    str(tmp_path / "ff_zero_bdm2.c"), "-o", str(exe)], check=True)
-    core = subprocess.run([str(exe), str(tmp_path / "x.txt"), "g"], capture_output=True,
-                          text=True, check=True).stdout.split()
+    subprocess.run(
+        [
+            gcc,
+            "-std=c99",
+            "-O2",
+            "-ffp-contract=off",
+            "-DCTRL=ff_zero_bdm2",
+            '-DCTRL_HEADER="ff_zero_bdm2.h"',
+            f"-I{tmp_path}",
+            str(driver),
+            str(tmp_path / "ff_zero_bdm2.c"),
+            "-o",
+            str(exe),
+        ],
+        check=True,
+    )
+    core = subprocess.run(
+        [str(exe), str(tmp_path / "x.txt"), "g"], capture_output=True, text=True, check=True
+    ).stdout.split()
     assert np.array_equal(_load(tmp_path / "u.txt"), np.array(core, dtype=float))

@@ -21,12 +21,20 @@ from ffgen.errors import CodegenError
 DESIGNS = {
     "bdm": lambda: ffgen.design("avgA", fs=2000, method="bdm", accuracy=2),
     "cdm": lambda: ffgen.design("0.0A", fs=2000, method="cdm"),
-    "iir": lambda: ffgen.design("avgA", fs=2000, method="lowpass", lowpass_order=3,
-                                lowpass_cutoff_hz=100.0, name="ff_avgA_lp3"),
-    "gain": lambda: DiscreteFeedforward(b=(2.5,), a=(1.0,), fs=1000.0, method="fit-fir",
-                                        name="gain_only"),
-    "pole": lambda: DiscreteFeedforward(b=(0.1,), a=(1.0, -0.9), fs=1000.0, method="fit-iir",
-                                        name="one_pole"),
+    "iir": lambda: ffgen.design(
+        "avgA",
+        fs=2000,
+        method="lowpass",
+        lowpass_order=3,
+        lowpass_cutoff_hz=100.0,
+        name="ff_avgA_lp3",
+    ),
+    "gain": lambda: DiscreteFeedforward(
+        b=(2.5,), a=(1.0,), fs=1000.0, method="fit-fir", name="gain_only"
+    ),
+    "pole": lambda: DiscreteFeedforward(
+        b=(0.1,), a=(1.0, -0.9), fs=1000.0, method="fit-iir", name="one_pole"
+    ),
 }
 
 
@@ -79,12 +87,15 @@ def test_standard_library_only(tmp_path):
     """Runs under `python -S` (no site-packages, hence no numpy); imports nothing but sys."""
     ff = DESIGNS["bdm"]()
     mod = load(ff, tmp_path)
-    code = (f"import {ff.name} as m, sys\n"
-            "assert 'numpy' not in sys.modules\n"
-            "c = m.Controller(); c.reset(0.01)\n"
-            "print(repr(c.filter([0.01, 0.0101, 0.0102])[-1]))\n")
-    out = subprocess.run([sys.executable, "-S", "-c", code], cwd=tmp_path,
-                         capture_output=True, text=True, env={})
+    code = (
+        f"import {ff.name} as m, sys\n"
+        "assert 'numpy' not in sys.modules\n"
+        "c = m.Controller(); c.reset(0.01)\n"
+        "print(repr(c.filter([0.01, 0.0101, 0.0102])[-1]))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-S", "-c", code], cwd=tmp_path, capture_output=True, text=True, env={}
+    )
     assert out.returncode == 0, out.stderr
     c = mod.Controller()
     c.reset(0.01)
@@ -96,6 +107,7 @@ def test_standard_library_only(tmp_path):
 
 def test_doctest_in_module_runs(tmp_path):
     import doctest
+
     mod = load(DESIGNS["cdm"](), tmp_path)
     result = doctest.testmod(mod)
     assert result.attempted >= 3 and result.failed == 0
@@ -105,6 +117,7 @@ def test_same_bits_as_compiled_c(tool, tmp_path):
     """Same evaluation order in double: the Python module and the C core agree exactly."""
     gcc = tool("gcc")
     from pathlib import Path
+
     driver = Path(__file__).parent / "drivers" / "driver.c"
     x = signal(20000, seed=5)
     inp = tmp_path / "x.txt"
@@ -114,11 +127,25 @@ def test_same_bits_as_compiled_c(tool, tmp_path):
         for name, text in cgen.render(ff).items():
             (tmp_path / name).write_text(text)
         exe = tmp_path / f"drv_{key}"
-        subprocess.run([gcc, "-std=c99", "-O2", "-ffp-contract=off", f"-DCTRL={ff.name}",
-                        f'-DCTRL_HEADER="{ff.name}.h"', f"-I{tmp_path}", str(driver),
-                        str(tmp_path / f"{ff.name}.c"), "-o", str(exe)], check=True)
-        out = subprocess.run([str(exe), str(inp), "a"], capture_output=True, text=True,
-                             check=True).stdout
+        subprocess.run(
+            [
+                gcc,
+                "-std=c99",
+                "-O2",
+                "-ffp-contract=off",
+                f"-DCTRL={ff.name}",
+                f'-DCTRL_HEADER="{ff.name}.h"',
+                f"-I{tmp_path}",
+                str(driver),
+                str(tmp_path / f"{ff.name}.c"),
+                "-o",
+                str(exe),
+            ],
+            check=True,
+        )
+        out = subprocess.run(
+            [str(exe), str(inp), "a"], capture_output=True, text=True, check=True
+        ).stdout
         c_values = [float.fromhex(v) for v in out.split()]
         assert c_values == load(ff, tmp_path).Controller().filter(list(x))
 
@@ -133,6 +160,7 @@ def test_bad_name_refused(name):
 def exact_filter(b, a, x, digits=40):
     """Direct recursion at 40 digits (mpmath): the reference the doubles are compared with."""
     import mpmath
+
     with mpmath.workdps(digits):
         bm, am = [mpmath.mpf(v) for v in b], [mpmath.mpf(v) for v in a]
         xs, us = [mpmath.mpf(float(v)) for v in x], []
@@ -143,9 +171,14 @@ def exact_filter(b, a, x, digits=40):
         return np.array([float(u) for u in us])
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(nb=st.integers(1, 12), poles=st.lists(st.floats(-0.95, 0.95), max_size=4),
-       seed=st.integers(0, 2**16))
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    nb=st.integers(1, 12),
+    poles=st.lists(st.floats(-0.95, 0.95), max_size=4),
+    seed=st.integers(0, 2**16),
+)
 def test_random_designs_equal_lfilter(tmp_path, nb, poles, seed):
     """Any taps and any stable real-pole denominator: the generated module equals the exact
     filter within the rounding bound of a direct-form recursion: each step's rounding error
@@ -166,9 +199,11 @@ def test_random_designs_equal_lfilter(tmp_path, nb, poles, seed):
     delta = np.zeros(4000)
     delta[0] = 1.0
     h_sum = np.sum(np.abs(lfilter([1.0], a, delta)))  # local errors pass through 1/A
-    terms = max(sum(abs(b[k] * x[i - k]) for k in range(len(b)) if i - k >= 0)
-                + sum(abs(a[k] * exact[i - k]) for k in range(1, len(a)) if i - k >= 0)
-                for i in range(len(x)))
+    terms = max(
+        sum(abs(b[k] * x[i - k]) for k in range(len(b)) if i - k >= 0)
+        + sum(abs(a[k] * exact[i - k]) for k in range(1, len(a)) if i - k >= 0)
+        for i in range(len(x))
+    )
     bound = 2 * gamma * h_sum * terms + 2.0**-53 * np.max(np.abs(exact))
     assert np.max(np.abs(got - exact)) <= bound
     if h_sum * terms <= 1e3 * max(1.0, np.max(np.abs(exact))):  # well conditioned
@@ -194,14 +229,20 @@ def test_difference_form_equals_lfilter_and_the_c_core(tool, key, tmp_path):
     from fractions import Fraction
     from math import comb
     from pathlib import Path
+
     gcc = tool("gcc")
     ff = DESIGNS[key]()
     mod = load_as(ff, tmp_path, "difference")
     assert mod.REALIZATION == "difference" and mod.B == tuple(ff.b)
-    exact = [Fraction(v) for v in ff.b] if ff.b_exact is None else \
-        [Fraction(str(value)) for value in map(_decimal, ff.b_exact)]
-    weights = [(-1) ** k * sum(comb(j, k) * exact[j] for j in range(k, len(exact)))
-               for k in range(len(exact))]
+    exact = (
+        [Fraction(v) for v in ff.b]
+        if ff.b_exact is None
+        else [Fraction(str(value)) for value in map(_decimal, ff.b_exact)]
+    )
+    weights = [
+        (-1) ** k * sum(comb(j, k) * exact[j] for j in range(k, len(exact)))
+        for k in range(len(exact))
+    ]
     assert mod.W == pytest.approx([float(w) for w in weights], rel=1e-15, abs=1e-300)
     x = signal(4000, seed=6)
     got = mod.Controller().filter(x)
@@ -214,22 +255,38 @@ def test_difference_form_equals_lfilter_and_the_c_core(tool, key, tmp_path):
     inp.write_text("".join(f"{float(v)!r}\n" for v in x))
     driver = Path(__file__).parent / "drivers" / "driver.c"
     exe = tmp_path / "drv"
-    subprocess.run([gcc, "-std=c99", "-O2", "-ffp-contract=off", f"-DCTRL={ff.name}",
-                    f'-DCTRL_HEADER="{ff.name}.h"', f"-I{tmp_path}", str(driver),
-                    str(tmp_path / f"{ff.name}.c"), "-o", str(exe)], check=True)
-    out = subprocess.run([str(exe), str(inp), "a"], capture_output=True, text=True,
-                         check=True).stdout
+    subprocess.run(
+        [
+            gcc,
+            "-std=c99",
+            "-O2",
+            "-ffp-contract=off",
+            f"-DCTRL={ff.name}",
+            f'-DCTRL_HEADER="{ff.name}.h"',
+            f"-I{tmp_path}",
+            str(driver),
+            str(tmp_path / f"{ff.name}.c"),
+            "-o",
+            str(exe),
+        ],
+        check=True,
+    )
+    out = subprocess.run(
+        [str(exe), str(inp), "a"], capture_output=True, text=True, check=True
+    ).stdout
     assert [float.fromhex(v) for v in out.split()] == list(got)
 
 
 def _decimal(value):
     import sympy as sp
+
     return sp.N(value, 40) if not value.is_Rational else value
 
 
 def _support(module):
     """A module of tests/support (the tests run with --import-mode=importlib)."""
     from pathlib import Path
+
     path = Path(__file__).parent / "support" / f"{module}.py"
     spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
     mod = importlib.util.module_from_spec(spec)

@@ -39,8 +39,8 @@ def design(kind: str):
             _DESIGNS[kind] = ffgen.design("avgA", fs=2000, method="bdm", accuracy=2)
         else:
             _DESIGNS[kind] = ffgen.design(
-                "1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))", fs=2000,
-                name="ff_zero_bdm2")
+                "1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))", fs=2000, name="ff_zero_bdm2"
+            )
     return _DESIGNS[kind]
 
 
@@ -76,12 +76,22 @@ def write_sources(folder: Path, ff, precision="double") -> None:
     (folder / "cg_sfun.h").write_text("/* test stand-in of cg_sfun.h: empty */\n")
 
 
-def compile_harness(folder: Path, ff, compiler: str, std: str, mexfile: bool,
-                    extra=()) -> Path:
+def compile_harness(folder: Path, ff, compiler: str, std: str, mexfile: bool, extra=()) -> Path:
     exe = folder / f"harness_{Path(compiler).name}_{std}_{int(mexfile)}_{len(extra)}"
-    cmd = [compiler, f"-std={std}", *STRICT, *extra, f"-I{folder}", f"-I{SUPPORT}",
-           f"-DFF_NAME={ff.name}", f'-DSFUN_SOURCE="{ff.name}_sfun.c"',
-           str(SUPPORT / "sfun_harness.c"), str(folder / f"{ff.name}.c"), "-o", str(exe)]
+    cmd = [
+        compiler,
+        f"-std={std}",
+        *STRICT,
+        *extra,
+        f"-I{folder}",
+        f"-I{SUPPORT}",
+        f"-DFF_NAME={ff.name}",
+        f'-DSFUN_SOURCE="{ff.name}_sfun.c"',
+        str(SUPPORT / "sfun_harness.c"),
+        str(folder / f"{ff.name}.c"),
+        "-o",
+        str(exe),
+    ]
     if mexfile:
         cmd.insert(1, "-DMATLAB_MEX_FILE")
     done = subprocess.run(cmd, capture_output=True, text=True)
@@ -94,16 +104,15 @@ def build(tool, tmp_path_factory):
     """build(kind, precision=..., compiler=..., std=..., mexfile=..., extra=()) -> harness."""
     gcc = tool("gcc")
 
-    def _build(kind, *, precision="double", compiler=None, std="c99", mexfile=True,
-               extra=()):
+    def _build(kind, *, precision="double", compiler=None, std="c99", mexfile=True, extra=()):
         key = (kind, precision, compiler or gcc, std, mexfile, tuple(extra))
         if key not in _BUILDS:
             ff = design(kind)
             folder = tmp_path_factory.mktemp(f"sfun_{kind}_{precision}")
             write_sources(folder, ff, precision)
-            _BUILDS[key] = compile_harness(folder, ff, compiler or gcc, std, mexfile,
-                                           tuple(extra))
+            _BUILDS[key] = compile_harness(folder, ff, compiler or gcc, std, mexfile, tuple(extra))
         return _BUILDS[key]
+
     return _build
 
 
@@ -145,15 +154,22 @@ def test_source_has_the_level2_structure():
     assert re.search(r"^#define S_FUNCTION_LEVEL 2$", src, re.M)
     includes = re.findall(r'^#include "([^"]+)"', src, re.M)
     assert includes[:2] == ["simstruc.h", "ff_avgA_bdm2.h"]
-    for method in ("mdlInitializeSizes", "mdlInitializeSampleTimes", "mdlInitializeConditions",
-                   "mdlOutputs", "mdlUpdate", "mdlTerminate"):
+    for method in (
+        "mdlInitializeSizes",
+        "mdlInitializeSampleTimes",
+        "mdlInitializeConditions",
+        "mdlOutputs",
+        "mdlUpdate",
+        "mdlTerminate",
+    ):
         assert re.search(rf"^static void {method}\(SimStruct \*S", src, re.M), method
-    ending = "#ifdef MATLAB_MEX_FILE\n#include \"simulink.c\"\n#else\n#include \"cg_sfun.h\"\n#endif\n"
+    ending = '#ifdef MATLAB_MEX_FILE\n#include "simulink.c"\n#else\n#include "cg_sfun.h"\n#endif\n'
     assert src.endswith(ending)
     # The S-function defines the defines Simulink looks for before each optional method.
     assert src.index("#define MDL_UPDATE") < src.index("static void mdlUpdate")
     assert src.index("#define MDL_INITIALIZE_CONDITIONS") < src.index(
-        "static void mdlInitializeConditions")
+        "static void mdlInitializeConditions"
+    )
 
 
 def file_scope_text(src: str) -> str:
@@ -249,9 +265,17 @@ def test_block_sizes_ports_and_dwork(build):
     assert state_bytes <= dwork0 < state_bytes + 8
 
 
-@pytest.mark.parametrize("params, expected", [
-    ((), 0.0005), (("-1",), 0.0005), (("[]",), 0.0005), (("0.0005",), 0.0005),
-    (("0.0005", "[]"), 0.0005), (("-1", "0.5"), 0.0005)])
+@pytest.mark.parametrize(
+    "params, expected",
+    [
+        ((), 0.0005),
+        (("-1",), 0.0005),
+        (("[]",), 0.0005),
+        (("0.0005",), 0.0005),
+        (("0.0005", "[]"), 0.0005),
+        (("-1", "0.5"), 0.0005),
+    ],
+)
 def test_sample_time_from_design_or_parameter(build, params, expected):
     args = [a for p in params for a in ("-p", p)]
     blk = info(build("fir"), *args)
@@ -262,8 +286,10 @@ def test_sample_time_from_design_or_parameter(build, params, expected):
     assert [t.split()[1] for t in tunable] == ["0"] * len(params)
 
 
-@pytest.mark.parametrize("params", [
-    ["0"], ["-2"], ["1,2"], ["inf"], ["nan"], ["-1", "1,2"], ["-1", "inf"], ["-1", "0", "0"]])
+@pytest.mark.parametrize(
+    "params",
+    [["0"], ["-2"], ["1,2"], ["inf"], ["nan"], ["-1", "1,2"], ["-1", "inf"], ["-1", "0", "0"]],
+)
 def test_bad_parameters_set_the_error_status(build, tmp_path, params):
     x = write_input(tmp_path, "x.txt", [0.0, 1.0])
     done = run(build("fir"), "run", x, *[a for p in params for a in ("-p", p)], check=False)
@@ -271,8 +297,9 @@ def test_bad_parameters_set_the_error_status(build, tmp_path, params):
     assert "error status after mdlInitializeSizes: ff_avgA_bdm2_sfun:" in done.stderr
 
 
-@pytest.mark.parametrize("mexfile, where", [(True, "mdlInitializeSizes"),
-                                             (False, "mdlInitializeSampleTimes")])
+@pytest.mark.parametrize(
+    "mexfile, where", [(True, "mdlInitializeSizes"), (False, "mdlInitializeSampleTimes")]
+)
 @pytest.mark.parametrize("ts", ["0.001", "0.00025", "0.00050001"])
 def test_a_sample_time_other_than_the_designs_is_refused(build, tmp_path, mexfile, where, ts):
     """The coefficients hold at the design's rate only: another Ts sets one clear message,
@@ -281,9 +308,11 @@ def test_a_sample_time_other_than_the_designs_is_refused(build, tmp_path, mexfil
     done = run(build("fir", mexfile=mexfile), "run", x, "-p", ts, check=False)
     assert done.returncode == 3
     message = done.stderr.strip().splitlines()
-    assert message == [f"harness: error status after {where}: ff_avgA_bdm2_sfun: Ts must be "
-                       "-1, [] or the design's sample time 0.0005 s (fs = 2000 Hz): the "
-                       "coefficients hold at that rate only"]
+    assert message == [
+        f"harness: error status after {where}: ff_avgA_bdm2_sfun: Ts must be "
+        "-1, [] or the design's sample time 0.0005 s (fs = 2000 Hz): the "
+        "coefficients hold at that rate only"
+    ]
 
 
 def test_difference_form_block_equals_its_core_and_lfilter(tool, tmp_path):
@@ -293,8 +322,10 @@ def test_difference_form_block_equals_its_core_and_lfilter(tool, tmp_path):
     ff = design("iir")
     folder = tmp_path / "diff"
     folder.mkdir()
-    files = {**c_target.render(ff, realization="difference"),
-             **sfunction.render(ff, realization="difference")}
+    files = {
+        **c_target.render(ff, realization="difference"),
+        **sfunction.render(ff, realization="difference"),
+    }
     assert "core arithmetic in double, difference form" in files["ff_zero_bdm2_sfun.c"]
     for name, text in files.items():
         (folder / name).write_text(text)
@@ -313,7 +344,7 @@ def test_every_function_has_doxygen():
     functions = re.findall(r"^static \w[\w\s\*]*?\b(\w+)\(", src, re.M)
     assert len(functions) >= 12
     for fn in functions:
-        head = src[:src.index(f" {fn}(") if f" *{fn}(" not in src else src.index(f"*{fn}(")]
+        head = src[: src.index(f" {fn}(") if f" *{fn}(" not in src else src.index(f"*{fn}(")]
         block = head.rsplit("*/", 1)
         assert block[0].rsplit("/**", 1)[1].strip().startswith("* @brief"), fn
         assert block[1].strip().startswith("static"), fn
@@ -333,8 +364,7 @@ def test_outputs_from_rest_equal_the_core_and_lfilter(build, tmp_path, kind):
 
 
 @pytest.mark.parametrize("kind", ["fir", "iir"])
-def test_without_rest_parameter_the_block_starts_at_rest_at_its_first_input(
-        build, tmp_path, kind):
+def test_without_rest_parameter_the_block_starts_at_rest_at_its_first_input(build, tmp_path, kind):
     ff, exe = design(kind), build(kind)
     x = desired(2, start=0.03)
     xin = write_input(tmp_path, "x.txt", x)
@@ -394,8 +424,14 @@ def test_float_core_gives_the_float_core_sequence(build, tmp_path):
 
 
 def test_sanitizers_find_nothing(tool, build, tmp_path):
-    exe = build("iir", extra=("-fsanitize=address,undefined", "-fno-sanitize-recover=all",
-                              "-fno-omit-frame-pointer"))
+    exe = build(
+        "iir",
+        extra=(
+            "-fsanitize=address,undefined",
+            "-fno-sanitize-recover=all",
+            "-fno-omit-frame-pointer",
+        ),
+    )
     xa, xb = desired(9, n=10000), desired(10, n=10000)
     fa, fb = write_input(tmp_path, "a.txt", xa), write_input(tmp_path, "b.txt", xb)
     pair = lines(exe, "pair", fa, fb, "-p", "-1", "-p", "[]", "-q", "0.0005", "-q", "0.01")

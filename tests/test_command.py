@@ -13,7 +13,7 @@ from ffgen.derive.plant import Plant
 from ffgen.errors import FFGenError
 
 FS = 1000.0
-PLANT = Plant.from_string("1/(1e-6*s^2 + 2e-3*s + 1)")     # 159 Hz, damping 1
+PLANT = Plant.from_string("1/(1e-6*s^2 + 2e-3*s + 1)")  # 159 Hz, damping 1
 
 
 def _reference(n=6000, f0=3.0):
@@ -42,7 +42,7 @@ def _simulate_zoh(plant, u, fs):
     aug[0, n] = 1.0 / fs
     phi = expm(aug)
     c = np.zeros(n)
-    c[n - num.size:] = num
+    c[n - num.size :] = num
     x, y = np.zeros(n), np.zeros(u.size)
     for k in range(u.size):
         y[k] = c @ x
@@ -56,7 +56,7 @@ def test_plant_follows_the_reference_within_the_bound():
     y = _simulate_zoh(PLANT, cmd.u, FS)
     err = np.max(np.abs(y - x))
     assert err <= cmd.error["band_residual_peak"] + 1e-12
-    assert err < 1e-6 * np.max(np.abs(x))                  # the residual is tiny at 100 Hz
+    assert err < 1e-6 * np.max(np.abs(x))  # the residual is tiny at 100 Hz
     assert cmd.error["simulated_peak_error"] == pytest.approx(err, rel=1e-3, abs=1e-15)
     assert np.max(np.abs(cmd.derivatives[0] - v)) < 1e-8 * np.max(np.abs(v))
 
@@ -66,7 +66,7 @@ def test_a_low_cutoff_leaves_the_residual_it_reports():
     cmd = offline_command(PLANT, x, FS, cutoff_hz=12.0)
     y = _simulate_zoh(PLANT, cmd.u, FS)
     resid = np.sqrt(np.mean((y - x) ** 2))
-    assert resid > 1e-2 * np.sqrt(np.mean(x ** 2))          # 20 Hz is beyond the band
+    assert resid > 1e-2 * np.sqrt(np.mean(x**2))  # 20 Hz is beyond the band
     assert resid == pytest.approx(cmd.error["band_residual_rms"], rel=1e-3)
 
 
@@ -90,8 +90,22 @@ def test_cli_writes_the_command(tmp_path, capsys):
     ref = tmp_path / "ref.csv"
     np.savetxt(ref, x)
     out = tmp_path / "cmd.csv"
-    code = main(["command", str(ref), "--model", "1/(1e-6*s^2 + 2e-3*s + 1)", "--fs", "1000",
-                 "--out", str(out), "--cutoff", "100", "--format", "json"])
+    code = main(
+        [
+            "command",
+            str(ref),
+            "--model",
+            "1/(1e-6*s^2 + 2e-3*s + 1)",
+            "--fs",
+            "1000",
+            "--out",
+            str(out),
+            "--cutoff",
+            "100",
+            "--format",
+            "json",
+        ]
+    )
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["cutoff_hz"] == 100.0 and "ZOH" in summary["method"]

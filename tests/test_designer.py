@@ -27,11 +27,13 @@ def closed_with_b0_one(ff):
 def test_eq_34_reproduced_symbolically():
     """Eq. 34 (second-order BDM, m = 0, n = 3), typed from the paper."""
     ff = ffgen.design("avgA", fs=2000, method="bdm", accuracy=2)
-    paper = [a0 + 3 * a1 / (2 * dt) + 2 * a2 / dt**2 + 5 * a3 / (2 * dt**3),
-             -2 * a1 / dt - 5 * a2 / dt**2 - 9 * a3 / dt**3,
-             a1 / (2 * dt) + 4 * a2 / dt**2 + 12 * a3 / dt**3,
-             -a2 / dt**2 - 7 * a3 / dt**3,
-             3 * a3 / (2 * dt**3)]
+    paper = [
+        a0 + 3 * a1 / (2 * dt) + 2 * a2 / dt**2 + 5 * a3 / (2 * dt**3),
+        -2 * a1 / dt - 5 * a2 / dt**2 - 9 * a3 / dt**3,
+        a1 / (2 * dt) + 4 * a2 / dt**2 + 12 * a3 / dt**3,
+        -a2 / dt**2 - 7 * a3 / dt**3,
+        3 * a3 / (2 * dt**3),
+    ]
     got = closed_with_b0_one(ff)
     assert len(got) == 5 and ff.a == (1.0,)
     for g, p in zip(got, paper):
@@ -41,10 +43,12 @@ def test_eq_34_reproduced_symbolically():
 def test_eq_31_reproduced_symbolically():
     """Eq. 31 (CDM with linear acceleration extrapolation), typed from the paper."""
     ff = ffgen.design("avgA", fs=2000, method="cdm")
-    paper = [a0 + 2 * a1 / dt + 2 * a2 / dt**2 + a3 / dt**3,
-             -7 * a1 / (2 * dt) - 5 * a2 / dt**2 - 3 * a3 / dt**3,
-             2 * a1 / dt + 4 * a2 / dt**2 + 3 * a3 / dt**3,
-             -a1 / (2 * dt) - a2 / dt**2 - a3 / dt**3]
+    paper = [
+        a0 + 2 * a1 / dt + 2 * a2 / dt**2 + a3 / dt**3,
+        -7 * a1 / (2 * dt) - 5 * a2 / dt**2 - 3 * a3 / dt**3,
+        2 * a1 / dt + 4 * a2 / dt**2 + 3 * a3 / dt**3,
+        -a1 / (2 * dt) - a2 / dt**2 - a3 / dt**3,
+    ]
     for g, p in zip(closed_with_b0_one(ff), paper):
         assert sp.simplify(g - p) == 0
 
@@ -64,10 +68,13 @@ def test_avga_taps_from_hand_evaluation_of_eq_34():
     den = np.polymul([1, 151.7], [1, 250.4, 1.061e5])
     a = den[::-1] / 1.6e7  # a_0..a_3
     h = 1 / 2000
-    ref = [a[0] + 1.5 * a[1] / h + 2 * a[2] / h**2 + 2.5 * a[3] / h**3,
-           -2 * a[1] / h - 5 * a[2] / h**2 - 9 * a[3] / h**3,
-           0.5 * a[1] / h + 4 * a[2] / h**2 + 12 * a[3] / h**3,
-           -a[2] / h**2 - 7 * a[3] / h**3, 1.5 * a[3] / h**3]
+    ref = [
+        a[0] + 1.5 * a[1] / h + 2 * a[2] / h**2 + 2.5 * a[3] / h**3,
+        -2 * a[1] / h - 5 * a[2] / h**2 - 9 * a[3] / h**3,
+        0.5 * a[1] / h + 4 * a[2] / h**2 + 12 * a[3] / h**3,
+        -a[2] / h**2 - 7 * a[3] / h**3,
+        1.5 * a[3] / h**3,
+    ]
     ff = ffgen.design("avgA", fs=2000)
     np.testing.assert_allclose(ff.b, ref, rtol=1e-12)
     assert sum(ff.b) == pytest.approx(den[-1] / 1.6e7, rel=1e-12)  # DC gain D(0)/N(0)
@@ -88,20 +95,23 @@ def independent_design(num, den, fs, p):
     D = np.asarray(den, float)[::-1]  # ascending a_k
     N = np.asarray(num, float)[::-1]
     m, n = len(N) - 1, len(D) - 1
-    bz, az = signal.bilinear(D[:m + 1][::-1], N[::-1], fs)  # P/N
+    bz, az = signal.bilinear(D[: m + 1][::-1], N[::-1], fs)  # P/N
     total = np.asarray(bz, float)
     hz, _ = signal.bilinear(np.r_[1.0, np.zeros(m)], N[::-1], fs)  # s^m/N, same denominator
     for j in range(1, n - m + 1):
         term = D[m + j] * np.convolve(hz, numpy_bdm_weights(j, p)) / dt**j
         total = np.pad(total, (0, max(0, len(term) - len(total))))
-        total[:len(term)] += term
+        total[: len(term)] += term
     return total / az[0], np.asarray(az) / az[0]
 
 
-@pytest.mark.parametrize("model,p", [
-    ("1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))", 2),
-    ("3e9*(s^2+40*s+900)/((s+100)*(s+200)*(s^2+300*s+9e4)*(s+50))", 3),
-])
+@pytest.mark.parametrize(
+    "model,p",
+    [
+        ("1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))", 2),
+        ("3e9*(s^2+40*s+900)/((s+100)*(s+200)*(s^2+300*s+9e4)*(s+50))", 3),
+    ],
+)
 def test_tustin_split_matches_independent_pipeline(model, p):
     plant = Plant.from_string(model)
     ff = ffgen.design(plant, fs=1000, accuracy=p)
@@ -195,6 +205,7 @@ def test_zpetc_keeps_dc_gain_and_unstable_inverse_phase():
 
 def test_butterworth_lowpass_against_scipy():
     from ffgen.derive.inverse import butterworth_asc
+
     for order in (1, 2, 3, 5):
         coeffs = [float(c) for c in butterworth_asc(order, 50.0)]
         _, den = signal.butter(order, 2 * np.pi * 50.0, analog=True)
@@ -210,12 +221,21 @@ def test_lowpass_inverse_is_proper_and_tracks_its_target():
     np.testing.assert_allclose(lp, 1 / np.sqrt(1 + (f / 100.0) ** 6), rtol=1e-9)
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    (dict(fs=0), "fs"), (dict(fs=-5), "fs"), (dict(fs=float("nan")), "fs"), (dict(fs="x"), "fs"),
-    (dict(accuracy=0), "accuracy"), (dict(method="magic"), "method"),
-    (dict(discretization="euler"), "discretization"), (dict(method="proper"), "improper"),
-    (dict(method="lowpass"), "cut-off"), (dict(lowpass_order=2), "lowpass"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(fs=0), "fs"),
+        (dict(fs=-5), "fs"),
+        (dict(fs=float("nan")), "fs"),
+        (dict(fs="x"), "fs"),
+        (dict(accuracy=0), "accuracy"),
+        (dict(method="magic"), "method"),
+        (dict(discretization="euler"), "discretization"),
+        (dict(method="proper"), "improper"),
+        (dict(method="lowpass"), "cut-off"),
+        (dict(lowpass_order=2), "lowpass"),
+    ],
+)
 def test_bad_design_arguments(kwargs, match):
     args = dict(fs=2000)
     args.update(kwargs)
@@ -232,8 +252,9 @@ def test_unstable_pole_is_a_warning():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         ff = ffgen.design("100/((s-3)*(s+20)*(s+30))", fs=1000)
-    assert any(issubclass(w.category, FFGenWarning) and "unstable" in str(w.message)
-               for w in caught)
+    assert any(
+        issubclass(w.category, FFGenWarning) and "unstable" in str(w.message) for w in caught
+    )
     assert ff.n_taps == 5
 
 
@@ -251,8 +272,14 @@ def test_to_scipy_dlti_has_the_same_response():
 
 def test_matched_lowpass_with_irrational_butterworth_coefficients():
     """The Butterworth factor makes N irrational; matched needs its roots (at 50 digits)."""
-    ff = ffgen.design("avgA", fs=4096, method="lowpass", lowpass_order=3, lowpass_cutoff_hz=80,
-                      discretization="matched")
+    ff = ffgen.design(
+        "avgA",
+        fs=4096,
+        method="lowpass",
+        lowpass_order=3,
+        lowpass_cutoff_hz=80,
+        discretization="matched",
+    )
     poles = np.sort_complex(np.roots(ff.a))
     _, p, _ = signal.butter(3, 2 * np.pi * 80, analog=True, output="zpk")
     np.testing.assert_allclose(poles, np.sort_complex(np.exp(p / 4096)), rtol=1e-12)
@@ -261,13 +288,19 @@ def test_matched_lowpass_with_irrational_butterworth_coefficients():
 
 # -- exactness of the fast paths ---------------------------------------------------------------
 FAST_PATH_DESIGNS = [
-    ("avgA", dict(accuracy=3)), ("0.0A", dict(method="cdm")),
-    ("1e20*(s+50)*(s+80)/((s+10)*(s+20)*(s+30)*(s+40)*(s+60)*(s+70)*(s+90)*(s+100)*(s+110)"
-     "*(s+120))", dict(accuracy=6)),
+    ("avgA", dict(accuracy=3)),
+    ("0.0A", dict(method="cdm")),
+    (
+        "1e20*(s+50)*(s+80)/((s+10)*(s+20)*(s+30)*(s+40)*(s+60)*(s+70)*(s+90)*(s+100)*(s+110)"
+        "*(s+120))",
+        dict(accuracy=6),
+    ),
     ("(s+2)/((s+1)*(s+3))", dict(discretization="matched")),
     ("(s+2)/((s+1)*(s+3))", dict(prewarp_hz=20.0)),
-    ("1e6*(s+15)*(s+40)/((s+10)*(s+20)*(s+30)*(s+50)*(s+60))",
-     dict(accuracy=3, discretization="matched")),
+    (
+        "1e6*(s+15)*(s+40)/((s+10)*(s+20)*(s+30)*(s+50)*(s+60))",
+        dict(accuracy=3, discretization="matched"),
+    ),
     ("1e6*(s-15)/((s+10)*(s+20)*(s+30))", dict(zpetc=True, discretization="matched")),
     ("(s^2+2*s+10)/((s+2)^3*(s+4))", dict(accuracy=5, discretization="matched")),
     ("(s^2+3*s+1)/(s^2+s+7)", dict(method="proper", discretization="matched")),
@@ -279,6 +312,7 @@ FAST_PATH_DESIGNS = [
 def test_closed_form_text_is_sympys_str(model, kwargs):
     """The fast printer gives SymPy's own str() for every closed form and exact value."""
     from ffgen.derive.printing import expr_str
+
     ff = ffgen.design(model, fs=2000, **kwargs)
     exprs = list(ff.b_closed) + list(ff.a_closed) + list(ff.b_exact) + list(ff.a_exact)
     exprs += [v for _, v in ff.symbols]
@@ -288,6 +322,7 @@ def test_closed_form_text_is_sympys_str(model, kwargs):
 def test_fast_expand_is_sympys_expand(monkeypatch):
     """Every expansion of the closed forms equals sympy.expand, as an expression and as text."""
     from ffgen.derive import closedform
+
     fast, checked = closedform.expand, []
 
     def compare(expr, products=None):
@@ -305,6 +340,7 @@ def test_fast_expand_is_sympys_expand(monkeypatch):
 
 def _cpu(fn):
     import time
+
     start = time.process_time()
     fn()
     return time.process_time() - start
@@ -313,20 +349,29 @@ def _cpu(fn):
 def test_large_designs_are_fast():
     """CPU seconds in process (SymPy imported); before: 2.7 s, 1.4 s and 2.6 s."""
     poles = lambda n: "*".join(f"(s+{10 * k})" for k in range(1, n + 1))  # noqa: E731
-    ffgen.design("avgA", fs=2000)                         # imports and caches out of the way
+    ffgen.design("avgA", fs=2000)  # imports and caches out of the way
     big = _cpu(lambda: ffgen.design(f"1e60/({poles(40)})", fs=2000, accuracy=20).to_dict())
-    matched = _cpu(lambda: ffgen.design(f"1e20*(s+15)*(s+25)*(s+35)/({poles(12)})", fs=2000,
-                                        discretization="matched").to_dict())
-    lowpass = _cpu(lambda: ffgen.design(f"1e20/({poles(12)})", fs=2000, method="lowpass",
-                                        lowpass_cutoff_hz=100.0, lowpass_order=12).to_dict())
+    matched = _cpu(
+        lambda: ffgen.design(
+            f"1e20*(s+15)*(s+25)*(s+35)/({poles(12)})", fs=2000, discretization="matched"
+        ).to_dict()
+    )
+    lowpass = _cpu(
+        lambda: ffgen.design(
+            f"1e20/({poles(12)})",
+            fs=2000,
+            method="lowpass",
+            lowpass_cutoff_hz=100.0,
+            lowpass_order=12,
+        ).to_dict()
+    )
     assert big < 1.2 and matched < 0.9 and lowpass < 1.0, (big, matched, lowpass)
 
 
 def test_lowpass_taps_against_scipy_bilinear():
     """The low-pass inverse (Butterworth at 50 digits) against scipy: butter, then Tustin."""
     plant = Plant.from_string("1e6/((s+10)*(s+20)*(s+30))")
-    ff = ffgen.design(plant, fs=2000, method="lowpass", lowpass_cutoff_hz=100.0,
-                      lowpass_order=4)
+    ff = ffgen.design(plant, fs=2000, method="lowpass", lowpass_cutoff_hz=100.0, lowpass_order=4)
     _, bw = signal.butter(4, 2 * np.pi * 100.0, analog=True)
     num = plant.den_float
     den = np.polymul(plant.num_float, bw / bw[-1])
@@ -338,13 +383,17 @@ def test_lowpass_taps_against_scipy_bilinear():
 # -- bad or useless results --------------------------------------------------------------------
 def test_taps_beyond_double_range_are_a_design_error():
     plant = Plant.from_coeffs([1.0], [1e308, 1e308, 1e308])
-    with pytest.raises(DesignError, match=r"b\[0\] is about 1e314, beyond the range of a "
-                                          r"double.*rescale the model"):
+    with pytest.raises(
+        DesignError,
+        match=r"b\[0\] is about 1e314, beyond the range of a "
+        r"double.*rescale the model",
+    ):
         ffgen.design(plant, fs=2000)
 
 
 def test_taps_beyond_double_range_cli_exit_2(tmp_path, capsys):
     from ffgen.cli import main
+
     path = tmp_path / "big.toml"
     path.write_text("fs = 2000.0\n[plant]\nnum = [1.0]\nden = [1e308, 1e308, 1e308]\n")
     assert main(["design", str(path), "--format", "json"]) == 2
@@ -375,13 +424,15 @@ def test_max_errors_magnitude_and_complex_error():
     assert errors["max_rel_error"] == pytest.approx(np.max(np.abs(ratio - 1)), rel=1e-9)
     assert errors["max_mag_error"] == pytest.approx(np.max(np.abs(np.abs(ratio) - 1)), rel=1e-9)
     assert errors["max_mag_error_db"] == pytest.approx(
-        np.max(np.abs(20 * np.log10(np.abs(ratio)))), rel=1e-9)
+        np.max(np.abs(20 * np.log10(np.abs(ratio)))), rel=1e-9
+    )
     assert round(100 * errors["max_rel_error"], 3) == 4.988
     assert round(100 * errors["max_mag_error"], 3) == 2.164
 
 
 def test_design_text_labels_both_errors(capsys):
     from ffgen.cli import main
+
     assert main(["design", "avgA"]) == 0
     out = capsys.readouterr().out
     assert "largest complex error |H/Hd - 1| 4.988%" in out
@@ -391,9 +442,39 @@ def test_design_text_labels_both_errors(capsys):
 def test_integrator_plant_errors_without_warnings():
     """D/N = s (s + 10) is zero at 0 Hz: that point has no relative error, and no warning."""
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FFGenWarning)     # the pole at s = 0 is cancelled
+        warnings.simplefilter("ignore", FFGenWarning)  # the pole at s = 0 is cancelled
         ff = ffgen.design("1/(s*(s+10))", fs=2000)
         warnings.simplefilter("error")
         errors = ff.max_errors(50.0)
     assert all(math.isfinite(v) for v in errors.values())
     assert errors["max_rel_error"] < 0.05
+
+
+def test_target_beyond_double_range_is_a_design_error():
+    """A cut-off of 1e-300 Hz makes the Butterworth coefficients 1e3600: refused (before: an
+    OverflowError when the responses evaluated the target)."""
+    with pytest.raises(DesignError, match=r"continuous target is about 1e3597.*low-pass cut-off"):
+        ffgen.design("avgA", fs=2000, method="lowpass", lowpass_cutoff_hz=1e-300, lowpass_order=12)
+
+
+def test_error_band_must_end_at_nyquist_at_most():
+    ff = ffgen.design("avgA", fs=2000)
+    assert ff.max_errors(1000.0)["band_hz"] == 1000.0
+    for band in (1000.5, 1e308, 0.0, float("nan")):
+        with pytest.raises(DesignError, match="Nyquist frequency 1000 Hz"):
+            ff.max_errors(band)
+
+
+def test_tiny_fs_is_not_a_prewarp_error():
+    """No prewarp given: fs = 5e-324 (Nyquist 0 in double) is not refused for a prewarp."""
+    ff = ffgen.design("avgA", fs=5e-324)
+    assert ff.b[0] == pytest.approx(float(ff.plant.den[-1] / ff.plant.num[-1]))
+
+
+@pytest.mark.parametrize(
+    "name, words", [("int", "C keyword"), ("\u00fcml", "not a C identifier"), ("_x", "reserved")]
+)
+def test_design_names_are_c_identifiers(name, words):
+    with pytest.raises(DesignError, match=words):
+        ffgen.design("avgA", fs=2000, name=name)
+    assert ffgen.design("avgA", fs=2000, name="ff_lab").name == "ff_lab"

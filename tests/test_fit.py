@@ -24,11 +24,15 @@ DT = 1.0 / FS
 
 def eq34_taps(a0, a1, a2, a3, dt=DT):
     """Second-order BDM taps of Eq. 34, written out from the paper by hand."""
-    return np.array([a0 + 3 * a1 / (2 * dt) + 2 * a2 / dt**2 + 5 * a3 / (2 * dt**3),
-                     -2 * a1 / dt - 5 * a2 / dt**2 - 9 * a3 / dt**3,
-                     a1 / (2 * dt) + 4 * a2 / dt**2 + 12 * a3 / dt**3,
-                     -a2 / dt**2 - 7 * a3 / dt**3,
-                     3 * a3 / (2 * dt**3)])
+    return np.array(
+        [
+            a0 + 3 * a1 / (2 * dt) + 2 * a2 / dt**2 + 5 * a3 / (2 * dt**3),
+            -2 * a1 / dt - 5 * a2 / dt**2 - 9 * a3 / dt**3,
+            a1 / (2 * dt) + 4 * a2 / dt**2 + 12 * a3 / dt**3,
+            -a2 / dt**2 - 7 * a3 / dt**3,
+            3 * a3 / (2 * dt**3),
+        ]
+    )
 
 
 FIG5_TAPS = eq34_taps(1.0, 8.950e-3, 2.497e-5, 6.210e-8)
@@ -68,9 +72,14 @@ def test_fir_target_is_recovered(objective):
     assert ff.info_dict()["max_rel_error"] < 1e-9
 
 
-@pytest.mark.parametrize("advance, options", [(2 * DT, {"delay": 2 * DT}),
-                                              (DT / 2, {"zoh": True}),
-                                              (DT / 2 + 0.001, {"zoh": True, "delay": 0.001})])
+@pytest.mark.parametrize(
+    "advance, options",
+    [
+        (2 * DT, {"delay": 2 * DT}),
+        (DT / 2, {"zoh": True}),
+        (DT / 2 + 0.001, {"zoh": True, "delay": 0.001}),
+    ],
+)
 def test_delay_and_zoh_are_compensated(advance, options):
     # The inverse of this response is the FIR times e^{+jw advance}: only a fit that
     # compensates exactly that delay can recover the FIR.
@@ -92,6 +101,7 @@ def test_ls_matches_numpy_constrained_least_squares(fig5):
     # sum(b) = dc: b = dc/5 + Z y with Z an SVD null-space basis (the normal equations
     # would square a condition number of about 1e6), y from lstsq (SVD as well).
     from scipy.linalg import null_space
+
     z = null_space(np.ones((1, 5)))
     b0 = np.full(5, dc / 5)
     y = np.linalg.lstsq(m @ z, r - m @ b0, rcond=None)[0]
@@ -130,7 +140,7 @@ def test_minimax_not_worse_than_ls_in_max_norm(fig5, shape):
 @pytest.mark.parametrize("name", ["fig5", "avgA", "2.5A"])
 def test_fir_dc_gain_exact(name):
     plant = Plant.builtin(name)
-    dc = float(Fraction(plant.den[-1]) / Fraction(plant.num[-1]))      # D(0)/N(0)
+    dc = float(Fraction(plant.den[-1]) / Fraction(plant.num[-1]))  # D(0)/N(0)
     ff = fit(plant, FS, taps=5, objective="minimax")
     ulp = math.ulp(max(abs(v) for v in ff.b))
     assert abs(math.fsum(ff.b) - dc) <= ulp
@@ -147,7 +157,7 @@ def test_iir_dc_gain_exact(fig5):
 def test_dc_can_be_dropped_or_set(fig5):
     free = fit(fig5, FS, taps=5, dc=False)
     assert free.info_dict()["dc_gain"] is None
-    assert abs(math.fsum(free.b) - 1.0) > 1e-9        # the unconstrained optimum differs
+    assert abs(math.fsum(free.b) - 1.0) > 1e-9  # the unconstrained optimum differs
     set_ = fit(fig5, FS, taps=5, dc=0.5)
     assert abs(math.fsum(set_.b) - 0.5) <= math.ulp(max(abs(v) for v in set_.b))
 
@@ -158,7 +168,7 @@ def test_iir_poles_inside_requested_radius(fig5, shape):
     tight = fit(fig5, FS, iir=shape, rho=0.8)
     r_loose = np.max(np.abs(np.roots(loose.a)))
     r_tight = np.max(np.abs(np.roots(tight.a)))
-    assert r_loose > 0.8          # so the radius bound is really active at rho = 0.8
+    assert r_loose > 0.8  # so the radius bound is really active at rho = 0.8
     assert r_tight < 0.8
     assert tight.info_dict()["pole_radius"] == pytest.approx(r_tight, rel=1e-9)
     assert tight.method == "fit-iir" and tight.a[0] == 1.0
@@ -177,7 +187,7 @@ def test_noise_gain_bound(fig5):
     # noise_gain_max bounds the noise gain sqrt(sum b^2): the square root of this bound
     ff = fit(fig5, FS, taps=5, objective="minimax", noise_gain_max=math.sqrt(bound))
     assert math.fsum(v * v for v in ff.b) <= bound
-    assert math.fsum(v * v for v in ff.b) > 0.999 * bound           # the bound is active
+    assert math.fsum(v * v for v in ff.b) > 0.999 * bound  # the bound is active
     assert abs(math.fsum(ff.b) - 1.0) <= math.ulp(max(abs(v) for v in ff.b))
     assert ff.info_dict()["max_rel_error"] > free.info_dict()["max_rel_error"]
 
@@ -209,7 +219,7 @@ def test_robust_fit_worst_plant_no_worse_than_single_plant_fit():
     info = robust_dc.info_dict()
     assert info["plants"] == ["0.0A", "2.5A"] and len(info["max_rel_error_per_plant"]) == 2
     g = [float(Fraction(p.den[-1]) / p.num[-1]) for p in plants]
-    balanced = 2 / (1 / min(g) + 1 / max(g))          # equal relative DC error both ways
+    balanced = 2 / (1 / min(g) + 1 / max(g))  # equal relative DC error both ways
     assert math.fsum(robust_dc.b) == pytest.approx(balanced, rel=1e-14)
     assert robust_dc.plant.name == "0.0A"
 
@@ -219,7 +229,7 @@ def test_robust_stacked_ls_runs_and_lies_between():
     robust = fit(plants[0], FS, taps=5, plants=plants[1:], objective="ls")
     per = robust.info_dict()["max_rel_error_per_plant"]
     alone = [fit(p, FS, taps=5).info_dict()["max_rel_error"] for p in plants]
-    assert all(r > a for r, a in zip(per, alone))      # a compromise costs each plant
+    assert all(r > a for r, a in zip(per, alone))  # a compromise costs each plant
 
 
 @pytest.mark.parametrize("layout", ["reim", "dbphase"])
@@ -262,10 +272,20 @@ def test_result_is_a_discrete_feedforward(fig5):
     assert ff.plant == fig5 and ff.target_num == fig5.den and ff.target_den == fig5.num
     # the core's own error evaluation agrees with the record
     assert ff.max_errors(50.0)["max_rel_error"] == pytest.approx(
-        ff.info_dict()["max_rel_error"], rel=1e-3)
+        ff.info_dict()["max_rel_error"], rel=1e-3
+    )
     info = ff.info_dict()
-    for key in ("objective", "band_hz", "grid_points", "max_rel_error", "rms_rel_error",
-                "solver", "solver_status", "iterations", "solve_time_s"):
+    for key in (
+        "objective",
+        "band_hz",
+        "grid_points",
+        "max_rel_error",
+        "rms_rel_error",
+        "solver",
+        "solver_status",
+        "iterations",
+        "solve_time_s",
+    ):
         assert key in info
     json.dumps(ff.to_dict())
     # the controller filters like its transfer function: DC step settles at the DC gain
@@ -279,26 +299,29 @@ def test_band_scales_with_fs(fig5):
 
 
 # -- bad input -------------------------------------------------------------------------------
-@pytest.mark.parametrize("kwargs, words", [
-    ({"taps": 5, "band": (0, 1200)}, "Nyquist"),
-    ({"taps": 5, "band": (30, 10)}, "invalid"),
-    ({"taps": 5, "grid": 3}, "fewer than"),
-    ({"iir": (2, 2), "grid": 4}, "fewer than"),
-    ({"taps": 0}, "taps"),
-    ({"taps": 5.0}, "taps"),
-    ({}, "exactly one"),
-    ({"taps": 5, "iir": (1, 1)}, "exactly one"),
-    ({"iir": (2,)}, "pair"),
-    ({"iir": (2, 0)}, "denominator order"),
-    ({"iir": (2, 1), "rho": 1.0}, "rho"),
-    ({"iir": (2, 1), "noise_gain_max": 1e9}, "FIR fits only"),
-    ({"taps": 5, "objective": "l1"}, "objective"),
-    ({"taps": 5, "delay": -0.001}, "delay"),
-    ({"taps": 5, "noise_gain_max": -1.0}, "noise_gain_max"),
-    ({"taps": 5, "name": "double"}, "C keyword"),
-    ({"taps": 5, "weights": np.ones(7)}, "weights"),
-    ({"taps": 40}, "too many for the band"),
-])
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"taps": 5, "band": (0, 1200)}, "Nyquist"),
+        ({"taps": 5, "band": (30, 10)}, "invalid"),
+        ({"taps": 5, "grid": 3}, "fewer than"),
+        ({"iir": (2, 2), "grid": 4}, "fewer than"),
+        ({"taps": 0}, "taps"),
+        ({"taps": 5.0}, "taps"),
+        ({}, "exactly one"),
+        ({"taps": 5, "iir": (1, 1)}, "exactly one"),
+        ({"iir": (2,)}, "pair"),
+        ({"iir": (2, 0)}, "denominator order"),
+        ({"iir": (2, 1), "rho": 1.0}, "rho"),
+        ({"iir": (2, 1), "noise_gain_max": 1e9}, "FIR fits only"),
+        ({"taps": 5, "objective": "l1"}, "objective"),
+        ({"taps": 5, "delay": -0.001}, "delay"),
+        ({"taps": 5, "noise_gain_max": -1.0}, "noise_gain_max"),
+        ({"taps": 5, "name": "double"}, "C keyword"),
+        ({"taps": 5, "weights": np.ones(7)}, "weights"),
+        ({"taps": 40}, "too many for the band"),
+    ],
+)
 def test_bad_requests_raise_fit_error(fig5, kwargs, words):
     with pytest.raises(FitError, match=words):
         fit(fig5, FS, **kwargs)
@@ -343,8 +366,9 @@ def run_cli(capsys, *argv):
 
 
 def test_cli_json(capsys):
-    code, out, err = run_cli(capsys, "fig5", "--fs", "2000", "--taps", "5",
-                             "--objective", "minimax", "--format", "json")
+    code, out, err = run_cli(
+        capsys, "fig5", "--fs", "2000", "--taps", "5", "--objective", "minimax", "--format", "json"
+    )
     assert code == 0 and err == ""
     data = json.loads(out)
     assert data["fs"] == 2000.0 and len(data["b"]) == 5 and data["a"] == [1.0]
@@ -353,8 +377,9 @@ def test_cli_json(capsys):
 
 
 def test_cli_iir_text_and_robust(capsys):
-    code, out, _ = run_cli(capsys, "--plants", "0.0A,2.5A", "--iir", "3,1", "--rho", "0.9",
-                           "--band", "0,40")
+    code, out, _ = run_cli(
+        capsys, "--plants", "0.0A,2.5A", "--iir", "3,1", "--rho", "0.9", "--band", "0,40"
+    )
     assert code == 0
     assert "fit-iir" in out and "per plant" in out and "b[3] =" in out and "a[1] =" in out
     code, out, _ = run_cli(capsys, "fig5", "--iir", "2,1", "--format", "json")
@@ -367,25 +392,29 @@ def test_cli_frf_delay_zoh(capsys, tmp_path):
     frf = frf_of_fir(FIG5_TAPS, f, advance=0.001 + DT / 2)
     path = tmp_path / "m.csv"
     write_frf_csv(path, f, frf.response)
-    code, out, _ = run_cli(capsys, "--frf", str(path), "--taps", "5", "--delay", "0.001",
-                           "--zoh", "--format", "json")
+    code, out, _ = run_cli(
+        capsys, "--frf", str(path), "--taps", "5", "--delay", "0.001", "--zoh", "--format", "json"
+    )
     assert code == 0
     assert np.allclose(json.loads(out)["b"], FIG5_TAPS, rtol=1e-7)
 
 
 def test_cli_toml_fit_table(capsys, tmp_path):
     design = tmp_path / "design.toml"
-    design.write_text('name = "lab_fit"\nfs = 4000.0\n[plant]\nmodel = "fig5"\n'
-                      '[fit]\ntaps = 5\nobjective = "minimax"\nband = [0, 80]\n'
-                      'noise_gain_max = 1e6\n')
+    design.write_text(
+        'name = "lab_fit"\nfs = 4000.0\n[plant]\nmodel = "fig5"\n'
+        '[fit]\ntaps = 5\nobjective = "minimax"\nband = [0, 80]\n'
+        "noise_gain_max = 1e6\n"
+    )
     code, out, _ = run_cli(capsys, str(design), "--format", "json")
     assert code == 0
     data = json.loads(out)
     assert data["name"] == "lab_fit" and data["fs"] == 4000.0 and data["band"] == [0.0, 80.0]
     assert data["objective"] == "minimax"
     # the command line wins over the file
-    code, out, _ = run_cli(capsys, str(design), "--taps", "4", "--objective", "ls",
-                           "--fs", "2000", "--format", "json")
+    code, out, _ = run_cli(
+        capsys, str(design), "--taps", "4", "--objective", "ls", "--fs", "2000", "--format", "json"
+    )
     data = json.loads(out)
     assert code == 0 and data["objective"] == "ls" and len(data["b"]) == 4
     assert data["fs"] == 2000.0 and data["band"] == [0.0, 80.0]
@@ -394,14 +423,17 @@ def test_cli_toml_fit_table(capsys, tmp_path):
     assert code == 2 and "FIR fits only" in err
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["fig5", "--taps", "5", "--band", "0,1500"], "Nyquist"),
-    (["fig5"], "--taps"),
-    (["--taps", "5"], "nothing to fit"),
-    (["fig5", "--taps", "5", "--grid", "3"], "fewer than"),
-    (["fig5", "--taps", "5", "--frf", "absent.csv"], "cannot read"),
-    (["nosuch", "--taps", "5"], "unknown model"),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["fig5", "--taps", "5", "--band", "0,1500"], "Nyquist"),
+        (["fig5"], "--taps"),
+        (["--taps", "5"], "nothing to fit"),
+        (["fig5", "--taps", "5", "--grid", "3"], "fewer than"),
+        (["fig5", "--taps", "5", "--frf", "absent.csv"], "cannot read"),
+        (["nosuch", "--taps", "5"], "unknown model"),
+    ],
+)
 def test_cli_bad_input_exit_2(capsys, argv, words):
     code, out, err = run_cli(capsys, *argv)
     assert code == 2 and out == ""
@@ -430,9 +462,12 @@ def test_fit_from_spec_and_codegen(tmp_path):
     from ffgen.backends import c, python
     from ffgen.cli.fit import fit_from_spec
     from ffgen.config.designfile import load_design_file
+
     design = tmp_path / "d.toml"
-    design.write_text('fs = 2000.0\n[plant]\nmodel = "avgA"\n'
-                      '[fit]\niir = [3, 1]\nobjective = "minimax"\nrho = 0.95\nname = "ff_lab"\n')
+    design.write_text(
+        'fs = 2000.0\n[plant]\nmodel = "avgA"\n'
+        '[fit]\niir = [3, 1]\nobjective = "minimax"\nrho = 0.95\nname = "ff_lab"\n'
+    )
     ff = fit_from_spec(load_design_file(design))
     assert ff.name == "ff_lab" and ff.method == "fit-iir"
     assert np.max(np.abs(np.roots(ff.a))) < 0.95
@@ -445,7 +480,7 @@ def test_solver_prints_nothing(capfd, fig5):
     fit(fig5, FS, iir=(2, 1), objective="minimax")
     with pytest.raises(FitError):
         fit(fig5, FS, taps=5, objective="minimax", max_iter=2)
-    out, err = capfd.readouterr()        # file-descriptor level: catches Ipopt's C output too
+    out, err = capfd.readouterr()  # file-descriptor level: catches Ipopt's C output too
     assert out == "" and err == ""
 
 
@@ -456,24 +491,34 @@ def test_runaway_fit_is_refused_before_any_solve(monkeypatch):
     import time
 
     from ffgen.fit import solver
+
     monkeypatch.setattr(solver, "run_ipopt", lambda *a: pytest.fail("a solve was started"))
     start = time.process_time()
-    with pytest.raises(FitError, match=r"could take up to .* h .*limit 10 min.* GB.*coarser grid "
-                                       r"\(at most about \d+ points\)"):
+    with pytest.raises(
+        FitError,
+        match=r"could take up to .* h .*limit 10 min.* GB.*coarser grid "
+        r"\(at most about \d+ points\)",
+    ):
         fit("avgA", FS, iir=(16, 16), grid=20000, objective="minimax")
     assert time.process_time() - start < 5.0
 
 
 def test_runaway_fit_cli_exit_2(capsys):
-    code, out, err = run_cli(capsys, "avgA", "--iir", "16,16", "--grid", "20000",
-                             "--objective", "minimax")
+    code, out, err = run_cli(
+        capsys, "avgA", "--iir", "16,16", "--grid", "20000", "--objective", "minimax"
+    )
     assert code == 2 and out == "" and err.count("\n") == 1 and "coarser grid" in err
 
 
 def test_work_estimate_leaves_ordinary_fits_alone():
     from ffgen.fit.budget import MAX_WORST_CASE_S, check_work
-    for rows, nb, na, objective in [(200, 16, 16, "minimax"), (20000, 4, 0, "minimax"),
-                                    (2000, 63, 0, "minimax"), (200, 3, 3, "minimax")]:
+
+    for rows, nb, na, objective in [
+        (200, 16, 16, "minimax"),
+        (20000, 4, 0, "minimax"),
+        (2000, 63, 0, "minimax"),
+        (200, 3, 3, "minimax"),
+    ]:
         assert check_work(rows, nb, na, objective, True, 1000) <= MAX_WORST_CASE_S
 
 
@@ -484,11 +529,15 @@ def test_every_run_is_recorded(fig5):
     info = ff.info_dict()
     runs = info["runs"]
     assert [(r["stage"], r["start"]) for r in runs] == [
-        ("least squares", "steiglitz-mcbride"), ("least squares", "zero poles"),
-        ("minimax", "steiglitz-mcbride"), ("minimax", "zero poles"),
-        ("minimax", "least-squares optimum")]
-    assert all(isinstance(r["status"], str) and r["iterations"] > 0 and r["time_s"] > 0
-               for r in runs)
+        ("least squares", "steiglitz-mcbride"),
+        ("least squares", "zero poles"),
+        ("minimax", "steiglitz-mcbride"),
+        ("minimax", "zero poles"),
+        ("minimax", "least-squares optimum"),
+    ]
+    assert all(
+        isinstance(r["status"], str) and r["iterations"] > 0 and r["time_s"] > 0 for r in runs
+    )
     assert info["iterations"] == sum(r["iterations"] for r in runs)
     fir = fit(fig5, FS, taps=5, objective="minimax").info_dict()
     assert [(r["stage"], r["start"]) for r in fir["runs"]] == [("minimax", "least-squares taps")]
@@ -510,11 +559,18 @@ def test_failure_names_the_stages_and_starts(fig5):
         fit(fig5, FS, iir=(2, 1), objective="minimax", max_iter=2)
     message = str(caught.value)
     assert message.startswith("IIR fit (2,1, minimax): no start converged")
-    for run in ("least squares from steiglitz-mcbride", "least squares from zero poles",
-                "minimax from steiglitz-mcbride", "minimax from zero poles"):
+    for run in (
+        "least squares from steiglitz-mcbride",
+        "least squares from zero poles",
+        "minimax from steiglitz-mcbride",
+        "minimax from zero poles",
+    ):
         assert f"{run}: Maximum_Iterations_Exceeded, 2 iterations" in message
-    with pytest.raises(FitError, match=r"FIR fit \(5 taps, minimax\) \(minimax from "
-                                       r"least-squares taps\): the solver did not converge"):
+    with pytest.raises(
+        FitError,
+        match=r"FIR fit \(5 taps, minimax\) \(minimax from "
+        r"least-squares taps\): the solver did not converge",
+    ):
         fit(fig5, FS, taps=5, objective="minimax", max_iter=2)
 
 
@@ -523,11 +579,13 @@ def test_solves_run_single_threaded(fig5, monkeypatch):
     from threadpoolctl import threadpool_info
 
     from ffgen.fit import solver
+
     real, seen = solver.run_ipopt, []
 
     def spy(opti, options):
-        seen.append({(d["internal_api"], d["filepath"]): d["num_threads"]
-                     for d in threadpool_info()})
+        seen.append(
+            {(d["internal_api"], d["filepath"]): d["num_threads"] for d in threadpool_info()}
+        )
         return real(opti, options)
 
     monkeypatch.setattr(solver, "run_ipopt", spy)
@@ -546,6 +604,7 @@ def test_delay_of_many_periods_is_refused(fig5, capsys):
 def test_useless_fit_is_a_warning(fig5):
     """A 20 ms delay at 50 Hz (one period) is beyond 5 taps: 171 % error, and a warning."""
     from ffgen.errors import FFGenWarning
+
     with pytest.warns(FFGenWarning, match=r"misses its target by up to 1\d\d(\.\d+)?% .*delay"):
         ff = fit("avgA", FS, taps=5, delay=0.02)
     assert ff.info_dict()["max_rel_error"] > 1
@@ -555,6 +614,7 @@ def test_noise_gain_is_sqrt_sum_b2_as_in_the_precision_report(fig5):
     """One definition: the fit record, the bound and the precision report all use
     sqrt(sum b^2), the RMS of the command for white input noise of RMS 1."""
     from ffgen.analysis.precision import precision_report
+
     ff = fit(fig5, FS, taps=5, objective="minimax")
     expected = float(np.sqrt(np.sum(np.square(ff.b))))
     assert ff.info_dict()["noise_gain"] == pytest.approx(expected, rel=1e-12)
@@ -579,4 +639,24 @@ def test_progress_bar_on_a_terminal(fig5, monkeypatch):
     fit(fig5, FS, iir=(2, 1), objective="minimax")
     shown = terminal.getvalue()
     assert "fit iir2x1:" in shown and "/5 [" in shown and "run/s" in shown
-    assert shown.rstrip(" ").endswith("\r")             # cleared when the fit is done
+    assert shown.rstrip(" ").endswith("\r")  # cleared when the fit is done
+
+
+def test_tiny_pole_radius_is_refused(fig5):
+    """rho = 1e-300 divided by rho^k (before: NaN and an internal error)."""
+    with pytest.raises(FitError, match=r"rho must be in \[0.001, 1\)"):
+        fit(fig5, FS, iir=(2, 2), rho=1e-300)
+    assert fit(fig5, FS, iir=(2, 1), rho=0.001).info_dict()["pole_radius"] < 0.001
+
+
+def test_response_beyond_double_range_is_one_error_line(capsys, tmp_path):
+    """Coefficients of 1e308 overflow the response: FitError and no NumPy warning."""
+    import warnings
+
+    plant = Plant.from_coeffs([1.0], [1e308, 1e308, 1e308])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(FitError, match="not finite on the band.*range of a double"):
+            fit(plant, FS, taps=5)
+    code, out, err = run_cli(capsys, "fig5", "--taps", "5", "--fs", "1e300")
+    assert code == 2 and out == "" and err.count("\n") == 1

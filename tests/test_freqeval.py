@@ -34,20 +34,36 @@ def bdm2(plant, fs):
     k = float(plant.num[0])
     a3, a2, a1, a0 = (float(c) / k for c in plant.den)
     dt = 1.0 / fs
-    b = (a0 + 3 * a1 / (2 * dt) + 2 * a2 / dt ** 2 + 5 * a3 / (2 * dt ** 3),
-         -2 * a1 / dt - 5 * a2 / dt ** 2 - 9 * a3 / dt ** 3,
-         a1 / (2 * dt) + 4 * a2 / dt ** 2 + 12 * a3 / dt ** 3,
-         -a2 / dt ** 2 - 7 * a3 / dt ** 3,
-         3 * a3 / (2 * dt ** 3))
-    return DiscreteFeedforward(b=b, a=(1.0,), fs=fs, method="bdm", plant=plant,
-                               name=f"bdm2_{int(fs)}", target_num=plant.den,
-                               target_den=plant.num)
+    b = (
+        a0 + 3 * a1 / (2 * dt) + 2 * a2 / dt**2 + 5 * a3 / (2 * dt**3),
+        -2 * a1 / dt - 5 * a2 / dt**2 - 9 * a3 / dt**3,
+        a1 / (2 * dt) + 4 * a2 / dt**2 + 12 * a3 / dt**3,
+        -a2 / dt**2 - 7 * a3 / dt**3,
+        3 * a3 / (2 * dt**3),
+    )
+    return DiscreteFeedforward(
+        b=b,
+        a=(1.0,),
+        fs=fs,
+        method="bdm",
+        plant=plant,
+        name=f"bdm2_{int(fs)}",
+        target_num=plant.den,
+        target_den=plant.num,
+    )
 
 
 def test_pure_delay_has_constant_time_lag():
     fs, k = 1000.0, 3
-    delay = DiscreteFeedforward(b=(0.0,) * k + (1.0,), a=(1.0,), fs=fs, method="fit-fir",
-                                name="delay", target_num=(1,), target_den=(1,))
+    delay = DiscreteFeedforward(
+        b=(0.0,) * k + (1.0,),
+        a=(1.0,),
+        fs=fs,
+        method="fit-fir",
+        name="delay",
+        target_num=(1,),
+        target_den=(1,),
+    )
     f = frequency_grid(100.0, 50)
     curves = controller_response(delay, f)
     assert np.allclose(curves["discrete"]["lag_ms"], 1000 * k / fs)
@@ -78,7 +94,7 @@ def test_controller_against_hand_evaluated_response():
     f = np.array([1.0, 10.0, 50.0])
     curves = controller_response(ff, f)
     z = np.exp(-2j * np.pi * f / 2000.0)
-    by_hand = sum(bk * z ** k for k, bk in enumerate(ff.b))
+    by_hand = sum(bk * z**k for k, bk in enumerate(ff.b))
     assert np.allclose(curves["discrete"]["response"], by_hand, rtol=1e-12)
     s = 2j * np.pi * f
     inverse = np.polyval(AVG.den_float, s) / AVG.num_float[0]
@@ -90,7 +106,7 @@ def test_loop_lag_is_half_a_sample_with_zoh():
     f = np.array([0.5, 1.0, 2.0])
     zoh = loop_response(ff, AVG, f, "zoh")
     none = loop_response(ff, AVG, f, "none")
-    assert np.allclose(zoh["lag_ms"], 0.25, atol=0.005)      # dt / 2 at 2 kHz
+    assert np.allclose(zoh["lag_ms"], 0.25, atol=0.005)  # dt / 2 at 2 kHz
     assert np.all(np.abs(none["lag_ms"]) < 0.005)
     assert np.allclose(zoh["magnitude"], 1.0, atol=1e-3)
 
@@ -108,7 +124,7 @@ def test_several_sampling_rates_approach_the_continuous_inverse():
 
 def test_response_curves_unwrap_phase():
     f = np.linspace(1, 400, 400)
-    h = np.exp(-2j * np.pi * f * 0.004)      # wraps several times
+    h = np.exp(-2j * np.pi * f * 0.004)  # wraps several times
     curves = response_curves(f, h)
     assert np.allclose(curves["lag_ms"], 4.0)
 
@@ -124,9 +140,11 @@ def test_plots_are_pngs(tmp_path):
 
 
 def test_matplotlib_is_imported_only_for_plots():
-    code = ("import sys, ffgen.analysis.freqeval, ffgen.analysis.simulate, ffgen.analysis.metrics, "
-            "ffgen.analysis.signals, ffgen.analysis.plant_sampling, ffgen.analysis.lqg; "
-            "print('matplotlib' in sys.modules)")
+    code = (
+        "import sys, ffgen.analysis.freqeval, ffgen.analysis.simulate, ffgen.analysis.metrics, "
+        "ffgen.analysis.signals, ffgen.analysis.plant_sampling, ffgen.analysis.lqg; "
+        "print('matplotlib' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
@@ -150,21 +168,22 @@ def test_band_above_nyquist_warns_and_stops_below_it():
 
 
 def _png_size(data):
-    return struct.unpack(">II", data[16:24])     # width, height in the IHDR chunk
+    return struct.unpack(">II", data[16:24])  # width, height in the IHDR chunk
 
 
-@pytest.mark.parametrize("fmt, magic", [("png", b"\x89PNG"), ("svg", b"<?xml"),
-                                        ("pdf", b"%PDF")])
+@pytest.mark.parametrize("fmt, magic", [("png", b"\x89PNG"), ("svg", b"<?xml"), ("pdf", b"%PDF")])
 def test_plot_formats_are_reproducible(tmp_path, fmt, magic):
     designs = [bdm2(AVG, fs) for fs in (1000.0, 2000.0)]
-    first = plot_controllers(designs, tmp_path / f"a.{fmt}", points=60,
-                             options=PlotOptions(fmt, style="bode"))
+    first = plot_controllers(
+        designs, tmp_path / f"a.{fmt}", points=60, options=PlotOptions(fmt, style="bode")
+    )
     second = plot_loops(designs, tmp_path / f"b.{fmt}", points=60, options=PlotOptions(fmt))
-    assert first.read_bytes()[:len(magic)] == magic
-    assert second.read_bytes()[:len(magic)] == magic
-    again = plot_controllers(designs, tmp_path / f"c.{fmt}", points=60,
-                             options=PlotOptions(fmt, style="bode"))
-    assert again.read_bytes() == first.read_bytes()     # no timestamp in the file
+    assert first.read_bytes()[: len(magic)] == magic
+    assert second.read_bytes()[: len(magic)] == magic
+    again = plot_controllers(
+        designs, tmp_path / f"c.{fmt}", points=60, options=PlotOptions(fmt, style="bode")
+    )
+    assert again.read_bytes() == first.read_bytes()  # no timestamp in the file
 
 
 def test_dpi_scales_the_png(tmp_path):
@@ -175,9 +194,15 @@ def test_dpi_scales_the_png(tmp_path):
     assert (w2, h2) == (2 * w1, 2 * h1) == (700, 800)
 
 
-@pytest.mark.parametrize("kwargs, match", [(dict(format="gif"), "format"),
-                                           (dict(style="nyquist"), "style"),
-                                           (dict(dpi=5), "dpi"), (dict(dpi=1e3), "dpi")])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(format="gif"), "format"),
+        (dict(style="nyquist"), "style"),
+        (dict(dpi=5), "dpi"),
+        (dict(dpi=1e3), "dpi"),
+    ],
+)
 def test_bad_plot_options(kwargs, match):
     with pytest.raises(EvaluationError, match=match):
         PlotOptions(**kwargs)

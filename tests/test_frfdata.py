@@ -46,17 +46,21 @@ def test_values_by_hand(tmp_path):
     # Magnitude 2 at +90 degrees is 2j; -6.0206 dB at 180 degrees is about -0.5.
     a = read_frf_csv(_write(tmp_path, "freq_hz,mag,phase_deg\n0,1,0\n1,2,90\n"))
     assert a.values[1] == pytest.approx(2j, abs=1e-15)
-    b = read_frf_csv(_write(tmp_path, "Frequency [Hz], Magnitude (dB), Phase (deg)\n"
-                                      "1, -6.020599913279624, 180\n2,0,0\n", "b.csv"))
+    b = read_frf_csv(
+        _write(
+            tmp_path,
+            "Frequency [Hz], Magnitude (dB), Phase (deg)\n1, -6.020599913279624, 180\n2,0,0\n",
+            "b.csv",
+        )
+    )
     assert b.layout == "dbphase"
     assert b.values[0] == pytest.approx(-0.5, abs=1e-15)
-    c = read_frf_csv(_write(tmp_path, "f,gain,phase_rad\n1,3,%r\n2,1,0\n" % (math.pi / 2),
-                            "c.csv"))
+    c = read_frf_csv(_write(tmp_path, "f,gain,phase_rad\n1,3,%r\n2,1,0\n" % (math.pi / 2), "c.csv"))
     assert c.values[0] == pytest.approx(3j, abs=1e-15)
 
 
 def test_comments_blank_lines_and_extra_columns(tmp_path):
-    text = ("# measured 2026-01-01\n\nnote,FREQ,Re,Im\nx,1,0.5,-0.5\n\n# gap\ny,2,0.25,-1\n")
+    text = "# measured 2026-01-01\n\nnote,FREQ,Re,Im\nx,1,0.5,-0.5\n\n# gap\ny,2,0.25,-1\n"
     frf = read_frf_csv(_write(tmp_path, text))
     assert frf.f_hz == (1.0, 2.0)
     assert frf.values == (complex(0.5, -0.5), complex(0.25, -1))
@@ -64,24 +68,28 @@ def test_comments_blank_lines_and_extra_columns(tmp_path):
 
 def test_parse_from_stream():
     import io
+
     frf = parse_frf_csv(io.StringIO("hz,real,imag\n0,1,0\n10,0,1\n"))
     assert isinstance(frf, FrequencyResponse)
     assert cmath.isclose(frf.values[1], 1j)
 
 
-@pytest.mark.parametrize("text, words", [
-    ("freq_hz,re\n1,2\n2,3\n", r"re\+im or magnitude\+phase"),
-    ("re,im\n1,2\n2,3\n", "no frequency column"),
-    ("freq_hz,re,im\n2,1,0\n1,1,0\n", "increase strictly"),
-    ("freq_hz,re,im\n1,1,0\n1,1,0\n", "increase strictly"),
-    ("freq_hz,re,im\n1,nan,0\n2,1,0\n", "NaN"),
-    ("freq_hz,re,im\n1,1,inf\n2,1,0\n", "NaN and infinity"),
-    ("freq_hz,re,im\n1,abc,0\n2,1,0\n", "not a number"),
-    ("freq_hz,re,im\n-1,1,0\n2,1,0\n", "negative frequency"),
-    ("freq_hz,re,im\n1,1\n2,1,0\n", "columns"),
-    ("freq_hz,re,im\n1,1,0\n", "at least two"),
-    ("", "empty"),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("freq_hz,re\n1,2\n2,3\n", r"re\+im or magnitude\+phase"),
+        ("re,im\n1,2\n2,3\n", "no frequency column"),
+        ("freq_hz,re,im\n2,1,0\n1,1,0\n", "increase strictly"),
+        ("freq_hz,re,im\n1,1,0\n1,1,0\n", "increase strictly"),
+        ("freq_hz,re,im\n1,nan,0\n2,1,0\n", "NaN"),
+        ("freq_hz,re,im\n1,1,inf\n2,1,0\n", "NaN and infinity"),
+        ("freq_hz,re,im\n1,abc,0\n2,1,0\n", "not a number"),
+        ("freq_hz,re,im\n-1,1,0\n2,1,0\n", "negative frequency"),
+        ("freq_hz,re,im\n1,1\n2,1,0\n", "columns"),
+        ("freq_hz,re,im\n1,1,0\n", "at least two"),
+        ("", "empty"),
+    ],
+)
 def test_malformed_files_raise_data_file_error(tmp_path, text, words):
     with pytest.raises(DataFileError, match=words):
         read_frf_csv(_write(tmp_path, text))
@@ -105,10 +113,13 @@ def test_write_rejects_bad_layout(tmp_path):
 # -- bounded reading, atomic writing ---------------------------------------------------------
 @pytest.mark.parametrize("special", ["/dev/zero", "fifo", "folder"])
 def test_only_regular_files_are_read(tmp_path, special):
-    path = {"/dev/zero": Path("/dev/zero"), "fifo": tmp_path / "f.csv",
-            "folder": tmp_path / "d.csv"}[special]
+    path = {
+        "/dev/zero": Path("/dev/zero"),
+        "fifo": tmp_path / "f.csv",
+        "folder": tmp_path / "d.csv",
+    }[special]
     if special == "fifo":
-        os.mkfifo(path)        # opening it for reading would block until a writer comes
+        os.mkfifo(path)  # opening it for reading would block until a writer comes
     elif special == "folder":
         path.mkdir()
     with pytest.raises(DataFileError, match="not a regular file|is a folder"):
@@ -120,8 +131,12 @@ def test_cli_fit_frf_from_a_device_or_fifo_exits_2(tmp_path, special):
     path = "/dev/zero" if special == "/dev/zero" else tmp_path / "f.csv"
     if special == "fifo":
         os.mkfifo(path)
-    out = subprocess.run([sys.executable, "-m", "ffgen", "fit", "avgA", "--taps", "5",
-                          "--frf", str(path)], capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [sys.executable, "-m", "ffgen", "fit", "avgA", "--taps", "5", "--frf", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 2 and out.stdout == ""
     assert out.stderr.count("\n") == 1 and "not a regular file" in out.stderr
 
@@ -147,6 +162,7 @@ def test_write_is_atomic(tmp_path, monkeypatch):
 
     def refuse(src, dst):
         raise OSError(28, "No space left on device")
+
     monkeypatch.setattr(atomic_module.os, "replace", refuse)
     with pytest.raises(DataFileError, match="No space left"):
         write_frf_csv(path, [1.0, 2.0, 3.0], [2.0, 1.0, 0.5])

@@ -9,14 +9,15 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from ffgen.fit.fitting import fit
 from ffgen.analysis.lqg import design_lqg
 from ffgen.derive.plant import Plant
+from ffgen.fit.fitting import fit
 
 
 def run_cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "ffgen", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "ffgen", *args], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
 
 
 def load(path, name):
@@ -27,10 +28,13 @@ def load(path, name):
 
 
 def test_fit_table_generates_the_fitted_controller(tmp_path):
-    (tmp_path / "f.toml").write_text('name = "fitted5"\nfs = 2000\n[plant]\nmodel = "fig5"\n'
-                                     '[fit]\ntaps = 5\nobjective = "minimax"\n')
-    out = run_cli("generate", "f.toml", "--target", "python", "--out", "o", "--format", "json",
-                  cwd=tmp_path)
+    (tmp_path / "f.toml").write_text(
+        'name = "fitted5"\nfs = 2000\n[plant]\nmodel = "fig5"\n'
+        '[fit]\ntaps = 5\nobjective = "minimax"\n'
+    )
+    out = run_cli(
+        "generate", "f.toml", "--target", "python", "--out", "o", "--format", "json", cwd=tmp_path
+    )
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)["name"] == "fitted5"
     ref = fit(Plant.builtin("fig5"), 2000.0, taps=5, objective="minimax")
@@ -52,19 +56,27 @@ def test_lqg_flag_emits_the_feedback(tmp_path):
 
 # -- precision refusals, realization, warnings, banks --------------------------------------------
 
-TEN_POLES = ("36288000000000000/((s+10)*(s+20)*(s+30)*(s+40)*(s+50)*(s+60)*(s+70)*(s+80)"
-             "*(s+90)*(s+100))")
+TEN_POLES = (
+    "36288000000000000/((s+10)*(s+20)*(s+30)*(s+40)*(s+50)*(s+60)*(s+70)*(s+80)*(s+90)*(s+100))"
+)
 
 
-@pytest.mark.parametrize("args, why", [
-    (["avgA", "--fs", "1e12"], "lower the accuracy or fs"),
-    (["(s+1)^-20"], "lower the accuracy or fs"),
-    ([TEN_POLES, "--fs", "4096", "--accuracy", "6"], "lower the accuracy or fs"),
-    ([TEN_POLES, "--fs", "4096", "--accuracy", "6", "--realization", "direct"],
-     "lower the accuracy or fs"),
-    (["avgA", "--double-bound", "7e-13", "--realization", "direct"],
-     "use --realization difference"),
-])
+@pytest.mark.parametrize(
+    "args, why",
+    [
+        (["avgA", "--fs", "1e12"], "lower the accuracy or fs"),
+        (["(s+1)^-20"], "lower the accuracy or fs"),
+        ([TEN_POLES, "--fs", "4096", "--accuracy", "6"], "lower the accuracy or fs"),
+        (
+            [TEN_POLES, "--fs", "4096", "--accuracy", "6", "--realization", "direct"],
+            "lower the accuracy or fs",
+        ),
+        (
+            ["avgA", "--double-bound", "7e-13", "--realization", "direct"],
+            "use --realization difference",
+        ),
+    ],
+)
 def test_refused_in_one_line_nothing_written(tmp_path, args, why):
     """Exit 2, one line on stderr that names the cause and the remedy, no folder."""
     out = run_cli("generate", *args, "--out", "o", cwd=tmp_path)
@@ -86,13 +98,35 @@ def test_force_generates_against_the_report(tmp_path):
 def test_the_bound_picks_the_difference_form(tmp_path):
     """With a bound between its two predictions avgA BDM2 gets the difference form by
     default; --realization overrides; JSON says which."""
-    out = run_cli("generate", "avgA", "--double-bound", "7e-13", "--target", "c,python",
-                  "--out", "o", "--format", "json", cwd=tmp_path)
+    out = run_cli(
+        "generate",
+        "avgA",
+        "--double-bound",
+        "7e-13",
+        "--target",
+        "c,python",
+        "--out",
+        "o",
+        "--format",
+        "json",
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)["realization"] == "difference"
-    assert "REALIZATION = \"difference\"" in (tmp_path / "o" / "ff_avgA_bdm2.py").read_text()
-    out = run_cli("generate", "avgA", "--realization", "difference", "--target", "c",
-                  "--out", "d", "--format", "json", cwd=tmp_path)
+    assert 'REALIZATION = "difference"' in (tmp_path / "o" / "ff_avgA_bdm2.py").read_text()
+    out = run_cli(
+        "generate",
+        "avgA",
+        "--realization",
+        "difference",
+        "--target",
+        "c",
+        "--out",
+        "d",
+        "--format",
+        "json",
+        cwd=tmp_path,
+    )
     assert out.returncode == 0 and json.loads(out.stdout)["realization"] == "difference"
     out = run_cli("generate", "avgA", "--out", "p", "--format", "json", cwd=tmp_path)
     assert json.loads(out.stdout)["realization"] == "direct"
@@ -104,26 +138,46 @@ def test_quantization_noise_warning_on_stderr(tmp_path):
     assert out.stderr.splitlines() == [
         "ffgen: warning: ff_avgA_bdm2: 18-bit input quantization gives 0.00304 m RMS of "
         "command noise (2% of the +-0.1524 m command range, noise gain 9.07e+03); fewer "
-        "derivatives from samples (lower accuracy or fs) or a fit with a noise bound reduce it"]
+        "derivatives from samples (lower accuracy or fs) or a fit with a noise bound reduce it"
+    ]
     quiet = run_cli("generate", "avgA", "--input-bits", "24", "--out", "q", cwd=tmp_path)
     assert quiet.returncode == 0 and quiet.stderr == ""
 
 
 def test_bank_from_the_command_line(tmp_path):
-    out = run_cli("generate", "bank", "--bank", "a0p0=0.0A,a2p5=2.5A,avg=avgA", "--name",
-                  "lab_bank", "--out", "o", "--format", "json", cwd=tmp_path)
+    out = run_cli(
+        "generate",
+        "bank",
+        "--bank",
+        "a0p0=0.0A,a2p5=2.5A,avg=avgA",
+        "--name",
+        "lab_bank",
+        "--out",
+        "o",
+        "--format",
+        "json",
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
-    assert data["designs"] == {"a0p0": "ff_0p0A_bdm2", "a2p5": "ff_2p5A_bdm2",
-                               "avg": "ff_avgA_bdm2"}
-    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["lab_bank.c", "lab_bank.h",
-                                                                 "lab_bank.mk"]
+    assert data["designs"] == {
+        "a0p0": "ff_0p0A_bdm2",
+        "a2p5": "ff_2p5A_bdm2",
+        "avg": "ff_avgA_bdm2",
+    }
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [
+        "lab_bank.c",
+        "lab_bank.h",
+        "lab_bank.mk",
+    ]
     header = (tmp_path / "o" / "lab_bank.h").read_text()
     assert "#define LAB_BANK_A2P5 1\n" in header and "#define LAB_BANK_N_DESIGNS 3\n" in header
-    for bad, message in ((["bank", "--bank", "a=avgA", "--target", "python"], "--target c"),
-                         (["bank", "--bank", "a=avgA,b"], "NAME=MODEL"),
-                         (["avgA", "--bank", "a=avgA"], "'bank' or a design file"),
-                         (["bank", "--bank", "a=avgA,A=2.5A"], "must differ")):
+    for bad, message in (
+        (["bank", "--bank", "a=avgA", "--target", "python"], "--target c"),
+        (["bank", "--bank", "a=avgA,b"], "NAME=MODEL"),
+        (["avgA", "--bank", "a=avgA"], "'bank' or a design file"),
+        (["bank", "--bank", "a=avgA,A=2.5A"], "must differ"),
+    ):
         res = run_cli("generate", *bad, "--out", "x", cwd=tmp_path)
         assert res.returncode == 2 and message in res.stderr, res.stderr
         assert len(res.stderr.strip().splitlines()) == 1 and not (tmp_path / "x").exists()

@@ -10,17 +10,18 @@ from pathlib import Path
 import pytest
 
 import ffgen
-from ffgen.cli import main
 from ffgen.backends import TARGETS, generate, resolve_targets
-from ffgen.derive.naming import check_name
 from ffgen.backends.update_generated import BANK, EXTRAS, differences, expected_tree, update
-from ffgen.files.atomic import write_files
+from ffgen.cli import main
+from ffgen.derive.naming import check_name
 from ffgen.errors import CodegenError
+from ffgen.files.atomic import write_files
 
 GENERATED = Path(__file__).resolve().parents[1] / "generated"
 
 
 # -- generated/ ------------------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def tree():
@@ -31,10 +32,12 @@ def test_generated_folder_is_up_to_date(tree, tmp_path):
     """Regenerate into a temporary folder and compare bytes with the committed generated/.
     Update with: python -m ffgen.backends.update_generated"""
     update(tmp_path, tree)
-    fresh = {str(p.relative_to(tmp_path)): p.read_bytes()
-             for p in tmp_path.rglob("*") if p.is_file()}
-    committed = {str(p.relative_to(GENERATED)): p.read_bytes()
-                 for p in GENERATED.rglob("*") if p.is_file()}
+    fresh = {
+        str(p.relative_to(tmp_path)): p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()
+    }
+    committed = {
+        str(p.relative_to(GENERATED)): p.read_bytes() for p in GENERATED.rglob("*") if p.is_file()
+    }
     assert sorted(fresh) == sorted(committed)
     for rel in fresh:
         assert fresh[rel] == committed[rel], f"generated/{rel} is out of date"
@@ -65,13 +68,30 @@ def test_update_check_reports_stale_file(tree, tmp_path):
 
 # -- names and targets -------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("name", ["ff_avgA_bdm2", "x", "A1_b2"])
 def test_good_names(name):
     assert check_name(name) == name
 
 
-@pytest.mark.parametrize("name", ["", "1abc", "a b", "a-b", "é", "for", "volatile", "inline",
-                                  "_Complex", "_x", "class", "x" * 49, None])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "",
+        "1abc",
+        "a b",
+        "a-b",
+        "é",
+        "for",
+        "volatile",
+        "inline",
+        "_Complex",
+        "_x",
+        "class",
+        "x" * 49,
+        None,
+    ],
+)
 def test_bad_names(name):
     with pytest.raises(CodegenError):
         check_name(name)
@@ -88,6 +108,7 @@ def test_targets_resolved_in_order_with_c_implied():
 
 
 # -- the writer ----------------------------------------------------------------------------------
+
 
 def test_writer_refuses_differing_file_and_writes_nothing(tmp_path):
     (tmp_path / "b.txt").write_text("old")
@@ -117,8 +138,7 @@ def test_writer_unwritable_folder(tmp_path, monkeypatch):
     folder = tmp_path / "ro"
     folder.mkdir()
     real = os.access
-    monkeypatch.setattr(os, "access", lambda p, mode: False if Path(p) == folder
-                        else real(p, mode))
+    monkeypatch.setattr(os, "access", lambda p, mode: False if Path(p) == folder else real(p, mode))
     with pytest.raises(CodegenError, match="not writable"):
         write_files(folder, {"x.c": "x"})
     with pytest.raises(CodegenError, match="cannot be created"):
@@ -146,6 +166,7 @@ def test_writer_rolls_back_on_os_error(tmp_path, monkeypatch):
 
 # -- generate() -----------------------------------------------------------------------------------
 
+
 def test_generate_api(tmp_path):
     ff = ffgen.design("avgA", fs=2000)
     paths = generate(ff, ["python"], tmp_path)
@@ -164,6 +185,7 @@ def test_generate_api(tmp_path):
 
 # -- ffgen generate ---------------------------------------------------------------------------------
 
+
 def cli(args, capsys):
     status = main(args)
     out, err = capsys.readouterr()
@@ -172,26 +194,44 @@ def cli(args, capsys):
 
 def test_cli_generates_all_available_targets(tmp_path, capsys):
     targets = ",".join(TARGETS)
-    status, out, err = cli(["generate", "avgA", "--target", targets, "--out", str(tmp_path)],
-                           capsys)
+    status, out, err = cli(
+        ["generate", "avgA", "--target", targets, "--out", str(tmp_path)], capsys
+    )
     assert status == 0, err
     assert (tmp_path / "ff_avgA_bdm2.c").is_file() and (tmp_path / "ff_avgA_bdm2.py").is_file()
     assert "Precision report" in out and "cancellation ratio" in out
-    status, out, err = cli(["generate", "avgA", "--method", "cdm", "--target", "c",
-                            "--name", "my_ff", "--out", str(tmp_path), "--format", "json"],
-                           capsys)
+    status, out, err = cli(
+        [
+            "generate",
+            "avgA",
+            "--method",
+            "cdm",
+            "--target",
+            "c",
+            "--name",
+            "my_ff",
+            "--out",
+            str(tmp_path),
+            "--format",
+            "json",
+        ],
+        capsys,
+    )
     data = json.loads(out)
     assert status == 0 and data["name"] == "my_ff" and data["targets"] == ["c"]
     assert data["precision_report"]["cancellation_ratio"] > 1e3
     assert sorted(Path(p).name for p in data["written"]) == ["my_ff.c", "my_ff.h", "my_ff.mk"]
 
 
-@pytest.mark.parametrize("extra,message", [
-    (["--name", "2bad"], "not a C identifier"),
-    (["--name", "while"], "C keyword"),
-    (["--target", "c,fortran"], "unknown target"),
-    (["--precision", "float"], "float refused"),
-])
+@pytest.mark.parametrize(
+    "extra,message",
+    [
+        (["--name", "2bad"], "not a C identifier"),
+        (["--name", "while"], "C keyword"),
+        (["--target", "c,fortran"], "unknown target"),
+        (["--precision", "float"], "float refused"),
+    ],
+)
 def test_cli_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys, extra, message):
     out_dir = tmp_path / "out"
     status, out, err = cli(["generate", "avgA", "--out", str(out_dir), *extra], capsys)
@@ -203,12 +243,17 @@ def test_cli_refuses_differing_file_without_force(tmp_path, capsys):
     assert cli(["generate", "avgA", "--out", str(tmp_path)], capsys)[0] == 0
     header = tmp_path / "ff_avgA_bdm2.h"
     header.write_text("/* hand edit */\n")
-    status, _, err = cli(["generate", "avgA", "--target", "c,python", "--out", str(tmp_path)],
-                         capsys)
+    status, _, err = cli(
+        ["generate", "avgA", "--target", "c,python", "--out", str(tmp_path)], capsys
+    )
     assert status == 2 and "differs" in err and len(err.strip().splitlines()) == 1
     assert header.read_text() == "/* hand edit */\n" and not (tmp_path / "ff_avgA_bdm2.py").exists()
-    assert cli(["generate", "avgA", "--target", "c,python", "--out", str(tmp_path), "--force"],
-               capsys)[0] == 0
+    assert (
+        cli(
+            ["generate", "avgA", "--target", "c,python", "--out", str(tmp_path), "--force"], capsys
+        )[0]
+        == 0
+    )
     assert "do not edit" in header.read_text()
 
 
@@ -219,9 +264,24 @@ def test_cli_unwritable_folder(tmp_path, capsys):
 
 
 def test_cli_force_float_and_precision_options(tmp_path, capsys):
-    status, out, err = cli(["generate", "avgA", "--out", str(tmp_path), "--precision", "float",
-                            "--force-float", "--input-bits", "16", "--metres-per-volt", "0.01",
-                            "--format", "json"], capsys)
+    status, out, err = cli(
+        [
+            "generate",
+            "avgA",
+            "--out",
+            str(tmp_path),
+            "--precision",
+            "float",
+            "--force-float",
+            "--input-bits",
+            "16",
+            "--metres-per-volt",
+            "0.01",
+            "--format",
+            "json",
+        ],
+        capsys,
+    )
     assert status == 0, err
     report = json.loads(out)["precision_report"]
     assert report["options"]["input_bits"] == 16
@@ -231,17 +291,33 @@ def test_cli_force_float_and_precision_options(tmp_path, capsys):
 
 def test_cli_codegen_table_in_design_file(tmp_path, capsys):
     toml = tmp_path / "lab.toml"
-    toml.write_text('fs = 2000.0\nmethod = "cdm"\n[plant]\nmodel = "2.5A"\n'
-                    '[codegen]\nname = "lab_ff"\ntargets = ["c", "python"]\n'
-                    f'out = "{tmp_path / "gen"}"\nfloat_bound = 0.01\nprecision = "float"\n')
+    toml.write_text(
+        'fs = 2000.0\nmethod = "cdm"\n[plant]\nmodel = "2.5A"\n'
+        '[codegen]\nname = "lab_ff"\ntargets = ["c", "python"]\n'
+        f'out = "{tmp_path / "gen"}"\nfloat_bound = 0.01\nprecision = "float"\n'
+    )
     status, out, err = cli(["generate", str(toml)], capsys)
     assert status == 0, err
-    assert sorted(p.name for p in (tmp_path / "gen").iterdir()) == ["lab_ff.c", "lab_ff.h",
-                                                                   "lab_ff.mk",
-                                                                   "lab_ff.py"]
+    assert sorted(p.name for p in (tmp_path / "gen").iterdir()) == [
+        "lab_ff.c",
+        "lab_ff.h",
+        "lab_ff.mk",
+        "lab_ff.py",
+    ]
     assert "typedef float lab_ff_real;" in (tmp_path / "gen" / "lab_ff.h").read_text()
-    status, _, err = cli(["generate", str(toml), "--name", "cli_name", "--precision", "double",
-                          "--target", "python"], capsys)
+    status, _, err = cli(
+        [
+            "generate",
+            str(toml),
+            "--name",
+            "cli_name",
+            "--precision",
+            "double",
+            "--target",
+            "python",
+        ],
+        capsys,
+    )
     assert status == 0 and (tmp_path / "gen" / "cli_name.py").is_file()
     toml.write_text(toml.read_text() + "colour = 'red'\n")
     status, _, err = cli(["generate", str(toml)], capsys)
@@ -249,8 +325,21 @@ def test_cli_codegen_table_in_design_file(tmp_path, capsys):
 
 
 def test_cli_subprocess_has_no_traceback(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "ffgen", "generate", "avgA", "--name", "int",
-                          "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ffgen",
+            "generate",
+            "avgA",
+            "--name",
+            "int",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
 
 
@@ -258,19 +347,40 @@ def test_generated_c_compiles_clean_and_fits_100_columns(tool, tmp_path):
     """Every core of generated/ (difference form, bank and float included) compiles without a
     warning as C89 and C99 with gcc and clang, passes cppcheck, and no generated text line is
     longer than 100 columns."""
-    cores = sorted(p for p in GENERATED.glob("*/*.c")
-                   if p.stem == p.parent.name)
+    cores = sorted(p for p in GENERATED.glob("*/*.c") if p.stem == p.parent.name)
     assert len(cores) == len({p.parent for p in GENERATED.glob("*/*.c")})
     for compiler in ("gcc", "clang"):
         cc = tool(compiler)
         for std in ("c89", "c99"):
-            done = subprocess.run([cc, f"-std={std}", "-Wall", "-Wextra", "-Wpedantic",
-                                   "-Werror", "-O2", "-c", *map(str, cores)], cwd=tmp_path,
-                                  capture_output=True, text=True)
+            done = subprocess.run(
+                [
+                    cc,
+                    f"-std={std}",
+                    "-Wall",
+                    "-Wextra",
+                    "-Wpedantic",
+                    "-Werror",
+                    "-O2",
+                    "-c",
+                    *map(str, cores),
+                ],
+                cwd=tmp_path,
+                capture_output=True,
+                text=True,
+            )
             assert done.returncode == 0, done.stderr
-    done = subprocess.run([tool("cppcheck"), "--error-exitcode=1", "--quiet", "--std=c89",
-                           "--enable=warning,style,performance,portability",
-                           *map(str, cores)], capture_output=True, text=True)
+    done = subprocess.run(
+        [
+            tool("cppcheck"),
+            "--error-exitcode=1",
+            "--quiet",
+            "--std=c89",
+            "--enable=warning,style,performance,portability",
+            *map(str, cores),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
     for path in GENERATED.rglob("*"):
         if path.suffix in (".c", ".h", ".py", ".m", ".mk"):

@@ -74,8 +74,7 @@ def in_band(f):
 
 @pytest.fixture(scope="module")
 def records():
-    return {name: synthetic_record(name, seed=i) for i, name in enumerate(("0.0A", "2.5A",
-                                                                          "avgA"))}
+    return {name: synthetic_record(name, seed=i) for i, name in enumerate(("0.0A", "2.5A", "avgA"))}
 
 
 # -- H1 estimate and coherence ----------------------------------------------------------------
@@ -277,8 +276,10 @@ def test_identified_plant_feeds_design(records):
 
 
 def test_plot_is_a_png_and_matplotlib_is_lazy(tmp_path, records):
-    code = ("import sys, ffgen.identify.identification, ffgen.files.records, ffgen.cli.identify; "
-            "print('matplotlib' in sys.modules, 'casadi' in sys.modules)")
+    code = (
+        "import sys, ffgen.identify.identification, ffgen.files.records, ffgen.cli.identify; "
+        "print('matplotlib' in sys.modules, 'casadi' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
     result = identify(records["0.0A"], 3)[0]
@@ -290,21 +291,24 @@ def test_plot_is_a_png_and_matplotlib_is_lazy(tmp_path, records):
 
 
 # -- bad input --------------------------------------------------------------------------------
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(band=(0, 1500)), "beyond the Nyquist"),
-    (dict(band=(30, 20)), "0 <= low < high"),
-    (dict(band=(0, 1)), "parameters but only 2 frequency points"),
-    (dict(n_poles=0), "number of poles"),
-    (dict(n_zeros=4), "number of zeros"),
-    (dict(n_poles=2.5), "must be an integer"),
-    (dict(dc_gain=0.0), "DC gain"),
-    (dict(dc_gain=float("nan")), "DC gain"),
-    (dict(window="nonsense"), "unknown window"),
-    (dict(segment=60000), "too few for segments"),
-    (dict(segment=3), "segment length"),
-    (dict(overlap=1.0), "overlap"),
-    (dict(weighting="snr"), "weighting"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(band=(0, 1500)), "beyond the Nyquist"),
+        (dict(band=(30, 20)), "0 <= low < high"),
+        (dict(band=(0, 1)), "parameters but only 2 frequency points"),
+        (dict(n_poles=0), "number of poles"),
+        (dict(n_zeros=4), "number of zeros"),
+        (dict(n_poles=2.5), "must be an integer"),
+        (dict(dc_gain=0.0), "DC gain"),
+        (dict(dc_gain=float("nan")), "DC gain"),
+        (dict(window="nonsense"), "unknown window"),
+        (dict(segment=60000), "too few for segments"),
+        (dict(segment=3), "segment length"),
+        (dict(overlap=1.0), "overlap"),
+        (dict(weighting="snr"), "weighting"),
+    ],
+)
 def test_bad_requests(records, kwargs, match):
     args = dict(n_poles=3)
     args.update(kwargs)
@@ -331,8 +335,9 @@ def record_files(tmp_path_factory, records):
         np.save(paths[name], np.column_stack([rec.command, rec.measured]))
     # a CSV with header, shorter, for the CSV path
     rec = synthetic_record("0.0A", seed=9, duration=20.0)
-    lines = ["command,measured"] + [f"{float(u)!r},{float(y)!r}"
-                                    for u, y in zip(rec.command, rec.measured)]
+    lines = ["command,measured"] + [
+        f"{float(u)!r},{float(y)!r}" for u, y in zip(rec.command, rec.measured)
+    ]
     paths["csv"] = folder / "bench_0.0A.csv"
     paths["csv"].write_text("\n".join(lines) + "\n")
     return paths
@@ -349,9 +354,21 @@ def run_cli(capsys, *argv):
 
 def test_cli_json_and_plant_toml(tmp_path, capsys, record_files):
     plant_out = tmp_path / "plant.toml"
-    code, out, err = run_cli(capsys, "identify", record_files["avgA"], "--fs", 2000,
-                             "--poles", 3, "--band", "0,40", "--plant-out", plant_out,
-                             "--format", "json")
+    code, out, err = run_cli(
+        capsys,
+        "identify",
+        record_files["avgA"],
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--band",
+        "0,40",
+        "--plant-out",
+        plant_out,
+        "--format",
+        "json",
+    )
     assert code == 0, err
     data = json.loads(out)
     assert {"num", "den", "fit_error_percent", "band"} <= data.keys()
@@ -374,22 +391,50 @@ def test_cli_json_and_plant_toml(tmp_path, capsys, record_files):
 def test_cli_csv_text_output_average_plot(tmp_path, capsys, record_files):
     plot = tmp_path / "fig8.png"
     frf_out = tmp_path / "avg.csv"
-    code, out, err = run_cli(capsys, "identify", record_files["0.0A"], record_files["2.5A"],
-                             "--fs", 2000, "--poles", 3, "--average", "--plot", plot,
-                             "--frf-out", frf_out, "--label", "0.0A", "--label", "2.5A")
+    code, out, err = run_cli(
+        capsys,
+        "identify",
+        record_files["0.0A"],
+        record_files["2.5A"],
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--average",
+        "--plot",
+        plot,
+        "--frf-out",
+        frf_out,
+        "--label",
+        "0.0A",
+        "--label",
+        "2.5A",
+    )
     assert code == 0, err
     assert out.count("G(s) =") == 3 and "avg: G(s)" in out
     assert plot.read_bytes()[:4] == b"\x89PNG"
     from ffgen.files.frf import read_frf_csv
+
     frf = read_frf_csv(frf_out)
     assert frf.f[0] == pytest.approx(FS / 4096)
-    code, out, err = run_cli(capsys, "identify", record_files["csv"], "--fs", 2000,
-                             "--poles", 3, "--segment", 2048, "--window", "hamming",
-                             "--format", "json")
+    code, out, err = run_cli(
+        capsys,
+        "identify",
+        record_files["csv"],
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--segment",
+        2048,
+        "--window",
+        "hamming",
+        "--format",
+        "json",
+    )
     assert code == 0, err
     data = json.loads(out)
-    assert data["segment"] == 2048 and data["window"] == "hamming" and data["label"] == \
-        "bench_0.0A"
+    assert data["segment"] == 2048 and data["window"] == "hamming" and data["label"] == "bench_0.0A"
     f = np.linspace(0.5, 40, 50)
     s = 2j * np.pi * f
     G = np.polyval(data["num"], s) / np.polyval(data["den"], s)
@@ -414,24 +459,38 @@ def bad_record(tmp_path, kind):
     return path
 
 
-@pytest.mark.parametrize("kind, extra, match", [
-    ("nan", [], "non-finite"),
-    ("zero", [], "command is constant"),
-    ("short", ["--segment", 4096], "too few"),
-    ("ragged", [], "mismatched column lengths"),
-    ("good", ["--band", "0,1500"], "Nyquist"),
-    ("good", ["--band", "0,0.2"], "frequency points"),
-    ("good", ["--band", "forty"], "LOW,HIGH"),
-    ("good", ["--zeros", 5], "number of zeros"),
-    ("good", ["--label", "a", "--label", "b"], "--label"),
-])
+@pytest.mark.parametrize(
+    "kind, extra, match",
+    [
+        ("nan", [], "non-finite"),
+        ("zero", [], "command is constant"),
+        ("short", ["--segment", 4096], "too few"),
+        ("ragged", [], "mismatched column lengths"),
+        ("good", ["--band", "0,1500"], "Nyquist"),
+        ("good", ["--band", "0,0.2"], "frequency points"),
+        ("good", ["--band", "forty"], "LOW,HIGH"),
+        ("good", ["--zeros", 5], "number of zeros"),
+        ("good", ["--label", "a", "--label", "b"], "--label"),
+    ],
+)
 def test_cli_bad_input_exit_2_nothing_written(tmp_path, capsys, kind, extra, match):
     record = bad_record(tmp_path, kind)
     out_dir = tmp_path / "out"
     out_dir.mkdir()
-    code, out, err = run_cli(capsys, "identify", record, "--fs", 2000, "--poles", 3,
-                             "--plant-out", out_dir / "p.toml", "--plot", out_dir / "p.png",
-                             *extra)
+    code, out, err = run_cli(
+        capsys,
+        "identify",
+        record,
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--plant-out",
+        out_dir / "p.toml",
+        "--plot",
+        out_dir / "p.png",
+        *extra,
+    )
     assert code == 2
     assert match in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert out == ""
@@ -439,21 +498,59 @@ def test_cli_bad_input_exit_2_nothing_written(tmp_path, capsys, kind, extra, mat
 
 
 def test_cli_refuses_ambiguous_or_impossible_outputs(tmp_path, capsys, record_files):
-    code, _, err = run_cli(capsys, "identify", record_files["0.0A"], record_files["2.5A"],
-                           "--fs", 2000, "--poles", 3, "--plant-out", tmp_path / "p.toml")
+    code, _, err = run_cli(
+        capsys,
+        "identify",
+        record_files["0.0A"],
+        record_files["2.5A"],
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--plant-out",
+        tmp_path / "p.toml",
+    )
     assert code == 2 and "--average" in err
-    code, _, err = run_cli(capsys, "identify", record_files["0.0A"], "--fs", 2000, "--poles",
-                           3, "--plot", tmp_path / "missing" / "p.png")
+    code, _, err = run_cli(
+        capsys,
+        "identify",
+        record_files["0.0A"],
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--plot",
+        tmp_path / "missing" / "p.png",
+    )
     assert code == 2 and "does not exist" in err
-    code, _, err = run_cli(capsys, "identify", record_files["0.0A"], "--fs", 2000, "--poles",
-                           3, "--plant-out", record_files["0.0A"])
+    code, _, err = run_cli(
+        capsys,
+        "identify",
+        record_files["0.0A"],
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--plant-out",
+        record_files["0.0A"],
+    )
     assert code == 2 and "overwrite a record" in err
     assert list(tmp_path.iterdir()) == []
 
 
 def test_cli_several_records_without_average_lists_models(capsys, record_files):
-    code, out, err = run_cli(capsys, "identify", record_files["0.0A"], record_files["2.5A"],
-                             "--fs", 2000, "--poles", 3, "--format", "json")
+    code, out, err = run_cli(
+        capsys,
+        "identify",
+        record_files["0.0A"],
+        record_files["2.5A"],
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--format",
+        "json",
+    )
     assert code == 0, err
     data = json.loads(out)
     assert [m["name"] for m in data["models"]] == ["0.0A", "2.5A"]
@@ -467,7 +564,7 @@ def test_errors_are_typed():
 # -- long records: batched Welch, warnings, bounded reading, figure options --------------------
 def test_batched_h1_equals_scipy_welch_and_csd(monkeypatch, records):
     """The batch-by-batch estimate against scipy.signal.welch / csd on the whole record."""
-    monkeypatch.setattr(frf_module, "BATCH_SAMPLES", 3 * 1024)   # a few segments a batch
+    monkeypatch.setattr(frf_module, "BATCH_SAMPLES", 3 * 1024)  # a few segments a batch
     rec = records["2.5A"]
     frf = estimate_frf(rec, 1024, "hamming", overlap=0.5)
     opts = dict(fs=FS, window="hamming", nperseg=1024, noverlap=512)
@@ -475,7 +572,7 @@ def test_batched_h1_equals_scipy_welch_and_csd(monkeypatch, records):
     _, p_yy = signal.welch(rec.measured, **opts)
     f, p_uy = signal.csd(rec.command, rec.measured, **opts)
     assert np.array_equal(frf.f, f)
-    np.testing.assert_allclose(frf.H, p_uy / p_uu, rtol=1e-10)   # sums in another order
+    np.testing.assert_allclose(frf.H, p_uy / p_uu, rtol=1e-10)  # sums in another order
     np.testing.assert_allclose(frf.coherence, np.abs(p_uy) ** 2 / (p_uu * p_yy), atol=1e-12)
 
 
@@ -495,29 +592,59 @@ def test_cli_device_or_fifo_record_exits_2(tmp_path, special):
     path = "/dev/zero" if special == "/dev/zero" else tmp_path / "r.csv"
     if special == "fifo":
         os.mkfifo(path)
-    out = subprocess.run([sys.executable, "-m", "ffgen", "identify", str(path), "--fs", "2000",
-                          "--poles", "3"], capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [sys.executable, "-m", "ffgen", "identify", str(path), "--fs", "2000", "--poles", "3"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 2 and out.stdout == ""
     assert out.stderr.count("\n") == 1 and "not a regular file" in out.stderr
 
 
-@pytest.mark.parametrize("name, argv, magic", [
-    ("fig.svg", [], b"<?xml"), ("fig.pdf", ["--plot-style", "bode"], b"%PDF"),
-    ("fig", ["--plot-format", "svg", "--dpi", "80"], b"<?xml"),
-    ("fig.png", ["--dpi", "60", "--plot-style", "bode"], b"\x89PNG")])
+@pytest.mark.parametrize(
+    "name, argv, magic",
+    [
+        ("fig.svg", [], b"<?xml"),
+        ("fig.pdf", ["--plot-style", "bode"], b"%PDF"),
+        ("fig", ["--plot-format", "svg", "--dpi", "80"], b"<?xml"),
+        ("fig.png", ["--dpi", "60", "--plot-style", "bode"], b"\x89PNG"),
+    ],
+)
 def test_cli_plot_formats(tmp_path, capsys, record_files, name, argv, magic):
-    code, _, err = run_cli(capsys, "identify", record_files["0.0A"], "--fs", 2000, "--poles", 3,
-                           "--plot", tmp_path / name, *argv)
+    code, _, err = run_cli(
+        capsys,
+        "identify",
+        record_files["0.0A"],
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--plot",
+        tmp_path / name,
+        *argv,
+    )
     assert code == 0, err
-    assert (tmp_path / name).read_bytes()[:len(magic)] == magic
+    assert (tmp_path / name).read_bytes()[: len(magic)] == magic
     assert [p.name for p in tmp_path.iterdir()] == [name]
 
 
-@pytest.mark.parametrize("argv, match", [(["--plot-format", "svg"], "names a .png file"),
-                                         (["--dpi", "5"], "dpi")])
+@pytest.mark.parametrize(
+    "argv, match", [(["--plot-format", "svg"], "names a .png file"), (["--dpi", "5"], "dpi")]
+)
 def test_cli_bad_plot_options_write_nothing(tmp_path, capsys, record_files, argv, match):
-    code, out, err = run_cli(capsys, "identify", record_files["0.0A"], "--fs", 2000,
-                             "--poles", 3, "--plot", tmp_path / "fig.png", *argv)
+    code, out, err = run_cli(
+        capsys,
+        "identify",
+        record_files["0.0A"],
+        "--fs",
+        2000,
+        "--poles",
+        3,
+        "--plot",
+        tmp_path / "fig.png",
+        *argv,
+    )
     assert code == 2 and out == "" and match in err and err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
 
@@ -537,4 +664,4 @@ def test_identification_memory_is_about_the_record(monkeypatch):
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    assert peak <= 16 * n      # the record's own size
+    assert peak <= 16 * n  # the record's own size

@@ -19,7 +19,7 @@ from ffgen.derive.plant import Plant
 from ffgen.errors import FFGenError
 
 FS = 4096.0
-Q = 2.0 ** -18
+Q = 2.0**-18
 
 
 def _fir(b):
@@ -30,25 +30,41 @@ def _rounded(x, q):
     return np.copysign(np.floor(np.abs(x) / q + 0.5) * q, x)
 
 
-@pytest.mark.parametrize("kwargs", [dict(bits=0), dict(bits=33), dict(bits=2.5),
-                                    dict(bits=True), dict(full_scale=-1.0),
-                                    dict(full_scale=math.nan), dict(interval=0.0),
-                                    dict(interval=math.inf)])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(bits=0),
+        dict(bits=33),
+        dict(bits=2.5),
+        dict(bits=True),
+        dict(full_scale=-1.0),
+        dict(full_scale=math.nan),
+        dict(interval=0.0),
+        dict(interval=math.inf),
+    ],
+)
 def test_converter_refuses_bad_values(kwargs):
     with pytest.raises(FFGenError):
         Converter(**kwargs)
 
 
-@pytest.mark.parametrize("kwargs", [dict(rms=-1e-3), dict(rms=math.nan), dict(derivative=-1),
-                                    dict(psd=([0.0, 1.0], [1.0, -1.0])),
-                                    dict(psd=([1.0, 0.5], [1.0, 1.0]))])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(rms=-1e-3),
+        dict(rms=math.nan),
+        dict(derivative=-1),
+        dict(psd=([0.0, 1.0], [1.0, -1.0])),
+        dict(psd=([1.0, 0.5], [1.0, 1.0])),
+    ],
+)
 def test_input_noise_refuses_bad_values(kwargs):
     with pytest.raises(FFGenError):
         InputNoise(**kwargs)
 
 
 def test_converter_rounds_halves_away_and_clips():
-    adc = Converter(bits=2, full_scale=1.0)          # interval 1/4
+    adc = Converter(bits=2, full_scale=1.0)  # interval 1/4
     out = adc.convert([0.125, -0.125, 0.3, 5.0, -5.0])
     assert out.tolist() == [0.25, -0.25, 0.25, 1.0, -1.0]
 
@@ -62,7 +78,7 @@ def test_white_model_matches_a_dithered_simulation():
     model = NoiseModel((InputNoise(0, Converter(interval=Q), rms=4 * Q),), output=None, fs=FS)
     p = predict(_fir(b), model)
     # the additive noise passes too: predicted = sqrt(quantization + additive) through b
-    quant = math.sqrt(p.command_noise_rms ** 2 - (4 * Q) ** 2 * float(b @ b))
+    quant = math.sqrt(p.command_noise_rms**2 - (4 * Q) ** 2 * float(b @ b))
     assert quant == pytest.approx(measured, rel=0.02)
     assert quant == pytest.approx(white_rms(Q) * math.sqrt(float(b @ b)), rel=1e-6)
 
@@ -78,13 +94,13 @@ def test_slope_model_matches_a_slow_sine():
     predicted = math.sqrt(spec.through(np.polyval(b[::-1], zinv)))
     assert predicted == pytest.approx(measured, rel=0.05)
     white = white_rms(Q) * math.sqrt(float(b @ b))
-    assert abs(white / measured - 1) > 0.1            # where the white model is wrong
+    assert abs(white / measured - 1) > 0.1  # where the white model is wrong
     assert spec.variance == pytest.approx(Q * Q / 12, rel=1e-9)
 
 
 def test_in_band_error_and_tracking_through_a_plant():
     plant = Plant.from_string("1/(s/100 + 1)")
-    b = np.array([1 + FS / 100, -FS / 100])          # 1 + s/100 by a backward difference
+    b = np.array([1 + FS / 100, -FS / 100])  # 1 + s/100 by a backward difference
     model = NoiseModel((InputNoise(0, Converter(interval=Q)),), output=Converter(), fs=FS)
     p = predict(_fir(b), model, plant=plant, band=(0.0, 10.0))
     f = np.linspace(0.0, 10.0, 400)
@@ -108,8 +124,15 @@ def rths_fir_run():
     from ffgen.rths.auto import loop_noise_model
     from ffgen.rths.frames import load_case, load_motion
     from ffgen.rths.model import reference_response
-    b = (13048.573390922555, -24357.492158439876, 1044.3356881553354, 14760.44881038682,
-         -359.90346168193975, -4134.969727760376)
+
+    b = (
+        13048.573390922555,
+        -24357.492158439876,
+        1044.3356881553354,
+        14760.44881038682,
+        -359.90346168193975,
+        -4134.969727760376,
+    )
     ff = DiscreteFeedforward(b=b, a=(1.0,), fs=FS, method="fit-fir", name="fir6")
     result = rths.evaluate([ff], case=1)
     frame = load_case(1)
@@ -123,8 +146,20 @@ def test_cli_bad_converter_exits_2(tmp_path, capsys):
     ref = tmp_path / "ref.csv"
     ref.write_text("\n".join("0" for _ in range(64)) + "\n")
     out = tmp_path / "cmd.csv"
-    code = main(["command", str(ref), "--model", "1/(s+1)", "--fs", "100", "--out", str(out),
-                 "--da-bits", "0"])
+    code = main(
+        [
+            "command",
+            str(ref),
+            "--model",
+            "1/(s+1)",
+            "--fs",
+            "100",
+            "--out",
+            str(out),
+            "--da-bits",
+            "0",
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and "bits" in err
     assert not out.exists()

@@ -34,13 +34,13 @@ def track(ff, plant, desired, feedback=None, **kw):
 
 
 def rms_percent(r, y):
-    return 100.0 * np.sqrt(np.sum((r - y) ** 2) / np.sum(r ** 2))
+    return 100.0 * np.sqrt(np.sum((r - y) ** 2) / np.sum(r**2))
 
 
 # -- gains ------------------------------------------------------------------------------------
 def test_lqr_gain_matches_value_iteration(lqg):
     A, B, C = np.array(lqg.A), np.array(lqg.B)[:, None], np.array(lqg.C)[None, :]
-    q, r = DEFAULT_WEIGHTS["q"], DEFAULT_WEIGHTS["r"] * G0 ** 2
+    q, r = DEFAULT_WEIGHTS["q"], DEFAULT_WEIGHTS["r"] * G0**2
     Q = q * C.T @ C + 1e-9 * q * (C @ C.T).item() * np.eye(3)
     P = Q.copy()
     for _ in range(20000):  # Riccati difference equation backwards to steady state
@@ -53,7 +53,7 @@ def test_kalman_gain_matches_covariance_iteration(lqg):
     A, B, C = np.array(lqg.A), np.array(lqg.B)[:, None], np.array(lqg.C)[None, :]
     Aa = np.block([[A, B], [np.zeros((1, 3)), np.ones((1, 1))]])
     Ca = np.hstack([C, [[0.0]]])
-    w = DEFAULT_WEIGHTS["process_noise"] / G0 ** 2
+    w = DEFAULT_WEIGHTS["process_noise"] / G0**2
     W = np.diag([1e-9 * w] * 3 + [w])
     V = DEFAULT_WEIGHTS["measurement_noise"]
     S = np.eye(4)
@@ -70,8 +70,9 @@ def test_discrete_plant_matches_the_continuous_model(lqg):
     z = np.exp(2j * np.pi * f / FS)
     A, B, C = np.array(lqg.A), np.array(lqg.B), np.array(lqg.C)
     got = np.array([C @ np.linalg.solve(zz * np.eye(3) - A, B) for zz in z])
-    dplant = signal.cont2discrete((Plant.builtin("avgA").num_float,
-                                   Plant.builtin("avgA").den_float), 1 / FS, method="zoh")
+    dplant = signal.cont2discrete(
+        (Plant.builtin("avgA").num_float, Plant.builtin("avgA").den_float), 1 / FS, method="zoh"
+    )
     want = np.polyval(dplant[0].ravel(), z) / np.polyval(dplant[1], z)
     np.testing.assert_allclose(got, want, rtol=1e-9)
 
@@ -79,8 +80,9 @@ def test_discrete_plant_matches_the_continuous_model(lqg):
 # -- stability --------------------------------------------------------------------------------
 def characteristic_roots(lqg, plant):
     """Closed-loop poles from transfer functions: 1 - G(z) C(z) = 0 with u = C(z) y."""
-    comp_num, comp_den = signal.ss2tf(np.array(lqg.Ac), np.array(lqg.Bc)[:, None],
-                                      np.array(lqg.Cc)[None, :], np.array([[lqg.Dc]]))
+    comp_num, comp_den = signal.ss2tf(
+        np.array(lqg.Ac), np.array(lqg.Bc)[:, None], np.array(lqg.Cc)[None, :], np.array([[lqg.Dc]])
+    )
     g_num, g_den, _ = signal.cont2discrete((plant.num_float, plant.den_float), 1 / FS, "zoh")
     poly = np.polysub(np.polymul(g_den, comp_den), np.polymul(g_num.ravel(), comp_num.ravel()))
     return np.roots(poly)
@@ -92,8 +94,9 @@ def test_closed_loop_stable_for_all_identified_models(lqg, name):
     roots = characteristic_roots(lqg, plant)
     assert np.max(np.abs(roots)) < 0.99
     # and the module's own state-space eigenvalues agree with the polynomial roots
-    np.testing.assert_allclose(np.sort_complex(lqg.closed_loop_poles(plant)),
-                               np.sort_complex(roots), atol=1e-6)
+    np.testing.assert_allclose(
+        np.sort_complex(lqg.closed_loop_poles(plant)), np.sort_complex(roots), atol=1e-6
+    )
 
 
 # -- tracking ---------------------------------------------------------------------------------
@@ -117,7 +120,7 @@ def test_lqg_removes_a_steady_state_error(lqg):
     ff = ffgen.design("avgA", FS, method="bdm", accuracy=2)
     t = np.arange(int(3 * FS)) / FS
     s = np.clip(t / 0.5, 0, 1)
-    desired = 1e-3 * s ** 3 * (10 - 15 * s + 6 * s ** 2)
+    desired = 1e-3 * s**3 * (10 - 15 * s + 6 * s**2)
     plant = Plant.from_string("1.5e7/((s+151.7)*(s^2+250.4*s+1.061e5))")  # 6 % low gain
     alone = track(ff, plant, desired)
     y = track(ff, plant, desired, lqg)
@@ -143,8 +146,13 @@ def test_step_is_the_state_space_compensator(lqg):
     # Compare with scipy's dlsim of (Ac, Bc, Cc, Dc) driven by m = measured - desired.
     rng = np.random.default_rng(1)
     d, y = rng.standard_normal(200), rng.standard_normal(200)
-    sys = (np.array(lqg.Ac), np.array(lqg.Bc)[:, None], np.array(lqg.Cc)[None, :],
-           np.array([[lqg.Dc]]), 1 / FS)
+    sys = (
+        np.array(lqg.Ac),
+        np.array(lqg.Bc)[:, None],
+        np.array(lqg.Cc)[None, :],
+        np.array([[lqg.Dc]]),
+        1 / FS,
+    )
     _, want, _ = signal.dlsim(sys, y - d)
     np.testing.assert_allclose(lqg.run(d, y), want.ravel(), rtol=1e-10, atol=1e-12)
 
@@ -161,8 +169,9 @@ def test_stiffer_weights_track_better(reference):
     plant = Plant.builtin("2.5A")
     soft = design_lqg("avgA", FS, process_noise=1e-4)
     stiff = design_lqg("avgA", FS, process_noise=1e-2)
-    assert (rms_percent(reference, track(ff, plant, reference, stiff))
-            < rms_percent(reference, track(ff, plant, reference, soft)))
+    assert rms_percent(reference, track(ff, plant, reference, stiff)) < rms_percent(
+        reference, track(ff, plant, reference, soft)
+    )
 
 
 def test_lqg_helps_during_a_current_pulse_and_with_sensor_noise(lqg, reference):
@@ -172,17 +181,21 @@ def test_lqg_helps_during_a_current_pulse_and_with_sensor_noise(lqg, reference):
     pulse = (Plant.builtin("2.5A"), 0.5, 0.5)
     base = Plant.builtin("0.0A")
     alone = rms_percent(reference, track(ff, base, reference, pulse=pulse))
-    noisy = rms_percent(reference, track(ff, base, reference, lqg, pulse=pulse,
-                                         noise_std=1e-6, seed=2))
+    noisy = rms_percent(
+        reference, track(ff, base, reference, lqg, pulse=pulse, noise_std=1e-6, seed=2)
+    )
     assert noisy < 0.7 * alone
 
 
 # -- bad input --------------------------------------------------------------------------------
-@pytest.mark.parametrize("model", [
-    "(s+1)*(s+2)/(s+3)",          # improper
-    "(s+1)/(s+3)",                # biproper: measured_i would depend on command i
-    "5",                          # static gain
-])
+@pytest.mark.parametrize(
+    "model",
+    [
+        "(s+1)*(s+2)/(s+3)",  # improper
+        "(s+1)/(s+3)",  # biproper: measured_i would depend on command i
+        "5",  # static gain
+    ],
+)
 def test_plant_the_lqg_cannot_use(model):
     with pytest.raises(EvaluationError, match="LQG"):
         design_lqg(model, FS)
@@ -195,9 +208,17 @@ def test_hidden_unstable_mode_is_refused():
         design_lqg(plant, FS)
 
 
-@pytest.mark.parametrize("kwargs", [dict(q=0.0), dict(r=-1.0), dict(process_noise=float("nan")),
-                                    dict(measurement_noise=float("inf")), dict(q=True),
-                                    dict(q="1")])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(q=0.0),
+        dict(r=-1.0),
+        dict(process_noise=float("nan")),
+        dict(measurement_noise=float("inf")),
+        dict(q=True),
+        dict(q="1"),
+    ],
+)
 def test_bad_weights(kwargs):
     with pytest.raises(EvaluationError):
         design_lqg("avgA", FS, **kwargs)
@@ -218,12 +239,17 @@ def test_margins_match_the_transfer_function_loop(lqg):
     # Loop gain -C(z) G(z) from scipy transfer functions at the reported crossover.
     plant = Plant.builtin("2.5A")
     m = lqg.margins(plant)
-    comp_num, comp_den = signal.ss2tf(np.array(lqg.Ac), np.array(lqg.Bc)[:, None],
-                                      np.array(lqg.Cc)[None, :], np.array([[lqg.Dc]]))
+    comp_num, comp_den = signal.ss2tf(
+        np.array(lqg.Ac), np.array(lqg.Bc)[:, None], np.array(lqg.Cc)[None, :], np.array([[lqg.Dc]])
+    )
     g_num, g_den, _ = signal.cont2discrete((plant.num_float, plant.den_float), 1 / FS, "zoh")
     z = np.exp(2j * np.pi * m["crossover_hz"] / FS)
-    loop = -(np.polyval(comp_num.ravel(), z) / np.polyval(comp_den, z)
-             * np.polyval(g_num.ravel(), z) / np.polyval(g_den, z))
+    loop = -(
+        np.polyval(comp_num.ravel(), z)
+        / np.polyval(comp_den, z)
+        * np.polyval(g_num.ravel(), z)
+        / np.polyval(g_den, z)
+    )
     assert abs(loop) == pytest.approx(1.0, abs=0.01)
     assert m["phase_margin_deg"] == pytest.approx(180 + np.degrees(np.angle(loop)), abs=0.5)
     assert 45 < m["phase_margin_deg"] < 120 and m["peak_sensitivity"] < 2

@@ -44,7 +44,7 @@ def test_j1_matches_brute_force_correlation():
     lags = range(-20, 21)
 
     def corr(k):
-        a, b = (y[k:], r[:len(r) - k]) if k >= 0 else (y[:len(y) + k], r[-k:])
+        a, b = (y[k:], r[: len(r) - k]) if k >= 0 else (y[: len(y) + k], r[-k:])
         return np.corrcoef(a, b)[0, 1]
 
     best = max(lags, key=corr)
@@ -85,11 +85,11 @@ def test_eq41_and_j2_differ_on_an_offset():
 
 
 def test_tracking_indicator_is_the_enclosed_area():
-    t = np.linspace(0, 3, 300001)            # three cycles of 1 Hz
+    t = np.linspace(0, 3, 300001)  # three cycles of 1 Hz
     r = 2.0 * np.sin(2 * np.pi * t)
     lag = 2.0 * np.sin(2 * np.pi * t - 0.2)
     lead = 2.0 * np.sin(2 * np.pi * t + 0.2)
-    expected = 3 * math.pi * 4.0 * math.sin(0.2)     # cycles * pi X^2 sin(phi)
+    expected = 3 * math.pi * 4.0 * math.sin(0.2)  # cycles * pi X^2 sin(phi)
     assert tracking_indicator(r, lag) == pytest.approx(expected, rel=1e-6)
     assert tracking_indicator(r, lead) == pytest.approx(-expected, rel=1e-6)
     assert tracking_indicator(r, r) == pytest.approx(0.0, abs=1e-12)
@@ -99,7 +99,7 @@ def test_tracking_indicator_is_the_enclosed_area():
 
 def test_fei_of_a_delayed_sine():
     fs, f0, tau = 1000.0, 5.0, 0.0123
-    t = np.arange(2000) / fs           # an integer number of cycles: one FFT bin
+    t = np.arange(2000) / fs  # an integer number of cycles: one FFT bin
     r = np.sin(2 * np.pi * f0 * t)
     y = 0.8 * np.sin(2 * np.pi * f0 * (t - tau))
     index = fei(r, y, fs)
@@ -122,12 +122,20 @@ def test_fei_exponent_weights_the_bins():
 
 def test_tracking_metrics_keys(reference):
     m = tracking_metrics(reference, np.roll(reference, 2), FS)
-    for key in ("rms_error_percent", "peak_error_percent", "J1_ms", "J2_percent", "J3_percent",
-                "fei_amplitude", "fei_delay_ms", "TI_m2"):
+    for key in (
+        "rms_error_percent",
+        "peak_error_percent",
+        "J1_ms",
+        "J2_percent",
+        "J3_percent",
+        "fei_amplitude",
+        "fei_delay_ms",
+        "TI_m2",
+    ):
         assert math.isfinite(m[key])
     assert m["J1_ms"] == 1.0
     assert m["fei_delay_ms"] == pytest.approx(1.0, rel=1e-3)
-    assert m["TI_m2"] > 0                    # a lag
+    assert m["TI_m2"] > 0  # a lag
 
 
 def test_bad_input():
@@ -146,7 +154,7 @@ def test_bad_input():
 def long_pair():
     """A record several blocks long and a delayed, scaled, noisy measurement of it."""
     rng = np.random.default_rng(11)
-    r = blwn((0, 20), 1e-3, 100.0, seed=2, fs=FS)           # 200 000 samples
+    r = blwn((0, 20), 1e-3, 100.0, seed=2, fs=FS)  # 200 000 samples
     y = 0.95 * np.roll(r, 7) + 1e-6 * rng.standard_normal(r.size) + 2e-6
     return r, y
 
@@ -155,11 +163,12 @@ def test_blockwise_metrics_equal_the_formulas(long_pair):
     r, y = long_pair
     e = y - r
     m = tracking_metrics(r, y, FS)
-    assert m["rms_error_percent"] == pytest.approx(100 * np.sqrt(np.sum(e ** 2) / np.sum(r ** 2)),
-                                                   rel=1e-12)
+    assert m["rms_error_percent"] == pytest.approx(
+        100 * np.sqrt(np.sum(e**2) / np.sum(r**2)), rel=1e-12
+    )
     assert m["J2_percent"] == pytest.approx(100 * np.std(e) / np.std(r), rel=1e-12)
     assert m["peak_error_m"] == np.max(np.abs(e))
-    assert m["rms_error_m"] == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-12)
+    assert m["rms_error_m"] == pytest.approx(np.sqrt(np.mean(e**2)), rel=1e-12)
     ti = 0.5 * np.sum(0.5 * (r[1:] + r[:-1]) * np.diff(y) - 0.5 * (y[1:] + y[:-1]) * np.diff(r))
     assert m["TI_m2"] == pytest.approx(ti, rel=1e-9)
     assert m["J1_ms"] == 1000.0 * 7 / FS
@@ -168,8 +177,7 @@ def test_blockwise_metrics_equal_the_formulas(long_pair):
     w = np.abs(xd) ** 2
     f = np.fft.rfftfreq(r.size, 1 / FS)
     assert m["fei_f_eq_hz"] == pytest.approx(np.sum(f * w) / np.sum(w), rel=1e-12)
-    assert m["fei_amplitude"] == pytest.approx(abs(np.sum(xm * np.conj(xd)) / np.sum(w)),
-                                               rel=1e-12)
+    assert m["fei_amplitude"] == pytest.approx(abs(np.sum(xm * np.conj(xd)) / np.sum(w)), rel=1e-12)
 
 
 def test_metrics_memory_is_bounded(long_pair):
@@ -187,7 +195,7 @@ def test_metrics_memory_is_bounded(long_pair):
 
 def test_huge_displacements_are_refused_without_runtime_warnings(reference):
     with warnings.catch_warnings():
-        warnings.simplefilter("error")      # an overflow RuntimeWarning would fail here
+        warnings.simplefilter("error")  # an overflow RuntimeWarning would fail here
         with pytest.raises(EvaluationError, match="overflows beyond 1e\\+150 m"):
             tracking_metrics(1e300 * reference, 1e300 * reference, FS)
 
@@ -195,7 +203,7 @@ def test_huge_displacements_are_refused_without_runtime_warnings(reference):
 def test_tiny_reference_is_refused_and_large_fei_exponents_stay_finite(reference):
     with pytest.raises(EvaluationError, match="underflows below 1e-150 m"):
         tracking_metrics(1e-300 * reference, 1e-300 * reference, FS)
-    y = 0.9 * np.roll(reference, 3)          # a pure delay of 3 samples, scaled
+    y = 0.9 * np.roll(reference, 3)  # a pure delay of 3 samples, scaled
     # l -> infinity weights the largest bin alone: exactly the gain and the delay
     index = fei(reference, y, FS, l=1e300)
     assert index["amplitude"] == pytest.approx(0.9, rel=1e-12)

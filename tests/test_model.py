@@ -28,26 +28,47 @@ def test_avga_string_expands_like_numpy():
 def test_parser_agrees_with_sympy_on_our_own_expressions():
     """SymPy checks trusted strings we wrote; the parser never hands user text to SymPy."""
     s = sp.Symbol("s")
-    cases = ["-(s+2)^2/(3*s**3 - s + 0.5)", "2/(s*(s+1)) + 1", "(s^2-4)/(s-2)", "1e-3*s^-2*(s+1)^3",
-             "+s - -s", "((((s))))/(.5*s+4.)"]
+    cases = [
+        "-(s+2)^2/(3*s**3 - s + 0.5)",
+        "2/(s*(s+1)) + 1",
+        "(s^2-4)/(s-2)",
+        "1e-3*s^-2*(s+1)^3",
+        "+s - -s",
+        "((((s))))/(.5*s+4.)",
+    ]
     for text in cases:
         num, den = parse_model(text)
         ref = sp.cancel(sp.sympify(text.replace("^", "**"), rational=True))
         rn, rd = sp.fraction(ref)
         rn, rd = sp.Poly(rn, s), sp.Poly(rd, s)
         lead = rd.LC()
-        assert [sp.Rational(c.numerator, c.denominator) for c in num] == [c / lead for c in rn.all_coeffs()]
-        assert [sp.Rational(c.numerator, c.denominator) for c in den] == [c / lead for c in rd.all_coeffs()]
+        assert [sp.Rational(c.numerator, c.denominator) for c in num] == [
+            c / lead for c in rn.all_coeffs()
+        ]
+        assert [sp.Rational(c.numerator, c.denominator) for c in den] == [
+            c / lead for c in rd.all_coeffs()
+        ]
 
 
-@pytest.mark.parametrize("text,match", [
-    ("__import__('os').system('touch PWNED')", "unknown token '__import__'"),
-    ("exec('1')", "unknown token 'exec'"),
-    ("(s+1", "expected '\\)'"), ("s+1)", "unbalanced"), ("", "empty"), ("s^100", "too large"),
-    ("s^1.5", "integer"), ("1e999*s", "out of range"), ("2s", "unexpected 's'"),
-    ("s ++", "unexpected end"), ("1/(s-s)", "division by zero"), ("nan", "unknown model"),
-    ("inf*s", "unknown token 'inf'"), ("s $ 2", "unknown token '\\$'"),
-])
+@pytest.mark.parametrize(
+    "text,match",
+    [
+        ("__import__('os').system('touch PWNED')", "unknown token '__import__'"),
+        ("exec('1')", "unknown token 'exec'"),
+        ("(s+1", "expected '\\)'"),
+        ("s+1)", "unbalanced"),
+        ("", "empty"),
+        ("s^100", "too large"),
+        ("s^1.5", "integer"),
+        ("1e999*s", "out of range"),
+        ("2s", "unexpected 's'"),
+        ("s ++", "unexpected end"),
+        ("1/(s-s)", "division by zero"),
+        ("nan", "unknown model"),
+        ("inf*s", "unknown token 'inf'"),
+        ("s $ 2", "unknown token '\\$'"),
+    ],
+)
 def test_bad_model_strings(text, match, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ModelError, match=match):
@@ -90,8 +111,12 @@ def test_from_physical_is_eq_7():
     g = Plant.from_physical(**p)
     tau = p["V_t"] / (4 * p["beta_e"] * p["K_c"])
     gain = p["K_p"] * p["K_q"] * p["A"] / p["K_c"]
-    den = [tau * p["m"], p["m"] + tau * p["c"], p["c"] + tau * p["k"] + p["A"] ** 2 / p["K_c"],
-           p["k"] + gain]
+    den = [
+        tau * p["m"],
+        p["m"] + tau * p["c"],
+        p["c"] + tau * p["k"] + p["A"] ** 2 / p["K_c"],
+        p["k"] + gain,
+    ]
     np.testing.assert_allclose(g.den_float, den, rtol=1e-14)
     np.testing.assert_allclose(g.num_float, [gain], rtol=1e-14)
 
@@ -120,8 +145,11 @@ def test_python_control_duck_typed_without_importing_it():
     assert g.num == (2, 1) and g.den == (1, 3, 2)
     import subprocess
     import sys
-    probe = ("import sys, ffgen, ffgen.derive.plant as m; m.as_plant('avgA'); "
-             "print('control' in sys.modules)")
+
+    probe = (
+        "import sys, ffgen, ffgen.derive.plant as m; m.as_plant('avgA'); "
+        "print('control' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"  # python-control is never imported by us
     TransferFunction.dt = 0.01
@@ -171,14 +199,17 @@ def test_exact_rationals_stay_exact():
     assert g.den == (Fraction(2**60 + 1), Fraction(7))
 
 
-@pytest.mark.parametrize("text", [
-    "\uff11/(s+1)",              # fullwidth digit one
-    "1/(s+\u0661)",              # Arabic-Indic digit one
-    "1/(s+1\u0660)",             # Arabic-Indic zero after an ASCII digit
-    "1/(s^\u00b2+1)",            # superscript two as an exponent
-    "1/(s+1)\u00a0*s",           # no-break space between tokens
-    "1/(s\u2212 1)",             # minus sign
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "\uff11/(s+1)",  # fullwidth digit one
+        "1/(s+\u0661)",  # Arabic-Indic digit one
+        "1/(s+1\u0660)",  # Arabic-Indic zero after an ASCII digit
+        "1/(s^\u00b2+1)",  # superscript two as an exponent
+        "1/(s+1)\u00a0*s",  # no-break space between tokens
+        "1/(s\u2212 1)",  # minus sign
+    ],
+)
 def test_model_strings_are_ascii_only(text):
     """Python's \\d, str.isdigit and Fraction accept non-ASCII digits; the grammar does not."""
     with pytest.raises(ModelError, match="unknown token"):

@@ -7,8 +7,15 @@ import pytest
 import ffgen
 from ffgen.backends.base import template_root
 
-TEMPLATES = ["c/controller.c.j2", "c/controller.h.j2", "python/module.py.j2",
-             "sfunction/sfun.c.j2", "mex/gateway.c.j2", "lqg_c/lqg.c.j2", "lqg_python/lqg.py.j2"]
+TEMPLATES = [
+    "c/controller.c.j2",
+    "c/controller.h.j2",
+    "python/module.py.j2",
+    "sfunction/sfun.c.j2",
+    "mex/gateway.c.j2",
+    "lqg_c/lqg.c.j2",
+    "lqg_python/lqg.py.j2",
+]
 
 
 def test_templates_are_package_resources():
@@ -19,7 +26,8 @@ def test_templates_are_package_resources():
 
 def test_ci_tests_the_installed_wheel():
     if os.environ.get("FFGEN_EXPECT_INSTALLED") != "1":
-        pytest.skip("local development uses an editable install (.ci/run sets "
-                    "FFGEN_EXPECT_INSTALLED=1)")
+        pytest.skip(
+            "local development uses an editable install (.ci/run sets FFGEN_EXPECT_INSTALLED=1)"
+        )
     assert "site-packages" in ffgen.__file__
     assert "site-packages" in str(template_root())

@@ -33,16 +33,17 @@ def eq34_taps(plant_name, fs=2000):
     plant = ffgen.Plant.builtin(plant_name)
     a0, a1, a2, a3 = [c / plant.num[0] for c in reversed(plant.den)]
     dt = Fraction(1, fs)
-    return [a0 + 3 * a1 / (2 * dt) + 2 * a2 / dt**2 + 5 * a3 / (2 * dt**3),
-            -2 * a1 / dt - 5 * a2 / dt**2 - 9 * a3 / dt**3,
-            a1 / (2 * dt) + 4 * a2 / dt**2 + 12 * a3 / dt**3,
-            -a2 / dt**2 - 7 * a3 / dt**3,
-            3 * a3 / (2 * dt**3)]
+    return [
+        a0 + 3 * a1 / (2 * dt) + 2 * a2 / dt**2 + 5 * a3 / (2 * dt**3),
+        -2 * a1 / dt - 5 * a2 / dt**2 - 9 * a3 / dt**3,
+        a1 / (2 * dt) + 4 * a2 / dt**2 + 12 * a3 / dt**3,
+        -a2 / dt**2 - 7 * a3 / dt**3,
+        3 * a3 / (2 * dt**3),
+    ]
 
 
 def iir():
-    return ffgen.design("avgA", fs=2000, method="lowpass", lowpass_order=3,
-                        lowpass_cutoff_hz=100.0)
+    return ffgen.design("avgA", fs=2000, method="lowpass", lowpass_order=3, lowpass_cutoff_hz=100.0)
 
 
 def test_fir_figures_from_eq_34():
@@ -51,9 +52,9 @@ def test_fir_figures_from_eq_34():
     total = sum(taps)
     assert report.dc_gain == pytest.approx(float(total), rel=1e-12)
     assert report.cancellation_ratio == pytest.approx(
-        float(sum(abs(t) for t in taps) / abs(total)), rel=1e-12)
-    assert report.noise_gain == pytest.approx(math.sqrt(float(sum(t * t for t in taps))),
-                                              rel=1e-12)
+        float(sum(abs(t) for t in taps) / abs(total)), rel=1e-12
+    )
+    assert report.noise_gain == pytest.approx(math.sqrt(float(sum(t * t for t in taps))), rel=1e-12)
     # DESIGN.md: taps sum to about 1.006 while their absolute values sum to about 1.7e4
     assert 1.0055 < report.dc_gain < 1.0065 and 1.6e4 < report.cancellation_ratio < 1.8e4
 
@@ -108,9 +109,9 @@ def _float32_step(b, a, x):
     nb, na, n = len(b), len(a) - 1, len(x)
     if na == 0:
         xp = np.r_[np.zeros(nb - 1, np.float32), x]
-        u = b32[0] * xp[nb - 1:]
+        u = b32[0] * xp[nb - 1 :]
         for k in range(1, nb):
-            u = u + b32[k] * xp[nb - 1 - k:nb - 1 - k + n]
+            u = u + b32[k] * xp[nb - 1 - k : nb - 1 - k + n]
         return u
     xh, uh, out = [np.float32(0)] * nb, [np.float32(0)] * na, np.empty(n, np.float32)
     for i in range(n):
@@ -145,7 +146,7 @@ def test_float_model_against_float32_computation(case):
     skip = 500  # start-up from zero history is not the modelled regime
     rel = (got[skip:] - ref[skip:]) / ref[skip:]
     expected, bound = rounding_error(ff.b, ff.a, "float", magnitude)
-    measured = math.sqrt(np.mean(rel ** 2))
+    measured = math.sqrt(np.mean(rel**2))
     assert expected / 3 <= measured <= expected * 3
     assert np.max(np.abs(rel)) <= bound
 
@@ -162,13 +163,13 @@ def test_double_model_against_long_double_reference():
     x = x_ld.astype(float)
     b_ld = np.array([np.longdouble(str(sp.N(v, 30))) for v in ff.b_exact])
     xp_ld, xp = np.r_[np.zeros(4, np.longdouble), x_ld], np.r_[np.zeros(4), x]
-    ref = sum(b_ld[k] * xp_ld[4 - k:4 - k + n] for k in range(5))
+    ref = sum(b_ld[k] * xp_ld[4 - k : 4 - k + n] for k in range(5))
     got = ff.b[0] * xp[4:]
     for k in range(1, 5):
-        got = got + ff.b[k] * xp[4 - k:4 - k + n]
+        got = got + ff.b[k] * xp[4 - k : 4 - k + n]
     rel = ((got[10:] - ref[10:]) / ref[10:]).astype(float)
     expected, bound = rounding_error(ff.b, ff.a, "double", magnitude)
-    assert expected / 3 <= math.sqrt(np.mean(rel ** 2)) <= expected * 3
+    assert expected / 3 <= math.sqrt(np.mean(rel**2)) <= expected * 3
     assert np.max(np.abs(rel)) <= bound
 
 
@@ -192,9 +193,17 @@ def test_benign_design_accepts_float():
     assert report.rel_error_float < 5 * 2.0**-24
 
 
-@pytest.mark.parametrize("kwargs", [{"input_bits": 0}, {"input_bits": True},
-                                    {"input_range_v": -1.0}, {"float_bound": float("nan")},
-                                    {"metres_per_volt": 0}, {"input_magnitude_m": "1"}])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"input_bits": 0},
+        {"input_bits": True},
+        {"input_range_v": -1.0},
+        {"float_bound": float("nan")},
+        {"metres_per_volt": 0},
+        {"input_magnitude_m": "1"},
+    ],
+)
 def test_bad_options_refused(kwargs):
     with pytest.raises(CodegenError):
         PrecisionOptions(**kwargs)
@@ -209,10 +218,12 @@ def test_report_text_and_json_ready():
 
 # -- exact DC gain, two causes, the difference form, refusals ------------------------------------
 
+
 def _support(module):
     """A module of tests/support (the tests run with --import-mode=importlib)."""
     import importlib.util
     from pathlib import Path
+
     path = Path(__file__).parent / "support" / f"{module}.py"
     spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
     mod = importlib.util.module_from_spec(spec)
@@ -246,13 +257,12 @@ def _nabla_series_weights(ff, p):
     total = d[0] / n0
     for j in range(1, len(d)):
         series = sp.series((-sp.log(1 - nabla)) ** j, nabla, 0, j + p).removeO()
-        total += d[j] / n0 * sp.expand(series) / dt ** j
+        total += d[j] / n0 * sp.expand(series) / dt**j
     poly = sp.Poly(sp.expand(total), nabla)
-    return [poly.coeff_monomial(nabla ** k) for k in range(poly.degree() + 1)]
+    return [poly.coeff_monomial(nabla**k) for k in range(poly.degree() + 1)]
 
 
-@pytest.mark.parametrize("plant, fs, p", [("avgA", 2000, 2), ("0.0A", 2000, 4),
-                                          ("bench", 4096, 3)])
+@pytest.mark.parametrize("plant, fs, p", [("avgA", 2000, 2), ("0.0A", 2000, 4), ("bench", 4096, 3)])
 def test_difference_weights_are_the_stencils_in_backward_differences(plant, fs, p):
     model = REFERENCE.benchmark_plant() if plant == "bench" else plant
     ff = ffgen.design(model, fs=fs, method="bdm", accuracy=p)
@@ -265,22 +275,25 @@ def test_the_two_causes_are_separated():
     precision is sigma u |X| sqrt(sum b^2) / |Y| in either, and float's is 2^29 times double's."""
     ff = ffgen.design(REFERENCE.ten_pole_plant(), fs=4096, accuracy=6)
     r = precision_report(ff)
-    b = [Fraction(str(sp.N(v, 50))) if not v.is_Rational else Fraction(int(v.p), int(v.q))
-         for v in ff.b_exact]
+    b = [
+        Fraction(str(sp.N(v, 50))) if not v.is_Rational else Fraction(int(v.p), int(v.q))
+        for v in ff.b_exact
+    ]
     dc = sum(b)
     assert dc == 1
     rounded_dc = sum(Fraction(v) for v in ff.b)
     assert float(abs(rounded_dc - dc)) <= r.direct_error_double <= 2 * float(abs(rounded_dc - dc))
-    assert r.difference_error_double < 4 * 2.0 ** -53
+    assert r.difference_error_double < 4 * 2.0**-53
     noise = math.sqrt(sum(float(v) ** 2 for v in b))
     assert r.noise_gain == pytest.approx(noise, rel=1e-12)
-    assert r.input_error_double == pytest.approx(2.0 ** -53 / math.sqrt(3) * noise, rel=1e-9)
-    assert r.input_error_float == pytest.approx(2.0 ** 29 * r.input_error_double, rel=1e-12)
+    assert r.input_error_double == pytest.approx(2.0**-53 / math.sqrt(3) * noise, rel=1e-9)
+    assert r.input_error_float == pytest.approx(2.0**29 * r.input_error_double, rel=1e-12)
     assert r.default_realization("double") == "difference"
 
 
-@pytest.mark.parametrize("case", [("avgA", "bdm", 2000), ("0.0A", "cdm", 2000),
-                                  ("bench", "bdm", 4096)])
+@pytest.mark.parametrize(
+    "case", [("avgA", "bdm", 2000), ("0.0A", "cdm", 2000), ("bench", "bdm", 4096)]
+)
 def test_realization_models_against_double_computations(case):
     """Both realizations computed in double (the generated evaluation order) against the
     exact filter on the same doubles: measured RMS relative error within a factor 3 of each
@@ -307,10 +320,12 @@ def test_realization_models_against_double_computations(case):
         u = w[0] * e[0]
         for k in range(1, len(w)):
             u = u + w[k] * e[k]
-        ds = e[:len(w) - 1]
+        ds = e[: len(w) - 1]
         difference.append(u)
-    for got, predicted in ((direct, report.direct_error_double),
-                           (difference, report.difference_error_double)):
+    for got, predicted in (
+        (direct, report.direct_error_double),
+        (difference, report.difference_error_double),
+    ):
         measured = math.sqrt(np.mean(((np.asarray(got) - exact) / exact) ** 2))
         assert predicted / 3 <= measured <= predicted * 3
 
@@ -322,20 +337,28 @@ def test_refusals_name_the_cause_and_the_remedy():
         check_error(big, "big", "double", "difference")
     check_error(big, "big", "double", "difference", force=True)
     # avgA BDM2 with a bound between its difference-form and direct-form predictions
-    tight = precision_report(ffgen.design("avgA", fs=2000),
-                             PrecisionOptions(double_bound=7e-13))
-    assert tight.predicted_error("difference", "double") < 7e-13 \
+    tight = precision_report(ffgen.design("avgA", fs=2000), PrecisionOptions(double_bound=7e-13))
+    assert (
+        tight.predicted_error("difference", "double")
+        < 7e-13
         < tight.predicted_error("direct", "double")
+    )
     assert tight.default_realization("double") == "difference"
     check_error(tight, "tight", "double", "difference")
-    with pytest.raises(CodegenError, match=r"cancel 1.72e\+04-fold.*use --realization "
-                                           r"difference, or --force"):
+    with pytest.raises(
+        CodegenError,
+        match=r"cancel 1.72e\+04-fold.*use --realization "
+        r"difference, or --force",
+    ):
         check_error(tight, "tight", "double", "direct")
     paper = precision_report(ffgen.design("avgA", fs=2000))
     assert paper.default_realization("double") == "direct"
     check_error(paper, "paper", "double", "direct")
-    with pytest.raises(CodegenError, match=r"^float refused for paper: .*use double, or "
-                                           r"--force-float$"):
+    with pytest.raises(
+        CodegenError,
+        match=r"^float refused for paper: .*use double, or "
+        r"--force-float$",
+    ):
         check_float(paper, "paper")
     assert paper.default_realization("float") == "difference"
 
@@ -347,11 +370,12 @@ def test_input_quantization_warning():
     report = precision_report(ff)
     lsb = 2 * 3.8 / 2**18 * (0.1524 / 3.8)
     noise = math.sqrt(sum(v * v for v in ff.b))
-    assert report.noise_fraction == pytest.approx(lsb / math.sqrt(12) * noise / 0.1524,
-                                                  rel=1e-12)
+    assert report.noise_fraction == pytest.approx(lsb / math.sqrt(12) * noise / 0.1524, rel=1e-12)
     text = report.warning_text(ff.name)
-    assert text.startswith("ff_avgA_bdm2: 18-bit input quantization gives 0.00304 m RMS of "
-                           "command noise (2% of the +-0.1524 m command range")
+    assert text.startswith(
+        "ff_avgA_bdm2: 18-bit input quantization gives 0.00304 m RMS of "
+        "command noise (2% of the +-0.1524 m command range"
+    )
     assert "\n" not in text and "WARNING" in "\n".join(report.lines("double", "direct"))
     quiet = precision_report(ff, PrecisionOptions(input_bits=24))
     assert not quiet.noise_warning and quiet.warning_text(ff.name) is None
@@ -363,7 +387,12 @@ def test_report_names_the_realization_and_json_has_both():
     assert "realization: difference form, predicted double error" in text
     assert text.endswith("  this code: double")
     data = report.to_dict()
-    for key in ("direct_error_double", "difference_error_double", "input_error_double",
-                "dc_gain_direct", "noise_fraction"):
+    for key in (
+        "direct_error_double",
+        "difference_error_double",
+        "input_error_double",
+        "dc_gain_direct",
+        "noise_fraction",
+    ):
         assert key in data
     json.dumps(data, allow_nan=False)

@@ -45,8 +45,9 @@ def test_csv_with_header_named_columns(tmp_path, columns):
     assert rec.duration == pytest.approx(N / 2000.0)
 
 
-@pytest.mark.parametrize("header", [("time", "u", "y"), ("t", "cmd", "displacement"),
-                                    ("t", "a", "b")])
+@pytest.mark.parametrize(
+    "header", [("time", "u", "y"), ("t", "cmd", "displacement"), ("t", "a", "b")]
+)
 def test_csv_time_column_and_aliases(tmp_path, columns, header):
     t, u, y = columns
     path = write_rows(tmp_path / "r.csv", zip(t, u, y), header=header)
@@ -107,8 +108,9 @@ def test_npy_record(tmp_path, columns):
     np.testing.assert_array_equal(read_record(tmp_path / "w.npy", 2000, columns=(1, 2)).measured, y)
 
 
-@pytest.mark.parametrize("array", [np.zeros(N), np.zeros((N, 1)), np.zeros((N, 2), complex),
-                                   np.array([["a", "b"]] * N)])
+@pytest.mark.parametrize(
+    "array", [np.zeros(N), np.zeros((N, 1)), np.zeros((N, 2), complex), np.array([["a", "b"]] * N)]
+)
 def test_npy_bad_shapes_and_types(tmp_path, array):
     np.save(tmp_path / "r.npy", array)
     with pytest.raises(DataFileError):
@@ -215,16 +217,23 @@ def test_errors_are_ffgen_errors():
 # -- bounded, streamed reading ----------------------------------------------------------------
 def _cli(*argv, timeout=60):
     """``python -m ffgen`` in a fresh process; a hang fails the test instead of stalling it."""
-    return subprocess.run([sys.executable, "-m", "ffgen", *map(str, argv)],
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "ffgen", *map(str, argv)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 @pytest.mark.parametrize("special", ["/dev/zero", "fifo", "folder"])
 def test_only_regular_files_are_read(tmp_path, special):
-    path = {"/dev/zero": Path("/dev/zero"), "fifo": tmp_path / "r.csv",
-            "folder": tmp_path / "d.csv"}[special]
+    path = {
+        "/dev/zero": Path("/dev/zero"),
+        "fifo": tmp_path / "r.csv",
+        "folder": tmp_path / "d.csv",
+    }[special]
     if special == "fifo":
-        os.mkfifo(path)        # opening it for reading would block until a writer comes
+        os.mkfifo(path)  # opening it for reading would block until a writer comes
     elif special == "folder":
         path.mkdir()
     with pytest.raises(DataFileError, match="not a regular file|is a folder"):

@@ -49,23 +49,25 @@ def test_half_sample_is_compensated():
     held = fit_regularized(PLANT, FS, taps=6, band=(0.0, 8.0), noise_max=1e6)
     f = np.linspace(0.5, 8.0, 50)
     assert np.max(_rel_error(held, PLANT, f)) < 1e-3
-    assert np.max(_rel_error(plain, PLANT, f)) > 4e-3        # the half sample left: w dt / 2
+    assert np.max(_rel_error(plain, PLANT, f)) > 4e-3  # the half sample left: w dt / 2
 
 
 def test_noise_bound_is_met_and_trades_accuracy():
-    q = 2.0 ** -18 / math.sqrt(12.0)
-    results = [fit_regularized(PLANT, FS, taps=8, band=(0.0, 10.0), noise_rms=q, noise_max=m)
-               for m in (1.0, 0.3, 0.1)]
+    q = 2.0**-18 / math.sqrt(12.0)
+    results = [
+        fit_regularized(PLANT, FS, taps=8, band=(0.0, 10.0), noise_rms=q, noise_max=m)
+        for m in (1.0, 0.3, 0.1)
+    ]
     noise = [q * math.sqrt(sum(v * v for v in r.b)) for r in results]
     errors = [r.info_dict()["max_rel_error"] for r in results]
     for got, bound in zip(noise, (1.0, 0.3, 0.1)):
-        assert got <= bound * (1 + 1e-9) and got > 0.95 * bound     # active: on the bound
+        assert got <= bound * (1 + 1e-9) and got > 0.95 * bound  # active: on the bound
     assert errors[0] < errors[1] < errors[2]
 
 
 def test_infeasible_noise_bound():
     with pytest.raises(FitError, match="infeasible"):
-        fit_regularized(PLANT, FS, taps=4, band=(0.0, 5.0), noise_max=0.1)   # DC alone: 0.5
+        fit_regularized(PLANT, FS, taps=4, band=(0.0, 5.0), noise_max=0.1)  # DC alone: 0.5
 
 
 def test_coloured_noise_penalty_equals_the_taps_quadratic_form():
@@ -80,11 +82,12 @@ def test_coloured_noise_penalty_equals_the_taps_quadratic_form():
 
 
 def test_out_of_band_bound():
-    ff = fit_regularized(PLANT, FS, taps=24, band=(0.0, 10.0), out_gain_max=40.0,
-                         noise_max=1e5)
+    ff = fit_regularized(PLANT, FS, taps=24, band=(0.0, 10.0), out_gain_max=40.0, noise_max=1e5)
     f = np.linspace(10.0, FS / 2, 4000)
-    assert np.max(np.abs(_response(ff.b, ff.a, f) * PLANT.freqresp(f)
-                         * np.exp(-1j * np.pi * f / FS))) <= 40.0 * 1.02
+    assert (
+        np.max(np.abs(_response(ff.b, ff.a, f) * PLANT.freqresp(f) * np.exp(-1j * np.pi * f / FS)))
+        <= 40.0 * 1.02
+    )
     with pytest.raises(FitError, match="out-of-band bound"):
         fit_regularized(PLANT, FS, taps=3, band=(0.0, 10.0), out_gain_max=0.5)
 
@@ -92,7 +95,7 @@ def test_out_of_band_bound():
 def test_fixed_poles_are_the_matched_butterworth():
     a = butterworth_denominator(2, 200.0, FS)
     wc = 2 * math.pi * 200.0
-    poles = wc * np.exp(1j * np.array([3, 5]) * math.pi / 4)      # the analog pair
+    poles = wc * np.exp(1j * np.array([3, 5]) * math.pi / 4)  # the analog pair
     assert np.allclose(sorted(np.roots(a), key=np.imag), sorted(np.exp(poles / FS), key=np.imag))
     ff = fit_regularized(PLANT, FS, taps=6, band=(0.0, 8.0), poles=(2, 200.0), noise_max=1e6)
     assert ff.method == "fit-iir" and tuple(ff.a) == a
@@ -103,8 +106,9 @@ def test_robust_fits_lower_the_errors_over_the_plants():
     """Plants on one side of the nominal (a3 larger by 1 and 2 sigma): the robust fits move
     toward them. (The inverse is linear in a3, so plants placed symmetrically would leave the
     nominal fit already balanced.)"""
-    plants = [control_plant(Parameters(a3=NOMINAL.a3 + s * PERTURBATION_STD["a3"]))
-              for s in (1.0, 2.0)]
+    plants = [
+        control_plant(Parameters(a3=NOMINAL.a3 + s * PERTURBATION_STD["a3"])) for s in (1.0, 2.0)
+    ]
     kw = dict(taps=8, band=(0.0, 10.0), noise_max=1e6)
     nominal = fit_regularized(PLANT, FS, **kw)
     mean = fit_regularized(PLANT, FS, plants=plants, **kw)
@@ -119,9 +123,10 @@ def test_robust_fits_lower_the_errors_over_the_plants():
 
 
 def test_sources_fit_is_a_sourced_feedforward():
-    q = 2.0 ** -18 / math.sqrt(12.0)
-    src = fit_regularized(PLANT, FS, taps=(1, 1, 6), derivatives=(0, 1, 2), band=(0.0, 30.0),
-                          noise_rms=(q, q, 2.2e-3))
+    q = 2.0**-18 / math.sqrt(12.0)
+    src = fit_regularized(
+        PLANT, FS, taps=(1, 1, 6), derivatives=(0, 1, 2), band=(0.0, 30.0), noise_rms=(q, q, 2.2e-3)
+    )
     assert isinstance(src, SourcedFeedforward) and src.derivatives == (0, 1, 2)
     f = np.linspace(0.0, 30.0, 100)
     t = src.freqresp(f) * PLANT.freqresp(f) * np.exp(-1j * np.pi * f / FS)
@@ -136,11 +141,21 @@ def test_result_feeds_every_code_generator():
     assert "ls6.c" in files and "ls6_step" in files["ls6.h"]
 
 
-@pytest.mark.parametrize("kwargs", [dict(taps=0), dict(taps=300), dict(derivatives=(1, 2)),
-                                    dict(derivatives=(0, 0)), dict(robust="median"),
-                                    dict(noise_rms=-1.0), dict(noise_max=0.0),
-                                    dict(band=(5.0, 1.0)), dict(name="bad name"),
-                                    dict(poles=(2, 3000.0))])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(taps=0),
+        dict(taps=300),
+        dict(derivatives=(1, 2)),
+        dict(derivatives=(0, 0)),
+        dict(robust="median"),
+        dict(noise_rms=-1.0),
+        dict(noise_max=0.0),
+        dict(band=(5.0, 1.0)),
+        dict(name="bad name"),
+        dict(poles=(2, 3000.0)),
+    ],
+)
 def test_bad_requests(kwargs):
     kwargs = {"taps": 6, "band": (0.0, 8.0), **kwargs}
     with pytest.raises(FFGenError):

@@ -43,25 +43,31 @@ def test_report_folder_has_markdown_and_every_linked_png(paper_report):
     for name in linked:
         assert (out / name).read_bytes()[:8] == PNG_MAGIC
     pngs = sorted(p.name for p in out.glob("*.png"))
-    assert sorted(set(linked)) == pngs                     # no orphan plot either
+    assert sorted(set(linked)) == pngs  # no orphan plot either
     assert sorted(result["files"]) == sorted(pngs + ["report.md"])
     for heading in ("## Design", "## Frequency domain", "## LQG feedback", "## Virtual Table 3"):
         assert heading in md
-    assert "| b[4] (E) |" in md                           # coefficient table of the 5-tap BDM
+    assert "| b[4] (E) |" in md  # coefficient table of the 5-tap BDM
 
 
 def test_paper_setting_rows_and_conditions(paper_report):
     _, result = paper_report
     rows = {(r["condition"], r["row"]) for r in result["table"]}
     for cond, own in (("pulse", "avgA"), ("0.0A", "0.0A"), ("2.5A", "2.5A")):
-        for row in ("None", f"G_FF,{own} CDM", f"G_FF,{own} BDM", f"G_FF,{own} fitted FIR5",
-                    "G_FF,avgA CDM + LQG", "G_FF,avgA BDM + LQG"):
+        for row in (
+            "None",
+            f"G_FF,{own} CDM",
+            f"G_FF,{own} BDM",
+            f"G_FF,{own} fitted FIR5",
+            "G_FF,avgA CDM + LQG",
+            "G_FF,avgA BDM + LQG",
+        ):
             assert (cond, row) in rows
     assert ("0.0A", "G_FF,avgA BDM (mismatched)") in rows
 
 
 def eq41(r, y):
-    return 100 * np.sqrt(np.sum((r - y) ** 2) / np.sum(r ** 2))
+    return 100 * np.sqrt(np.sum((r - y) ** 2) / np.sum(r**2))
 
 
 @pytest.mark.parametrize("cond", ["0.0A", "2.5A"])
@@ -80,8 +86,9 @@ def test_none_row_is_the_plant_alone(paper_report, cond):
 def test_matched_bdm_is_near_the_hold_delay_floor(paper_report):
     # On its own model the BDM leaves mainly the ZOH half-sample delay: same order as the floor.
     _, result = paper_report
-    row = next(r for r in result["table"] if r["condition"] == "0.0A"
-               and r["row"] == "G_FF,0.0A BDM")
+    row = next(
+        r for r in result["table"] if r["condition"] == "0.0A" and r["row"] == "G_FF,0.0A BDM"
+    )
     floor = t3.hold_delay_floor_percent((0.0, 5.0), 2000.0)
     assert 0.5 * floor < row["rms"][0] < 2.0 * floor
 
@@ -111,8 +118,11 @@ def design_file(tmp_path, report_table: str):
 
 
 def test_design_file_report_table(tmp_path):
-    spec = design_file(tmp_path, '[report]\nplants = ["2.5A", "0.0A"]\nseconds = 3.0\n'
-                                 'fit = false\nlqg = {process_noise = 1e-2}\n')
+    spec = design_file(
+        tmp_path,
+        '[report]\nplants = ["2.5A", "0.0A"]\nseconds = 3.0\n'
+        "fit = false\nlqg = {process_noise = 1e-2}\n",
+    )
     result = write_design_report(spec, tmp_path / "out")
     conds = [r["condition"] for r in result["table"]]
     assert conds[0] == "pulse" and set(conds) == {"pulse", "2.5A", "0.0A"}
@@ -121,15 +131,18 @@ def test_design_file_report_table(tmp_path):
     assert "process_noise = 0.01" in md and "3 s" in md
 
 
-@pytest.mark.parametrize("table, match", [
-    ("[report]\nbogus = 1\n", "unknown key"),
-    ('[report]\nplants = ["2.5A", "0.0A"]\npulse_hz = 1500.0\n', "Nyquist"),
-    ('[report]\nplants = ["2.5A"]\npulse = true\n', "two plants"),
-    ('[report]\nplants = ["nosuchmodel"]\n', "plants"),
-    ("[report]\nseconds = -1.0\n", "seconds"),
-    ("[report]\nlqg = {q = 0.0}\n", "q"),
-    ("[report]\nlqg = {gain = 1.0}\n", "lqg"),
-])
+@pytest.mark.parametrize(
+    "table, match",
+    [
+        ("[report]\nbogus = 1\n", "unknown key"),
+        ('[report]\nplants = ["2.5A", "0.0A"]\npulse_hz = 1500.0\n', "Nyquist"),
+        ('[report]\nplants = ["2.5A"]\npulse = true\n', "two plants"),
+        ('[report]\nplants = ["nosuchmodel"]\n', "plants"),
+        ("[report]\nseconds = -1.0\n", "seconds"),
+        ("[report]\nlqg = {q = 0.0}\n", "q"),
+        ("[report]\nlqg = {gain = 1.0}\n", "lqg"),
+    ],
+)
 def test_bad_report_tables(tmp_path, table, match):
     # the strict loader refuses unknown keys on reading; the rest the report checks
     with pytest.raises(DesignFileError, match=match):
@@ -170,6 +183,7 @@ def test_out_is_a_file(tmp_path):
 def test_failure_midway_leaves_nothing(tmp_path, monkeypatch):
     def boom(*args, **kwargs):
         raise EvaluationError("simulated failure")
+
     monkeypatch.setattr(rep, "_explanations", boom)
     with pytest.raises(EvaluationError, match="simulated"):
         write_design_report(quick_spec(tmp_path), tmp_path / "out")
@@ -180,8 +194,9 @@ def test_failure_with_force_keeps_the_old_report(tmp_path, monkeypatch):
     out = tmp_path / "out"
     out.mkdir()
     (out / "old.md").write_text("old")
-    monkeypatch.setattr(rep, "_explanations", lambda *a: (_ for _ in ()).throw(
-        EvaluationError("simulated failure")))
+    monkeypatch.setattr(
+        rep, "_explanations", lambda *a: (_ for _ in ()).throw(EvaluationError("simulated failure"))
+    )
     with pytest.raises(EvaluationError):
         write_design_report(quick_spec(tmp_path), out, force=True)
     assert [p.name for p in out.iterdir()] == ["old.md"]
@@ -198,9 +213,14 @@ def test_cli_report(tmp_path, capsys):
     assert err.startswith("ffgen: error:") and err.count("\n") == 1
 
 
-@pytest.mark.parametrize("argv", [["report", "missing.toml", "--out", "o"],
-                                  ["report", "s^2+", "--out", "o"],
-                                  ["report", "--out", "o", "--seconds", "-3"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["report", "missing.toml", "--out", "o"],
+        ["report", "s^2+", "--out", "o"],
+        ["report", "--out", "o", "--seconds", "-3"],
+    ],
+)
 def test_cli_bad_input(tmp_path, monkeypatch, capsys, argv):
     monkeypatch.chdir(tmp_path)
     try:
@@ -213,13 +233,14 @@ def test_cli_bad_input(tmp_path, monkeypatch, capsys, argv):
 
 
 # -- work limits, figure options, progress -----------------------------------------------------
-@pytest.mark.parametrize("seconds, match", [("1e9", "more than the 5e+07 samples"),
-                                            ("20000", "lower --seconds")])
+@pytest.mark.parametrize(
+    "seconds, match", [("1e9", "more than the 5e+07 samples"), ("20000", "lower --seconds")]
+)
 def test_cli_runaway_report_is_refused_at_once(tmp_path, monkeypatch, capsys, seconds, match):
     monkeypatch.chdir(tmp_path)
     start = time.perf_counter()
     assert main(["report", "--out", "o", "--seconds", seconds]) == 2
-    assert time.perf_counter() - start < 20    # the paper setting's designs, no simulation
+    assert time.perf_counter() - start < 20  # the paper setting's designs, no simulation
     err = capsys.readouterr().err
     assert match in err and err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
@@ -235,11 +256,30 @@ def test_report_work_counts_every_simulation():
 
 def test_report_figures_in_svg_bode_style(tmp_path):
     path = tmp_path / "d.toml"
-    path.write_text('[plant]\nmodel = "avgA"\n[report]\nplants = ["2.5A", "0.0A"]\n'
-                    'fit = false\nnoise_std = 1e-6\n')
+    path.write_text(
+        '[plant]\nmodel = "avgA"\n[report]\nplants = ["2.5A", "0.0A"]\n'
+        "fit = false\nnoise_std = 1e-6\n"
+    )
     out = tmp_path / "o"
-    assert main(["report", str(path), "--out", str(out), "--seconds", "2", "--plot-format",
-                 "svg", "--plot-style", "bode", "--dpi", "80"]) == 0
+    assert (
+        main(
+            [
+                "report",
+                str(path),
+                "--out",
+                str(out),
+                "--seconds",
+                "2",
+                "--plot-format",
+                "svg",
+                "--plot-style",
+                "bode",
+                "--dpi",
+                "80",
+            ]
+        )
+        == 0
+    )
     md = (out / "report.md").read_text()
     linked = links(md)
     assert linked and all(name.endswith(".svg") for name in linked)
@@ -264,21 +304,24 @@ def test_show_progress_only_on_a_terminal_and_not_for_json():
 
         def isatty(self):
             return self.tty
+
     assert show_progress("text", Stream(True))
     assert not show_progress("json", Stream(True))
     assert not show_progress("text", Stream(False))
-    assert not show_progress("text", object())          # no isatty at all
+    assert not show_progress("text", object())  # no isatty at all
     assert list(progress(range(3), 3, "x", enabled=False)) == [0, 1, 2]
 
 
 @pytest.mark.parametrize("fmt", ["text", "json"])
 def test_cli_report_bar_on_a_terminal_only(tmp_path, monkeypatch, capsys, fmt):
-    monkeypatch.setattr(progress_module, "DELAY_S", 0.0)    # draw at once, however short
+    monkeypatch.setattr(progress_module, "DELAY_S", 0.0)  # draw at once, however short
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
     path = tmp_path / "d.toml"
     path.write_text('[plant]\nmodel = "avgA"\n[report]\nplants = ["2.5A"]\nfit = false\n')
-    assert main(["report", str(path), "--out", str(tmp_path / "o"), "--seconds", "2",
-                 "--format", fmt]) == 0
+    assert (
+        main(["report", str(path), "--out", str(tmp_path / "o"), "--seconds", "2", "--format", fmt])
+        == 0
+    )
     err = capsys.readouterr().err
     assert ("virtual Table 3" in err) == (fmt == "text")
     if fmt == "json":

@@ -38,6 +38,7 @@ def _nominal(result, label):
 
 # -- the published table and the floor ----------------------------------------------------------
 
+
 @pytest.mark.parametrize("case", [1, 2, 3, 4])
 def test_sample_controller_reproduces_table3(case, tool):
     tool("gcc")
@@ -69,6 +70,7 @@ def test_control_plant_is_the_benchmark_loop():
 
 
 # -- the exact one-step map --------------------------------------------------------------------
+
 
 def _literal_derivative(frame, p, x, u, f, ag):
     """The README's equations, written out: numerical substructure and control plant."""
@@ -108,6 +110,7 @@ def test_precomputed_map_is_one_literal_rk4_step():
 
 def test_reference_is_the_exact_first_order_hold():
     from scipy.linalg import expm
+
     frame = rths.load_case(3)
     ag = np.sin(np.arange(3000) * 2 * np.pi * 3 * DT) * np.linspace(0, 1, 3000)
     A = np.zeros((6, 6))
@@ -128,11 +131,13 @@ def test_reference_is_the_exact_first_order_hold():
 
 # -- controllers and code paths ----------------------------------------------------------------
 
+
 @pytest.mark.parametrize("controllers", [["sample"], ["bdm2+lqg", "avgA+pi"]])
 def test_c_and_python_paths_agree(controllers, short_motion, tool):
     tool("gcc")
-    runs = {code: rths.evaluate(controllers, motion=short_motion, code=code)
-            for code in ("c", "python")}
+    runs = {
+        code: rths.evaluate(controllers, motion=short_motion, code=code) for code in ("c", "python")
+    }
     for c_result, py_result in zip(runs["c"].controllers, runs["python"].controllers):
         assert (c_result["code"], py_result["code"]) == ("c", "python")
         assert np.allclose(c_result["nominal"]["J"], py_result["nominal"]["J"], rtol=1e-9)
@@ -167,13 +172,25 @@ def test_capacity_is_a_result_and_exit_status_3(tmp_path, short_motion, capsys, 
     assert 5.0 < rec["failure"]["time_s"] < 12.0
     motion = tmp_path / "m.npy"
     np.save(motion, np.vstack([short_motion.t, short_motion.ag]))
-    status = main(["rths", "--controller", "ideal", "--motion", str(motion), "--intensity", "2",
-                   "--format", "json"])
+    status = main(
+        [
+            "rths",
+            "--controller",
+            "ideal",
+            "--motion",
+            str(motion),
+            "--intensity",
+            "2",
+            "--format",
+            "json",
+        ]
+    )
     data = json.loads(capsys.readouterr().out)
     assert status == 3 and data["nominal"]["failed"] is True
 
 
 # -- Monte Carlo and executors -----------------------------------------------------------------
+
 
 def test_perturbed_runs_are_seeded_and_summarized(short_motion, tool):
     tool("gcc")
@@ -196,22 +213,40 @@ def test_executors_give_the_same_bytes(short_motion, tool):
     dump = lambda r: json.dumps(r.to_dict(), allow_nan=False)  # noqa: E731
     serial = dump(rths.evaluate(["sample", "bdm1"], **kwargs))
     assert dump(rths.evaluate(["sample", "bdm1"], jobs=2, **kwargs)) == serial
-    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                      dashboard_address=None) as cluster:
-        assert dump(rths.evaluate(["sample", "bdm1"], executor="dask", scheduler=cluster,
-                                  **kwargs)) == serial
+    with LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
+        assert (
+            dump(rths.evaluate(["sample", "bdm1"], executor="dask", scheduler=cluster, **kwargs))
+            == serial
+        )
 
 
 # -- the command line ----------------------------------------------------------------------------
 
+
 def test_cli_json_and_figures(tmp_path, capsys, short_motion, tool):
     tool("gcc")
     motion = tmp_path / "m.csv"
-    motion.write_text("\n".join(",".join(repr(float(v)) for v in row)
-                                for row in (short_motion.t, short_motion.ag)))
+    motion.write_text(
+        "\n".join(
+            ",".join(repr(float(v)) for v in row) for row in (short_motion.t, short_motion.ag)
+        )
+    )
     out = tmp_path / "figs"
-    status = main(["rths", "--compare", "sample,ideal", "--motion", str(motion),
-                   "--out", str(out), "--format", "json"])
+    status = main(
+        [
+            "rths",
+            "--compare",
+            "sample,ideal",
+            "--motion",
+            str(motion),
+            "--out",
+            str(out),
+            "--format",
+            "json",
+        ]
+    )
     data = json.loads(capsys.readouterr().out)
     assert status == 0
     assert data["case"] == 1 and data["motion"] == "m" and len(data["controllers"]) == 2
@@ -220,8 +255,13 @@ def test_cli_json_and_figures(tmp_path, capsys, short_motion, tool):
         assert {"J", "peak_force_N", "failed"} <= set(entry["nominal"])
         assert len(entry["nominal"]["J"]) == 9
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["J_compare.png", "ideal_error.png", "ideal_tracking.png",
-                     "sample_error.png", "sample_tracking.png"]
+    assert names == [
+        "J_compare.png",
+        "ideal_error.png",
+        "ideal_tracking.png",
+        "sample_error.png",
+        "sample_tracking.png",
+    ]
 
 
 def _write(path: Path, text: str) -> str:
@@ -231,7 +271,7 @@ def _write(path: Path, text: str) -> str:
 
 def _bad_inputs(tmp):
     np.save(tmp / "three.npy", np.zeros((3, 10)))
-    K = np.diag([1.0e6, 2.0e7, 2.0e7])   # floor 1 softer than the specimen's k_e
+    K = np.diag([1.0e6, 2.0e7, 2.0e7])  # floor 1 softer than the specimen's k_e
     return {
         "case": ["--case", "7"],
         "motion": ["--motion", "nowhere"],
@@ -239,11 +279,19 @@ def _bad_inputs(tmp):
         "non-finite": ["--motion", _write(tmp / "nan.csv", "0,0.1,0.2\n0,nan,0\n")],
         "intensity": ["--intensity", "0"],
         "perturbed": ["--perturbed", "-1"],
-        "frame": ["--frame", _write(tmp / "soft.toml", f"M = {(1e3 * np.eye(3)).tolist()!r}\n"
-                                    f"K = {K.tolist()!r}\nC = {(1e4 * np.eye(3)).tolist()!r}\n")],
+        "frame": [
+            "--frame",
+            _write(
+                tmp / "soft.toml",
+                f"M = {(1e3 * np.eye(3)).tolist()!r}\n"
+                f"K = {K.tolist()!r}\nC = {(1e4 * np.eye(3)).tolist()!r}\n",
+            ),
+        ],
         "fs": ["--controller", _write(tmp / "slow.toml", "fs = 2000.0\nb = [1.0]\n")],
-        "design-fs": ["--controller", _write(tmp / "design.toml",
-                                             "fs = 2000.0\n[plant]\nmodel = \"avgA\"\n")],
+        "design-fs": [
+            "--controller",
+            _write(tmp / "design.toml", 'fs = 2000.0\n[plant]\nmodel = "avgA"\n'),
+        ],
         "scheduler": ["--executor", "dask", "--scheduler", "tcp://127.0.0.1:9"],
     }
 
@@ -256,8 +304,21 @@ def _status(argv) -> int:
         return exc.code
 
 
-@pytest.mark.parametrize("what", ["case", "motion", "layout", "non-finite", "intensity",
-                                  "perturbed", "frame", "fs", "design-fs", "scheduler"])
+@pytest.mark.parametrize(
+    "what",
+    [
+        "case",
+        "motion",
+        "layout",
+        "non-finite",
+        "intensity",
+        "perturbed",
+        "frame",
+        "fs",
+        "design-fs",
+        "scheduler",
+    ],
+)
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(what, tmp_path, capsys):
     out = tmp_path / "out"
     assert _status(["rths", *_bad_inputs(tmp_path)[what], "--out", str(out)]) == 2
@@ -267,8 +328,15 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(what, tmp_path, caps
 
 
 def test_api_errors_are_typed():
-    for kwargs in (dict(case=5), dict(motion="mars"), dict(intensity=-1.0),
-                   dict(perturbed=-1), dict(seed=-3), dict(jobs=0), dict(code="fortran")):
+    for kwargs in (
+        dict(case=5),
+        dict(motion="mars"),
+        dict(intensity=-1.0),
+        dict(perturbed=-1),
+        dict(seed=-3),
+        dict(jobs=0),
+        dict(code="fortran"),
+    ):
         with pytest.raises(RTHSError):
             rths.evaluate(["sample"], **kwargs)
     assert issubclass(RTHSError, FFGenError) and issubclass(RTHSError, ValueError)

@@ -18,7 +18,7 @@ from ffgen.rths.linear import closed_loop_matrix, loop_matrices, spectral_radius
 from ffgen.rths.model import NOMINAL
 
 FS = 4096.0
-Q = 2.0 ** -18 / math.sqrt(12.0)
+Q = 2.0**-18 / math.sqrt(12.0)
 
 
 @pytest.fixture(scope="module")
@@ -61,10 +61,18 @@ def test_unstable_loop_is_flagged_before_the_run(short_motion, tool):
     """A long FIR whose |G_FF G| is large at a few hundred Hz destabilizes the hybrid loop
     (the specimen force fed back): the linear loop says so, the run fails."""
     tool("gcc")
-    long_fir = fit_regularized(rths.control_plant(), FS, taps=64, band=(0.0, 30.0),
-                               noise_rms=Q, noise_max=0.05, name="fir64")
-    short = fit_regularized(rths.control_plant(), FS, taps=6, band=(0.0, 8.0), noise_rms=Q,
-                            noise_max=0.3, name="fir6")
+    long_fir = fit_regularized(
+        rths.control_plant(),
+        FS,
+        taps=64,
+        band=(0.0, 30.0),
+        noise_rms=Q,
+        noise_max=0.05,
+        name="fir64",
+    )
+    short = fit_regularized(
+        rths.control_plant(), FS, taps=6, band=(0.0, 8.0), noise_rms=Q, noise_max=0.3, name="fir6"
+    )
     frame = load_case(1)
     assert spectral_radius(rths.feedforward(long_fir), frame, NOMINAL) > 1.0
     assert spectral_radius(rths.feedforward(short), frame, NOMINAL) < 1.0
@@ -83,8 +91,9 @@ def test_closed_loop_matrix_is_the_loop(which, short_motion, tool):
     elif which == "src+pi":
         ctrl = rths.feedforward(design_sources(plant, FS, given=2, lead="1/2", name="s2"), "pi")
     else:
-        ctrl = rths.feedforward(fit_regularized(plant, FS, taps=6, band=(0.0, 8.0),
-                                                noise_max=1e6, name="f6"), "lqg")
+        ctrl = rths.feedforward(
+            fit_regularized(plant, FS, taps=6, band=(0.0, 8.0), noise_max=1e6, name="f6"), "lqg"
+        )
     result = rths.evaluate([ctrl], motion=short_motion, noise=False, quantization=False)
     y_loop = result.traces[ctrl.label]["y"]
     frame = load_case(1)
@@ -95,7 +104,7 @@ def test_closed_loop_matrix_is_the_loop(which, short_motion, tool):
     y = np.zeros((y_loop.shape[0], 3))
     for k in range(y.shape[0]):
         y[k] = z[:3]
-        z = m @ z + e @ ag[k:k + 2]
+        z = m @ z + e @ ag[k : k + 2]
     assert np.max(np.abs(y - y_loop)) <= 1e-9 * np.max(np.abs(y_loop))
 
 
@@ -103,8 +112,9 @@ def test_predictions_follow_the_runs(tool):
     tool("gcc")
     plant = rths.control_plant()
     src = design_sources(plant, FS, given=2, accuracy=2, lead="1/2", name="s2")
-    fir = fit_regularized(plant, FS, taps=6, band=(0.0, 8.0), noise_rms=Q, noise_max=0.3,
-                          name="fir6")
+    fir = fit_regularized(
+        plant, FS, taps=6, band=(0.0, 8.0), noise_rms=Q, noise_max=0.3, name="fir6"
+    )
     ctrls = [rths.sample(), rths.feedforward(src), rths.feedforward(fir, "pi")]
     result = rths.evaluate(["ideal"] + ctrls, case=1)
     ctx = auto.context(make_setup(case=1), check_plants=0)
@@ -119,15 +129,14 @@ def test_cli_auto_chooses_and_meets_the_targets(tmp_path, capsys, short_motion, 
     tool("gcc")
     motion = tmp_path / "short.npy"
     np.save(motion, np.vstack([short_motion.t, short_motion.ag]))
-    code = main(["rths", "--compare", "ideal,auto", "--motion", str(motion), "--format",
-                 "json"])
+    code = main(["rths", "--compare", "ideal,auto", "--motion", str(motion), "--format", "json"])
     assert code == 0
     data = json.loads(capsys.readouterr().out)
     choice = data["auto"][0]
     chosen = [c for c in choice["candidates"] if c["verdict"] == "chosen"]
     assert len(chosen) == 1 and choice["chosen"] == "auto:" + chosen[0]["label"]
     dropped = {c["label"] for c in choice["candidates"] if c["verdict"].startswith("dropped")}
-    assert "bdm3" in dropped                         # its command noise saturates the D/A
+    assert "bdm3" in dropped  # its command noise saturates the D/A
     run = next(c for c in data["controllers"] if c["controller"] == choice["chosen"])
     assert run["nominal"]["J2_ratio"] <= 1.2 and run["nominal"]["J4_ratio"] <= 1.3
     assert run["nominal"]["J"][0] <= 0.5

@@ -27,7 +27,7 @@ from ffgen.files import columns as columns_module
 def test_blwn_rms_rest_and_reproducible():
     x = blwn((0, 5), 0.254e-3, 20.0, seed=3, fs=2000.0)
     assert x.size == 40000
-    assert np.sqrt(np.mean(x ** 2)) == pytest.approx(0.254e-3, rel=1e-12)
+    assert np.sqrt(np.mean(x**2)) == pytest.approx(0.254e-3, rel=1e-12)
     assert x[0] == 0 and x[-1] == 0
     # velocity and acceleration (finite differences) start at zero too
     v = np.diff(x) * 2000.0
@@ -42,7 +42,7 @@ def test_blwn_energy_is_in_the_band():
     x = blwn((2, 8), 1.0, 40.0, seed=0, fs=fs)
     spectrum = np.abs(np.fft.rfft(x)) ** 2
     f = np.fft.rfftfreq(x.size, 1 / fs)
-    inside = spectrum[(f >= 1.5) & (f <= 8.5)].sum()   # taper leakage is narrow
+    inside = spectrum[(f >= 1.5) & (f <= 8.5)].sum()  # taper leakage is narrow
     assert inside / spectrum.sum() > 0.99
     assert spectrum[f > 12].sum() / spectrum.sum() < 1e-4
 
@@ -62,7 +62,7 @@ def test_smootherstep_ends():
     s = np.array([0.0, 1.0])
     assert np.array_equal(smootherstep(s), s)
     h = 1e-4  # slope and curvature vanish at 0: the ramp grows like 10 s^3
-    assert smootherstep(h) == pytest.approx(10 * h ** 3, rel=1e-3)
+    assert smootherstep(h) == pytest.approx(10 * h**3, rel=1e-3)
 
 
 def test_read_csv_and_npy(tmp_path):
@@ -77,17 +77,20 @@ def test_read_csv_and_npy(tmp_path):
     assert np.array_equal(read_reference(npy), values)
 
 
-@pytest.mark.parametrize("content, message", [
-    ("", "empty"),
-    ("\n\n", "empty"),
-    ("desired\n" + "0.0\n" * 20, "line 1: 'desired' is not a number"),
-    ("0.0\n" * 5 + "abc\n" + "0.0\n" * 20, "line 6"),
-    ("0.0\n" * 5 + "nan\n" + "0.0\n" * 20, "sample 6"),
-    ("0.0\n" * 5 + "inf\n" + "0.0\n" * 20, "sample 6"),
-    ("0.0,1.0\n" * 20, "2 columns"),
-    ("0.0 1.0\n" * 20, "2 columns"),
-    ("0.0\n" * 5, "at least"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        ("", "empty"),
+        ("\n\n", "empty"),
+        ("desired\n" + "0.0\n" * 20, "line 1: 'desired' is not a number"),
+        ("0.0\n" * 5 + "abc\n" + "0.0\n" * 20, "line 6"),
+        ("0.0\n" * 5 + "nan\n" + "0.0\n" * 20, "sample 6"),
+        ("0.0\n" * 5 + "inf\n" + "0.0\n" * 20, "sample 6"),
+        ("0.0,1.0\n" * 20, "2 columns"),
+        ("0.0 1.0\n" * 20, "2 columns"),
+        ("0.0\n" * 5, "at least"),
+    ],
+)
 def test_bad_csv(tmp_path, content, message):
     path = tmp_path / "bad.csv"
     path.write_text(content)
@@ -123,22 +126,29 @@ def test_rest_problem_and_taper():
     assert rest_problem(taper(moving, fs, 0.5, ends="start"), fs) is None
     assert rest_problem(blwn((0, 5), 1e-3, 10.0, 0, fs), fs) is None
     tapered = taper(moving, fs, 0.5, ends="start")
-    assert np.array_equal(tapered[500:], moving[500:])   # only the start is touched
+    assert np.array_equal(tapered[500:], moving[500:])  # only the start is touched
 
 
 # -- limits: bounded files, records ffgen can simulate -----------------------------------------
 @pytest.mark.parametrize("special", ["/dev/zero", "fifo", "folder"])
 def test_reference_must_be_a_regular_file(tmp_path, special):
-    path = {"/dev/zero": Path("/dev/zero"), "fifo": tmp_path / "r.csv",
-            "folder": tmp_path / "d.csv"}[special]
+    path = {
+        "/dev/zero": Path("/dev/zero"),
+        "fifo": tmp_path / "r.csv",
+        "folder": tmp_path / "d.csv",
+    }[special]
     if special == "fifo":
-        os.mkfifo(path)        # opening it for reading would block until a writer comes
+        os.mkfifo(path)  # opening it for reading would block until a writer comes
     elif special == "folder":
         path.mkdir()
     with pytest.raises(DataFileError, match="not a regular file|is a folder"):
         read_reference(path)
-    out = subprocess.run([sys.executable, "-m", "ffgen", "track", "avgA", "--reference",
-                          str(path)], capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [sys.executable, "-m", "ffgen", "track", "avgA", "--reference", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 2 and out.stdout == "" and out.stderr.count("\n") == 1
 
 
@@ -161,7 +171,7 @@ def test_reference_csv_in_many_blocks(tmp_path, monkeypatch):
     monkeypatch.setattr(columns_module, "CHUNK_BYTES", 500)
     values = np.sin(np.linspace(0, 3, 2000)) ** 2 * 1e-3
     lines = [repr(float(v)) for v in values]
-    lines[1500] += ","            # a trailing comma is allowed, in any block
+    lines[1500] += ","  # a trailing comma is allowed, in any block
     path = tmp_path / "r.csv"
     path.write_text("\n".join(lines) + "\n")
     assert np.array_equal(read_reference(path), values)

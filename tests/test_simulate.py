@@ -34,14 +34,23 @@ def bdm2(plant, fs):
     k = float(plant.num[0])
     a3, a2, a1, a0 = (float(c) / k for c in plant.den)
     dt = 1.0 / fs
-    b = (a0 + 3 * a1 / (2 * dt) + 2 * a2 / dt ** 2 + 5 * a3 / (2 * dt ** 3),
-         -2 * a1 / dt - 5 * a2 / dt ** 2 - 9 * a3 / dt ** 3,
-         a1 / (2 * dt) + 4 * a2 / dt ** 2 + 12 * a3 / dt ** 3,
-         -a2 / dt ** 2 - 7 * a3 / dt ** 3,
-         3 * a3 / (2 * dt ** 3))
-    return DiscreteFeedforward(b=b, a=(1.0,), fs=fs, method="bdm", plant=plant,
-                               name=f"bdm2_{plant.name.replace('.', 'p')}",
-                               target_num=plant.den, target_den=plant.num)
+    b = (
+        a0 + 3 * a1 / (2 * dt) + 2 * a2 / dt**2 + 5 * a3 / (2 * dt**3),
+        -2 * a1 / dt - 5 * a2 / dt**2 - 9 * a3 / dt**3,
+        a1 / (2 * dt) + 4 * a2 / dt**2 + 12 * a3 / dt**3,
+        -a2 / dt**2 - 7 * a3 / dt**3,
+        3 * a3 / (2 * dt**3),
+    )
+    return DiscreteFeedforward(
+        b=b,
+        a=(1.0,),
+        fs=fs,
+        method="bdm",
+        plant=plant,
+        name=f"bdm2_{plant.name.replace('.', 'p')}",
+        target_num=plant.den,
+        target_den=plant.num,
+    )
 
 
 def steady_sine_fit(y, fs, f, cycles):
@@ -63,7 +72,7 @@ def test_no_hold_reproduces_g_at_the_warped_frequency(f):
     g = complex(AVG.freqresp(f_c))
     assert amplitude == pytest.approx(abs(g), rel=1e-7)
     assert phase == pytest.approx(math.atan2(g.imag, g.real), abs=1e-7)
-    if f >= 40:   # the warping is real: G at the unwarped frequency is measurably different
+    if f >= 40:  # the warping is real: G at the unwarped frequency is measurably different
         assert abs(abs(complex(AVG.freqresp(f))) - amplitude) > 1e-4 * amplitude
 
 
@@ -94,7 +103,7 @@ def test_command_is_the_controller_output():
     x = blwn((0, 5), 1e-3, 2.0, seed=2, fs=FS)
     ff = bdm2(AVG, FS)
     run = simulate_tracking(ff, AVG, x, FS)
-    assert np.allclose(run.command, np.convolve(x, ff.b)[:x.size], rtol=0, atol=1e-15)
+    assert np.allclose(run.command, np.convolve(x, ff.b)[: x.size], rtol=0, atol=1e-15)
     assert np.array_equal(run.desired, x)
     assert run.t[1] == pytest.approx(1 / FS)
 
@@ -112,8 +121,7 @@ def _piecewise_reference(plants, schedule, u, fs):
         def rhs(_, s, den=den, b0=b0, ui=u[i]):
             return [s[1], s[2], -den[1] * s[2] - den[2] * s[1] - den[3] * s[0] + b0 * ui]
 
-        state = solve_ivp(rhs, (0, 1 / fs), state, method="DOP853", rtol=1e-11,
-                          atol=1e-16).y[:, -1]
+        state = solve_ivp(rhs, (0, 1 / fs), state, method="DOP853", rtol=1e-11, atol=1e-16).y[:, -1]
     return out
 
 
@@ -176,11 +184,11 @@ def test_feedback_loop_matches_closed_loop_transfer_function(hold):
     method = "zoh" if hold == "zoh" else "bilinear"
     num, den, _ = signal.cont2discrete((AVG.num_float, AVG.den_float), 1 / FS, method=method)
     num = num.ravel()
-    if hold == "none":   # measured_i = y_{i-1}: u = x + k (x - z^-1 y)
+    if hold == "none":  # measured_i = y_{i-1}: u = x + k (x - z^-1 y)
         fb_num = np.concatenate([[0.0], num])
         den_cl = np.concatenate([den, [0.0]]) + k * fb_num
         num_cl = np.concatenate([num, [0.0]])
-    else:                # ZOH: y_i does not depend on u_i, measured_i = y_i
+    else:  # ZOH: y_i does not depend on u_i, measured_i = y_i
         den_cl = den + k * num
         num_cl = num
     expected = signal.lfilter(num_cl, den_cl, (1 + k) * x)
@@ -193,23 +201,25 @@ def test_feedback_with_pulse_matches_open_loop_when_it_does_nothing():
     ff = bdm2(AVG, FS)
     for hold in ("zoh", "none"):
         open_run = simulate_tracking(ff, P00, x, FS, hold=hold, pulse=(P25, 0.5, 0.5))
-        loop_run = simulate_tracking(ff, P00, x, FS, hold=hold, pulse=(P25, 0.5, 0.5),
-                                     feedback=Proportional(0.0))
+        loop_run = simulate_tracking(
+            ff, P00, x, FS, hold=hold, pulse=(P25, 0.5, 0.5), feedback=Proportional(0.0)
+        )
         assert np.max(np.abs(open_run.measured - loop_run.measured)) < 1e-12 * 1e-3
 
 
 def test_noise_reaches_the_feedback_only():
     x = blwn((0, 5), 1e-3, 5.0, seed=0, fs=FS)
     clean = simulate_tracking(None, AVG, x, FS, feedback=Proportional(0.0))
-    noisy = simulate_tracking(None, AVG, x, FS, feedback=Proportional(0.0), noise_std=1e-5,
-                              seed=1)
-    assert np.array_equal(clean.measured, noisy.measured)   # no effect through a zero gain
+    noisy = simulate_tracking(None, AVG, x, FS, feedback=Proportional(0.0), noise_std=1e-5, seed=1)
+    assert np.array_equal(clean.measured, noisy.measured)  # no effect through a zero gain
     assert np.std(noisy.sensor - noisy.measured) == pytest.approx(1e-5, rel=0.05)
-    fed_back = simulate_tracking(None, AVG, x, FS, feedback=Proportional(0.5), noise_std=1e-5,
-                                 seed=1)
+    fed_back = simulate_tracking(
+        None, AVG, x, FS, feedback=Proportional(0.5), noise_std=1e-5, seed=1
+    )
     assert not np.array_equal(fed_back.measured, clean.measured)
     assert fed_back.metrics()["rms_error_percent"] == pytest.approx(
-        100 * np.sqrt(np.sum(fed_back.error ** 2) / np.sum(x ** 2)))
+        100 * np.sqrt(np.sum(fed_back.error**2) / np.sum(x**2))
+    )
 
 
 def test_steady_initialisation_holds_a_constant_reference():
@@ -294,15 +304,18 @@ def test_blocks_give_the_same_run_as_scipy(monkeypatch, pulse):
     for feedback in (None, Proportional(k)):
         run = simulate_tracking(None, plant, x, FS, pulse=pulse, feedback=feedback)
         if pulse is None:
-            num, den, _ = signal.cont2discrete((AVG.num_float, AVG.den_float), 1 / FS,
-                                               method="zoh")
+            num, den, _ = signal.cont2discrete((AVG.num_float, AVG.den_float), 1 / FS, method="zoh")
             num = num.ravel()
-            expected = (signal.lfilter(num, den, x) if feedback is None
-                        else signal.lfilter(num, den + k * num, (1 + k) * x))
+            expected = (
+                signal.lfilter(num, den, x)
+                if feedback is None
+                else signal.lfilter(num, den + k * num, (1 + k) * x)
+            )
         else:
             monkeypatch.setattr(plant_sampling, "CHUNK_SAMPLES", 1 << 16)
-            expected = simulate_tracking(None, plant, x, FS, pulse=pulse,
-                                         feedback=feedback).measured
+            expected = simulate_tracking(
+                None, plant, x, FS, pulse=pulse, feedback=feedback
+            ).measured
             monkeypatch.setattr(plant_sampling, "CHUNK_SAMPLES", 700)
         assert np.max(np.abs(run.measured - expected)) < 1e-9 * np.max(np.abs(expected))
 
@@ -312,9 +325,11 @@ def test_blas_runs_on_one_thread_during_the_loop():
 
     class Probe(Proportional):
         def step(self, desired, measured):
-            self.threads = {lib["num_threads"] for lib in threadpool_info()
-                            if lib["user_api"] == "blas"}
+            self.threads = {
+                lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"
+            }
             return 0.0
+
     probe = Probe(0.0)
     simulate_tracking(None, AVG, blwn((0, 5), 1e-3, 0.5, seed=0, fs=FS), FS, feedback=probe)
     assert probe.threads <= {1}
@@ -365,8 +380,9 @@ def test_write_run_is_atomic_and_complete(tmp_path, monkeypatch, suffix):
     if suffix == ".csv":
         data = np.loadtxt(path, delimiter=",", skiprows=1)
         assert path.read_text().splitlines()[0] == "t_s,desired_m,command_m,measured_m"
-        np.testing.assert_array_equal(data, np.column_stack([run.t, run.desired, run.command,
-                                                             run.measured]))
+        np.testing.assert_array_equal(
+            data, np.column_stack([run.t, run.desired, run.command, run.measured])
+        )
     else:
         with np.load(path) as data:
             np.testing.assert_array_equal(data["measured"], run.measured)
@@ -374,6 +390,7 @@ def test_write_run_is_atomic_and_complete(tmp_path, monkeypatch, suffix):
 
     def refuse(src, dst):
         raise OSError(28, "No space left on device")
+
     monkeypatch.setattr(atomic_module.os, "replace", refuse)
     with pytest.raises(EvaluationError, match="No space left"):
         write_run(path, run)
@@ -389,8 +406,9 @@ def _track(capsys, *argv):
 def test_cli_integrator_plant_is_one_line(capsys):
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
-        code, out, err = _track(capsys, "avgA", "--plant", "1/(s*(s+10))", "--blwn",
-                                "0-5,0.000254,4,0")
+        code, out, err = _track(
+            capsys, "avgA", "--plant", "1/(s*(s+10))", "--blwn", "0-5,0.000254,4,0"
+        )
     assert code == 2 and out == "" and err.count("\n") == 1 and "unstable" in err
 
 
@@ -414,8 +432,10 @@ def test_cli_band_above_nyquist_warns_once(capsys):
 def test_cli_save_failure_leaves_nothing(capsys, tmp_path, monkeypatch):
     def refuse(src, dst):
         raise OSError(28, "No space left on device")
+
     monkeypatch.setattr(atomic_module.os, "replace", refuse)
-    code, out, err = _track(capsys, "avgA", "--blwn", "0-5,0.000254,2,0", "--save",
-                            str(tmp_path / "run.csv"))
+    code, out, err = _track(
+        capsys, "avgA", "--blwn", "0-5,0.000254,2,0", "--save", str(tmp_path / "run.csv")
+    )
     assert code == 2 and out == "" and err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []

@@ -36,16 +36,16 @@ def test_x_only_is_the_bdm_design():
 
 def test_weights_from_the_acceleration_are_the_stencils():
     src = design_sources(PLANT, FS, given=2, accuracy=2)
-    a = [Fraction(c) for c in reversed(PLANT.den)]           # a_0 .. a_5
+    a = [Fraction(c) for c in reversed(PLANT.den)]  # a_0 .. a_5
     b0 = Fraction(PLANT.num[0])
     dt = 1 / Fraction(repr(FS))
     assert src.part(0).b_exact == (sp.Rational(a[0] / b0),)
     assert src.part(1).b_exact == (sp.Rational(a[1] / b0),)
     want = [Fraction(0)] * 5
     want[0] = a[2] / b0
-    for j in (1, 2, 3):                                      # x''' .. x^(5) from x''
+    for j in (1, 2, 3):  # x''' .. x^(5) from x''
         for i, w in enumerate(_taylor_weights(j, j + 2)):
-            want[i] += a[2 + j] / b0 * w / dt ** j
+            want[i] += a[2 + j] / b0 * w / dt**j
     assert src.part(2).b_exact == tuple(sp.Rational(v) for v in want)
     assert src.part(2).b == tuple(float(v) for v in want)
 
@@ -53,8 +53,9 @@ def test_weights_from_the_acceleration_are_the_stencils():
 def test_closed_forms_evaluate_to_the_exact_weights():
     src = design_sources(PLANT, FS, given=1, accuracy=2, lead="1/2")
     for part in src.parts:
-        values = {sp.Symbol(k, positive=True) if k == "dt" else sp.Symbol(k): v
-                  for k, v in part.symbols}
+        values = {
+            sp.Symbol(k, positive=True) if k == "dt" else sp.Symbol(k): v for k, v in part.symbols
+        }
         assert tuple(sp.nsimplify(c.subs(values)) for c in part.b_closed) == part.b_exact
 
 
@@ -69,8 +70,17 @@ def test_lead_compensates_the_hold():
     assert np.max(np.abs(unshifted.freqresp(f) * PLANT.freqresp(f) * hold - 1)) > 5e-3
 
 
-@pytest.mark.parametrize("kwargs", [dict(given=4), dict(given=-1), dict(accuracy=0),
-                                    dict(lead=-1), dict(lead="x"), dict(name="1bad")])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(given=4),
+        dict(given=-1),
+        dict(accuracy=0),
+        dict(lead=-1),
+        dict(lead="x"),
+        dict(name="1bad"),
+    ],
+)
 def test_bad_requests(kwargs):
     with pytest.raises(FFGenError):
         design_sources(PLANT, FS, **kwargs)
@@ -92,7 +102,7 @@ def test_parts_are_emitted_one_filter_per_input():
     glue = code.c_files["rths_glue.c"]
     assert "rths_ad(cv, v)" in glue and "rths_ad(cv, a)" in glue
     lone = build_code(rths.feedforward(design_sources(PLANT, FS, given=1)))
-    assert "rths_ad(cv, a)" not in lone.c_files["rths_glue.c"]       # x'' is not read
+    assert "rths_ad(cv, a)" not in lone.c_files["rths_glue.c"]  # x'' is not read
 
 
 def test_reading_derivatives_beyond_the_integrator_is_refused():

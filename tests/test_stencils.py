@@ -100,7 +100,7 @@ def test_bdm_weights_equal_sympy_fornberg_for_every_order_up_to_30_points():
     table = sp.finite_diff_weights(points - 1, [sp.Integer(-j) for j in range(points)], 0)
     for k in range(1, points):
         for p in range(1, points - k + 1):
-            assert bdm_stencil(k, p).weights == tuple(table[k][k + p - 1][:k + p]), (k, p)
+            assert bdm_stencil(k, p).weights == tuple(table[k][k + p - 1][: k + p]), (k, p)
 
 
 def test_bdm_highest_orders_are_exact_on_polynomials():

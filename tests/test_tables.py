@@ -28,8 +28,11 @@ def float_weights(k, p):
 
 
 def test_errata_lists_exactly_the_wrong_cells():
-    wrong = {key for key, (nums, den) in PRINTED_TABLE_1.items()
-             if [Fraction(n, den) for n in nums] != float_weights(*key)}
+    wrong = {
+        key
+        for key, (nums, den) in PRINTED_TABLE_1.items()
+        if [Fraction(n, den) for n in nums] != float_weights(*key)
+    }
     reported = {(e["derivative"], e["accuracy"]) for e in table1_errata()}
     assert reported == wrong
     # by hand: 32 should read 35 (Table 1, x''_i, third order), and the first-order jerk
@@ -77,8 +80,9 @@ def test_parse_range_rejects(text):
 
 def test_coefficient_table_cells_are_sympys_text():
     """Markdown and JSON cells carry str() of the closed forms and exact values."""
-    ff = ffgen.design("1e6*(s+15)/((s+10)*(s+20)*(s+30))", fs=2000, accuracy=3,
-                      discretization="matched")
+    ff = ffgen.design(
+        "1e6*(s+15)/((s+10)*(s+20)*(s+30))", fs=2000, accuracy=3, discretization="matched"
+    )
     rows = coefficient_table(ff, "json")
     closed = list(ff.b_closed) + list(ff.a_closed[1:])
     exact = list(ff.b_exact) + list(ff.a_exact[1:])

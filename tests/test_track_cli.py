@@ -5,11 +5,18 @@ import json
 import numpy as np
 import pytest
 
-from ffgen.cli import main
 from ffgen.analysis.signals import blwn
+from ffgen.cli import main
 
-REQUIRED = ("rms_error_percent", "peak_error_percent", "J1_ms", "J2_percent", "J3_percent",
-            "fei_amplitude", "fei_delay_ms")
+REQUIRED = (
+    "rms_error_percent",
+    "peak_error_percent",
+    "J1_ms",
+    "J2_percent",
+    "J3_percent",
+    "fei_amplitude",
+    "fei_delay_ms",
+)
 SHORT = ["--blwn", "0-5,0.000254,4,0"]
 
 
@@ -27,7 +34,7 @@ def test_json_has_the_required_metrics(capsys):
     assert data["design"] == "ff_avgA_bdm2" and data["hold"] == "zoh"
     assert data["reference"]["samples"] == 8000
     assert data["rms_error_percent"] < 1.0
-    assert data["fei_delay_ms"] == pytest.approx(0.25, abs=0.02)   # the ZOH's half sample
+    assert data["fei_delay_ms"] == pytest.approx(0.25, abs=0.02)  # the ZOH's half sample
 
 
 def test_table3_ordering(capsys):
@@ -78,9 +85,11 @@ def test_design_file_track_section(capsys, tmp_path):
     x = blwn((0, 5), 1e-3, 3.0, seed=1, fs=2000.0)
     np.save(tmp_path / "ref.npy", x)
     design = tmp_path / "design.toml"
-    design.write_text('fs = 2000.0\nmethod = "bdm"\n[plant]\nmodel = "avgA"\n'
-                      '[track]\nplant = "2.5A"\nreference = "ref.npy"\nhold = "none"\n'
-                      'pulse = { plant = "0.0A", hz = 0.5, duty = 0.5 }\n')
+    design.write_text(
+        'fs = 2000.0\nmethod = "bdm"\n[plant]\nmodel = "avgA"\n'
+        '[track]\nplant = "2.5A"\nreference = "ref.npy"\nhold = "none"\n'
+        'pulse = { plant = "0.0A", hz = 0.5, duty = 0.5 }\n'
+    )
     code, data, _ = track(capsys, str(design))
     assert code == 0
     assert data["plant"] == "2.5A" and data["hold"] == "none"
@@ -102,7 +111,7 @@ def test_reference_not_at_rest(capsys, tmp_path):
     assert code == 0 and tapered["reference"]["taper_s"] == 0.5
     code, as_is, err = track(capsys, "avgA", "--reference", str(ref), "--start-as-is")
     assert code == 0 and "warning" in err
-    assert as_is["peak_error_percent"] > tapered["peak_error_percent"]   # the start spike
+    assert as_is["peak_error_percent"] > tapered["peak_error_percent"]  # the start spike
     offset = tmp_path / "offset.npy"
     np.save(offset, 1e-3 + 1e-4 * np.sin(2 * np.pi * t) ** 2)
     code, steady, _ = track(capsys, "avgA", "--reference", str(offset), "--init", "steady")
@@ -119,20 +128,23 @@ def test_bad_reference_files(capsys, tmp_path, content):
     assert err.count("\n") == 1 and not saved.exists()
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--pulse", "2.5A,1000,0.5"], "Nyquist"),
-    (["--pulse", "2.5A,5000,0.5"], "Nyquist"),
-    (["--pulse", "2.5A,0.5,2"], "duty"),
-    (["--pulse", "2.5A,0.5"], "PLANT2,HZ,DUTY"),
-    (["--pulse", "100/(s+100),0.5,0.5"], "different orders"),
-    (["--blwn", "0-1500,0.001,2,0"], "Nyquist"),
-    (["--blwn", "x-5"], "not a number"),
-    (["--blwn", "0-5,0.001,2,zero"], "integer"),
-    (["--noise", "-1"], "noise"),
-    (["--reference", "/nonexistent/ref.csv"], "not found"),
-    (["--plant", "s+1)"], "unbalanced"),
-    (["--save", "run.txt"], ".csv or .npz"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--pulse", "2.5A,1000,0.5"], "Nyquist"),
+        (["--pulse", "2.5A,5000,0.5"], "Nyquist"),
+        (["--pulse", "2.5A,0.5,2"], "duty"),
+        (["--pulse", "2.5A,0.5"], "PLANT2,HZ,DUTY"),
+        (["--pulse", "100/(s+100),0.5,0.5"], "different orders"),
+        (["--blwn", "0-1500,0.001,2,0"], "Nyquist"),
+        (["--blwn", "x-5"], "not a number"),
+        (["--blwn", "0-5,0.001,2,zero"], "integer"),
+        (["--noise", "-1"], "noise"),
+        (["--reference", "/nonexistent/ref.csv"], "not found"),
+        (["--plant", "s+1)"], "unbalanced"),
+        (["--save", "run.txt"], ".csv or .npz"),
+    ],
+)
 def test_bad_options(capsys, argv, message):
     code, out, err = track(capsys, "avgA", *argv)
     assert code == 2 and out == ""

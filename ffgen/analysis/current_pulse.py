@@ -49,8 +49,10 @@ def check_pulse(pulse, fs):
     if not (math.isfinite(freq_hz) and freq_hz > 0):
         raise EvaluationError(f"pulse frequency must be positive, got {freq_hz!r} Hz")
     if freq_hz >= fs / 2:
-        raise EvaluationError(f"pulse frequency {freq_hz:g} Hz is at or above Nyquist "
-                              f"({fs / 2:g} Hz at fs = {fs:g} Hz)")
+        raise EvaluationError(
+            f"pulse frequency {freq_hz:g} Hz is at or above Nyquist "
+            f"({fs / 2:g} Hz at fs = {fs:g} Hz)"
+        )
     if not (0 < duty < 1):
         raise EvaluationError(f"pulse duty must be between 0 and 1 (exclusive), got {duty!r}")
     return as_plant(plant2), freq_hz, duty

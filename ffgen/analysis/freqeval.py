@@ -45,9 +45,19 @@ from ffgen.plotting import (
     trace_style,
 )
 
-__all__ = ["frequency_grid", "response_curves", "controller_response", "loop_response",
-           "figures_of_merit", "evaluate_design", "evaluate_designs", "plot_controllers",
-           "plot_loops", "agg_pyplot", "error_band"]
+__all__ = [
+    "frequency_grid",
+    "response_curves",
+    "controller_response",
+    "loop_response",
+    "figures_of_merit",
+    "evaluate_design",
+    "evaluate_designs",
+    "plot_controllers",
+    "plot_loops",
+    "agg_pyplot",
+    "error_band",
+]
 
 #: The error figures stop at this fraction of Nyquist.
 NYQUIST_MARGIN = 0.999
@@ -70,8 +80,12 @@ def error_band(band_hz: float, fs: float) -> float:
     Nyquist when it reaches that far -- with a warning when it passes Nyquist."""
     top = NYQUIST_MARGIN * fs / 2
     if band_hz > fs / 2:
-        warnings.warn(f"band {band_hz:g} Hz is above Nyquist ({fs / 2:g} Hz at fs = {fs:g} Hz); "
-                      f"the error figures stop at {top:.4g} Hz", FFGenWarning, stacklevel=2)
+        warnings.warn(
+            f"band {band_hz:g} Hz is above Nyquist ({fs / 2:g} Hz at fs = {fs:g} Hz); "
+            f"the error figures stop at {top:.4g} Hz",
+            FFGenWarning,
+            stacklevel=2,
+        )
     return min(band_hz, top)
 
 
@@ -80,16 +94,23 @@ def response_curves(f_hz, h) -> dict:
     f = np.asarray(f_hz, dtype=float)
     h = np.asarray(h, dtype=complex)
     phase = np.unwrap(np.angle(h))
-    return {"f_hz": f, "response": h, "magnitude": np.abs(h), "phase_deg": np.degrees(phase),
-            "lag_ms": -1000.0 * phase / (2 * np.pi * f)}
+    return {
+        "f_hz": f,
+        "response": h,
+        "magnitude": np.abs(h),
+        "phase_deg": np.degrees(phase),
+        "lag_ms": -1000.0 * phase / (2 * np.pi * f),
+    }
 
 
 def controller_response(ff, f_hz) -> dict:
     """The discrete controller and its continuous target at ``f_hz``."""
     if ff.target_num is None:
         raise EvaluationError(f"design {ff.name} has no continuous target to compare with")
-    return {"discrete": response_curves(f_hz, ff.freqresp(f_hz)),
-            "target": response_curves(f_hz, ff.target_freqresp(f_hz))}
+    return {
+        "discrete": response_curves(f_hz, ff.freqresp(f_hz)),
+        "target": response_curves(f_hz, ff.target_freqresp(f_hz)),
+    }
 
 
 def loop_response(ff, plant=None, f_hz=None, hold: str = "zoh") -> dict:
@@ -112,21 +133,27 @@ def figures_of_merit(f_hz, h, h_ref=1.0) -> dict:
     if np.any(f <= 0):
         raise EvaluationError("figures of merit need frequencies above 0 Hz (time lag)")
     ratio = np.asarray(h, dtype=complex) / np.asarray(h_ref, dtype=complex)
-    phase = np.angle(ratio)                      # wrapped to (-pi, pi]
+    phase = np.angle(ratio)  # wrapped to (-pi, pi]
     lag = -phase / (2 * np.pi * f)
     mag_db = 20 * np.log10(np.abs(ratio))
     i_mag = int(np.argmax(np.abs(np.abs(ratio) - 1)))
     i_ph = int(np.argmax(np.abs(phase)))
     i_lag = int(np.argmax(np.abs(lag)))
-    return {"band_hz": [float(f[0]), float(f[-1])],
-            "max_mag_error": float(np.abs(ratio[i_mag]) - 1), "at_hz_mag": float(f[i_mag]),
-            "max_mag_error_db": float(mag_db[int(np.argmax(np.abs(mag_db)))]),
-            "max_phase_error_deg": float(np.degrees(phase[i_ph])), "at_hz_phase": float(f[i_ph]),
-            "max_lag_error_ms": float(1000 * lag[i_lag]), "at_hz_lag": float(f[i_lag])}
+    return {
+        "band_hz": [float(f[0]), float(f[-1])],
+        "max_mag_error": float(np.abs(ratio[i_mag]) - 1),
+        "at_hz_mag": float(f[i_mag]),
+        "max_mag_error_db": float(mag_db[int(np.argmax(np.abs(mag_db)))]),
+        "max_phase_error_deg": float(np.degrees(phase[i_ph])),
+        "at_hz_phase": float(f[i_ph]),
+        "max_lag_error_ms": float(1000 * lag[i_lag]),
+        "at_hz_lag": float(f[i_lag]),
+    }
 
 
-def evaluate_design(ff, band_hz: float = 50.0, plant=None, hold: str = "zoh",
-                    points: int = 500) -> dict:
+def evaluate_design(
+    ff, band_hz: float = 50.0, plant=None, hold: str = "zoh", points: int = 500
+) -> dict:
     """Figures of merit of one design: controller vs target and loop vs 1, from band/500 to
     ``band_hz`` (at most just below Nyquist, :func:`error_band`)."""
     f = frequency_grid(error_band(band_hz, ff.fs), points)
@@ -142,8 +169,9 @@ def evaluate_design(ff, band_hz: float = 50.0, plant=None, hold: str = "zoh",
     return out
 
 
-def evaluate_designs(designs, band_hz: float = 50.0, plant=None, hold: str = "zoh",
-                     points: int = 500) -> list:
+def evaluate_designs(
+    designs, band_hz: float = 50.0, plant=None, hold: str = "zoh", points: int = 500
+) -> list:
     """:func:`evaluate_design` for several designs (e.g. one method at several fs, Fig. 6)."""
     return [evaluate_design(d, band_hz, plant, hold, points) for d in designs]
 
@@ -165,9 +193,10 @@ def _three_panels(title, options):
 
 
 def _draw(axes, curves, label, style, options):
-    line, = axes[0].plot(curves["f_hz"], magnitude(curves["response"], options), label=label,
-                         **style)
-    style = {**style, "color": line.get_color()}   # the same colour in every panel
+    (line,) = axes[0].plot(
+        curves["f_hz"], magnitude(curves["response"], options), label=label, **style
+    )
+    style = {**style, "color": line.get_color()}  # the same colour in every panel
     axes[1].plot(curves["f_hz"], curves["phase_deg"], **style)
     axes[2].plot(curves["f_hz"], curves["lag_ms"], **style)
 
@@ -178,9 +207,14 @@ def _save(fig, axes, path, options):
     return save_figure(fig, path, options, EvaluationError)
 
 
-def plot_controllers(designs, path, band_hz: float = 50.0, points: int = 500,
-                     title: str = "Feedforward controller vs continuous inverse",
-                     options: PlotOptions | None = None):
+def plot_controllers(
+    designs,
+    path,
+    band_hz: float = 50.0,
+    points: int = 500,
+    title: str = "Feedforward controller vs continuous inverse",
+    options: PlotOptions | None = None,
+):
     """Figure: each discrete controller and its continuous target (Figs. 5 and 6).
 
     ``options`` sets format, dpi and axes style (default PNG, paper axes)."""
@@ -194,16 +228,22 @@ def plot_controllers(designs, path, band_hz: float = 50.0, points: int = 500,
         key = (ff.target_num, ff.target_den)
         if key not in drawn:
             model = ff.plant.name if ff.plant else ""
-            _draw(axes, curves["target"], f"continuous target ({model})", REFERENCE_STYLE,
-                  options)
+            _draw(axes, curves["target"], f"continuous target ({model})", REFERENCE_STYLE, options)
             drawn.add(key)
         _draw(axes, curves["discrete"], _label(ff), trace_style(i), options)
     return _save(fig, axes, path, options)
 
 
-def plot_loops(designs, path, plant=None, band_hz: float = 50.0, hold: str = "zoh",
-               points: int = 500, title: str | None = None,
-               options: PlotOptions | None = None):
+def plot_loops(
+    designs,
+    path,
+    plant=None,
+    band_hz: float = 50.0,
+    hold: str = "zoh",
+    points: int = 500,
+    title: str | None = None,
+    options: PlotOptions | None = None,
+):
     """Figure: controller x sampled plant against the ideal 1 (Figs. 9 and 10, virtually).
 
     ``options`` sets format, dpi and axes style (default PNG, paper axes)."""
@@ -211,8 +251,9 @@ def plot_loops(designs, path, plant=None, band_hz: float = 50.0, hold: str = "zo
     designs = list(designs)
     f = frequency_grid(error_band(band_hz, min(d.fs for d in designs)), points)
     name = getattr(plant, "name", None) or (designs[0].plant.name if designs[0].plant else "")
-    fig, axes = _three_panels(title or f"Controller x plant {name} ({hold} hold) vs ideal 1",
-                              options)
+    fig, axes = _three_panels(
+        title or f"Controller x plant {name} ({hold} hold) vs ideal 1", options
+    )
     _draw(axes, response_curves(f, np.ones(len(f))), "ideal", REFERENCE_STYLE, options)
     for i, ff in enumerate(designs):
         _draw(axes, loop_response(ff, plant, f, hold), _label(ff), trace_style(i), options)
@@ -225,6 +266,8 @@ def agg_pyplot():
     ffgen's own figures use :func:`ffgen.plotting.new_figure` (no pyplot state)."""
     # matplotlib.pyplot costs about 0.4 s to import and only plots need it
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     return plt

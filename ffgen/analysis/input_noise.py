@@ -63,27 +63,46 @@ from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
 
-__all__ = ["Converter", "InputNoise", "NoiseModel", "NoiseSpectrum", "Prediction",
-           "quantization_spectrum", "white_rms", "predict", "controller_parts", "signal_spectrum",
-           "loop_response", "BINS",
-           "HARMONICS"]
+__all__ = [
+    "Converter",
+    "InputNoise",
+    "NoiseModel",
+    "NoiseSpectrum",
+    "Prediction",
+    "quantization_spectrum",
+    "white_rms",
+    "predict",
+    "controller_parts",
+    "signal_spectrum",
+    "loop_response",
+    "BINS",
+    "HARMONICS",
+]
 
-BINS = 8192          # bins of the one-sided normalized band [0, 1/2]
-HARMONICS = 200      # sawtooth harmonics kept as lines (0.03 % of the noise); the rest white
-MAX_SLOPES = 20000   # slope samples of a trajectory used for the lines
+BINS = 8192  # bins of the one-sided normalized band [0, 1/2]
+HARMONICS = 200  # sawtooth harmonics kept as lines (0.03 % of the noise); the rest white
+MAX_SLOPES = 20000  # slope samples of a trajectory used for the lines
 MAX_BITS = 32
 
 
 def _nonnegative(value, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
-            or not math.isfinite(value) or value < 0:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, numbers.Real)
+        or not math.isfinite(value)
+        or value < 0
+    ):
         raise EvaluationError(f"{what} must be a finite number >= 0, got {value!r}")
     return float(value)
 
 
 def _positive(value, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
-            or not math.isfinite(value) or value <= 0:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, numbers.Real)
+        or not math.isfinite(value)
+        or value <= 0
+    ):
         raise EvaluationError(f"{what} must be a positive finite number, got {value!r}")
     return float(value)
 
@@ -106,10 +125,14 @@ class Converter:
     interval: float | None = None
 
     def __post_init__(self):
-        if isinstance(self.bits, bool) or not isinstance(self.bits, numbers.Integral) \
-                or not 1 <= self.bits <= MAX_BITS:
-            raise EvaluationError(f"converter bits must be an integer in 1..{MAX_BITS}, got "
-                                  f"{self.bits!r}")
+        if (
+            isinstance(self.bits, bool)
+            or not isinstance(self.bits, numbers.Integral)
+            or not 1 <= self.bits <= MAX_BITS
+        ):
+            raise EvaluationError(
+                f"converter bits must be an integer in 1..{MAX_BITS}, got {self.bits!r}"
+            )
         _positive(self.full_scale, "converter full scale")
         if self.interval is None:
             object.__setattr__(self, "interval", 2.0 ** -int(self.bits))
@@ -153,8 +176,13 @@ def _white(variance: float, bins: int = BINS) -> NoiseSpectrum:
     return NoiseSpectrum(np.full(bins, 2.0 * variance))
 
 
-def quantization_spectrum(interval: float, trajectory=None, dither_rms: float = 0.0,
-                          bins: int = BINS, harmonics: int = HARMONICS) -> NoiseSpectrum:
+def quantization_spectrum(
+    interval: float,
+    trajectory=None,
+    dither_rms: float = 0.0,
+    bins: int = BINS,
+    harmonics: int = HARMONICS,
+) -> NoiseSpectrum:
     """Spectrum of the rounding error of a signal quantized with ``interval``.
 
     Parameters
@@ -176,29 +204,30 @@ def quantization_spectrum(interval: float, trajectory=None, dither_rms: float = 
     """
     q = _positive(interval, "quantization interval")
     total = q * q / 12.0
-    if trajectory is None or dither_rms >= q:   # lines below exp(-4 pi^2) of their power
+    if trajectory is None or dither_rms >= q:  # lines below exp(-4 pi^2) of their power
         return _white(total, bins)
     x = np.asarray(trajectory, dtype=float).ravel()
     if x.size < 2 or not np.all(np.isfinite(x)):
-        raise EvaluationError("the trajectory for the quantization model needs two or more "
-                              "finite samples")
+        raise EvaluationError(
+            "the trajectory for the quantization model needs two or more finite samples"
+        )
     r = np.abs(np.diff(x)) / q
-    if r.size > MAX_SLOPES:   # a regular subsample keeps the slope distribution
+    if r.size > MAX_SLOPES:  # a regular subsample keeps the slope distribution
         r = r[np.linspace(0, r.size - 1, MAX_SLOPES).astype(int)]
     m = np.arange(1, harmonics + 1)
-    power = q * q / (2 * math.pi ** 2 * m.astype(float) ** 2)
+    power = q * q / (2 * math.pi**2 * m.astype(float) ** 2)
     if dither_rms > 0:
-        power = power * np.exp(-4 * math.pi ** 2 * m ** 2 * (dither_rms / q) ** 2)
+        power = power * np.exp(-4 * math.pi**2 * m**2 * (dither_rms / q) ** 2)
     density = np.zeros(bins)
     width = 0.5 / bins
     for chunk in np.array_split(np.arange(harmonics), max(1, harmonics // 250)):
         nu = np.mod(np.outer(m[chunk], r), 1.0)
-        nu = np.minimum(nu, 1.0 - nu)                       # fold: the lines come in pairs
+        nu = np.minimum(nu, 1.0 - nu)  # fold: the lines come in pairs
         idx = np.minimum((nu / width).astype(int), bins - 1)
         weight = np.broadcast_to((power[chunk] / r.size)[:, None], idx.shape)
         density += np.bincount(idx.ravel(), weight.ravel(), minlength=bins)
     lines = float(density.sum())
-    density = density / width + 2.0 * max(total - lines, 0.0)   # the rest is white
+    density = density / width + 2.0 * max(total - lines, 0.0)  # the rest is white
     return NoiseSpectrum(density)
 
 
@@ -224,34 +253,44 @@ class InputNoise:
     psd: tuple | None = None
 
     def __post_init__(self):
-        if isinstance(self.derivative, bool) or not isinstance(self.derivative, numbers.Integral) \
-                or not 0 <= self.derivative <= 20:
-            raise EvaluationError(f"input derivative must be an integer in 0..20, got "
-                                  f"{self.derivative!r}")
+        if (
+            isinstance(self.derivative, bool)
+            or not isinstance(self.derivative, numbers.Integral)
+            or not 0 <= self.derivative <= 20
+        ):
+            raise EvaluationError(
+                f"input derivative must be an integer in 0..20, got {self.derivative!r}"
+            )
         _nonnegative(self.rms, "input noise RMS")
         if self.psd is not None:
             try:
                 f, s = (np.asarray(v, dtype=float) for v in self.psd)
             except (TypeError, ValueError):
-                raise EvaluationError("input noise PSD must be two arrays (f in Hz, PSD)") \
-                    from None
-            if f.shape != s.shape or f.ndim != 1 or f.size < 2 \
-                    or not (np.all(np.isfinite(f)) and np.all(np.isfinite(s))) \
-                    or np.any(s < 0) or np.any(np.diff(f) <= 0) or f[0] < 0:
-                raise EvaluationError("input noise PSD: frequencies must increase from >= 0 "
-                                      "and the PSD must be finite and >= 0, same length")
+                raise EvaluationError("input noise PSD must be two arrays (f in Hz, PSD)") from None
+            if (
+                f.shape != s.shape
+                or f.ndim != 1
+                or f.size < 2
+                or not (np.all(np.isfinite(f)) and np.all(np.isfinite(s)))
+                or np.any(s < 0)
+                or np.any(np.diff(f) <= 0)
+                or f[0] < 0
+            ):
+                raise EvaluationError(
+                    "input noise PSD: frequencies must increase from >= 0 "
+                    "and the PSD must be finite and >= 0, same length"
+                )
             object.__setattr__(self, "psd", (tuple(f), tuple(s)))
 
     def spectrum(self, fs: float, trajectory=None, bins: int = BINS) -> NoiseSpectrum:
         """The input's noise spectrum (additive plus quantization) at ``fs``."""
-        out = _white(self.rms ** 2, bins)
+        out = _white(self.rms**2, bins)
         if self.psd is not None:
             f, s = (np.asarray(v) for v in self.psd)
             nu = (np.arange(bins) + 0.5) / (2 * bins)
             out = out + NoiseSpectrum(np.interp(nu * fs, f, s, right=0.0) * fs)
         if self.converter is not None:
-            out = out + quantization_spectrum(self.converter.interval, trajectory, self.rms,
-                                              bins)
+            out = out + quantization_spectrum(self.converter.interval, trajectory, self.rms, bins)
         return out
 
 
@@ -307,8 +346,10 @@ def controller_parts(controller) -> list:
     parts = getattr(controller, "parts", None)
     if parts is None:
         raise EvaluationError(f"not a controller: {type(controller).__name__}")
-    return [(k, np.asarray(p.b, float), np.asarray(p.a, float))
-            for k, p in zip(controller.derivatives, parts)]
+    return [
+        (k, np.asarray(p.b, float), np.asarray(p.a, float))
+        for k, p in zip(controller.derivatives, parts)
+    ]
 
 
 def _response(b, a, nu):
@@ -326,8 +367,9 @@ def loop_response(controller, plant, f_hz, fs: float, delay_s: float = 0.0):
     return g * total
 
 
-def predict(controller, noise: NoiseModel, *, plant=None, band=None, trajectory=None,
-            bins: int = BINS) -> Prediction:
+def predict(
+    controller, noise: NoiseModel, *, plant=None, band=None, trajectory=None, bins: int = BINS
+) -> Prediction:
     """Command noise, D/A share, in-band error and tracking error of a controller.
 
     Parameters
@@ -373,9 +415,10 @@ def predict(controller, noise: NoiseModel, *, plant=None, band=None, trajectory=
         t_band = loop_response(controller, plant, f_band, fs)
         in_max = float(np.max(np.abs(t_band - 1)))
         g = as_plant(plant).freqresp(nu * fs) * np.exp(-1j * np.pi * nu)
-        noise_track = math.sqrt(sum(s.through(g * _response(b, a, nu))
-                                    for s, (_, b, a) in zip(spectra, parts))
-                                + out_var * float(np.mean(np.abs(g) ** 2)))
+        noise_track = math.sqrt(
+            sum(s.through(g * _response(b, a, nu)) for s, (_, b, a) in zip(spectra, parts))
+            + out_var * float(np.mean(np.abs(g) ** 2))
+        )
         if x is not None:
             sx = signal_spectrum(x, bins)
             t_all = loop_response(controller, plant, nu * fs, fs)
@@ -383,11 +426,22 @@ def predict(controller, noise: NoiseModel, *, plant=None, band=None, trajectory=
             inside = (nu * fs >= lo) & (nu * fs <= hi)
             weight = sx.density[inside]
             if weight.sum() > 0:
-                in_rms = float(np.sqrt(np.sum(np.abs(t_all[inside] - 1) ** 2 * weight)
-                                       / weight.sum()))
-            track = math.sqrt(model_rms ** 2 + noise_track ** 2)
-    return Prediction(cmd, tuple(math.sqrt(v) for v in per_input), share, peak, in_max, in_rms,
-                      model_rms, noise_track, track, (float(lo), float(hi)))
+                in_rms = float(
+                    np.sqrt(np.sum(np.abs(t_all[inside] - 1) ** 2 * weight) / weight.sum())
+                )
+            track = math.sqrt(model_rms**2 + noise_track**2)
+    return Prediction(
+        cmd,
+        tuple(math.sqrt(v) for v in per_input),
+        share,
+        peak,
+        in_max,
+        in_rms,
+        model_rms,
+        noise_track,
+        track,
+        (float(lo), float(hi)),
+    )
 
 
 def _run(b, a, x):
@@ -395,6 +449,7 @@ def _run(b, a, x):
     if a.size == 1:
         return np.convolve(x, b / a[0])[: x.size]
     from scipy.signal import lfilter  # scipy.signal costs about 1 s: only IIR filters need it
+
     return lfilter(b, a, x)
 
 
@@ -416,11 +471,11 @@ def signal_spectrum(x, bins: int = BINS) -> NoiseSpectrum:
     acc = np.zeros(n // 2 + 1)
     count = 0
     for start in range(0, x.size - n + 1, step):
-        seg = x[start:start + n] * window
+        seg = x[start : start + n] * window
         acc += np.abs(np.fft.rfft(seg)) ** 2
         count += 1
-    acc /= count * np.sum(window ** 2)
-    one_sided = 2 * acc[1:]                      # per unit normalized frequency
+    acc /= count * np.sum(window**2)
+    one_sided = 2 * acc[1:]  # per unit normalized frequency
     dens = one_sided.reshape(-1)[: bins * 2].reshape(bins, 2).mean(axis=1)
     # scale to the signal's variance (the window's leakage aside)
     var = float(np.var(x))

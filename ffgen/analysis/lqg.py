@@ -184,15 +184,25 @@ class LQGController:
         return g * (ff.freqresp(f_hz) - c) / (1 - g * c * d)
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "fs": self.fs, "n_states": self.n_states,
-                "plant": self.plant.to_dict() if hasattr(self.plant, "to_dict") else None,
-                "weights": dict(self.weights),
-                "input": "m = measured - desired (m)", "output": "correction added to u_FF",
-                "A": [list(r) for r in self.A], "B": list(self.B), "C": list(self.C),
-                "K": list(self.K), "L": list(self.L),
-                "Ac": [list(r) for r in self.Ac], "Bc": list(self.Bc), "Cc": list(self.Cc),
-                "Dc": self.Dc,
-                "closed_loop_spectral_radius": float(max(abs(self.closed_loop_poles())))}
+        return {
+            "name": self.name,
+            "fs": self.fs,
+            "n_states": self.n_states,
+            "plant": self.plant.to_dict() if hasattr(self.plant, "to_dict") else None,
+            "weights": dict(self.weights),
+            "input": "m = measured - desired (m)",
+            "output": "correction added to u_FF",
+            "A": [list(r) for r in self.A],
+            "B": list(self.B),
+            "C": list(self.C),
+            "K": list(self.K),
+            "L": list(self.L),
+            "Ac": [list(r) for r in self.Ac],
+            "Bc": list(self.Bc),
+            "Cc": list(self.Cc),
+            "Dc": self.Dc,
+            "closed_loop_spectral_radius": float(max(abs(self.closed_loop_poles()))),
+        }
 
 
 def _zoh(plant, fs):
@@ -205,8 +215,10 @@ def _zoh(plant, fs):
     if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
         raise EvaluationError("LQG: plant coefficients are not finite")
     if plant.relative_degree < 1:
-        raise EvaluationError(f"LQG: plant {plant.name!r} is not strictly proper (relative "
-                              f"degree {plant.relative_degree}); the LQG needs y_i before u_i")
+        raise EvaluationError(
+            f"LQG: plant {plant.name!r} is not strictly proper (relative "
+            f"degree {plant.relative_degree}); the LQG needs y_i before u_i"
+        )
     if plant.n_poles > MAX_ORDER:
         raise EvaluationError(f"LQG: plant order {plant.n_poles} exceeds {MAX_ORDER}")
     if not (math.isfinite(fs) and fs > 0):
@@ -220,7 +232,7 @@ def _zoh(plant, fs):
     b = np.zeros((n, 1))
     b[0, 0] = 1.0
     c = np.zeros((1, n))
-    c[0, n - len(num):] = num / den[0]
+    c[0, n - len(num) :] = num / den[0]
     ad, bd, cd = _balance(*zoh(a, b, fs), c)
     if not (np.all(np.isfinite(ad)) and np.all(np.isfinite(bd)) and np.all(np.isfinite(cd))):
         raise EvaluationError("LQG: the discretized plant is not finite")
@@ -246,11 +258,16 @@ def _balance(a, b, c):
     return a * (1 / t)[:, None] * t[None, :], b[:, :] / t[:, None], c * t[None, :]
 
 
-def design_lqg(plant, fs: float, *, q: float = DEFAULT_WEIGHTS["q"],
-               r: float = DEFAULT_WEIGHTS["r"],
-               process_noise: float = DEFAULT_WEIGHTS["process_noise"],
-               measurement_noise: float = DEFAULT_WEIGHTS["measurement_noise"],
-               name: str = "lqg") -> LQGController:
+def design_lqg(
+    plant,
+    fs: float,
+    *,
+    q: float = DEFAULT_WEIGHTS["q"],
+    r: float = DEFAULT_WEIGHTS["r"],
+    process_noise: float = DEFAULT_WEIGHTS["process_noise"],
+    measurement_noise: float = DEFAULT_WEIGHTS["measurement_noise"],
+    name: str = "lqg",
+) -> LQGController:
     """Design the LQG feedback for ``plant`` at ``fs``.
 
     Parameters
@@ -286,10 +303,15 @@ def design_lqg(plant, fs: float, *, q: float = DEFAULT_WEIGHTS["q"],
         Improper/biproper or non-finite plant, bad weights, a model the Riccati equations
         cannot handle (not stabilizable / detectable).
     """
-    for key, value in dict(q=q, r=r, process_noise=process_noise,
-                           measurement_noise=measurement_noise).items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value) or value <= 0:
+    for key, value in dict(
+        q=q, r=r, process_noise=process_noise, measurement_noise=measurement_noise
+    ).items():
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+            or value <= 0
+        ):
             raise EvaluationError(f"LQG: {key} must be a positive finite number, got {value!r}")
     if not isinstance(name, str) or not name.isidentifier():
         raise EvaluationError(f"LQG: name {name!r} is not a C identifier")
@@ -300,13 +322,13 @@ def design_lqg(plant, fs: float, *, q: float = DEFAULT_WEIGHTS["q"],
     # The noise ratio is per sample at REFERENCE_FS; (REFERENCE_FS/fs)^2 keeps the estimator
     # bandwidth (~ sqrt(w/v) fs) the same at other sampling rates.
     g0 = _static_gain(plant)
-    r_eff = r * g0 ** 2
-    w_eff = process_noise / g0 ** 2 * (REFERENCE_FS / float(fs)) ** 2
+    r_eff = r * g0**2
+    w_eff = process_noise / g0**2 * (REFERENCE_FS / float(fs)) ** 2
     try:
         # LQR on the output error.
         Q = q * (C.T @ C) + 1e-9 * q * (C @ C.T).item() * np.eye(n)
         P = solve_discrete_are(A, B, Q, np.array([[r_eff]]))
-        K = np.linalg.solve(r_eff + B.T @ P @ B, B.T @ P @ A)       # 1 x n
+        K = np.linalg.solve(r_eff + B.T @ P @ B, B.T @ P @ A)  # 1 x n
         # Kalman filter of [x; d] with d a random walk entering at the plant input.
         Aa = np.block([[A, B], [np.zeros((1, n)), np.ones((1, 1))]])
         Ca = np.hstack([C, np.zeros((1, 1))])
@@ -314,10 +336,11 @@ def design_lqg(plant, fs: float, *, q: float = DEFAULT_WEIGHTS["q"],
         W[n, n] = w_eff
         W[:n, :n] = 1e-9 * w_eff * np.eye(n)
         S = solve_discrete_are(Aa.T, Ca.T, W, np.array([[measurement_noise]]))
-        L = S @ Ca.T / ((Ca @ S @ Ca.T).item() + measurement_noise)    # (n+1) x 1, current form
+        L = S @ Ca.T / ((Ca @ S @ Ca.T).item() + measurement_noise)  # (n+1) x 1, current form
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise EvaluationError(f"LQG: Riccati equation has no stabilizing solution for plant "
-                              f"{plant.name!r} ({exc})") from None
+        raise EvaluationError(
+            f"LQG: Riccati equation has no stabilizing solution for plant {plant.name!r} ({exc})"
+        ) from None
     # Compensator: s = predicted [x; d]; m_i measured; u = -[K 1] s_{i|i}.
     Ka = np.hstack([K, np.ones((1, 1))])
     I_LC = np.eye(n + 1) - L @ Ca
@@ -331,12 +354,25 @@ def design_lqg(plant, fs: float, *, q: float = DEFAULT_WEIGHTS["q"],
     if not all(np.all(np.isfinite(m)) for m in mats):
         raise EvaluationError("LQG: design produced non-finite gains")
     ctrl = LQGController(
-        fs=float(fs), plant=plant,
-        A=_t2(A), B=_t1(B), C=_t1(C), K=_t1(K), L=_t1(L),
-        Ac=_t2(Ac), Bc=_t1(Bc), Cc=_t1(Cc), Dc=Dc,
-        weights=(("q", float(q)), ("r", float(r)), ("process_noise", float(process_noise)),
-                 ("measurement_noise", float(measurement_noise))),
-        name=name)
+        fs=float(fs),
+        plant=plant,
+        A=_t2(A),
+        B=_t1(B),
+        C=_t1(C),
+        K=_t1(K),
+        L=_t1(L),
+        Ac=_t2(Ac),
+        Bc=_t1(Bc),
+        Cc=_t1(Cc),
+        Dc=Dc,
+        weights=(
+            ("q", float(q)),
+            ("r", float(r)),
+            ("process_noise", float(process_noise)),
+            ("measurement_noise", float(measurement_noise)),
+        ),
+        name=name,
+    )
     if max(abs(ctrl.closed_loop_poles())) >= 1.0:
         raise EvaluationError(f"LQG: the nominal closed loop with {plant.name!r} is unstable")
     return ctrl

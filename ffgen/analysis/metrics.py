@@ -54,8 +54,19 @@ import numpy as np
 
 from ffgen.errors import EvaluationError
 
-__all__ = ["rms_error_percent", "peak_error_percent", "j1_delay", "j2_percent", "j3_percent",
-           "tracking_indicator", "fei", "tracking_metrics", "MAX_METRIC_M", "MIN_METRIC_M", "BLOCK"]
+__all__ = [
+    "rms_error_percent",
+    "peak_error_percent",
+    "j1_delay",
+    "j2_percent",
+    "j3_percent",
+    "tracking_indicator",
+    "fei",
+    "tracking_metrics",
+    "MAX_METRIC_M",
+    "MIN_METRIC_M",
+    "BLOCK",
+]
 
 #: Largest displacement (m) the metrics take: sums of squares of larger values overflow.
 MAX_METRIC_M = 1e150
@@ -77,13 +88,17 @@ def _pair(desired, measured):
     peak_r = max(float(r.max()), -float(r.min()))
     peak = max(peak_r, float(y.max()), -float(y.min()))
     if peak > MAX_METRIC_M:
-        raise EvaluationError(f"desired or measured displacement reaches {peak:.3g} m; the "
-                              f"metrics square displacements, which overflows beyond "
-                              f"{MAX_METRIC_M:g} m (metres expected)")
+        raise EvaluationError(
+            f"desired or measured displacement reaches {peak:.3g} m; the "
+            f"metrics square displacements, which overflows beyond "
+            f"{MAX_METRIC_M:g} m (metres expected)"
+        )
     if 0 < peak_r < MIN_METRIC_M:
-        raise EvaluationError(f"the desired displacement peaks at only {peak_r:.3g} m; the "
-                              f"metrics square displacements, which underflows below "
-                              f"{MIN_METRIC_M:g} m (metres expected)")
+        raise EvaluationError(
+            f"the desired displacement peaks at only {peak_r:.3g} m; the "
+            f"metrics square displacements, which underflows below "
+            f"{MIN_METRIC_M:g} m (metres expected)"
+        )
     return r, y
 
 
@@ -97,7 +112,7 @@ def _blockwise(reduce, fn, *arrays):
     """``reduce`` (math.fsum or max) of ``fn`` over blocks of the arrays: the temporaries of
     ``fn`` hold one block, never a copy of a whole signal."""
     n = arrays[0].size
-    return reduce(float(fn(*(x[a:a + BLOCK] for x in arrays))) for a in range(0, n, BLOCK))
+    return reduce(float(fn(*(x[a : a + BLOCK] for x in arrays))) for a in range(0, n, BLOCK))
 
 
 def _sum_sq(x, center=0.0) -> float:
@@ -166,14 +181,14 @@ def j1_delay(desired, measured, fs: float, max_lag_s: float = 0.1) -> dict:
     n = r.size
     max_lag = max(1, min(int(round(max_lag_s * fs)), n // 2))
     lags = np.arange(-max_lag, max_lag + 1)
-    sxy = _lagged_products(y, r, max_lag)   # sum_i y[i + k] r[i] over the overlap
+    sxy = _lagged_products(y, r, max_lag)  # sum_i y[i + k] r[i] over the overlap
     head_y, tail_y, total_y = _edge_sums(y, max_lag, 1)
     head_r, tail_r, total_r = _edge_sums(r, max_lag, 1)
     head_y2, tail_y2, total_y2 = _edge_sums(y, max_lag, 2)
     head_r2, tail_r2, total_r2 = _edge_sums(r, max_lag, 2)
     m = n - np.abs(lags)
-    kp = np.maximum(lags, 0)    # k >= 0: y[k:] against r[:n-k]
-    kn = np.maximum(-lags, 0)   # k < 0:  y[:n+k] against r[-k:]
+    kp = np.maximum(lags, 0)  # k >= 0: y[k:] against r[:n-k]
+    kn = np.maximum(-lags, 0)  # k < 0:  y[:n+k] against r[-k:]
     sy, sy2 = total_y - tail_y[kn] - head_y[kp], total_y2 - tail_y2[kn] - head_y2[kp]
     sr, sr2 = total_r - tail_r[kp] - head_r[kn], total_r2 - tail_r2[kp] - head_r2[kn]
     cov = sxy - sy * sr / m
@@ -185,13 +200,16 @@ def j1_delay(desired, measured, fs: float, max_lag_s: float = 0.1) -> dict:
     best = int(np.argmax(rho))
     k = float(lags[best])
     fine = k
-    if 0 < best < len(lags) - 1 and np.all(np.isfinite(rho[best - 1:best + 2])):
+    if 0 < best < len(lags) - 1 and np.all(np.isfinite(rho[best - 1 : best + 2])):
         lo, mid, hi = rho[best - 1], rho[best], rho[best + 1]
         curvature = lo - 2 * mid + hi
         if curvature < 0:
             fine = k + 0.5 * (lo - hi) / curvature
-    return {"J1_ms": 1000.0 * k / fs, "J1_interp_ms": float(1000.0 * fine / fs),
-            "correlation": float(rho[best])}
+    return {
+        "J1_ms": 1000.0 * k / fs,
+        "J1_interp_ms": float(1000.0 * fine / fs),
+        "correlation": float(rho[best]),
+    }
 
 
 def _lagged_products(y, r, max_lag):
@@ -203,12 +221,12 @@ def _lagged_products(y, r, max_lag):
     out = np.zeros(2 * lag + 1)
     ext = np.zeros(block + 2 * lag)
     for a in range(0, n, block):
-        rb = r[a:a + block]
-        lo, hi = a - lag, a + rb.size + lag           # y[lo:hi], zero outside 0..n
+        rb = r[a : a + block]
+        lo, hi = a - lag, a + rb.size + lag  # y[lo:hi], zero outside 0..n
         ext[:] = 0.0
-        ext[max(0, -lo):max(0, -lo) + min(hi, n) - max(lo, 0)] = y[max(lo, 0):min(hi, n)]
+        ext[max(0, -lo) : max(0, -lo) + min(hi, n) - max(lo, 0)] = y[max(lo, 0) : min(hi, n)]
         full = np.fft.irfft(np.fft.rfft(ext, size) * np.conj(np.fft.rfft(rb, size)), size)
-        out += full[:2 * lag + 1]                     # full[L + k] = sum_i y[a+i+k] r[a+i]
+        out += full[: 2 * lag + 1]  # full[L + k] = sum_i y[a+i+k] r[a+i]
     return out
 
 
@@ -216,8 +234,7 @@ def _edge_sums(x, lag, power):
     """Sums of x**power over x[:j] (head) and x[n-j:] (tail) for j = 0..lag, and in all."""
     head = np.concatenate([[0.0], np.cumsum(x[:lag] ** power)])
     tail = np.concatenate([[0.0], np.cumsum(x[::-1][:lag] ** power)])
-    total = math.fsum(float(np.sum(x[a:a + BLOCK] ** power))
-                      for a in range(0, x.size, BLOCK))
+    total = math.fsum(float(np.sum(x[a : a + BLOCK] ** power)) for a in range(0, x.size, BLOCK))
     return head, tail, total
 
 
@@ -232,8 +249,10 @@ def tracking_indicator(desired, measured, history: bool = False):
     """
     r, y = _pair(desired, measured)
     if not history:  # the last value only: a blockwise sum, blocks overlapping by one sample
-        return 0.5 * math.fsum(float(_ti_steps(r[a:a + BLOCK + 1], y[a:a + BLOCK + 1]).sum())
-                               for a in range(0, r.size - 1, BLOCK))
+        return 0.5 * math.fsum(
+            float(_ti_steps(r[a : a + BLOCK + 1], y[a : a + BLOCK + 1]).sum())
+            for a in range(0, r.size - 1, BLOCK)
+        )
     return 0.5 * np.concatenate([[0.0], np.cumsum(_ti_steps(r, y))])
 
 
@@ -257,33 +276,46 @@ def fei(desired, measured, fs: float, l: float = 2.0) -> dict:  # noqa: E741 - t
     weight = np.abs(xd)
     top = _nonzero(float(weight.max()), "spectrum")
     weight /= top
-    mag = weight.copy() if l != 2.0 else None     # |X_d| / M, for the weights' l - 2 power
+    mag = weight.copy() if l != 2.0 else None  # |X_d| / M, for the weights' l - 2 power
     weight **= l
-    total = float(np.sum(weight))                  # >= 1: the largest bin counts 1
+    total = float(np.sum(weight))  # >= 1: the largest bin counts 1
     # sum f_j w_j with f_j = j fs / n, without an array of frequencies
-    f_eq = math.fsum(float(np.sum(np.arange(a, min(a + BLOCK, weight.size)) *
-                                  weight[a:a + BLOCK]))
-                     for a in range(0, weight.size, BLOCK)) * fs / r.size / total
+    f_eq = (
+        math.fsum(
+            float(np.sum(np.arange(a, min(a + BLOCK, weight.size)) * weight[a : a + BLOCK]))
+            for a in range(0, weight.size, BLOCK)
+        )
+        * fs
+        / r.size
+        / total
+    )
     xd /= top
     xm /= top
     np.conjugate(xd, out=xd)
-    xd *= xm                                       # X_m conj(X_d) / M^2, in place
+    xd *= xm  # X_m conj(X_d) / M^2, in place
     del xm
     if l != 2.0:
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             xd *= np.where(mag > 0, mag ** (l - 2.0), 0.0)
     index = complex(np.sum(xd)) / total
     if not (math.isfinite(index.real) and math.isfinite(index.imag)):
-        raise EvaluationError(f"the FEI with l = {l:g} is undefined for this record (its "
-                              "weights overflow on nearly empty frequency bins); use l >= 1")
+        raise EvaluationError(
+            f"the FEI with l = {l:g} is undefined for this record (its "
+            "weights overflow on nearly empty frequency bins); use l >= 1"
+        )
     phase = float(np.angle(index))
     delay = -phase / (2 * math.pi * f_eq) if f_eq > 0 else math.nan
-    return {"amplitude": float(abs(index)), "phase_rad": phase, "f_eq_hz": f_eq,
-            "delay_ms": 1000.0 * delay}
+    return {
+        "amplitude": float(abs(index)),
+        "phase_rad": phase,
+        "f_eq_hz": f_eq,
+        "delay_ms": 1000.0 * delay,
+    }
 
 
-def tracking_metrics(desired, measured, fs: float, *, fei_exponent: float = 2.0,
-                     max_lag_s: float = 0.1) -> dict:
+def tracking_metrics(
+    desired, measured, fs: float, *, fei_exponent: float = 2.0, max_lag_s: float = 0.1
+) -> dict:
     """Every metric above in one dict (keys as in ``ffgen track --format json``)."""
     r, y = _pair(desired, measured)
     j1 = j1_delay(r, y, fs, max_lag_s)

@@ -49,8 +49,10 @@ from ffgen.errors import EvaluationError
 
 __all__ = ["OfflineCommand", "offline_command", "METHOD", "DEFAULT_TOLERANCE"]
 
-METHOD = ("frequency-domain inverse of the ZOH-sampled plant on the zero-padded reference, "
-          "zero-phase band limit (raised cosine from the cut-off to twice it)")
+METHOD = (
+    "frequency-domain inverse of the ZOH-sampled plant on the zero-padded reference, "
+    "zero-phase band limit (raised cosine from the cut-off to twice it)"
+)
 DEFAULT_TOLERANCE = 1e-4
 
 
@@ -91,10 +93,15 @@ class OfflineCommand:
         return float(np.max(np.abs(self.u)))
 
     def summary(self) -> dict:
-        return {"method": self.method, "fs": self.fs, "samples": int(self.u.size),
-                "cutoff_hz": self.cutoff_hz, "rolloff_end_hz": min(2 * self.cutoff_hz,
-                                                                    self.fs / 2),
-                "peak_command": self.peak_command, "error": dict(self.error)}
+        return {
+            "method": self.method,
+            "fs": self.fs,
+            "samples": int(self.u.size),
+            "cutoff_hz": self.cutoff_hz,
+            "rolloff_end_hz": min(2 * self.cutoff_hz, self.fs / 2),
+            "peak_command": self.peak_command,
+            "error": dict(self.error),
+        }
 
 
 def _check_reference(x, fs):
@@ -107,8 +114,10 @@ def _check_reference(x, fs):
     for end, seq in (("start", x), ("end", x[::-1])):
         problem = rest_problem(seq, fs)
         if problem:
-            raise EvaluationError(f"reference at its {end}: {problem.replace('starts', 'is')}; "
-                                  "a command played from a file must start and end at rest")
+            raise EvaluationError(
+                f"reference at its {end}: {problem.replace('starts', 'is')}; "
+                "a command played from a file must start and end at rest"
+            )
     return x
 
 
@@ -128,8 +137,9 @@ def _auto_cutoff(spectrum, f, total, tolerance, f_min):
     return float(f[-1] / 2)
 
 
-def offline_command(plant, x, fs: float, *, cutoff_hz: float | None = None,
-                    tolerance: float = DEFAULT_TOLERANCE) -> OfflineCommand:
+def offline_command(
+    plant, x, fs: float, *, cutoff_hz: float | None = None, tolerance: float = DEFAULT_TOLERANCE
+) -> OfflineCommand:
     """The non-causal feedforward command for the known reference ``x`` sampled at ``fs``.
 
     Parameters
@@ -162,18 +172,19 @@ def offline_command(plant, x, fs: float, *, cutoff_hz: float | None = None,
     n = x.size + 2 * pad
     n_fft = 1 << int(math.ceil(math.log2(n)))
     xp = np.zeros(n_fft)
-    xp[pad:pad + x.size] = x
+    xp[pad : pad + x.size] = x
     spectrum = np.fft.rfft(xp)
     f = np.fft.rfftfreq(n_fft, 1.0 / fs)
     total = float(np.sum(np.abs(spectrum) ** 2))
     if cutoff_hz is None:
-        cutoff = _auto_cutoff(spectrum, f, total, tolerance, fs / 100.0) if total > 0 \
-            else fs / 4
+        cutoff = _auto_cutoff(spectrum, f, total, tolerance, fs / 100.0) if total > 0 else fs / 4
     else:
         cutoff = positive_number(cutoff_hz, "cut-off", EvaluationError)
         if cutoff > fs / 4:
-            raise EvaluationError(f"cut-off {cutoff:g} Hz must be at most fs/4 = {fs / 4:g} Hz "
-                                  "(the roll-off ends at twice it, below the Nyquist frequency)")
+            raise EvaluationError(
+                f"cut-off {cutoff:g} Hz must be at most fs/4 = {fs / 4:g} Hz "
+                "(the roll-off ends at twice it, below the Nyquist frequency)"
+            )
     band = _band_limit(f, cutoff)
     inside = band > 0
     g = np.ones(f.shape, dtype=complex)
@@ -185,15 +196,19 @@ def offline_command(plant, x, fs: float, *, cutoff_hz: float | None = None,
     x_full = np.fft.irfft(limited, n_fft)
     degree = max(plant.relative_degree, 0)
     w = 2j * np.pi * f
-    ders = np.array([np.fft.irfft(limited * w ** k, n_fft)[pad:pad + x.size]
-                     for k in range(1, degree + 1)]).reshape(degree, x.size)
-    u = u_full[pad:pad + x.size]
+    ders = np.array(
+        [np.fft.irfft(limited * w**k, n_fft)[pad : pad + x.size] for k in range(1, degree + 1)]
+    ).reshape(degree, x.size)
+    u = u_full[pad : pad + x.size]
     y = run_open([dplant], np.zeros(x.size, dtype=int), u, np.zeros(ss[0].shape[0]))
-    resid = x - x_full[pad:pad + x.size]
-    error = {"reference_rms": float(np.sqrt(np.mean(x ** 2))),
-             "band_residual_rms": float(np.sqrt(np.mean(resid ** 2))),
-             "band_residual_peak": float(np.max(np.abs(resid))),
-             "simulated_rms_error": float(np.sqrt(np.mean((y - x) ** 2))),
-             "simulated_peak_error": float(np.max(np.abs(y - x)))}
-    return OfflineCommand(np.arange(x.size) / fs, x_full[pad:pad + x.size], ders, u, fs, cutoff,
-                          METHOD, error)
+    resid = x - x_full[pad : pad + x.size]
+    error = {
+        "reference_rms": float(np.sqrt(np.mean(x**2))),
+        "band_residual_rms": float(np.sqrt(np.mean(resid**2))),
+        "band_residual_peak": float(np.max(np.abs(resid))),
+        "simulated_rms_error": float(np.sqrt(np.mean((y - x) ** 2))),
+        "simulated_peak_error": float(np.max(np.abs(y - x))),
+    }
+    return OfflineCommand(
+        np.arange(x.size) / fs, x_full[pad : pad + x.size], ders, u, fs, cutoff, METHOD, error
+    )

@@ -58,8 +58,17 @@ from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
 from ffgen.progress import progress
 
-__all__ = ["HOLDS", "common_state_space", "zoh", "DiscretePlant", "discretize_plant",
-           "sampled_freqresp", "run_open", "run_closed", "CHUNK_SAMPLES"]
+__all__ = [
+    "HOLDS",
+    "common_state_space",
+    "zoh",
+    "DiscretePlant",
+    "discretize_plant",
+    "sampled_freqresp",
+    "run_open",
+    "run_closed",
+    "CHUNK_SAMPLES",
+]
 
 HOLDS = ("zoh", "none")
 #: The runners work on blocks of this many samples: their temporaries are O(block), not O(n).
@@ -92,9 +101,11 @@ def common_state_space(plants):
     n = plants[0].n_poles
     for p in plants:
         if p.n_poles != n:
-            raise EvaluationError(f"plants {plants[0].name} and {p.name} have different orders "
-                                  f"({n} and {p.n_poles}); a switching specimen needs one state "
-                                  "space")
+            raise EvaluationError(
+                f"plants {plants[0].name} and {p.name} have different orders "
+                f"({n} and {p.n_poles}); a switching specimen needs one state "
+                "space"
+            )
         if p.n_zeros > p.n_poles:
             raise EvaluationError(f"plant {p.name} is improper; it cannot be simulated")
     if n == 0:
@@ -217,14 +228,17 @@ def discretize_plant(ss, fs: float, hold: str = "zoh") -> DiscretePlant:
         Ad, Bd, Cd, Dd, E = Phi, (Phi + np.eye(n)) @ Gam, C, C @ Gam + D, Gam
     else:
         raise EvaluationError(f"unknown hold {hold!r}; choose one of {', '.join(HOLDS)}")
-    plant = DiscretePlant(np.asarray(Ad), np.asarray(Bd), np.asarray(Cd), float(Dd[0, 0]),
-                          np.asarray(E), hold, A=A)
+    plant = DiscretePlant(
+        np.asarray(Ad), np.asarray(Bd), np.asarray(Cd), float(Dd[0, 0]), np.asarray(E), hold, A=A
+    )
     lam, V = np.linalg.eig(plant.Ad)
     if np.linalg.cond(V) < _MAX_MODAL_COND:
         plant.lam, plant.V, plant.Vinv = lam, V, np.linalg.inv(V)
     if np.max(np.abs(lam)) >= 1.0:
-        raise EvaluationError("the plant model is unstable (a pole in the right half plane or "
-                              "on the imaginary axis); a tracking simulation needs a stable plant")
+        raise EvaluationError(
+            "the plant model is unstable (a pole in the right half plane or "
+            "on the imaginary axis); a tracking simulation needs a stable plant"
+        )
     return plant
 
 
@@ -293,7 +307,7 @@ def run_open(dplants, schedule, u, x_phys, show: bool = False):
             for m, lam in enumerate(p.lam):
                 # z_{i+1} = lam z_i + g u_i from z_c0: the states c0+1..c1
                 zs = _first_order(lam, g[m] * seg)
-                zs += z[m] * p.powers[m, :c1 - c0]
+                zs += z[m] * p.powers[m, : c1 - c0]
                 acc += (c[m] * np.concatenate([[z[m]], zs[:-1]])).real
                 z[m] = zs[-1]
             y[c0:c1] = acc + p.Dd * seg
@@ -308,8 +322,17 @@ def run_open(dplants, schedule, u, x_phys, show: bool = False):
     return y
 
 
-def run_closed(dplants, schedule, u_ff, desired, x_phys, feedback, noise_std: float = 0.0,
-               seed: int = 0, show: bool = False):
+def run_closed(
+    dplants,
+    schedule,
+    u_ff,
+    desired,
+    x_phys,
+    feedback,
+    noise_std: float = 0.0,
+    seed: int = 0,
+    show: bool = False,
+):
     """Sample-by-sample loop with feedback (lean Python on per-pole complex states).
 
     Returns (command, measured, sensor). ``feedback.step(desired_i, sensor_i)`` is added to
@@ -325,14 +348,14 @@ def run_closed(dplants, schedule, u_ff, desired, x_phys, feedback, noise_std: fl
     step = feedback.step
     x_phys = np.asarray(x_phys, float)
     y_prev = float(dplants[schedule[0]].Cd[0] @ x_phys)  # output at rest before the record
-    carry_xi, carry_E = x_phys, np.zeros_like(x_phys)   # x_a = carry_xi + carry_E u_a
+    carry_xi, carry_E = x_phys, np.zeros_like(x_phys)  # x_a = carry_xi + carry_E u_a
     blocks = _blocks(schedule)
     for c0, c1, k, first, last in progress(blocks, len(blocks), "tracking", show, "block"):
         p = dplants[k]
         if first:
             delayed = p.feedthrough or bool(np.any(p.E))
             Dd = p.Dd
-            shift = carry_E - p.E[:, 0]                    # xi_a = carry_xi + shift u_a
+            shift = carry_E - p.E[:, 0]  # xi_a = carry_xi + shift u_a
             if p.modal:
                 # w_m = c_m z_m, so that y = Re(sum w) (modes with c_m = 0 keep c_m = 1 and
                 # are left out of the sum through `seen`)
@@ -362,11 +385,13 @@ def run_closed(dplants, schedule, u_ff, desired, x_phys, feedback, noise_std: fl
                 u = uff[j] + step(des[j], sv)
                 if first and j == 0:
                     w = [wm + dm * u for wm, dm in zip(w, dw)]
-                    y = (sum(q * wm for q, wm in zip(weight, w)).real if not seen
-                         else sum(w).real) + Dd * u
+                    y = (
+                        sum(q * wm for q, wm in zip(weight, w)).real if not seen else sum(w).real
+                    ) + Dd * u
                 elif delayed or not seen:
-                    y = (sum(q * wm for q, wm in zip(weight, w)).real if not seen
-                         else sum(w).real) + Dd * u
+                    y = (
+                        sum(q * wm for q, wm in zip(weight, w)).real if not seen else sum(w).real
+                    ) + Dd * u
                 else:
                     y = y_avail
                 out_u.append(u)

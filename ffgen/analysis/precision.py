@@ -50,14 +50,24 @@ from ffgen.analysis.rounding import (
 )
 from ffgen.errors import PrecisionError
 
-__all__ = ["PrecisionOptions", "PrecisionReport", "REALIZATIONS", "precision_report",
-           "rounding_error", "input_error", "impulse_response", "exact_taps",
-           "difference_weights", "rounded_taps", "check_float", "check_error",
-           "UNIT_ROUNDOFF"]
+__all__ = [
+    "PrecisionOptions",
+    "PrecisionReport",
+    "REALIZATIONS",
+    "precision_report",
+    "rounding_error",
+    "input_error",
+    "impulse_response",
+    "exact_taps",
+    "difference_weights",
+    "rounded_taps",
+    "check_float",
+    "check_error",
+    "UNIT_ROUNDOFF",
+]
 
 STROKE_M = 0.1524
 """Half-stroke of the paper's actuator (+-152.4 mm, +-6 in), used for the default scaling."""
-
 
 
 @dataclass(frozen=True)
@@ -79,20 +89,32 @@ class PrecisionOptions:
     noise_warn_fraction: float = 0.01
 
     def __post_init__(self):
-        if isinstance(self.input_bits, bool) or not isinstance(self.input_bits, int) \
-                or not 1 <= self.input_bits <= 64:
+        if (
+            isinstance(self.input_bits, bool)
+            or not isinstance(self.input_bits, int)
+            or not 1 <= self.input_bits <= 64
+        ):
             raise PrecisionError(f"input_bits must be an integer in 1..64, not {self.input_bits!r}")
-        for key in ("input_range_v", "metres_per_volt", "input_magnitude_m", "float_bound",
-                    "double_bound", "noise_warn_fraction"):
+        for key in (
+            "input_range_v",
+            "metres_per_volt",
+            "input_magnitude_m",
+            "float_bound",
+            "double_bound",
+            "noise_warn_fraction",
+        ):
             value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not (math.isfinite(value) and value > 0):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not (math.isfinite(value) and value > 0)
+            ):
                 raise PrecisionError(f"{key} must be a positive finite number, not {value!r}")
 
     @property
     def lsb_m(self) -> float:
         """One A/D step in metres: 2 * range / 2^bits * scaling."""
-        return 2.0 * self.input_range_v / 2.0 ** self.input_bits * self.metres_per_volt
+        return 2.0 * self.input_range_v / 2.0**self.input_bits * self.metres_per_volt
 
     @property
     def command_range_m(self) -> float:
@@ -151,12 +173,14 @@ class PrecisionReport:
     def predicted_error(self, realization: str, precision: str) -> float | None:
         """Expected relative command error of the code: realization and input precision
         (None: unbounded, an unstable A or coefficients beyond the range of ``precision``)."""
-        parts = (self.realization_error(realization, precision),
-                 getattr(self, f"input_error_{precision}"))
+        parts = (
+            self.realization_error(realization, precision),
+            getattr(self, f"input_error_{precision}"),
+        )
         return None if None in parts else math.hypot(*parts)
 
     def default_realization(self, precision: str) -> str:
-        """"direct", unless its predicted error exceeds the bound of ``precision``."""
+        """ "direct", unless its predicted error exceeds the bound of ``precision``."""
         direct = self.predicted_error("direct", precision)
         if direct is None or direct > self.options.bound(precision):
             return "difference"
@@ -165,40 +189,50 @@ class PrecisionReport:
     @property
     def noise_warning(self) -> bool:
         """True when quantization noise takes more than ``noise_warn_fraction`` of the range."""
-        return self.noise_fraction is not None \
+        return (
+            self.noise_fraction is not None
             and self.noise_fraction > self.options.noise_warn_fraction
+        )
 
     def warning_text(self, name: str) -> str | None:
         """The one-line warning about command noise, or None when there is nothing to say."""
         if not self.noise_warning:
             return None
         o = self.options
-        return (f"{name}: {o.input_bits}-bit input quantization gives "
-                f"{_g(self.command_noise_rms_m)} m RMS of command noise "
-                f"({_share(self.noise_fraction)} the +-{o.command_range_m:.4g} m command "
-                f"range, noise gain {_g(self.noise_gain)}); fewer derivatives from samples "
-                "(lower accuracy or fs) or a fit with a noise bound reduce it")
+        return (
+            f"{name}: {o.input_bits}-bit input quantization gives "
+            f"{_g(self.command_noise_rms_m)} m RMS of command noise "
+            f"({_share(self.noise_fraction)} the +-{o.command_range_m:.4g} m command "
+            f"range, noise gain {_g(self.noise_gain)}); fewer derivatives from samples "
+            "(lower accuracy or fs) or a fit with a noise bound reduce it"
+        )
 
     def checked_error(self, realization: str, precision: str) -> float | None:
         """What :func:`check_error` compares with the bound: in double the predicted error,
         in float the realization's alone (the input precision is :func:`check_float`'s)."""
-        return (self.realization_error if precision == "float"
-                else self.predicted_error)(realization, precision)
+        return (self.realization_error if precision == "float" else self.predicted_error)(
+            realization, precision
+        )
 
     def refused(self, precision: str, realization: str) -> bool:
         """True when code in ``precision`` and ``realization`` goes against this report."""
         value = self.checked_error(realization, precision)
-        return (precision == "float" and not self.float_ok) or value is None \
+        return (
+            (precision == "float" and not self.float_ok)
+            or value is None
             or value > self.options.bound(precision)
+        )
 
     def lines(self, precision: str | None = None, realization: str | None = None) -> list[str]:
         """Human-readable report (the C header and ``ffgen generate`` print it); with
         ``precision`` and ``realization`` it ends with the verdict on that code."""
         o = self.options
         kind = "FIR" if self.is_fir else f"IIR, impulse response of {self.impulse_length} samples"
-        out = [f"Precision report ({self.n_taps} numerator taps, {kind}; h = impulse response):",
-               f"  DC gain sum(h) = {self.dc_gain:.10g} (exact); the rounded taps of the direct "
-               f"form give {self.dc_gain_direct:.10g}"]
+        out = [
+            f"Precision report ({self.n_taps} numerator taps, {kind}; h = impulse response):",
+            f"  DC gain sum(h) = {self.dc_gain:.10g} (exact); the rounded taps of the direct "
+            f"form give {self.dc_gain_direct:.10g}",
+        ]
         if not self.stable:
             out.append("  UNSTABLE denominator: noise and rounding errors grow without bound")
         out += [
@@ -211,9 +245,11 @@ class PrecisionReport:
             f"at most {_g(self.command_error_max_m)} m",
         ]
         if self.noise_warning:
-            out.append(f"    WARNING: that is {_share(self.noise_fraction)} the "
-                       f"+-{o.command_range_m:.4g} m command range (warning above "
-                       f"{100 * o.noise_warn_fraction:g}%)")
+            out.append(
+                f"    WARNING: that is {_share(self.noise_fraction)} the "
+                f"+-{o.command_range_m:.4g} m command range (warning above "
+                f"{100 * o.noise_warn_fraction:g}%)"
+            )
         out += [
             f"  expected relative command error, desired displacement near "
             f"{o.input_magnitude_m:g} m, slowly varying:",
@@ -229,16 +265,22 @@ class PrecisionReport:
             f"double {_g(self.rel_error_bound_double)}",
         ]
         if realization is not None and precision is not None:
-            out.append(f"  realization: {realization} form, predicted {precision} error "
-                       f"{_g(self.predicted_error(realization, precision))} (bound "
-                       f"{o.bound(precision):g})")
+            out.append(
+                f"  realization: {realization} form, predicted {precision} error "
+                f"{_g(self.predicted_error(realization, precision))} (bound "
+                f"{o.bound(precision):g})"
+            )
         verdict = "acceptable" if self.float_ok else "REFUSED unless forced"
         out.append(f"  float: {verdict} (bound {o.float_bound:g} on the expected relative error)")
         if precision is not None:
-            forced = self.refused(precision, realization) if realization is not None \
+            forced = (
+                self.refused(precision, realization)
+                if realization is not None
                 else precision == "float" and not self.float_ok
-            out.append(f"  this code: {precision}" + (", FORCED against this report" if forced
-                                                      else ""))
+            )
+            out.append(
+                f"  this code: {precision}" + (", FORCED against this report" if forced else "")
+            )
         return out
 
 
@@ -273,8 +315,9 @@ def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionRe
     fig = {}
     for p in ("float", "double"):
         for r in REALIZATIONS:
-            fig[r, p] = realization_error(ff.b, ff.a, p, x, r, exact, dc) if stable \
-                else (None, None)
+            fig[r, p] = (
+                realization_error(ff.b, ff.a, p, x, r, exact, dc) if stable else (None, None)
+            )
         fig["input", p] = input_error(h, p, x, dc) if stable else (None, None)
 
     def total(p, which):
@@ -286,24 +329,35 @@ def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionRe
     rms = None if noise is None else o.lsb_m / math.sqrt(12.0) * noise
     input_float = finite(fig["input", "float"][0])
     return PrecisionReport(
-        n_taps=len(ff.b), is_fir=ff.is_fir, impulse_length=len(h), stable=stable,
-        dc_gain=dc, dc_gain_direct=rounded_dc_gain(exact, "double", "direct"),
-        cancellation_ratio=finite(ratio), noise_gain=noise, lsb_m=o.lsb_m,
+        n_taps=len(ff.b),
+        is_fir=ff.is_fir,
+        impulse_length=len(h),
+        stable=stable,
+        dc_gain=dc,
+        dc_gain_direct=rounded_dc_gain(exact, "double", "direct"),
+        cancellation_ratio=finite(ratio),
+        noise_gain=noise,
+        lsb_m=o.lsb_m,
         command_noise_rms_m=rms,
         command_error_max_m=None if abs_sum is None else o.lsb_m / 2.0 * abs_sum,
         noise_fraction=None if rms is None else rms / o.command_range_m,
-        rel_error_float=total("float", 0), rel_error_double=total("double", 0),
-        rel_error_bound_float=total("float", 1), rel_error_bound_double=total("double", 1),
+        rel_error_float=total("float", 0),
+        rel_error_double=total("double", 0),
+        rel_error_bound_float=total("float", 1),
+        rel_error_bound_double=total("double", 1),
         direct_error_float=finite(fig["direct", "float"][0]),
         direct_error_double=finite(fig["direct", "double"][0]),
         difference_error_float=finite(fig["difference", "float"][0]),
         difference_error_double=finite(fig["difference", "double"][0]),
-        input_error_float=input_float, input_error_double=finite(fig["input", "double"][0]),
+        input_error_float=input_float,
+        input_error_double=finite(fig["input", "double"][0]),
         float_ok=input_float is not None and input_float <= o.float_bound,
-        options=o)
+        options=o,
+    )
 
 
 # -- refusals --------------------------------------------------------------------------------------
+
 
 def check_float(report: PrecisionReport, name: str, force_float: bool = False) -> None:
     """Raise :class:`~ffgen.errors.PrecisionError` when float code is requested for a design
@@ -314,11 +368,13 @@ def check_float(report: PrecisionReport, name: str, force_float: bool = False) -
         f"float refused for {name}: the input's own float rounding through the noise gain "
         f"{_g(report.noise_gain)} gives an expected relative command error of "
         f"{_g(report.input_error_float)}, above the bound {report.options.float_bound:g}, in any "
-        "realization (lower accuracy or fs would reduce it); use double, or --force-float")
+        "realization (lower accuracy or fs would reduce it); use double, or --force-float"
+    )
 
 
-def check_error(report: PrecisionReport, name: str, precision: str, realization: str,
-                force: bool = False) -> None:
+def check_error(
+    report: PrecisionReport, name: str, precision: str, realization: str, force: bool = False
+) -> None:
     """Raise :class:`~ffgen.errors.PrecisionError` when the predicted error of the code
     exceeds the bound of ``precision``.
 
@@ -333,18 +389,24 @@ def check_error(report: PrecisionReport, name: str, precision: str, realization:
     predicted = report.checked_error(realization, precision)
     if force or (predicted is not None and predicted <= bound):
         return
-    head = (f"{precision} code refused for {name}: predicted relative command error "
-            f"{_g(predicted)} in the {realization} form exceeds the bound {bound:g}")
+    head = (
+        f"{precision} code refused for {name}: predicted relative command error "
+        f"{_g(predicted)} in the {realization} form exceeds the bound {bound:g}"
+    )
     if not report.stable:
         why = "the denominator A is unstable, so errors grow without bound"
     elif precision == "double" and (inp is None or inp > bound):
-        why = (f"the input's own {precision} rounding through the noise gain "
-               f"{_g(report.noise_gain)} gives {_g(inp)} in any realization; lower the accuracy "
-               "or fs (fewer derivatives from samples)")
+        why = (
+            f"the input's own {precision} rounding through the noise gain "
+            f"{_g(report.noise_gain)} gives {_g(inp)} in any realization; lower the accuracy "
+            "or fs (fewer derivatives from samples)"
+        )
     elif realization == "direct":
-        why = (f"the direct form's taps cancel {_g(report.cancellation_ratio)}-fold (their "
-               f"rounded sum gives the DC gain {report.dc_gain_direct:.4g} instead of "
-               f"{report.dc_gain:.4g}); use --realization difference")
+        why = (
+            f"the direct form's taps cancel {_g(report.cancellation_ratio)}-fold (their "
+            f"rounded sum gives the DC gain {report.dc_gain_direct:.4g} instead of "
+            f"{report.dc_gain:.4g}); use --realization difference"
+        )
     else:
         why = "rounding in the recursion over A; lower fs or the filter order"
     raise PrecisionError(f"{head}: {why}, or --force")

@@ -16,11 +16,20 @@ import numpy as np
 
 from ffgen.derive.exact import decimal_fraction
 
-__all__ = ["UNIT_ROUNDOFF", "REALIZATIONS", "exact_taps", "difference_weights", "rounded_taps",
-           "impulse_response", "input_error", "rounding_error", "realization_error",
-           "rounded_dc_gain"]
+__all__ = [
+    "UNIT_ROUNDOFF",
+    "REALIZATIONS",
+    "exact_taps",
+    "difference_weights",
+    "rounded_taps",
+    "impulse_response",
+    "input_error",
+    "rounding_error",
+    "realization_error",
+    "rounded_dc_gain",
+]
 
-UNIT_ROUNDOFF = {"float": 2.0 ** -24, "double": 2.0 ** -53}
+UNIT_ROUNDOFF = {"float": 2.0**-24, "double": 2.0**-53}
 """Unit roundoff u of IEEE binary32 and binary64 (round to nearest): |fl(v) - v| <= u |v|."""
 
 REALIZATIONS = ("direct", "difference")
@@ -31,12 +40,12 @@ _SIGMA = 1.0 / math.sqrt(3.0)  # a relative rounding error uniform on [-u, u] ha
 
 # -- exact taps and their backward-difference form ---------------------------------------------
 
+
 def exact_taps(ff) -> tuple[tuple[Fraction, ...], tuple[Fraction, ...]]:
     """``(b, a)`` as Fractions: the design's exact values, or its floats when it has none
     (a fitted design *is* its floats)."""
     if ff.b_exact is not None and ff.a_exact is not None:
-        return (tuple(map(decimal_fraction, ff.b_exact)),
-                tuple(map(decimal_fraction, ff.a_exact)))
+        return (tuple(map(decimal_fraction, ff.b_exact)), tuple(map(decimal_fraction, ff.a_exact)))
     return tuple(map(Fraction, ff.b)), tuple(map(Fraction, ff.a))
 
 
@@ -70,6 +79,7 @@ def rounded_taps(values, precision: str) -> list[Fraction]:
 
 
 # -- impulse response and the two error causes ---------------------------------------------------
+
 
 def impulse_response(b, a, max_length: int = 200_000):
     """Impulse response of B/A, long enough that the neglected tail is below 1e-17 relative.
@@ -106,12 +116,15 @@ def input_error(h, precision: str, magnitude: float, dc_gain: float) -> tuple[fl
     """
     u, x = UNIT_ROUNDOFF[precision], abs(float(magnitude))
     scale = abs(dc_gain * x) if abs(dc_gain * x) > 1e-300 else x
-    return (_SIGMA * u * x * math.sqrt(float(np.sum(h * h))) / scale,
-            u * x * float(np.sum(np.abs(h))) / scale)
+    return (
+        _SIGMA * u * x * math.sqrt(float(np.sum(h * h))) / scale,
+        u * x * float(np.sum(np.abs(h))) / scale,
+    )
 
 
-def rounding_error(b, a, precision: str, magnitude: float = 1.0, *, realization="direct",
-                   exact=None) -> tuple[float, float]:
+def rounding_error(
+    b, a, precision: str, magnitude: float = 1.0, *, realization="direct", exact=None
+) -> tuple[float, float]:
     """Expected and worst-case relative error of the command from rounding.
 
     First order in the unit roundoff u; each rounding an independent relative error uniform on
@@ -136,8 +149,11 @@ def rounding_error(b, a, precision: str, magnitude: float = 1.0, *, realization=
     h, stable = impulse_response(b, a)
     if not stable:
         return math.inf, math.inf
-    dc = float(sum(map(Fraction, exact[0])) / sum(map(Fraction, exact[1]))) if exact \
+    dc = (
+        float(sum(map(Fraction, exact[0])) / sum(map(Fraction, exact[1])))
+        if exact
         else float(np.sum(np.asarray(b, float)) / np.sum(np.asarray(a, float)))
+    )
     parts = realization_error(b, a, precision, magnitude, realization, exact, dc)
     inp = input_error(h, precision, magnitude, dc)
     return math.hypot(parts[0], inp[0]), parts[1] + inp[1]
@@ -163,10 +179,13 @@ def realization_error(b, a, precision, magnitude, realization, exact, dc):
         coef_rms = coef_worst = abs(rounded_dc_gain(exact, precision, realization) - dc) * abs(x)
     else:
         coef = np.abs(terms) / abs(float(np.sum(a)))
-        coef_rms, coef_worst = _SIGMA * u * math.sqrt(float(np.sum(coef ** 2))), \
-            u * float(np.sum(coef))
-    rms = math.hypot(coef_rms, _SIGMA * u * math.sqrt(float(np.sum(step ** 2))
-                                                      * float(np.sum(g * g))))
+        coef_rms, coef_worst = (
+            _SIGMA * u * math.sqrt(float(np.sum(coef**2))),
+            u * float(np.sum(coef)),
+        )
+    rms = math.hypot(
+        coef_rms, _SIGMA * u * math.sqrt(float(np.sum(step**2)) * float(np.sum(g * g)))
+    )
     worst = coef_worst + u * float(np.sum(step)) * float(np.sum(np.abs(g)))
     return rms / scale, worst / scale
 
@@ -176,8 +195,11 @@ def rounded_dc_gain(exact, precision, realization) -> float:
     b, a = exact
     try:
         den = sum(rounded_taps(a, precision))
-        num = rounded_taps([difference_weights(list(b))[0]], precision)[0] \
-            if realization == "difference" else sum(rounded_taps(b, precision))
+        num = (
+            rounded_taps([difference_weights(list(b))[0]], precision)[0]
+            if realization == "difference"
+            else sum(rounded_taps(b, precision))
+        )
         return float(num / den)
     except (OverflowError, ZeroDivisionError):
         return math.inf

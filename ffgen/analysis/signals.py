@@ -32,9 +32,19 @@ from ffgen.errors import DataFileError, EvaluationError
 from ffgen.files.columns import count_text_lines, npy_header, read_npy_columns, text_blocks
 from ffgen.files.limits import MiB, check_regular_file
 
-__all__ = ["blwn", "read_reference", "rest_problem", "taper", "smootherstep", "check_length",
-           "DEFAULT_BLWN", "MIN_SAMPLES", "MAX_SAMPLES", "BYTES_PER_SAMPLE",
-           "MAX_REFERENCE_BYTES"]
+__all__ = [
+    "blwn",
+    "read_reference",
+    "rest_problem",
+    "taper",
+    "smootherstep",
+    "check_length",
+    "DEFAULT_BLWN",
+    "MIN_SAMPLES",
+    "MAX_SAMPLES",
+    "BYTES_PER_SAMPLE",
+    "MAX_REFERENCE_BYTES",
+]
 
 #: Default BLWN of ``ffgen track``: 0-5 Hz, 0.254 mm RMS (the paper's identification RMS),
 #: 60 s, seed 0.
@@ -81,11 +91,17 @@ def _taper_in_place(x, fs, seconds, ends):
     if ends in ("start", "both"):
         x[:n] *= ramp
     if ends in ("end", "both"):
-        x[len(x) - n:] *= ramp[::-1]
+        x[len(x) - n :] *= ramp[::-1]
 
 
-def blwn(band_hz=(0.0, 5.0), rms: float = 0.254e-3, duration_s: float = 60.0, seed: int = 0,
-         fs: float = 2000.0, taper_s: float | None = None):
+def blwn(
+    band_hz=(0.0, 5.0),
+    rms: float = 0.254e-3,
+    duration_s: float = 60.0,
+    seed: int = 0,
+    fs: float = 2000.0,
+    taper_s: float | None = None,
+):
     """Band-limited white noise that starts and ends at rest.
 
     Parameters
@@ -123,8 +139,9 @@ def blwn(band_hz=(0.0, 5.0), rms: float = 0.254e-3, duration_s: float = 60.0, se
     n = round(duration_s * fs)
     check_length(n, fs, f"a BLWN of {duration_s:g} s", "use a shorter duration or a lower fs")
     if n < MIN_SAMPLES:
-        raise EvaluationError(f"BLWN of {duration_s:g} s at {fs:g} Hz has fewer than "
-                              f"{MIN_SAMPLES} samples")
+        raise EvaluationError(
+            f"BLWN of {duration_s:g} s at {fs:g} Hz has fewer than {MIN_SAMPLES} samples"
+        )
     # the bins of numpy.fft.rfftfreq(n, 1 / fs) in the band, without the array of them
     step = 1.0 / (n * (1.0 / fs))
     first = max(1, math.ceil(lo / step) - 1)
@@ -134,12 +151,14 @@ def blwn(band_hz=(0.0, 5.0), rms: float = 0.254e-3, duration_s: float = 60.0, se
     while last * step > hi:
         last -= 1
     if last < first:
-        raise EvaluationError(f"BLWN band {lo:g}-{hi:g} Hz holds no frequency bin of a "
-                              f"{duration_s:g} s record (resolution {fs / n:g} Hz)")
+        raise EvaluationError(
+            f"BLWN band {lo:g}-{hi:g} Hz holds no frequency bin of a "
+            f"{duration_s:g} s record (resolution {fs / n:g} Hz)"
+        )
     rng = np.random.default_rng(int(seed))
     spectrum = np.zeros(n // 2 + 1, complex)
     k = last - first + 1
-    spectrum[first:last + 1] = rng.standard_normal(k) + 1j * rng.standard_normal(k)
+    spectrum[first : last + 1] = rng.standard_normal(k) + 1j * rng.standard_normal(k)
     x = np.fft.irfft(spectrum, n)
     del spectrum
     if taper_s is None:
@@ -171,14 +190,18 @@ def check_length(n_samples: int, fs: float, what: str, remedy: str) -> None:
     need = n_samples * BYTES_PER_SAMPLE
     head = f"{what} at {fs:g} Hz is {n_samples:.3g} samples"
     if n_samples > MAX_SAMPLES:
-        raise EvaluationError(f"{head}, more than the {MAX_SAMPLES:.3g} samples ffgen simulates "
-                              f"(about {MAX_SAMPLES * BYTES_PER_SAMPLE / 2 ** 30:.1f} GiB of "
-                              f"memory); {remedy}")
+        raise EvaluationError(
+            f"{head}, more than the {MAX_SAMPLES:.3g} samples ffgen simulates "
+            f"(about {MAX_SAMPLES * BYTES_PER_SAMPLE / 2**30:.1f} GiB of "
+            f"memory); {remedy}"
+        )
     free = _available_memory()
     if free is not None and need > free:
-        raise EvaluationError(f"{head} needs about {need / 2 ** 30:.1f} GiB of memory "
-                              f"({BYTES_PER_SAMPLE} bytes a sample), more than the "
-                              f"{free / 2 ** 30:.1f} GiB available; {remedy}")
+        raise EvaluationError(
+            f"{head} needs about {need / 2**30:.1f} GiB of memory "
+            f"({BYTES_PER_SAMPLE} bytes a sample), more than the "
+            f"{free / 2**30:.1f} GiB available; {remedy}"
+        )
 
 
 def _available_memory() -> int | None:
@@ -232,17 +255,21 @@ def read_reference(path):
         raise DataFileError(f"{path}: reference is empty")
     bad = np.flatnonzero(~np.isfinite(x))
     if bad.size:
-        raise DataFileError(f"{path}: sample {bad[0] + 1} is {float(x[bad[0]])}; the reference "
-                            "must be finite numbers")
+        raise DataFileError(
+            f"{path}: sample {bad[0] + 1} is {float(x[bad[0]])}; the reference "
+            "must be finite numbers"
+        )
     if x.size < MIN_SAMPLES:
-        raise DataFileError(f"{path}: reference has {x.size} samples; at least {MIN_SAMPLES} "
-                            "are needed")
+        raise DataFileError(
+            f"{path}: reference has {x.size} samples; at least {MIN_SAMPLES} are needed"
+        )
     return x
 
 
 def _too_long(path, n):
-    return DataFileError(f"{path}: reference has {n:.3g} samples, more than the "
-                         f"{MAX_SAMPLES:.3g} ffgen simulates")
+    return DataFileError(
+        f"{path}: reference has {n:.3g} samples, more than the {MAX_SAMPLES:.3g} ffgen simulates"
+    )
 
 
 def _read_npy(path: Path):
@@ -271,11 +298,12 @@ def _read_csv(path: Path):
                     part = _parse_slowly(path, number, block)
                 if done + part.size > MAX_SAMPLES:
                     raise _too_long(path, done + part.size)
-                values[done:done + part.size] = part
+                values[done : done + part.size] = part
                 done += part.size
     except UnicodeDecodeError:
-        raise DataFileError(f"{path}: not a text file (CSV without header or .npy expected)") \
-            from None
+        raise DataFileError(
+            f"{path}: not a text file (CSV without header or .npy expected)"
+        ) from None
     except OSError as exc:
         raise DataFileError(f"cannot read {str(path)!r}: {exc.strerror}") from None
     values.resize(done, refcheck=False)  # in place: the array owns its memory
@@ -303,14 +331,18 @@ def _parse_slowly(path, number, block):
         if len(fields) == 2 and fields[1] == "":
             fields = fields[:1]  # tolerate a trailing comma
         if len(fields) != 1 or len(line.split()) != 1:
-            raise DataFileError(f"{path}: line {number + offset} has "
-                                f"{max(len(fields), len(line.split()))} columns; one column of "
-                                "displacement (m) expected")
+            raise DataFileError(
+                f"{path}: line {number + offset} has "
+                f"{max(len(fields), len(line.split()))} columns; one column of "
+                "displacement (m) expected"
+            )
         try:
             values.append(float(fields[0]))
         except ValueError:
-            raise DataFileError(f"{path}: line {number + offset}: {fields[0][:40]!r} is not a "
-                                "number (CSV without header expected)") from None
+            raise DataFileError(
+                f"{path}: line {number + offset}: {fields[0][:40]!r} is not a "
+                "number (CSV without header expected)"
+            ) from None
     return np.array(values, dtype=float)
 
 
@@ -325,12 +357,16 @@ def rest_problem(x, fs: float, tolerance: float = REST_TOLERANCE) -> str | None:
     if peak == 0:
         return None
     if abs(x[0]) > tolerance * peak:
-        return (f"reference starts at {x[0]:.4g} m ({100 * abs(x[0]) / peak:.1f}% of its peak), "
-                "not at rest")
+        return (
+            f"reference starts at {x[0]:.4g} m ({100 * abs(x[0]) / peak:.1f}% of its peak), "
+            "not at rest"
+        )
     steps = np.abs(np.diff(x))
     biggest = float(steps.max())
     first = float(steps[:2].max())
     if first > tolerance * biggest:
-        return (f"reference starts moving at {first * fs:.4g} m/s "
-                f"({100 * first / biggest:.1f}% of its largest step), not at rest")
+        return (
+            f"reference starts moving at {first * fs:.4g} m/s "
+            f"({100 * first / biggest:.1f}% of its largest step), not at rest"
+        )
     return None

@@ -88,8 +88,7 @@ from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError, FFGenWarning
 from ffgen.files.atomic import write_atomic
 
-__all__ = ["simulate_tracking", "TrackingRun", "write_run", "MAX_DISPLACEMENT_M",
-           "PLAUSIBLE_M"]
+__all__ = ["simulate_tracking", "TrackingRun", "write_run", "MAX_DISPLACEMENT_M", "PLAUSIBLE_M"]
 
 #: References beyond this (m) are refused: squared, or through the controller's taps (up to
 #: 1e15 in sum), they would overflow double precision.
@@ -137,9 +136,20 @@ class TrackingRun:
 
 
 # -- the simulation -------------------------------------------------------------------------
-def simulate_tracking(controller, plant, reference, fs, *, hold: str = "zoh", pulse=None,
-                      feedback=None, noise_std: float = 0.0, seed: int = 0,
-                      initial: str = "rest", progress: bool = False) -> TrackingRun:
+def simulate_tracking(
+    controller,
+    plant,
+    reference,
+    fs,
+    *,
+    hold: str = "zoh",
+    pulse=None,
+    feedback=None,
+    noise_std: float = 0.0,
+    seed: int = 0,
+    initial: str = "rest",
+    progress: bool = False,
+) -> TrackingRun:
     """Run a virtual tracking test.
 
     Parameters
@@ -188,11 +198,15 @@ def simulate_tracking(controller, plant, reference, fs, *, hold: str = "zoh", pu
     if initial not in ("rest", "steady"):
         raise EvaluationError(f"initial must be 'rest' or 'steady', got {initial!r}")
     if not (math.isfinite(noise_std) and 0 <= noise_std <= MAX_DISPLACEMENT_M):
-        raise EvaluationError(f"noise standard deviation must be >= 0 m and at most "
-                              f"{MAX_DISPLACEMENT_M:g} m, got {noise_std!r}")
+        raise EvaluationError(
+            f"noise standard deviation must be >= 0 m and at most "
+            f"{MAX_DISPLACEMENT_M:g} m, got {noise_std!r}"
+        )
     if controller is not None and abs(controller.fs - fs) > 1e-9 * fs:
-        raise EvaluationError(f"controller {controller.name} is designed for {controller.fs:g} Hz, "
-                              f"the simulation runs at {fs:g} Hz")
+        raise EvaluationError(
+            f"controller {controller.name} is designed for {controller.fs:g} Hz, "
+            f"the simulation runs at {fs:g} Hz"
+        )
     n = len(desired)
     plants = [as_plant(plant)]
     schedule = np.zeros(n, np.int8)
@@ -213,28 +227,47 @@ def simulate_tracking(controller, plant, reference, fs, *, hold: str = "zoh", pu
             b, a = np.asarray(controller.b, float), np.asarray(controller.a, float)
             u_ff = _controller_output(b, a, desired, x0)
             u0 = x0 * float(np.sum(b) / np.sum(a))
-        state = (_equilibrium(sss[schedule[0]], u0) if initial == "steady"
-                 else np.zeros(len(sss[0][0])))
+        state = (
+            _equilibrium(sss[schedule[0]], u0) if initial == "steady" else np.zeros(len(sss[0][0]))
+        )
         if feedback is None:
             command = u_ff
             measured = run_open(dplants, schedule, command, state, progress)
             sensor = measured
         else:
             feedback.reset(x0=x0)
-            command, measured, sensor = run_closed(dplants, schedule, u_ff, desired, state,
-                                                   feedback, noise_std, seed, progress)
+            command, measured, sensor = run_closed(
+                dplants, schedule, u_ff, desired, state, feedback, noise_std, seed, progress
+            )
     _check_finite(command, measured, desired)
-    info = {"hold": hold, "plant": plants[0].name, "coordinates": coords, "initial": initial,
-            "noise_std": float(noise_std), "seed": int(seed),
-            "controller": controller.name if controller is not None else "none",
-            "feedback": type(feedback).__name__ if feedback is not None else "none"}
+    info = {
+        "hold": hold,
+        "plant": plants[0].name,
+        "coordinates": coords,
+        "initial": initial,
+        "noise_std": float(noise_std),
+        "seed": int(seed),
+        "controller": controller.name if controller is not None else "none",
+        "feedback": type(feedback).__name__ if feedback is not None else "none",
+    }
     if pulse is not None:
-        info["pulse"] = {"plant": plants[1].name, "freq_hz": float(pulse[1]),
-                         "duty": float(pulse[2])}
+        info["pulse"] = {
+            "plant": plants[1].name,
+            "freq_hz": float(pulse[1]),
+            "duty": float(pulse[2]),
+        }
     t = np.arange(n, dtype=float)
     t /= fs
-    return TrackingRun(t, desired, np.asarray(command, float), np.asarray(measured, float), fs,
-                       sensor=np.asarray(sensor, float), plant_index=schedule, info=info)
+    return TrackingRun(
+        t,
+        desired,
+        np.asarray(command, float),
+        np.asarray(measured, float),
+        fs,
+        sensor=np.asarray(sensor, float),
+        plant_index=schedule,
+        info=info,
+    )
 
 
 def _controller_output(b, a, x, x0):
@@ -248,6 +281,7 @@ def _controller_output(b, a, x, x0):
         return np.convolve(padded, b / a[0], mode="valid")
     # scipy.signal costs about 1 s to import: only IIR controllers need it
     from scipy.signal import lfilter, lfilter_zi
+
     if x0 == 0.0:
         return lfilter(b, a, x)
     m = max(len(b), len(a))
@@ -263,8 +297,9 @@ def _equilibrium(ss, u0):
     try:
         return -np.linalg.solve(A, B[:, 0] * u0)
     except np.linalg.LinAlgError:
-        raise EvaluationError("the plant has a pole at s = 0; it has no equilibrium for "
-                              "initial='steady'") from None
+        raise EvaluationError(
+            "the plant has a pole at s = 0; it has no equilibrium for initial='steady'"
+        ) from None
 
 
 def _check_fs(fs) -> float:
@@ -293,33 +328,44 @@ def _check_reference(reference, fs):
         raise EvaluationError("reference contains NaN or infinite values")
     peak = float(np.max(np.abs(x)))
     if peak > MAX_DISPLACEMENT_M:
-        raise EvaluationError(f"reference peaks at {peak:.3g} m, beyond the "
-                              f"{MAX_DISPLACEMENT_M:g} m double precision can simulate; give "
-                              "the displacement in metres")
+        raise EvaluationError(
+            f"reference peaks at {peak:.3g} m, beyond the "
+            f"{MAX_DISPLACEMENT_M:g} m double precision can simulate; give "
+            "the displacement in metres"
+        )
     if peak > PLAUSIBLE_M:
-        warnings.warn(f"reference peaks at {peak:.3g} m; ffgen works in metres (is it in mm?)",
-                      FFGenWarning, stacklevel=3)
+        warnings.warn(
+            f"reference peaks at {peak:.3g} m; ffgen works in metres (is it in mm?)",
+            FFGenWarning,
+            stacklevel=3,
+        )
     return x.copy()
 
 
 def _check_rate(fs, plants):
     """Warn when the Nyquist frequency lies below the fastest pole of a plant: the sampled
     loop cannot follow the dynamics it is meant to cancel."""
-    fastest = max((float(np.max(np.abs(p.poles()))) / (2 * math.pi) for p in plants
-                   if p.n_poles), default=0.0)
+    fastest = max(
+        (float(np.max(np.abs(p.poles()))) / (2 * math.pi) for p in plants if p.n_poles), default=0.0
+    )
     if fastest > fs / 2:
-        warnings.warn(f"fs = {fs:g} Hz: its Nyquist frequency {fs / 2:.3g} Hz is below the "
-                      f"plant's fastest pole ({fastest:.3g} Hz); is fs in Hz?", FFGenWarning,
-                      stacklevel=3)
+        warnings.warn(
+            f"fs = {fs:g} Hz: its Nyquist frequency {fs / 2:.3g} Hz is below the "
+            f"plant's fastest pole ({fastest:.3g} Hz); is fs in Hz?",
+            FFGenWarning,
+            stacklevel=3,
+        )
 
 
 def _check_finite(command, measured, desired):
     for what, x in (("command", command), ("measured displacement", measured)):
         if not np.all(np.isfinite(x)):
             peak = float(np.max(np.abs(desired)))
-            raise EvaluationError(f"the simulated {what} overflowed double precision (the "
-                                  f"reference peaks at {peak:.3g} m); check the units of the "
-                                  "reference and the plant's gain")
+            raise EvaluationError(
+                f"the simulated {what} overflowed double precision (the "
+                f"reference peaks at {peak:.3g} m); check the units of the "
+                "reference and the plant's gain"
+            )
 
 
 def write_run(path, run: TrackingRun, error: type[Exception] = EvaluationError) -> None:
@@ -333,14 +379,27 @@ def write_run(path, run: TrackingRun, error: type[Exception] = EvaluationError) 
     path = Path(path)
     buffer = io.BytesIO()
     if path.suffix.lower() == ".npz":
-        np.savez(buffer, t=run.t, desired=run.desired, command=run.command,
-                 measured=run.measured, sensor=run.sensor, plant_index=run.plant_index)
+        np.savez(
+            buffer,
+            t=run.t,
+            desired=run.desired,
+            command=run.command,
+            measured=run.measured,
+            sensor=run.sensor,
+            plant_index=run.plant_index,
+        )
     elif path.suffix.lower() == ".csv":
         buffer.write(b"t_s,desired_m,command_m,measured_m\n")
         step = 1 << 16
         for a in range(0, len(run.t), step):  # a block at a time: no n x 4 copy
-            block = np.column_stack([run.t[a:a + step], run.desired[a:a + step],
-                                     run.command[a:a + step], run.measured[a:a + step]])
+            block = np.column_stack(
+                [
+                    run.t[a : a + step],
+                    run.desired[a : a + step],
+                    run.command[a : a + step],
+                    run.measured[a : a + step],
+                ]
+            )
             np.savetxt(buffer, block, delimiter=",", fmt="%.17g")
     else:
         raise error(f"cannot write {str(path)!r}: use a .csv or .npz file name")

@@ -21,8 +21,16 @@ from ffgen.derive.naming import check_name
 from ffgen.errors import CodegenError, FFGenWarning
 from ffgen.files.atomic import write_files
 
-__all__ = ["TARGETS", "resolve_targets", "render_files", "render_bank_files", "generate",
-           "checked_report", "bank_realization", "warn_noise"]
+__all__ = [
+    "TARGETS",
+    "resolve_targets",
+    "render_files",
+    "render_bank_files",
+    "generate",
+    "checked_report",
+    "bank_realization",
+    "warn_noise",
+]
 
 TARGETS = tuple(BACKENDS)
 """Target names, in the order their files are rendered and listed."""
@@ -46,8 +54,15 @@ def resolve_targets(targets) -> list:
     return [t for t in TARGETS if t in wanted]
 
 
-def checked_report(ff, *, precision="double", force_float=False, options=None,
-                   realization=None, force_precision=False):
+def checked_report(
+    ff,
+    *,
+    precision="double",
+    force_float=False,
+    options=None,
+    realization=None,
+    force_precision=False,
+):
     """``(report, realization)`` of a design after the precision checks.
 
     Raises :class:`~ffgen.errors.PrecisionError` for refused float (unless ``force_float``) or
@@ -65,8 +80,16 @@ def checked_report(ff, *, precision="double", force_float=False, options=None,
     return report, realization
 
 
-def render_files(ff, targets, *, precision="double", force_float=False, options=None,
-                 realization=None, force_precision=False):
+def render_files(
+    ff,
+    targets,
+    *,
+    precision="double",
+    force_float=False,
+    options=None,
+    realization=None,
+    force_precision=False,
+):
     """Render every target into one ``{file name: text}`` dict, after all checks.
 
     Returns ``(files, report)``; raises CodegenError for a bad name, an unknown target, a
@@ -75,45 +98,70 @@ def render_files(ff, targets, *, precision="double", force_float=False, options=
     every backend that accepts it.
     """
     names = resolve_targets(targets)
-    report, realization = checked_report(ff, precision=precision, force_float=force_float,
-                                         options=options, realization=realization,
-                                         force_precision=force_precision)
+    report, realization = checked_report(
+        ff,
+        precision=precision,
+        force_float=force_float,
+        options=options,
+        realization=realization,
+        force_precision=force_precision,
+    )
     files = {}
     for target in names:
         backend = BACKENDS[target]
         extra = {"realization": realization} if "realization" in backend.accepts else {}
-        for fname, text in backend.render(ff, precision=precision, report=report,
-                                          **extra).items():
+        for fname, text in backend.render(ff, precision=precision, report=report, **extra).items():
             if fname in files and files[fname] != text:
                 raise CodegenError(f"targets disagree on the content of {fname!r}")
             files[fname] = text
     return files, report
 
 
-def render_bank_files(name, designs, labels, targets=("c",), *, precision="double",
-                      force_float=False, options=None, realization=None,
-                      force_precision=False):
+def render_bank_files(
+    name,
+    designs,
+    labels,
+    targets=("c",),
+    *,
+    precision="double",
+    force_float=False,
+    options=None,
+    realization=None,
+    force_precision=False,
+):
     """One C unit of a bank of designs (:func:`ffgen.backends.c.render_bank`), after the
     checks of every design; returns ``(files, reports)``. Only target ``c`` takes a bank."""
     if [t for t in resolve_targets(targets) if t != "c"]:
         raise CodegenError("a bank generates one C unit: give --target c")
-    checked = [checked_report(ff, precision=precision, force_float=force_float,
-                              options=options, realization=realization,
-                              force_precision=force_precision) for ff in designs]
+    checked = [
+        checked_report(
+            ff,
+            precision=precision,
+            force_float=force_float,
+            options=options,
+            realization=realization,
+            force_precision=force_precision,
+        )
+        for ff in designs
+    ]
     reports = [r for r, _ in checked]
     if realization is None:
         realization = bank_realization(reports, precision)
         for ff, report in zip(designs, reports):
             check_error(report, ff.name, precision, realization, force_precision)
-    files = c_backend.render_bank(name, designs, labels, precision=precision,
-                                  reports=reports, realization=realization)
+    files = c_backend.render_bank(
+        name, designs, labels, precision=precision, reports=reports, realization=realization
+    )
     return files, reports
 
 
 def bank_realization(reports, precision: str) -> str:
     """One realization for a bank: "difference" when any design's report asks for it."""
-    return "difference" if any(r.default_realization(precision) == "difference"
-                               for r in reports) else "direct"
+    return (
+        "difference"
+        if any(r.default_realization(precision) == "difference" for r in reports)
+        else "direct"
+    )
 
 
 def warn_noise(report, name: str) -> None:
@@ -123,8 +171,18 @@ def warn_noise(report, name: str) -> None:
         warnings.warn(text, FFGenWarning, stacklevel=3)
 
 
-def generate(ff, targets, out_dir, *, force=False, precision="double", force_float=False,
-             options=None, realization=None, force_precision=False) -> list:
+def generate(
+    ff,
+    targets,
+    out_dir,
+    *,
+    force=False,
+    precision="double",
+    force_float=False,
+    options=None,
+    realization=None,
+    force_precision=False,
+) -> list:
     """Render ``targets`` for ``ff`` and write them into ``out_dir`` (all files or none).
 
     Parameters
@@ -153,9 +211,15 @@ def generate(ff, targets, out_dir, *, force=False, precision="double", force_flo
     list of pathlib.Path
         Every generated file (written, or already identical).
     """
-    files, report = render_files(ff, targets, precision=precision, force_float=force_float,
-                                 options=options, realization=realization,
-                                 force_precision=force_precision)
+    files, report = render_files(
+        ff,
+        targets,
+        precision=precision,
+        force_float=force_float,
+        options=options,
+        realization=realization,
+        force_precision=force_precision,
+    )
     paths = write_files(out_dir, files, force=force).paths
     warn_noise(report, ff.name)
     return paths

@@ -20,12 +20,11 @@ from pathlib import Path
 
 from ffgen import design
 from ffgen.backends import TARGETS
-from ffgen.backends.registry import BACKENDS
 from ffgen.backends.generate import bank_realization, render_bank_files, render_files
+from ffgen.backends.registry import BACKENDS
 from ffgen.files.atomic import write_files
 
-__all__ = ["designs", "extras", "expected_tree", "differences", "update", "main", "EXTRAS",
-           "BANK"]
+__all__ = ["designs", "extras", "expected_tree", "differences", "update", "main", "EXTRAS", "BANK"]
 
 PLANTS = ("0.0A", "2.5A", "avgA")
 METHODS = (("cdm", None), ("bdm", 2))
@@ -33,8 +32,13 @@ FS = 2000.0
 README = "README.md"
 ZERO_PLANT = "1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))"
 
-EXTRAS = ("ff_avgA_iir3x2", "ff_zero_matched", "ff_avgA_lp3", "ff_avgA_bdm2_float",
-          "ff_avgA_bdm2_diff")
+EXTRAS = (
+    "ff_avgA_iir3x2",
+    "ff_zero_matched",
+    "ff_avgA_lp3",
+    "ff_avgA_bdm2_float",
+    "ff_avgA_bdm2_diff",
+)
 """Folders of the examples beyond the paper designs (besides the bank, :data:`BANK`)."""
 BANK = ("ff_paper_bank", ("a0p0", "a2p5", "avg"))
 """The bank of the paper's three models (BDM2): its name and the labels of its designs."""
@@ -55,25 +59,41 @@ def extras() -> list:
     # casadi costs 0.15 s and a fit 0.4 s: only the regeneration needs them
     from ffgen.derive.plant import Plant
     from ffgen.fit.fitting import fit
+
     bdm2 = design("avgA", fs=FS, method="bdm", accuracy=2)
     return [
         # rho 0.95: a pole-radius bound with margin (at 0.99 the fit's double pole sits on the
         # bound, and the recursion over A, the same in both realizations, limits accuracy)
         (fit(Plant.builtin("avgA"), FS, iir=(3, 2), objective="ls", rho=0.95), {}),
         (design(ZERO_PLANT, fs=FS, discretization="matched", name="ff_zero_matched"), {}),
-        (design("avgA", fs=FS, method="lowpass", lowpass_order=3, lowpass_cutoff_hz=100.0,
-                name="ff_avgA_lp3"), {}),
+        (
+            design(
+                "avgA",
+                fs=FS,
+                method="lowpass",
+                lowpass_order=3,
+                lowpass_cutoff_hz=100.0,
+                name="ff_avgA_lp3",
+            ),
+            {},
+        ),
         (bdm2.with_name("ff_avgA_bdm2_float"), {"precision": "float", "force_float": True}),
         (bdm2.with_name("ff_avgA_bdm2_diff"), {"realization": "difference"}),
     ]
 
 
 def _readme(rows, targets) -> str:
-    lines = ["# generated/ — committed output of ffgen (generated, do not edit)", "",
-             "Regenerate with `python -m ffgen.backends.update_generated` (check with `--check`);",
-             "`tests/test_generated.py` fails when this folder is out of date.", "",
-             f"Targets: {', '.join(targets)} (a bank: c only). Sampling rate {FS:g} Hz.", "",
-             "| folder | plant | method | taps b | a | code |", "|---|---|---|---|---|---|"]
+    lines = [
+        "# generated/ — committed output of ffgen (generated, do not edit)",
+        "",
+        "Regenerate with `python -m ffgen.backends.update_generated` (check with `--check`);",
+        "`tests/test_generated.py` fails when this folder is out of date.",
+        "",
+        f"Targets: {', '.join(targets)} (a bank: c only). Sampling rate {FS:g} Hz.",
+        "",
+        "| folder | plant | method | taps b | a | code |",
+        "|---|---|---|---|---|---|",
+    ]
     lines += [f"| {' | '.join(row)} |" for row in rows]
     return "\n".join(lines) + "\n"
 
@@ -82,8 +102,9 @@ def _row(ff, report, precision, realization) -> list[str]:
     method = ff.method + (f" (accuracy {ff.accuracy})" if ff.accuracy else "")
     method += f", {ff.discretization}" if ff.discretization else ""
     plant = ff.plant.name if ff.plant is not None else "-"
-    code = f"{precision}, {realization}" + (", forced" if report.refused(precision, realization)
-                                            else "")
+    code = f"{precision}, {realization}" + (
+        ", forced" if report.refused(precision, realization) else ""
+    )
     return [ff.name, plant, method, str(len(ff.b)), str(len(ff.a)), code]
 
 
@@ -103,8 +124,16 @@ def expected_tree() -> dict:
     members = [design(p, fs=FS, method="bdm", accuracy=2) for p in PLANTS]
     files, reports = render_bank_files(bank_name, members, labels, ["c"])
     realization = bank_realization(reports, "double")
-    rows.append([bank_name, " / ".join(PLANTS), "bank of bdm (accuracy 2)",
-                 "/".join(str(len(ff.b)) for ff in members), "1", f"double, {realization}"])
+    rows.append(
+        [
+            bank_name,
+            " / ".join(PLANTS),
+            "bank of bdm (accuracy 2)",
+            "/".join(str(len(ff.b)) for ff in members),
+            "1",
+            f"double, {realization}",
+        ]
+    )
     for name, text in files.items():
         tree[f"{bank_name}/{name}"] = text
     tree[README] = _readme(rows, targets)
@@ -129,8 +158,7 @@ def differences(root, tree: dict | None = None) -> list:
     folders = sorted({p.split("/")[0] for p in tree if "/" in p})
     actual = _actual_tree(root, folders)
     names = sorted(set(tree) | set(actual))
-    return [n for n in names if n not in actual or n not in tree
-            or actual[n] != _bytes(tree[n])]
+    return [n for n in names if n not in actual or n not in tree or actual[n] != _bytes(tree[n])]
 
 
 def _bytes(content) -> bytes:
@@ -162,12 +190,18 @@ def _default_root() -> Path | None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ffgen.backends.update_generated",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=None,
-                        help="folder to write (default: generated/ of this checkout)")
-    parser.add_argument("--check", action="store_true",
-                        help="only compare; exit 1 when anything differs")
+    parser = argparse.ArgumentParser(
+        prog="python -m ffgen.backends.update_generated", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="folder to write (default: generated/ of this checkout)",
+    )
+    parser.add_argument(
+        "--check", action="store_true", help="only compare; exit 1 when anything differs"
+    )
     args = parser.parse_args(argv)
     root = args.out or _default_root()
     if root is None:

@@ -16,8 +16,18 @@ import warnings
 from ffgen.errors import FFGenError, FFGenWarning
 from ffgen.version import __version__
 
-COMMANDS = ("stencil", "table", "design", "generate", "fit", "track", "report", "identify",
-            "rths", "command")
+COMMANDS = (
+    "stencil",
+    "table",
+    "design",
+    "generate",
+    "fit",
+    "track",
+    "report",
+    "identify",
+    "rths",
+    "command",
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -74,8 +84,11 @@ def main(argv=None) -> int:
     except Exception as exc:  # a bug of ours: one line unless FFGEN_DEBUG asks for more
         if os.environ.get("FFGEN_DEBUG"):
             raise
-        print(f"ffgen: internal error: {type(exc).__name__}: {exc} "
-              "(set FFGEN_DEBUG=1 for the traceback)", file=sys.stderr)
+        print(
+            f"ffgen: internal error: {type(exc).__name__}: {exc} "
+            "(set FFGEN_DEBUG=1 for the traceback)",
+            file=sys.stderr,
+        )
         return 1
 
 

@@ -26,30 +26,55 @@ from ffgen.files.atomic import write_atomic
 
 def register(sub) -> None:
     p = sub.add_parser(
-        "command", help="feedforward command for a known trajectory (non-causal derivatives)",
+        "command",
+        help="feedforward command for a known trajectory (non-causal derivatives)",
         description="Compute the command that makes the plant follow a reference known in "
-                    "advance: the inverse of the ZOH-sampled plant applied in the frequency "
-                    "domain to the band-limited reference (smooth, non-causal derivatives), "
-                    "with the error bound that band limit leaves.")
-    p.add_argument("reference", metavar="REFERENCE",
-                   help="desired displacement (m) at fs: one column, CSV without header or .npy;"
-                        " at rest at both ends")
-    p.add_argument("--model", required=True,
-                   help="the plant: a built-in name, an expression in s, or 'rths' (the RTHS "
-                        "benchmark's control plant)")
+        "advance: the inverse of the ZOH-sampled plant applied in the frequency "
+        "domain to the band-limited reference (smooth, non-causal derivatives), "
+        "with the error bound that band limit leaves.",
+    )
+    p.add_argument(
+        "reference",
+        metavar="REFERENCE",
+        help="desired displacement (m) at fs: one column, CSV without header or .npy;"
+        " at rest at both ends",
+    )
+    p.add_argument(
+        "--model",
+        required=True,
+        help="the plant: a built-in name, an expression in s, or 'rths' (the RTHS "
+        "benchmark's control plant)",
+    )
     p.add_argument("--fs", type=positive_float, required=True, help="sampling rate in Hz")
     p.add_argument("--out", required=True, metavar="CMD.csv", help="the command file to write")
-    p.add_argument("--cutoff", type=positive_float, metavar="HZ",
-                   help="start of the band limit's roll-off (ends at twice it; at most fs/4; "
-                        "default: the lowest whose residual RMS is --tolerance of the "
-                        "reference's)")
-    p.add_argument("--tolerance", type=positive_float, default=DEFAULT_TOLERANCE,
-                   help=f"residual RMS / reference RMS for the default cut-off "
-                        f"(default {DEFAULT_TOLERANCE:g})")
-    p.add_argument("--da-bits", type=int, metavar="N",
-                   help="D/A that plays the command: quantisation interval 2^-N (1-32)")
-    p.add_argument("--da-range", type=float, metavar="V", default=None,
-                   help="D/A full scale +-V (default 10 with --da-bits)")
+    p.add_argument(
+        "--cutoff",
+        type=positive_float,
+        metavar="HZ",
+        help="start of the band limit's roll-off (ends at twice it; at most fs/4; "
+        "default: the lowest whose residual RMS is --tolerance of the "
+        "reference's)",
+    )
+    p.add_argument(
+        "--tolerance",
+        type=positive_float,
+        default=DEFAULT_TOLERANCE,
+        help=f"residual RMS / reference RMS for the default cut-off "
+        f"(default {DEFAULT_TOLERANCE:g})",
+    )
+    p.add_argument(
+        "--da-bits",
+        type=int,
+        metavar="N",
+        help="D/A that plays the command: quantisation interval 2^-N (1-32)",
+    )
+    p.add_argument(
+        "--da-range",
+        type=float,
+        metavar="V",
+        default=None,
+        help="D/A full scale +-V (default 10 with --da-bits)",
+    )
     add_format_argument(p)
     p.set_defaults(run=run)
 
@@ -57,6 +82,7 @@ def register(sub) -> None:
 def _plant(model: str):
     if model.strip().lower() == "rths":
         from ffgen.rths.model import control_plant  # the benchmark's data: only when asked
+
         return control_plant()
     return as_plant(model)
 
@@ -64,20 +90,27 @@ def _plant(model: str):
 def run(args) -> int:
     converter = None
     if args.da_bits is not None or args.da_range is not None:
-        converter = Converter(bits=args.da_bits if args.da_bits is not None else 16,
-                              full_scale=10.0 if args.da_range is None else args.da_range)
+        converter = Converter(
+            bits=args.da_bits if args.da_bits is not None else 16,
+            full_scale=10.0 if args.da_range is None else args.da_range,
+        )
     plant = _plant(args.model)
     x = read_reference(args.reference)
     cmd = offline_command(plant, x, args.fs, cutoff_hz=args.cutoff, tolerance=args.tolerance)
     summary = cmd.summary()
     summary.update(reference=str(args.reference), model=plant.name, out=str(args.out))
     if converter is not None:
-        summary["da"] = {"bits": converter.bits, "full_scale": converter.full_scale,
-                         "quantization_rms": white_rms(converter.interval),
-                         "peak_share": cmd.peak_command / converter.full_scale}
+        summary["da"] = {
+            "bits": converter.bits,
+            "full_scale": converter.full_scale,
+            "quantization_rms": white_rms(converter.interval),
+            "peak_share": cmd.peak_command / converter.full_scale,
+        }
         if cmd.peak_command > converter.full_scale:
-            raise EvaluationError(f"the command peaks at {cmd.peak_command:.4g}, beyond the D/A "
-                                  f"range +-{converter.full_scale:g}; nothing written")
+            raise EvaluationError(
+                f"the command peaks at {cmd.peak_command:.4g}, beyond the D/A "
+                f"range +-{converter.full_scale:g}; nothing written"
+            )
     write_atomic(args.out, _csv(cmd), error=EvaluationError)
     emit(summary, _text(summary), args.format)
     return 0
@@ -94,17 +127,21 @@ def _csv(cmd) -> str:
 
 def _text(s: dict) -> str:
     e = s["error"]
-    lines = [f"wrote {s['out']}: {s['samples']} samples at {s['fs']:g} Hz, model {s['model']}",
-             f"method: {s['method']}",
-             f"band limit: 1 up to {s['cutoff_hz']:g} Hz, 0 from {s['rolloff_end_hz']:g} Hz",
-             f"error bound (exact model): the band-limit residual, RMS {e['band_residual_rms']:.3g}"
-             f" m, peak {e['band_residual_peak']:.3g} m (reference RMS {e['reference_rms']:.3g} m)",
-             f"check (plant simulated with the command written): RMS "
-             f"{e['simulated_rms_error']:.3g} m, peak {e['simulated_peak_error']:.3g} m",
-             f"peak command: {s['peak_command']:.6g}"]
+    lines = [
+        f"wrote {s['out']}: {s['samples']} samples at {s['fs']:g} Hz, model {s['model']}",
+        f"method: {s['method']}",
+        f"band limit: 1 up to {s['cutoff_hz']:g} Hz, 0 from {s['rolloff_end_hz']:g} Hz",
+        f"error bound (exact model): the band-limit residual, RMS {e['band_residual_rms']:.3g}"
+        f" m, peak {e['band_residual_peak']:.3g} m (reference RMS {e['reference_rms']:.3g} m)",
+        f"check (plant simulated with the command written): RMS "
+        f"{e['simulated_rms_error']:.3g} m, peak {e['simulated_peak_error']:.3g} m",
+        f"peak command: {s['peak_command']:.6g}",
+    ]
     if "da" in s:
         d = s["da"]
-        lines.append(f"D/A: {d['bits']} bits, +-{d['full_scale']:g}: quantization "
-                     f"{d['quantization_rms']:.3g} RMS, peak at {100 * d['peak_share']:.1f}% of "
-                     "the range")
+        lines.append(
+            f"D/A: {d['bits']} bits, +-{d['full_scale']:g}: quantization "
+            f"{d['quantization_rms']:.3g} RMS, peak at {100 * d['peak_share']:.1f}% of "
+            "the range"
+        )
     return "\n".join(lines)

@@ -12,8 +12,13 @@ from ffgen.config.designfile import DesignSpec, load_design_file
 from ffgen.derive.design import DISCRETIZATIONS, METHODS
 from ffgen.derive.plant import as_plant
 
-__all__ = ["add_design_arguments", "spec_from_args", "add_format_argument", "emit",
-           "positive_float"]
+__all__ = [
+    "add_design_arguments",
+    "spec_from_args",
+    "add_format_argument",
+    "emit",
+    "positive_float",
+]
 
 
 def positive_float(text: str) -> float:
@@ -29,22 +34,38 @@ def positive_float(text: str) -> float:
 
 def add_design_arguments(parser, model_required: bool = True) -> None:
     """MODEL plus the design options of ``ffgen design`` (overriding a TOML file's values)."""
-    parser.add_argument("model", metavar="MODEL", nargs=None if model_required else "?",
-                        default=None if model_required else "avgA",
-                        help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s such "
-                             "as '1.6e7/((s+151.7)*(s^2+250.4*s+1.061e5))', or a TOML design file")
+    parser.add_argument(
+        "model",
+        metavar="MODEL",
+        nargs=None if model_required else "?",
+        default=None if model_required else "avgA",
+        help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s such "
+        "as '1.6e7/((s+151.7)*(s^2+250.4*s+1.061e5))', or a TOML design file",
+    )
     parser.add_argument("--fs", type=positive_float, help="sampling rate in Hz (default 2000)")
-    parser.add_argument("--method", choices=METHODS,
-                        help="how the improper inverse is made causal (default bdm)")
+    parser.add_argument(
+        "--method", choices=METHODS, help="how the improper inverse is made causal (default bdm)"
+    )
     parser.add_argument("--accuracy", type=int, help="BDM accuracy order (default 2)")
-    parser.add_argument("--discretization", choices=DISCRETIZATIONS,
-                        help="discretization of the proper parts (default tustin)")
+    parser.add_argument(
+        "--discretization",
+        choices=DISCRETIZATIONS,
+        help="discretization of the proper parts (default tustin)",
+    )
     parser.add_argument("--prewarp", type=float, metavar="HZ", help="Tustin prewarp frequency")
-    parser.add_argument("--zpetc", action="store_true", default=None,
-                        help="use ZPETC (Eqs. 16-20) for right-half-plane zeros of the plant")
+    parser.add_argument(
+        "--zpetc",
+        action="store_true",
+        default=None,
+        help="use ZPETC (Eqs. 16-20) for right-half-plane zeros of the plant",
+    )
     parser.add_argument("--lowpass-order", type=int, help="low-pass filter order (Eq. 11)")
-    parser.add_argument("--lowpass-cutoff", type=positive_float, metavar="HZ",
-                        help="low-pass filter cut-off in Hz (Eq. 11)")
+    parser.add_argument(
+        "--lowpass-cutoff",
+        type=positive_float,
+        metavar="HZ",
+        help="low-pass filter cut-off in Hz (Eq. 11)",
+    )
     parser.add_argument("--name", help="design name (a C identifier)")
 
 
@@ -58,17 +79,31 @@ def load_model_or_file(model: str) -> DesignSpec:
 def spec_from_args(args):
     """A DesignSpec from MODEL (name, expression or TOML file) and the options given."""
     spec = load_model_or_file(args.model)
-    overrides = {k: v for k, v in dict(
-        fs=args.fs, method=args.method, accuracy=args.accuracy,
-        discretization=args.discretization, prewarp_hz=args.prewarp, zpetc=args.zpetc,
-        lowpass_order=args.lowpass_order, lowpass_cutoff_hz=args.lowpass_cutoff,
-        name=args.name).items() if v is not None}
+    overrides = {
+        k: v
+        for k, v in dict(
+            fs=args.fs,
+            method=args.method,
+            accuracy=args.accuracy,
+            discretization=args.discretization,
+            prewarp_hz=args.prewarp,
+            zpetc=args.zpetc,
+            lowpass_order=args.lowpass_order,
+            lowpass_cutoff_hz=args.lowpass_cutoff,
+            name=args.name,
+        ).items()
+        if v is not None
+    }
     return replace(spec, **overrides)
 
 
 def add_format_argument(parser, choices=("text", "json")) -> None:
-    parser.add_argument("--format", choices=choices, default=choices[0],
-                        help=f"output format (default {choices[0]})")
+    parser.add_argument(
+        "--format",
+        choices=choices,
+        default=choices[0],
+        help=f"output format (default {choices[0]})",
+    )
 
 
 def finite_json(data) -> str:

@@ -34,6 +34,7 @@ def _pair(kind):
         if len(values) != 2:
             raise argparse.ArgumentTypeError(f"{text!r} is not two numbers 'A,B'")
         return values
+
     return parse
 
 
@@ -49,39 +50,76 @@ def _nonnegative_float(text: str) -> float:
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
-        "fit", help="fit an FIR or IIR controller to the inverse in the frequency domain",
+        "fit",
+        help="fit an FIR or IIR controller to the inverse in the frequency domain",
         description="Fit a discrete FIR (Eq. 36) or IIR (Eq. 37) feedforward controller to the "
-                    "continuous inverse D/N of a plant (optionally times e^(jw tau)), to the "
-                    "inverse of a measured plant FRF, or robustly to several plants.")
-    parser.add_argument("model", metavar="MODEL", nargs="?",
-                        help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s, or a "
-                             "TOML design file with a [fit] table; optional with --plants/--frf")
+        "continuous inverse D/N of a plant (optionally times e^(jw tau)), to the "
+        "inverse of a measured plant FRF, or robustly to several plants.",
+    )
+    parser.add_argument(
+        "model",
+        metavar="MODEL",
+        nargs="?",
+        help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s, or a "
+        "TOML design file with a [fit] table; optional with --plants/--frf",
+    )
     parser.add_argument("--fs", type=positive_float, help="sampling rate in Hz (default 2000)")
     shape = parser.add_mutually_exclusive_group()
     shape.add_argument("--taps", type=int, metavar="N", help="FIR with N taps (Eq. 36)")
-    shape.add_argument("--iir", type=_pair(int), metavar="NB,NA",
-                       help="IIR with numerator order NB and denominator order NA (Eq. 37)")
-    parser.add_argument("--band", type=_pair(float), metavar="LO,HI",
-                        help="fit band in Hz (default 0,50 at 2 kHz, scaled with fs)")
+    shape.add_argument(
+        "--iir",
+        type=_pair(int),
+        metavar="NB,NA",
+        help="IIR with numerator order NB and denominator order NA (Eq. 37)",
+    )
+    parser.add_argument(
+        "--band",
+        type=_pair(float),
+        metavar="LO,HI",
+        help="fit band in Hz (default 0,50 at 2 kHz, scaled with fs)",
+    )
     parser.add_argument("--grid", type=int, metavar="N", help="grid points (default 200)")
-    parser.add_argument("--objective", choices=("ls", "minimax"),
-                        help="least squares or minimax of the relative error (default ls)")
-    parser.add_argument("--delay", type=_nonnegative_float, metavar="S",
-                        help="known delay in seconds to compensate (target e^(jw S) D/N)")
-    parser.add_argument("--zoh", action="store_true", default=None,
-                        help="also compensate the half-sample delay of the DAC's zero-order hold")
-    parser.add_argument("--frf", metavar="FILE.csv",
-                        help="measured PLANT frequency response (freq_hz,re,im or "
-                             "freq_hz,mag|mag_db,phase_deg); its inverse is fitted")
-    parser.add_argument("--plants", metavar="A,B,..",
-                        help="further plants for a robust fit (with MODEL, if given)")
-    parser.add_argument("--rho", type=positive_float, metavar="R",
-                        help="IIR pole radius bound, 0 < R < 1 (default 0.99)")
-    parser.add_argument("--noise-gain-max", type=positive_float, metavar="G",
-                        help="FIR noise-gain bound sqrt(sum(b^2)) <= G (input noise RMS to "
-                             "command noise RMS)")
-    parser.add_argument("--no-dc", action="store_true", default=None,
-                        help="drop the exact DC-gain constraint")
+    parser.add_argument(
+        "--objective",
+        choices=("ls", "minimax"),
+        help="least squares or minimax of the relative error (default ls)",
+    )
+    parser.add_argument(
+        "--delay",
+        type=_nonnegative_float,
+        metavar="S",
+        help="known delay in seconds to compensate (target e^(jw S) D/N)",
+    )
+    parser.add_argument(
+        "--zoh",
+        action="store_true",
+        default=None,
+        help="also compensate the half-sample delay of the DAC's zero-order hold",
+    )
+    parser.add_argument(
+        "--frf",
+        metavar="FILE.csv",
+        help="measured PLANT frequency response (freq_hz,re,im or "
+        "freq_hz,mag|mag_db,phase_deg); its inverse is fitted",
+    )
+    parser.add_argument(
+        "--plants", metavar="A,B,..", help="further plants for a robust fit (with MODEL, if given)"
+    )
+    parser.add_argument(
+        "--rho",
+        type=positive_float,
+        metavar="R",
+        help="IIR pole radius bound, 0 < R < 1 (default 0.99)",
+    )
+    parser.add_argument(
+        "--noise-gain-max",
+        type=positive_float,
+        metavar="G",
+        help="FIR noise-gain bound sqrt(sum(b^2)) <= G (input noise RMS to command noise RMS)",
+    )
+    parser.add_argument(
+        "--no-dc", action="store_true", default=None, help="drop the exact DC-gain constraint"
+    )
     parser.add_argument("--name", help="design name (a C identifier)")
     add_format_argument(parser)
     parser.set_defaults(run=run)
@@ -130,19 +168,28 @@ def fit_options(args) -> dict:
         if spec.fit is not None:
             opts = _fit_table(spec)
             name = opts.pop("name", name)
-    cli = {"taps": args.taps, "iir": args.iir, "band": args.band, "grid": args.grid,
-           "objective": args.objective, "delay_s": args.delay, "zoh": args.zoh,
-           "frf": args.frf, "rho": args.rho, "noise_gain_max": args.noise_gain_max,
-           "dc": False if args.no_dc else None,
-           "plants": [p.strip() for p in args.plants.split(",") if p.strip()]
-           if args.plants else None}
-    if args.taps is not None or args.iir is not None:   # the CLI's shape replaces the file's
+    cli = {
+        "taps": args.taps,
+        "iir": args.iir,
+        "band": args.band,
+        "grid": args.grid,
+        "objective": args.objective,
+        "delay_s": args.delay,
+        "zoh": args.zoh,
+        "frf": args.frf,
+        "rho": args.rho,
+        "noise_gain_max": args.noise_gain_max,
+        "dc": False if args.no_dc else None,
+        "plants": [p.strip() for p in args.plants.split(",") if p.strip()] if args.plants else None,
+    }
+    if args.taps is not None or args.iir is not None:  # the CLI's shape replaces the file's
         opts.pop("taps", None)
         opts.pop("iir", None)
     opts.update({k: v for k, v in cli.items() if v is not None})
     opts = _finish(opts, plant)
-    opts.update(plant=plant, fs=float(args.fs if args.fs is not None else fs),
-                name=args.name or name)
+    opts.update(
+        plant=plant, fs=float(args.fs if args.fs is not None else fs), name=args.name or name
+    )
     return opts
 
 
@@ -150,9 +197,14 @@ def result_dict(ff) -> dict:
     """JSON result: the design plus the fit record's headline figures at the top level."""
     info = ff.info_dict()
     out = ff.to_dict(closed_forms=False)
-    out.update(max_rel_error=info["max_rel_error"], rms_rel_error=info["rms_rel_error"],
-               band=info["band_hz"], objective=info["objective"],
-               solver_status=info["solver_status"], runs=info.get("runs", []))
+    out.update(
+        max_rel_error=info["max_rel_error"],
+        rms_rel_error=info["rms_rel_error"],
+        band=info["band_hz"],
+        objective=info["objective"],
+        solver_status=info["solver_status"],
+        runs=info.get("runs", []),
+    )
     if not ff.is_fir:
         out["poles"] = [[float(p.real), float(p.imag)] for p in np.roots(ff.a)]
     return out
@@ -160,22 +212,36 @@ def result_dict(ff) -> dict:
 
 def result_text(ff) -> str:
     info = ff.info_dict()
-    lines = [f"{ff.name}: {ff.method} fit of the {info['target']}",
-             f"  fs {ff.fs:g} Hz, band {info['band_hz'][0]:g}..{info['band_hz'][1]:g} Hz, "
-             f"{info['grid_points']} points, objective {info['objective']}",
-             f"  max |Gd/Gt - 1| = {info['max_rel_error']:.4g}, "
-             f"rms = {info['rms_rel_error']:.4g}"
-             + (f", per plant {', '.join(f'{v:.4g}' for v in info['max_rel_error_per_plant'])}"
-                if len(info["plants"]) > 1 else ""),
-             f"  DC gain {'unconstrained' if info['dc_gain'] is None else repr(info['dc_gain'])}"
-             + (f", noise gain sqrt(sum b^2) = {info['noise_gain']:.6g}"
-                if info["noise_gain"] is not None else "")
-             + (f", pole radius {info['pole_radius']:.6g} < rho {info['rho']:g}"
-                if "rho" in info else ""),
-             f"  {info['solver']}: {info['solver_status']}, {info['iterations']} iterations, "
-             f"{info['solve_time_s']:.3f} s"]
-    lines += [f"    run {r['stage']} from {r['start']}: {r['status']}, {r['iterations']} "
-              f"iterations, {r['time_s']:.3f} s" for r in info.get("runs", ())]
+    lines = [
+        f"{ff.name}: {ff.method} fit of the {info['target']}",
+        f"  fs {ff.fs:g} Hz, band {info['band_hz'][0]:g}..{info['band_hz'][1]:g} Hz, "
+        f"{info['grid_points']} points, objective {info['objective']}",
+        f"  max |Gd/Gt - 1| = {info['max_rel_error']:.4g}, "
+        f"rms = {info['rms_rel_error']:.4g}"
+        + (
+            f", per plant {', '.join(f'{v:.4g}' for v in info['max_rel_error_per_plant'])}"
+            if len(info["plants"]) > 1
+            else ""
+        ),
+        f"  DC gain {'unconstrained' if info['dc_gain'] is None else repr(info['dc_gain'])}"
+        + (
+            f", noise gain sqrt(sum b^2) = {info['noise_gain']:.6g}"
+            if info["noise_gain"] is not None
+            else ""
+        )
+        + (
+            f", pole radius {info['pole_radius']:.6g} < rho {info['rho']:g}"
+            if "rho" in info
+            else ""
+        ),
+        f"  {info['solver']}: {info['solver_status']}, {info['iterations']} iterations, "
+        f"{info['solve_time_s']:.3f} s",
+    ]
+    lines += [
+        f"    run {r['stage']} from {r['start']}: {r['status']}, {r['iterations']} "
+        f"iterations, {r['time_s']:.3f} s"
+        for r in info.get("runs", ())
+    ]
     lines += [f"  b[{i}] = {v!r}" for i, v in enumerate(ff.b)]
     lines += [f"  a[{i}] = {v!r}" for i, v in enumerate(ff.a)]
     return "\n".join(lines)

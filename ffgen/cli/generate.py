@@ -38,48 +38,95 @@ _PRECISION_KEYS = tuple(f.name for f in dataclasses.fields(PrecisionOptions))
 
 
 def register(sub):
-    p = sub.add_parser("generate", help="generate C, S-function, Python and MEX code of a design",
-                       description="Generate code for a design. Settings may also come from "
-                                   "the [codegen] table of a TOML design file.")
+    p = sub.add_parser(
+        "generate",
+        help="generate C, S-function, Python and MEX code of a design",
+        description="Generate code for a design. Settings may also come from "
+        "the [codegen] table of a TOML design file.",
+    )
     add_design_arguments(p)
-    p.add_argument("--target", metavar="LIST",
-                   help="comma-separated targets: c, sfunction, python, mex, fmu (default c; "
-                        "sfunction and mex imply c; fmu carries its own copy of the C core)")
+    p.add_argument(
+        "--target",
+        metavar="LIST",
+        help="comma-separated targets: c, sfunction, python, mex, fmu (default c; "
+        "sfunction and mex imply c; fmu carries its own copy of the C core)",
+    )
     p.add_argument("--out", metavar="DIR", help="output folder (created if missing)")
-    p.add_argument("--precision", choices=("double", "float"),
-                   help="arithmetic of the C code (default double)")
-    p.add_argument("--force", action="store_true",
-                   help="overwrite existing files that differ, and generate even when the "
-                        "predicted error exceeds the bound (float: see --force-float)")
-    p.add_argument("--lqg", action="store_true",
-                   help="also emit the LQG feedback (Section 3.2) of the plant as <name>_lqg "
-                        "(C and Python) and, with the c target, <name>_ffl.h/.c: "
-                        "feedforward + LQG in one call")
-    p.add_argument("--force-float", action="store_true", default=None,
-                   help="generate float code even when the precision report refuses it")
-    p.add_argument("--realization", choices=("direct", "difference"),
-                   help="how the step is evaluated: expanded taps (direct) or backward "
-                        "differences (difference; exact DC gain, no cancellation); default: "
-                        "direct unless its predicted error exceeds the bound")
-    p.add_argument("--bank", metavar="NAME=MODEL,...",
-                   help="one C unit for several designs, switched with <name>_select: each "
-                        "MODEL designed with the same options, its index macro <NAME>; MODEL "
-                        "(the positional) is then 'bank' or a design file for the settings")
-    p.add_argument("--double-bound", type=positive_float, metavar="REL",
-                   help="largest expected relative command error accepted in double "
-                        "(default 1e-6)")
-    p.add_argument("--input-bits", type=int, metavar="N",
-                   help="precision report: A/D bits of the desired displacement (default 18)")
-    p.add_argument("--input-range", type=positive_float, metavar="V", dest="input_range_v",
-                   help="precision report: A/D range +-V volts (default 3.8)")
-    p.add_argument("--metres-per-volt", type=positive_float, metavar="M",
-                   help="precision report: input scaling in m/V (default 0.1524/3.8: full "
-                        "scale = the paper's +-152.4 mm stroke)")
-    p.add_argument("--input-magnitude", type=positive_float, metavar="M",
-                   dest="input_magnitude_m",
-                   help="precision report: displacement magnitude in m (default 0.01)")
-    p.add_argument("--float-bound", type=positive_float, metavar="REL",
-                   help="largest expected relative command error accepted in float (default 1e-4)")
+    p.add_argument(
+        "--precision", choices=("double", "float"), help="arithmetic of the C code (default double)"
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite existing files that differ, and generate even when the "
+        "predicted error exceeds the bound (float: see --force-float)",
+    )
+    p.add_argument(
+        "--lqg",
+        action="store_true",
+        help="also emit the LQG feedback (Section 3.2) of the plant as <name>_lqg "
+        "(C and Python) and, with the c target, <name>_ffl.h/.c: "
+        "feedforward + LQG in one call",
+    )
+    p.add_argument(
+        "--force-float",
+        action="store_true",
+        default=None,
+        help="generate float code even when the precision report refuses it",
+    )
+    p.add_argument(
+        "--realization",
+        choices=("direct", "difference"),
+        help="how the step is evaluated: expanded taps (direct) or backward "
+        "differences (difference; exact DC gain, no cancellation); default: "
+        "direct unless its predicted error exceeds the bound",
+    )
+    p.add_argument(
+        "--bank",
+        metavar="NAME=MODEL,...",
+        help="one C unit for several designs, switched with <name>_select: each "
+        "MODEL designed with the same options, its index macro <NAME>; MODEL "
+        "(the positional) is then 'bank' or a design file for the settings",
+    )
+    p.add_argument(
+        "--double-bound",
+        type=positive_float,
+        metavar="REL",
+        help="largest expected relative command error accepted in double (default 1e-6)",
+    )
+    p.add_argument(
+        "--input-bits",
+        type=int,
+        metavar="N",
+        help="precision report: A/D bits of the desired displacement (default 18)",
+    )
+    p.add_argument(
+        "--input-range",
+        type=positive_float,
+        metavar="V",
+        dest="input_range_v",
+        help="precision report: A/D range +-V volts (default 3.8)",
+    )
+    p.add_argument(
+        "--metres-per-volt",
+        type=positive_float,
+        metavar="M",
+        help="precision report: input scaling in m/V (default 0.1524/3.8: full "
+        "scale = the paper's +-152.4 mm stroke)",
+    )
+    p.add_argument(
+        "--input-magnitude",
+        type=positive_float,
+        metavar="M",
+        dest="input_magnitude_m",
+        help="precision report: displacement magnitude in m (default 0.01)",
+    )
+    p.add_argument(
+        "--float-bound",
+        type=positive_float,
+        metavar="REL",
+        help="largest expected relative command error accepted in float (default 1e-4)",
+    )
     add_format_argument(p)
     p.set_defaults(run=run)
 
@@ -99,8 +146,11 @@ def codegen_settings(args, spec) -> dict:
     if args.name is not None:
         settings["name"] = args.name
     settings.setdefault("precision", "double")
-    settings["force_float"] = bool(args.force_float) if args.force_float is not None \
+    settings["force_float"] = (
+        bool(args.force_float)
+        if args.force_float is not None
         else bool(settings.get("force_float", False))
+    )
     if getattr(args, "realization", None) is not None:
         settings["realization"] = args.realization
     settings.pop("bank", None)  # read by run(): the bank's designs, not a setting of each
@@ -123,20 +173,29 @@ def run(args) -> int:
     targets = resolve_targets(settings["targets"])  # fail fast, before the design
     options = PrecisionOptions(**{k: settings[k] for k in _PRECISION_KEYS if k in settings})
     ff = _controller(spec)
-    files, report = render_files(ff, targets, precision=settings["precision"],
-                                 force_float=settings["force_float"], options=options,
-                                 realization=settings.get("realization"),
-                                 force_precision=args.force)
-    realization = settings.get("realization") or report.default_realization(
-        settings["precision"])
+    files, report = render_files(
+        ff,
+        targets,
+        precision=settings["precision"],
+        force_float=settings["force_float"],
+        options=options,
+        realization=settings.get("realization"),
+        force_precision=args.force,
+    )
+    realization = settings.get("realization") or report.default_realization(settings["precision"])
     if args.lqg:
         files.update(_lqg_files(spec, ff, settings["precision"], with_ffl="c" in targets))
     result = write_files(settings["out"], files, force=args.force)
-    data = {"name": ff.name, "targets": targets, "precision": settings["precision"],
-            "realization": realization, "out": str(settings["out"]),
-            "written": [str(p) for p in result.written],
-            "unchanged": [str(p) for p in result.unchanged],
-            "precision_report": report.to_dict()}
+    data = {
+        "name": ff.name,
+        "targets": targets,
+        "precision": settings["precision"],
+        "realization": realization,
+        "out": str(settings["out"]),
+        "written": [str(p) for p in result.written],
+        "unchanged": [str(p) for p in result.unchanged],
+        "precision_report": report.to_dict(),
+    }
     lines = [f"{ff.name}: {', '.join(targets)} ({settings['precision']}) in {settings['out']}"]
     lines += [f"  wrote {p}" for p in result.written]
     lines += [f"  unchanged {p}" for p in result.unchanged]
@@ -167,8 +226,9 @@ def parse_bank(text: str) -> list:
 def _run_bank(args) -> int:
     """``--bank``: one C unit of several designs (target c only)."""
     if args.model != "bank" and not args.model.endswith(".toml"):
-        raise CodegenError("with --bank, MODEL is 'bank' or a design file for the settings, "
-                           f"not {args.model!r}")
+        raise CodegenError(
+            f"with --bank, MODEL is 'bank' or a design file for the settings, not {args.model!r}"
+        )
     pairs = parse_bank(args.bank)
     base = spec_from_args(args) if args.model.endswith(".toml") else None
     settings = codegen_settings(args, base or _bank_spec(args, pairs[0][1]))
@@ -178,20 +238,33 @@ def _run_bank(args) -> int:
     options = PrecisionOptions(**{k: settings[k] for k in _PRECISION_KEYS if k in settings})
     designs = [_bank_spec(args, model, base).design() for _, model in pairs]
     files, reports = render_bank_files(
-        name, designs, [label for label, _ in pairs], settings["targets"],
-        precision=settings["precision"], force_float=settings["force_float"], options=options,
-        realization=settings.get("realization"), force_precision=args.force)
+        name,
+        designs,
+        [label for label, _ in pairs],
+        settings["targets"],
+        precision=settings["precision"],
+        force_float=settings["force_float"],
+        options=options,
+        realization=settings.get("realization"),
+        force_precision=args.force,
+    )
     result = write_files(settings["out"], files, force=args.force)
-    realization = settings.get("realization") or bank_realization(reports,
-                                                                   settings["precision"])
-    data = {"name": name, "targets": ["c"], "precision": settings["precision"],
-            "realization": realization, "out": str(settings["out"]),
-            "designs": {label: ff.name for (label, _), ff in zip(pairs, designs)},
-            "written": [str(p) for p in result.written],
-            "unchanged": [str(p) for p in result.unchanged],
-            "precision_reports": {label: r.to_dict() for (label, _), r in zip(pairs, reports)}}
-    lines = [f"{name}: bank of {len(designs)} ({', '.join(label for label, _ in pairs)}), c "
-             f"({settings['precision']}, {realization}) in {settings['out']}"]
+    realization = settings.get("realization") or bank_realization(reports, settings["precision"])
+    data = {
+        "name": name,
+        "targets": ["c"],
+        "precision": settings["precision"],
+        "realization": realization,
+        "out": str(settings["out"]),
+        "designs": {label: ff.name for (label, _), ff in zip(pairs, designs)},
+        "written": [str(p) for p in result.written],
+        "unchanged": [str(p) for p in result.unchanged],
+        "precision_reports": {label: r.to_dict() for (label, _), r in zip(pairs, reports)},
+    }
+    lines = [
+        f"{name}: bank of {len(designs)} ({', '.join(label for label, _ in pairs)}), c "
+        f"({settings['precision']}, {realization}) in {settings['out']}"
+    ]
     lines += [f"  wrote {p}" for p in result.written]
     lines += [f"  unchanged {p}" for p in result.unchanged]
     for (label, _), ff, report in zip(pairs, designs, reports):

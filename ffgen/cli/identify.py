@@ -49,40 +49,81 @@ def _columns(text: str):
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "identify", help="identify a plant model from BLWN test records",
+        "identify",
+        help="identify a plant model from BLWN test records",
         description="Estimate the displacement transfer function (H1, Welch) of test records "
-                    "and fit a stable rational model (Levy/SK start, CasADi refinement).")
-    p.add_argument("records", metavar="RECORD", nargs="+",
-                   help="CSV (command, measured columns) or .npy (N x 2) test record")
+        "and fit a stable rational model (Levy/SK start, CasADi refinement).",
+    )
+    p.add_argument(
+        "records",
+        metavar="RECORD",
+        nargs="+",
+        help="CSV (command, measured columns) or .npy (N x 2) test record",
+    )
     p.add_argument("--fs", type=positive_float, required=True, help="sampling rate in Hz")
     p.add_argument("--poles", type=int, required=True, help="number of poles of the model")
     p.add_argument("--zeros", type=int, default=0, help="number of zeros (default 0)")
-    p.add_argument("--band", type=_band, default=(0.0, 40.0), metavar="LOW,HIGH",
-                   help="fitted band in Hz (default 0,40)")
-    p.add_argument("--segment", type=int, help="Welch segment length in samples "
-                                               "(default: power of two nearest 2 s)")
+    p.add_argument(
+        "--band",
+        type=_band,
+        default=(0.0, 40.0),
+        metavar="LOW,HIGH",
+        help="fitted band in Hz (default 0,40)",
+    )
+    p.add_argument(
+        "--segment",
+        type=int,
+        help="Welch segment length in samples (default: power of two nearest 2 s)",
+    )
     p.add_argument("--window", default="hann", help="Welch window (default hann)")
-    p.add_argument("--weighting", choices=("coherence", "none"), default="coherence",
-                   help="fit weights (default coherence)")
+    p.add_argument(
+        "--weighting",
+        choices=("coherence", "none"),
+        default="coherence",
+        help="fit weights (default coherence)",
+    )
     p.add_argument("--dc-gain", type=float, metavar="G", help="impose the DC gain G(0) = G")
-    p.add_argument("--average", action="store_true",
-                   help="also fit one model to the records' averaged frequency response")
-    p.add_argument("--label", action="append", metavar="LABEL",
-                   help="specimen condition of each record, in order (default: file stems)")
-    p.add_argument("--columns", type=_columns, metavar="C,M",
-                   help="command and measured columns (0-based indices or header names)")
+    p.add_argument(
+        "--average",
+        action="store_true",
+        help="also fit one model to the records' averaged frequency response",
+    )
+    p.add_argument(
+        "--label",
+        action="append",
+        metavar="LABEL",
+        help="specimen condition of each record, in order (default: file stems)",
+    )
+    p.add_argument(
+        "--columns",
+        type=_columns,
+        metavar="C,M",
+        help="command and measured columns (0-based indices or header names)",
+    )
     p.add_argument("--name", help="model name (default: the label, or 'avg' with --average)")
     p.add_argument("--plot", metavar="FILE", help="write a Fig. 8 style plot (.png, .svg, .pdf)")
-    p.add_argument("--plot-format", choices=PLOT_FORMATS,
-                   help="format of --plot (default: from its suffix, else png)")
+    p.add_argument(
+        "--plot-format",
+        choices=PLOT_FORMATS,
+        help="format of --plot (default: from its suffix, else png)",
+    )
     p.add_argument("--dpi", type=int, help="resolution of --plot (default 120)")
-    p.add_argument("--plot-style", choices=PLOT_STYLES,
-                   help="paper: linear axes as in the paper (default); bode: dB, log frequency")
-    p.add_argument("--plant-out", metavar="FILE.toml",
-                   help="write the model as a plant TOML ([plant] num/den) for design files")
-    p.add_argument("--frf-out", metavar="FILE.csv",
-                   help="write the measured (or averaged) frequency response as CSV "
-                        "(freq_hz,re,im,coherence; readable by ffgen fit --frf)")
+    p.add_argument(
+        "--plot-style",
+        choices=PLOT_STYLES,
+        help="paper: linear axes as in the paper (default); bode: dB, log frequency",
+    )
+    p.add_argument(
+        "--plant-out",
+        metavar="FILE.toml",
+        help="write the model as a plant TOML ([plant] num/den) for design files",
+    )
+    p.add_argument(
+        "--frf-out",
+        metavar="FILE.csv",
+        help="write the measured (or averaged) frequency response as CSV "
+        "(freq_hz,re,im,coherence; readable by ffgen fit --frf)",
+    )
     p.add_argument("--force", action="store_true", help="replace output files that exist")
     add_format_argument(p)
     p.set_defaults(run=run)
@@ -105,31 +146,51 @@ def _check_outputs(args):
         if path.exists() and not args.force:
             raise IdentificationError(f"output {str(path)!r} exists; use --force to replace it")
     if (args.plant_out or args.frf_out) and len(args.records) > 1 and not args.average:
-        raise IdentificationError("--plant-out/--frf-out write one model: give one record, "
-                                  "or --average for the model of several")
+        raise IdentificationError(
+            "--plant-out/--frf-out write one model: give one record, "
+            "or --average for the model of several"
+        )
 
 
 def run(args) -> int:
 
     _check_outputs(args)
-    plot_options = (PlotOptions.for_path(args.plot, args.plot_format, args.dpi, args.plot_style)
-                    if args.plot else None)
+    plot_options = (
+        PlotOptions.for_path(args.plot, args.plot_format, args.dpi, args.plot_style)
+        if args.plot
+        else None
+    )
     show = show_progress(args.format)
     if args.label is not None and len(args.label) != len(args.records):
-        raise IdentificationError(f"{len(args.label)} --label value(s) for "
-                                  f"{len(args.records)} record(s)")
+        raise IdentificationError(
+            f"{len(args.label)} --label value(s) for {len(args.records)} record(s)"
+        )
     labels = args.label or [None] * len(args.records)
-    records = [read_record(path, args.fs, label, args.columns, progress=show)
-               for path, label in zip(args.records, labels)]
-    results = identify(records, args.poles, args.zeros, args.band, segment=args.segment,
-                       window=args.window, weighting=args.weighting, dc_gain=args.dc_gain,
-                       average=args.average, name=args.name, progress=show)
+    records = [
+        read_record(path, args.fs, label, args.columns, progress=show)
+        for path, label in zip(args.records, labels)
+    ]
+    results = identify(
+        records,
+        args.poles,
+        args.zeros,
+        args.band,
+        segment=args.segment,
+        window=args.window,
+        weighting=args.weighting,
+        dc_gain=args.dc_gain,
+        average=args.average,
+        name=args.name,
+        progress=show,
+    )
     primary = results[-1] if (args.average or len(results) == 1) else None
 
     png = plot_identification(results, options=plot_options) if args.plot else None
-    outputs = [(args.plot, png),
-               (args.plant_out, plant_toml(primary) if args.plant_out else None),
-               (args.frf_out, primary.frf.to_csv() if args.frf_out else None)]
+    outputs = [
+        (args.plot, png),
+        (args.plant_out, plant_toml(primary) if args.plant_out else None),
+        (args.frf_out, primary.frf.to_csv() if args.frf_out else None),
+    ]
     for path, content in outputs:
         if path:
             write_atomic(path, content)

@@ -29,7 +29,8 @@ CONTROLLER_HELP = (
     "TOML design file (a [fit] table makes it a fit), or a TOML file with b, a at 4096 Hz; "
     "append +pi or +lqg for feedback; auto: the candidate with the best predicted J2 and J4 "
     "(designed on the nominal plant, checked on plants of Table 2; auto+pi, auto+lqg fix the "
-    "feedback)")
+    "feedback)"
+)
 
 
 def _count(text: str) -> int:
@@ -59,44 +60,87 @@ def _gains(text: str):
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "rths", help="virtual RTHS benchmark (Silva et al. 2020): J1-J9 of a controller",
+        "rths",
+        help="virtual RTHS benchmark (Silva et al. 2020): J1-J9 of a controller",
         description="Run the virtual real-time hybrid simulation benchmark of Silva et al. "
-                    "(2020) at 4096 Hz with the benchmark's sample controller, an ideal "
-                    "transfer system or ffgen controllers (run as the generated C, or the "
-                    "generated Python without a C compiler), and report J1-J9.",
+        "(2020) at 4096 Hz with the benchmark's sample controller, an ideal "
+        "transfer system or ffgen controllers (run as the generated C, or the "
+        "generated Python without a C compiler), and report J1-J9.",
         epilog="Exit status: 0 all runs within the actuator's 8900 N, 3 some run failed "
-               "(results printed with the failures), 2 bad input.")
+        "(results printed with the failures), 2 bad input.",
+    )
     who = p.add_mutually_exclusive_group()
     who.add_argument("--controller", default="sample", metavar="CTRL", help=CONTROLLER_HELP)
-    who.add_argument("--compare", metavar="CTRL,CTRL,..",
-                     help="several controllers on the same plants and noise, one table")
+    who.add_argument(
+        "--compare",
+        metavar="CTRL,CTRL,..",
+        help="several controllers on the same plants and noise, one table",
+    )
     where = p.add_mutually_exclusive_group()
     where.add_argument("--case", type=int, default=1, help="partitioning case 1-4 (default 1)")
-    where.add_argument("--frame", metavar="FRAME.toml",
-                       help="a frame: M, K, C (3 x 3, SI) and floor (the specimen's, 1-3)")
-    p.add_argument("--motion", default="elcentro",
-                   help="elcentro, kobe, morgan, or a .mat/.npy/.csv file of 2 x N "
-                        "(time s; ground acceleration m/s^2) (default elcentro)")
-    p.add_argument("--intensity", type=positive_float, default=0.4,
-                   help="scale of the ground acceleration (default 0.4)")
+    where.add_argument(
+        "--frame",
+        metavar="FRAME.toml",
+        help="a frame: M, K, C (3 x 3, SI) and floor (the specimen's, 1-3)",
+    )
+    p.add_argument(
+        "--motion",
+        default="elcentro",
+        help="elcentro, kobe, morgan, or a .mat/.npy/.csv file of 2 x N "
+        "(time s; ground acceleration m/s^2) (default elcentro)",
+    )
+    p.add_argument(
+        "--intensity",
+        type=positive_float,
+        default=0.4,
+        help="scale of the ground acceleration (default 0.4)",
+    )
     p.add_argument("--no-noise", action="store_true", help="no sensor noise")
-    p.add_argument("--no-quantization", action="store_true",
-                   help="converters clip to +-3.8 but do not quantise")
+    p.add_argument(
+        "--no-quantization",
+        action="store_true",
+        help="converters clip to +-3.8 but do not quantise",
+    )
     p.add_argument("--seed", type=_count, default=0, help="seed of plants and noise (default 0)")
-    p.add_argument("--perturbed", type=_count, default=0, metavar="N",
-                   help="add N perturbed plants drawn from Table 2 (the benchmark asks >= 20)")
+    p.add_argument(
+        "--perturbed",
+        type=_count,
+        default=0,
+        metavar="N",
+        help="add N perturbed plants drawn from Table 2 (the benchmark asks >= 20)",
+    )
     p.add_argument("--jobs", type=_jobs, default=1, help="parallel runs (default 1)")
-    p.add_argument("--executor", choices=("local", "dask"), default="local",
-                   help="local processes (default) or a Dask cluster")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="Dask scheduler address (default: a local cluster of --jobs workers)")
-    p.add_argument("--code", choices=("auto", "c", "python"), default="auto",
-                   help="run the generated C (needs a C compiler) or the generated Python "
-                        "(default: C when possible)")
-    p.add_argument("--feedback", choices=("none", "pi", "lqg"), default="none",
-                   help="feedback added to feedforward controllers (default none)")
-    p.add_argument("--pi", type=_gains, default=None, metavar="KP,KI",
-                   help="gains of the PI feedback (default 2,95: the sample controller's)")
+    p.add_argument(
+        "--executor",
+        choices=("local", "dask"),
+        default="local",
+        help="local processes (default) or a Dask cluster",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="Dask scheduler address (default: a local cluster of --jobs workers)",
+    )
+    p.add_argument(
+        "--code",
+        choices=("auto", "c", "python"),
+        default="auto",
+        help="run the generated C (needs a C compiler) or the generated Python "
+        "(default: C when possible)",
+    )
+    p.add_argument(
+        "--feedback",
+        choices=("none", "pi", "lqg"),
+        default="none",
+        help="feedback added to feedforward controllers (default none)",
+    )
+    p.add_argument(
+        "--pi",
+        type=_gains,
+        default=None,
+        metavar="KP,KI",
+        help="gains of the PI feedback (default 2,95: the sample controller's)",
+    )
     design = p.add_argument_group("design options (controllers named by a model or plant)")
     design.add_argument("--method", choices=("bdm", "cdm", "lowpass", "proper"))
     design.add_argument("--accuracy", type=int)
@@ -110,10 +154,18 @@ def register(subparsers) -> None:
 
 
 def _design_options(args) -> dict:
-    return {k: v for k, v in dict(
-        method=args.method, accuracy=args.accuracy, discretization=args.discretization,
-        zpetc=args.zpetc, lowpass_order=args.lowpass_order,
-        lowpass_cutoff_hz=args.lowpass_cutoff).items() if v is not None}
+    return {
+        k: v
+        for k, v in dict(
+            method=args.method,
+            accuracy=args.accuracy,
+            discretization=args.discretization,
+            zpetc=args.zpetc,
+            lowpass_order=args.lowpass_order,
+            lowpass_cutoff_hz=args.lowpass_cutoff,
+        ).items()
+        if v is not None
+    }
 
 
 def _from_file(path: str, args):
@@ -122,10 +174,20 @@ def _from_file(path: str, args):
         raise RTHSError(f"controller file {path!r} not found")
     if is_external_file(path):
         return read_external(path)
-    spec = spec_from_args(argparse.Namespace(
-        model=path, fs=None, method=args.method, accuracy=args.accuracy,
-        discretization=args.discretization, prewarp=None, zpetc=args.zpetc,
-        lowpass_order=args.lowpass_order, lowpass_cutoff=args.lowpass_cutoff, name=None))
+    spec = spec_from_args(
+        argparse.Namespace(
+            model=path,
+            fs=None,
+            method=args.method,
+            accuracy=args.accuracy,
+            discretization=args.discretization,
+            prewarp=None,
+            zpetc=args.zpetc,
+            lowpass_order=args.lowpass_order,
+            lowpass_cutoff=args.lowpass_cutoff,
+            name=None,
+        )
+    )
     return fit_from_spec(spec) if spec.fit is not None else spec.design()
 
 
@@ -135,7 +197,7 @@ def _controller(token: str, args):
     for tail in ("+pi", "+lqg"):
         if token.endswith(tail):
             base, suffix = token[: -len(tail)].strip(), tail[1:]
-    if base.lower() in ("sample", "ideal"):   # --feedback is for feedforward controllers
+    if base.lower() in ("sample", "ideal"):  # --feedback is for feedforward controllers
         return rths.controller(token)
     if base.lower() == "auto":
         return _auto(suffix, args)
@@ -151,18 +213,27 @@ def _controller(token: str, args):
 def _auto(feedback, args):
     """The chooser's controller (ffgen.rths.auto); its table goes with the results."""
     from ffgen.rths.auto import choose
-    setup = rths.make_setup(args.case, read_frame(args.frame) if args.frame else None,
-                            args.motion, args.intensity, not args.no_noise,
-                            not args.no_quantization, args.seed)
-    choice = choose(setup, feedbacks=(feedback,) if feedback else (None, "pi", "lqg"),
-                    seed=args.seed)
+
+    setup = rths.make_setup(
+        args.case,
+        read_frame(args.frame) if args.frame else None,
+        args.motion,
+        args.intensity,
+        not args.no_noise,
+        not args.no_quantization,
+        args.seed,
+    )
+    choice = choose(
+        setup, feedbacks=(feedback,) if feedback else (None, "pi", "lqg"), seed=args.seed
+    )
     args.auto_choices = getattr(args, "auto_choices", []) + [choice]
     return choice.controller
 
 
 def run(args) -> int:
-    tokens = [t for t in (args.compare.split(",") if args.compare else [args.controller])
-              if t.strip()]
+    tokens = [
+        t for t in (args.compare.split(",") if args.compare else [args.controller]) if t.strip()
+    ]
     if not tokens:
         raise RTHSError("--compare needs at least one controller")
     controllers = [_controller(t, args) for t in tokens]
@@ -170,12 +241,21 @@ def run(args) -> int:
         _check_out(args.out)
     progress = show_progress(args.format)
     result = rths.evaluate(
-        controllers, case=args.case, frame=read_frame(args.frame) if args.frame else None,
+        controllers,
+        case=args.case,
+        frame=read_frame(args.frame) if args.frame else None,
         motion=args.motion,
-        intensity=args.intensity, noise=not args.no_noise,
-        quantization=not args.no_quantization, seed=args.seed, perturbed=args.perturbed,
-        jobs=args.jobs, executor=args.executor, scheduler=args.scheduler, code=args.code,
-        progress=progress)
+        intensity=args.intensity,
+        noise=not args.no_noise,
+        quantization=not args.no_quantization,
+        seed=args.seed,
+        perturbed=args.perturbed,
+        jobs=args.jobs,
+        executor=args.executor,
+        scheduler=args.scheduler,
+        code=args.code,
+        progress=progress,
+    )
     if args.out:
         written = rths.write_figures(result, args.out)
         if args.format != "json":

@@ -35,42 +35,87 @@ from ffgen.progress import show_progress
 
 
 def register(sub):
-    p = sub.add_parser("track", help="virtual tracking test of a design against a plant model",
-                       description="Simulate the design driving a plant model (the 'true' "
-                                   "specimen) and report tracking metrics: RMS error (Eq. 41), "
-                                   "peak error, J1-J3 of the RTHS benchmark, TI and FEI.")
+    p = sub.add_parser(
+        "track",
+        help="virtual tracking test of a design against a plant model",
+        description="Simulate the design driving a plant model (the 'true' "
+        "specimen) and report tracking metrics: RMS error (Eq. 41), "
+        "peak error, J1-J3 of the RTHS benchmark, TI and FEI.",
+    )
     add_design_arguments(p)
-    p.add_argument("--plant", metavar="PLANT",
-                   help="the plant driven (built-in name or expression in s; default: the "
-                        "design's model)")
+    p.add_argument(
+        "--plant",
+        metavar="PLANT",
+        help="the plant driven (built-in name or expression in s; default: the design's model)",
+    )
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--reference", metavar="FILE",
-                     help="desired displacement (m) at fs: one column, CSV without header or .npy")
-    src.add_argument("--blwn", metavar="BAND,RMS,SECONDS,SEED",
-                     help="band-limited white noise, e.g. 0-5,0.000254,60,0 (band in Hz, RMS in "
-                          "m; default 0-5 Hz, 0.254 mm, 60 s, seed 0)")
-    p.add_argument("--hold", choices=("zoh", "none"),
-                   help="zoh: real DAC, exact ZOH sampling (default); none: Tustin, no hold delay")
-    p.add_argument("--pulse", metavar="PLANT2,HZ,DUTY",
-                   help="current pulse: switch between --plant and PLANT2 at HZ with DUTY (0-1)")
-    p.add_argument("--noise", type=float, metavar="STD",
-                   help="standard deviation (m) of noise on the measurement fed back")
+    src.add_argument(
+        "--reference",
+        metavar="FILE",
+        help="desired displacement (m) at fs: one column, CSV without header or .npy",
+    )
+    src.add_argument(
+        "--blwn",
+        metavar="BAND,RMS,SECONDS,SEED",
+        help="band-limited white noise, e.g. 0-5,0.000254,60,0 (band in Hz, RMS in "
+        "m; default 0-5 Hz, 0.254 mm, 60 s, seed 0)",
+    )
+    p.add_argument(
+        "--hold",
+        choices=("zoh", "none"),
+        help="zoh: real DAC, exact ZOH sampling (default); none: Tustin, no hold delay",
+    )
+    p.add_argument(
+        "--pulse",
+        metavar="PLANT2,HZ,DUTY",
+        help="current pulse: switch between --plant and PLANT2 at HZ with DUTY (0-1)",
+    )
+    p.add_argument(
+        "--noise",
+        type=float,
+        metavar="STD",
+        help="standard deviation (m) of noise on the measurement fed back",
+    )
     p.add_argument("--feedback", choices=("none", "lqg"), help="feedback controller (default none)")
     p.add_argument("--lqg", action="store_true", help="same as --feedback lqg")
-    p.add_argument("--no-feedforward", action="store_true",
-                   help="send the desired displacement as the command (the 'None' row)")
-    p.add_argument("--init", choices=("rest", "steady"), dest="initial",
-                   help="start at rest (default) or in equilibrium at the first reference value")
-    p.add_argument("--taper", type=float, metavar="SECONDS",
-                   help="ramp the start of a reference file in over SECONDS")
-    p.add_argument("--start-as-is", action="store_true",
-                   help="accept a reference that does not start at rest (warning only)")
-    p.add_argument("--band", type=float, metavar="HZ",
-                   help="band of the frequency figures of merit (default: the BLWN band or 50 Hz)")
-    p.add_argument("--fei-exponent", type=float, default=2.0, metavar="L",
-                   help="exponent l of the frequency evaluation index (default 2)")
-    p.add_argument("--save", metavar="FILE",
-                   help="write t, desired, command, measured (.csv or .npz)")
+    p.add_argument(
+        "--no-feedforward",
+        action="store_true",
+        help="send the desired displacement as the command (the 'None' row)",
+    )
+    p.add_argument(
+        "--init",
+        choices=("rest", "steady"),
+        dest="initial",
+        help="start at rest (default) or in equilibrium at the first reference value",
+    )
+    p.add_argument(
+        "--taper",
+        type=float,
+        metavar="SECONDS",
+        help="ramp the start of a reference file in over SECONDS",
+    )
+    p.add_argument(
+        "--start-as-is",
+        action="store_true",
+        help="accept a reference that does not start at rest (warning only)",
+    )
+    p.add_argument(
+        "--band",
+        type=float,
+        metavar="HZ",
+        help="band of the frequency figures of merit (default: the BLWN band or 50 Hz)",
+    )
+    p.add_argument(
+        "--fei-exponent",
+        type=float,
+        default=2.0,
+        metavar="L",
+        help="exponent l of the frequency evaluation index (default 2)",
+    )
+    p.add_argument(
+        "--save", metavar="FILE", help="write t, desired, command, measured (.csv or .npz)"
+    )
     add_format_argument(p)
     p.set_defaults(run=run)
 
@@ -80,8 +125,11 @@ def run(args) -> int:
     track = spec.track or TrackTable()
     ff = spec.design()
     fs = ff.fs
-    plant = as_plant(args.plant) if args.plant is not None else (
-        as_plant(track.plant) if track.plant is not None else spec.plant)
+    plant = (
+        as_plant(args.plant)
+        if args.plant is not None
+        else (as_plant(track.plant) if track.plant is not None else spec.plant)
+    )
     hold = args.hold or track.hold or "zoh"
     initial = args.initial or track.initial or "rest"
     pulse = _pulse(args.pulse, track.pulse, fs)
@@ -95,15 +143,33 @@ def run(args) -> int:
     if args.save:
         save_path = _check_save(args.save)
 
-    run_ = simulate_tracking(ff if use_ff else None, plant, reference, fs, hold=hold, pulse=pulse,
-                             feedback=feedback, noise_std=noise, initial=initial,
-                             progress=show_progress(args.format))
+    run_ = simulate_tracking(
+        ff if use_ff else None,
+        plant,
+        reference,
+        fs,
+        hold=hold,
+        pulse=pulse,
+        feedback=feedback,
+        noise_std=noise,
+        initial=initial,
+        progress=show_progress(args.format),
+    )
     metrics = tracking_metrics(run_.desired, run_.measured, fs, fei_exponent=args.fei_exponent)
     freq_band = args.band or band or 50.0
-    data = {"design": ff.name, "method": ff.method if use_ff else "none", "fs": fs,
-            "plant": plant.name, "plant_model": plant.to_string(), "hold": hold,
-            "pulse": run_.info.get("pulse"), "feedback": feedback_name, "noise_std": noise,
-            "initial": initial, "reference": ref_info}
+    data = {
+        "design": ff.name,
+        "method": ff.method if use_ff else "none",
+        "fs": fs,
+        "plant": plant.name,
+        "plant_model": plant.to_string(),
+        "hold": hold,
+        "pulse": run_.info.get("pulse"),
+        "feedback": feedback_name,
+        "noise_std": noise,
+        "initial": initial,
+        "reference": ref_info,
+    }
     data.update(metrics)
     data["frequency"] = _frequency(ff if use_ff else None, plant, hold, freq_band)
     if args.save:
@@ -144,8 +210,9 @@ def _parse_blwn(text):
         return (lo, hi), rms, seconds, seed
     parts = [s.strip() for s in str(text).split(",")]
     if not 1 <= len(parts) <= 4 or not parts[0]:
-        raise EvaluationError(f"--blwn {text!r}: expected BAND,RMS,SECONDS,SEED "
-                              "(e.g. 0-5,0.000254,60,0)")
+        raise EvaluationError(
+            f"--blwn {text!r}: expected BAND,RMS,SECONDS,SEED (e.g. 0-5,0.000254,60,0)"
+        )
     band = parts[0].split("-")
     if len(band) == 1:
         lo, hi = 0.0, _float(band[0], "BLWN band")
@@ -174,9 +241,12 @@ def _blwn_from_table(table: str | BlwnTable):
         if len(band) != 2:
             raise EvaluationError("[track] blwn band must be [low, high] in Hz")
         lo, hi = band
-    return ((lo, hi), table.rms if table.rms is not None else rms,
-            table.seconds if table.seconds is not None else seconds,
-            table.seed if table.seed is not None else seed)
+    return (
+        (lo, hi),
+        table.rms if table.rms is not None else rms,
+        table.seconds if table.seconds is not None else seconds,
+        table.seed if table.seed is not None else seed,
+    )
 
 
 def _reference(args, track, fs, initial):
@@ -197,11 +267,15 @@ def _reference(args, track, fs, initial):
         problem = rest_problem(x, fs)
         if problem and initial != "steady":
             if not args.start_as_is:
-                raise EvaluationError(f"{path}: {problem}; use --taper SECONDS to ramp it in, "
-                                      "--init steady to start in equilibrium at its first value, "
-                                      "or --start-as-is to run it anyway")
-            print(f"ffgen: warning: {path}: {problem}; the derivative terms spike at t = 0",
-                  file=sys.stderr)
+                raise EvaluationError(
+                    f"{path}: {problem}; use --taper SECONDS to ramp it in, "
+                    "--init steady to start in equilibrium at its first value, "
+                    "or --start-as-is to run it anyway"
+                )
+            print(
+                f"ffgen: warning: {path}: {problem}; the derivative terms spike at t = 0",
+                file=sys.stderr,
+            )
         return x, info, None
     if args.taper is not None:
         raise EvaluationError("--taper applies to --reference files (BLWN is tapered already)")
@@ -212,8 +286,10 @@ def _reference(args, track, fs, initial):
     else:
         (lo, hi), rms, seconds, seed = _parse_blwn(None)
     x = blwn((lo, hi), rms, seconds, seed, fs)
-    info = {"blwn": {"band_hz": [lo, hi], "rms_m": rms, "seconds": seconds, "seed": seed},
-            "samples": int(x.size)}
+    info = {
+        "blwn": {"band_hz": [lo, hi], "rms_m": rms, "seconds": seconds, "seed": seed},
+        "samples": int(x.size),
+    }
     return x, info, hi
 
 
@@ -240,32 +316,42 @@ def _check_save(path):
 
 def _text(d) -> str:
     ref = d["reference"]
-    source = (f"BLWN {ref['blwn']['band_hz'][0]:g}-{ref['blwn']['band_hz'][1]:g} Hz, "
-              f"{1000 * ref['blwn']['rms_m']:g} mm RMS, {ref['blwn']['seconds']:g} s, "
-              f"seed {ref['blwn']['seed']}" if "blwn" in ref else f"file {ref['file']}")
+    source = (
+        f"BLWN {ref['blwn']['band_hz'][0]:g}-{ref['blwn']['band_hz'][1]:g} Hz, "
+        f"{1000 * ref['blwn']['rms_m']:g} mm RMS, {ref['blwn']['seconds']:g} s, "
+        f"seed {ref['blwn']['seed']}"
+        if "blwn" in ref
+        else f"file {ref['file']}"
+    )
     pulse = d["pulse"]
-    specimen = d["plant"] + (f" / {pulse['plant']} pulse at {pulse['freq_hz']:g} Hz, "
-                             f"{100 * pulse['duty']:g}% duty" if pulse else "")
-    lines = [f"Tracking {d['design'] if d['method'] != 'none' else 'without feedforward'} "
-             f"on {specimen} ({d['hold']} hold, fs = {d['fs']:g} Hz"
-             + (f", feedback {d['feedback']}" if d["feedback"] != "none" else "")
-             + (f", noise {d['noise_std']:g} m" if d["noise_std"] else "") + ")",
-             f"Reference: {source}",
-             f"RMS error (Eq. 41)     {d['rms_error_percent']:10.4f} %",
-             f"Peak error             {d['peak_error_percent']:10.4f} %",
-             f"J1 delay               {d['J1_ms']:10.4f} ms "
-             f"(interpolated {d['J1_interp_ms']:.4f} ms)",
-             f"J2 normalised RMS      {d['J2_percent']:10.4f} %",
-             f"J3 normalised peak     {d['J3_percent']:10.4f} %",
-             f"Tracking indicator TI  {d['TI_m2']:10.4g} m^2",
-             f"FEI amplitude          {d['fei_amplitude']:10.6f}",
-             f"FEI delay              {d['fei_delay_ms']:10.4f} ms "
-             f"(f_eq {d['fei_f_eq_hz']:.3g} Hz)"]
+    specimen = d["plant"] + (
+        f" / {pulse['plant']} pulse at {pulse['freq_hz']:g} Hz, {100 * pulse['duty']:g}% duty"
+        if pulse
+        else ""
+    )
+    lines = [
+        f"Tracking {d['design'] if d['method'] != 'none' else 'without feedforward'} "
+        f"on {specimen} ({d['hold']} hold, fs = {d['fs']:g} Hz"
+        + (f", feedback {d['feedback']}" if d["feedback"] != "none" else "")
+        + (f", noise {d['noise_std']:g} m" if d["noise_std"] else "")
+        + ")",
+        f"Reference: {source}",
+        f"RMS error (Eq. 41)     {d['rms_error_percent']:10.4f} %",
+        f"Peak error             {d['peak_error_percent']:10.4f} %",
+        f"J1 delay               {d['J1_ms']:10.4f} ms (interpolated {d['J1_interp_ms']:.4f} ms)",
+        f"J2 normalised RMS      {d['J2_percent']:10.4f} %",
+        f"J3 normalised peak     {d['J3_percent']:10.4f} %",
+        f"Tracking indicator TI  {d['TI_m2']:10.4g} m^2",
+        f"FEI amplitude          {d['fei_amplitude']:10.6f}",
+        f"FEI delay              {d['fei_delay_ms']:10.4f} ms (f_eq {d['fei_f_eq_hz']:.3g} Hz)",
+    ]
     freq = d.get("frequency")
     if freq:
         loop = freq["loop"]
-        lines.append(f"Loop vs 1 over {loop['band_hz'][0]:.3g}-{loop['band_hz'][1]:.3g} Hz: "
-                     f"magnitude error {100 * loop['max_mag_error']:.3g}%, phase error "
-                     f"{loop['max_phase_error_deg']:.3g} deg, time-lag error "
-                     f"{loop['max_lag_error_ms']:.3g} ms")
+        lines.append(
+            f"Loop vs 1 over {loop['band_hz'][0]:.3g}-{loop['band_hz'][1]:.3g} Hz: "
+            f"magnitude error {100 * loop['max_mag_error']:.3g}%, phase error "
+            f"{loop['max_phase_error_deg']:.3g} deg, time-lag error "
+            f"{loop['max_lag_error_ms']:.3g} ms"
+        )
     return "\n".join(lines)

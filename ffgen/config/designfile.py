@@ -56,10 +56,17 @@ class DesignSpec:
     path: str | None = None
 
     def design_kwargs(self) -> dict:
-        return dict(fs=self.fs, method=self.method, accuracy=self.accuracy,
-                    discretization=self.discretization, prewarp_hz=self.prewarp_hz,
-                    zpetc=self.zpetc, lowpass_order=self.lowpass_order,
-                    lowpass_cutoff_hz=self.lowpass_cutoff_hz, name=self.name)
+        return dict(
+            fs=self.fs,
+            method=self.method,
+            accuracy=self.accuracy,
+            discretization=self.discretization,
+            prewarp_hz=self.prewarp_hz,
+            zpetc=self.zpetc,
+            lowpass_order=self.lowpass_order,
+            lowpass_cutoff_hz=self.lowpass_cutoff_hz,
+            name=self.name,
+        )
 
     def design(self):
         """The stencil design these settings describe."""
@@ -70,13 +77,15 @@ def _read_toml(path: Path) -> dict:
     return read_toml(path, "design file", DesignFileError, MAX_DESIGN_FILE_BYTES)
 
 
-def plant_from_table(table: str | PlantTable, path, name: str = "plant",
-                     depth: int = 0) -> Plant:
+def plant_from_table(table: str | PlantTable, path, name: str = "plant", depth: int = 0) -> Plant:
     """The plant of a (loaded) ``[plant]`` table of the design file ``path``."""
     if isinstance(table, str):
         return as_plant(table)
-    given = tuple(f.name for f in dataclasses.fields(table)
-                  if f.name not in ("name", "source") and getattr(table, f.name) is not None)
+    given = tuple(
+        f.name
+        for f in dataclasses.fields(table)
+        if f.name not in ("name", "source") and getattr(table, f.name) is not None
+    )
     name = table.name or name
     source = table.source or "design file"
     if given == ("model",):
@@ -102,8 +111,9 @@ def plant_from_table(table: str | PlantTable, path, name: str = "plant",
             raise DesignFileError(f"{inner_path}: [plant] must be a table or a model string")
         return plant_from_table(inner, inner_path, name, depth + 1)
     forms = ", ".join("+".join(f) for f in _PLANT_FORMS)
-    raise DesignFileError(f"{path}: [plant] needs exactly one of: {forms} "
-                          f"(found: {', '.join(given) or 'none'})")
+    raise DesignFileError(
+        f"{path}: [plant] needs exactly one of: {forms} (found: {', '.join(given) or 'none'})"
+    )
 
 
 def load_design_file(path) -> DesignSpec:
@@ -119,10 +129,19 @@ def load_design_file(path) -> DesignSpec:
         raise
     except FFGenError as exc:
         raise type(exc)(f"{path}: [plant]: {exc}") from None
-    given = {k: getattr(top, k) for k in ("fs", "method", "accuracy", "discretization",
-                                          "prewarp_hz", "zpetc", "name")
-             if getattr(top, k) is not None}
+    given = {
+        k: getattr(top, k)
+        for k in ("fs", "method", "accuracy", "discretization", "prewarp_hz", "zpetc", "name")
+        if getattr(top, k) is not None
+    }
     if top.lowpass is not None:
         given.update(lowpass_order=top.lowpass.order, lowpass_cutoff_hz=top.lowpass.cutoff_hz)
-    return DesignSpec(plant=plant, codegen=top.codegen, fit=top.fit, track=top.track,
-                      report=top.report, path=str(path), **given)
+    return DesignSpec(
+        plant=plant,
+        codegen=top.codegen,
+        fit=top.fit,
+        track=top.track,
+        report=top.report,
+        path=str(path),
+        **given,
+    )

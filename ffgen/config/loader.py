@@ -42,14 +42,16 @@ def load_table(cls, data, path, table: str = ""):
         key = unknown[0]
         close = difflib.get_close_matches(key, fields, n=1, cutoff=0.6)
         hint = f"did you mean {close[0]!r}? " if close else ""
-        raise DesignFileError(f"{where(path, table)}: unknown key {key!r} ({hint}known keys: "
-                              f"{', '.join(fields)})")
+        raise DesignFileError(
+            f"{where(path, table)}: unknown key {key!r} ({hint}known keys: {', '.join(fields)})"
+        )
     hints = typing.get_type_hints(cls)
     values = {}
     for name, f in fields.items():
         if name not in data:
-            no_default = (f.default is dataclasses.MISSING
-                          and f.default_factory is dataclasses.MISSING)
+            no_default = (
+                f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+            )
             if no_default:
                 raise DesignFileError(f"{where(path, table)}: missing key {name!r}")
             continue
@@ -80,12 +82,15 @@ def _convert(kind, value, path, table, key):
     if origin is typing.Literal:
         if isinstance(value, str) and value in args:
             return value
-        raise DesignFileError(f"{where(path, table, key)} must be one of "
-                              f"{', '.join(repr(a) for a in args)}, got {value!r}")
+        raise DesignFileError(
+            f"{where(path, table, key)} must be one of "
+            f"{', '.join(repr(a) for a in args)}, got {value!r}"
+        )
     if origin is list:
         if not isinstance(value, list):
-            raise DesignFileError(f"{where(path, table, key)} must be {_describe(kind)}, "
-                                  f"got {value!r}")
+            raise DesignFileError(
+                f"{where(path, table, key)} must be {_describe(kind)}, got {value!r}"
+            )
         return [_convert(args[0], v, path, table, f"{key}[{i}]") for i, v in enumerate(value)]
     if dataclasses.is_dataclass(kind):
         inner = f"{table}.{key}" if table else key
@@ -98,8 +103,7 @@ def _convert(kind, value, path, table, key):
             return float(value)
     elif isinstance(value, kind) and not (isinstance(value, bool) and kind is not bool):
         return value
-    raise DesignFileError(f"{where(path, table, key)} must be {_describe(kind)}, "
-                          f"got {value!r}")
+    raise DesignFileError(f"{where(path, table, key)} must be {_describe(kind)}, got {value!r}")
 
 
 def _describe(kind) -> str:

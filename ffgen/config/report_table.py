@@ -42,6 +42,7 @@ from ffgen.report.virtual_table3 import (
 
 __all__ = ["settings_from_spec", "report_setup", "write_design_report"]
 
+
 def _positive(value, key, default, positive=True) -> float:
     """A [report] number (or its default), checked positive (or non-negative)."""
     value = default if value is None else value
@@ -74,20 +75,28 @@ def settings_from_spec(spec):
         except FFGenError as exc:
             raise DesignFileError(f"[report] plants: {exc}") from None
     # an expression has the generic name "plant": number them for the table
-    plants = [p.with_name(f"plant{i + 1}") if p.name == "plant" else p
-              for i, p in enumerate(plants)]
-    lqg = {f.name: _positive(getattr(table.lqg, f.name), f.name, None)
-           for f in dataclasses.fields(LqgTable)
-           if table.lqg is not None and getattr(table.lqg, f.name) is not None}
+    plants = [
+        p.with_name(f"plant{i + 1}") if p.name == "plant" else p for i, p in enumerate(plants)
+    ]
+    lqg = {
+        f.name: _positive(getattr(table.lqg, f.name), f.name, None)
+        for f in dataclasses.fields(LqgTable)
+        if table.lqg is not None and getattr(table.lqg, f.name) is not None
+    }
     seed = DEFAULT_SEED if table.seed is None else table.seed
     if seed < 0:
         raise DesignFileError(f"[report] seed must be a non-negative integer, got {seed}")
-    settings = TableSettings(fs=spec.fs, rms_m=_positive(table.rms_m, "rms_m", DEFAULT_RMS_M),
-                             seconds=_positive(table.seconds, "seconds", DEFAULT_SECONDS),
-                             seed=seed,
-                             noise_std=_positive(table.noise_std, "noise_std", 0.0, False),
-                             fit=table.fit is not False, lqg=lqg, accuracy=spec.accuracy,
-                             discretization=spec.discretization)
+    settings = TableSettings(
+        fs=spec.fs,
+        rms_m=_positive(table.rms_m, "rms_m", DEFAULT_RMS_M),
+        seconds=_positive(table.seconds, "seconds", DEFAULT_SECONDS),
+        seed=seed,
+        noise_std=_positive(table.noise_std, "noise_std", 0.0, False),
+        fit=table.fit is not False,
+        lqg=lqg,
+        accuracy=spec.accuracy,
+        discretization=spec.discretization,
+    )
     conditions = [Condition(p.name, f"plant {p.name}", p, spec.plant) for p in plants]
     pulse = table.pulse if table.pulse is not None else len(plants) >= 2
     if pulse:
@@ -99,9 +108,16 @@ def settings_from_spec(spec):
             check_pulse((plants[1], hz, duty), spec.fs)
         except EvaluationError as exc:  # a setting of the file: say where it came from
             raise DesignFileError(f"[report] {exc}") from None
-        conditions.insert(0, Condition("pulse", f"{plants[0].name} / {plants[1].name} pulse "
-                                       f"({hz:g} Hz, {100 * duty:g} % duty)", plants[0],
-                                       spec.plant, (plants[1], hz, duty)))
+        conditions.insert(
+            0,
+            Condition(
+                "pulse",
+                f"{plants[0].name} / {plants[1].name} pulse ({hz:g} Hz, {100 * duty:g} % duty)",
+                plants[0],
+                spec.plant,
+                (plants[1], hz, duty),
+            ),
+        )
     return conditions, spec.plant, settings
 
 
@@ -109,12 +125,12 @@ def report_setup(spec) -> ReportSetup:
     """The :class:`~ffgen.report.document.ReportSetup` of a DesignSpec: its design, and the
     conditions and settings of its ``[report]`` table (:func:`settings_from_spec`)."""
     conditions, model, settings = settings_from_spec(spec)
-    return ReportSetup(spec.design(), model, tuple(conditions), settings,
-                       spec.name or model.name)
+    return ReportSetup(spec.design(), model, tuple(conditions), settings, spec.name or model.name)
 
 
-def write_design_report(spec, out_dir, *, force: bool = False,
-                        seconds: float | None = None) -> dict:
+def write_design_report(
+    spec, out_dir, *, force: bool = False, seconds: float | None = None
+) -> dict:
     """:func:`ffgen.report.document.write_report` of a DesignSpec (None: the paper's setting).
 
     Raises

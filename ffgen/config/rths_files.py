@@ -53,8 +53,9 @@ def read_frame(path) -> Frame:
         matrices = [np.array(m, dtype=float) for m in (table.M, table.K, table.C)]
     except ValueError:  # ragged rows
         raise RTHSError(f"{path}: M, K and C must be 3 x 3 arrays of numbers") from None
-    return Frame(*matrices, floor=table.floor if table.floor is not None else 1,
-                 name=table.name or path.stem)
+    return Frame(
+        *matrices, floor=table.floor if table.floor is not None else 1, name=table.name or path.stem
+    )
 
 
 def is_external_file(path) -> bool:
@@ -69,8 +70,12 @@ def read_external(path) -> DiscreteFeedforward:
     stem = re.sub(r"\W", "_", path.stem)
     name = table.name or (stem if stem.isidentifier() else f"ext_{stem}")
     try:
-        return external_feedforward(table.b, table.a or [1.0],
-                                    fs=FS if table.fs is None else table.fs, name=name,
-                                    source=str(path))
+        return external_feedforward(
+            table.b,
+            table.a or [1.0],
+            fs=FS if table.fs is None else table.fs,
+            name=name,
+            source=str(path),
+        )
     except RTHSError as exc:
         raise RTHSError(f"{path}: {exc}") from None

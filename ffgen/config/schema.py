@@ -10,13 +10,26 @@ Later tables ([noise], [bank], ...) are added here and to :class:`DesignTable`, 
 """
 
 from dataclasses import dataclass, field
-from typing import Literal, Optional, Union
+from typing import Literal
 
 from ffgen.derive.design import DISCRETIZATIONS, METHODS
 
-__all__ = ["DesignTable", "PlantTable", "PhysicalTable", "LowpassTable", "CodegenTable",
-           "FitTable", "TrackTable", "BlwnTable", "PulseTable", "ReportTable", "LqgTable",
-           "IdentificationTable", "FrameFile", "ControllerFile"]
+__all__ = [
+    "DesignTable",
+    "PlantTable",
+    "PhysicalTable",
+    "LowpassTable",
+    "CodegenTable",
+    "FitTable",
+    "TrackTable",
+    "BlwnTable",
+    "PulseTable",
+    "ReportTable",
+    "LqgTable",
+    "IdentificationTable",
+    "FrameFile",
+    "ControllerFile",
+]
 
 Method = Literal[METHODS]
 Discretization = Literal[DISCRETIZATIONS]
@@ -46,73 +59,73 @@ class PhysicalTable:
 class PlantTable:
     """``[plant]``: exactly one of model | num + den | zeros + poles + gain | physical | file."""
 
-    name: Optional[str] = None
-    source: Optional[str] = None        # written by ``ffgen identify``: where the model came from
-    model: Optional[str] = None         # a built-in name or an expression in s
-    num: Optional[list[float]] = None   # descending powers of s
-    den: Optional[list[float]] = None
-    zeros: Optional[list[float]] = None  # rad/s
-    poles: Optional[list[float]] = None
-    gain: Optional[float] = None
-    physical: Optional[PhysicalTable] = None
-    file: Optional[str] = path_field()  # another TOML file with a [plant] table
+    name: str | None = None
+    source: str | None = None  # written by ``ffgen identify``: where the model came from
+    model: str | None = None  # a built-in name or an expression in s
+    num: list[float] | None = None  # descending powers of s
+    den: list[float] | None = None
+    zeros: list[float] | None = None  # rad/s
+    poles: list[float] | None = None
+    gain: float | None = None
+    physical: PhysicalTable | None = None
+    file: str | None = path_field()  # another TOML file with a [plant] table
 
 
 @dataclass(frozen=True)
 class LowpassTable:
     """``[lowpass]``: the Butterworth filter of the low-pass inverse (Eq. 11)."""
 
-    order: Optional[int] = None
-    cutoff_hz: Optional[float] = None
+    order: int | None = None
+    cutoff_hz: float | None = None
 
 
 @dataclass(frozen=True)
 class CodegenTable:
     """``[codegen]``: what ``ffgen generate`` writes, and the precision report's inputs."""
 
-    name: Optional[str] = None
-    targets: Optional[Union[str, list[str]]] = None
-    out: Optional[str] = path_field()
-    precision: Optional[Literal["double", "float"]] = None
-    force_float: Optional[bool] = None
-    input_bits: Optional[int] = None
-    input_range_v: Optional[float] = None
-    metres_per_volt: Optional[float] = None
-    input_magnitude_m: Optional[float] = None
-    float_bound: Optional[float] = None
-    double_bound: Optional[float] = None
-    noise_warn_fraction: Optional[float] = None
-    realization: Optional[Literal["direct", "difference"]] = None
-    bank: Optional[list[str]] = None  # ["NAME=MODEL", ...]: one C unit switched by <name>_select
+    name: str | None = None
+    targets: str | list[str] | None = None
+    out: str | None = path_field()
+    precision: Literal["double", "float"] | None = None
+    force_float: bool | None = None
+    input_bits: int | None = None
+    input_range_v: float | None = None
+    metres_per_volt: float | None = None
+    input_magnitude_m: float | None = None
+    float_bound: float | None = None
+    double_bound: float | None = None
+    noise_warn_fraction: float | None = None
+    realization: Literal["direct", "difference"] | None = None
+    bank: list[str] | None = None  # ["NAME=MODEL", ...]: one C unit switched by <name>_select
 
 
 @dataclass(frozen=True)
 class FitTable:
     """``[fit]``: a CasADi fit (Eqs. 36-37) instead of the stencil design."""
 
-    taps: Optional[int] = None
-    iir: Optional[list[int]] = None     # [nb, na]
-    band: Optional[list[float]] = None  # [low, high] in Hz
-    grid: Optional[int] = None
-    objective: Optional[Literal["ls", "minimax"]] = None
-    delay_s: Optional[float] = None
-    zoh: Optional[bool] = None
-    frf: Optional[str] = path_field()
-    plants: Optional[list[str]] = None
-    rho: Optional[float] = None
-    noise_gain_max: Optional[float] = None
-    dc: Optional[bool] = None
-    name: Optional[str] = None
+    taps: int | None = None
+    iir: list[int] | None = None  # [nb, na]
+    band: list[float] | None = None  # [low, high] in Hz
+    grid: int | None = None
+    objective: Literal["ls", "minimax"] | None = None
+    delay_s: float | None = None
+    zoh: bool | None = None
+    frf: str | None = path_field()
+    plants: list[str] | None = None
+    rho: float | None = None
+    noise_gain_max: float | None = None
+    dc: bool | None = None
+    name: str | None = None
 
 
 @dataclass(frozen=True)
 class BlwnTable:
     """Band-limited white noise reference of ``[track]``."""
 
-    band: Optional[Union[float, list[float]]] = None  # high, or [low, high] in Hz
-    rms: Optional[float] = None
-    seconds: Optional[float] = None
-    seed: Optional[int] = None
+    band: float | list[float] | None = None  # high, or [low, high] in Hz
+    rms: float | None = None
+    seconds: float | None = None
+    seed: int | None = None
 
 
 @dataclass(frozen=True)
@@ -128,59 +141,59 @@ class PulseTable:
 class TrackTable:
     """``[track]``: the virtual tracking test."""
 
-    plant: Optional[str] = None
-    reference: Optional[str] = path_field()
-    blwn: Optional[Union[str, BlwnTable]] = None
-    hold: Optional[Literal["zoh", "none"]] = None
-    pulse: Optional[PulseTable] = None
-    noise: Optional[float] = None
-    feedback: Optional[Literal["none", "lqg"]] = None
-    initial: Optional[Literal["rest", "steady"]] = None
-    taper: Optional[float] = None
-    feedforward: Optional[bool] = None
+    plant: str | None = None
+    reference: str | None = path_field()
+    blwn: str | BlwnTable | None = None
+    hold: Literal["zoh", "none"] | None = None
+    pulse: PulseTable | None = None
+    noise: float | None = None
+    feedback: Literal["none", "lqg"] | None = None
+    initial: Literal["rest", "steady"] | None = None
+    taper: float | None = None
+    feedforward: bool | None = None
 
 
 @dataclass(frozen=True)
 class LqgTable:
     """LQG weights and noise intensities (Section 3.2)."""
 
-    q: Optional[float] = None
-    r: Optional[float] = None
-    process_noise: Optional[float] = None
-    measurement_noise: Optional[float] = None
+    q: float | None = None
+    r: float | None = None
+    process_noise: float | None = None
+    measurement_noise: float | None = None
 
 
 @dataclass(frozen=True)
 class ReportTable:
     """``[report]``: the evaluation report and its virtual Table 3."""
 
-    plants: Optional[list[str]] = None
-    pulse: Optional[bool] = None
-    pulse_hz: Optional[float] = None
-    duty: Optional[float] = None
-    rms_m: Optional[float] = None
-    seconds: Optional[float] = None
-    seed: Optional[int] = None
-    noise_std: Optional[float] = None
-    fit: Optional[bool] = None
-    lqg: Optional[LqgTable] = None
+    plants: list[str] | None = None
+    pulse: bool | None = None
+    pulse_hz: float | None = None
+    duty: float | None = None
+    rms_m: float | None = None
+    seconds: float | None = None
+    seed: int | None = None
+    noise_std: float | None = None
+    fit: bool | None = None
+    lqg: LqgTable | None = None
 
 
 @dataclass(frozen=True)
 class IdentificationTable:
     """``[identification]``: how ``ffgen identify`` made the plant (a record; not read back)."""
 
-    records: Optional[list[str]] = None
-    fs: Optional[float] = None
-    poles: Optional[int] = None
-    zeros: Optional[int] = None
-    band: Optional[list[float]] = None
-    segment: Optional[int] = None
-    window: Optional[str] = None
-    weighting: Optional[str] = None
-    dc_gain: Optional[float] = None
-    fit_error_percent: Optional[float] = None
-    max_error_percent: Optional[float] = None
+    records: list[str] | None = None
+    fs: float | None = None
+    poles: int | None = None
+    zeros: int | None = None
+    band: list[float] | None = None
+    segment: int | None = None
+    window: str | None = None
+    weighting: str | None = None
+    dc_gain: float | None = None
+    fit_error_percent: float | None = None
+    max_error_percent: float | None = None
 
 
 @dataclass(frozen=True)
@@ -190,8 +203,8 @@ class FrameFile:
     M: list[list[float]]  # kg
     K: list[list[float]]  # N/m
     C: list[list[float]]  # N s/m
-    name: Optional[str] = None
-    floor: Optional[int] = None
+    name: str | None = None
+    floor: int | None = None
 
 
 @dataclass(frozen=True)
@@ -199,26 +212,26 @@ class ControllerFile:
     """A controller made elsewhere: b, a in ascending powers of z^-1."""
 
     b: list[float]
-    a: Optional[list[float]] = None
-    fs: Optional[float] = None
-    name: Optional[str] = None
+    a: list[float] | None = None
+    fs: float | None = None
+    name: str | None = None
 
 
 @dataclass(frozen=True)
 class DesignTable:
     """The top level of a design file."""
 
-    plant: Union[str, PlantTable]
-    name: Optional[str] = None
-    fs: Optional[float] = None
-    method: Optional[Method] = None
-    accuracy: Optional[int] = None
-    discretization: Optional[Discretization] = None
-    prewarp_hz: Optional[float] = None
-    zpetc: Optional[bool] = None
-    lowpass: Optional[LowpassTable] = None
-    codegen: Optional[CodegenTable] = None
-    fit: Optional[FitTable] = None
-    track: Optional[TrackTable] = None
-    report: Optional[ReportTable] = None
-    identification: Optional[IdentificationTable] = None
+    plant: str | PlantTable
+    name: str | None = None
+    fs: float | None = None
+    method: Method | None = None
+    accuracy: int | None = None
+    discretization: Discretization | None = None
+    prewarp_hz: float | None = None
+    zpetc: bool | None = None
+    lowpass: LowpassTable | None = None
+    codegen: CodegenTable | None = None
+    fit: FitTable | None = None
+    track: TrackTable | None = None
+    report: ReportTable | None = None
+    identification: IdentificationTable | None = None

@@ -23,8 +23,10 @@ BUILTIN_MODELS = {  # name: (model string, where it comes from)
     "0.0A": ("1.730e7/((s+182.7)*(s^2+225.3*s+9.499e4))", "Eq. 38 (MR damper at 0.0 A)"),
     "2.5A": ("1.613e7/((s+134.2)*(s^2+324.6*s+1.211e5))", "Eq. 39 (MR damper at 2.5 A)"),
     "avgA": ("1.600e7/((s+151.7)*(s^2+250.4*s+1.061e5))", "Eq. 40 (average of 0.0 A and 2.5 A)"),
-    "fig5": ("1/(6.210e-8*s^3 + 2.497e-5*s^2 + 8.950e-3*s + 1.000)",
-             "Fig. 5 example (a0 = 1.000, a1 = 8.950e-3, a2 = 2.497e-5, a3 = 6.210e-8)"),
+    "fig5": (
+        "1/(6.210e-8*s^3 + 2.497e-5*s^2 + 8.950e-3*s + 1.000)",
+        "Fig. 5 example (a0 = 1.000, a1 = 8.950e-3, a2 = 2.497e-5, a3 = 6.210e-8)",
+    ),
 }
 
 
@@ -45,8 +47,9 @@ def builtin_model(name: str) -> tuple[str, str, str]:
     """
     known = _canonical(name)
     if known is None:
-        raise UnknownModelError(f"unknown model {name!r}; built-in models are: "
-                                + ", ".join(BUILTIN_MODELS))
+        raise UnknownModelError(
+            f"unknown model {name!r}; built-in models are: " + ", ".join(BUILTIN_MODELS)
+        )
     text, source = BUILTIN_MODELS[known]
     return known, text, source
 

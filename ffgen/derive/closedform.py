@@ -76,8 +76,12 @@ def finish_ring(raw, gens, symbols, dt, values, clear_power):
     def exact(elem):
         return to_rational(_evaluate(elem, point) / a0_value)
 
-    return (tuple(closed(e) for e in raw.b), tuple(closed(e) for e in raw.a),
-            tuple(exact(e) for e in raw.b), tuple(exact(e) for e in raw.a))
+    return (
+        tuple(closed(e) for e in raw.b),
+        tuple(closed(e) for e in raw.a),
+        tuple(exact(e) for e in raw.b),
+        tuple(exact(e) for e in raw.a),
+    )
 
 
 def finish_expr(raw, values, clear):
@@ -125,17 +129,24 @@ def _is_atom(x) -> bool:
         return type(x.base) is sp.Symbol and x.exp.is_Integer
     if type(x) is sp.exp:
         arg = x.args[0]
-        return _is_atom(arg) if type(arg) is not sp.Mul else all(
-            f.is_Rational or type(f) is sp.Symbol or
-            (type(f) is sp.Pow and type(f.base) is sp.Symbol and f.exp.is_Integer)
-            for f in arg.args)
+        return (
+            _is_atom(arg)
+            if type(arg) is not sp.Mul
+            else all(
+                f.is_Rational
+                or type(f) is sp.Symbol
+                or (type(f) is sp.Pow and type(f.base) is sp.Symbol and f.exp.is_Integer)
+                for f in arg.args
+            )
+        )
     return False
 
 
 def _is_flat_sum(x) -> bool:
     """A sum of products of atoms."""
     return type(x) is sp.Add and all(
-        _is_atom(t) or (type(t) is sp.Mul and all(_is_atom(f) for f in t.args)) for t in x.args)
+        _is_atom(t) or (type(t) is sp.Mul and all(_is_atom(f) for f in t.args)) for t in x.args
+    )
 
 
 def expand(expr, products=None):
@@ -166,7 +177,7 @@ def _expand_term(term, products):
         return None
     plain, sums, over_sum, factors = [], [], False, []
     for f in term.args:
-        if type(f) is sp.Add:          # expand works from the inside out
+        if type(f) is sp.Add:  # expand works from the inside out
             f = _flat(f, products)
             if f is None:
                 return None
@@ -183,7 +194,7 @@ def _expand_term(term, products):
         factors.append(f)
     if not over_sum:
         return _product(plain, tuple(sums), products) if sums else term
-    numer, denom = [], []        # as sympy.simplify.radsimp.fraction splits the term
+    numer, denom = [], []  # as sympy.simplify.radsimp.fraction splits the term
     for f in factors:
         if type(f) is sp.Pow and f.exp.is_negative:
             denom.append(f.base if f.exp == -1 else sp.Pow(f.base, -f.exp))
@@ -198,7 +209,7 @@ def _expand_term(term, products):
     d = _product(*_split(denom), products)
     n_terms = sp.Add.make_args(n)
     if type(d) is not sp.Add or n == d or not all(_no_denominator(t) for t in n_terms):
-        return None              # a case where expand would go on: leave it to expand
+        return None  # a case where expand would go on: leave it to expand
     inverse = sp.Pow(d, -1)
     return sp.Add(*[sp.Mul(t, inverse) for t in n_terms])
 
@@ -212,7 +223,8 @@ def _flat(x, products):
 
 def _split(factors):
     return [f for f in factors if type(f) is not sp.Add], tuple(
-        f for f in factors if type(f) is sp.Add)
+        f for f in factors if type(f) is sp.Add
+    )
 
 
 def _product(plain, sums, products):
@@ -227,8 +239,10 @@ def _product(plain, sums, products):
 
 def _no_denominator(term) -> bool:
     """An integer coefficient and no negative powers: fraction() finds no denominator."""
-    return all(not (f.is_Rational and not f.is_Integer)
-               and not (type(f) is sp.Pow and f.exp.is_negative) for f in sp.Mul.make_args(term))
+    return all(
+        not (f.is_Rational and not f.is_Integer) and not (type(f) is sp.Pow and f.exp.is_negative)
+        for f in sp.Mul.make_args(term)
+    )
 
 
 def _distribute(sums) -> tuple:

@@ -26,9 +26,9 @@ from ffgen.derive.discretize import discretize, tustin_constant
 from ffgen.derive.exact import decimal_fraction, to_float, to_rational
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.inverse import ROOT_DIGITS, continuous_target, polynomial_roots
-from ffgen.derive.naming import default_design_name
+from ffgen.derive.naming import check_name, default_design_name
 from ffgen.derive.plant import as_plant
-from ffgen.errors import DesignError, FFGenWarning
+from ffgen.errors import DesignError, FFGenError, FFGenWarning
 
 __all__ = ["design", "METHODS", "DISCRETIZATIONS", "MAX_ACCURACY", "FFGenWarning"]
 
@@ -45,15 +45,25 @@ def _root_values(asc, prefix):
     lead_zeros = next(i for i, c in enumerate(asc) if c != 0)
     roots = polynomial_roots(asc[lead_zeros:])
     syms = sp.symbols(f"{prefix}_1:{len(roots) + 1}") if roots else ()
-    values = {s: sp.Float(r.real, ROOT_DIGITS) + sp.I * sp.Float(r.imag, ROOT_DIGITS)
-              for s, r in zip(syms, roots)}
+    values = {
+        s: sp.Float(r.real, ROOT_DIGITS) + sp.I * sp.Float(r.imag, ROOT_DIGITS)
+        for s, r in zip(syms, roots)
+    }
     return tuple(syms), values
 
 
-def design(plant, fs=2000.0, method: str = "bdm", accuracy: int = 2,
-           discretization: str = "tustin", prewarp_hz: float = 0.0, zpetc: bool = False,
-           lowpass_order: int | None = None, lowpass_cutoff_hz: float | None = None,
-           name: str | None = None) -> DiscreteFeedforward:
+def design(
+    plant,
+    fs=2000.0,
+    method: str = "bdm",
+    accuracy: int = 2,
+    discretization: str = "tustin",
+    prewarp_hz: float = 0.0,
+    zpetc: bool = False,
+    lowpass_order: int | None = None,
+    lowpass_cutoff_hz: float | None = None,
+    name: str | None = None,
+) -> DiscreteFeedforward:
     """Design the discrete feedforward controller for ``plant`` sampled at ``fs`` Hz.
 
     Parameters
@@ -75,7 +85,8 @@ def design(plant, fs=2000.0, method: str = "bdm", accuracy: int = 2,
     zpetc : bool
         Apply ZPETC (Eqs. 16-20) to right-half-plane zeros instead of refusing them.
     name : str, optional
-        Design name, by default like ``ff_avgA_bdm2``.
+        Design name (a C identifier, :func:`ffgen.derive.naming.check_name`), by default like
+        ``ff_avgA_bdm2``.
 
     Returns
     -------
@@ -83,49 +94,75 @@ def design(plant, fs=2000.0, method: str = "bdm", accuracy: int = 2,
         ``b``, ``a`` in ascending powers of z^-1 with closed forms and exact values.
     """
     plant = as_plant(plant)
+    if name is not None:
+        try:
+            check_name(name)
+        except FFGenError as exc:
+            raise DesignError(str(exc)) from None
     fs_exact, prewarp, accuracy, lowpass_order = _check_options(
-        plant, fs, method, discretization, accuracy, prewarp_hz, lowpass_order, lowpass_cutoff_hz)
+        plant, fs, method, discretization, accuracy, prewarp_hz, lowpass_order, lowpass_cutoff_hz
+    )
     lowpass = method == "lowpass"
-    target = continuous_target(plant, zpetc=zpetc, lowpass_order=lowpass_order if lowpass else None,
-                               lowpass_cutoff_hz=lowpass_cutoff_hz if lowpass else None)
+    target = continuous_target(
+        plant,
+        zpetc=zpetc,
+        lowpass_order=lowpass_order if lowpass else None,
+        lowpass_cutoff_hz=lowpass_cutoff_hz if lowpass else None,
+    )
     n, m = len(target.num) - 1, len(target.den) - 1
     if n - m > 0 and method == "proper":
         raise DesignError(f"the inverse is improper by {n - m}; use method bdm, cdm or lowpass")
     if method == "cdm" and n - m > 3:
-        raise DesignError(f"CDM provides derivatives up to the third, but the inverse needs "
-                          f"{n - m}; use BDM")
+        raise DesignError(
+            f"CDM provides derivatives up to the third, but the inverse needs {n - m}; use BDM"
+        )
     derivative_method = "cdm" if method == "cdm" else "bdm"
     b_closed, a_closed, b_exact, a_exact, values, stencils = _derive(
-        target, fs_exact, derivative_method, accuracy, discretization, prewarp)
+        target, fs_exact, derivative_method, accuracy, discretization, prewarp
+    )
 
     uses_accuracy = derivative_method == "bdm" and n > m
-    info = [("target", target.kind), ("inverse_relative_degree", n - m),
-            ("stencils", [st.as_dict() for st in stencils])]
+    info = [
+        ("target", target.kind),
+        ("inverse_relative_degree", n - m),
+        ("stencils", [st.as_dict() for st in stencils]),
+    ]
     if n <= m:
         info.append(("note", "the inverse is proper: no derivative terms"))
     info.extend(target.info)
     if zpetc and target.kind == "inverse":
         info.append(("zpetc_note", "no right-half-plane zeros: plain inverse"))
     tnum, tden = target.descending()
-    for c in tnum + tden:   # the responses evaluate the target in double
-        to_float(c, "a coefficient of the continuous target",
-                 "rescale the model (its gain or its time unit)"
-                 + (", or raise the low-pass cut-off" if lowpass else ""))
+    for c in tnum + tden:  # the responses evaluate the target in double
+        to_float(
+            c,
+            "a coefficient of the continuous target",
+            "rescale the model (its gain or its time unit)"
+            + (", or raise the low-pass cut-off" if lowpass else ""),
+        )
     return DiscreteFeedforward(
         b=tuple(to_float(v, f"the discrete coefficient b[{k}]") for k, v in enumerate(b_exact)),
         a=tuple(to_float(v, f"the discrete coefficient a[{k}]") for k, v in enumerate(a_exact)),
-        fs=float(fs_exact), method=method, plant=plant,
+        fs=float(fs_exact),
+        method=method,
+        plant=plant,
         name=name or default_design_name(plant.name, method, accuracy if uses_accuracy else None),
         accuracy=accuracy if uses_accuracy else None,
         discretization=discretization if m > 0 else None,
         target_num=tuple(decimal_fraction(c) for c in tnum),
         target_den=tuple(decimal_fraction(c) for c in tden),
-        b_exact=b_exact, a_exact=a_exact, b_closed=b_closed, a_closed=a_closed,
-        symbols=tuple((str(k), v) for k, v in values.items()), info=tuple(info))
+        b_exact=b_exact,
+        a_exact=a_exact,
+        b_closed=b_closed,
+        a_closed=a_closed,
+        symbols=tuple((str(k), v) for k, v in values.items()),
+        info=tuple(info),
+    )
 
 
-def _check_options(plant, fs, method, discretization, accuracy, prewarp_hz, lowpass_order,
-                   lowpass_cutoff_hz):
+def _check_options(
+    plant, fs, method, discretization, accuracy, prewarp_hz, lowpass_order, lowpass_cutoff_hz
+):
     """Validate the design options: (exact fs, prewarp in Hz, accuracy, low-pass order)."""
     fs_exact = Fraction(repr(positive_number(fs, "fs", DesignError)))
     nyquist = float(fs_exact) / 2
@@ -159,23 +196,34 @@ def _derive(target, fs_exact, derivative_method, accuracy, discretization, prewa
     dt = sp.Symbol("dt", positive=True)
     values = dict(zip(a_syms + b_syms, list(target.num) + list(target.den)))
     values[dt] = to_rational(1 / fs_exact)
-    options = dict(derivative_method=derivative_method, accuracy=accuracy,
-                   discretization=discretization)
+    options = dict(
+        derivative_method=derivative_method, accuracy=accuracy, discretization=discretization
+    )
     rational = all(c.is_Rational for c in target.num + target.den)
     if rational and ((discretization == "tustin" and not prewarp) or m == 0):
         # fast path: a polynomial ring over QQ in the coefficients and 1/dt
         _, *gens = sp.ring([str(x) for x in a_syms + b_syms] + ["inv_dt"], sp.QQ)
-        raw = discretize(gens[:n + 1], gens[n + 1:-1], c=2 * gens[-1], inv_dt=gens[-1], **options)
+        raw = discretize(
+            gens[: n + 1], gens[n + 1 : -1], c=2 * gens[-1], inv_dt=gens[-1], **options
+        )
         point = list(target.num) + list(target.den) + [1 / values[dt]]
         forms = finish_ring(raw, gens, a_syms + b_syms, dt, point, clear_power=m)
         return (*forms, values, raw.stencils)
     pole_syms, zero_syms = (), ()
     if discretization == "matched" and m > 0:
         pole_syms, pole_values = _root_values(target.den, "p")
-        zero_syms, zero_values = _root_values(target.num[:m + 1] if n > m else target.num, "q")
+        zero_syms, zero_values = _root_values(target.num[: m + 1] if n > m else target.num, "q")
         values.update(pole_values)
         values.update(zero_values)
-    raw = discretize(a_syms, b_syms, c=tustin_constant(dt, prewarp or None), inv_dt=1 / dt,
-                     dt=dt, pole_syms=pole_syms, zero_syms=zero_syms, **options)
+    raw = discretize(
+        a_syms,
+        b_syms,
+        c=tustin_constant(dt, prewarp or None),
+        inv_dt=1 / dt,
+        dt=dt,
+        pole_syms=pole_syms,
+        zero_syms=zero_syms,
+        **options,
+    )
     clear = dt**m if discretization == "tustin" and not prewarp else 1
     return (*finish_expr(raw, values, clear), values, raw.stencils)

@@ -29,8 +29,8 @@ __all__ = ["Discretized", "discretize", "tustin_constant"]
 
 @dataclass(frozen=True)
 class Discretized:
-    b: tuple         # B(w) coefficients, ascending powers of w = z^-1
-    a: tuple         # A(w) coefficients (not normalized: see ffgen.derive.closedform)
+    b: tuple  # B(w) coefficients, ascending powers of w = z^-1
+    a: tuple  # A(w) coefficients (not normalized: see ffgen.derive.closedform)
     stencils: tuple  # the Stencil used for each derivative term
 
 
@@ -81,8 +81,19 @@ def _matched_den(pole_syms, dt):
     return out
 
 
-def discretize(num, den, *, c, inv_dt, dt=None, derivative_method="bdm", accuracy=2,
-               discretization="tustin", pole_syms=(), zero_syms=()) -> Discretized:
+def discretize(
+    num,
+    den,
+    *,
+    c,
+    inv_dt,
+    dt=None,
+    derivative_method="bdm",
+    accuracy=2,
+    discretization="tustin",
+    pole_syms=(),
+    zero_syms=(),
+) -> Discretized:
     """Raw B(w), A(w) for the ascending continuous controller num/den; A[0] is not yet 1.
 
     The coefficients may be SymPy expressions or elements of a SymPy polynomial ring (the fast

@@ -26,8 +26,14 @@ import sympy as sp
 
 from ffgen.errors import DesignError
 
-__all__ = ["EVAL_DIGITS", "to_rational", "to_fraction", "ascending_rationals",
-           "decimal_fraction", "to_float"]
+__all__ = [
+    "EVAL_DIGITS",
+    "to_rational",
+    "to_fraction",
+    "ascending_rationals",
+    "decimal_fraction",
+    "to_float",
+]
 
 EVAL_DIGITS = 40  # working precision (significant digits) for values that are not rational
 
@@ -84,6 +90,8 @@ def _rounded(value: Fraction, name: str, hint: str) -> float:
         x = math.inf
     if not math.isfinite(x):
         digits = len(str(abs(value.numerator))) - len(str(value.denominator))
-        raise DesignError(f"{name} is about {'-' if value < 0 else ''}1e{digits}, beyond the "
-                          f"range of a double (1.8e308); {hint}")
+        raise DesignError(
+            f"{name} is about {'-' if value < 0 else ''}1e{digits}, beyond the "
+            f"range of a double (1.8e308); {hint}"
+        )
     return x

@@ -107,16 +107,19 @@ class DiscreteFeedforward:
         """G_FF(e^{j w dt}) at frequencies in Hz (numpy array)."""
         # lazy: frequency_response imports NumPy, and import ffgen stays free of it (0.12 s)
         from ffgen.derive.frequency_response import discrete_response
+
         return discrete_response(self.b, self.a, f_hz, self.fs)
 
     def target_freqresp(self, f_hz):
         """The continuous controller this design approximates, at frequencies in Hz."""
         # lazy: frequency_response imports NumPy, and import ffgen stays free of it (0.12 s)
         from ffgen.derive.frequency_response import continuous_response
+
         if self.target_num is None:
             raise ValueError("this design has no continuous target")
-        return continuous_response([float(c) for c in self.target_num],
-                                   [float(c) for c in self.target_den], f_hz)
+        return continuous_response(
+            [float(c) for c in self.target_num], [float(c) for c in self.target_den], f_hz
+        )
 
     def max_errors(self, band_hz: float = 50.0, points: int = 501) -> dict:
         """Largest errors against the target over 0..``band_hz`` Hz (``points`` frequencies).
@@ -129,25 +132,31 @@ class DiscreteFeedforward:
         is a :class:`~ffgen.errors.DesignError`.
         """
         import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
+
         nyquist = self.fs / 2
         if not (isinstance(band_hz, (int, float)) and 0 < band_hz <= nyquist):
-            raise DesignError(f"the error band 0..{band_hz} Hz must end above 0 and at most at "
-                              f"the Nyquist frequency {nyquist:g} Hz (fs = {self.fs:g} Hz)")
+            raise DesignError(
+                f"the error band 0..{band_hz} Hz must end above 0 and at most at "
+                f"the Nyquist frequency {nyquist:g} Hz (fs = {self.fs:g} Hz)"
+            )
         f = np.linspace(0.0, band_hz, points)
         target = self.target_freqresp(f)
         defined = target != 0
         ratio = self.freqresp(f[defined]) / target[defined]
-        with np.errstate(divide="ignore"):   # a zero of the controller: an infinite dB error
+        with np.errstate(divide="ignore"):  # a zero of the controller: an infinite dB error
             mag_db = np.abs(20 * np.log10(np.abs(ratio)))
-        return {"band_hz": band_hz,
-                "max_rel_error": float(np.max(np.abs(ratio - 1))),
-                "max_mag_error": float(np.max(np.abs(np.abs(ratio) - 1))),
-                "max_mag_error_db": float(np.max(mag_db)),
-                "max_phase_error_deg": float(np.max(np.abs(np.degrees(np.angle(ratio)))))}
+        return {
+            "band_hz": band_hz,
+            "max_rel_error": float(np.max(np.abs(ratio - 1))),
+            "max_mag_error": float(np.max(np.abs(np.abs(ratio) - 1))),
+            "max_mag_error_db": float(np.max(mag_db)),
+            "max_phase_error_deg": float(np.max(np.abs(np.degrees(np.angle(ratio))))),
+        }
 
     def to_scipy(self):
         """scipy.signal.TransferFunction in z (b, a padded to one length), dt = 1/fs."""
         from scipy import signal  # lazy: scipy.signal costs about 1 s to import
+
         n = max(len(self.b), len(self.a))
         pad = lambda c: list(c) + [0.0] * (n - len(c))  # noqa: E731 - z^-1 -> z powers
         return signal.TransferFunction(pad(self.b), pad(self.a), dt=self.dt)
@@ -155,26 +164,41 @@ class DiscreteFeedforward:
     def filter(self, x):
         """Run the controller over a sequence from rest (scipy.signal.lfilter)."""
         from scipy.signal import lfilter  # lazy: scipy.signal costs about 1 s to import
+
         return lfilter(self.b, self.a, x)
 
     # -- serialization -------------------------------------------------------------------------
     def to_dict(self, closed_forms: bool = True) -> dict:
         """JSON-ready summary: floats at full double precision (repr round-trips)."""
-        out = {"name": self.name, "fs": self.fs, "dt": self.dt, "method": self.method,
-               "accuracy": self.accuracy, "discretization": self.discretization,
-               "b": [float(v) for v in self.b], "a": [float(v) for v in self.a],
-               "plant": self.plant.to_dict() if self.plant is not None else None}
+        out = {
+            "name": self.name,
+            "fs": self.fs,
+            "dt": self.dt,
+            "method": self.method,
+            "accuracy": self.accuracy,
+            "discretization": self.discretization,
+            "b": [float(v) for v in self.b],
+            "a": [float(v) for v in self.a],
+            "plant": self.plant.to_dict() if self.plant is not None else None,
+        }
         if self.target_num is not None:
-            out["target"] = {"num": [str(c) for c in self.target_num],
-                             "den": [str(c) for c in self.target_den]}
+            out["target"] = {
+                "num": [str(c) for c in self.target_num],
+                "den": [str(c) for c in self.target_den],
+            }
         if closed_forms and self.b_closed is not None:
             # lazy: printing needs SymPy, and import ffgen stays free of it (0.35 s)
             from ffgen.derive.printing import expr_str
-            out["closed_forms"] = {"b": [expr_str(e) for e in self.b_closed],
-                                   "a": [expr_str(e) for e in self.a_closed],
-                                   "symbols": {k: expr_str(v) for k, v in self.symbols}}
-            out["exact"] = {"b": [expr_str(e) for e in self.b_exact],
-                            "a": [expr_str(e) for e in self.a_exact]}
+
+            out["closed_forms"] = {
+                "b": [expr_str(e) for e in self.b_closed],
+                "a": [expr_str(e) for e in self.a_closed],
+                "symbols": {k: expr_str(v) for k, v in self.symbols},
+            }
+            out["exact"] = {
+                "b": [expr_str(e) for e in self.b_exact],
+                "a": [expr_str(e) for e in self.a_exact],
+            }
         info = self.info_dict()
         if info:
             out["info"] = {k: _jsonable(v) for k, v in info.items()}

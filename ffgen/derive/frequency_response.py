@@ -62,8 +62,9 @@ def discrete_response(b, a, f_hz, fs: float):
     numpy.ndarray of complex
     """
     zinv = np.exp(-2j * np.pi * np.asarray(f_hz, dtype=float) / fs)
-    return (np.polyval(np.asarray(b, dtype=float)[::-1], zinv)
-            / np.polyval(np.asarray(a, dtype=float)[::-1], zinv))
+    return np.polyval(np.asarray(b, dtype=float)[::-1], zinv) / np.polyval(
+        np.asarray(a, dtype=float)[::-1], zinv
+    )
 
 
 def state_space_response(A, B, C, D, f_hz, fs: float):

@@ -27,8 +27,17 @@ from ffgen.derive.plant import Plant
 from ffgen.derive.polynomials import padd, pdiv_exact, pgcd, pmul, ptrim
 from ffgen.errors import DesignError, FFGenWarning
 
-__all__ = ["Target", "continuous_target", "split_improper", "Split", "butterworth_asc",
-           "polynomial_roots", "FFGenWarning", "ROOT_DIGITS", "MAX_LOWPASS_ORDER"]
+__all__ = [
+    "Target",
+    "continuous_target",
+    "split_improper",
+    "Split",
+    "butterworth_asc",
+    "polynomial_roots",
+    "FFGenWarning",
+    "ROOT_DIGITS",
+    "MAX_LOWPASS_ORDER",
+]
 
 ROOT_DIGITS = 50  # precision of the roots behind ZPETC factors
 MAX_LOWPASS_ORDER = 12
@@ -38,9 +47,9 @@ MAX_LOWPASS_ORDER = 12
 class Target:
     """G_FF(s) = num(s)/den(s), exact coefficients in ascending powers of s."""
 
-    num: tuple   # a_0 .. a_n (the plant's denominator for the plain inverse)
-    den: tuple   # b_0 .. b_m
-    kind: str    # "inverse", "zpetc" or "lowpass"
+    num: tuple  # a_0 .. a_n (the plant's denominator for the plain inverse)
+    den: tuple  # b_0 .. b_m
+    kind: str  # "inverse", "zpetc" or "lowpass"
     info: tuple = ()
 
     @property
@@ -55,9 +64,9 @@ class Target:
 class Split:
     """Eqs. 12-13: proper part P/N plus derivative terms (j, coefficient of s^m s^j / N)."""
 
-    proper_num: tuple   # P, ascending, degree m
-    den: tuple          # N, ascending
-    terms: tuple        # ((j, a_{m+j}), ...) for j = 1..n-m
+    proper_num: tuple  # P, ascending, degree m
+    den: tuple  # N, ascending
+    terms: tuple  # ((j, a_{m+j}), ...) for j = 1..n-m
 
 
 def polynomial_roots(asc):
@@ -73,8 +82,11 @@ def polynomial_roots(asc):
     if all(getattr(c, "is_Rational", False) for c in asc):
         factors = _square_free([to_fraction(c) for c in asc])
         if not (len(factors) == 1 and factors[0][1] == 1):
-            return [r for factor, times in factors
-                    for r in _simple_roots([to_rational(c) for c in factor]) * times]
+            return [
+                r
+                for factor, times in factors
+                for r in _simple_roots([to_rational(c) for c in factor]) * times
+            ]
     return _simple_roots(asc)
 
 
@@ -87,13 +99,16 @@ def _simple_roots(asc):
         try:
             return list(mpmath.polyroots(coeffs, maxsteps=400, extraprec=4 * ROOT_DIGITS))
         except mpmath.libmp.NoConvergence:
-            raise DesignError(f"the roots of a polynomial of degree {len(asc) - 1} of the model "
-                              "did not converge (clustered roots?); simplify the model") from None
+            raise DesignError(
+                f"the roots of a polynomial of degree {len(asc) - 1} of the model "
+                "did not converge (clustered roots?); simplify the model"
+            ) from None
 
 
 def _square_free(asc) -> list:
     """Yun's square-free factorization of an ascending Fraction polynomial:
     [(factor, multiplicity), ...], the factors monic and without repeated roots."""
+
     def deriv(p):
         return ptrim([k * c for k, c in enumerate(p)][1:] or [Fraction(0)])
 
@@ -120,8 +135,10 @@ def _poly_from_roots(roots, lead) -> tuple:
     with mpmath.workdps(ROOT_DIGITS + 10):
         poly = [mpmath.mpc(1)]
         for r in roots:
-            poly = [(poly[i - 1] if i > 0 else 0) - r * (poly[i] if i < len(poly) else 0)
-                    for i in range(len(poly) + 1)]
+            poly = [
+                (poly[i - 1] if i > 0 else 0) - r * (poly[i] if i < len(poly) else 0)
+                for i in range(len(poly) + 1)
+            ]
         return tuple(lead * sp.Rational(mpmath.nstr(mpmath.re(c), ROOT_DIGITS)) for c in poly)
 
 
@@ -130,34 +147,46 @@ def _rhp(roots):
 
 
 def _fmt_root(r) -> str:
-    re_, im_ = float(r.real) + 0.0, float(r.imag) + 0.0     # + 0.0: no "-0"
+    re_, im_ = float(r.real) + 0.0, float(r.imag) + 0.0  # + 0.0: no "-0"
     return f"{re_:.6g}" if abs(im_) < 1e-12 * max(1.0, abs(re_)) else f"{re_:.6g}{im_:+.6g}j"
 
 
-def continuous_target(plant: Plant, *, zpetc: bool = False, lowpass_order: int | None = None,
-                      lowpass_cutoff_hz: float | None = None) -> Target:
+def continuous_target(
+    plant: Plant,
+    *,
+    zpetc: bool = False,
+    lowpass_order: int | None = None,
+    lowpass_cutoff_hz: float | None = None,
+) -> Target:
     """The continuous controller the discrete design approximates.
 
     Raises :class:`DesignError` for right-half-plane zeros without ``zpetc``, and for a zero
     at s = 0 (its inverse is an integrator). An unstable plant pole gives an
     :class:`FFGenWarning`: the inverse cancels it, which is legitimate but worth knowing.
     """
-    num = ascending_rationals(plant.den)   # G_FF numerator: the plant's D
-    den = ascending_rationals(plant.num)   # G_FF denominator: the plant's N
+    num = ascending_rationals(plant.den)  # G_FF numerator: the plant's D
+    den = ascending_rationals(plant.num)  # G_FF denominator: the plant's N
     if den[0] == 0:
         raise DesignError("the plant has a zero at s = 0; its inverse would be an integrator")
     unstable = [p for p in plant.poles() if p.real >= 0]
     if unstable:
-        warnings.warn("the plant has unstable poles at s = " + ", ".join(map(_fmt_root, unstable))
-                      + "; the inverse cancels them", FFGenWarning, stacklevel=3)
+        warnings.warn(
+            "the plant has unstable poles at s = "
+            + ", ".join(map(_fmt_root, unstable))
+            + "; the inverse cancels them",
+            FFGenWarning,
+            stacklevel=3,
+        )
     zeros = polynomial_roots(den)
     bad = _rhp(zeros)
     kind, info = "inverse", []
     if bad and not zpetc:
-        raise DesignError("the plant has right-half-plane zeros at s = "
-                          + ", ".join(_fmt_root(complex(z)) for z in bad)
-                          + " rad/s, so its inverse is unstable; use ZPETC (--zpetc) or a model "
-                            "without them")
+        raise DesignError(
+            "the plant has right-half-plane zeros at s = "
+            + ", ".join(_fmt_root(complex(z)) for z in bad)
+            + " rad/s, so its inverse is unstable; use ZPETC (--zpetc) or a model "
+            "without them"
+        )
     if bad:
         num, den, zinfo = _zpetc(num, den, zeros)
         kind, info = "zpetc", zinfo
@@ -180,8 +209,10 @@ def _zpetc(num, den, zeros):
     n_u_mirror = tuple(c * (-1) ** k for k, c in enumerate(n_u))
     new_num = pmul(num, n_u_mirror)
     new_den = tuple(c * n_u[0] ** 2 for c in n_a)
-    info = [("zpetc_unstable_zeros", [_fmt_root(complex(z)) for z in unstable]),
-            ("zpetc_nu0", float(n_u[0]))]
+    info = [
+        ("zpetc_unstable_zeros", [_fmt_root(complex(z)) for z in unstable]),
+        ("zpetc_nu0", float(n_u[0])),
+    ]
     return new_num, new_den, info
 
 
@@ -227,8 +258,15 @@ def _lowpass(num, den, order, cutoff_hz):
     order = integer_in(order, "low-pass filter order", 1, MAX_LOWPASS_ORDER, DesignError)
     positive_number(cutoff_hz, "low-pass cut-off", DesignError)
     filt = _butterworth_at_root_digits(order, cutoff_hz)
-    return num, pmul(den, filt), [("lowpass_order", order), ("lowpass_cutoff_hz", cutoff_hz),
-                                   ("lowpass_type", "butterworth")]
+    return (
+        num,
+        pmul(den, filt),
+        [
+            ("lowpass_order", order),
+            ("lowpass_cutoff_hz", cutoff_hz),
+            ("lowpass_type", "butterworth"),
+        ],
+    )
 
 
 def split_improper(num, den) -> Split:
@@ -236,5 +274,6 @@ def split_improper(num, den) -> Split:
     n, m = len(num) - 1, len(den) - 1
     if n <= m:
         raise DesignError("split_improper needs an improper inverse (n > m)")
-    return Split(tuple(num[:m + 1]), tuple(den),
-                 tuple((j, num[m + j]) for j in range(1, n - m + 1)))
+    return Split(
+        tuple(num[: m + 1]), tuple(den), tuple((j, num[m + j]) for j in range(1, n - m + 1))
+    )

@@ -13,21 +13,30 @@ import re
 
 from ffgen.errors import CodegenError
 
-__all__ = ["C_KEYWORDS", "check_name", "default_design_name", "default_name", "macro_prefix",
-           "MAX_NAME_LENGTH"]
+__all__ = [
+    "C_KEYWORDS",
+    "check_name",
+    "default_design_name",
+    "default_name",
+    "macro_prefix",
+    "MAX_NAME_LENGTH",
+]
 
-C89_KEYWORDS = frozenset("""
+C89_KEYWORDS = frozenset(
+    """
     auto break case char const continue default do double else enum extern float for goto if
     int long register return short signed sizeof static struct switch typedef union unsigned
-    void volatile while""".split())
-C99_KEYWORDS = C89_KEYWORDS | frozenset(
-    "inline restrict _Bool _Complex _Imaginary".split())
+    void volatile while""".split()
+)
+C99_KEYWORDS = C89_KEYWORDS | frozenset("inline restrict _Bool _Complex _Imaginary".split())
 # Also refused: C11/C23 keywords and C++ keywords a C file compiled as C++ would trip over.
-OTHER_RESERVED = frozenset("""
+OTHER_RESERVED = frozenset(
+    """
     _Alignas _Alignof _Atomic _Generic _Noreturn _Static_assert _Thread_local bool true false
     nullptr alignas alignof static_assert thread_local typeof constexpr
     asm catch class delete explicit friend mutable namespace new operator private protected
-    public template this throw try typename virtual""".split())
+    public template this throw try typename virtual""".split()
+)
 C_KEYWORDS = C99_KEYWORDS | OTHER_RESERVED
 
 MAX_NAME_LENGTH = 48
@@ -49,13 +58,16 @@ def check_name(name) -> str:
     if not isinstance(name, str) or not name:
         raise CodegenError("design name is empty; give a C identifier such as ff_avgA_bdm2")
     if not _IDENTIFIER.match(name):
-        raise CodegenError(f"design name {name!r} is not a C identifier "
-                           "(letters, digits and '_', not starting with a digit)")
+        raise CodegenError(
+            f"design name {name!r} is not a C identifier "
+            "(letters, digits and '_', not starting with a digit)"
+        )
     if name in C_KEYWORDS:
         raise CodegenError(f"design name {name!r} is a C keyword; choose another name")
     if name.startswith("_"):
-        raise CodegenError(f"design name {name!r} starts with '_' (reserved in C); "
-                           "choose another name")
+        raise CodegenError(
+            f"design name {name!r} starts with '_' (reserved in C); choose another name"
+        )
     if len(name) > MAX_NAME_LENGTH:
         raise CodegenError(f"design name {name!r} is longer than {MAX_NAME_LENGTH} characters")
     return name

@@ -32,8 +32,14 @@ from fractions import Fraction
 from ffgen.derive.polynomials import is_zero, padd, pdiv_exact, pgcd, pmul, ptrim
 from ffgen.errors import ModelError, ModelSyntaxError
 
-__all__ = ["parse_model", "format_model", "in_double_range", "MAX_MODEL_CHARS", "MAX_EXPONENT",
-           "MAX_DEGREE"]
+__all__ = [
+    "parse_model",
+    "format_model",
+    "in_double_range",
+    "MAX_MODEL_CHARS",
+    "MAX_EXPONENT",
+    "MAX_DEGREE",
+]
 
 # Guards against absurd input in model strings.
 MAX_MODEL_CHARS = 4000
@@ -53,8 +59,11 @@ def in_double_range(value: Fraction) -> bool:
 # Values are rational functions (num, den) with exact coefficients, ascending powers.
 
 # ASCII only: no Unicode digits (Python's \d and Fraction accept "１" or "١") or blanks.
-_TOKEN = re.compile(r"[ \t\n\r\f\v]*(?:(?P<num>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)"
-                    r"|(?P<op>\*\*|[-+*/^()])|(?P<s>s)(?![A-Za-z0-9_])|(?P<bad>.))", re.DOTALL)
+_TOKEN = re.compile(
+    r"[ \t\n\r\f\v]*(?:(?P<num>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)"
+    r"|(?P<op>\*\*|[-+*/^()])|(?P<s>s)(?![A-Za-z0-9_])|(?P<bad>.))",
+    re.DOTALL,
+)
 _BLANKS = " \t\n\r\f\v"
 
 
@@ -65,9 +74,11 @@ def _tokenize(text: str):
     while pos < len(text):
         m = _TOKEN.match(text, pos)
         if m.group("bad") is not None:
-            word = re.match(r"[A-Za-z_][A-Za-z0-9_]*|.", text[m.start("bad"):], re.DOTALL).group(0)
-            raise ModelSyntaxError(f"unknown token {word!r} at column {m.start('bad') + 1} "
-                                   "(allowed: ASCII numbers, s, + - * / ^ **, parentheses)")
+            word = re.match(r"[A-Za-z_][A-Za-z0-9_]*|.", text[m.start("bad") :], re.DOTALL).group(0)
+            raise ModelSyntaxError(
+                f"unknown token {word!r} at column {m.start('bad') + 1} "
+                "(allowed: ASCII numbers, s, + - * / ^ **, parentheses)"
+            )
         kind = "num" if m.group("num") is not None else "op" if m.group("op") else "s"
         tokens.append((kind, m.group(kind), m.start(kind) + 1))
         pos = m.end()
@@ -138,8 +149,10 @@ class _Parser:
                 raise ModelSyntaxError(f"exponent at column {col} must be an integer")
             exponent = sign * int(text)
             if abs(exponent) > MAX_EXPONENT:
-                raise ModelSyntaxError(f"exponent {exponent} at column {col} is too large "
-                                       f"(|exponent| <= {MAX_EXPONENT})")
+                raise ModelSyntaxError(
+                    f"exponent {exponent} at column {col} is too large "
+                    f"(|exponent| <= {MAX_EXPONENT})"
+                )
             return _rpow(base, exponent)
         return base
 

@@ -108,8 +108,15 @@ class Plant:
 
     # -- constructors -------------------------------------------------------------------
     @classmethod
-    def from_coeffs(cls, num, den, name: str = "plant", source: str = "coefficients", *,
-                    order: str = "descending") -> Plant:
+    def from_coeffs(
+        cls,
+        num,
+        den,
+        name: str = "plant",
+        source: str = "coefficients",
+        *,
+        order: str = "descending",
+    ) -> Plant:
         """From numerator and denominator coefficients.
 
         ``order="descending"`` (default, as scipy.signal: ``[1, 2, 3]`` is s^2 + 2 s + 3) or
@@ -127,8 +134,12 @@ class Plant:
         num = [_exact(gain, "gain")]
         if num[0] == 0:
             raise ModelError("gain is zero")
-        return cls(_poly_from_roots(zeros, "zeros", num[0]), _poly_from_roots(poles, "poles", 1),
-                   name, source)
+        return cls(
+            _poly_from_roots(zeros, "zeros", num[0]),
+            _poly_from_roots(poles, "poles", 1),
+            name,
+            source,
+        )
 
     @classmethod
     def from_string(cls, text: str, name: str = "plant") -> Plant:
@@ -137,18 +148,25 @@ class Plant:
         return cls(num, den, name, text.strip())
 
     @classmethod
-    def from_physical(cls, K_p, K_q, K_c, A, V_t, beta_e, m, c, k,
-                      name: str = "physical") -> Plant:
+    def from_physical(cls, K_p, K_q, K_c, A, V_t, beta_e, m, c, k, name: str = "physical") -> Plant:
         """Eq. 7: servo-valve/actuator/specimen parameters (SI units) -> three-pole model."""
-        p = {n: _exact(v, n) for n, v in dict(K_p=K_p, K_q=K_q, K_c=K_c, A=A, V_t=V_t,
-                                              beta_e=beta_e, m=m, c=c, k=k).items()}
+        p = {
+            n: _exact(v, n)
+            for n, v in dict(
+                K_p=K_p, K_q=K_q, K_c=K_c, A=A, V_t=V_t, beta_e=beta_e, m=m, c=c, k=k
+            ).items()
+        }
         for n in ("K_c", "beta_e"):
             if p[n] <= 0:
                 raise ModelError(f"{n} must be positive")
         tau = p["V_t"] / (4 * p["beta_e"] * p["K_c"])
         gain = p["K_p"] * p["K_q"] * p["A"] / p["K_c"]
-        den = (tau * p["m"], p["m"] + tau * p["c"], p["c"] + tau * p["k"] + p["A"] ** 2 / p["K_c"],
-               p["k"] + gain)
+        den = (
+            tau * p["m"],
+            p["m"] + tau * p["c"],
+            p["c"] + tau * p["k"] + p["A"] ** 2 / p["K_c"],
+            p["k"] + gain,
+        )
         return cls(_poly([gain], "numerator"), _poly(den, "denominator"), name, "Eq. 7")
 
     @classmethod
@@ -175,21 +193,25 @@ class Plant:
     @property
     def num_float(self):
         import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
+
         return np.array([float(c) for c in self.num])
 
     @property
     def den_float(self):
         import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
+
         return np.array([float(c) for c in self.den])
 
     def zeros(self):
         """Zeros of G (rad/s), numpy array."""
         import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
+
         return np.roots(self.num_float) if self.n_zeros else np.zeros(0, complex)
 
     def poles(self):
         """Poles of G (rad/s), numpy array."""
         import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
+
         return np.roots(self.den_float)
 
     def dc_gain(self) -> float:
@@ -199,11 +221,13 @@ class Plant:
         """G(j 2 pi f) for frequencies in Hz (numpy array)."""
         # lazy: frequency_response imports NumPy, and import ffgen stays free of it (0.12 s)
         from ffgen.derive.frequency_response import continuous_response
+
         return continuous_response(self.num_float, self.den_float, f_hz)
 
     def to_scipy(self):
         """scipy.signal.TransferFunction of this plant."""
         from scipy import signal  # lazy: scipy.signal costs about 1 s to import
+
         return signal.TransferFunction(self.num_float, self.den_float)
 
     def to_string(self) -> str:
@@ -214,9 +238,14 @@ class Plant:
         return f"{self.name}: G(s) = {self.to_string()}"
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "source": self.source,
-                "num": [float(c) for c in self.num], "den": [float(c) for c in self.den],
-                "num_exact": [str(c) for c in self.num], "den_exact": [str(c) for c in self.den]}
+        return {
+            "name": self.name,
+            "source": self.source,
+            "num": [float(c) for c in self.num],
+            "den": [float(c) for c in self.den],
+            "num_exact": [str(c) for c in self.num],
+            "den_exact": [str(c) for c in self.den],
+        }
 
     def with_name(self, name: str) -> Plant:
         return Plant(self.num, self.den, name, self.source)
@@ -225,9 +254,11 @@ class Plant:
 def _poly_from_roots(roots, what: str, lead: Fraction) -> tuple[Fraction, ...]:
     """Descending coefficients of lead * prod(s - r), real (conjugate pairs), exact Fractions."""
     import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
+
     try:
-        r = np.atleast_1d(np.asarray(list(roots) if not np.isscalar(roots) else [roots],
-                                     dtype=complex))
+        r = np.atleast_1d(
+            np.asarray(list(roots) if not np.isscalar(roots) else [roots], dtype=complex)
+        )
     except (TypeError, ValueError):
         raise ModelError(f"{what} must be numbers") from None
     if not np.all(np.isfinite(r)):
@@ -272,6 +303,7 @@ def as_plant(obj, name: str | None = None) -> Plant:
             raise ModelError("scipy.signal system is discrete; a continuous model is needed")
         tf = obj.to_tf() if hasattr(obj, "to_tf") else obj
         import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
+
         num = np.atleast_1d(np.squeeze(tf.num))
         num = np.trim_zeros(num, "f") if np.any(num) else num
         return Plant.from_coeffs(num, tf.den, name or "plant", "scipy.signal")

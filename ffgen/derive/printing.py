@@ -27,7 +27,7 @@ import sympy as sp
 
 __all__ = ["expr_str"]
 
-_ADD, _MUL, _POW, _ATOM = 40, 50, 60, 1000      # StrPrinter's precedence values
+_ADD, _MUL, _POW, _ATOM = 40, 50, 60, 1000  # StrPrinter's precedence values
 _NUMBER_KEY = (1, 0, "Number")
 _SYMBOL_KEY = (2, 0, "Symbol")
 _ONE = sp.S.One
@@ -40,10 +40,19 @@ class _Unsupported(Exception):
 
 def expr_str(expr) -> str:
     """``str(expr)`` (SymPy's ``StrPrinter``), fast for the shapes of closed forms."""
+    _SUMS.clear()
     try:
         return _print(expr)
     except _Unsupported:
         return str(expr)
+    finally:
+        _SUMS.clear()
+
+
+# Text of the sums printed during one expr_str call, by object: the denominator of a matched
+# design recurs (as one object, from SymPy's cache) in every term. By identity, not equality:
+# the objects are alive during the call, and SymPy < 1.13 calls Float(1.0) == 1.
+_SUMS: dict = {}
 
 
 # -- what the printer accepts ----------------------------------------------------------------
@@ -127,9 +136,12 @@ def _print_pow(x) -> str:
 
 def _print_mul(x) -> str:
     args = x.args
-    if args[0] is _ONE or any(isinstance(a, sp.Number) or (type(a) is sp.Pow and all(
-            isinstance(e, sp.Integer) for e in a.args)) for a in args[1:]):
-        raise _Unsupported              # an unevaluated Mul: StrPrinter prints it verbatim
+    if args[0] is _ONE or any(
+        isinstance(a, sp.Number)
+        or (type(a) is sp.Pow and all(isinstance(e, sp.Integer) for e in a.args))
+        for a in args[1:]
+    ):
+        raise _Unsupported  # an unevaluated Mul: StrPrinter prints it verbatim
     prec = _precedence(x)
     coeff = args[0] if _is_number(args[0]) else _ONE
     rest = list(args[1:] if coeff is not _ONE else args)
@@ -165,6 +177,13 @@ def _print_mul(x) -> str:
 
 
 def _print_add(x) -> str:
+    key = id(x)
+    if key not in _SUMS:
+        _SUMS[key] = (x, _print_sum(x))  # x kept: its id stays its own
+    return _SUMS[key][1]
+
+
+def _print_sum(x) -> str:
     parts = []
     for term in _ordered_terms(x):
         text = _print(term)
@@ -180,19 +199,27 @@ def _print_add(x) -> str:
 
 
 def _decompose(factor):
-    """(base, integer exponent) as sympy.core.exprtools.decompose_power gives them."""
+    """(base, integer exponent) as sympy.core.exprtools.decompose_power gives them (kept for
+    the call, as the sums are)."""
+    key = ("decompose", id(factor))
+    if key not in _SUMS:
+        _SUMS[key] = (factor, _decompose_power(factor))
+    return _SUMS[key][1]
+
+
+def _decompose_power(factor):
     if _is_symbol(factor):
         return factor, 1
     if type(factor) is sp.Pow:
         base, exp = _power(factor)
         if not _is_symbol(base) and not base.free_symbols:
-            raise _Unsupported                  # a number: SymPy folds it into the coefficient
+            raise _Unsupported  # a number: SymPy folds it into the coefficient
         return base, exp
     if type(factor) is sp.exp and factor.args[0].free_symbols:
         coeff, tail = factor.args[0].as_coeff_Mul(rational=True)
         if coeff is _ONE:
             return factor, 1
-        if coeff.q == 1:                        # exp(c*u) is the power c of exp(u)
+        if coeff.q == 1:  # exp(c*u) is the power c of exp(u)
             return sp.exp(tail), int(coeff)
     raise _Unsupported
 
@@ -201,10 +228,15 @@ def _ordered_terms(x):
     """Expr.as_ordered_terms() of a sum: lex order of the exponents, highest first."""
     args = x.args
     numbers = [a for a in args if _is_number(a)]
-    if len(args) == 2 and len(numbers) == 1:     # "1 - 2*x": the number first
+    if len(args) == 2 and len(numbers) == 1:  # "1 - 2*x": the number first
         other = args[1] if args[0] is numbers[0] else args[0]
-        if (type(other) is sp.Mul and len(other.args) == 2 and _is_number(other.args[0])
-                and numbers[0].p > 0 and other.args[0].p < 0):
+        if (
+            type(other) is sp.Mul
+            and len(other.args) == 2
+            and _is_number(other.args[0])
+            and numbers[0].p > 0
+            and other.args[0].p < 0
+        ):
             return [numbers[0], other]
     decomposed, gens = [], {}
     for term in args:
@@ -222,9 +254,11 @@ def _ordered_terms(x):
         decomposed.append((term, coeff, powers))
     order = sorted(gens, key=_sort_key)
     try:
-        keyed = [(tuple(-powers.get(g, 0) for g in order), coeff.p / coeff.q, term)
-                 for term, coeff, powers in decomposed]
-    except OverflowError:                       # as SymPy's own ordering would
+        keyed = [
+            (tuple(-powers.get(g, 0) for g in order), coeff.p / coeff.q, term)
+            for term, coeff, powers in decomposed
+        ]
+    except OverflowError:  # as SymPy's own ordering would
         raise _Unsupported from None
     keyed.sort(key=lambda t: t[:2])
     return [term for _, _, term in keyed]

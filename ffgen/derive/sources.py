@@ -46,7 +46,7 @@ __all__ = ["SourcedFeedforward", "design_sources", "INPUT_NAMES", "MAX_GIVEN"]
 
 INPUT_NAMES = ("x", "x'", "x''", "x'''")
 MAX_GIVEN = 3
-SHIFT_TERMS = 3   # derivatives beyond the plant order that the Taylor shift of a lead keeps
+SHIFT_TERMS = 3  # derivatives beyond the plant order that the Taylor shift of a lead keeps
 
 
 def input_name(k: int) -> str:
@@ -91,8 +91,9 @@ class SourcedFeedforward:
         if not self.parts or len(self.parts) != len(self.derivatives):
             raise DesignError("a sourced feedforward needs one part per input")
         if list(self.derivatives) != sorted(set(self.derivatives)) or self.derivatives[0] < 0:
-            raise DesignError(f"inputs must be distinct increasing derivatives, got "
-                              f"{self.derivatives}")
+            raise DesignError(
+                f"inputs must be distinct increasing derivatives, got {self.derivatives}"
+            )
         if any(p.fs != self.fs for p in self.parts):
             raise DesignError("every part of a sourced feedforward runs at the same fs")
 
@@ -118,19 +119,25 @@ class SourcedFeedforward:
 
     def with_name(self, name: str) -> SourcedFeedforward:
         check_name(name)
-        return replace(self, name=name, parts=tuple(
-            p.with_name(f"{name}_d{k}") for k, p in zip(self.derivatives, self.parts)))
+        return replace(
+            self,
+            name=name,
+            parts=tuple(p.with_name(f"{name}_d{k}") for k, p in zip(self.derivatives, self.parts)),
+        )
 
     def freqresp(self, f_hz):
         """The response seen from x when the derivatives are exact: sum_i G_i (j w)^d_i."""
         import numpy as np  # lazy, as DiscreteFeedforward: import ffgen stays free of NumPy
+
         f = np.asarray(f_hz, dtype=float)
-        return sum(p.freqresp(f) * (2j * np.pi * f) ** k
-                   for k, p in zip(self.derivatives, self.parts))
+        return sum(
+            p.freqresp(f) * (2j * np.pi * f) ** k for k, p in zip(self.derivatives, self.parts)
+        )
 
     def max_errors(self, band_hz: float = 50.0, points: int = 501) -> dict:
         """Largest relative error of :meth:`freqresp` against the plant's inverse."""
         import numpy as np  # lazy, see freqresp
+
         if self.plant is None:
             raise DesignError("this controller has no plant to compare with")
         f = np.linspace(0.0, band_hz, points)
@@ -138,16 +145,23 @@ class SourcedFeedforward:
         return {"band_hz": band_hz, "max_rel_error": float(np.max(np.abs(ratio - 1)))}
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "fs": self.fs, "method": self.method,
-                "accuracy": self.accuracy, "inputs": list(self.inputs),
-                "parts": [dict(p.to_dict(), input=input_name(k))
-                          for k, p in zip(self.derivatives, self.parts)],
-                "plant": self.plant.to_dict() if self.plant is not None else None,
-                "info": {k: _jsonable(v) for k, v in self.info}}
+        return {
+            "name": self.name,
+            "fs": self.fs,
+            "method": self.method,
+            "accuracy": self.accuracy,
+            "inputs": list(self.inputs),
+            "parts": [
+                dict(p.to_dict(), input=input_name(k)) for k, p in zip(self.derivatives, self.parts)
+            ],
+            "plant": self.plant.to_dict() if self.plant is not None else None,
+            "info": {k: _jsonable(v) for k, v in self.info},
+        }
 
 
-def design_sources(plant, fs: float, given: int = 2, accuracy: int = 2, lead=0,
-                   name: str | None = None) -> SourcedFeedforward:
+def design_sources(
+    plant, fs: float, given: int = 2, accuracy: int = 2, lead=0, name: str | None = None
+) -> SourcedFeedforward:
     """The inverse of an all-pole plant on x, x', ..., x^(given) (BDM beyond).
 
     With a ``lead`` of L samples the controller inverts e^{-s L dt} G(s) (it compensates a
@@ -181,8 +195,10 @@ def design_sources(plant, fs: float, given: int = 2, accuracy: int = 2, lead=0,
     given = integer_in(given, "highest derivative given", 0, MAX_GIVEN, DesignError)
     accuracy = integer_in(accuracy, "accuracy", 1, 20, DesignError)
     if len(plant.num) != 1:
-        raise DesignError(f"derivative sources are derived for all-pole plants; {plant.name} "
-                          f"has {len(plant.num) - 1} zero(s): fit the sources instead")
+        raise DesignError(
+            f"derivative sources are derived for all-pole plants; {plant.name} "
+            f"has {len(plant.num) - 1} zero(s): fit the sources instead"
+        )
     try:
         lead = Fraction(lead)
     except (TypeError, ValueError):
@@ -203,9 +219,14 @@ def design_sources(plant, fs: float, given: int = 2, accuracy: int = 2, lead=0,
     # the Taylor-shifted inverse, SHIFT_TERMS orders beyond n: a_n tau s^(n+1) is what the
     # shift adds first, and at tens of Hz it is not small against D(s) itself
     n_eff = n + (SHIFT_TERMS if lead else 0)
-    coeff = [sum(a_syms[j] * tau ** (k - j) / sp.factorial(k - j)
-                 for j in range(max(0, k - n_eff), min(k, n) + 1)) / b0
-             for k in range(n_eff + 1)]
+    coeff = [
+        sum(
+            a_syms[j] * tau ** (k - j) / sp.factorial(k - j)
+            for j in range(max(0, k - n_eff), min(k, n) + 1)
+        )
+        / b0
+        for k in range(n_eff + 1)
+    ]
     parts, stencils = [], []
     for k in range(top + 1):
         closed = [coeff[k]]
@@ -216,24 +237,52 @@ def design_sources(plant, fs: float, given: int = 2, accuracy: int = 2, lead=0,
                 weights = st.padded(j + accuracy)
                 closed += [sp.Integer(0)] * (len(weights) - len(closed))
                 for i, w in enumerate(weights):
-                    closed[i] += coeff[top + j] * w / dt ** j
+                    closed[i] += coeff[top + j] * w / dt**j
         closed = tuple(sp.expand(c) for c in closed)
         exact = tuple(sp.Rational(c.subs(values)) for c in closed)
         taps = tuple(to_float(v) for v in exact)
         if not all(math.isfinite(v) for v in taps):
             raise DesignError("a derivative-source tap is not finite in double")
         used = sorted({str(s) for c in closed for s in c.free_symbols})
-        parts.append(DiscreteFeedforward(
-            b=taps, a=(1.0,), fs=float(fs), method="sources-bdm", plant=plant,
-            name=f"{name}_d{k}", accuracy=accuracy if k == top and n_eff > top else None,
-            b_exact=exact, a_exact=(sp.Integer(1),), b_closed=closed,
-            a_closed=(sp.Integer(1),),
-            symbols=tuple((s, values[sp.Symbol(s, positive=True) if s == "dt"
-                                      else sp.Symbol(s)]) for s in used),
-            info=(("input", input_name(k)),)))
-    info = (("given", top), ("lead_samples", str(lead)), ("stencils", stencils),
-            ("note", f"BDM of accuracy {accuracy} supplies derivatives {top + 1}..{n_eff} "
-                     f"from {input_name(top)}" if n_eff > top
-             else "no derivative from differences"))
-    return SourcedFeedforward(tuple(range(top + 1)), tuple(parts), float(fs), "sources-bdm",
-                              plant, name, accuracy if n_eff > top else None, info)
+        parts.append(
+            DiscreteFeedforward(
+                b=taps,
+                a=(1.0,),
+                fs=float(fs),
+                method="sources-bdm",
+                plant=plant,
+                name=f"{name}_d{k}",
+                accuracy=accuracy if k == top and n_eff > top else None,
+                b_exact=exact,
+                a_exact=(sp.Integer(1),),
+                b_closed=closed,
+                a_closed=(sp.Integer(1),),
+                symbols=tuple(
+                    (s, values[sp.Symbol(s, positive=True) if s == "dt" else sp.Symbol(s)])
+                    for s in used
+                ),
+                info=(("input", input_name(k)),),
+            )
+        )
+    info = (
+        ("given", top),
+        ("lead_samples", str(lead)),
+        ("stencils", stencils),
+        (
+            "note",
+            f"BDM of accuracy {accuracy} supplies derivatives {top + 1}..{n_eff} "
+            f"from {input_name(top)}"
+            if n_eff > top
+            else "no derivative from differences",
+        ),
+    )
+    return SourcedFeedforward(
+        tuple(range(top + 1)),
+        tuple(parts),
+        float(fs),
+        "sources-bdm",
+        plant,
+        name,
+        accuracy if n_eff > top else None,
+        info,
+    )

@@ -35,8 +35,7 @@ import sympy as sp
 from ffgen.checks import integer_in
 from ffgen.errors import StencilError
 
-__all__ = ["Stencil", "bdm_stencil", "cdm_stencil", "stencil",
-           "CDM_MAX_DERIVATIVE"]
+__all__ = ["Stencil", "bdm_stencil", "cdm_stencil", "stencil", "CDM_MAX_DERIVATIVE"]
 
 CDM_MAX_DERIVATIVE = 3
 MAX_ORDER = 40  # derivative or accuracy order; beyond this the taps are meaningless in double
@@ -53,8 +52,13 @@ class Stencil:
     weights: tuple
 
     def as_dict(self) -> dict:
-        return {"method": self.method, "derivative": self.derivative, "accuracy": self.accuracy,
-                "offsets": list(self.offsets), "weights": [str(w) for w in self.weights]}
+        return {
+            "method": self.method,
+            "derivative": self.derivative,
+            "accuracy": self.accuracy,
+            "offsets": list(self.offsets),
+            "weights": [str(w) for w in self.weights],
+        }
 
     def padded(self, length: int) -> tuple:
         """Weights on x_i, x_{i-1}, ..., x_{i-length+1} (zeros beyond the stencil)."""
@@ -96,13 +100,14 @@ def _bdm_weights(derivative: int, accuracy: int) -> tuple:
     common denominator of g.
     """
     k, n = derivative, derivative + accuracy
-    g = _log_series_power(k, accuracy)            # nabla^j has the coefficient g_{j-k}
+    g = _log_series_power(k, accuracy)  # nabla^j has the coefficient g_{j-k}
     den = math.lcm(*(c.denominator for c in g))
     num = [c.numerator * (den // c.denominator) for c in g]
     rows = _binomials(n)
-    return tuple(Fraction((-1) ** lag * sum(num[j - k] * rows[j][lag]
-                                            for j in range(max(lag, k), n)), den)
-                 for lag in range(n))
+    return tuple(
+        Fraction((-1) ** lag * sum(num[j - k] * rows[j][lag] for j in range(max(lag, k), n)), den)
+        for lag in range(n)
+    )
 
 
 def bdm_stencil(derivative: int, accuracy: int) -> Stencil:
@@ -122,10 +127,10 @@ def _cdm_table():
     def accel(j):  # Eq. 27 centred at step i-j
         return (x[j - 1] - 2 * x[j] + x[j + 1]) / dt**2
 
-    velocity_prev = (x[0] - x[2]) / (2 * dt)            # Eq. 26 at i-1
-    accel_i = 2 * accel(1) - accel(2)                    # Eq. 28
-    velocity_i = velocity_prev + dt / 2 * (accel(1) + accel_i)   # Eq. 29
-    jerk_i = (accel(1) - accel(2)) / dt                  # Eq. 30
+    velocity_prev = (x[0] - x[2]) / (2 * dt)  # Eq. 26 at i-1
+    accel_i = 2 * accel(1) - accel(2)  # Eq. 28
+    velocity_i = velocity_prev + dt / 2 * (accel(1) + accel_i)  # Eq. 29
+    jerk_i = (accel(1) - accel(2)) / dt  # Eq. 30
     table = {}
     for k, expr in enumerate((x[0], velocity_i, accel_i, jerk_i)):
         scaled = sp.expand(expr * dt**k)
@@ -137,11 +142,13 @@ def cdm_stencil(derivative: int) -> Stencil:
     """CDM with linear acceleration extrapolation: derivative 0..3 from x_i..x_{i-3}."""
     derivative = integer_in(derivative, "derivative order", 0, None, StencilError)
     if derivative > CDM_MAX_DERIVATIVE:
-        raise StencilError(f"CDM with linear acceleration extrapolation has no derivative of "
-                           f"order {derivative} (it gives up to the third); use BDM")
+        raise StencilError(
+            f"CDM with linear acceleration extrapolation has no derivative of "
+            f"order {derivative} (it gives up to the third); use BDM"
+        )
     weights = _cdm_table()[derivative]
     last = max(j for j, w in enumerate(weights) if w != 0)
-    return Stencil("cdm", derivative, None, tuple(range(0, -last - 1, -1)), weights[:last + 1])
+    return Stencil("cdm", derivative, None, tuple(range(0, -last - 1, -1)), weights[: last + 1])
 
 
 def stencil(method: str, derivative: int, accuracy: int | None = None) -> Stencil:

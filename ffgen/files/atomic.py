@@ -45,8 +45,10 @@ def _check_folder(out_dir: Path) -> Path | None:
     while not parent.exists():
         missing, parent = parent, parent.parent
     if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        raise CodegenError(f"output folder {str(out_dir)!r} cannot be created "
-                           f"({str(parent)!r} is not a writable folder)")
+        raise CodegenError(
+            f"output folder {str(out_dir)!r} cannot be created "
+            f"({str(parent)!r} is not a writable folder)"
+        )
     return missing
 
 
@@ -69,8 +71,10 @@ def _plan(out_dir: Path, files: dict, force: bool):
                 unchanged.append((path, data))
                 continue
             if not force:
-                raise CodegenError(f"{str(path)!r} exists and differs from the generated file; "
-                                   "use --force (force=True) to overwrite")
+                raise CodegenError(
+                    f"{str(path)!r} exists and differs from the generated file; "
+                    "use --force (force=True) to overwrite"
+                )
         changed.append((path, data))
     return changed, unchanged
 

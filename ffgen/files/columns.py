@@ -24,8 +24,14 @@ import numpy as np
 from ffgen.errors import DataFileError
 from ffgen.files.limits import MiB
 
-__all__ = ["npy_header", "read_npy_columns", "count_text_lines", "text_blocks",
-           "MAX_LINE_BYTES", "CHUNK_BYTES"]
+__all__ = [
+    "npy_header",
+    "read_npy_columns",
+    "count_text_lines",
+    "text_blocks",
+    "MAX_LINE_BYTES",
+    "CHUNK_BYTES",
+]
 
 #: Longest line of a text file ffgen reads; a longer one (a binary file, a file without line
 #: breaks) is refused before it is decoded.
@@ -62,8 +68,10 @@ def _npy_layout(fh, path):
     except (ValueError, EOFError) as exc:
         raise DataFileError(f"{path}: not a readable .npy array ({exc})") from None
     if dtype.hasobject:
-        raise DataFileError(f"{path}: not a readable .npy array (an object array, which "
-                            "needs pickle; ffgen reads numbers only)")
+        raise DataFileError(
+            f"{path}: not a readable .npy array (an object array, which "
+            "needs pickle; ffgen reads numbers only)"
+        )
     return shape, fortran, dtype, fh.tell()
 
 
@@ -83,8 +91,10 @@ def read_npy_columns(path, columns):
             size = dtype.itemsize
             available = os.fstat(fh.fileno()).st_size - offset
             if available < n * width * size:
-                raise DataFileError(f"{path}: the .npy array is truncated ({available} bytes "
-                                    f"of data for shape {shape})")
+                raise DataFileError(
+                    f"{path}: the .npy array is truncated ({available} bytes "
+                    f"of data for shape {shape})"
+                )
             out = [np.empty(n) for _ in columns]
             if fortran or width == 1:
                 for column, c in zip(out, columns):
@@ -92,7 +102,7 @@ def read_npy_columns(path, columns):
                     step = max(1, CHUNK_BYTES // size)
                     for a in range(0, n, step):
                         m = min(step, n - a)
-                        column[a:a + m] = np.frombuffer(fh.read(m * size), dtype, m)
+                        column[a : a + m] = np.frombuffer(fh.read(m * size), dtype, m)
             else:
                 step = max(1, CHUNK_BYTES // (width * size))
                 for a in range(0, n, step):
@@ -100,7 +110,7 @@ def read_npy_columns(path, columns):
                     block = np.frombuffer(fh.read(m * width * size), dtype, m * width)
                     block = block.reshape(m, width)
                     for column, c in zip(out, columns):
-                        column[a:a + m] = block[:, c]
+                        column[a : a + m] = block[:, c]
     except DataFileError:
         raise
     except OSError as exc:
@@ -122,14 +132,15 @@ def count_text_lines(path, what: str) -> int:
             while chunk := fh.read(CHUNK_BYTES):
                 breaks = np.flatnonzero(np.frombuffer(chunk, np.uint8) == 10)
                 if breaks.size:
-                    longest = max(run + int(breaks[0]), int(np.max(np.diff(breaks),
-                                                                  initial=0)) - 1)
+                    longest = max(run + int(breaks[0]), int(np.max(np.diff(breaks), initial=0)) - 1)
                     run = len(chunk) - int(breaks[-1]) - 1
                 else:
                     longest, run = run + len(chunk), run + len(chunk)
                 if max(longest, run) > MAX_LINE_BYTES:
-                    raise DataFileError(f"{path}: a line near line {lines + 1} is longer than "
-                                        f"{MAX_LINE_BYTES // 1024} KiB; is this a {what}?")
+                    raise DataFileError(
+                        f"{path}: a line near line {lines + 1} is longer than "
+                        f"{MAX_LINE_BYTES // 1024} KiB; is this a {what}?"
+                    )
                 lines += int(breaks.size)
     except OSError as exc:
         raise DataFileError(f"cannot read {str(path)!r}: {exc.strerror}") from None

@@ -26,8 +26,9 @@ def check_report_folder(out_dir: Path, force: bool) -> None:
         if not out_dir.is_dir():
             raise EvaluationError(f"{str(out_dir)!r} exists and is not a folder")
         if any(out_dir.iterdir()) and not force:
-            raise EvaluationError(f"report folder {str(out_dir)!r} exists and is not empty; "
-                                  "use --force to replace it")
+            raise EvaluationError(
+                f"report folder {str(out_dir)!r} exists and is not empty; use --force to replace it"
+            )
     parent = out_dir.resolve().parent
     if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
         raise EvaluationError(f"cannot write the report: {str(parent)!r} is not a writable folder")
@@ -41,8 +42,9 @@ def staged_folder(out_dir: Path):
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=parent))
     except OSError as exc:
-        raise EvaluationError(f"cannot create report folder in {str(parent)!r}: "
-                              f"{exc.strerror}") from None
+        raise EvaluationError(
+            f"cannot create report folder in {str(parent)!r}: {exc.strerror}"
+        ) from None
     try:
         yield tmp
         _install(tmp, out_dir)

@@ -43,8 +43,14 @@ from ffgen.errors import DataFileError
 from ffgen.files.atomic import write_atomic
 from ffgen.files.limits import MiB, check_regular_file
 
-__all__ = ["FrequencyResponse", "read_frf_csv", "parse_frf_csv", "write_frf_csv", "MAX_ROWS",
-           "MAX_FRF_BYTES"]
+__all__ = [
+    "FrequencyResponse",
+    "read_frf_csv",
+    "parse_frf_csv",
+    "write_frf_csv",
+    "MAX_ROWS",
+    "MAX_FRF_BYTES",
+]
 
 #: Most frequency points a file may hold.
 MAX_ROWS = 1_000_000
@@ -115,18 +121,27 @@ def _column_roles(header: list[str], where: str) -> dict:
             if key in names and role not in roles:
                 roles[role] = index
     if "freq" not in roles:
-        raise DataFileError(f"{where}: no frequency column (header needs one of "
-                            f"{', '.join(_ALIASES['freq'])}); found {', '.join(header)}")
+        raise DataFileError(
+            f"{where}: no frequency column (header needs one of "
+            f"{', '.join(_ALIASES['freq'])}); found {', '.join(header)}"
+        )
     if "re" in roles and "im" in roles:
         return {"layout": "reim", "freq": roles["freq"], "x": roles["re"], "y": roles["im"]}
     phase = "phase_deg" if "phase_deg" in roles else "phase_rad" if "phase_rad" in roles else None
     mag = "mag" if "mag" in roles else "mag_db" if "mag_db" in roles else None
     if mag and phase:
-        return {"layout": "dbphase" if mag == "mag_db" else "magphase", "freq": roles["freq"],
-                "x": roles[mag], "y": roles[phase], "radians": phase == "phase_rad"}
-    raise DataFileError(f"{where}: needs columns re+im or magnitude+phase "
-                        f"(e.g. 'freq_hz,re,im' or 'freq_hz,mag_db,phase_deg'); "
-                        f"found {', '.join(header)}")
+        return {
+            "layout": "dbphase" if mag == "mag_db" else "magphase",
+            "freq": roles["freq"],
+            "x": roles[mag],
+            "y": roles[phase],
+            "radians": phase == "phase_rad",
+        }
+    raise DataFileError(
+        f"{where}: needs columns re+im or magnitude+phase "
+        f"(e.g. 'freq_hz,re,im' or 'freq_hz,mag_db,phase_deg'); "
+        f"found {', '.join(header)}"
+    )
 
 
 def _number(text: str, what: str, where: str) -> float:
@@ -161,8 +176,9 @@ def parse_frf_csv(stream, name: str = "frf", source: str = "<stream>") -> Freque
             if freq < 0:
                 raise DataFileError(f"{where}: negative frequency {freq}")
             if f and freq <= f[-1]:
-                raise DataFileError(f"{where}: frequencies must increase strictly "
-                                    f"({freq} after {f[-1]})")
+                raise DataFileError(
+                    f"{where}: frequencies must increase strictly ({freq} after {f[-1]})"
+                )
             f.append(freq)
             values.append(_complex(x, y, roles))
             if len(f) > MAX_ROWS:
@@ -215,8 +231,11 @@ def write_frf_csv(path, f_hz, values, layout: str = "reim") -> None:
     h = np.asarray(values, dtype=complex)
     if f.shape != h.shape or f.ndim != 1:
         raise DataFileError("write_frf_csv: f_hz and values must be 1-D of equal length")
-    headers = {"reim": ("freq_hz", "re", "im"), "magphase": ("freq_hz", "mag", "phase_deg"),
-               "dbphase": ("freq_hz", "mag_db", "phase_deg")}
+    headers = {
+        "reim": ("freq_hz", "re", "im"),
+        "magphase": ("freq_hz", "mag", "phase_deg"),
+        "dbphase": ("freq_hz", "mag_db", "phase_deg"),
+    }
     if layout not in headers:
         raise DataFileError(f"write_frf_csv: layout must be one of {', '.join(headers)}")
     text = io.StringIO()

@@ -27,8 +27,10 @@ def check_regular_file(path, limit: int, what: str, error: type[Exception]) -> i
         kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file"
         raise error(f"{what} {str(path)!r} is {kind}")
     if info.st_size > limit:
-        raise error(f"{what} {str(path)!r} is {info.st_size / MiB:.1f} MiB, more than the "
-                    f"{limit / MiB:g} MiB ffgen reads")
+        raise error(
+            f"{what} {str(path)!r} is {info.st_size / MiB:.1f} MiB, more than the "
+            f"{limit / MiB:g} MiB ffgen reads"
+        )
     return info.st_size
 
 

@@ -61,8 +61,14 @@ from ffgen.files.columns import (
 from ffgen.files.limits import MiB, check_regular_file
 from ffgen.progress import progress
 
-__all__ = ["Record", "read_record", "check_segment", "MIN_SAMPLES", "MIN_SEGMENTS",
-           "MAX_RECORD_BYTES"]
+__all__ = [
+    "Record",
+    "read_record",
+    "check_segment",
+    "MIN_SAMPLES",
+    "MIN_SEGMENTS",
+    "MAX_RECORD_BYTES",
+]
 
 #: Largest record file ffgen reads (CSV or .npy): 1 GiB, about 20 million CSV rows of two
 #: full-precision numbers (almost 3 hours at 2 kHz); a larger file is refused before reading.
@@ -99,8 +105,9 @@ class Record:
     source: str = "arrays"
 
     @classmethod
-    def from_arrays(cls, command, measured, fs, label: str = "record",
-                    source: str = "arrays") -> Record:
+    def from_arrays(
+        cls, command, measured, fs, label: str = "record", source: str = "arrays"
+    ) -> Record:
         """Validate two equal-length sequences into a record (see the module docstring)."""
         fs = positive_number(fs, "sampling rate", DataFileError)
         where = source if source != "arrays" else f"record {label!r}"
@@ -112,21 +119,27 @@ class Record:
         if cmd.ndim != 1 or meas.ndim != 1:
             raise DataFileError(f"{where}: command and measured must be 1-D sequences")
         if cmd.size != meas.size:
-            raise DataFileError(f"{where}: mismatched lengths (command {cmd.size}, "
-                                f"measured {meas.size} samples)")
+            raise DataFileError(
+                f"{where}: mismatched lengths (command {cmd.size}, measured {meas.size} samples)"
+            )
         if cmd.size < MIN_SAMPLES:
             raise DataFileError(f"{where}: {cmd.size} samples; at least {MIN_SAMPLES} needed")
         for what, x in (("command", cmd), ("measured", meas)):
             bad = np.flatnonzero(~np.isfinite(x))
             if bad.size:
-                raise DataFileError(f"{where}: {what} has a non-finite value (NaN or inf) at "
-                                    f"sample {bad[0]} ({bad.size} in all)")
+                raise DataFileError(
+                    f"{where}: {what} has a non-finite value (NaN or inf) at "
+                    f"sample {bad[0]} ({bad.size} in all)"
+                )
         if np.all(cmd == cmd[0]):
-            raise DataFileError(f"{where}: command is constant ({cmd[0]:g}); the record has "
-                                "no excitation")
+            raise DataFileError(
+                f"{where}: command is constant ({cmd[0]:g}); the record has no excitation"
+            )
         if np.all(meas == meas[0]):
-            raise DataFileError(f"{where}: measured displacement is constant ({meas[0]:g}); "
-                                "is the channel connected?")
+            raise DataFileError(
+                f"{where}: measured displacement is constant ({meas[0]:g}); "
+                "is the channel connected?"
+            )
         cmd.setflags(write=False)
         meas.setflags(write=False)
         return cls(cmd, meas, fs, str(label), str(source))
@@ -155,12 +168,14 @@ def check_segment(record: Record, nperseg: int, noverlap: int) -> int:
             f"{record.source if record.source != 'arrays' else record.label}: "
             f"{record.n_samples} samples are too few for segments of {nperseg} samples "
             f"({n_seg} segment(s); at least {MIN_SEGMENTS}, i.e. {needed} samples, needed); "
-            "use a shorter segment or a longer record")
+            "use a shorter segment or a longer record"
+        )
     return n_seg
 
 
-def read_record(path, fs, label: str | None = None, columns=None, *,
-                progress: bool = False) -> Record:
+def read_record(
+    path, fs, label: str | None = None, columns=None, *, progress: bool = False
+) -> Record:
     """Read a test record from a CSV or .npy file.
 
     The file must be a regular file of at most :data:`MAX_RECORD_BYTES`; it is read in blocks
@@ -196,8 +211,9 @@ def read_record(path, fs, label: str | None = None, columns=None, *,
     elif suffix in _CSV_SUFFIXES:
         command, measured = _read_csv(path, columns, size, progress)
     else:
-        raise DataFileError(f"{path}: unknown record format {suffix or '(no suffix)'!r}; "
-                            "use .csv/.txt/.dat or .npy")
+        raise DataFileError(
+            f"{path}: unknown record format {suffix or '(no suffix)'!r}; use .csv/.txt/.dat or .npy"
+        )
     return Record.from_arrays(command, measured, fs, label, str(path))
 
 
@@ -222,14 +238,17 @@ def _check_columns(columns, path):
 def _read_npy(path, columns):
     shape, dtype = npy_header(path)
     if len(shape) != 2 or shape[1] < 2:
-        raise DataFileError(f"{path}: expected an N x 2 array (command, measured), "
-                            f"found shape {shape}")
+        raise DataFileError(
+            f"{path}: expected an N x 2 array (command, measured), found shape {shape}"
+        )
     if dtype.kind not in "iuf":
         raise DataFileError(f"{path}: array must be real numbers, found dtype {dtype}")
     if columns is None:
         if shape[1] != 2:
-            raise DataFileError(f"{path}: {shape[1]} columns; say which are command and "
-                                "measured (columns / --columns)")
+            raise DataFileError(
+                f"{path}: {shape[1]} columns; say which are command and "
+                "measured (columns / --columns)"
+            )
         columns = (0, 1)
     for c in columns:
         if not isinstance(c, int):
@@ -259,8 +278,10 @@ def _read_csv(path, columns, size, show):
 def _parse_csv(fh, path, columns, rows, bar):
     """(command, measured) of the CSV text in ``fh`` with at most ``rows`` rows; ``bar`` is
     (expected blocks, show a progress bar)."""
-    blocks = ((number, block, _data_lines(block))
-              for number, block in progress(text_blocks(fh), bar[0], "reading", bar[1], "block"))
+    blocks = (
+        (number, block, _data_lines(block))
+        for number, block in progress(text_blocks(fh), bar[0], "reading", bar[1], "block")
+    )
     first_block = next((b for b in blocks if b[2]), None)
     if first_block is None:
         raise DataFileError(f"{path}: no data")
@@ -274,21 +295,23 @@ def _parse_csv(fh, path, columns, rows, bar):
     idx = _choose_columns(header, n_cols, columns, path)
     command, measured = np.empty(rows), np.empty(rows)
     done = 0
-    for number, block, data in chain([(start, first_lines, lines[1:] if header else lines)],
-                                     blocks):
+    for number, block, data in chain(
+        [(start, first_lines, lines[1:] if header else lines)], blocks
+    ):
         if not data:
             continue
         values = _parse_block(data, delimiter, n_cols)
         if values is None:
-            _raise_row_error(path, number, block, header is not None and number == start,
-                             done, delimiter, n_cols)
+            _raise_row_error(
+                path, number, block, header is not None and number == start, done, delimiter, n_cols
+            )
         m = values.shape[0]
-        command[done:done + m] = values[:, idx[0]]
-        measured[done:done + m] = values[:, idx[1]]
+        command[done : done + m] = values[:, idx[0]]
+        measured[done : done + m] = values[:, idx[1]]
         done += m
     if done == 0:
         raise DataFileError(f"{path}: a header but no data")
-    command.resize(done, refcheck=False)   # in place: the arrays own their memory
+    command.resize(done, refcheck=False)  # in place: the arrays own their memory
     measured.resize(done, refcheck=False)
     return command, measured
 
@@ -305,7 +328,7 @@ def _parse_block(lines, delimiter, n_cols):
 def _raise_row_error(path, number, block, has_header, done, delimiter, n_cols):
     """Find the first bad line of a block that did not parse and say what is wrong with it."""
     row = done
-    skip_header = has_header        # the block that holds the header line
+    skip_header = has_header  # the block that holds the header line
     for offset, line in enumerate(block):
         if not ((s := line.lstrip()) and s[0] != "#"):
             continue
@@ -316,13 +339,15 @@ def _raise_row_error(path, number, block, has_header, done, delimiter, n_cols):
         fields = _split(line, delimiter)
         where = f"{path}: line {number + offset} (data row {row})"
         if len(fields) != n_cols:
-            raise DataFileError(f"{where} has {len(fields)} columns, {n_cols} expected "
-                                "(mismatched column lengths)")
+            raise DataFileError(
+                f"{where} has {len(fields)} columns, {n_cols} expected (mismatched column lengths)"
+            )
         for field in fields:
             if not _is_number(field):
                 raise DataFileError(f"{where}: {field.strip()[:40]!r} is not a number")
-    raise DataFileError(f"{path}: lines {number}-{number + len(block) - 1} cannot be read as "
-                        "numbers")
+    raise DataFileError(
+        f"{path}: lines {number}-{number + len(block) - 1} cannot be read as numbers"
+    )
 
 
 def _delimiter(line: str):
@@ -356,9 +381,14 @@ def _choose_columns(header, n_cols, columns, path):
             else:
                 names = [h.lower() for h in header] if header else []
                 if c.lower() not in names:
-                    raise DataFileError(f"{path}: no column named {c!r}"
-                                        + (f" (columns: {', '.join(header)})" if header else
-                                           " (the file has no header)"))
+                    raise DataFileError(
+                        f"{path}: no column named {c!r}"
+                        + (
+                            f" (columns: {', '.join(header)})"
+                            if header
+                            else " (the file has no header)"
+                        )
+                    )
                 idx.append(names.index(c.lower()))
         return tuple(idx)
     if header:
@@ -370,10 +400,14 @@ def _choose_columns(header, n_cols, columns, path):
         rest = [i for i, h in enumerate(names) if h not in _TIME_NAMES]
         if len(rest) == 2 and not cmd and not meas:
             return rest[0], rest[1]
-        raise DataFileError(f"{path}: cannot tell command and measured apart among columns "
-                            f"{', '.join(header)}; name them 'command' and 'measured' or give "
-                            "columns / --columns")
+        raise DataFileError(
+            f"{path}: cannot tell command and measured apart among columns "
+            f"{', '.join(header)}; name them 'command' and 'measured' or give "
+            "columns / --columns"
+        )
     if n_cols == 2:
         return 0, 1
-    raise DataFileError(f"{path}: {n_cols} columns and no header; say which are command and "
-                        "measured (columns / --columns)")
+    raise DataFileError(
+        f"{path}: {n_cols} columns and no header; say which are command and "
+        "measured (columns / --columns)"
+    )

@@ -12,5 +12,13 @@ its limits, and the progress bar).
 from ffgen.fit.fitting import OBJECTIVES, fit, fit_fir, fit_iir
 from ffgen.fit.target import FitTarget, build_target, default_band, relative_errors
 
-__all__ = ["fit", "fit_fir", "fit_iir", "OBJECTIVES", "FitTarget", "build_target",
-           "default_band", "relative_errors"]
+__all__ = [
+    "fit",
+    "fit_fir",
+    "fit_iir",
+    "OBJECTIVES",
+    "FitTarget",
+    "build_target",
+    "default_band",
+    "relative_errors",
+]

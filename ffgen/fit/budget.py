@@ -30,8 +30,16 @@ import time
 
 from ffgen.errors import FitError
 
-__all__ = ["planned_runs", "unknowns", "worst_case", "check_work", "Progress",
-           "MAX_WORST_CASE_S", "MAX_FILL_BYTES", "PROGRESS_DELAY_S"]
+__all__ = [
+    "planned_runs",
+    "unknowns",
+    "worst_case",
+    "check_work",
+    "Progress",
+    "MAX_WORST_CASE_S",
+    "MAX_FILL_BYTES",
+    "PROGRESS_DELAY_S",
+]
 
 MAX_WORST_CASE_S = 600.0
 """Refuse a fit whose estimated worst case (every run to its iteration limit) is longer."""
@@ -41,11 +49,15 @@ PROGRESS_DELAY_S = 2.0
 """A fit shows its progress bar (on a terminal) once it has run this long."""
 
 # (fixed s, s per K n^2) per iteration, by (IIR?, objective)
-_PER_ITERATION = {(False, "ls"): (3e-4, 2e-8), (False, "minimax"): (2e-3, 2e-8),
-                  (True, "ls"): (3e-4, 2e-8), (True, "minimax"): (2e-3, 5e-7)}
-_DENSE_FILL = 2.2e-10         # s per K^3, IIR minimax
-_SETUP_ITERATIONS = 10        # building the problem and its derivatives, in iterations
-_FIR_ITERATIONS = 200         # at most, for the convex FIR problems
+_PER_ITERATION = {
+    (False, "ls"): (3e-4, 2e-8),
+    (False, "minimax"): (2e-3, 2e-8),
+    (True, "ls"): (3e-4, 2e-8),
+    (True, "minimax"): (2e-3, 5e-7),
+}
+_DENSE_FILL = 2.2e-10  # s per K^3, IIR minimax
+_SETUP_ITERATIONS = 10  # building the problem and its derivatives, in iterations
+_FIR_ITERATIONS = 200  # at most, for the convex FIR problems
 _STAGES = {"ls": "least squares", "minimax": "minimax"}
 
 
@@ -78,17 +90,21 @@ def worst_case(rows: int, nb: int, na: int, objective: str, dc: bool, max_iter: 
     return total
 
 
-def check_work(rows: int, nb: int, na: int, objective: str, dc: bool, max_iter: int,
-               plants: int = 1) -> float:
+def check_work(
+    rows: int, nb: int, na: int, objective: str, dc: bool, max_iter: int, plants: int = 1
+) -> float:
     """The worst case in seconds, or FitError when the fit could not finish in reasonable
     time and memory: which limit, and the grid that would fit (``rows`` error terms are
     grid points times ``plants``)."""
+
     def fill(k):
         return 8.0 * k * k if na and objective == "minimax" else 0.0
 
     def ok(k):
-        return (fill(k) <= MAX_FILL_BYTES
-                and worst_case(k, nb, na, objective, dc, max_iter) <= MAX_WORST_CASE_S)
+        return (
+            fill(k) <= MAX_FILL_BYTES
+            and worst_case(k, nb, na, objective, dc, max_iter) <= MAX_WORST_CASE_S
+        )
 
     seconds = worst_case(rows, nb, na, objective, dc, max_iter)
     if ok(rows):
@@ -97,16 +113,23 @@ def check_work(rows: int, nb: int, na: int, objective: str, dc: bool, max_iter: 
     runs = len(planned_runs(na, objective))
     over = []
     if seconds > MAX_WORST_CASE_S:
-        over.append(f"could take up to {_duration(seconds)} ({runs} solver "
-                    f"run{'s' if runs > 1 else ''} of up to {max_iter} iterations; limit "
-                    f"{_duration(MAX_WORST_CASE_S)})")
+        over.append(
+            f"could take up to {_duration(seconds)} ({runs} solver "
+            f"run{'s' if runs > 1 else ''} of up to {max_iter} iterations; limit "
+            f"{_duration(MAX_WORST_CASE_S)})"
+        )
     if fill(rows) > MAX_FILL_BYTES:
-        over.append(f"could need {fill(rows) / 1e9:.1f} GB in the solver (limit "
-                    f"{MAX_FILL_BYTES / 1e9:g} GB)")
+        over.append(
+            f"could need {fill(rows) / 1e9:.1f} GB in the solver (limit "
+            f"{MAX_FILL_BYTES / 1e9:g} GB)"
+        )
     grid = max(_largest_rows(ok, rows) // max(plants, 1), 1)
-    raise FitError(f"{shape} {objective} on {rows} error terms " + " and ".join(over)
-                   + f"; use a coarser grid (at most about {grid} points), fewer coefficients, "
-                   "objective ls or fewer iterations (max_iter)")
+    raise FitError(
+        f"{shape} {objective} on {rows} error terms "
+        + " and ".join(over)
+        + f"; use a coarser grid (at most about {grid} points), fewer coefficients, "
+        "objective ls or fewer iterations (max_iter)"
+    )
 
 
 def _largest_rows(fits, rows: int) -> int:
@@ -136,8 +159,15 @@ class Progress:
         self._label, self._started, self._shown = "", time.monotonic(), 0.0
         if sys.stderr.isatty():
             from tqdm import tqdm  # 0.1 s to import: only a fit on a terminal needs it
-            self._bar = tqdm(total=runs, desc=what, unit="run", delay=PROGRESS_DELAY_S,
-                             leave=False, file=sys.stderr)
+
+            self._bar = tqdm(
+                total=runs,
+                desc=what,
+                unit="run",
+                delay=PROGRESS_DELAY_S,
+                leave=False,
+                file=sys.stderr,
+            )
 
     def begin(self, stage: str, start: str) -> None:
         self._label = f"{stage} from {start}"
@@ -148,8 +178,11 @@ class Progress:
         """Ipopt's iteration callback: refresh the postfix at most twice a second, and only
         once the bar is due."""
         now = time.monotonic()
-        if (self._bar is not None and now - self._started > PROGRESS_DELAY_S
-                and now - self._shown > 0.5):
+        if (
+            self._bar is not None
+            and now - self._started > PROGRESS_DELAY_S
+            and now - self._shown > 0.5
+        ):
             self._shown = now
             self._bar.set_postfix_str(f"{self._label}, iteration {int(i)}")
 

@@ -21,7 +21,7 @@ from ffgen.fit.target import FitTarget, weighted_rows
 __all__ = ["solve_fir", "MAX_TAPS", "MAX_CONDITION"]
 
 MAX_TAPS = 64
-MAX_CONDITION = 1e13      # of the stacked FIR error matrix; beyond it the taps are noise
+MAX_CONDITION = 1e13  # of the stacked FIR error matrix; beyond it the taps are noise
 
 
 def _null_basis(n: int):
@@ -30,9 +30,17 @@ def _null_basis(n: int):
     return q[:, 1:]
 
 
-def solve_fir(target: FitTarget, fs: float, taps: int, objective: str,
-              noise_gain_max: float | None, max_iter: int, tol: float, runs=None,
-              progress=None):
+def solve_fir(
+    target: FitTarget,
+    fs: float,
+    taps: int,
+    objective: str,
+    noise_gain_max: float | None,
+    max_iter: int,
+    tol: float,
+    runs=None,
+    progress=None,
+):
     """The FIR taps for ``objective`` ("ls" or "minimax") and the solver record.
 
     ``noise_gain_max`` bounds the noise gain sqrt(sum b^2). The Ipopt run is appended to
@@ -52,7 +60,7 @@ def solve_fir(target: FitTarget, fs: float, taps: int, objective: str,
     import casadi as ca  # casadi costs 0.15 s to import: only fits need it
 
     v, w = weighted_rows(target, taps, fs)
-    m = np.vstack([v.real, v.imag])                       # stacked error = m b - rhs
+    m = np.vstack([v.real, v.imag])  # stacked error = m b - rhs
     rhs = np.concatenate([w, np.zeros_like(w)])
     c = target.dc
     if c is not None:
@@ -60,20 +68,24 @@ def solve_fir(target: FitTarget, fs: float, taps: int, objective: str,
     else:
         z_basis, b0 = np.eye(taps), np.zeros(taps)
     if noise_gain_max is not None:
-        floor = abs(c) / math.sqrt(taps) if c is not None else 0.0   # Cauchy-Schwarz
+        floor = abs(c) / math.sqrt(taps) if c is not None else 0.0  # Cauchy-Schwarz
         if noise_gain_max <= floor:
-            raise FitError(f"infeasible: the DC gain {c:g} with {taps} taps needs a noise gain "
-                           f"sqrt(sum b^2) >= {floor:.6g}, above the bound {noise_gain_max:g}")
-    if z_basis.shape[1] == 0:                               # one tap, fixed by the DC gain
+            raise FitError(
+                f"infeasible: the DC gain {c:g} with {taps} taps needs a noise gain "
+                f"sqrt(sum b^2) >= {floor:.6g}, above the bound {noise_gain_max:g}"
+            )
+    if z_basis.shape[1] == 0:  # one tap, fixed by the DC gain
         return list(b0), {"solver_status": "fixed by the DC constraint", "iterations": 0}
     q, r = np.linalg.qr(m @ z_basis)
     cond = np.linalg.cond(r)
     if not np.isfinite(cond) or cond > MAX_CONDITION:
-        raise FitError(f"{taps} taps are too many for the band {target.f_hz[0]:g}.."
-                       f"{target.f_hz[-1]:g} Hz at fs = {fs:g} Hz (condition number "
-                       f"{cond:.1e}); use fewer taps or a wider band")
+        raise FitError(
+            f"{taps} taps are too many for the band {target.f_hz[0]:g}.."
+            f"{target.f_hz[-1]:g} Hz at fs = {fs:g} Hz (condition number "
+            f"{cond:.1e}); use fewer taps or a wider band"
+        )
     e0 = m @ b0 - rhs
-    t_map = z_basis @ np.linalg.inv(r)                      # b = b0 + t_map x, x = R y
+    t_map = z_basis @ np.linalg.inv(r)  # b = b0 + t_map x, x = R y
     x_ls = -q.T @ e0
     k_rows = len(w)
     qr_, qi_ = q[:k_rows], q[k_rows:]
@@ -84,11 +96,11 @@ def solve_fir(target: FitTarget, fs: float, taps: int, objective: str,
     ei = ca.mtimes(ca.DM(qi_), x) + ca.DM(ei0)
     if noise_gain_max is not None:
         bx = ca.mtimes(ca.DM(t_map), x) + ca.DM(b0)
-        opti.subject_to(ca.sumsqr(bx) / noise_gain_max ** 2 <= 1)
+        opti.subject_to(ca.sumsqr(bx) / noise_gain_max**2 <= 1)
     # Scales from the flat start b0 (an O(1) relative error), floored so that a target the
     # FIR reproduces exactly (optimum 0) stays well posed.
     e_ls2 = (qr_ @ x_ls + er0) ** 2 + (qi_ @ x_ls + ei0) ** 2
-    e_flat2 = er0 ** 2 + ei0 ** 2
+    e_flat2 = er0**2 + ei0**2
     scale = max(float(np.max(e_ls2)), 1e-14 * float(np.max(e_flat2)), 1e-300)
     if objective == "ls":
         # Q is orthonormal: the Hessian is the identity and Newton's first step is exact.
@@ -97,18 +109,21 @@ def solve_fir(target: FitTarget, fs: float, taps: int, objective: str,
     else:
         stage, start = "minimax", "least-squares taps"
         s = opti.variable()
-        opti.subject_to(er ** 2 + ei ** 2 <= s * scale)
+        opti.subject_to(er**2 + ei**2 <= s * scale)
         opti.minimize(s)
         opti.set_initial(x, x_ls)
         opti.set_initial(s, 1.0)
-    value, stats = solve(opti, f"FIR fit ({taps} taps, {objective})", max_iter, tol, runs,
-                         stage, start, progress)
+    value, stats = solve(
+        opti, f"FIR fit ({taps} taps, {objective})", max_iter, tol, runs, stage, start, progress
+    )
     xs = np.atleast_1d(np.asarray(value(x), dtype=float)).reshape(-1)
     b = b0 + t_map @ xs
     if noise_gain_max is not None:
-        b = _pull_inside(b, b0, noise_gain_max ** 2)
-    return list(b), {"solver_status": stats["return_status"],
-                     "iterations": int(stats["iter_count"])}
+        b = _pull_inside(b, b0, noise_gain_max**2)
+    return list(b), {
+        "solver_status": stats["return_status"],
+        "iterations": int(stats["iter_count"]),
+    }
 
 
 def _pull_inside(b, b0, bound):

@@ -65,6 +65,9 @@ MAX_ITER = 100000
 """Largest iteration limit a fit accepts (per Ipopt run)."""
 MAX_DELAY_PERIODS = 5.0
 """Largest delay to compensate, in periods of the band's top frequency."""
+MIN_RHO = 1e-3
+"""Smallest IIR pole radius bound (the parametrization divides by rho^k; below this the
+poles are at the origin in all but name: fit an FIR)."""
 
 
 def _default_name(target: FitTarget, shape: str) -> str:
@@ -88,18 +91,34 @@ def _check_shape(taps, iir, rho, noise_gain_max) -> tuple[int, int, float | None
         raise FitError(f"iir must be a pair (nb, na), not {iir!r}") from None
     nb = integer_in(nb, "IIR numerator order", 0, MAX_ORDER, FitError)
     na = integer_in(na, "IIR denominator order", 1, MAX_ORDER, FitError)
-    if not (isinstance(rho, (int, float)) and 0 < rho < 1):
-        raise FitError(f"pole radius rho must be in (0, 1), not {rho!r}")
+    if not (isinstance(rho, (int, float)) and MIN_RHO <= rho < 1):
+        raise FitError(f"pole radius rho must be in [{MIN_RHO:g}, 1), not {rho!r}")
     if noise_gain_max is not None:
         raise FitError("the noise-gain bound sum(b^2) is for FIR fits only")
     return nb, na, None
 
 
-def fit(plant=None, fs: float = 2000.0, *, taps: int | None = None, iir=None,
-        objective: str = "ls", band=None, grid: int = DEFAULT_GRID, delay: float = 0.0,
-        zoh: bool = False, frf=None, plants=None, rho: float = DEFAULT_RHO,
-        noise_gain_max: float | None = None, dc="auto", weights=None, name: str | None = None,
-        max_iter: int = 1000, tol: float = 1e-10) -> DiscreteFeedforward:
+def fit(
+    plant=None,
+    fs: float = 2000.0,
+    *,
+    taps: int | None = None,
+    iir=None,
+    objective: str = "ls",
+    band=None,
+    grid: int = DEFAULT_GRID,
+    delay: float = 0.0,
+    zoh: bool = False,
+    frf=None,
+    plants=None,
+    rho: float = DEFAULT_RHO,
+    noise_gain_max: float | None = None,
+    dc="auto",
+    weights=None,
+    name: str | None = None,
+    max_iter: int = 1000,
+    tol: float = 1e-10,
+) -> DiscreteFeedforward:
     """Fit an FIR (``taps``) or IIR (``iir=(nb, na)``) feedforward controller.
 
     Parameters
@@ -146,28 +165,49 @@ def fit(plant=None, fs: float = 2000.0, *, taps: int | None = None, iir=None,
         except FFGenError as exc:
             raise FitError(str(exc)) from None
     fs = positive_number(fs, "fs", FitError)
-    target = build_target(plant, fs, plants=plants, frf=frf, band=band, grid=grid, delay=delay,
-                          zoh=zoh, dc=dc, weights=weights)
+    target = build_target(
+        plant,
+        fs,
+        plants=plants,
+        frf=frf,
+        band=band,
+        grid=grid,
+        delay=delay,
+        zoh=zoh,
+        dc=dc,
+        weights=weights,
+    )
     if len(target.f_hz) < nb + 1 + na:
-        raise FitError(f"{len(target.f_hz)} frequencies in the band are fewer than the "
-                       f"{nb + 1 + na} unknowns; use a finer grid or fewer coefficients")
+        raise FitError(
+            f"{len(target.f_hz)} frequencies in the band are fewer than the "
+            f"{nb + 1 + na} unknowns; use a finer grid or fewer coefficients"
+        )
     _check_delay(target)
     max_iter = integer_in(max_iter, "max_iter", 1, MAX_ITER, FitError)
     tol = positive_number(tol, "tol", FitError)
-    check_work(int(target.response.size), nb, na, objective, target.dc is not None, max_iter,
-               plants=len(target.labels))
+    check_work(
+        int(target.response.size),
+        nb,
+        na,
+        objective,
+        target.dc is not None,
+        max_iter,
+        plants=len(target.labels),
+    )
     runs = []
     shape = f"fir{nb + 1}" if na == 0 else f"iir{nb}x{na}"
     progress = Progress(f"fit {shape}", len(planned_runs(na, objective)))
     try:
         with single_threaded():
             if na == 0:
-                b, record = solve_fir(target, fs, nb + 1, objective, noise_gain_max, max_iter,
-                                      tol, runs, progress)
+                b, record = solve_fir(
+                    target, fs, nb + 1, objective, noise_gain_max, max_iter, tol, runs, progress
+                )
                 a = [1.0]
             else:
-                b, a, record = solve_iir(target, fs, nb, na, rho, objective, max_iter, tol,
-                                         runs, progress)
+                b, a, record = solve_iir(
+                    target, fs, nb, na, rho, objective, max_iter, tol, runs, progress
+                )
     finally:
         progress.close()
     b = fix_dc(b, a, target.dc)
@@ -179,17 +219,32 @@ def fit(plant=None, fs: float = 2000.0, *, taps: int | None = None, iir=None,
     if na and not pole_radius < rho:
         raise FitError(f"IIR fit has a pole at radius {pole_radius:.6g}, not inside rho = {rho:g}")
     elapsed = time.perf_counter() - started
-    info = _record(target, fs, b, a, objective, record, elapsed, rho if na else None,
-                   pole_radius if na else None, noise_gain_max, runs)
+    info = _record(
+        target,
+        fs,
+        b,
+        a,
+        objective,
+        record,
+        elapsed,
+        rho if na else None,
+        pole_radius if na else None,
+        noise_gain_max,
+        runs,
+    )
     _warn_if_useless(info)
     first = target.plants[0] if target.plants else None
     return DiscreteFeedforward(
-        b=tuple(float(v) for v in b), a=tuple(float(v) for v in a), fs=float(fs),
-        method="fit-fir" if na == 0 else "fit-iir", plant=first,
+        b=tuple(float(v) for v in b),
+        a=tuple(float(v) for v in a),
+        fs=float(fs),
+        method="fit-fir" if na == 0 else "fit-iir",
+        plant=first,
         name=name or _default_name(target, shape),
         target_num=first.den if first is not None else None,
         target_den=first.num if first is not None else None,
-        info=tuple(info.items()))
+        info=tuple(info.items()),
+    )
 
 
 def _noise_gain(b) -> float:
@@ -202,30 +257,38 @@ def _check_delay(target: FitTarget) -> None:
     predicts that far (the fit would return a useless controller)."""
     periods = target.delay_s * float(target.f_hz[-1])
     if periods > MAX_DELAY_PERIODS:
-        raise FitError(f"a delay of {target.delay_s:g} s is {periods:.3g} periods of the band's "
-                       f"top frequency {float(target.f_hz[-1]):g} Hz; a causal controller cannot "
-                       f"predict that far (at most {MAX_DELAY_PERIODS:g} periods, "
-                       f"{MAX_DELAY_PERIODS / float(target.f_hz[-1]):.3g} s here); give the "
-                       "delay in seconds (a few ms for a servo-hydraulic actuator)")
+        raise FitError(
+            f"a delay of {target.delay_s:g} s is {periods:.3g} periods of the band's "
+            f"top frequency {float(target.f_hz[-1]):g} Hz; a causal controller cannot "
+            f"predict that far (at most {MAX_DELAY_PERIODS:g} periods, "
+            f"{MAX_DELAY_PERIODS / float(target.f_hz[-1]):.3g} s here); give the "
+            "delay in seconds (a few ms for a servo-hydraulic actuator)"
+        )
 
 
 def _warn_if_useless(info: dict) -> None:
     """An FFGenWarning when the controller misses the target by 100 % or more in the band."""
     worst = info["max_rel_error"]
     if not worst < 1.0:
-        hint = (f"; the delay of {info['delay_s']:g} s is more than it can predict"
-                if info["delay_s"] * info["band_hz"][1] > 0.5 else
-                "; try other orders, objective, band or rho")
-        warnings.warn(f"the fitted controller misses its target by up to {100 * worst:.4g}% "
-                      f"in the band {info['band_hz'][0]:g}..{info['band_hz'][1]:g} Hz: it does "
-                      f"not track" + hint, FFGenWarning, stacklevel=3)
+        hint = (
+            f"; the delay of {info['delay_s']:g} s is more than it can predict"
+            if info["delay_s"] * info["band_hz"][1] > 0.5
+            else "; try other orders, objective, band or rho"
+        )
+        warnings.warn(
+            f"the fitted controller misses its target by up to {100 * worst:.4g}% "
+            f"in the band {info['band_hz'][0]:g}..{info['band_hz'][1]:g} Hz: it does "
+            f"not track" + hint,
+            FFGenWarning,
+            stacklevel=3,
+        )
 
 
 def _record(target, fs, b, a, objective, record, elapsed, rho, pole_radius, noise_max, runs):
     """The fit record stored in DiscreteFeedforward.info."""
     err = relative_errors(b, a, fs, target.f_hz, target.response)
     per_plant = np.max(err, axis=1)
-    if target.kind == "model":     # independent check between the grid points
+    if target.kind == "model":  # independent check between the grid points
         f_dense = np.linspace(target.f_hz[0], target.f_hz[-1], max(1001, 5 * len(target.f_hz)))
         dense = relative_errors(b, a, fs, f_dense, target.dense_response(f_dense))
         per_plant = np.maximum(per_plant, np.max(dense, axis=1))
@@ -241,7 +304,7 @@ def _record(target, fs, b, a, objective, record, elapsed, rho, pole_radius, nois
         "dc_gain": target.dc,
         "max_rel_error": float(np.max(per_plant)),
         "max_rel_error_grid": float(np.max(err)),
-        "rms_rel_error": float(np.sqrt(np.mean(err ** 2))),
+        "rms_rel_error": float(np.sqrt(np.mean(err**2))),
         "max_rel_error_per_plant": [float(v) for v in per_plant],
         "noise_gain": _noise_gain(b) if len(a) == 1 else None,
         "noise_gain_max": noise_max,
@@ -261,7 +324,8 @@ def fit_fir(plant=None, fs: float = 2000.0, taps: int = 5, **options) -> Discret
     return fit(plant, fs, taps=taps, **options)
 
 
-def fit_iir(plant=None, fs: float = 2000.0, nb: int = 2, na: int = 2,
-            **options) -> DiscreteFeedforward:
+def fit_iir(
+    plant=None, fs: float = 2000.0, nb: int = 2, na: int = 2, **options
+) -> DiscreteFeedforward:
     """IIR fit (Eq. 37) with numerator order nb and denominator order na; see :func:`fit`."""
     return fit(plant, fs, iir=(nb, na), **options)

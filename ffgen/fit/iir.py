@@ -17,14 +17,22 @@ from ffgen.fit.sanathanan_koerner import SK_ITERATIONS, DCConstraint, numerator_
 from ffgen.fit.solver import solve
 from ffgen.fit.target import FitTarget, fix_dc, relative_errors, weighted_rows, z_powers
 
-__all__ = ["solve_iir", "step_up", "step_down", "stabilize", "MAX_ORDER", "DEFAULT_RHO",
-           "K_MAX", "STAGES"]
+__all__ = [
+    "solve_iir",
+    "step_up",
+    "step_down",
+    "stabilize",
+    "MAX_ORDER",
+    "DEFAULT_RHO",
+    "K_MAX",
+    "STAGES",
+]
 
 MAX_ORDER = 16
 DEFAULT_RHO = 0.99
-STAGES = {"ls": "least squares", "minimax": "minimax"}   # stage names in the fit record
-K_MAX = 1.0 - 1e-4       # reflection-coefficient bound: poles strictly inside rho, with a
-                          # margin (~1e-5 relative) that numpy.roots resolves for clustered poles
+STAGES = {"ls": "least squares", "minimax": "minimax"}  # stage names in the fit record
+K_MAX = 1.0 - 1e-4  # reflection-coefficient bound: poles strictly inside rho, with a
+# margin (~1e-5 relative) that numpy.roots resolves for clustered poles
 
 
 # -- the stable parametrization --------------------------------------------------------------
@@ -52,7 +60,7 @@ def step_down(a):
 
 def _k_from_a(a, rho):
     """Reflection coefficients of A(rho w) for a denominator whose poles are inside rho."""
-    aw = [coef / rho ** i for i, coef in enumerate(a)]
+    aw = [coef / rho**i for i, coef in enumerate(a)]
     k = step_down(aw)
     if k is None:
         raise FitError("internal: start denominator is not inside the pole radius")
@@ -67,7 +75,7 @@ def stabilize(a, rho):
     for p in poles:
         r = abs(p)
         if r > rho:
-            p = p * (rho * rho / r) / r if r > 0 else p     # reflect into the circle rho
+            p = p * (rho * rho / r) / r if r > 0 else p  # reflect into the circle rho
             r = abs(p)
         fixed.append(p * (limit / r) if r > limit else p)
     out = np.real(np.poly(fixed)) if fixed else np.ones(1)
@@ -80,7 +88,7 @@ def _linear_problem(target: FitTarget, fs: float, nb: int, na: int):
     num_cols, w = weighted_rows(target, nb + 1, fs)
     den_basis = z_powers(target, na + 1, fs)
     dc = None
-    if target.dc is not None:         # z = 1: B(1) = sum(b), A(1) = sum(a)
+    if target.dc is not None:  # z = 1: B(1) = sum(b), A(1) = sum(a)
         dc = DCConstraint(np.ones(nb + 1), np.ones(na + 1), target.dc)
     return num_cols, w[:, None] * den_basis, den_basis, dc
 
@@ -94,14 +102,16 @@ def _b_for_a(target, fs, nb, a):
 def _sk_start(target, fs, nb, na, rho):
     """Steiglitz-McBride denominator (a_0 = 1), stabilized into rho."""
     num_cols, den_cols, den_basis, dc = _linear_problem(target, fs, nb, na)
-    _, a, _ = sk_denominator(num_cols, den_cols, den_basis, fixed=0, dc=dc,
-                             iterations=SK_ITERATIONS)
+    _, a, _ = sk_denominator(
+        num_cols, den_cols, den_basis, fixed=0, dc=dc, iterations=SK_ITERATIONS
+    )
     return stabilize(list(a), rho)
 
 
 # -- the nonlinear refinement ----------------------------------------------------------------
-def _refine_start(target, fs, nb, na, rho, objective, a_start, max_iter, tol, label, runs,
-                  progress):
+def _refine_start(
+    target, fs, nb, na, rho, objective, a_start, max_iter, tol, label, runs, progress
+):
     """Ipopt from one start denominator (``label`` names it): (b, a, stats)."""
     import casadi as ca  # casadi costs 0.15 s to import: only fits need it
 
@@ -116,7 +126,7 @@ def _refine_start(target, fs, nb, na, rho, objective, a_start, max_iter, tol, la
     kvar = opti.variable(na)
     yb = opti.variable(n_free) if n_free else None
     k = [kvar[i] for i in range(na)]
-    a = ca.vertcat(*[coef * rho ** i for i, coef in enumerate(step_up(k))])
+    a = ca.vertcat(*[coef * rho**i for i, coef in enumerate(step_up(k))])
     b_free = [sb[i] * yb[i] for i in range(n_free)]
     if c is not None:
         b_free.append(c * ca.sum1(a) - (sum(b_free) if b_free else 0))
@@ -125,13 +135,15 @@ def _refine_start(target, fs, nb, na, rho, objective, a_start, max_iter, tol, la
     ai = ca.mtimes(ca.DM(va.imag), a)
     nr = ca.mtimes(ca.DM(vb.real), b) - ar * ca.DM(w)
     ni = ca.mtimes(ca.DM(vb.imag), b) - ai * ca.DM(w)
-    num2 = nr ** 2 + ni ** 2
-    den2 = ar ** 2 + ai ** 2
-    start_err = relative_errors(fix_dc(b_start, a_start, c), a_start, fs, target.f_hz,
-                                target.response) * target.weights
+    num2 = nr**2 + ni**2
+    den2 = ar**2 + ai**2
+    start_err = (
+        relative_errors(fix_dc(b_start, a_start, c), a_start, fs, target.f_hz, target.response)
+        * target.weights
+    )
     opti.subject_to(opti.bounded(-K_MAX, kvar, K_MAX))
     if objective == "ls":
-        opti.minimize(ca.sum1(num2 / den2) / max(float(np.sum(start_err ** 2)), 1e-24))
+        opti.minimize(ca.sum1(num2 / den2) / max(float(np.sum(start_err**2)), 1e-24))
     else:
         s = opti.variable()
         scale = max(float(np.max(start_err)) ** 2, 1e-24)
@@ -141,16 +153,34 @@ def _refine_start(target, fs, nb, na, rho, objective, a_start, max_iter, tol, la
     opti.set_initial(kvar, _k_from_a(a_start, rho))
     if n_free:
         opti.set_initial(yb, b_start[:n_free] / sb)
-    value, stats = solve(opti, f"IIR fit ({nb},{na}, {objective})", max_iter, tol, runs,
-                         STAGES[objective], label, progress)
+    value, stats = solve(
+        opti,
+        f"IIR fit ({nb},{na}, {objective})",
+        max_iter,
+        tol,
+        runs,
+        STAGES[objective],
+        label,
+        progress,
+    )
     a_val = [float(v) for v in np.atleast_1d(value(a))]
     b_val = [float(v) for v in np.atleast_1d(value(b))]
     a_val[0] = 1.0
     return b_val, a_val, stats
 
 
-def solve_iir(target: FitTarget, fs: float, nb: int, na: int, rho: float, objective: str,
-              max_iter: int, tol: float, runs: list | None = None, progress=None):
+def solve_iir(
+    target: FitTarget,
+    fs: float,
+    nb: int,
+    na: int,
+    rho: float,
+    objective: str,
+    max_iter: int,
+    tol: float,
+    runs: list | None = None,
+    progress=None,
+):
     """Ipopt from several starts; the best local solution for the objective is kept.
 
     Starts: Steiglitz-McBride (stabilized into rho) and all poles at 0; for minimax first the
@@ -171,33 +201,42 @@ def solve_iir(target: FitTarget, fs: float, nb: int, na: int, rho: float, object
     """
     runs = [] if runs is None else runs
     first = len(runs)
-    starts = [("steiglitz-mcbride", _sk_start(target, fs, nb, na, rho)),
-              ("zero poles", [1.0] + [0.0] * na)]
+    starts = [
+        ("steiglitz-mcbride", _sk_start(target, fs, nb, na, rho)),
+        ("zero poles", [1.0] + [0.0] * na),
+    ]
     candidates = []
     if objective == "minimax":
         ls = _candidates(target, fs, nb, na, rho, "ls", starts, max_iter, tol, runs, progress)
         if ls:
             _, b, a, status, _ = min(ls, key=lambda c: c[0])
             starts.append(("least-squares optimum", a))
-            candidates.append((_score(target, fs, b, a, objective), b, a, status,
-                               "least squares"))
-    candidates += _candidates(target, fs, nb, na, rho, objective, starts, max_iter, tol, runs,
-                              progress)
+            candidates.append((_score(target, fs, b, a, objective), b, a, status, "least squares"))
+    candidates += _candidates(
+        target, fs, nb, na, rho, objective, starts, max_iter, tol, runs, progress
+    )
     mine = runs[first:]
     if not candidates:
-        raise FitError(f"IIR fit ({nb},{na}, {objective}): no start converged: "
-                       + "; ".join(r.line() for r in mine)
-                       + "; use fewer coefficients, objective ls or a larger max_iter")
+        raise FitError(
+            f"IIR fit ({nb},{na}, {objective}): no start converged: "
+            + "; ".join(r.line() for r in mine)
+            + "; use fewer coefficients, objective ls or a larger max_iter"
+        )
     _, b, a, status, label = min(candidates, key=lambda c: c[0])
-    return b, a, {"solver_status": status, "iterations": sum(r.iterations for r in mine),
-                  "start": label}
+    return (
+        b,
+        a,
+        {"solver_status": status, "iterations": sum(r.iterations for r in mine), "start": label},
+    )
 
 
 def _score(target, fs, b, a, objective) -> float:
     """The objective of a candidate: largest or summed squared weighted relative error."""
-    err = relative_errors(fix_dc(b, a, target.dc), a, fs, target.f_hz,
-                          target.response) * target.weights
-    return float(np.max(err)) if objective == "minimax" else float(np.sum(err ** 2))
+    err = (
+        relative_errors(fix_dc(b, a, target.dc), a, fs, target.f_hz, target.response)
+        * target.weights
+    )
+    return float(np.max(err)) if objective == "minimax" else float(np.sum(err**2))
 
 
 def _candidates(target, fs, nb, na, rho, objective, starts, max_iter, tol, runs, progress):
@@ -205,9 +244,10 @@ def _candidates(target, fs, nb, na, rho, objective, starts, max_iter, tol, runs,
     out = []
     for label, a_start in starts:
         try:
-            b, a, stats = _refine_start(target, fs, nb, na, rho, objective, a_start, max_iter,
-                                        tol, label, runs, progress)
+            b, a, stats = _refine_start(
+                target, fs, nb, na, rho, objective, a_start, max_iter, tol, label, runs, progress
+            )
         except FitError:
-            continue                   # recorded in runs; the message lists them all
+            continue  # recorded in runs; the message lists them all
         out.append((_score(target, fs, b, a, objective), b, a, stats["return_status"], label))
     return out

@@ -49,11 +49,11 @@ from ffgen.fit.target import build_target
 __all__ = ["fit_regularized", "butterworth_denominator", "MAX_TAPS", "NOISE_BINS"]
 
 MAX_TAPS = 256
-NOISE_BINS = 2048      # resolution of a noise density (normalized frequency 0..1/2)
-RCOND = 1e-13          # singular values below this (relative) are the band's null space
+NOISE_BINS = 2048  # resolution of a noise density (normalized frequency 0..1/2)
+RCOND = 1e-13  # singular values below this (relative) are the band's null space
 OUT_ITERATIONS = 40
-MAX_OUT_WEIGHT = 1e6      # an out-of-band point may weigh this many band points, no more
-MAX_BAND_ERROR = 0.5      # a bound that leaves more relative error in the band is refused
+MAX_OUT_WEIGHT = 1e6  # an out-of-band point may weigh this many band points, no more
+MAX_BAND_ERROR = 0.5  # a bound that leaves more relative error in the band is refused
 
 
 def butterworth_denominator(order: int, cutoff_hz: float, fs: float) -> tuple:
@@ -84,11 +84,17 @@ def _noise_covariances(noise_rms, noise_density, taps, a, n_in):
         dens = _per_input(noise_density, n_in, "noise_density", lambda d: np.asarray(d, float))
         for d in dens:
             if d.ndim != 1 or d.size < 8 or not np.all(np.isfinite(d)) or np.any(d < 0):
-                raise FitError("noise_density: one-sided densities on a uniform grid of "
-                               "normalized frequency 0..1/2, finite and >= 0")
+                raise FitError(
+                    "noise_density: one-sided densities on a uniform grid of "
+                    "normalized frequency 0..1/2, finite and >= 0"
+                )
     else:
-        rms = _per_input(1.0 if noise_rms is None else noise_rms, n_in, "noise_rms",
-                         lambda v: _nonneg(v, "noise_rms"))
+        rms = _per_input(
+            1.0 if noise_rms is None else noise_rms,
+            n_in,
+            "noise_rms",
+            lambda v: _nonneg(v, "noise_rms"),
+        )
         dens = [np.full(NOISE_BINS, 2.0 * r * r) for r in rms]
     for d, n in zip(dens, taps):
         nu = (np.arange(d.size) + 0.5) / (2 * d.size)
@@ -111,11 +117,11 @@ class _Problem:
     def __init__(self, target, fs, derivatives, taps, a):
         self.fs, self.derivatives, self.taps, self.a = fs, derivatives, taps, np.asarray(a)
         self.target = target
-        self.cols = self.columns(target.f_hz, target.response)     # (P, K, n) complex
-        self.w = target.weights / math.sqrt(float(np.mean(target.weights ** 2)))
+        self.cols = self.columns(target.f_hz, target.response)  # (P, K, n) complex
+        self.w = target.weights / math.sqrt(float(np.mean(target.weights**2)))
         n = sum(taps)
         self.dc_mask = np.zeros(n)
-        self.dc_mask[:taps[0]] = 1.0 if derivatives[0] == 0 else 0.0
+        self.dc_mask[: taps[0]] = 1.0 if derivatives[0] == 0 else 0.0
         self.extra_rows, self.extra_rhs = [], []
 
     def columns(self, f_hz, response):
@@ -123,8 +129,10 @@ class _Problem:
         f = np.asarray(f_hz, float)
         zinv = np.exp(-2j * np.pi * f / self.fs)
         inv_a = 1.0 / np.polyval(self.a[::-1], zinv)
-        blocks = [((2j * np.pi * f) ** d * inv_a)[:, None] * zinv[:, None] ** np.arange(n)
-                  for d, n in zip(self.derivatives, self.taps)]
+        blocks = [
+            ((2j * np.pi * f) ** d * inv_a)[:, None] * zinv[:, None] ** np.arange(n)
+            for d, n in zip(self.derivatives, self.taps)
+        ]
         basis = np.hstack(blocks)
         return np.atleast_2d(response)[:, :, None] * basis[None, :, :]
 
@@ -171,7 +179,7 @@ def _block_sqrt(covs):
     out = np.zeros((n, n))
     i = 0
     for b in blocks:
-        out[i:i + b.shape[0], i:i + b.shape[1]] = b
+        out[i : i + b.shape[0], i : i + b.shape[1]] = b
         i += b.shape[1]
     return out
 
@@ -179,18 +187,34 @@ def _block_sqrt(covs):
 def _noise_var(theta, covs, taps):
     out, i = 0.0, 0
     for r, n in zip(covs, taps):
-        t = theta[i:i + n]
+        t = theta[i : i + n]
         out += float(t @ r @ t)
         i += n
     return out
 
 
-def fit_regularized(plant=None, fs: float = 2000.0, *, taps=8, derivatives=(0,), poles=None,
-                    band=None, weights=None, delay: float = 0.0, zoh: bool = True, plants=None,
-                    robust: str = "mean", out_gain_max: float | None = None,
-                    noise_rms=None, noise_density=None, noise_max: float | None = None,
-                    noise_weight: float | None = None, dc="auto", grid: int = 400,
-                    name: str | None = None):
+def fit_regularized(
+    plant=None,
+    fs: float = 2000.0,
+    *,
+    taps=8,
+    derivatives=(0,),
+    poles=None,
+    band=None,
+    weights=None,
+    delay: float = 0.0,
+    zoh: bool = True,
+    plants=None,
+    robust: str = "mean",
+    out_gain_max: float | None = None,
+    noise_rms=None,
+    noise_density=None,
+    noise_max: float | None = None,
+    noise_weight: float | None = None,
+    dc="auto",
+    grid: int = 400,
+    name: str | None = None,
+):
     """Fit a feedforward that trades in-band accuracy against command noise.
 
     Parameters
@@ -243,21 +267,62 @@ def fit_regularized(plant=None, fs: float = 2000.0, *, taps=8, derivatives=(0,),
         Bad orders, band or noise description; a noise bound below what the DC gain needs;
         an out-of-band bound the taps cannot meet.
     """
-    with threadpool_limits(limits=1, user_api="blas"):   # small problems: threads only cost
-        return _fit(plant, fs, taps, derivatives, poles, band, weights, delay, zoh, plants,
-                    robust, out_gain_max, noise_rms, noise_density, noise_max, noise_weight, dc,
-                    grid, name)
+    with threadpool_limits(limits=1, user_api="blas"):  # small problems: threads only cost
+        return _fit(
+            plant,
+            fs,
+            taps,
+            derivatives,
+            poles,
+            band,
+            weights,
+            delay,
+            zoh,
+            plants,
+            robust,
+            out_gain_max,
+            noise_rms,
+            noise_density,
+            noise_max,
+            noise_weight,
+            dc,
+            grid,
+            name,
+        )
 
 
-def _fit(plant, fs, taps, derivatives, poles, band, weights, delay, zoh, plants, robust,
-         out_gain_max, noise_rms, noise_density, noise_max, noise_weight, dc, grid, name):
+def _fit(
+    plant,
+    fs,
+    taps,
+    derivatives,
+    poles,
+    band,
+    weights,
+    delay,
+    zoh,
+    plants,
+    robust,
+    out_gain_max,
+    noise_rms,
+    noise_density,
+    noise_max,
+    noise_weight,
+    dc,
+    grid,
+    name,
+):
     fs = positive_number(fs, "fs", FitError)
     derivatives = tuple(integer_in(d, "input derivative", 0, 3, FitError) for d in derivatives)
     if not derivatives or list(derivatives) != sorted(set(derivatives)) or derivatives[0]:
-        raise FitError(f"derivatives must be distinct, increasing and start with x (0), got "
-                       f"{derivatives}")
-    taps = tuple(_per_input(taps, len(derivatives), "taps",
-                            lambda v: integer_in(v, "taps", 1, MAX_TAPS, FitError)))
+        raise FitError(
+            f"derivatives must be distinct, increasing and start with x (0), got {derivatives}"
+        )
+    taps = tuple(
+        _per_input(
+            taps, len(derivatives), "taps", lambda v: integer_in(v, "taps", 1, MAX_TAPS, FitError)
+        )
+    )
     if robust not in ("mean", "minimax"):
         raise FitError(f"robust must be 'mean' or 'minimax', got {robust!r}")
     if name is not None:
@@ -266,8 +331,9 @@ def _fit(plant, fs, taps, derivatives, poles, band, weights, delay, zoh, plants,
         except FFGenError as exc:
             raise FitError(str(exc)) from None
     a = (1.0,) if poles is None else butterworth_denominator(*poles, fs)
-    target = build_target(plant, fs, plants=plants, band=band, grid=grid, delay=delay, zoh=zoh,
-                          dc=dc, weights=weights)
+    target = build_target(
+        plant, fs, plants=plants, band=band, grid=grid, delay=delay, zoh=zoh, dc=dc, weights=weights
+    )
     if target.kind != "model":
         raise FitError("noise-aware fits need plant models")
     covs = _noise_covariances(noise_rms, noise_density, taps, a, len(derivatives))
@@ -277,16 +343,45 @@ def _fit(plant, fs, taps, derivatives, poles, band, weights, delay, zoh, plants,
     out_cols = prob.columns(f_out, target.dense_response(f_out)) if hi < fs / 2 else None
     plant_w = np.ones(len(target.labels))
     for _ in range(12 if robust == "minimax" and len(plant_w) > 1 else 1):
-        theta, lam = _solve_noise(prob, covs, target.dc, plant_w, noise_max,
-                                  _nonneg(noise_weight, "noise_weight") if noise_weight else 0.0)
+        theta, lam = _solve_noise(
+            prob,
+            covs,
+            target.dc,
+            plant_w,
+            noise_max,
+            _nonneg(noise_weight, "noise_weight") if noise_weight else 0.0,
+        )
         if out_gain_max is not None and out_cols is not None:
-            theta, _ = _bound_out(prob, theta, lam, covs, target.dc, plant_w, out_cols,
-                                  positive_number(out_gain_max, "out_gain_max", FitError))
+            theta, _ = _bound_out(
+                prob,
+                theta,
+                lam,
+                covs,
+                target.dc,
+                plant_w,
+                out_cols,
+                positive_number(out_gain_max, "out_gain_max", FitError),
+            )
         err = np.abs(np.einsum("pkn,n->pk", prob.cols, theta) - 1)
         per_plant = np.sqrt(np.mean((prob.w * err) ** 2, axis=1))
         plant_w = plant_w * (per_plant / per_plant.max()) ** 2
-    return _result(prob, theta, lam, covs, target, fs, derivatives, taps, a, out_cols, f_out,
-                   noise_max, out_gain_max, poles, name)
+    return _result(
+        prob,
+        theta,
+        lam,
+        covs,
+        target,
+        fs,
+        derivatives,
+        taps,
+        a,
+        out_cols,
+        f_out,
+        noise_max,
+        out_gain_max,
+        poles,
+        name,
+    )
 
 
 def _solve_noise(prob, covs, dc, plant_w, noise_max, lam0):
@@ -300,7 +395,7 @@ def _solve_noise(prob, covs, dc, plant_w, noise_max, lam0):
     # start where the penalty is a small fraction of an O(1) relative error
     lam = max(lam0, 1e-12 / max(_noise_var(theta, covs, prob.taps), 1e-300))
     lo, hi = math.log(lam), None
-    for _ in range(80):                       # bracket: grow until the bound holds
+    for _ in range(80):  # bracket: grow until the bound holds
         lam *= 10.0
         theta = prob.solve(lam, covs, dc, plant_w)
         if _noise_var(theta, covs, prob.taps) <= bound:
@@ -308,8 +403,10 @@ def _solve_noise(prob, covs, dc, plant_w, noise_max, lam0):
             break
         lo = math.log(lam)
     if hi is None:
-        raise FitError(f"infeasible: the command noise cannot go below {math.sqrt(bound):g} "
-                       "with this DC gain and these taps")
+        raise FitError(
+            f"infeasible: the command noise cannot go below {math.sqrt(bound):g} "
+            "with this DC gain and these taps"
+        )
     for _ in range(50):
         mid = 0.5 * (lo + hi)
         trial = prob.solve(math.exp(mid), covs, dc, plant_w)
@@ -340,58 +437,96 @@ def _bound_out(prob, theta, lam, covs, dc, plant_w, out_cols, gamma):
     peak = float(np.max(np.abs(np.einsum("pkn,n->pk", out_cols, theta))))
     band_error = float(np.max(np.abs(np.einsum("pkn,n->pk", prob.cols, theta) - 1)))
     if peak > gamma * 1.01 or band_error > MAX_BAND_ERROR:
-        raise FitError(f"the out-of-band bound {gamma:g} on |G_FF G| is not met without losing "
-                       f"the band (peak {peak:.3g}, in-band error {band_error:.3g}): use more "
-                       "taps, a narrower band or a looser bound")
+        raise FitError(
+            f"the out-of-band bound {gamma:g} on |G_FF G| is not met without losing "
+            f"the band (peak {peak:.3g}, in-band error {band_error:.3g}): use more "
+            "taps, a narrower band or a looser bound"
+        )
     return theta, v
 
 
-def _result(prob, theta, lam, covs, target, fs, derivatives, taps, a, out_cols, f_out,
-            noise_max, out_gain_max, poles, name):
+def _result(
+    prob,
+    theta,
+    lam,
+    covs,
+    target,
+    fs,
+    derivatives,
+    taps,
+    a,
+    out_cols,
+    f_out,
+    noise_max,
+    out_gain_max,
+    poles,
+    name,
+):
     f_dense = np.linspace(target.f_hz[0], target.f_hz[-1], max(1001, 5 * len(target.f_hz)))
-    err = np.abs(np.einsum("pkn,n->pk", prob.columns(f_dense, target.dense_response(f_dense)),
-                           theta) - 1)
+    err = np.abs(
+        np.einsum("pkn,n->pk", prob.columns(f_dense, target.dense_response(f_dense)), theta) - 1
+    )
     if not np.all(np.isfinite(theta)):
         raise FitError("the fit produced non-finite coefficients")
     parts, i = [], 0
     for n in taps:
-        parts.append(theta[i:i + n])
+        parts.append(theta[i : i + n])
         i += n
-    if target.dc is not None and derivatives[0] == 0:     # DC to rounding, summed exactly
+    if target.dc is not None and derivatives[0] == 0:  # DC to rounding, summed exactly
         b0 = [float(v) for v in parts[0]]
         b0[-1] = float(target.dc * math.fsum(a) - math.fsum(b0[:-1]))
         parts[0] = np.array(b0)
     out_peak = None
     if out_cols is not None:
         out_peak = float(np.max(np.abs(np.einsum("pkn,n->pk", out_cols, np.concatenate(parts)))))
-    info = {"fit": "regularized least squares", "shape": "fir" if poles is None else "iir",
-            "inputs": ["x" + "'" * d for d in derivatives], "taps": list(taps),
-            "poles": None if poles is None else list(poles), "target": target.description,
-            "plants": list(target.labels),
-            "band_hz": [float(target.f_hz[0]), float(target.f_hz[-1])],
-            "delay_s": target.delay_s, "dc_gain": target.dc,
-            "max_rel_error": float(np.max(err)),
-            "rms_rel_error": float(np.sqrt(np.mean(err ** 2))),
-            "max_rel_error_per_plant": [float(v) for v in np.max(err, axis=1)],
-            "noise_rms": math.sqrt(_noise_var(np.concatenate(parts), covs, taps)),
-            "noise_gain": [float(math.sqrt(np.sum(p ** 2))) for p in parts],
-            "noise_max": noise_max, "noise_weight": lam,
-            "out_gain_max": out_gain_max, "out_gain_peak": out_peak,
-            "out_band_hz": [float(f_out[0]), float(f_out[-1])] if out_cols is not None else None,
-            "solver": "numpy.linalg.lstsq (scaled columns, DC eliminated)"}
+    info = {
+        "fit": "regularized least squares",
+        "shape": "fir" if poles is None else "iir",
+        "inputs": ["x" + "'" * d for d in derivatives],
+        "taps": list(taps),
+        "poles": None if poles is None else list(poles),
+        "target": target.description,
+        "plants": list(target.labels),
+        "band_hz": [float(target.f_hz[0]), float(target.f_hz[-1])],
+        "delay_s": target.delay_s,
+        "dc_gain": target.dc,
+        "max_rel_error": float(np.max(err)),
+        "rms_rel_error": float(np.sqrt(np.mean(err**2))),
+        "max_rel_error_per_plant": [float(v) for v in np.max(err, axis=1)],
+        "noise_rms": math.sqrt(_noise_var(np.concatenate(parts), covs, taps)),
+        "noise_gain": [float(math.sqrt(np.sum(p**2))) for p in parts],
+        "noise_max": noise_max,
+        "noise_weight": lam,
+        "out_gain_max": out_gain_max,
+        "out_gain_peak": out_peak,
+        "out_band_hz": [float(f_out[0]), float(f_out[-1])] if out_cols is not None else None,
+        "solver": "numpy.linalg.lstsq (scaled columns, DC eliminated)",
+    }
     label = target.labels[0] if target.labels else "fit"
-    base = name or "ff_" + "".join(ch if ch.isalnum() else "_" for ch in label) + \
-        ("_robust" if len(target.labels) > 1 else "") + f"_ls{sum(taps)}"
+    base = (
+        name
+        or "ff_"
+        + "".join(ch if ch.isalnum() else "_" for ch in label)
+        + ("_robust" if len(target.labels) > 1 else "")
+        + f"_ls{sum(taps)}"
+    )
     first = target.plants[0] if target.plants else None
-    made = [DiscreteFeedforward(
-        b=tuple(float(v) for v in p), a=tuple(a), fs=float(fs),
-        method="fit-fir" if poles is None else "fit-iir", plant=first,
-        name=base if len(derivatives) == 1 else f"{base}_d{d}",
-        target_num=first.den if first is not None and len(derivatives) == 1 else None,
-        target_den=first.num if first is not None and len(derivatives) == 1 else None,
-        info=tuple(info.items()) if len(derivatives) == 1 else (("input", "x" + "'" * d),))
-        for p, d in zip(parts, derivatives)]
+    made = [
+        DiscreteFeedforward(
+            b=tuple(float(v) for v in p),
+            a=tuple(a),
+            fs=float(fs),
+            method="fit-fir" if poles is None else "fit-iir",
+            plant=first,
+            name=base if len(derivatives) == 1 else f"{base}_d{d}",
+            target_num=first.den if first is not None and len(derivatives) == 1 else None,
+            target_den=first.num if first is not None and len(derivatives) == 1 else None,
+            info=tuple(info.items()) if len(derivatives) == 1 else (("input", "x" + "'" * d),),
+        )
+        for p, d in zip(parts, derivatives)
+    ]
     if len(derivatives) == 1:
         return made[0]
-    return SourcedFeedforward(derivatives, tuple(made), float(fs), "sources-fit", first, base,
-                              None, tuple(info.items()))
+    return SourcedFeedforward(
+        derivatives, tuple(made), float(fs), "sources-fit", first, base, None, tuple(info.items())
+    )

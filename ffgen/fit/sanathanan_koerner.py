@@ -40,11 +40,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DCConstraint", "constrained_lstsq", "sk_denominator", "numerator_for",
-           "SK_ITERATIONS"]
+__all__ = ["DCConstraint", "constrained_lstsq", "sk_denominator", "numerator_for", "SK_ITERATIONS"]
 
-SK_ITERATIONS = 30       # re-weighted passes after Levy's; SK converges in a few when it does
-_CONVERGED = 1e-10       # largest change of a, relative to its largest coefficient
+SK_ITERATIONS = 30  # re-weighted passes after Levy's; SK converges in a few when it does
+_CONVERGED = 1e-10  # largest change of a, relative to its largest coefficient
 
 
 @dataclass(frozen=True)
@@ -72,11 +71,11 @@ def constrained_lstsq(m, rhs, row=None, value: float = 0.0):
         return np.linalg.lstsq(ms, rhs, rcond=None)[0] / norms
     rs = np.asarray(row, dtype=float) / norms
     n = rs.size
-    u0 = rs * (value / float(rs @ rs))          # the point of the constraint nearest 0
+    u0 = rs * (value / float(rs @ rs))  # the point of the constraint nearest 0
     if n == 1:
         return u0 / norms
     q, _ = np.linalg.qr(np.column_stack([rs, np.eye(n)]))
-    basis = q[:, 1:n]                            # orthonormal basis of {u : rs . u = 0}
+    basis = q[:, 1:n]  # orthonormal basis of {u : rs . u = 0}
     y = np.linalg.lstsq(ms @ basis, rhs - ms @ u0, rcond=None)[0]
     return (u0 + basis @ y) / norms
 
@@ -92,8 +91,9 @@ def _solve_pass(num_cols, den_cols, scale, fixed, dc):
         den_row = np.asarray(dc.den_row, dtype=float)
         row = np.r_[np.asarray(dc.num_row, dtype=float), -dc.gain * den_row[free]]
         value = dc.gain * float(den_row[fixed])
-    u = constrained_lstsq(np.vstack([mc.real, mc.imag]), np.concatenate([rc.real, rc.imag]),
-                          row, value)
+    u = constrained_lstsq(
+        np.vstack([mc.real, mc.imag]), np.concatenate([rc.real, rc.imag]), row, value
+    )
     a = np.empty(na)
     a[fixed] = 1.0
     a[free] = u[nb:]
@@ -105,8 +105,14 @@ def _inverse_magnitude(values):
     return 1.0 / np.maximum(mag, max(1e-12 * float(np.max(mag)), np.finfo(float).tiny))
 
 
-def sk_denominator(num_cols, den_cols, den_basis, fixed: int, dc: DCConstraint | None = None,
-                   iterations: int = SK_ITERATIONS):
+def sk_denominator(
+    num_cols,
+    den_cols,
+    den_basis,
+    fixed: int,
+    dc: DCConstraint | None = None,
+    iterations: int = SK_ITERATIONS,
+):
     """Levy's solve, then up to ``iterations`` Sanathanan-Koerner re-weighted solves.
 
     Parameters
@@ -138,8 +144,9 @@ def sk_denominator(num_cols, den_cols, den_basis, fixed: int, dc: DCConstraint |
         b_new, a_new = _solve_pass(num_cols, den_cols, scale, fixed, dc)
         if not (np.all(np.isfinite(a_new)) and np.all(np.isfinite(b_new))):
             break
-        done = it > 0 and (float(np.max(np.abs(a_new - a)))
-                           <= _CONVERGED * max(1.0, float(np.max(np.abs(a_new)))))
+        done = it > 0 and (
+            float(np.max(np.abs(a_new - a))) <= _CONVERGED * max(1.0, float(np.max(np.abs(a_new))))
+        )
         b, a, passes = b_new, a_new, it
         if done:
             break
@@ -158,5 +165,6 @@ def numerator_for(num_cols, den_cols, den_basis, a, dc: DCConstraint | None = No
     if dc is not None:
         row = np.asarray(dc.num_row, dtype=float)
         value = dc.gain * math.fsum(np.asarray(dc.den_row, dtype=float) * a)
-    return constrained_lstsq(np.vstack([mc.real, mc.imag]), np.concatenate([rc.real, rc.imag]),
-                             row, value)
+    return constrained_lstsq(
+        np.vstack([mc.real, mc.imag]), np.concatenate([rc.real, rc.imag]), row, value
+    )

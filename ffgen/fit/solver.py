@@ -21,13 +21,24 @@ from dataclasses import asdict, dataclass
 
 from ffgen.errors import FitError
 
-__all__ = ["ipopt_options", "succeeded", "run_ipopt", "solve", "SolverRun", "single_threaded",
-           "SUCCESS_STATUSES", "MAX_CPU_TIME_S"]
+__all__ = [
+    "ipopt_options",
+    "succeeded",
+    "run_ipopt",
+    "solve",
+    "SolverRun",
+    "single_threaded",
+    "SUCCESS_STATUSES",
+    "MAX_CPU_TIME_S",
+]
 
 # Ipopt return statuses whose point is used. "Search_Direction_Becomes_Too_Small" is Ipopt's
 # stop at a point solved as well as rounding allows (the tolerances below are tight).
-SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level",
-                    "Search_Direction_Becomes_Too_Small")
+SUCCESS_STATUSES = (
+    "Solve_Succeeded",
+    "Solved_To_Acceptable_Level",
+    "Search_Direction_Becomes_Too_Small",
+)
 MAX_CPU_TIME_S = 600.0
 """A safety net on the CPU time of one Ipopt run (the work estimate of
 :mod:`ffgen.fit.budget` refuses fits that could need more before any run starts)."""
@@ -37,18 +48,20 @@ MAX_CPU_TIME_S = 600.0
 class SolverRun:
     """One Ipopt run of a fit: which stage and start, how it ended, what it cost."""
 
-    stage: str          # "least squares" or "minimax"
-    start: str          # where the run started, e.g. "steiglitz-mcbride"
-    status: str         # Ipopt's return status
+    stage: str  # "least squares" or "minimax"
+    start: str  # where the run started, e.g. "steiglitz-mcbride"
+    status: str  # Ipopt's return status
     iterations: int
-    time_s: float       # wall time of the run
+    time_s: float  # wall time of the run
 
     def as_dict(self) -> dict:
         return asdict(self)
 
     def line(self) -> str:
-        return (f"{self.stage} from {self.start}: {self.status}, {self.iterations} iterations, "
-                f"{self.time_s:.3f} s")
+        return (
+            f"{self.stage} from {self.start}: {self.status}, {self.iterations} iterations, "
+            f"{self.time_s:.3f} s"
+        )
 
 
 def ipopt_options(max_iter: int, tol: float, acceptable_tol: float | None = None) -> dict:
@@ -56,9 +69,14 @@ def ipopt_options(max_iter: int, tol: float, acceptable_tol: float | None = None
 
     ``acceptable_tol`` None keeps Ipopt's default "acceptable" level (1e-6).
     """
-    options = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-               "ipopt.max_iter": int(max_iter), "ipopt.tol": float(tol),
-               "ipopt.max_cpu_time": MAX_CPU_TIME_S}
+    options = {
+        "print_time": False,
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "ipopt.max_iter": int(max_iter),
+        "ipopt.tol": float(tol),
+        "ipopt.max_cpu_time": MAX_CPU_TIME_S,
+    }
     if acceptable_tol is not None:
         options["ipopt.acceptable_tol"] = float(acceptable_tol)
     return options
@@ -78,13 +96,21 @@ def run_ipopt(opti, options: dict):
     opti.solver("ipopt", options)
     try:
         sol = opti.solve()
-    except RuntimeError:       # CasADi raises for every status it does not call a success
+    except RuntimeError:  # CasADi raises for every status it does not call a success
         return opti.debug.value, opti.stats()
     return sol.value, sol.stats()
 
 
-def solve(opti, what: str, max_iter: int, tol: float, runs: list | None = None,
-          stage: str = "", start: str = "", progress=None):
+def solve(
+    opti,
+    what: str,
+    max_iter: int,
+    tol: float,
+    runs: list | None = None,
+    stage: str = "",
+    start: str = "",
+    progress=None,
+):
     """Run Ipopt for one start of a controller fit; FitError unless it :func:`succeeded`.
 
     The run is appended to ``runs`` (a list of :class:`SolverRun`) whether or not it
@@ -97,20 +123,23 @@ def solve(opti, what: str, max_iter: int, tol: float, runs: list | None = None,
     started = time.perf_counter()
     value, stats = run_ipopt(opti, ipopt_options(max_iter, tol, max(float(tol) * 100, 1e-9)))
     status = str(stats.get("return_status", "unknown"))
-    run = SolverRun(stage, start, status, int(stats.get("iter_count", 0)),
-                    time.perf_counter() - started)
+    run = SolverRun(
+        stage, start, status, int(stats.get("iter_count", 0)), time.perf_counter() - started
+    )
     if runs is not None:
         runs.append(run)
     if progress is not None:
         progress.end(run)
     if not succeeded(status):
         where = f" ({stage} from {start})" if stage else ""
-        raise FitError(f"{what}{where}: the solver did not converge (Ipopt status {status}, "
-                       f"{run.iterations} iterations)")
+        raise FitError(
+            f"{what}{where}: the solver did not converge (Ipopt status {status}, "
+            f"{run.iterations} iterations)"
+        )
     return value, stats
 
 
-_REGISTERED = []   # the threadpoolctl controller of CasADi's OpenBLAS, once registered
+_REGISTERED = []  # the threadpoolctl controller of CasADi's OpenBLAS, once registered
 
 
 def _register_casadi_openblas(threadpoolctl) -> None:

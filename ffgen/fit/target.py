@@ -24,8 +24,17 @@ from ffgen.derive.plant import Plant, as_plant
 from ffgen.errors import FitError
 from ffgen.files.frf import FrequencyResponse, read_frf_csv
 
-__all__ = ["FitTarget", "build_target", "default_band", "relative_errors", "fix_dc",
-           "z_powers", "weighted_rows", "DEFAULT_GRID", "MAX_GRID"]
+__all__ = [
+    "FitTarget",
+    "build_target",
+    "default_band",
+    "relative_errors",
+    "fix_dc",
+    "z_powers",
+    "weighted_rows",
+    "DEFAULT_GRID",
+    "MAX_GRID",
+]
 
 DEFAULT_GRID = 200
 MAX_GRID = 20000
@@ -94,8 +103,10 @@ def _balanced_dc(values) -> float:
     """The DC gain c minimizing max_p |c/g_p - 1| over the targets' DC gains g_p."""
     lo, hi = min(values), max(values)
     if lo <= 0 <= hi:
-        raise FitError("the plants' DC gains differ in sign (or one is zero); "
-                       "a common DC constraint is impossible: pass dc=False")
+        raise FitError(
+            "the plants' DC gains differ in sign (or one is zero); "
+            "a common DC constraint is impossible: pass dc=False"
+        )
     return 2.0 / (1.0 / lo + 1.0 / hi)
 
 
@@ -104,8 +115,10 @@ def _resolve_dc(dc, known: float | None, what: str) -> float | None:
         return None
     if dc is True or dc == "auto":
         if known is None and dc is True:
-            raise FitError(f"the DC gain of {what} is unknown (no 0 Hz point and no model): "
-                           "pass dc=False (--no-dc) or a model")
+            raise FitError(
+                f"the DC gain of {what} is unknown (no 0 Hz point and no model): "
+                "pass dc=False (--no-dc) or a model"
+            )
         return known
     try:
         value = float(dc)
@@ -132,17 +145,31 @@ def _weights(weights, shape, f):
 def _check_response(response, labels) -> None:
     for row, label in zip(response, labels):
         if not np.all(np.isfinite(row)):
-            raise FitError(f"{label}: the plant response is not finite on the band "
-                           "(a pole on the imaginary axis?); start the band above it")
+            raise FitError(
+                f"{label}: the plant response is not finite on the band (a pole "
+                "on the imaginary axis, or values beyond the range of a double?); "
+                "start the band above the pole, or rescale the model or the band"
+            )
         if np.any(np.abs(row) == 0):
-            raise FitError(f"{label}: the plant response is zero in the band; its inverse is "
-                           "infinite there")
+            raise FitError(
+                f"{label}: the plant response is zero in the band; its inverse is infinite there"
+            )
 
 
 # -- the target ------------------------------------------------------------------------------
-def build_target(plant=None, fs: float = 2000.0, *, plants=None, frf=None, band=None,
-                 grid: int = DEFAULT_GRID, delay: float = 0.0, zoh: bool = False,
-                 dc="auto", weights=None) -> FitTarget:
+def build_target(
+    plant=None,
+    fs: float = 2000.0,
+    *,
+    plants=None,
+    frf=None,
+    band=None,
+    grid: int = DEFAULT_GRID,
+    delay: float = 0.0,
+    zoh: bool = False,
+    dc="auto",
+    weights=None,
+) -> FitTarget:
     """Sample the fit target on its grid.
 
     Parameters
@@ -194,28 +221,42 @@ def build_target(plant=None, fs: float = 2000.0, *, plants=None, frf=None, band=
     grid = integer_in(grid, "grid (number of points)", 2, MAX_GRID, FitError)
     f = np.linspace(lo, hi, grid)
     shift = np.exp(-2j * np.pi * f * tau)
-    with np.errstate(divide="ignore", invalid="ignore"):   # poles on the axis: checked below
+    # poles on the axis (division by zero) or coefficients near the double range (overflow):
+    # both leave values that are not finite, refused below
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         response = np.array([p.freqresp(f) * shift for p in models])
     _check_response(response, [p.name for p in models])
     dc_each = tuple(_plant_dc(p) for p in models)
     known = dc_each[0] if len(set(dc_each)) == 1 else _balanced_dc(dc_each)
     names = ", ".join(p.name for p in models)
     what = f"inverse of {names}" + (f" times e^(jw*{tau:g})" if tau else "")
-    return FitTarget(f, response, _weights(weights, response.shape, f),
-                     tuple(p.name for p in models), _resolve_dc(dc, known, what), dc_each,
-                     tuple(models), tau, "model", what)
+    return FitTarget(
+        f,
+        response,
+        _weights(weights, response.shape, f),
+        tuple(p.name for p in models),
+        _resolve_dc(dc, known, what),
+        dc_each,
+        tuple(models),
+        tau,
+        "model",
+        what,
+    )
 
 
 def _frf_target(frf, models, lo, hi, tau, dc, weights) -> FitTarget:
     if not isinstance(frf, FrequencyResponse):
         frf = read_frf_csv(frf)
     if len(models) > 1:
-        raise FitError("a measured FRF cannot be combined with several plants; "
-                       "fit one FRF, or several models")
+        raise FitError(
+            "a measured FRF cannot be combined with several plants; fit one FRF, or several models"
+        )
     f_all, h_all = frf.f, frf.response
     if f_all[-1] < hi * (1 - 1e-9):
-        raise FitError(f"FRF {frf.name} reaches only {f_all[-1]:g} Hz but the band goes to "
-                       f"{hi:g} Hz: pass a band inside the measured range")
+        raise FitError(
+            f"FRF {frf.name} reaches only {f_all[-1]:g} Hz but the band goes to "
+            f"{hi:g} Hz: pass a band inside the measured range"
+        )
     inside = (f_all >= lo) & (f_all <= hi)
     f = f_all[inside]
     response = (h_all[inside] * np.exp(-2j * np.pi * f * tau))[None, :]
@@ -226,9 +267,18 @@ def _frf_target(frf, models, lo, hi, tau, dc, weights) -> FitTarget:
     elif models:
         known = _plant_dc(models[0])
     what = f"inverse of measured FRF {frf.name}" + (f" times e^(jw*{tau:g})" if tau else "")
-    return FitTarget(f, response, _weights(weights, response.shape, f), (frf.name,),
-                     _resolve_dc(dc, known, what), () if known is None else (known,),
-                     tuple(models), tau, "frf", what)
+    return FitTarget(
+        f,
+        response,
+        _weights(weights, response.shape, f),
+        (frf.name,),
+        _resolve_dc(dc, known, what),
+        () if known is None else (known,),
+        tuple(models),
+        tau,
+        "frf",
+        what,
+    )
 
 
 # -- a controller against the target ---------------------------------------------------------

@@ -16,6 +16,18 @@ from ffgen.identify.identification import (
 from ffgen.identify.plot import plot_identification
 from ffgen.identify.rational import MAX_POLES, WEIGHTINGS, RationalFit, fit_rational
 
-__all__ = ["FRFEstimate", "RationalFit", "IdentificationResult", "estimate_frf",
-           "default_segment", "average_frfs", "fit_rational", "identify", "identify_frf",
-           "plot_identification", "WEIGHTINGS", "MAX_POLES", "LOW_COHERENCE"]
+__all__ = [
+    "FRFEstimate",
+    "RationalFit",
+    "IdentificationResult",
+    "estimate_frf",
+    "default_segment",
+    "average_frfs",
+    "fit_rational",
+    "identify",
+    "identify_frf",
+    "plot_identification",
+    "WEIGHTINGS",
+    "MAX_POLES",
+    "LOW_COHERENCE",
+]

@@ -23,8 +23,14 @@ from ffgen.errors import IdentificationError
 from ffgen.files.records import Record, check_segment
 from ffgen.progress import progress
 
-__all__ = ["FRFEstimate", "estimate_frf", "default_segment", "average_frfs",
-           "response_time_lag", "BATCH_SAMPLES"]
+__all__ = [
+    "FRFEstimate",
+    "estimate_frf",
+    "default_segment",
+    "average_frfs",
+    "response_time_lag",
+    "BATCH_SAMPLES",
+]
 
 #: Welch segments are transformed this many samples at a time (memory for a batch: about
 #: 50 bytes per sample).
@@ -113,14 +119,21 @@ def default_segment(fs: float, n_samples: int) -> int:
 
 def _check_window(window: str, nperseg: int):
     from scipy import signal  # scipy.signal costs about 1 s to import: only an estimate needs it
+
     try:
         return signal.get_window(window, nperseg)
     except (ValueError, TypeError) as exc:
         raise IdentificationError(f"unknown window {window!r} ({exc})") from None
 
 
-def estimate_frf(record: Record, segment: int | None = None, window: str = "hann",
-                 overlap: float = 0.5, *, progress: bool = False) -> FRFEstimate:
+def estimate_frf(
+    record: Record,
+    segment: int | None = None,
+    window: str = "hann",
+    overlap: float = 0.5,
+    *,
+    progress: bool = False,
+) -> FRFEstimate:
     """H1 frequency response estimate of ``record`` with Welch averaging and its coherence.
 
     The segments are processed in batches of about :data:`BATCH_SAMPLES` samples, so the
@@ -157,15 +170,17 @@ def estimate_frf(record: Record, segment: int | None = None, window: str = "hann
         noverlap = nperseg - 1
     n_seg = check_segment(record, nperseg, noverlap)
     win = _check_window(window, nperseg)
-    p_uu, p_yy, p_uy = _welch_sums(record.command, record.measured, win, nperseg,
-                                   nperseg - noverlap, n_seg, progress)
+    p_uu, p_yy, p_uy = _welch_sums(
+        record.command, record.measured, win, nperseg, nperseg - noverlap, n_seg, progress
+    )
     f = np.fft.rfftfreq(nperseg, 1.0 / record.fs)
     tiny = np.finfo(float).tiny
     H = p_uy / np.maximum(p_uu, tiny)
     coherence = np.clip(np.abs(p_uy) ** 2 / np.maximum(p_uu * p_yy, tiny), 0.0, 1.0)
     source = record.source if record.source != "arrays" else f"arrays ({record.label})"
-    return FRFEstimate(f, H, coherence, record.fs, nperseg, noverlap, str(window), n_seg,
-                       record.label, (source,))
+    return FRFEstimate(
+        f, H, coherence, record.fs, nperseg, noverlap, str(window), n_seg, record.label, (source,)
+    )
 
 
 def _welch_sums(u, y, win, nperseg, step, n_seg, show):
@@ -184,13 +199,14 @@ def _welch_sums(u, y, win, nperseg, step, n_seg, show):
     for first in progress(starts, len(starts), "H1 estimate", show, "batch"):
         spectra = []
         for segments in (segments_u, segments_y):
-            seg = segments[first:first + batch] - segments[first:first + batch].mean(
-                axis=1, keepdims=True)
+            seg = segments[first : first + batch] - segments[first : first + batch].mean(
+                axis=1, keepdims=True
+            )
             seg *= win
             spectra.append(np.fft.rfft(seg, axis=1))
         U, Y = spectra
-        s_uu += np.sum(U.real ** 2 + U.imag ** 2, axis=0)
-        s_yy += np.sum(Y.real ** 2 + Y.imag ** 2, axis=0)
+        s_uu += np.sum(U.real**2 + U.imag**2, axis=0)
+        s_yy += np.sum(Y.real**2 + Y.imag**2, axis=0)
         s_uy += np.sum(np.conj(U) * Y, axis=0)
     return s_uu / n_seg, s_yy / n_seg, s_uy / n_seg
 
@@ -206,14 +222,28 @@ def average_frfs(frfs, label: str = "avg") -> FRFEstimate:
         raise IdentificationError("nothing to average")
     first = frfs[0]
     for other in frfs[1:]:
-        if other.fs != first.fs or other.f.shape != first.f.shape \
-                or not np.allclose(other.f, first.f):
+        if (
+            other.fs != first.fs
+            or other.f.shape != first.f.shape
+            or not np.allclose(other.f, first.f)
+        ):
             raise IdentificationError(
                 f"cannot average frequency responses on different grids ({other.label}: fs "
                 f"{other.fs:g} Hz, segment {other.nperseg}; {first.label}: fs {first.fs:g} Hz, "
-                f"segment {first.nperseg})")
+                f"segment {first.nperseg})"
+            )
     H = np.mean([r.H for r in frfs], axis=0)
     coherence = np.min([r.coherence for r in frfs], axis=0)
     sources = tuple(s for r in frfs for s in r.sources)
-    return FRFEstimate(first.f, H, coherence, first.fs, first.nperseg, first.noverlap,
-                       first.window, min(r.n_segments for r in frfs), label, sources)
+    return FRFEstimate(
+        first.f,
+        H,
+        coherence,
+        first.fs,
+        first.nperseg,
+        first.noverlap,
+        first.window,
+        min(r.n_segments for r in frfs),
+        label,
+        sources,
+    )

@@ -36,8 +36,7 @@ from ffgen.fit.solver import succeeded
 from ffgen.identify.frf import FRFEstimate, average_frfs, default_segment, estimate_frf
 from ffgen.identify.rational import RationalFit, fit_rational
 
-__all__ = ["IdentificationResult", "identify", "identify_frf", "LOW_COHERENCE",
-           "POOR_FIT_PERCENT"]
+__all__ = ["IdentificationResult", "identify", "identify_frf", "LOW_COHERENCE", "POOR_FIT_PERCENT"]
 
 LOW_COHERENCE = 0.5  # coherence below this inside the band draws a warning
 POOR_FIT_PERCENT = 20.0  # a weighted RMS fit error above this draws a warning
@@ -90,24 +89,35 @@ class IdentificationResult:
         band_mask = (self.frf.f >= self.band[0]) & (self.frf.f <= self.band[1])
         poles = self.plant.poles()
         return {
-            "name": self.plant.name, "source": self.plant.source, "label": self.frf.label,
+            "name": self.plant.name,
+            "source": self.plant.source,
+            "label": self.frf.label,
             "records": list(self.frf.sources),
-            "num": [float(c) for c in self.plant.num], "den": [float(c) for c in self.plant.den],
-            "n_poles": self.n_poles, "n_zeros": self.n_zeros,
+            "num": [float(c) for c in self.plant.num],
+            "den": [float(c) for c in self.plant.den],
+            "n_poles": self.n_poles,
+            "n_zeros": self.n_zeros,
             "poles": [[float(p.real), float(p.imag)] for p in poles],
             "zeros": [[float(z.real), float(z.imag)] for z in self.plant.zeros()],
-            "dc_gain": self.plant.dc_gain(), "dc_gain_fixed": self.dc_gain,
+            "dc_gain": self.plant.dc_gain(),
+            "dc_gain_fixed": self.dc_gain,
             "fit_error_percent": self.fit.error_percent,
             "max_error_percent": self.fit.max_error_percent,
             "start_error_percent": self.fit.start_error_percent,
-            "band": [self.band[0], self.band[1]], "n_points": self.fit.n_points,
-            "weighting": self.weighting, "sk_iterations": self.fit.sk_iterations,
+            "band": [self.band[0], self.band[1]],
+            "n_points": self.fit.n_points,
+            "weighting": self.weighting,
+            "sk_iterations": self.fit.sk_iterations,
             "solver_status": self.fit.solver_status,
             "reflected_poles": self.fit.reflected_poles,
-            "fs": self.frf.fs, "segment": self.frf.nperseg, "overlap": self.frf.noverlap,
-            "window": self.frf.window, "n_segments": self.frf.n_segments,
-            "min_coherence_in_band": float(np.min(self.frf.coherence[band_mask
-                                                                     & (self.frf.f > 0)])),
+            "fs": self.frf.fs,
+            "segment": self.frf.nperseg,
+            "overlap": self.frf.noverlap,
+            "window": self.frf.window,
+            "n_segments": self.frf.n_segments,
+            "min_coherence_in_band": float(
+                np.min(self.frf.coherence[band_mask & (self.frf.f > 0)])
+            ),
             "response": self.response_table(),
         }
 
@@ -133,35 +143,44 @@ class IdentificationResult:
                 continue
             seen.add(j)
             k = valid[j]
-            rows.append({"f_hz": float(f[k]), "magnitude": float(abs(self.frf.H[k])),
-                         "phase_deg": float(H_phase[j]),
-                         "time_lag_ms": float(-H_phase[j] / 360.0 / f[k] * 1e3),
-                         "coherence": float(self.frf.coherence[k]),
-                         "model_magnitude": float(abs(G_all[j])),
-                         "model_phase_deg": float(G_phase[j]),
-                         "model_time_lag_ms": float(-G_phase[j] / 360.0 / f[k] * 1e3)})
+            rows.append(
+                {
+                    "f_hz": float(f[k]),
+                    "magnitude": float(abs(self.frf.H[k])),
+                    "phase_deg": float(H_phase[j]),
+                    "time_lag_ms": float(-H_phase[j] / 360.0 / f[k] * 1e3),
+                    "coherence": float(self.frf.coherence[k]),
+                    "model_magnitude": float(abs(G_all[j])),
+                    "model_phase_deg": float(G_phase[j]),
+                    "model_time_lag_ms": float(-G_phase[j] / 360.0 / f[k] * 1e3),
+                }
+            )
         return rows
 
     def summary(self) -> str:
         """A few lines for the terminal, with a short magnitude/phase/time-lag table."""
         d = self.to_dict()
         poles = ", ".join(_complex_str(complex(*p)) for p in d["poles"])
-        lines = [f"{self.plant.name}: G(s) = {_poly_text(d['num'])} / ({_poly_text(d['den'])})",
-                 f"  from {', '.join(d['records'])}",
-                 f"  poles (rad/s): {poles}",
-                 f"  DC gain {d['dc_gain']:.6g}{' (fixed)' if self.dc_gain is not None else ''}",
-                 f"  fit error {d['fit_error_percent']:.3f} % RMS, {d['max_error_percent']:.3f} % "
-                 f"max over {d['band'][0]:g}-{d['band'][1]:g} Hz ({d['n_points']} points; "
-                 f"start {d['start_error_percent']:.3f} %; {d['solver_status']})",
-                 f"  H1 estimate: fs {d['fs']:g} Hz, {d['window']} window, segment "
-                 f"{d['segment']}, {d['n_segments']} segments, min coherence in band "
-                 f"{d['min_coherence_in_band']:.4f}",
-                 "      f Hz   |H|  phase deg  lag ms  coher | model |G|  phase deg  lag ms"]
+        lines = [
+            f"{self.plant.name}: G(s) = {_poly_text(d['num'])} / ({_poly_text(d['den'])})",
+            f"  from {', '.join(d['records'])}",
+            f"  poles (rad/s): {poles}",
+            f"  DC gain {d['dc_gain']:.6g}{' (fixed)' if self.dc_gain is not None else ''}",
+            f"  fit error {d['fit_error_percent']:.3f} % RMS, {d['max_error_percent']:.3f} % "
+            f"max over {d['band'][0]:g}-{d['band'][1]:g} Hz ({d['n_points']} points; "
+            f"start {d['start_error_percent']:.3f} %; {d['solver_status']})",
+            f"  H1 estimate: fs {d['fs']:g} Hz, {d['window']} window, segment "
+            f"{d['segment']}, {d['n_segments']} segments, min coherence in band "
+            f"{d['min_coherence_in_band']:.4f}",
+            "      f Hz   |H|  phase deg  lag ms  coher | model |G|  phase deg  lag ms",
+        ]
         for r in d["response"]:
-            lines.append(f"  {r['f_hz']:8.3f} {r['magnitude']:6.3f} {r['phase_deg']:9.2f} "
-                         f"{r['time_lag_ms']:7.3f} {r['coherence']:6.4f} | "
-                         f"{r['model_magnitude']:9.3f} {r['model_phase_deg']:10.2f} "
-                         f"{r['model_time_lag_ms']:7.3f}")
+            lines.append(
+                f"  {r['f_hz']:8.3f} {r['magnitude']:6.3f} {r['phase_deg']:9.2f} "
+                f"{r['time_lag_ms']:7.3f} {r['coherence']:6.4f} | "
+                f"{r['model_magnitude']:9.3f} {r['model_phase_deg']:10.2f} "
+                f"{r['model_time_lag_ms']:7.3f}"
+            )
         return "\n".join(lines)
 
 
@@ -180,19 +199,32 @@ def _poly_text(coeffs) -> str:
     return " + ".join(terms).replace("+ -", "- ")
 
 
-def identify_frf(frf: FRFEstimate, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0),
-                 weighting: str = "coherence", dc_gain: float | None = None,
-                 name: str | None = None, refine: bool = True) -> IdentificationResult:
+def identify_frf(
+    frf: FRFEstimate,
+    n_poles: int,
+    n_zeros: int = 0,
+    band=(0.0, 40.0),
+    weighting: str = "coherence",
+    dc_gain: float | None = None,
+    name: str | None = None,
+    refine: bool = True,
+) -> IdentificationResult:
     """Fit a model to a measured frequency response; see :func:`fit_rational`."""
     band = frequency_band(band, frf.fs / 2, IdentificationError)
     # small least-squares problems: one BLAS thread, the same model on every machine
     with threadpool_limits(limits=1, user_api="blas"):
-        fit = fit_rational(frf.f, frf.H, n_poles, n_zeros, band, frf.coherence, weighting,
-                           dc_gain, refine)
-    what = ", ".join(frf.sources) if len(frf.sources) == 1 else \
-        "the average of " + ", ".join(frf.sources)
-    source = (f"identified from {what} ({n_poles} poles, {n_zeros} zeros, "
-              f"{fit.band[0]:g}-{fit.band[1]:g} Hz, fit error {fit.error_percent:.3g} %)")
+        fit = fit_rational(
+            frf.f, frf.H, n_poles, n_zeros, band, frf.coherence, weighting, dc_gain, refine
+        )
+    what = (
+        ", ".join(frf.sources)
+        if len(frf.sources) == 1
+        else "the average of " + ", ".join(frf.sources)
+    )
+    source = (
+        f"identified from {what} ({n_poles} poles, {n_zeros} zeros, "
+        f"{fit.band[0]:g}-{fit.band[1]:g} Hz, fit error {fit.error_percent:.3g} %)"
+    )
     plant = Plant.from_coeffs(fit.num, fit.den, name=name or frf.label, source=source)
     _warn_about(frf, fit, dc_gain)
     return IdentificationResult(plant, frf, fit, int(n_poles), int(n_zeros), dc_gain, weighting)
@@ -204,29 +236,54 @@ def _warn_about(frf: FRFEstimate, fit: RationalFit, dc_gain) -> None:
     sel = np.flatnonzero((frf.f > 0) & (frf.f >= lo) & (frf.f <= hi))
     worst = sel[np.argmin(frf.coherence[sel])]
     if frf.coherence[worst] < LOW_COHERENCE:
-        warnings.warn(f"{frf.label}: coherence falls to {frf.coherence[worst]:.2f} at "
-                      f"{frf.f[worst]:g} Hz inside the band {lo:g}-{hi:g} Hz; is the record "
-                      "excited there?", FFGenWarning, stacklevel=3)
+        warnings.warn(
+            f"{frf.label}: coherence falls to {frf.coherence[worst]:.2f} at "
+            f"{frf.f[worst]:g} Hz inside the band {lo:g}-{hi:g} Hz; is the record "
+            "excited there?",
+            FFGenWarning,
+            stacklevel=3,
+        )
     status = fit.solver_status.split(";")[0]
     if status != "not refined" and not succeeded(status):
-        warnings.warn(f"{frf.label}: the nonlinear refinement ended with "
-                      f"{fit.solver_status}", FFGenWarning, stacklevel=3)
+        warnings.warn(
+            f"{frf.label}: the nonlinear refinement ended with {fit.solver_status}",
+            FFGenWarning,
+            stacklevel=3,
+        )
     low = complex(frf.H[sel[0]])
     if dc_gain is not None and not 0.5 <= dc_gain / low.real <= 2.0:
-        warnings.warn(f"{frf.label}: the imposed DC gain {dc_gain:g} contradicts the measured "
-                      f"response at {frf.f[sel[0]]:g} Hz ({low.real:.3g}{low.imag:+.3g}j); fit "
-                      f"error {fit.error_percent:.3g} %", FFGenWarning, stacklevel=3)
+        warnings.warn(
+            f"{frf.label}: the imposed DC gain {dc_gain:g} contradicts the measured "
+            f"response at {frf.f[sel[0]]:g} Hz ({low.real:.3g}{low.imag:+.3g}j); fit "
+            f"error {fit.error_percent:.3g} %",
+            FFGenWarning,
+            stacklevel=3,
+        )
     elif fit.error_percent > POOR_FIT_PERCENT:
-        warnings.warn(f"{frf.label}: fit error {fit.error_percent:.3g} % RMS over "
-                      f"{lo:g}-{hi:g} Hz; the model does not describe the measurement (try "
-                      "other orders or another band)", FFGenWarning, stacklevel=3)
+        warnings.warn(
+            f"{frf.label}: fit error {fit.error_percent:.3g} % RMS over "
+            f"{lo:g}-{hi:g} Hz; the model does not describe the measurement (try "
+            "other orders or another band)",
+            FFGenWarning,
+            stacklevel=3,
+        )
 
 
-def identify(records, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0),
-             segment: int | None = None, window: str = "hann", overlap: float = 0.5,
-             weighting: str = "coherence", dc_gain: float | None = None,
-             average: bool = False, name: str | None = None, refine: bool = True,
-             progress: bool = False):
+def identify(
+    records,
+    n_poles: int,
+    n_zeros: int = 0,
+    band=(0.0, 40.0),
+    segment: int | None = None,
+    window: str = "hann",
+    overlap: float = 0.5,
+    weighting: str = "coherence",
+    dc_gain: float | None = None,
+    average: bool = False,
+    name: str | None = None,
+    refine: bool = True,
+    progress: bool = False,
+):
     """Identify models from one or more records.
 
     Parameters
@@ -266,10 +323,13 @@ def identify(records, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0),
         segment = default_segment(records[0].fs, min(r.n_samples for r in records))
     frfs = [estimate_frf(r, segment, window, overlap, progress=progress) for r in records]
     single_name = name if (name and len(records) == 1) else None
-    results = [identify_frf(frf, n_poles, n_zeros, band, weighting, dc_gain, single_name,
-                            refine) for frf in frfs]
+    results = [
+        identify_frf(frf, n_poles, n_zeros, band, weighting, dc_gain, single_name, refine)
+        for frf in frfs
+    ]
     if average:
         avg = average_frfs(frfs, label=name or "avg")
-        results.append(identify_frf(avg, n_poles, n_zeros, band, weighting, dc_gain,
-                                    name or "avg", refine))
+        results.append(
+            identify_frf(avg, n_poles, n_zeros, band, weighting, dc_gain, name or "avg", refine)
+        )
     return results

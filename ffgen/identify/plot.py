@@ -28,8 +28,9 @@ __all__ = ["plot_identification"]
 _MODEL_STYLE = {"color": "k", "linestyle": (0, (5, 2)), "linewidth": 1.0, "zorder": 20}
 
 
-def plot_identification(results, path=None, f_max: float | None = None,
-                        options: PlotOptions | None = None):
+def plot_identification(
+    results, path=None, f_max: float | None = None, options: PlotOptions | None = None
+):
     """Fig. 8 style figure: magnitude, phase, time lag and coherence, measured (one line style
     and marker per record) and identified model (dashed black, drawn on top) for each result.
 
@@ -63,7 +64,7 @@ def plot_identification(results, path=None, f_max: float | None = None,
         Gm = r.plant.freqresp(f)
         H = r.frf.H[sel]
         style = trace_style(i)
-        line, = axes[0].plot(f, magnitude(H, options), label=f"{r.frf.label} measured", **style)
+        (line,) = axes[0].plot(f, magnitude(H, options), label=f"{r.frf.label} measured", **style)
         axes[0].plot(f, magnitude(Gm, options), **_MODEL_STYLE)
         style["color"] = line.get_color()
         axes[1].plot(f, np.degrees(np.unwrap(np.angle(H))), **style)

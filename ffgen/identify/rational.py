@@ -97,15 +97,17 @@ class RationalFit:
 
 def _check_orders(n_poles, n_zeros):
     n = integer_in(n_poles, "number of poles", 1, MAX_POLES, IdentificationError)
-    m = integer_in(n_zeros, "number of zeros (at most the number of poles)", 0, n,
-                   IdentificationError)
+    m = integer_in(
+        n_zeros, "number of zeros (at most the number of poles)", 0, n, IdentificationError
+    )
     return n, m
 
 
 def _weights(coherence, n, weighting):
     if weighting not in WEIGHTINGS:
-        raise IdentificationError(f"weighting must be one of {', '.join(WEIGHTINGS)}, "
-                                  f"got {weighting!r}")
+        raise IdentificationError(
+            f"weighting must be one of {', '.join(WEIGHTINGS)}, got {weighting!r}"
+        )
     if weighting == "none" or coherence is None:
         return np.ones(n)
     w = np.clip(np.asarray(coherence, dtype=float), 0.0, 1.0)
@@ -130,11 +132,11 @@ def _linear_problem(sn, H, rw, n, m, dc_gain):
     """Rows of the error r (B - H A) for the shared core (ascending powers of sn), and the
     DC constraint b_0 = g a_0."""
     powers = _powers(sn, max(n, m))
-    den_basis = powers[:, :n + 1]
+    den_basis = powers[:, : n + 1]
     dc = None
-    if dc_gain is not None:       # s = 0: B(0) = b_0, A(0) = a_0
+    if dc_gain is not None:  # s = 0: B(0) = b_0, A(0) = a_0
         dc = DCConstraint(np.eye(m + 1)[0], np.eye(n + 1)[0], dc_gain)
-    return rw[:, None] * powers[:, :m + 1], (rw * H)[:, None] * den_basis, den_basis, dc
+    return rw[:, None] * powers[:, : m + 1], (rw * H)[:, None] * den_basis, den_basis, dc
 
 
 def _levy_sk(sn, H, rw, n, m, dc_gain, iterations):
@@ -143,8 +145,9 @@ def _levy_sk(sn, H, rw, n, m, dc_gain, iterations):
     Returns (a ascending, iterations run).
     """
     num_cols, den_cols, den_basis, dc = _linear_problem(sn, H, rw, n, m, dc_gain)
-    _, a, passes = sk_denominator(num_cols, den_cols, den_basis, fixed=n, dc=dc,
-                                  iterations=iterations)
+    _, a, passes = sk_denominator(
+        num_cols, den_cols, den_basis, fixed=n, dc=dc, iterations=iterations
+    )
     return a, passes
 
 
@@ -153,7 +156,7 @@ def _numerator_for(sn, H, rw, a, m, dc_gain):
     num_cols, den_cols, den_basis, dc = _linear_problem(sn, H, rw, len(a) - 1, m, dc_gain)
     b = numerator_for(num_cols, den_cols, den_basis, a, dc)
     if dc_gain is not None:
-        b[0] = dc_gain * a[0]       # exact, not to the rounding of the null-space solve
+        b[0] = dc_gain * a[0]  # exact, not to the rounding of the null-space solve
     return b
 
 
@@ -166,8 +169,9 @@ def _stable_factors(a):
     scale = max(1e-6, float(np.max(np.abs(roots)))) if roots.size else 1.0
     reflected = int(np.sum(roots.real >= 0))
     floor = 1e-6 * scale
-    roots = np.where(roots.real >= -floor, -np.maximum(np.abs(roots.real), floor) + 1j * roots.imag,
-                     roots)
+    roots = np.where(
+        roots.real >= -floor, -np.maximum(np.abs(roots.real), floor) + 1j * roots.imag, roots
+    )
     tol = 1e-9 * scale
     upper = sorted((r for r in roots if r.imag > tol), key=lambda r: abs(r))
     real = sorted(float(r.real) for r in roots if abs(r.imag) <= tol)
@@ -198,7 +202,7 @@ def _refine(wn, H, w, quads, lin, b0, m, dc_gain):
     Dr, Di = ca.DM.ones(wn.size), ca.DM.zeros(wn.size)
     d0 = 1
     for i in range(nq):
-        qr, qi = ca.exp(beta[i]) - W ** 2, ca.exp(alpha[i]) * W
+        qr, qi = ca.exp(beta[i]) - W**2, ca.exp(alpha[i]) * W
         Dr, Di = Dr * qr - Di * qi, Dr * qi + Di * qr
         d0 = d0 * ca.exp(beta[i])
     if lin is not None:
@@ -210,9 +214,9 @@ def _refine(wn, H, w, quads, lin, b0, m, dc_gain):
     for j in range(m + 1):
         bj = dc_gain * d0 if (j == 0 and dc_gain is not None) else bvar[j - first_b]
         cr, ci = round(math.cos(j * math.pi / 2)), round(math.sin(j * math.pi / 2))
-        Nr = Nr + bj * cr * ca.DM(wn ** j)
-        Ni = Ni + bj * ci * ca.DM(wn ** j)
-    den2 = Dr ** 2 + Di ** 2
+        Nr = Nr + bj * cr * ca.DM(wn**j)
+        Ni = Ni + bj * ci * ca.DM(wn**j)
+    den2 = Dr**2 + Di**2
     Gr = (Nr * Dr + Ni * Di) / den2
     Gi = (Ni * Dr - Nr * Di) / den2
     weight = ca.DM(w / np.abs(H) ** 2 / np.sum(w))
@@ -232,11 +236,13 @@ def _refine(wn, H, w, quads, lin, b0, m, dc_gain):
     opti.minimize(J / max(J0, 1e-300))  # scaled so Ipopt's tolerances are relative
     value, stats = run_ipopt(opti, ipopt_options(_REFINE_MAX_ITER, _REFINE_TOL))
     status = stats.get("return_status", "failed")
-    q_out = [(math.exp(float(value(alpha[i]))), math.exp(float(value(beta[i]))))
-             for i in range(nq)]
+    q_out = [(math.exp(float(value(alpha[i]))), math.exp(float(value(beta[i])))) for i in range(nq)]
     lin_out = math.exp(float(value(gamma))) if lin is not None else None
-    b_free = np.atleast_1d(np.asarray(value(bvar), dtype=float)).ravel() \
-        if bvar is not None else np.zeros(0)
+    b_free = (
+        np.atleast_1d(np.asarray(value(bvar), dtype=float)).ravel()
+        if bvar is not None
+        else np.zeros(0)
+    )
     return q_out, lin_out, b_free, str(status)
 
 
@@ -254,9 +260,18 @@ def _round_sig(x, digits=SIGNIFICANT_DIGITS):
     return float(f"{x:.{digits - 1}e}") if x != 0 and math.isfinite(x) else float(x)
 
 
-def fit_rational(f, H, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0), coherence=None,
-                 weighting: str = "coherence", dc_gain: float | None = None,
-                 refine: bool = True, sk_iterations: int = SK_ITERATIONS) -> RationalFit:
+def fit_rational(
+    f,
+    H,
+    n_poles: int,
+    n_zeros: int = 0,
+    band=(0.0, 40.0),
+    coherence=None,
+    weighting: str = "coherence",
+    dc_gain: float | None = None,
+    refine: bool = True,
+    sk_iterations: int = SK_ITERATIONS,
+) -> RationalFit:
     """Fit ``G(s) = B(s)/A(s)`` (``n_zeros``, ``n_poles``; stable poles) to ``H`` over ``band``.
 
     Parameters
@@ -290,8 +305,9 @@ def fit_rational(f, H, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0), coheren
         raise IdentificationError("f and H must be 1-D arrays of the same length")
     if not (np.all(np.isfinite(f)) and np.all(np.isfinite(H))):
         raise IdentificationError("frequency response has non-finite values")
-    lo, hi = frequency_band(band, float(np.max(f)), IdentificationError,
-                            "the highest frequency of the data")
+    lo, hi = frequency_band(
+        band, float(np.max(f)), IdentificationError, "the highest frequency of the data"
+    )
     if dc_gain is not None:
         dc_gain = float(dc_gain)
         if not math.isfinite(dc_gain) or dc_gain == 0:
@@ -303,7 +319,8 @@ def fit_rational(f, H, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0), coheren
     if n_params > n_points:
         raise IdentificationError(
             f"{n_params} model parameters but only {n_points} frequency points in the band "
-            f"{lo:g}-{hi:g} Hz; widen the band, lengthen the segment or lower the orders")
+            f"{lo:g}-{hi:g} Hz; widen the band, lengthen the segment or lower the orders"
+        )
     fk, Hk, wk = f[mask], H[mask], w_all[mask]
     omega0 = 2 * np.pi * hi
     wn = 2 * np.pi * fk / omega0
@@ -321,8 +338,7 @@ def fit_rational(f, H, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0), coheren
     if refine:
         q2, lin2, b_free, status = _refine(wn, Hk, wk, quads, lin, b_start, m, dc_gain)
         a_ref = _denominator(q2, lin2)
-        b_ref = np.concatenate([[dc_gain * a_ref[0]], b_free]) if dc_gain is not None \
-            else b_free
+        b_ref = np.concatenate([[dc_gain * a_ref[0]], b_free]) if dc_gain is not None else b_free
         G_ref = np.polyval(b_ref[::-1], sn) / np.polyval(a_ref[::-1], sn)
         if np.all(np.isfinite(G_ref)) and _rel_error(G_ref, Hk, wk)[0] <= start_err:
             a_fin, b_fin = a_ref, b_ref
@@ -332,12 +348,12 @@ def fit_rational(f, H, n_poles: int, n_zeros: int = 0, band=(0.0, 40.0), coheren
     den = [_round_sig(a_fin[k] * omega0 ** (n - k)) for k in range(n, -1, -1)]
     num = [_round_sig(b_fin[k] * omega0 ** (n - k)) for k in range(m, -1, -1)]
     if num[0] == 0:
-        raise IdentificationError("fitted numerator has a zero leading coefficient; "
-                                  "lower the number of zeros")
+        raise IdentificationError(
+            "fitted numerator has a zero leading coefficient; lower the number of zeros"
+        )
     s = 2j * np.pi * fk
     G = np.polyval(num, s) / np.polyval(den, s)
     err, err_max = _rel_error(G, Hk, wk)
-    return RationalFit(tuple(num), tuple(den), (lo, hi), n_points, err, err_max, start_err,
-                       its, status, reflected)
-
-
+    return RationalFit(
+        tuple(num), tuple(den), (lo, hi), n_points, err, err_max, start_err, its, status, reflected
+    )

@@ -46,8 +46,8 @@ from ffgen.derive.design import design
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import Plant
 from ffgen.errors import EvaluationError, FFGenError
-from ffgen.plotting import PlotOptions
 from ffgen.files.folder import check_report_folder, staged_folder
+from ffgen.plotting import PlotOptions
 from ffgen.report.figures import plot_lqg_tracking, plot_pulse_history
 from ffgen.report.tables import coefficient_table
 from ffgen.report.virtual_table3 import (
@@ -103,15 +103,32 @@ def paper_setup() -> ReportSetup:
     """The paper's setting (Section 5.2): avgA BDM at 2000 Hz; the pulse, 0.0 A and 2.5 A."""
     settings = TableSettings()
     model = Plant.builtin("avgA")
-    main = design(model, settings.fs, method="bdm", accuracy=settings.accuracy,
-                  discretization=settings.discretization)
-    return ReportSetup(main, model, tuple(paper_conditions()), settings,
-                       "the paper's setting (Section 5.2)", paper=True)
+    main = design(
+        model,
+        settings.fs,
+        method="bdm",
+        accuracy=settings.accuracy,
+        discretization=settings.discretization,
+    )
+    return ReportSetup(
+        main,
+        model,
+        tuple(paper_conditions()),
+        settings,
+        "the paper's setting (Section 5.2)",
+        paper=True,
+    )
 
 
-def write_report(setup: ReportSetup | None, out_dir, *, force: bool = False,
-                 seconds: float | None = None, plots: PlotOptions | None = None,
-                 progress: bool = False) -> dict:
+def write_report(
+    setup: ReportSetup | None,
+    out_dir,
+    *,
+    force: bool = False,
+    seconds: float | None = None,
+    plots: PlotOptions | None = None,
+    progress: bool = False,
+) -> dict:
     """Write the report folder; returns {"report": path, "files": [...], "table": [...], ...}.
 
     Parameters
@@ -150,14 +167,20 @@ def write_report(setup: ReportSetup | None, out_dir, *, force: bool = False,
     # small matrices throughout: one BLAS thread, the same report on every machine
     with threadpool_limits(limits=1, user_api="blas"), staged_folder(out_dir) as folder:
         table, files = _build(setup, settings, folder, plots, progress)
-    return {"report": str(out_dir / "report.md"), "files": sorted(files),
-            "seconds_wall": time.perf_counter() - start,
-            "table": [{k: r[k] for k in ("condition", "row", "controller", "lqg", "paper_key",
-                                         "rms")}
-                      for r in table.rows],
-            "lqg_ratios": [{"condition": c, "band": list(settings.bands[k]), "ratio": q}
-                           for c, k, q in lqg_ratios(table)],
-            "notes": table.notes}
+    return {
+        "report": str(out_dir / "report.md"),
+        "files": sorted(files),
+        "seconds_wall": time.perf_counter() - start,
+        "table": [
+            {k: r[k] for k in ("condition", "row", "controller", "lqg", "paper_key", "rms")}
+            for r in table.rows
+        ],
+        "lqg_ratios": [
+            {"condition": c, "band": list(settings.bands[k]), "ratio": q}
+            for c, k, q in lqg_ratios(table)
+        ],
+        "notes": table.notes,
+    }
 
 
 def _check_work(setup: ReportSetup, settings: TableSettings) -> None:
@@ -168,13 +191,16 @@ def _check_work(setup: ReportSetup, settings: TableSettings) -> None:
     runs = simulations(setup.conditions, setup.model, settings, extra=setup.design) + 2
     if runs * n > MAX_REPORT_SAMPLES:
         most = MAX_REPORT_SAMPLES / runs / settings.fs
-        raise EvaluationError(f"the report runs {runs} simulations of {n:.3g} samples "
-                              f"({runs * n:.3g} in all), more than the {MAX_REPORT_SAMPLES:.3g} "
-                              f"ffgen simulates for one report; {remedy} to at most {most:.0f} s")
+        raise EvaluationError(
+            f"the report runs {runs} simulations of {n:.3g} samples "
+            f"({runs * n:.3g} in all), more than the {MAX_REPORT_SAMPLES:.3g} "
+            f"ffgen simulates for one report; {remedy} to at most {most:.0f} s"
+        )
 
 
-def _build(setup: ReportSetup, settings: TableSettings, folder: Path, plots: PlotOptions,
-           progress: bool):
+def _build(
+    setup: ReportSetup, settings: TableSettings, folder: Path, plots: PlotOptions, progress: bool
+):
     """Compute everything and write report.md + figures into ``folder``."""
     main, model, conditions, paper = setup.design, setup.model, setup.conditions, setup.paper
     fs = settings.fs
@@ -184,18 +210,30 @@ def _build(setup: ReportSetup, settings: TableSettings, folder: Path, plots: Plo
         plain = (plain.b, plain.a) == (main.b, main.a)
     except FFGenError:
         plain = False
-    table = virtual_table3(conditions, model, settings, progress=progress,
-                           extra=None if plain else main)
+    table = virtual_table3(
+        conditions, model, settings, progress=progress, extra=None if plain else main
+    )
     ext = plots.suffix
     files = []
-    md = [f"# ffgen evaluation report: {setup.title}", "",
-          "Generated by ffgen; virtual tests on the plant models, not measurements.", ""]
+    md = [
+        f"# ffgen evaluation report: {setup.title}",
+        "",
+        "Generated by ffgen; virtual tests on the plant models, not measurements.",
+        "",
+    ]
 
     # -- the design
-    md += ["## Design", "", f"- plant: `{model.describe()}` ({model.source})",
-           f"- sampling: fs = {fs:g} Hz",
-           f"- method: {main.method}" + (f", accuracy {main.accuracy}" if main.accuracy else ""),
-           f"- design name: `{main.name}`", "", coefficient_table(main, fmt="markdown"), ""]
+    md += [
+        "## Design",
+        "",
+        f"- plant: `{model.describe()}` ({model.source})",
+        f"- sampling: fs = {fs:g} Hz",
+        f"- method: {main.method}" + (f", accuracy {main.accuracy}" if main.accuracy else ""),
+        f"- design name: `{main.name}`",
+        "",
+        coefficient_table(main, fmt="markdown"),
+        "",
+    ]
 
     # -- frequency plots
     ffs = [main]
@@ -214,18 +252,34 @@ def _build(setup: ReportSetup, settings: TableSettings, folder: Path, plots: Plo
     if with_target:
         plot_controllers(with_target, folder / f"controllers{ext}", band_hz=band, options=plots)
         files.append(f"controllers{ext}")
-        md += [f"Discrete controllers against the continuous inverse of {model.name} "
-               f"(0-{band:g} Hz):", "", f"![controllers](controllers{ext})", ""]
+        md += [
+            f"Discrete controllers against the continuous inverse of {model.name} (0-{band:g} Hz):",
+            "",
+            f"![controllers](controllers{ext})",
+            "",
+        ]
     rates = _rate_designs(model, fs, settings)
     if len(rates) > 1:
-        plot_controllers(rates, folder / f"controllers_fs{ext}", band_hz=band,
-                         title="BDM controllers at several sampling rates (Fig. 6)",
-                         options=plots)
+        plot_controllers(
+            rates,
+            folder / f"controllers_fs{ext}",
+            band_hz=band,
+            title="BDM controllers at several sampling rates (Fig. 6)",
+            options=plots,
+        )
         files.append(f"controllers_fs{ext}")
-        md += ["The BDM design at several sampling rates approaches the continuous inverse as fs "
-               "grows (Fig. 6):", "", f"![sampling rates](controllers_fs{ext})", ""]
-    md += ["| Controller | plant | max magnitude error (%) | max phase error (deg) | "
-           "max time-lag error (ms) |", "|---|---|---|---|---|"]
+        md += [
+            "The BDM design at several sampling rates approaches the continuous inverse as fs "
+            "grows (Fig. 6):",
+            "",
+            f"![sampling rates](controllers_fs{ext})",
+            "",
+        ]
+    md += [
+        "| Controller | plant | max magnitude error (%) | max phase error (deg) | "
+        "max time-lag error (ms) |",
+        "|---|---|---|---|---|",
+    ]
     plants = _unique([c.plant for c in conditions] + [c.pulse[0] for c in conditions if c.pulse])
     for plant in plants:
         name = f"loop_{_slug(plant.name)}{ext}"
@@ -233,33 +287,55 @@ def _build(setup: ReportSetup, settings: TableSettings, folder: Path, plots: Plo
         files.append(name)
         for ff in ffs:
             m = evaluate_design(ff, band, plant)["loop"]
-            md.append(f"| {ff.name} | {plant.name} | {100 * m['max_mag_error']:.2f} | "
-                      f"{m['max_phase_error_deg']:.2f} | {m['max_lag_error_ms']:.3f} |")
-    md += ["", "Controller x sampled plant (ZOH) against the ideal 1, 0-"
-           f"{band:g} Hz: the hold adds half a sample of delay ({500 / fs:.3g} ms) that "
-           "the stencil designs do not compensate.", ""]
+            md.append(
+                f"| {ff.name} | {plant.name} | {100 * m['max_mag_error']:.2f} | "
+                f"{m['max_phase_error_deg']:.2f} | {m['max_lag_error_ms']:.3f} |"
+            )
+    md += [
+        "",
+        "Controller x sampled plant (ZOH) against the ideal 1, 0-"
+        f"{band:g} Hz: the hold adds half a sample of delay ({500 / fs:.3g} ms) that "
+        "the stencil designs do not compensate.",
+        "",
+    ]
     md += [f"![loop {p.name}](loop_{_slug(p.name)}{ext})" for p in plants] + [""]
     if table.lqg is not None:
         name = f"lqg_tracking{ext}"
-        plot_lqg_tracking(table.lqg, designs.get(model, "bdm"), plants, band, folder / name,
-                          plots)
+        plot_lqg_tracking(table.lqg, designs.get(model, "bdm"), plants, band, folder / name, plots)
         files.append(name)
-        md += ["## LQG feedback", "", _lqg_text(table.lqg, plants), "",
-               f"![LQG tracking response]({name})", ""]
+        md += [
+            "## LQG feedback",
+            "",
+            _lqg_text(table.lqg, plants),
+            "",
+            f"![LQG tracking response]({name})",
+            "",
+        ]
 
     # -- virtual Table 3
     s = settings
-    md += ["## Virtual Table 3", "",
-           f"RMS tracking error (Eq. 41, %) of virtual tests: BLWN references of "
-           f"{1e3 * s.rms_m:g} mm RMS, {s.seconds:g} s, seed {s.seed}, tapered to start and end "
-           f"at rest; plant driven through a zero-order hold at {s.fs:g} Hz; measured sample "
-           "compared with the desired one at the same instant"
-           + (f"; {1e6 * s.noise_std:g} µm RMS noise on the fed-back measurement" if s.noise_std
-              else "") + ".", ""]
+    md += [
+        "## Virtual Table 3",
+        "",
+        f"RMS tracking error (Eq. 41, %) of virtual tests: BLWN references of "
+        f"{1e3 * s.rms_m:g} mm RMS, {s.seconds:g} s, seed {s.seed}, tapered to start and end "
+        f"at rest; plant driven through a zero-order hold at {s.fs:g} Hz; measured sample "
+        "compared with the desired one at the same instant"
+        + (
+            f"; {1e6 * s.noise_std:g} µm RMS noise on the fed-back measurement"
+            if s.noise_std
+            else ""
+        )
+        + ".",
+        "",
+    ]
     md.append(table3_markdown(table, paper=paper))
     if paper:
-        md += ["The 'paper' columns are the measured values of the paper's Table 3 (MR damper "
-               "rig); the virtual figures come from the identified linear models only.", ""]
+        md += [
+            "The 'paper' columns are the measured values of the paper's Table 3 (MR damper "
+            "rig); the virtual figures come from the identified linear models only.",
+            "",
+        ]
     md += _explanations(table)
     if table.notes:
         md += ["Rows left out:", ""] + [f"- {n}" for n in table.notes] + [""]
@@ -268,11 +344,22 @@ def _build(setup: ReportSetup, settings: TableSettings, folder: Path, plots: Plo
     pulsed = [c for c in conditions if c.pulse]
     if pulsed and table.lqg is not None:
         name = f"pulse_time_history{ext}"
-        plot_pulse_history(pulsed[0], designs.get(model, "bdm"), table.lqg, settings,
-                           folder / name, plots, progress)
+        plot_pulse_history(
+            pulsed[0],
+            designs.get(model, "bdm"),
+            table.lqg,
+            settings,
+            folder / name,
+            plots,
+            progress,
+        )
         files.append(name)
-        md += ["## Tracking during the current pulse (Fig. 11, virtually)", "",
-               f"![pulse]({name})", ""]
+        md += [
+            "## Tracking during the current pulse (Fig. 11, virtually)",
+            "",
+            f"![pulse]({name})",
+            "",
+        ]
     md += [f"Computed in {table.seconds_wall:.1f} s (tracking simulations).", ""]
     (folder / "report.md").write_text("\n".join(md), encoding="utf-8")
     files.append("report.md")
@@ -284,9 +371,16 @@ def _rate_designs(model, fs, settings):
     out = []
     for rate in (fs / 2, fs, 2 * fs):
         try:
-            out.append(design(model, rate, method="bdm", accuracy=settings.accuracy,
-                              discretization=settings.discretization,
-                              name=f"ff_bdm_{int(round(rate))}Hz"))
+            out.append(
+                design(
+                    model,
+                    rate,
+                    method="bdm",
+                    accuracy=settings.accuracy,
+                    discretization=settings.discretization,
+                    name=f"ff_bdm_{int(round(rate))}Hz",
+                )
+            )
         except FFGenError:
             continue
     return out
@@ -294,19 +388,26 @@ def _rate_designs(model, fs, settings):
 
 def _explanations(table: Table3) -> list:
     s = table.settings
-    floors = ", ".join(f"{hold_delay_floor_percent(b, s.fs):.2f} % ({band_label(b)})"
-                       for b in s.bands)
-    lines = ["How to read it:", "",
-             f"- The zero-order hold delays the command by half a sample ({500 / s.fs:.3g} ms); "
-             f"a pure delay of that size alone gives an RMS error of {floors}. The BDM/CDM "
-             "designs invert the continuous model and leave this delay uncompensated; the "
-             "ZOH-aware fit compensates it, hence its smaller errors on its own model.",
-             "- Model mismatch: a controller on a plant other than its model (the average model "
-             "on the 0.0 A or 2.5 A plant, and during the pulse) adds the gain and phase "
-             "difference between the models; the LQG feedback removes most of it at low "
-             "frequency (integral action) and less towards its crossover"
-             + (f" ({table.lqg.margins()['crossover_hz']:.1f} Hz)." if table.lqg is not None
-                and "crossover_hz" in table.lqg.margins() else ".")]
+    floors = ", ".join(
+        f"{hold_delay_floor_percent(b, s.fs):.2f} % ({band_label(b)})" for b in s.bands
+    )
+    lines = [
+        "How to read it:",
+        "",
+        f"- The zero-order hold delays the command by half a sample ({500 / s.fs:.3g} ms); "
+        f"a pure delay of that size alone gives an RMS error of {floors}. The BDM/CDM "
+        "designs invert the continuous model and leave this delay uncompensated; the "
+        "ZOH-aware fit compensates it, hence its smaller errors on its own model.",
+        "- Model mismatch: a controller on a plant other than its model (the average model "
+        "on the 0.0 A or 2.5 A plant, and during the pulse) adds the gain and phase "
+        "difference between the models; the LQG feedback removes most of it at low "
+        "frequency (integral action) and less towards its crossover"
+        + (
+            f" ({table.lqg.margins()['crossover_hz']:.1f} Hz)."
+            if table.lqg is not None and "crossover_hz" in table.lqg.margins()
+            else "."
+        ),
+    ]
     ratios = lqg_ratios(table)
     if ratios:
         txt = ", ".join(f"{c} {band_label(s.bands[k])}: {q:.2f}" for c, k, q in ratios)
@@ -320,14 +421,18 @@ def _lqg_text(lqg, plants) -> str:
     for p in plants:
         m = lqg.margins(p)
         if "crossover_hz" in m:
-            figures.append(f"{p.name}: crossover {m['crossover_hz']:.1f} Hz, phase margin "
-                           f"{m['phase_margin_deg']:.0f} deg, peak sensitivity "
-                           f"{m['peak_sensitivity']:.2f}")
+            figures.append(
+                f"{p.name}: crossover {m['crossover_hz']:.1f} Hz, phase margin "
+                f"{m['phase_margin_deg']:.0f} deg, peak sensitivity "
+                f"{m['peak_sensitivity']:.2f}"
+            )
     weights = ", ".join(f"{k} = {v:g}" for k, v in lqg.weights)
-    return (f"LQG on the tracking error designed on {lqg.plant.name} ({lqg.n_states} states: "
-            f"plant + input-disturbance random walk; {weights}). Closed-loop spectral radius "
-            f"(< 1 = stable): {radius}. Loop: {'; '.join(figures) or 'no crossover'}. "
-            "Tracking response y/r with the BDM feedforward, with and without the feedback:")
+    return (
+        f"LQG on the tracking error designed on {lqg.plant.name} ({lqg.n_states} states: "
+        f"plant + input-disturbance random walk; {weights}). Closed-loop spectral radius "
+        f"(< 1 = stable): {radius}. Loop: {'; '.join(figures) or 'no crossover'}. "
+        "Tracking response y/r with the BDM feedforward, with and without the feedback:"
+    )
 
 
 def _unique(plants):

@@ -31,8 +31,9 @@ __all__ = ["plot_lqg_tracking", "plot_pulse_history", "PULSE_WINDOW_S"]
 PULSE_WINDOW_S = (4.0, 8.0)
 
 
-def plot_lqg_tracking(lqg, ff, plants, band_hz: float, path,
-                      options: PlotOptions | None = None) -> None:
+def plot_lqg_tracking(
+    lqg, ff, plants, band_hz: float, path, options: PlotOptions | None = None
+) -> None:
     """Figure: tracking response y/r (magnitude, time lag) of ``ff`` on each plant (ZOH), with
     and without the LQG feedback ``lqg``, from 0 to ``band_hz``."""
     options = options or PlotOptions()
@@ -43,11 +44,11 @@ def plot_lqg_tracking(lqg, ff, plants, band_hz: float, path,
         alone = response_curves(f, ff.freqresp(f) * sampled_freqresp(plant, ff.fs, f))
         both = response_curves(f, lqg.tracking_response(ff, plant, f))
         plain, fed = trace_style(2 * i), trace_style(2 * i + 1)
-        line, = axes[0].plot(f, magnitude(alone["response"], options),
-                             label=f"{plant.name} FF only", **plain)
+        (line,) = axes[0].plot(
+            f, magnitude(alone["response"], options), label=f"{plant.name} FF only", **plain
+        )
         fed["color"] = plain["color"] = line.get_color()
-        axes[0].plot(f, magnitude(both["response"], options), label=f"{plant.name} FF + LQG",
-                     **fed)
+        axes[0].plot(f, magnitude(both["response"], options), label=f"{plant.name} FF + LQG", **fed)
         axes[1].plot(f, alone["lag_ms"], **plain)
         axes[1].plot(f, both["lag_ms"], **fed)
     frequency_axis(axes, options, "magnitude y/r")
@@ -60,8 +61,9 @@ def plot_lqg_tracking(lqg, ff, plants, band_hz: float, path,
     save_figure(fig, path, options, EvaluationError)
 
 
-def plot_pulse_history(cond, ff, lqg, settings, path, options: PlotOptions | None = None,
-                       progress: bool = False) -> None:
+def plot_pulse_history(
+    cond, ff, lqg, settings, path, options: PlotOptions | None = None, progress: bool = False
+) -> None:
     """Figure: 4 s of tracking during the current pulse of ``cond`` (Fig. 11, virtually), with
     and without the LQG feedback: displacements, errors (µm) and the active plant.
 
@@ -69,11 +71,19 @@ def plot_pulse_history(cond, ff, lqg, settings, path, options: PlotOptions | Non
     window is the same as in a run of the whole record."""
     options = options or PlotOptions()
     ref = blwn(settings.bands[0], settings.rms_m, settings.seconds, settings.seed, settings.fs)
-    ref = ref[:int(round(PULSE_WINDOW_S[1] * settings.fs))]
-    alone = simulate_tracking(ff, cond.plant, ref, settings.fs, pulse=cond.pulse,
-                              progress=progress)
-    both = simulate_tracking(ff, cond.plant, ref, settings.fs, pulse=cond.pulse, feedback=lqg,
-                             noise_std=settings.noise_std, seed=settings.seed, progress=progress)
+    ref = ref[: int(round(PULSE_WINDOW_S[1] * settings.fs))]
+    alone = simulate_tracking(ff, cond.plant, ref, settings.fs, pulse=cond.pulse, progress=progress)
+    both = simulate_tracking(
+        ff,
+        cond.plant,
+        ref,
+        settings.fs,
+        pulse=cond.pulse,
+        feedback=lqg,
+        noise_std=settings.noise_std,
+        seed=settings.seed,
+        progress=progress,
+    )
     window = (alone.t >= PULSE_WINDOW_S[0]) & (alone.t < PULSE_WINDOW_S[1])
     t = alone.t[window]
     fig, axes = new_figure(2, 6.0)

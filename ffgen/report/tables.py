@@ -17,8 +17,15 @@ from ffgen.derive.printing import expr_str
 from ffgen.derive.stencils import bdm_stencil
 from ffgen.errors import StencilError
 
-__all__ = ["stencil_table", "coefficient_table", "table1_errata", "PRINTED_TABLE_1",
-           "format_stencil", "format_stencil_weights", "parse_range"]
+__all__ = [
+    "stencil_table",
+    "coefficient_table",
+    "table1_errata",
+    "PRINTED_TABLE_1",
+    "format_stencil",
+    "format_stencil_weights",
+    "parse_range",
+]
 
 _DT = sp.Symbol("dt", positive=True)
 _LATEX_SYMBOLS = {_DT: r"\Delta t"}
@@ -110,8 +117,9 @@ def format_stencil_weights(st, latex: bool = False) -> str:
 
 def _derivative_label(k: int, latex: bool) -> str:
     if latex:
-        return {1: r"$\dot{x}_i$", 2: r"$\ddot{x}_i$",
-                3: r"$\dddot{x}_i$"}.get(k, f"$x_i^{{({k})}}$")
+        return {1: r"$\dot{x}_i$", 2: r"$\ddot{x}_i$", 3: r"$\dddot{x}_i$"}.get(
+            k, f"$x_i^{{({k})}}$"
+        )
     return {1: "x'_i", 2: "x''_i", 3: "x'''_i"}.get(k, f"x_i^({k})")
 
 
@@ -125,11 +133,20 @@ def stencil_table(derivatives, accuracies, fmt: str = "markdown"):
         return [bdm_stencil(k, p).as_dict() for k in derivatives for p in accuracies]
     latex = fmt == "latex"
     header = ["Derivative"] + [_accuracy_label(p) for p in accuracies]
-    rows = [[_derivative_label(k, latex)]
-            + [("$" + format_stencil(k, p, True) + "$") if latex else format_stencil(k, p)
-               for p in accuracies] for k in derivatives]
-    return _render(header, rows, fmt, "BDM approximations of derivatives (weights times "
-                   "x_{i-j}, divided by dt^k)")
+    rows = [
+        [_derivative_label(k, latex)]
+        + [
+            ("$" + format_stencil(k, p, True) + "$") if latex else format_stencil(k, p)
+            for p in accuracies
+        ]
+        for k in derivatives
+    ]
+    return _render(
+        header,
+        rows,
+        fmt,
+        "BDM approximations of derivatives (weights times x_{i-j}, divided by dt^k)",
+    )
 
 
 def coefficient_table(ff, fmt: str = "markdown"):
@@ -141,10 +158,17 @@ def coefficient_table(ff, fmt: str = "markdown"):
     """
     rows_data = _coefficient_rows(ff)
     if fmt == "json":
-        return [{"coefficient": label, "power": k, "paper": letter,
-                 "closed_form": expr_str(c) if c is not None else None,
-                 "exact": expr_str(e) if e is not None else None, "value": v}
-                for label, k, letter, c, e, v in rows_data]
+        return [
+            {
+                "coefficient": label,
+                "power": k,
+                "paper": letter,
+                "closed_form": expr_str(c) if c is not None else None,
+                "exact": expr_str(e) if e is not None else None,
+                "value": v,
+            }
+            for label, k, letter, c, e, v in rows_data
+        ]
     latex = fmt == "latex"
     header = ["Coefficient", "Closed form", "Value"]
     rows = []
@@ -153,13 +177,18 @@ def coefficient_table(ff, fmt: str = "markdown"):
         if latex:
             greek = (r"\beta" if label.startswith("b") else r"\alpha") + f"_{{{k}}}"
             name = f"${greek}$" + (f" ({letter})" if letter else "")
-            form = ("$" + sp.latex(closed, symbol_names=_LATEX_SYMBOLS) + "$"
-                    if closed is not None else "--")
+            form = (
+                "$" + sp.latex(closed, symbol_names=_LATEX_SYMBOLS) + "$"
+                if closed is not None
+                else "--"
+            )
             rows.append([name, form, "$" + sp.latex(sp.Float(value, 10)) + "$"])
         else:
             rows.append([name, expr_str(closed) if closed is not None else "-", repr(value)])
-    title = (f"Coefficients of {ff.name} (fs = {ff.fs:g} Hz, method {ff.method}): "
-             "G_FF(z) = sum b[k] z^-k / (1 + sum a[k] z^-k)")
+    title = (
+        f"Coefficients of {ff.name} (fs = {ff.fs:g} Hz, method {ff.method}): "
+        "G_FF(z) = sum b[k] z^-k / (1 + sum a[k] z^-k)"
+    )
     return _render(header, rows, fmt, title)
 
 
@@ -168,20 +197,42 @@ def _coefficient_rows(ff):
     rows = []
     for k, v in enumerate(ff.b):
         letter = letters[k] if ff.is_fir and k < len(letters) else None
-        rows.append((f"b[{k}]", k, letter, ff.b_closed[k] if ff.b_closed else None,
-                     ff.b_exact[k] if ff.b_exact else None, v))
+        rows.append(
+            (
+                f"b[{k}]",
+                k,
+                letter,
+                ff.b_closed[k] if ff.b_closed else None,
+                ff.b_exact[k] if ff.b_exact else None,
+                v,
+            )
+        )
     for k, v in enumerate(ff.a[1:], start=1):
-        rows.append((f"a[{k}]", k, None, ff.a_closed[k] if ff.a_closed else None,
-                     ff.a_exact[k] if ff.a_exact else None, v))
+        rows.append(
+            (
+                f"a[{k}]",
+                k,
+                None,
+                ff.a_closed[k] if ff.a_closed else None,
+                ff.a_exact[k] if ff.a_exact else None,
+                v,
+            )
+        )
     return rows
 
 
 def _render(header, rows, fmt, title):
     if fmt == "latex":
         cols = "l" * len(header)
-        lines = [r"\begin{table}", r"\centering", rf"\caption{{{title}}}",
-                 rf"\begin{{tabular}}{{{cols}}}", r"\toprule", " & ".join(header) + r" \\",
-                 r"\midrule"]
+        lines = [
+            r"\begin{table}",
+            r"\centering",
+            rf"\caption{{{title}}}",
+            rf"\begin{{tabular}}{{{cols}}}",
+            r"\toprule",
+            " & ".join(header) + r" \\",
+            r"\midrule",
+        ]
         lines += [" & ".join(r) + r" \\" for r in rows]
         lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
         return "\n".join(lines) + "\n"
@@ -210,15 +261,23 @@ def table1_errata() -> list[dict]:
         if len(printed) != len(right):
             diffs.append(f"{len(printed)} points printed, {len(right)} needed")
         else:
-            diffs += [f"{_x(j, False)}: printed {n}, derived {r}"
-                      for j, (n, r) in enumerate(zip(nums, right_nums)) if n != r]
+            diffs += [
+                f"{_x(j, False)}: printed {n}, derived {r}"
+                for j, (n, r) in enumerate(zip(nums, right_nums))
+                if n != r
+            ]
             if den != right_den:
                 diffs.append(f"denominator: printed {_den(den, k)}, derived {_den(right_den, k)}")
         if (k, p) in _PRINT_NOTES:
             diffs.append(_PRINT_NOTES[(k, p)])
-        out.append({"derivative": k, "accuracy": p,
-                    "printed": {"numerators": list(nums), "denominator": den},
-                    "derived": {"numerators": list(right_nums), "denominator": right_den},
-                    "correct": format_stencil(k, p),
-                    "problem": "; ".join(diffs)})
+        out.append(
+            {
+                "derivative": k,
+                "accuracy": p,
+                "printed": {"numerators": list(nums), "denominator": den},
+                "derived": {"numerators": list(right_nums), "denominator": right_den},
+                "correct": format_stencil(k, p),
+                "problem": "; ".join(diffs),
+            }
+        )
     return out

@@ -32,16 +32,32 @@ from ffgen.errors import FFGenError
 from ffgen.fit.fitting import fit
 from ffgen.progress import progress as progress_bar
 
-__all__ = ["BANDS", "DEFAULT_RMS_M", "DEFAULT_SECONDS", "DEFAULT_SEED", "DEFAULT_PULSE",
-           "FIT_TAPS", "PAPER_TABLE3", "Condition", "TableSettings", "Table3", "DesignCache",
-           "paper_conditions", "virtual_table3", "simulations", "hold_delay_floor_percent",
-           "lqg_ratios", "band_label", "table3_markdown"]
+__all__ = [
+    "BANDS",
+    "DEFAULT_RMS_M",
+    "DEFAULT_SECONDS",
+    "DEFAULT_SEED",
+    "DEFAULT_PULSE",
+    "FIT_TAPS",
+    "PAPER_TABLE3",
+    "Condition",
+    "TableSettings",
+    "Table3",
+    "DesignCache",
+    "paper_conditions",
+    "virtual_table3",
+    "simulations",
+    "hold_delay_floor_percent",
+    "lqg_ratios",
+    "band_label",
+    "table3_markdown",
+]
 
 BANDS = ((0.0, 5.0), (0.0, 15.0))
 # The paper gives no RMS for the tracking records; 0.254 mm is its identification RMS. In a
 # linear noise-free simulation the RMS error in percent does not depend on the amplitude.
 DEFAULT_RMS_M = 0.254e-3
-DEFAULT_SECONDS = 30.0      # 15 periods of the 0.5 Hz pulse
+DEFAULT_SECONDS = 30.0  # 15 periods of the 0.5 Hz pulse
 DEFAULT_SEED = 0
 DEFAULT_PULSE = (0.5, 0.5)  # Hz, duty (Table 3)
 FIT_TAPS = 5
@@ -69,11 +85,11 @@ class Condition:
     """One specimen condition of the table: a plant (maybe pulsed) and the model the
     condition's own controllers are designed on."""
 
-    key: str                 # "pulse", "0.0A", ...
-    label: str               # "0.0 A <-> 2.5 A pulse (0.5 Hz, 50 %)"
+    key: str  # "pulse", "0.0A", ...
+    label: str  # "0.0 A <-> 2.5 A pulse (0.5 Hz, 50 %)"
     plant: Plant
     model: Plant
-    pulse: tuple | None = None   # (plant2, freq_hz, duty)
+    pulse: tuple | None = None  # (plant2, freq_hz, duty)
 
 
 @dataclass(frozen=True)
@@ -129,10 +145,17 @@ def paper_conditions() -> list:
     """Section 5.2: the 0.0 -> 2.5 A pulse (avgA controllers), constant 0.0 A and 2.5 A."""
     p0, p25, avg = (Plant.builtin(n) for n in ("0.0A", "2.5A", "avgA"))
     hz, duty = DEFAULT_PULSE
-    return [Condition("pulse", f"0.0 A / 2.5 A pulse ({hz:g} Hz, {100 * duty:g} % duty)", p0, avg,
-                      (p25, hz, duty)),
-            Condition("0.0A", "constant 0.0 A", p0, p0),
-            Condition("2.5A", "constant 2.5 A", p25, p25)]
+    return [
+        Condition(
+            "pulse",
+            f"0.0 A / 2.5 A pulse ({hz:g} Hz, {100 * duty:g} % duty)",
+            p0,
+            avg,
+            (p25, hz, duty),
+        ),
+        Condition("0.0A", "constant 0.0 A", p0, p0),
+        Condition("2.5A", "constant 2.5 A", p25, p25),
+    ]
 
 
 # -- controllers ----------------------------------------------------------------------------
@@ -157,8 +180,9 @@ class DesignCache:
     def _make(self, model, kind):
         s = self.settings
         if kind in ("bdm", "cdm"):
-            return design(model, s.fs, method=kind, accuracy=s.accuracy,
-                          discretization=s.discretization)
+            return design(
+                model, s.fs, method=kind, accuracy=s.accuracy, discretization=s.discretization
+            )
         if kind == "fit":
             # ZOH-aware FIR fit: it also compensates the hold's half-sample delay.
             return fit(model, s.fs, taps=FIT_TAPS, zoh=True)
@@ -170,18 +194,23 @@ class DesignCache:
 def _row_plan(condition: Condition, design_model: Plant, fit: bool, extra=None):
     """(row label, controller model, feedforward kind or None, with LQG) for one condition."""
     own, avg = condition.model.name, design_model.name
-    plan = [("None", None, None, False),
-            (f"G_FF,{own} CDM", condition.model, "cdm", False),
-            (f"G_FF,{own} BDM", condition.model, "bdm", False)]
+    plan = [
+        ("None", None, None, False),
+        (f"G_FF,{own} CDM", condition.model, "cdm", False),
+        (f"G_FF,{own} BDM", condition.model, "bdm", False),
+    ]
     if fit:
         plan.append((f"G_FF,{own} fitted FIR{FIT_TAPS}", condition.model, "fit", False))
     if (condition.model.num, condition.model.den) != (design_model.num, design_model.den):
         plan.append((f"G_FF,{avg} BDM (mismatched)", design_model, "bdm", False))
     if extra is not None:
-        plan.append((f"G_FF,{avg} {extra.method} (design {extra.name})", design_model, "extra",
-                     False))
-    plan += [(f"G_FF,{avg} CDM + LQG", design_model, "cdm", True),
-             (f"G_FF,{avg} BDM + LQG", design_model, "bdm", True)]
+        plan.append(
+            (f"G_FF,{avg} {extra.method} (design {extra.name})", design_model, "extra", False)
+        )
+    plan += [
+        (f"G_FF,{avg} CDM + LQG", design_model, "cdm", True),
+        (f"G_FF,{avg} BDM + LQG", design_model, "bdm", True),
+    ]
     return plan
 
 
@@ -192,17 +221,24 @@ def _paper_key(label: str) -> str:
     return "none" if label == "None" else ""
 
 
-def simulations(conditions, design_model: Plant, settings: TableSettings | None = None,
-                extra=None) -> int:
+def simulations(
+    conditions, design_model: Plant, settings: TableSettings | None = None, extra=None
+) -> int:
     """Number of tracking simulations :func:`virtual_table3` runs at most (rows that cannot
     be built are left out, so it may run fewer)."""
     settings = settings or TableSettings()
-    return len(settings.bands) * sum(len(_row_plan(c, design_model, settings.fit, extra))
-                                     for c in conditions)
+    return len(settings.bands) * sum(
+        len(_row_plan(c, design_model, settings.fit, extra)) for c in conditions
+    )
 
 
-def virtual_table3(conditions, design_model: Plant, settings: TableSettings | None = None,
-                   progress=None, extra=None) -> Table3:
+def virtual_table3(
+    conditions,
+    design_model: Plant,
+    settings: TableSettings | None = None,
+    progress=None,
+    extra=None,
+) -> Table3:
     """Run every row x band x condition; RMS error of Eq. 41 in percent.
 
     ``extra``: a further DiscreteFeedforward (the user's own design, e.g. a low-pass inverse)
@@ -217,13 +253,19 @@ def virtual_table3(conditions, design_model: Plant, settings: TableSettings | No
     designs = DesignCache(settings)
     if extra is not None:
         designs.cache[(design_model.num, design_model.den, "extra")] = extra
-    refs = [blwn(band, settings.rms_m, settings.seconds, settings.seed, settings.fs)
-            for band in settings.bands]
-    plan = [(cond, row) for cond in conditions
-            for row in _row_plan(cond, design_model, settings.fit, extra)]
+    refs = [
+        blwn(band, settings.rms_m, settings.seconds, settings.seed, settings.fs)
+        for band in settings.bands
+    ]
+    plan = [
+        (cond, row)
+        for cond in conditions
+        for row in _row_plan(cond, design_model, settings.fit, extra)
+    ]
     rows, notes, lqg = [], [], None
     for cond, (label, model, kind, with_lqg) in progress_bar(
-            plan, len(plan), "virtual Table 3", progress is True, "row"):
+        plan, len(plan), "virtual Table 3", progress is True, "row"
+    ):
         try:
             ff = designs.get(model, kind) if kind else None
             feedback = designs.get(design_model, "lqg") if with_lqg else None
@@ -236,15 +278,29 @@ def virtual_table3(conditions, design_model: Plant, settings: TableSettings | No
             lqg = feedback
         metrics = []
         for ref in refs:
-            run = simulate_tracking(ff, cond.plant, ref, settings.fs, pulse=cond.pulse,
-                                    feedback=feedback,
-                                    noise_std=settings.noise_std if feedback else 0.0,
-                                    seed=settings.seed)
+            run = simulate_tracking(
+                ff,
+                cond.plant,
+                ref,
+                settings.fs,
+                pulse=cond.pulse,
+                feedback=feedback,
+                noise_std=settings.noise_std if feedback else 0.0,
+                seed=settings.seed,
+            )
             metrics.append(run.metrics())
-        rows.append({"condition": cond.key, "condition_label": cond.label, "row": label,
-                     "controller": ff.name if ff is not None else "none",
-                     "lqg": with_lqg, "paper_key": _paper_key(label),
-                     "rms": [m["rms_error_percent"] for m in metrics], "metrics": metrics})
+        rows.append(
+            {
+                "condition": cond.key,
+                "condition_label": cond.label,
+                "row": label,
+                "controller": ff.name if ff is not None else "none",
+                "lqg": with_lqg,
+                "paper_key": _paper_key(label),
+                "rms": [m["rms_error_percent"] for m in metrics],
+                "metrics": metrics,
+            }
+        )
         if callable(progress):
             progress(rows[-1])
     return Table3(settings, design_model, rows, notes, lqg, time.perf_counter() - start)
@@ -256,7 +312,7 @@ def hold_delay_floor_percent(band_hz, fs: float) -> float:
     lo, hi = band_hz
     tau = 0.5 / fs
     # mean of (2 pi f tau)^2 over [lo, hi]
-    mean_sq = (2 * math.pi * tau) ** 2 * (hi ** 3 - lo ** 3) / (3 * (hi - lo))
+    mean_sq = (2 * math.pi * tau) ** 2 * (hi**3 - lo**3) / (3 * (hi - lo))
     return 100.0 * math.sqrt(mean_sq)
 
 

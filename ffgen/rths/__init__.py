@@ -38,12 +38,34 @@ from ffgen.rths.model import (
     draw_parameters,
 )
 
-__all__ = ["evaluate", "Benchmark", "controller", "design_controller", "make_setup",
-           "Controller", "sample", "ideal", "feedforward", "criteria", "J_NAMES",
-           "external_feedforward", "Frame", "GroundMotion", "load_case",
-           "load_motion", "CASES", "MOTIONS", "FS", "NOMINAL", "CAPACITY_N",
-           "PERTURBATION_STD", "Parameters", "control_plant", "draw_parameters",
-           "write_figures"]
+__all__ = [
+    "evaluate",
+    "Benchmark",
+    "controller",
+    "design_controller",
+    "make_setup",
+    "Controller",
+    "sample",
+    "ideal",
+    "feedforward",
+    "criteria",
+    "J_NAMES",
+    "external_feedforward",
+    "Frame",
+    "GroundMotion",
+    "load_case",
+    "load_motion",
+    "CASES",
+    "MOTIONS",
+    "FS",
+    "NOMINAL",
+    "CAPACITY_N",
+    "PERTURBATION_STD",
+    "Parameters",
+    "control_plant",
+    "draw_parameters",
+    "write_figures",
+]
 
 
 def write_figures(bench, out_dir) -> list:
@@ -52,4 +74,5 @@ def write_figures(bench, out_dir) -> list:
     Imported lazily: it needs matplotlib.
     """
     from ffgen.rths.figures import write_figures as _write
+
     return _write(bench, out_dir)

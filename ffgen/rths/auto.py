@@ -65,22 +65,39 @@ from ffgen.rths.model import (
     reference_response,
 )
 
-__all__ = ["loop_noise_model", "Context", "context", "predict", "responses", "candidates",
-           "table2_plants", "choose", "Choice", "CHECK_PLANTS", "HEADROOM"]
+__all__ = [
+    "loop_noise_model",
+    "Context",
+    "context",
+    "predict",
+    "responses",
+    "candidates",
+    "table2_plants",
+    "choose",
+    "Choice",
+    "CHECK_PLANTS",
+    "HEADROOM",
+]
 
-CHECK_PLANTS = 8        # plants drawn from Table 2 to judge robustness (not the runs' plants)
-HEADROOM = 0.8          # the command's peak (signal + 5 sigma of noise) within 80 % of 3.8 V
+CHECK_PLANTS = 8  # plants drawn from Table 2 to judge robustness (not the runs' plants)
+HEADROOM = 0.8  # the command's peak (signal + 5 sigma of noise) within 80 % of 3.8 V
 BINS = 8192
 
 
 def loop_noise_model(frame, noise: bool = True, quantization: bool = True) -> NoiseModel:
     """The benchmark loop's converters and noises on x, x', x'' and the D/A."""
-    adc = Converter(bits=18, full_scale=FULL_SCALE, interval=1.0 / STEPS_PER_UNIT) \
-        if quantization else None
+    adc = (
+        Converter(bits=18, full_scale=FULL_SCALE, interval=1.0 / STEPS_PER_UNIT)
+        if quantization
+        else None
+    )
     acc_f = abs(float(loop_model(frame, NOMINAL).acc[6]))
     force_rms = math.sqrt(FORCE_NOISE_POWER * FS) if noise else 0.0
-    return NoiseModel((InputNoise(0, adc), InputNoise(1, adc),
-                       InputNoise(2, adc, rms=acc_f * force_rms)), output=adc, fs=FS)
+    return NoiseModel(
+        (InputNoise(0, adc), InputNoise(1, adc), InputNoise(2, adc, rms=acc_f * force_rms)),
+        output=adc,
+        fs=FS,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,17 +105,17 @@ class Context:
     """What predictions share: the reference response, spectra and sampled plants."""
 
     nu: np.ndarray
-    sy: np.ndarray              # density of the reference response y (per unit nu)
+    sy: np.ndarray  # density of the reference response y (per unit nu)
     std_y: float
     peak_u_scale: float
-    noise_spectra: dict         # derivative -> density of that input's noise
+    noise_spectra: dict  # derivative -> density of that input's noise
     da_var: float
     sensor_var: float
-    plants: tuple               # Parameters: nominal first
-    responses: tuple            # sampled plant response per plant on nu * FS
-    force_var: float            # force sensor noise variance per sample (N^2)
-    compliance: tuple           # per plant: h, the substructure's y per N at the floor
-    hybrid: tuple               # per plant: h Z_e (Z_e: the specimen's N per m)
+    plants: tuple  # Parameters: nominal first
+    responses: tuple  # sampled plant response per plant on nu * FS
+    force_var: float  # force sensor noise variance per sample (N^2)
+    compliance: tuple  # per plant: h, the substructure's y per N at the floor
+    hybrid: tuple  # per plant: h Z_e (Z_e: the specimen's N per m)
     frame: object
     trajectory: np.ndarray
 
@@ -115,18 +132,32 @@ def context(setup, check_plants: int = CHECK_PLANTS, seed: int = 0) -> Context:
         for _ in range(item.derivative):
             sig = np.gradient(sig, 1.0 / FS)
         spectra[item.derivative] = item.spectrum(FS, sig, BINS).density
-    rng = np.random.default_rng([seed, 7])          # apart from the evaluation's streams
-    plants = (NOMINAL,) + tuple(p for p in (draw_parameters(rng) for _ in range(check_plants))
-                                if _partitions(setup.frame, p))
-    da = model.output.interval ** 2 / 12.0 if model.output is not None else 0.0
+    rng = np.random.default_rng([seed, 7])  # apart from the evaluation's streams
+    plants = (NOMINAL,) + tuple(
+        p
+        for p in (draw_parameters(rng) for _ in range(check_plants))
+        if _partitions(setup.frame, p)
+    )
+    da = model.output.interval**2 / 12.0 if model.output is not None else 0.0
     h = tuple(_compliance(setup.frame, p, nu * FS) for p in plants)
     w = 2 * np.pi * nu * FS
-    hz = tuple(c * (p.k_e + 1j * w * p.c_e - w ** 2 * p.m_e) for c, p in zip(h, plants))
-    return Context(nu, signal_spectrum(y, BINS).density, float(np.std(y, ddof=1)),
-                   float(np.max(np.abs(y))), spectra, da,
-                   DISPLACEMENT_NOISE_POWER * FS if setup.noise else 0.0, plants,
-                   tuple(plant_response(p, nu * FS) for p in plants),
-                   FORCE_NOISE_POWER * FS if setup.noise else 0.0, h, hz, setup.frame, y)
+    hz = tuple(c * (p.k_e + 1j * w * p.c_e - w**2 * p.m_e) for c, p in zip(h, plants))
+    return Context(
+        nu,
+        signal_spectrum(y, BINS).density,
+        float(np.std(y, ddof=1)),
+        float(np.max(np.abs(y))),
+        spectra,
+        da,
+        DISPLACEMENT_NOISE_POWER * FS if setup.noise else 0.0,
+        plants,
+        tuple(plant_response(p, nu * FS) for p in plants),
+        FORCE_NOISE_POWER * FS if setup.noise else 0.0,
+        h,
+        hz,
+        setup.frame,
+        y,
+    )
 
 
 def _partitions(frame, params) -> bool:
@@ -142,7 +173,7 @@ def _compliance(frame, params, f_hz):
     mn, kn, cn = partition(frame, params)
     i = frame.floor - 1
     w = 2 * np.pi * np.asarray(f_hz, float)
-    dyn = kn[None] - (w ** 2)[:, None, None] * mn[None] + 1j * w[:, None, None] * cn[None]
+    dyn = kn[None] - (w**2)[:, None, None] * mn[None] + 1j * w[:, None, None] * cn[None]
     return np.linalg.inv(dyn)[:, i, i]
 
 
@@ -183,7 +214,7 @@ def predict(ctrl, ctx: Context, index: int = 0, own=None) -> dict:
     t = g * sum((r * (2j * np.pi * f) ** k for k, r in gi), np.zeros(nu.shape, complex))
     gc = g * fb
     s = 1.0 / (1.0 + gc)
-    if lead is not None:                    # u = C (lead y - x_m): the lead is the reference
+    if lead is not None:  # u = C (lead y - x_m): the lead is the reference
         t = gc * (lead - 1.0)
     t_cl = (t + gc) * s
     hz = ctx.hybrid[index]
@@ -191,26 +222,36 @@ def predict(ctrl, ctx: Context, index: int = 0, own=None) -> dict:
     y_of_r = (1 + hz) / (1 + hz * t_cl * delay)
     force = -ctx.compliance[index] * delay  # force sensor noise -> y, before the loop closes
     y_of_f = force / (1 + hz * t_cl * delay)
-    noise2 = (sum(_var(ctx.noise_spectra[k], s * g * r) for k, r in gi)
-              + _white(ctx.sensor_var, s) + _white(ctx.da_var, s * g))
+    noise2 = (
+        sum(_var(ctx.noise_spectra[k], s * g * r) for k, r in gi)
+        + _white(ctx.sensor_var, s)
+        + _white(ctx.da_var, s * g)
+    )
     e2 = _var(ctx.sy, (t_cl - 1) * y_of_r) + _white(ctx.force_var, (t_cl - 1) * y_of_f) + noise2
     e4 = _var(ctx.sy, t_cl * y_of_r - 1) + _white(ctx.force_var, t_cl * y_of_f) + noise2
     ideal_delay = (1 + hz) / (1 + hz * delay)
     i2 = ctx.sensor_var
-    i4 = (_var(ctx.sy, ideal_delay - 1) + _white(ctx.force_var, force / (1 + hz * delay))
-          + ctx.sensor_var)
+    i4 = (
+        _var(ctx.sy, ideal_delay - 1)
+        + _white(ctx.force_var, force / (1 + hz * delay))
+        + ctx.sensor_var
+    )
     cmd_var = sum(_var(ctx.noise_spectra[k], r) for k, r in gi)
     band = f <= 20.0
-    scale = 100.0 / ctx.std_y                           # J4: relative to the reference
-    scale2 = 100.0 / math.sqrt(_var(ctx.sy, y_of_r))    # J2: relative to y itself
+    scale = 100.0 / ctx.std_y  # J4: relative to the reference
+    scale2 = 100.0 / math.sqrt(_var(ctx.sy, y_of_r))  # J2: relative to y itself
     ideal2 = 100.0 / math.sqrt(_var(ctx.sy, ideal_delay))
-    return {"J2": math.sqrt(e2) * scale2, "J4": math.sqrt(e4) * scale,
-            "J2_ideal": math.sqrt(i2) * ideal2, "J4_ideal": math.sqrt(i4) * scale,
-            "J2_ratio": math.sqrt(e2 / i2) * scale2 / ideal2 if i2 else None,
-            "J4_ratio": math.sqrt(e4 / i4),
-            "command_noise_rms": math.sqrt(cmd_var + ctx.da_var),
-            "in_band_error": float(np.max(np.abs(t[band] - 1))) if gi else None,
-            "radius": spectral_radius(ctrl, ctx.frame, params)}
+    return {
+        "J2": math.sqrt(e2) * scale2,
+        "J4": math.sqrt(e4) * scale,
+        "J2_ideal": math.sqrt(i2) * ideal2,
+        "J4_ideal": math.sqrt(i4) * scale,
+        "J2_ratio": math.sqrt(e2 / i2) * scale2 / ideal2 if i2 else None,
+        "J4_ratio": math.sqrt(e4 / i4),
+        "command_noise_rms": math.sqrt(cmd_var + ctx.da_var),
+        "in_band_error": float(np.max(np.abs(t[band] - 1))) if gi else None,
+        "radius": spectral_radius(ctrl, ctx.frame, params),
+    }
 
 
 @dataclass(frozen=True)
@@ -225,14 +266,34 @@ class Candidate:
 def _fits(plant):
     q = 1.0 / STEPS_PER_UNIT / math.sqrt(12.0)
     out = []
-    for taps, band, noise in ((4, 6.0, 0.3), (6, 8.0, 0.3), (6, 8.0, 1.0), (8, 10.0, 0.3),
-                              (12, 15.0, 0.3), (16, 20.0, 0.3)):
+    for taps, band, noise in (
+        (4, 6.0, 0.3),
+        (6, 8.0, 0.3),
+        (6, 8.0, 1.0),
+        (8, 10.0, 0.3),
+        (12, 15.0, 0.3),
+        (16, 20.0, 0.3),
+    ):
         label = f"fir{taps}_b{band:g}_n{noise:g}"
-        recipe = (f"fit_regularized(taps={taps}, band=(0, {band:g}), zoh=True, "
-                  f"noise_rms=q/sqrt(12), noise_max={noise:g})")
-        out.append((label, recipe, lambda t=taps, b=band, n=noise, lb=label: fit_regularized(
-            plant, FS, taps=t, band=(0.0, b), noise_rms=q, noise_max=n,
-            name=lb.replace(".", "p"))))
+        recipe = (
+            f"fit_regularized(taps={taps}, band=(0, {band:g}), zoh=True, "
+            f"noise_rms=q/sqrt(12), noise_max={noise:g})"
+        )
+        out.append(
+            (
+                label,
+                recipe,
+                lambda t=taps, b=band, n=noise, lb=label: fit_regularized(
+                    plant,
+                    FS,
+                    taps=t,
+                    band=(0.0, b),
+                    noise_rms=q,
+                    noise_max=n,
+                    name=lb.replace(".", "p"),
+                ),
+            )
+        )
     return out
 
 
@@ -246,15 +307,25 @@ def table2_plants(n: int, seed: int = 0) -> list:
 def candidates(plant=None) -> list:
     """The feedforward candidates: (label, recipe, factory) designed on ``plant``."""
     plant = plant if plant is not None else control_plant()
-    out = [(f"bdm{p}", f"design(method='bdm', accuracy={p})",
-            lambda p=p: design(plant, fs=FS, method="bdm", accuracy=p, name=f"bdm{p}"))
-           for p in (1, 2, 3)]
+    out = [
+        (
+            f"bdm{p}",
+            f"design(method='bdm', accuracy={p})",
+            lambda p=p: design(plant, fs=FS, method="bdm", accuracy=p, name=f"bdm{p}"),
+        )
+        for p in (1, 2, 3)
+    ]
     for given, acc in ((1, 2), (2, 1), (2, 2), (2, 3)):
         label = f"src{given}_a{acc}"
-        out.append((label, f"design_sources(given={given}, accuracy={acc}, lead=1/2)",
-                    lambda g=given, a=acc, lb=label: design_sources(plant, FS, given=g,
-                                                                    accuracy=a, lead="1/2",
-                                                                    name=lb)))
+        out.append(
+            (
+                label,
+                f"design_sources(given={given}, accuracy={acc}, lead=1/2)",
+                lambda g=given, a=acc, lb=label: design_sources(
+                    plant, FS, given=g, accuracy=a, lead="1/2", name=lb
+                ),
+            )
+        )
     out += _fits(plant)
     return out
 
@@ -268,16 +339,39 @@ class Choice:
     check_plants: int = CHECK_PLANTS
 
     def text(self) -> str:
-        cols = ["candidate", "J2/J2i", "J4/J4i", "worst J2/J2i", "worst J4/J4i", "score",
-                "cmd noise V", "err 0-20 Hz", "radius", "verdict"]
-        table = [[r["label"], _f(r.get("J2_ratio")), _f(r.get("J4_ratio")),
-                  _f(r.get("worst_J2_ratio")), _f(r.get("worst_J4_ratio")), _f(r.get("score")),
-                  _f(r.get("command_noise_rms"), 4), _e(r.get("in_band_error")),
-                  _f(r.get("worst_radius"), 6), r["verdict"]] for r in self.rows]
+        cols = [
+            "candidate",
+            "J2/J2i",
+            "J4/J4i",
+            "worst J2/J2i",
+            "worst J4/J4i",
+            "score",
+            "cmd noise V",
+            "err 0-20 Hz",
+            "radius",
+            "verdict",
+        ]
+        table = [
+            [
+                r["label"],
+                _f(r.get("J2_ratio")),
+                _f(r.get("J4_ratio")),
+                _f(r.get("worst_J2_ratio")),
+                _f(r.get("worst_J4_ratio")),
+                _f(r.get("score")),
+                _f(r.get("command_noise_rms"), 4),
+                _e(r.get("in_band_error")),
+                _f(r.get("worst_radius"), 6),
+                r["verdict"],
+            ]
+            for r in self.rows
+        ]
         widths = [max(len(str(x[i])) for x in table + [cols]) for i in range(len(cols))]
         line = lambda r: "  ".join(str(v).ljust(w) for v, w in zip(r, widths)).rstrip()  # noqa
-        head = ("auto: candidates designed on the nominal plant; J2 and J4 predicted with the "
-                f"loop's noise model on it and on {self.check_plants} plants drawn from Table 2")
+        head = (
+            "auto: candidates designed on the nominal plant; J2 and J4 predicted with the "
+            f"loop's noise model on it and on {self.check_plants} plants drawn from Table 2"
+        )
         return "\n".join([head, line(cols)] + [line(r) for r in table])
 
     def to_dict(self) -> dict:
@@ -292,8 +386,9 @@ def _e(v):
     return "-" if v is None else f"{v:.1e}"
 
 
-def choose(setup, *, check_plants: int = CHECK_PLANTS, feedbacks=(None, "pi", "lqg"),
-           seed: int = 0) -> Choice:
+def choose(
+    setup, *, check_plants: int = CHECK_PLANTS, feedbacks=(None, "pi", "lqg"), seed: int = 0
+) -> Choice:
     """Design the candidates on the nominal plant, predict, check and pick the best.
 
     The score is the sum of the predicted J2 and J4 ratios (to the ideal transfer system's)
@@ -334,20 +429,29 @@ def _judge(ctrl, ctx, name, recipe, fb_cache) -> dict:
     nom, rest = preds[0], preds[1:] or preds[:1]
     radius = max(p["radius"] for p in preds)
     peak = ctx.peak_u_scale * 1.1 + 5 * nom["command_noise_rms"]
-    row = {"label": name, "recipe": recipe,
-           "J2": nom["J2"], "J4": nom["J4"], "J2_ratio": nom["J2_ratio"],
-           "J4_ratio": nom["J4_ratio"],
-           "worst_J2_ratio": max(p["J2_ratio"] for p in rest),
-           "worst_J4_ratio": max(p["J4_ratio"] for p in rest),
-           "command_noise_rms": nom["command_noise_rms"],
-           "in_band_error": nom["in_band_error"], "worst_radius": radius,
-           "score": nom["J2_ratio"] + nom["J4_ratio"]
-           + max(p["J2_ratio"] + p["J4_ratio"] for p in rest)}
+    row = {
+        "label": name,
+        "recipe": recipe,
+        "J2": nom["J2"],
+        "J4": nom["J4"],
+        "J2_ratio": nom["J2_ratio"],
+        "J4_ratio": nom["J4_ratio"],
+        "worst_J2_ratio": max(p["J2_ratio"] for p in rest),
+        "worst_J4_ratio": max(p["J4_ratio"] for p in rest),
+        "command_noise_rms": nom["command_noise_rms"],
+        "in_band_error": nom["in_band_error"],
+        "worst_radius": radius,
+        "score": nom["J2_ratio"]
+        + nom["J4_ratio"]
+        + max(p["J2_ratio"] + p["J4_ratio"] for p in rest),
+    }
     if radius >= 1.0:
         row["verdict"] = f"dropped: loop unstable (spectral radius {radius:.6f})"
     elif peak > HEADROOM * FULL_SCALE:
-        row["verdict"] = (f"dropped: command noise {nom['command_noise_rms']:.3g} V RMS leaves "
-                          f"no D/A headroom (+-{FULL_SCALE:g} V)")
+        row["verdict"] = (
+            f"dropped: command noise {nom['command_noise_rms']:.3g} V RMS leaves "
+            f"no D/A headroom (+-{FULL_SCALE:g} V)"
+        )
     else:
         row["verdict"] = "ok"
     return row

@@ -49,8 +49,9 @@ def design_controller(model=None, method: str = "bdm", accuracy: int = 2, **opti
     return design(plant, fs=FS, method=method, accuracy=accuracy, **options)
 
 
-def controller(spec, feedback: str | None = None, *, pi_gains=ctl.PI_GAINS,
-               **design_options) -> ctl.Controller:
+def controller(
+    spec, feedback: str | None = None, *, pi_gains=ctl.PI_GAINS, **design_options
+) -> ctl.Controller:
     """A :class:`~ffgen.rths.controllers.Controller` from what a user names.
 
     ``spec``: a Controller; ``"sample"``; ``"ideal"``; a DiscreteFeedforward; ``"plant"``
@@ -77,32 +78,41 @@ def controller(spec, feedback: str | None = None, *, pi_gains=ctl.PI_GAINS,
     options = dict(design_options)
     shorthand = re.fullmatch(r"(bdm)(\d+)|(cdm)", key)
     if shorthand:
-        options.update(method="bdm", accuracy=int(shorthand[2])) if shorthand[1] \
-            else options.update(method="cdm")
+        options.update(method="bdm", accuracy=int(shorthand[2])) if shorthand[
+            1
+        ] else options.update(method="cdm")
     model = None if key == "plant" or shorthand else token
     ff = design_controller(model, **options)
     return ctl.feedforward(ff, feedback, label=spec.strip(), pi_gains=pi_gains)
 
 
-def make_setup(case=1, frame=None, motion="elcentro", intensity=0.4, noise=True,
-               quantization=True, seed=0) -> Setup:
+def make_setup(
+    case=1, frame=None, motion="elcentro", intensity=0.4, noise=True, quantization=True, seed=0
+) -> Setup:
     """The validated settings shared by every run (RTHSError on bad input)."""
     if frame is None:
         frame_obj = load_case(case)
     elif isinstance(frame, Frame):
         frame_obj = frame
     else:
-        raise RTHSError(f"frame must be a Frame (read a frame file with "
-                        f"ffgen.config.rths_files.read_frame), got {frame!r}")
+        raise RTHSError(
+            f"frame must be a Frame (read a frame file with "
+            f"ffgen.config.rths_files.read_frame), got {frame!r}"
+        )
     motion_obj = load_motion(motion)
-    if isinstance(intensity, bool) or not isinstance(intensity, numbers.Real) \
-            or not math.isfinite(intensity) or intensity <= 0:
+    if (
+        isinstance(intensity, bool)
+        or not isinstance(intensity, numbers.Real)
+        or not math.isfinite(intensity)
+        or intensity <= 0
+    ):
         raise RTHSError(f"intensity must be a positive finite number, got {intensity!r}")
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise RTHSError(f"seed must be an integer >= 0, got {seed!r}")
-    setup = Setup(frame_obj, motion_obj, float(intensity), bool(noise), bool(quantization),
-                  int(seed))
-    partition(frame_obj, NOMINAL)        # refuses a frame the specimen leaves indefinite
+    setup = Setup(
+        frame_obj, motion_obj, float(intensity), bool(noise), bool(quantization), int(seed)
+    )
+    partition(frame_obj, NOMINAL)  # refuses a frame the specimen leaves indefinite
     return setup
 
 
@@ -149,16 +159,32 @@ def _build(ctrl: ctl.Controller, kind: str):
         try:
             native.load(code)
         except RTHSError as exc:
-            warnings.warn(f"{exc}; running the generated Python instead", FFGenWarning,
-                          stacklevel=3)
+            warnings.warn(
+                f"{exc}; running the generated Python instead", FFGenWarning, stacklevel=3
+            )
             return code, "python"
     return code, kind
 
 
-def evaluate(controllers=("sample",), *, case=1, frame=None, motion="elcentro",
-             intensity=0.4, noise=True, quantization=True, seed=0, perturbed=0,
-             jobs=1, executor="local", scheduler=None, code="auto", feedback=None,
-             progress=False, design_options=None) -> Benchmark:
+def evaluate(
+    controllers=("sample",),
+    *,
+    case=1,
+    frame=None,
+    motion="elcentro",
+    intensity=0.4,
+    noise=True,
+    quantization=True,
+    seed=0,
+    perturbed=0,
+    jobs=1,
+    executor="local",
+    scheduler=None,
+    code="auto",
+    feedback=None,
+    progress=False,
+    design_options=None,
+) -> Benchmark:
     """Run the benchmark loop for each controller on the nominal and ``perturbed`` plants.
 
     Parameters
@@ -195,10 +221,15 @@ def evaluate(controllers=("sample",), *, case=1, frame=None, motion="elcentro",
     Benchmark
     """
     setup = make_setup(case, frame, motion, intensity, noise, quantization, seed)
-    if isinstance(perturbed, bool) or not isinstance(perturbed, numbers.Integral) \
-            or not 0 <= perturbed <= MAX_PERTURBED:
-        raise RTHSError(f"the number of perturbed runs must be an integer in 0..{MAX_PERTURBED},"
-                        f" got {perturbed!r}")
+    if (
+        isinstance(perturbed, bool)
+        or not isinstance(perturbed, numbers.Integral)
+        or not 0 <= perturbed <= MAX_PERTURBED
+    ):
+        raise RTHSError(
+            f"the number of perturbed runs must be an integer in 0..{MAX_PERTURBED},"
+            f" got {perturbed!r}"
+        )
     jobs = check_executor(executor, jobs)
     kind = _check_code(code)
     if isinstance(controllers, (str, DiscreteFeedforward, SourcedFeedforward, ctl.Controller)):
@@ -228,13 +259,20 @@ def _evaluate(setup, specs, perturbed, kind, executor, jobs, client, progress) -
     built = [_build(s, kind) for s in runs[1:]]
     # the ideal transfer system calls no controller: it runs in any controller's library
     built.insert(0, built[0] if built else _build(ideal, kind))
-    nominal = {s.label: run_task(Task(setup, code, 0, NOMINAL, k, s.kind == "ideal", True))
-               for s, (code, k) in zip(runs, built)}
-    tasks = [Task(setup, code, i, params[i], k, s.kind == "ideal")
-             for s, (code, k) in zip(runs, built) for i in range(1, perturbed + 1)]
+    nominal = {
+        s.label: run_task(Task(setup, code, 0, NOMINAL, k, s.kind == "ideal", True))
+        for s, (code, k) in zip(runs, built)
+    }
+    tasks = [
+        Task(setup, code, i, params[i], k, s.kind == "ideal")
+        for s, (code, k) in zip(runs, built)
+        for i in range(1, perturbed + 1)
+    ]
     done = map_tasks(tasks, executor, jobs, client, progress)
-    by_label = {s.label: [nominal[s.label]] + done[j * perturbed:(j + 1) * perturbed]
-                for j, s in enumerate(runs)}
+    by_label = {
+        s.label: [nominal[s.label]] + done[j * perturbed : (j + 1) * perturbed]
+        for j, s in enumerate(runs)
+    }
     floor = by_label[ideal.label]
     traces = {}
     results = []
@@ -244,20 +282,38 @@ def _evaluate(setup, specs, perturbed, kind, executor, jobs, client, progress) -
             _ratios(record, base)
         traces[spec.label] = records[0].pop("traces", None)
         if spec in specs:
-            results.append((specs.index(spec), {
-                "controller": spec.label, "code": k,
-                "structure": "ideal" if spec.kind == "ideal" else code.structure,
-                "nominal": records[0], "perturbed": records[1:],
-                "summary": summarize(records)}))
+            results.append(
+                (
+                    specs.index(spec),
+                    {
+                        "controller": spec.label,
+                        "code": k,
+                        "structure": "ideal" if spec.kind == "ideal" else code.structure,
+                        "nominal": records[0],
+                        "perturbed": records[1:],
+                        "summary": summarize(records),
+                    },
+                )
+            )
     results = [r for _, r in sorted(results, key=lambda item: item[0])]
-    settings = {"benchmark": "RTHS benchmark (Silva et al. 2020), virtual loop of ffgen.rths",
-                "case": _case_label(setup), "frame": setup.frame.name,
-                "specimen_floor": setup.frame.floor, "motion": setup.motion.name,
-                "intensity": setup.intensity, "noise": setup.noise,
-                "quantization": setup.quantization, "seed": setup.seed, "fs": FS,
-                "steps": setup.steps, "perturbed_runs": perturbed, "J_names": list(J_NAMES)}
-    return Benchmark(settings, results, {label: traces[label] for label in
-                                         [s.label for s in specs]})
+    settings = {
+        "benchmark": "RTHS benchmark (Silva et al. 2020), virtual loop of ffgen.rths",
+        "case": _case_label(setup),
+        "frame": setup.frame.name,
+        "specimen_floor": setup.frame.floor,
+        "motion": setup.motion.name,
+        "intensity": setup.intensity,
+        "noise": setup.noise,
+        "quantization": setup.quantization,
+        "seed": setup.seed,
+        "fs": FS,
+        "steps": setup.steps,
+        "perturbed_runs": perturbed,
+        "J_names": list(J_NAMES),
+    }
+    return Benchmark(
+        settings, results, {label: traces[label] for label in [s.label for s in specs]}
+    )
 
 
 def _case_label(setup):

@@ -43,8 +43,18 @@ from ffgen.errors import RTHSError
 from ffgen.rths.glue import c_glue
 from ffgen.rths.model import FS, control_plant
 
-__all__ = ["Controller", "sample", "ideal", "feedforward", "ControllerCode", "build_code",
-           "tustin_first_order", "LEAD", "PI_GAINS", "FEEDBACKS"]
+__all__ = [
+    "Controller",
+    "sample",
+    "ideal",
+    "feedforward",
+    "ControllerCode",
+    "build_code",
+    "tustin_first_order",
+    "LEAD",
+    "PI_GAINS",
+    "FEEDBACKS",
+]
 
 LEAD = ("50.83163360273612", "8570.397339444286", "1", "8570.397339444286")
 """The sample controller's phase lead G_T(s) = (b1 s + b0) / (a1 s + a0): b1, b0, a1, a0."""
@@ -69,8 +79,14 @@ def _pi_increment(kp: float, ki: float, name: str) -> DiscreteFeedforward:
     b, _ = tustin_first_order(kp, ki, 1, 0)
     if not all(math.isfinite(v) for v in b) or b[0] + b[1] == 0:
         raise RTHSError(f"PI gains Kp = {kp!r}, Ki = {ki!r} give no usable controller")
-    return DiscreteFeedforward(b=b, a=(1.0,), fs=FS, method="tustin", name=name,
-                               info=(("note", "increment of a PI; the loop sums it"),))
+    return DiscreteFeedforward(
+        b=b,
+        a=(1.0,),
+        fs=FS,
+        method="tustin",
+        name=name,
+        info=(("note", "increment of a PI; the loop sums it"),),
+    )
 
 
 @dataclass(frozen=True)
@@ -108,8 +124,15 @@ def ideal() -> Controller:
     return Controller("ideal", "ideal")
 
 
-def feedforward(ff, feedback: str | None = None, *, label: str | None = None,
-                pi_gains=PI_GAINS, lqg=None, plant=None) -> Controller:
+def feedforward(
+    ff,
+    feedback: str | None = None,
+    *,
+    label: str | None = None,
+    pi_gains=PI_GAINS,
+    lqg=None,
+    plant=None,
+) -> Controller:
     """A feedforward controller (desired displacement in m -> command in V) at 4096 Hz.
 
     Parameters
@@ -130,20 +153,28 @@ def feedforward(ff, feedback: str | None = None, *, label: str | None = None,
         plant.
     """
     if not isinstance(ff, (DiscreteFeedforward, SourcedFeedforward)):
-        raise RTHSError(f"a feedforward controller must be a DiscreteFeedforward or a "
-                        f"SourcedFeedforward, got {type(ff).__name__}")
+        raise RTHSError(
+            f"a feedforward controller must be a DiscreteFeedforward or a "
+            f"SourcedFeedforward, got {type(ff).__name__}"
+        )
     if ff.fs != FS:
-        raise RTHSError(f"controller {ff.name!r} runs at {ff.fs:g} Hz; the benchmark loop runs "
-                        f"at {FS:g} Hz (design it with fs=4096)")
+        raise RTHSError(
+            f"controller {ff.name!r} runs at {ff.fs:g} Hz; the benchmark loop runs "
+            f"at {FS:g} Hz (design it with fs=4096)"
+        )
     if isinstance(ff, SourcedFeedforward) and ff.highest > 2:
-        raise RTHSError(f"controller {ff.name!r} reads derivative {ff.highest}; the loop's "
-                        "integrator provides x, x' and x''")
+        raise RTHSError(
+            f"controller {ff.name!r} reads derivative {ff.highest}; the loop's "
+            "integrator provides x, x' and x''"
+        )
     for part in ff.parts if isinstance(ff, SourcedFeedforward) else (ff,):
         if not all(math.isfinite(v) for v in tuple(part.b) + tuple(part.a)):
             raise RTHSError(f"controller {ff.name!r} has non-finite coefficients")
         if math.fsum(part.a) == 0.0:
-            raise RTHSError(f"controller {ff.name!r} has a pole at z = 1 (an integrator); give "
-                            "the feedforward without it and add --feedback pi")
+            raise RTHSError(
+                f"controller {ff.name!r} has a pole at z = 1 (an integrator); give "
+                "the feedforward without it and add --feedback pi"
+            )
     if feedback not in FEEDBACKS:
         raise RTHSError(f"unknown feedback {feedback!r}; choose none, pi or lqg")
     try:
@@ -151,17 +182,20 @@ def feedforward(ff, feedback: str | None = None, *, label: str | None = None,
     except (TypeError, ValueError):
         raise RTHSError(f"PI gains must be two numbers Kp, Ki, got {pi_gains!r}") from None
     if feedback == "lqg" and lqg is None:
-        model = plant if plant is not None else ff.plant if ff.plant is not None \
-            else control_plant()
+        model = (
+            plant if plant is not None else ff.plant if ff.plant is not None else control_plant()
+        )
         lqg = design_lqg(model, FS, name="rths_lqg")
     if lqg is not None and getattr(lqg, "fs", FS) != FS:
         raise RTHSError(f"the LQG feedback runs at {lqg.fs:g} Hz; the loop runs at {FS:g} Hz")
     label = label or ff.name + (f"+{feedback}" if feedback else "")
-    return Controller("feedforward", label, ff, feedback, (kp, ki),
-                      lqg if feedback == "lqg" else None)
+    return Controller(
+        "feedforward", label, ff, feedback, (kp, ki), lqg if feedback == "lqg" else None
+    )
 
 
 # -- code --------------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class ControllerCode:
@@ -192,14 +226,17 @@ def _filters(ctrl: Controller) -> dict:
     """role -> DiscreteFeedforward (named as its C symbols) of the controller's filters."""
     if ctrl.kind == "sample":
         b, a = tustin_first_order(*LEAD)
-        return {"lead": DiscreteFeedforward(b=b, a=a, fs=FS, method="tustin", name="rths_lead"),
-                "pi": _pi_increment(*PI_GAINS, "rths_pi")}
+        return {
+            "lead": DiscreteFeedforward(b=b, a=a, fs=FS, method="tustin", name="rths_lead"),
+            "pi": _pi_increment(*PI_GAINS, "rths_pi"),
+        }
     if ctrl.kind == "ideal":
         return {}
     ff = ctrl.feedforward
     if isinstance(ff, SourcedFeedforward):
-        parts = {f"ff{k}": _light(p).with_name(f"rths_ff_d{k}")
-                 for k, p in zip(ff.derivatives, ff.parts)}
+        parts = {
+            f"ff{k}": _light(p).with_name(f"rths_ff_d{k}") for k, p in zip(ff.derivatives, ff.parts)
+        }
     else:
         parts = {"ff": _light(ff).with_name("rths_ff")}
     if ctrl.feedback == "pi":
@@ -221,8 +258,11 @@ def build_code(ctrl: Controller) -> ControllerCode:
         py_modules[ff.name] = render_python(ff)[f"{ff.name}.py"]
     parts = {role: ff.name for role, ff in filters.items()}
     base = "src" if isinstance(ctrl.feedforward, SourcedFeedforward) else "ff"
-    structure = ctrl.kind if ctrl.kind != "feedforward" else \
-        base + (f"+{ctrl.feedback}" if ctrl.feedback else "")
+    structure = (
+        ctrl.kind
+        if ctrl.kind != "feedforward"
+        else base + (f"+{ctrl.feedback}" if ctrl.feedback else "")
+    )
     if ctrl.feedback == "lqg":
         files = render_lqg(ctrl.lqg, "rths_lqg")
         py_modules["rths_lqg"] = files.pop("rths_lqg.py")

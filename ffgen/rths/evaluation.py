@@ -42,7 +42,7 @@ def _delay_ms(xm, y, fs: float) -> float:
     and variances (einsum for the cross terms: BLAS dot is slow on long vectors when the
     machine is busy)."""
     n = xm.size
-    a, b = xm - xm.mean(), y - y.mean()      # centred once: no cancellation in the sums
+    a, b = xm - xm.mean(), y - y.mean()  # centred once: no cancellation in the sums
     ca = np.concatenate([[0.0], np.cumsum(a)])
     cb = np.concatenate([[0.0], np.cumsum(b)])
     caa = np.concatenate([[0.0], np.cumsum(a * a)])
@@ -81,9 +81,13 @@ def criteria(xm, y, xr, floor: int = 0, fs: float = FS) -> list:
     desired, ref = y[:, floor], xr[:, floor]
     std = lambda v: float(np.std(v, ddof=1))  # noqa: E731
     peak = lambda v: float(np.max(np.abs(v)))  # noqa: E731
-    out = [_delay_ms(xm, desired, fs),
-           _ratio(std(xm - desired), std(desired)), _ratio(peak(xm - desired), peak(desired)),
-           _ratio(std(xm - ref), std(ref)), _ratio(peak(xm - ref), peak(ref))]
+    out = [
+        _delay_ms(xm, desired, fs),
+        _ratio(std(xm - desired), std(desired)),
+        _ratio(peak(xm - desired), peak(desired)),
+        _ratio(std(xm - ref), std(ref)),
+        _ratio(peak(xm - ref), peak(ref)),
+    ]
     others = [j for j in range(3) if j != floor]
     out += [_ratio(std(y[:, j] - xr[:, j]), std(xr[:, j])) for j in others]
     out += [_ratio(peak(y[:, j] - xr[:, j]), peak(xr[:, j])) for j in others]
@@ -96,15 +100,22 @@ def _stats(rows):
     if arr.size == 0:
         return None
     std = np.std(arr, axis=0, ddof=1) if arr.shape[0] > 1 else np.zeros(arr.shape[1:])
-    return {"mean": np.mean(arr, axis=0).tolist(), "std": std.tolist(),
-            "worst": np.max(arr, axis=0).tolist()}
+    return {
+        "mean": np.mean(arr, axis=0).tolist(),
+        "std": std.tolist(),
+        "worst": np.max(arr, axis=0).tolist(),
+    }
 
 
 def summarize(runs: list) -> dict:
     """Statistics over the runs (nominal and perturbed) that have J values."""
     done = [r for r in runs if r["J"] is not None]
-    out = {"runs": len(runs), "failed": sum(1 for r in runs if r["failed"]),
-           "evaluated": len(done), "J": _stats([r["J"] for r in done])}
+    out = {
+        "runs": len(runs),
+        "failed": sum(1 for r in runs if r["failed"]),
+        "evaluated": len(done),
+        "J": _stats([r["J"] for r in done]),
+    }
     for key in ("J2_ratio", "J4_ratio", "peak_force_N"):
         values = [[r[key]] for r in done if r.get(key) is not None and math.isfinite(r[key])]
         stats = _stats(values)

@@ -35,8 +35,9 @@ def connect_dask(scheduler, jobs: int):
     try:
         from dask.distributed import Client, LocalCluster  # optional extra "distributed"
     except ImportError:
-        raise RTHSError("the dask executor needs dask.distributed: "
-                        "pip install 'ffgen[distributed]'") from None
+        raise RTHSError(
+            "the dask executor needs dask.distributed: pip install 'ffgen[distributed]'"
+        ) from None
     if scheduler is None:
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, dashboard_address=None)
         return Client(cluster), True
@@ -44,24 +45,28 @@ def connect_dask(scheduler, jobs: int):
         return scheduler, False
     address = getattr(scheduler, "scheduler_address", scheduler)
     if not isinstance(address, str) or not address.strip():
-        raise RTHSError(f"Dask scheduler must be an address such as tcp://host:8786, got "
-                        f"{scheduler!r}")
+        raise RTHSError(
+            f"Dask scheduler must be an address such as tcp://host:8786, got {scheduler!r}"
+        )
     try:
         return Client(address, timeout=DASK_TIMEOUT_S), True
     except (OSError, TimeoutError, ValueError) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise RTHSError(f"cannot reach the Dask scheduler at {address!r} within "
-                        f"{DASK_TIMEOUT_S} s ({reason})") from None
+        raise RTHSError(
+            f"cannot reach the Dask scheduler at {address!r} within {DASK_TIMEOUT_S} s ({reason})"
+        ) from None
 
 
-def map_tasks(tasks: list, executor: str = "local", jobs: int = 1, client=None,
-              progress: bool = False) -> list:
+def map_tasks(
+    tasks: list, executor: str = "local", jobs: int = 1, client=None, progress: bool = False
+) -> list:
     """``[run_task(t) for t in tasks]``, in task order, on the chosen executor."""
     if not tasks:
         return []
     bar = {"total": len(tasks), "desc": "rths runs", "enabled": progress, "unit": "run"}
     if executor == "dask":
         from dask.distributed import as_completed  # optional extra: only this executor
+
         futures = client.map(run_task, tasks, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         out = [None] * len(tasks)
@@ -71,9 +76,8 @@ def map_tasks(tasks: list, executor: str = "local", jobs: int = 1, client=None,
     if jobs == 1:
         return [run_task(task) for task in show_bar(tasks, **bar)]
     # spawn: no fork of a process that may hold BLAS or Dask threads
-    with ProcessPoolExecutor(max_workers=jobs,
-                             mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(
+        max_workers=jobs, mp_context=multiprocessing.get_context("spawn")
+    ) as pool:
         futures = [pool.submit(run_task, task) for task in tasks]
         return [future.result() for future in show_bar(futures, **bar)]
-
-

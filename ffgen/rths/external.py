@@ -27,12 +27,14 @@ def _taps(values, what: str) -> tuple:
     return tuple(float(v) for v in values)
 
 
-def external_feedforward(b, a=(1.0,), *, fs: float = FS, name: str = "external",
-                         source: str = "external") -> DiscreteFeedforward:
+def external_feedforward(
+    b, a=(1.0,), *, fs: float = FS, name: str = "external", source: str = "external"
+) -> DiscreteFeedforward:
     """The controller ``b``, ``a`` as a DiscreteFeedforward (method "external")."""
     if fs != FS:
-        raise RTHSError(f"the controller is for fs = {fs!r} Hz; the benchmark loop runs at "
-                        f"{FS:g} Hz")
+        raise RTHSError(
+            f"the controller is for fs = {fs!r} Hz; the benchmark loop runs at {FS:g} Hz"
+        )
     b, a = _taps(b, "b"), _taps(a, "a")
     if a[0] != 1.0:
         raise RTHSError(f"a[0] must be 1 (divide b and a by a[0]), got {a[0]!r}")
@@ -40,5 +42,6 @@ def external_feedforward(b, a=(1.0,), *, fs: float = FS, name: str = "external",
         check_name(name)
     except FFGenError as exc:
         raise RTHSError(str(exc)) from None
-    return DiscreteFeedforward(b=b, a=a, fs=FS, method="external", name=name,
-                               info=(("source", source),))
+    return DiscreteFeedforward(
+        b=b, a=a, fs=FS, method="external", name=name, info=(("source", source),)
+    )

@@ -29,8 +29,10 @@ def file_stem(label: str) -> str:
 def _pyplot():
     # matplotlib costs about 0.5 s to import: only figures need it
     import matplotlib
+
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
+
     return plt
 
 
@@ -46,8 +48,11 @@ def _tracking(plt, label, tr):
     ax.plot(tr["t"], 1e3 * tr["xr"][:, f], color="0.6", lw=1.6, label="reference $x_r$")
     ax.plot(tr["t"], 1e3 * tr["y"][:, f], lw=1.0, label="desired $y$")
     ax.plot(tr["t"], 1e3 * tr["xm"], lw=0.7, ls="--", label="measured $x_m$")
-    ax.set(xlabel="time (s)", ylabel=f"floor {f + 1} displacement (mm)",
-           title=f"{label}: specimen floor, nominal plant")
+    ax.set(
+        xlabel="time (s)",
+        ylabel=f"floor {f + 1} displacement (mm)",
+        title=f"{label}: specimen floor, nominal plant",
+    )
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
@@ -57,8 +62,7 @@ def _tracking(plt, label, tr):
 def _error(plt, label, tr):
     f = tr["floor"]
     fig, ax = plt.subplots(figsize=(9, 3.6))
-    ax.plot(tr["t"], 1e3 * (tr["xm"] - tr["xr"][:, f]), color="0.6", lw=0.8,
-            label="$x_m - x_r$")
+    ax.plot(tr["t"], 1e3 * (tr["xm"] - tr["xr"][:, f]), color="0.6", lw=0.8, label="$x_m - x_r$")
     ax.plot(tr["t"], 1e3 * (tr["xm"] - tr["y"][:, f]), lw=0.6, label="$x_m - y$ (tracking)")
     ax.set(xlabel="time (s)", ylabel="error (mm)", title=f"{label}: errors, nominal plant")
     ax.grid(True, alpha=0.3)
@@ -75,8 +79,12 @@ def _compare(plt, bench):
     for k, result in enumerate(bench.controllers):
         J = result["nominal"]["J"]
         values = [np.nan if J is None or v is None else max(v, 1e-3) for v in (J or [0] * 9)[1:]]
-        ax.bar(x + (k - (len(bench.controllers) - 1) / 2) * width, values, width,
-               label=result["controller"])
+        ax.bar(
+            x + (k - (len(bench.controllers) - 1) / 2) * width,
+            values,
+            width,
+            label=result["controller"],
+        )
     ax.set_yscale("log")
     ax.set_xticks(x, names)
     ax.set(ylabel="%", title="J2-J9, nominal plant")

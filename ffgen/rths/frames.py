@@ -34,14 +34,15 @@ import numpy as np
 from ffgen.errors import RTHSError
 from ffgen.files.limits import MiB, read_bytes_limited
 
-__all__ = ["Frame", "GroundMotion", "load_case", "load_motion", "CASES",
-           "MOTIONS", "DATA_DIR"]
+__all__ = ["Frame", "GroundMotion", "load_case", "load_motion", "CASES", "MOTIONS", "DATA_DIR"]
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 CASES = (1, 2, 3, 4)
-MOTIONS = {"elcentro": ("ElCentroAccelNoScaling.mat", "El Centro"),
-           "kobe": ("KobeAccelNoScaling.mat", "Kobe"),
-           "morgan": ("MorganAccelNoScaling.mat", "Morgan Hill")}
+MOTIONS = {
+    "elcentro": ("ElCentroAccelNoScaling.mat", "El Centro"),
+    "kobe": ("KobeAccelNoScaling.mat", "Kobe"),
+    "morgan": ("MorganAccelNoScaling.mat", "Morgan Hill"),
+}
 """Built-in ground motions: key -> (file in DATA_DIR, title)."""
 
 MAX_FILE_BYTES = 64 * MiB
@@ -73,8 +74,9 @@ class Frame:
         for label in ("M", "K", "C"):
             value = np.array(getattr(self, label), dtype=float)
             if value.shape != (3, 3):
-                raise RTHSError(f"frame {self.name!r}: {label} must be 3 x 3, got shape "
-                                f"{value.shape}")
+                raise RTHSError(
+                    f"frame {self.name!r}: {label} must be 3 x 3, got shape {value.shape}"
+                )
             if not np.all(np.isfinite(value)):
                 raise RTHSError(f"frame {self.name!r}: {label} has non-finite entries")
             if not np.allclose(value, value.T, rtol=1e-9, atol=0.0):
@@ -82,8 +84,11 @@ class Frame:
             value = 0.5 * (value + value.T)
             value.setflags(write=False)
             object.__setattr__(self, label, value)
-        if isinstance(self.floor, bool) or not isinstance(self.floor, (int, np.integer)) \
-                or not 1 <= int(self.floor) <= 3:
+        if (
+            isinstance(self.floor, bool)
+            or not isinstance(self.floor, (int, np.integer))
+            or not 1 <= int(self.floor) <= 3
+        ):
             raise RTHSError(f"frame {self.name!r}: floor must be 1, 2 or 3, got {self.floor!r}")
         object.__setattr__(self, "floor", int(self.floor))
         for label in ("M", "K"):
@@ -95,8 +100,13 @@ class Frame:
         return (self.M.tobytes(), self.K.tobytes(), self.C.tobytes(), self.floor)
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "floor": self.floor, "M": self.M.tolist(),
-                "K": self.K.tolist(), "C": self.C.tolist()}
+        return {
+            "name": self.name,
+            "floor": self.floor,
+            "M": self.M.tolist(),
+            "K": self.K.tolist(),
+            "C": self.C.tolist(),
+        }
 
 
 def is_positive_definite(matrix, semi: bool = False) -> bool:
@@ -109,8 +119,11 @@ def is_positive_definite(matrix, semi: bool = False) -> bool:
 
 def load_case(case) -> Frame:
     """One of the benchmark's partitioning cases 1-4 (the reference frame of Table 1)."""
-    if isinstance(case, bool) or not isinstance(case, (int, np.integer, str)) \
-            or str(case).strip() not in {str(c) for c in CASES}:
+    if (
+        isinstance(case, bool)
+        or not isinstance(case, (int, np.integer, str))
+        or str(case).strip() not in {str(c) for c in CASES}
+    ):
         raise RTHSError(f"unknown case {case!r}; the benchmark has cases 1, 2, 3 and 4")
     data = _loadmat(DATA_DIR / f"Case_{int(case)}.mat", "case file")
     return Frame(data["M"], data["K"], data["C"], floor=1, name=f"case {int(case)}")
@@ -169,13 +182,14 @@ def load_motion(motion) -> GroundMotion:
     key = text.strip().lower().replace("-", "").replace("_", "").replace(" ", "")
     if key in MOTIONS:
         filename, _ = MOTIONS[key]
-        return _motion_array(_only_array(_loadmat(DATA_DIR / filename, "ground motion"), text),
-                             key)
+        return _motion_array(_only_array(_loadmat(DATA_DIR / filename, "ground motion"), text), key)
     path = Path(text)
     suffix = path.suffix.lower()
     if suffix not in (".mat", ".npy", ".csv"):
-        raise RTHSError(f"unknown ground motion {text!r}; built-in: {', '.join(MOTIONS)}, or a "
-                        ".mat/.npy/.csv file of 2 x N (time; acceleration)")
+        raise RTHSError(
+            f"unknown ground motion {text!r}; built-in: {', '.join(MOTIONS)}, or a "
+            ".mat/.npy/.csv file of 2 x N (time; acceleration)"
+        )
     if suffix == ".mat":
         array = _only_array(_loadmat(path, "ground-motion file"), text)
     elif suffix == ".npy":
@@ -192,6 +206,7 @@ def load_motion(motion) -> GroundMotion:
 def _loadmat(path: Path, what: str) -> dict:
     # scipy.io costs about 0.25 s to import: only loading a case or a record needs it
     import scipy.io
+
     raw = read_bytes_limited(path, MAX_FILE_BYTES, what, RTHSError)
     try:
         data = scipy.io.loadmat(io.BytesIO(raw))
@@ -201,11 +216,16 @@ def _loadmat(path: Path, what: str) -> dict:
 
 
 def _only_array(data: dict, where: str):
-    arrays = [v for v in data.values() if isinstance(v, np.ndarray) and v.dtype.kind in "fiu"
-              and v.ndim == 2 and v.shape[0] == 2]
+    arrays = [
+        v
+        for v in data.values()
+        if isinstance(v, np.ndarray) and v.dtype.kind in "fiu" and v.ndim == 2 and v.shape[0] == 2
+    ]
     if len(arrays) != 1:
-        raise RTHSError(f"{where}: need exactly one 2 x N numeric array (time; acceleration), "
-                        f"found variables {', '.join(data) or 'none'}")
+        raise RTHSError(
+            f"{where}: need exactly one 2 x N numeric array (time; acceleration), "
+            f"found variables {', '.join(data) or 'none'}"
+        )
     return arrays[0]
 
 
@@ -228,6 +248,8 @@ def _read_csv(path: Path):
 def _motion_array(array, name: str) -> GroundMotion:
     array = np.asarray(array)
     if array.ndim != 2 or array.shape[0] != 2 or array.dtype.kind not in "fiu":
-        raise RTHSError(f"ground motion {name!r}: need a 2 x N numeric array (time; "
-                        f"acceleration), got shape {array.shape}")
+        raise RTHSError(
+            f"ground motion {name!r}: need a 2 x N numeric array (time; "
+            f"acceleration), got shape {array.shape}"
+        )
     return GroundMotion(array[0], array[1], name=name)

@@ -38,16 +38,26 @@ def _ff_roles(parts: dict) -> list:
 def _lines(structure: str, parts: dict):
     """(members, init lines, step lines) of the glue's C."""
     if structure == "ideal":
-        return ("int unused;", ["s->unused = 0;"],
-                ["(void)s; (void)cv; (void)y; (void)v; (void)a; (void)xm;", "return 0.0;"])
+        return (
+            "int unused;",
+            ["s->unused = 0;"],
+            ["(void)s; (void)cv; (void)y; (void)v; (void)a; (void)xm;", "return 0.0;"],
+        )
     if structure == "sample":
-        return ("rths_lead_state lead; rths_pi_state pi; double u;",
-                ["rths_lead_init(&s->lead);", "rths_pi_init(&s->pi);", "s->u = 0.0;"],
-                ["double y1;", "double yp;", "(void)v; (void)a;", "y1 = rths_ad(cv, y);",
-                 "yp = rths_da(cv, rths_lead_step(&s->lead, y1));",
-                 "double e = rths_ad(cv, yp - xm);",
-                 "s->u = s->u + rths_pi_step(&s->pi, e);",
-                 "return rths_da(cv, s->u);"])
+        return (
+            "rths_lead_state lead; rths_pi_state pi; double u;",
+            ["rths_lead_init(&s->lead);", "rths_pi_init(&s->pi);", "s->u = 0.0;"],
+            [
+                "double y1;",
+                "double yp;",
+                "(void)v; (void)a;",
+                "y1 = rths_ad(cv, y);",
+                "yp = rths_da(cv, rths_lead_step(&s->lead, y1));",
+                "double e = rths_ad(cv, yp - xm);",
+                "s->u = s->u + rths_pi_step(&s->pi, e);",
+                "return rths_da(cv, s->u);",
+            ],
+        )
     roles = _ff_roles(parts)
     feedback = structure.partition("+")[2]
     members = [f"{parts[r]}_state {r};" for r in roles]
@@ -64,14 +74,18 @@ def _lines(structure: str, parts: dict):
     if feedback == "pi":
         members.append(f"{parts['fbpi']}_state fbpi; double ufb;")
         init += [f"{parts['fbpi']}_init(&s->fbpi);", "s->ufb = 0.0;"]
-        step += ["double xq = rths_ad(cv, xm);",
-                 f"s->ufb = s->ufb + {parts['fbpi']}_step(&s->fbpi, xd - xq);",
-                 "return rths_da(cv, uff + s->ufb);"]
+        step += [
+            "double xq = rths_ad(cv, xm);",
+            f"s->ufb = s->ufb + {parts['fbpi']}_step(&s->fbpi, xd - xq);",
+            "return rths_da(cv, uff + s->ufb);",
+        ]
     elif feedback == "lqg":
         members.append(f"{parts['lqg']}_state lqg;")
         init.append(f"{parts['lqg']}_init(&s->lqg);")
-        step += ["double xq = rths_ad(cv, xm);",
-                 f"return rths_da(cv, uff + {parts['lqg']}_step(&s->lqg, xd, xq));"]
+        step += [
+            "double xq = rths_ad(cv, xm);",
+            f"return rths_da(cv, uff + {parts['lqg']}_step(&s->lqg, xd, xq));",
+        ]
     else:
         step.append("return rths_da(cv, uff);")
     return " ".join(members), init, step
@@ -81,28 +95,34 @@ def c_glue(structure: str, parts: dict):
     """``rths_glue.h`` and ``rths_glue.c`` for ``structure`` and the filters ``parts``."""
     members, init, step = _lines(structure, parts)
     includes = "".join(f'#include "{name}.h"\n' for name in parts.values())
-    signature = ("double rths_ctrl_step(rths_ctrl_state *s, rths_conv *cv, double y, double v, "
-                 "double a,\n                      double xm)")
+    signature = (
+        "double rths_ctrl_step(rths_ctrl_state *s, rths_conv *cv, double y, double v, "
+        "double a,\n                      double xm)"
+    )
     header = (
         "/* Glue of ffgen.rths: the controller of one run, from ffgen's generated filters. */\n"
-        "#ifndef RTHS_GLUE_H\n#define RTHS_GLUE_H\n" + includes +
-        "typedef struct { int quantize; long ad_clips; long da_clips; } rths_conv;\n"
+        "#ifndef RTHS_GLUE_H\n#define RTHS_GLUE_H\n"
+        + includes
+        + "typedef struct { int quantize; long ad_clips; long da_clips; } rths_conv;\n"
         f"typedef struct {{ {members} }} rths_ctrl_state;\n"
         "double rths_ad(rths_conv *cv, double v);\n"
         "double rths_da(rths_conv *cv, double v);\n"
         "void rths_ctrl_init(rths_ctrl_state *s);\n"
         f"{signature};\n"
-        "#endif\n")
+        "#endif\n"
+    )
     body = (
         '#include "rths_glue.h"\n\n'
         "void rths_ctrl_init(rths_ctrl_state *s)\n{\n"
-        + "".join(f"    {line}\n" for line in init) + "}\n\n"
-        f"{signature}\n{{\n"
-        + "".join(f"    {line}\n" for line in step) + "}\n")
+        + "".join(f"    {line}\n" for line in init)
+        + "}\n\n"
+        f"{signature}\n{{\n" + "".join(f"    {line}\n" for line in step) + "}\n"
+    )
     return header, body
 
 
 # -- the same glue in Python, on the generated Python modules ---------------------------------
+
 
 def load_python_module(name: str, text: str) -> types.ModuleType:
     """Import a generated module from its text (ffgen's own output, never user text)."""
@@ -112,8 +132,11 @@ def load_python_module(name: str, text: str) -> types.ModuleType:
 
 
 def _instance(module: types.ModuleType):
-    classes = [v for k, v in vars(module).items()
-               if isinstance(v, type) and v.__module__ == module.__name__ and not k.startswith("_")]
+    classes = [
+        v
+        for k, v in vars(module).items()
+        if isinstance(v, type) and v.__module__ == module.__name__ and not k.startswith("_")
+    ]
     return classes[0]()
 
 
@@ -121,8 +144,10 @@ def python_step(code, conv):
     """``step(y, v, a, x_m) -> u`` of a :class:`~ffgen.rths.controllers.ControllerCode` on
     the generated Python modules; ``conv`` has ``ad(v)`` and ``da(v)`` (with their counters).
     The same operations in the same order as the C glue."""
-    mods = {role: _instance(load_python_module(name, code.py_modules[name]))
-            for role, name in code.parts.items()}
+    mods = {
+        role: _instance(load_python_module(name, code.py_modules[name]))
+        for role, name in code.parts.items()
+    }
     ad, da = conv.ad, conv.da
     if code.structure == "ideal":
         return lambda y, v, a, xm: 0.0
@@ -135,6 +160,7 @@ def python_step(code, conv):
             e = ad(da(lead(y1)) - xm)
             acc[0] = acc[0] + pi(e)
             return da(acc[0])
+
         return sample_step
     roles = _ff_roles(code.parts)
     steps = [(mods[r].step, FF_INPUTS[r]) for r in roles]
@@ -161,4 +187,5 @@ def python_step(code, conv):
         if feedback == "lqg":
             return da(uff + fb(conv_in[0], ad(xm)))
         return da(uff)
+
     return step

@@ -28,8 +28,14 @@ from ffgen.derive.sources import SourcedFeedforward
 from ffgen.rths.controllers import LEAD, PI_GAINS, tustin_first_order
 from ffgen.rths.model import FS, loop_model, plant_matrices, rk4_map
 
-__all__ = ["loop_matrices", "closed_loop_matrix", "spectral_radius", "plant_response",
-           "feedback_response", "lead_response"]
+__all__ = [
+    "loop_matrices",
+    "closed_loop_matrix",
+    "spectral_radius",
+    "plant_response",
+    "feedback_response",
+    "lead_response",
+]
 
 
 def _companion(b, a):
@@ -59,8 +65,7 @@ def _filters(ctrl, lqg=None):
         return [("lead", lead, "x"), ("pi", _companion(pi_b, (1.0, -1.0)), "lead-e")]
     out = []
     ff = ctrl.feedforward
-    parts = zip(ff.derivatives, ff.parts) if isinstance(ff, SourcedFeedforward) \
-        else [(0, ff)]
+    parts = zip(ff.derivatives, ff.parts) if isinstance(ff, SourcedFeedforward) else [(0, ff)]
     for k, part in parts:
         out.append(("ff", _companion(part.b, part.a), "xva"[k]))
     if ctrl.feedback == "pi":
@@ -69,8 +74,7 @@ def _filters(ctrl, lqg=None):
     elif ctrl.feedback == "lqg":
         g = lqg or ctrl.lqg
         # the LQG acts on m = x_m - x_d = -e
-        out.append(("fb", (np.array(g.Ac), np.array(g.Bc), -np.array(g.Cc), -float(g.Dc)),
-                    "e"))
+        out.append(("fb", (np.array(g.Ac), np.array(g.Bc), -np.array(g.Cc), -float(g.Dc)), "e"))
     return out
 
 
@@ -96,17 +100,17 @@ def loop_matrices(ctrl, frame, params, fs: float = FS):
     lead_out = None
     for kind, (A, B, C, D), src in filters:
         m = A.shape[0]
-        if src == "lead-e":                         # e = DA(lead(x)) - x_m
+        if src == "lead-e":  # e = DA(lead(x)) - x_m
             w = lead_out - probe["xm"]
         elif src == "e":
             w = probe["x"] - probe["xm"]
         else:
             w = probe[src]
         out = np.zeros(n + 1)
-        out[i:i + m] = C
+        out[i : i + m] = C
         out += D * w
-        M[i:i + m, i:i + m] = A
-        M[i:i + m] += np.outer(B, w)
+        M[i : i + m, i : i + m] = A
+        M[i : i + m] += np.outer(B, w)
         if kind == "lead":
             lead_out = out
         else:
@@ -115,7 +119,7 @@ def loop_matrices(ctrl, frame, params, fs: float = FS):
     M[:11, :11] = model.Ad
     M[:11] += np.outer(model.Bd[:, 0], u_row)
     M[:11, 11] += model.Bd[:, 1]
-    M[11, 8] = 1.0                                  # the force, held for the next step
+    M[11, 8] = 1.0  # the force, held for the next step
     E = np.zeros((n, 2))
     E[:, 0] = M[:, n]
     E[:11] += model.Bd[:, 2:4]
@@ -139,8 +143,9 @@ def plant_response(params, f_hz, fs: float = FS):
     A, B = plant_matrices(params)
     Ad, Bd = rk4_map(A, B[:, None], np.zeros(5), 1.0 / fs)
     z = np.exp(2j * np.pi * np.asarray(f_hz, float) / fs)
-    x = np.linalg.solve(z[:, None, None] * np.eye(5) - Ad,
-                        np.broadcast_to(Bd[:, 0][:, None], (z.size, 5, 1)))
+    x = np.linalg.solve(
+        z[:, None, None] * np.eye(5) - Ad, np.broadcast_to(Bd[:, 0][:, None], (z.size, 5, 1))
+    )
     return x[:, 3, 0]
 
 
@@ -164,6 +169,8 @@ def _response(A, B, C, D, f, fs):
     z = np.exp(2j * np.pi * f / fs)
     if A.shape[0] == 0:
         return np.full(f.shape, D, dtype=complex)
-    x = np.linalg.solve(z[:, None, None] * np.eye(A.shape[0]) - A,
-                        np.broadcast_to(B[:, None], (z.size, A.shape[0], 1)))
+    x = np.linalg.solve(
+        z[:, None, None] * np.eye(A.shape[0]) - A,
+        np.broadcast_to(B[:, None], (z.size, A.shape[0], 1)),
+    )
     return (x[:, :, 0] @ C) + D

@@ -92,8 +92,9 @@ def run_python(code, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity
         y_out[k] = state[:3]
         xm_out[k], f_out[k], u_out[k] = xm, force, u
         va_out[k, 0], va_out[k, 1] = v, a
-        if not (math.isfinite(y) and math.isfinite(force) and math.isfinite(xm)
-                and math.isfinite(u)):
+        if not (
+            math.isfinite(y) and math.isfinite(force) and math.isfinite(xm) and math.isfinite(u)
+        ):
             bad = k
             break
         if over < 0 and abs(force) >= capacity:
@@ -102,17 +103,21 @@ def run_python(code, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity
         X = Ad @ X + Bd @ w
         f_used = force + nf_list[k]
     recorded = k + 1 if bad >= 0 else n
-    return {"y": y_out[:recorded], "xm": xm_out[:recorded], "force": f_out[:recorded],
-            "u": u_out[:recorded], "va": va_out[:recorded], "ad_clips": conv.ad_clips,
-            "da_clips": conv.da_clips,
-            "over": over, "bad": bad}
+    return {
+        "y": y_out[:recorded],
+        "xm": xm_out[:recorded],
+        "force": f_out[:recorded],
+        "u": u_out[:recorded],
+        "va": va_out[:recorded],
+        "ad_clips": conv.ad_clips,
+        "da_clips": conv.da_clips,
+        "over": over,
+        "bad": bad,
+    }
 
 
-def run_loop(code, model, ag, nx, nf, *, kind: str, ideal: bool, quantize: bool,
-             capacity: float):
+def run_loop(code, model, ag, nx, nf, *, kind: str, ideal: bool, quantize: bool, capacity: float):
     """One run on the path ``kind`` ("c" or "python")."""
     if kind == "c":
-        return load(code).run(model, ag, nx, nf, ideal=ideal, quantize=quantize,
-                              capacity=capacity)
-    return run_python(code, model, ag, nx, nf, ideal=ideal, quantize=quantize,
-                      capacity=capacity)
+        return load(code).run(model, ag, nx, nf, ideal=ideal, quantize=quantize, capacity=capacity)
+    return run_python(code, model, ag, nx, nf, ideal=ideal, quantize=quantize, capacity=capacity)

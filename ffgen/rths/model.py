@@ -41,10 +41,24 @@ from ffgen.derive.plant import Plant
 from ffgen.errors import RTHSError
 from ffgen.rths.frames import Frame, is_positive_definite
 
-__all__ = ["FS", "DT", "Parameters", "NOMINAL", "PERTURBATION_STD", "draw_parameters",
-           "control_plant", "LoopModel", "loop_model", "rk4_map", "reference_response",
-           "linear_recursion",
-           "CAPACITY_N", "DISPLACEMENT_NOISE_POWER", "FORCE_NOISE_POWER", "sensor_noise"]
+__all__ = [
+    "FS",
+    "DT",
+    "Parameters",
+    "NOMINAL",
+    "PERTURBATION_STD",
+    "draw_parameters",
+    "control_plant",
+    "LoopModel",
+    "loop_model",
+    "rk4_map",
+    "reference_response",
+    "linear_recursion",
+    "CAPACITY_N",
+    "DISPLACEMENT_NOISE_POWER",
+    "FORCE_NOISE_POWER",
+    "sensor_noise",
+]
 
 FS = 4096.0
 DT = 1.0 / FS
@@ -71,8 +85,11 @@ class Parameters:
 
     def __post_init__(self):
         for key, value in asdict(self).items():
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+            ):
                 raise RTHSError(f"plant parameter {key} must be a finite number, got {value!r}")
         if self.k_e <= 0:
             raise RTHSError(f"plant parameter k_e must be positive, got {self.k_e!r}")
@@ -97,8 +114,10 @@ PERTURBATION_STD = {"a3": 1.3, "beta1": 3.3, "beta2": 3.31e3, "k_e": 5e4}
 
 def draw_parameters(rng: np.random.Generator) -> Parameters:
     """One perturbed plant: a3, beta1, beta2, k_e drawn in that order from ``rng``."""
-    values = {key: float(getattr(NOMINAL, key) + std * rng.standard_normal())
-              for key, std in PERTURBATION_STD.items()}
+    values = {
+        key: float(getattr(NOMINAL, key) + std * rng.standard_normal())
+        for key, std in PERTURBATION_STD.items()
+    }
     return Parameters(**values)
 
 
@@ -127,8 +146,12 @@ def control_plant(params: Parameters = NOMINAL, name: str = "rths_plant") -> Pla
     den[-2] += _exact(A2)
     den = _pmul(den, [Fraction(1), _exact(params.beta1), _exact(params.beta2)])
     den[-1] += _exact(A1B0)
-    return Plant.from_coeffs([_exact(G) * _exact(A1B0)], den, name=name,
-                             source="RTHS benchmark control plant (Silva et al. 2020)")
+    return Plant.from_coeffs(
+        [_exact(G) * _exact(A1B0)],
+        den,
+        name=name,
+        source="RTHS benchmark control plant (Silva et al. 2020)",
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,12 +187,17 @@ def partition(frame: Frame, params: Parameters):
     MN[i, i] -= params.m_e
     KN[i, i] -= params.k_e
     CN[i, i] -= params.c_e
-    for label, matrix, semi in (("mass", MN, False), ("stiffness", KN, False),
-                                ("damping", CN, True)):
+    for label, matrix, semi in (
+        ("mass", MN, False),
+        ("stiffness", KN, False),
+        ("damping", CN, True),
+    ):
         if not is_positive_definite(matrix, semi=semi):
-            raise RTHSError(f"frame {frame.name!r}: the numerical substructure's {label} matrix "
-                            f"(frame minus specimen at floor {frame.floor}) is not positive "
-                            f"{'semi' if semi else ''}definite")
+            raise RTHSError(
+                f"frame {frame.name!r}: the numerical substructure's {label} matrix "
+                f"(frame minus specimen at floor {frame.floor}) is not positive "
+                f"{'semi' if semi else ''}definite"
+            )
     return MN, KN, CN
 
 
@@ -239,8 +267,15 @@ def loop_model(frame: Frame, params: Parameters = NOMINAL, fs: float = FS) -> Lo
     Ad, Bd = rk4_map(A, held, linear, 1.0 / fs)
     i = frame.floor - 1
     acc = np.concatenate([As[3 + i], [b_f[3 + i], b_ag[3 + i]]])
-    return LoopModel(np.ascontiguousarray(Ad), np.ascontiguousarray(Bd), acc, i,
-                     params.m_e, params.c_e, params.k_e)
+    return LoopModel(
+        np.ascontiguousarray(Ad),
+        np.ascontiguousarray(Bd),
+        acc,
+        i,
+        params.m_e,
+        params.c_e,
+        params.k_e,
+    )
 
 
 def reference_response(frame: Frame, ag, fs: float = FS) -> np.ndarray:
@@ -256,8 +291,10 @@ def reference_response(frame: Frame, ag, fs: float = FS) -> np.ndarray:
     A[3:, 3:] = -inv @ frame.C
     mu, W = np.linalg.eig(A)
     if np.linalg.cond(W) > 1e10:
-        raise RTHSError(f"frame {frame.name!r}: its modes are (nearly) defective; the reference "
-                        "response cannot be computed in modal coordinates")
+        raise RTHSError(
+            f"frame {frame.name!r}: its modes are (nearly) defective; the reference "
+            "response cannot be computed in modal coordinates"
+        )
     # one mode of each conjugate pair (weight 2), real modes once
     keep = mu.imag >= 0
     mu, W_keep = mu[keep], W[:, keep]
@@ -266,7 +303,7 @@ def reference_response(frame: Frame, ag, fs: float = FS) -> np.ndarray:
     # z_{k+1} = e^{mu h} z_k + beta (g0 ag_k + g1 ag_{k+1}), the integrals of the linear input
     x = mu * h
     step = np.expm1(x)
-    g1 = (step - x) / (mu * x)           # int_0^h e^{mu (h - t)} t / h dt
+    g1 = (step - x) / (mu * x)  # int_0^h e^{mu (h - t)} t / h dt
     g0 = step / mu - g1
     drive = np.zeros((ag.size, mu.size), dtype=complex)
     drive[1:] = beta * (np.outer(ag[:-1], g0) + np.outer(ag[1:], g1))
@@ -286,17 +323,18 @@ def linear_recursion(lam, drive, max_block: int = 2048):
     lam = np.asarray(lam, dtype=complex)
     n, m = drive.shape
     decay = float(np.max(-np.log(np.maximum(np.abs(lam), 1e-300)), initial=0.0))
-    block = int(min(max_block, max(1, math.floor(math.log(1e8) / decay)))) if decay > 0 \
-        else max_block
+    block = (
+        int(min(max_block, max(1, math.floor(math.log(1e8) / decay)))) if decay > 0 else max_block
+    )
     blocks = -(-n // block)
     y = np.zeros((blocks * block, m), dtype=complex)
     y[:n] = drive
     y = y.reshape(blocks, block, m)
-    up = lam[None, :] ** np.arange(1, block + 1)[:, None]     # lam^(i+1), i in a block
+    up = lam[None, :] ** np.arange(1, block + 1)[:, None]  # lam^(i+1), i in a block
     y /= up
     np.cumsum(y, axis=1, out=y)
     y *= up
-    carry = np.zeros((blocks, m), dtype=complex)                # state entering block b
+    carry = np.zeros((blocks, m), dtype=complex)  # state entering block b
     for b in range(1, blocks):
         carry[b] = y[b - 1, -1] + up[-1] * carry[b - 1]
     y += carry[:, None, :] * up[None, :, :]
@@ -309,8 +347,10 @@ def sensor_noise(n: int, seed: int, run: int, fs: float = FS, enabled: bool = Tr
     seeded by (seed, stream, run) so every controller sees the same noise."""
     if not enabled:
         return np.zeros(n), np.zeros(n)
-    nx = math.sqrt(DISPLACEMENT_NOISE_POWER * fs) * \
-        np.random.default_rng([seed, 1, run]).standard_normal(n)
-    nf = math.sqrt(FORCE_NOISE_POWER * fs) * \
-        np.random.default_rng([seed, 2, run]).standard_normal(n)
+    nx = math.sqrt(DISPLACEMENT_NOISE_POWER * fs) * np.random.default_rng(
+        [seed, 1, run]
+    ).standard_normal(n)
+    nf = math.sqrt(FORCE_NOISE_POWER * fs) * np.random.default_rng([seed, 2, run]).standard_normal(
+        n
+    )
     return nx, nf

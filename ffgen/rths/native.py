@@ -79,8 +79,11 @@ def _folder() -> Path:
             try:
                 root.mkdir(mode=0o700, exist_ok=True)
                 info = os.lstat(root)
-                if stat.S_ISDIR(info.st_mode) and info.st_uid == os.getuid() \
-                        and not info.st_mode & 0o077:
+                if (
+                    stat.S_ISDIR(info.st_mode)
+                    and info.st_uid == os.getuid()
+                    and not info.st_mode & 0o077
+                ):
                     folder = root
             except OSError:
                 folder = None
@@ -108,20 +111,41 @@ class NativeLoop:
         ffi = self._ffi
         y, va = np.zeros((n, 3)), np.zeros((n, 2))
         xm, force, u = np.zeros(n), np.zeros(n), np.zeros(n)
-        info = np.zeros(4, dtype=np.int64) if ffi.sizeof("long") == 8 \
-            else np.zeros(4, dtype=np.int32)
+        info = (
+            np.zeros(4, dtype=np.int64) if ffi.sizeof("long") == 8 else np.zeros(4, dtype=np.int32)
+        )
         par = np.array([model.m_e, model.c_e, model.k_e, capacity])
-        inputs = [np.ascontiguousarray(a, dtype=float)
-                  for a in (model.Ad, model.Bd, ag, nx, nf, par, model.acc)]
+        inputs = [
+            np.ascontiguousarray(a, dtype=float)
+            for a in (model.Ad, model.Bd, ag, nx, nf, par, model.acc)
+        ]
         buf = lambda a: ffi.from_buffer("double[]", a)  # noqa: E731
         recorded = self._lib.rths_run(
-            n, *(buf(a) for a in inputs[:5]), int(ideal), int(quantize), int(model.floor),
-            buf(inputs[5]), buf(inputs[6]), buf(y), buf(xm), buf(force), buf(u), buf(va),
-            ffi.from_buffer("long[]", info))
-        return {"y": y[:recorded], "xm": xm[:recorded], "force": force[:recorded],
-                "u": u[:recorded], "va": va[:recorded],
-                "ad_clips": int(info[0]), "da_clips": int(info[1]),
-                "over": int(info[2]), "bad": int(info[3])}
+            n,
+            *(buf(a) for a in inputs[:5]),
+            int(ideal),
+            int(quantize),
+            int(model.floor),
+            buf(inputs[5]),
+            buf(inputs[6]),
+            buf(y),
+            buf(xm),
+            buf(force),
+            buf(u),
+            buf(va),
+            ffi.from_buffer("long[]", info),
+        )
+        return {
+            "y": y[:recorded],
+            "xm": xm[:recorded],
+            "force": force[:recorded],
+            "u": u[:recorded],
+            "va": va[:recorded],
+            "ad_clips": int(info[0]),
+            "da_clips": int(info[1]),
+            "over": int(info[2]),
+            "bad": int(info[3]),
+        }
 
 
 def load(code) -> NativeLoop:
@@ -134,6 +158,7 @@ def load(code) -> NativeLoop:
         if key in _LOADED:
             return _LOADED[key]
         import cffi  # only the C path needs it
+
         library = _folder() / f"{key}.so"
         if not library.is_file():
             _build(code, cc, library)
@@ -154,8 +179,9 @@ def _build(code, cc, library: Path) -> None:
         sources = [KERNEL.name] + sorted(n for n in code.c_files if n.endswith(".c"))
         command = [*cc, *CFLAGS, "-o", "loop.so", *sources, "-lm"]
         try:
-            done = subprocess.run(command, cwd=build, capture_output=True, text=True,
-                                  timeout=BUILD_TIMEOUT_S)
+            done = subprocess.run(
+                command, cwd=build, capture_output=True, text=True, timeout=BUILD_TIMEOUT_S
+            )
         except (OSError, subprocess.TimeoutExpired) as exc:
             raise RTHSError(f"C build of controller {code.label!r} failed: {exc}") from None
         if done.returncode != 0:

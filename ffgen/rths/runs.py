@@ -53,10 +53,10 @@ class Task:
     """One run of one controller: run index (0 nominal), plant parameters, code path."""
 
     setup: Setup
-    code: object          # ControllerCode
+    code: object  # ControllerCode
     index: int
     params: Parameters
-    kind: str             # "c" or "python"
+    kind: str  # "c" or "python"
     ideal: bool
     traces: bool = False  # return the time histories (for figures)
 
@@ -89,33 +89,60 @@ def run_task(task: Task) -> dict:
     setup = task.setup
     ag, xr = _inputs(setup)
     n = ag.size - 1
-    record = {"run": task.index, "params": task.params.to_dict(), "J": None,
-              "peak_force_N": None, "saturation": {"ad": 0, "da": 0}, "failed": False,
-              "failure": None}
+    record = {
+        "run": task.index,
+        "params": task.params.to_dict(),
+        "J": None,
+        "peak_force_N": None,
+        "saturation": {"ad": 0, "da": 0},
+        "failed": False,
+        "failure": None,
+    }
     try:
         model = loop_model(setup.frame, task.params)
-    except RTHSError as exc:   # a perturbed draw can leave no valid partition
+    except RTHSError as exc:  # a perturbed draw can leave no valid partition
         record.update(failed=True, failure={"reason": str(exc), "time_s": 0.0})
         return record
     nx, nf = sensor_noise(n, setup.seed, task.index, enabled=setup.noise)
-    raw = run_loop(task.code, model, ag, nx, nf, kind=task.kind, ideal=task.ideal,
-                   quantize=setup.quantization, capacity=CAPACITY_N)
+    raw = run_loop(
+        task.code,
+        model,
+        ag,
+        nx,
+        nf,
+        kind=task.kind,
+        ideal=task.ideal,
+        quantize=setup.quantization,
+        capacity=CAPACITY_N,
+    )
     record["saturation"] = {"ad": raw["ad_clips"], "da": raw["da_clips"]}
     force = raw["force"]
     if raw["bad"] >= 0:
-        record.update(failed=True, failure={"reason": "diverged (a non-finite value)",
-                                            "time_s": raw["bad"] / FS})
+        record.update(
+            failed=True,
+            failure={"reason": "diverged (a non-finite value)", "time_s": raw["bad"] / FS},
+        )
     else:
-        record["J"] = [finite_or_none(v) for v in criteria(raw["xm"], raw["y"], xr,
-                                                           model.floor)]
+        record["J"] = [finite_or_none(v) for v in criteria(raw["xm"], raw["y"], xr, model.floor)]
         record["peak_force_N"] = finite_or_none(np.max(np.abs(force)))
         if raw["over"] >= 0:
-            record.update(failed=True, failure={
-                "reason": f"actuator capacity {CAPACITY_N:g} N exceeded",
-                "time_s": raw["over"] / FS})
+            record.update(
+                failed=True,
+                failure={
+                    "reason": f"actuator capacity {CAPACITY_N:g} N exceeded",
+                    "time_s": raw["over"] / FS,
+                },
+            )
     if task.traces:
         m = raw["xm"].size
-        record["traces"] = {"t": np.arange(m) / FS, "y": raw["y"], "xm": raw["xm"],
-                            "xr": xr[:m], "u": raw["u"], "force": force, "va": raw["va"],
-                            "floor": model.floor}
+        record["traces"] = {
+            "t": np.arange(m) / FS,
+            "y": raw["y"],
+            "xm": raw["xm"],
+            "xr": xr[:m],
+            "u": raw["u"],
+            "force": force,
+            "va": raw["va"],
+            "floor": model.floor,
+        }
     return record

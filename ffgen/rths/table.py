@@ -26,32 +26,72 @@ def _status(record: dict) -> str:
 def text_table(bench) -> str:
     """One row per controller (nominal run); with perturbed runs also mean, std and worst."""
     s = bench.settings
-    head = (f"RTHS benchmark: {s['frame']} (specimen at floor {s['specimen_floor']}), "
-            f"{s['motion']} x {s['intensity']:g}, noise {'on' if s['noise'] else 'off'}, "
-            f"quantisation {'on' if s['quantization'] else 'off'}, seed {s['seed']}, "
-            f"{s['steps']} steps at {s['fs']:g} Hz")
-    cols = ["controller", "code", "J1 ms", "J2 %", "J3 %", "J4 %", "J5 %", "J6 %", "J7 %",
-            "J8 %", "J9 %", "J2/J2i", "J4/J4i", "peak F N", "sat AD/DA", "status"]
+    head = (
+        f"RTHS benchmark: {s['frame']} (specimen at floor {s['specimen_floor']}), "
+        f"{s['motion']} x {s['intensity']:g}, noise {'on' if s['noise'] else 'off'}, "
+        f"quantisation {'on' if s['quantization'] else 'off'}, seed {s['seed']}, "
+        f"{s['steps']} steps at {s['fs']:g} Hz"
+    )
+    cols = [
+        "controller",
+        "code",
+        "J1 ms",
+        "J2 %",
+        "J3 %",
+        "J4 %",
+        "J5 %",
+        "J6 %",
+        "J7 %",
+        "J8 %",
+        "J9 %",
+        "J2/J2i",
+        "J4/J4i",
+        "peak F N",
+        "sat AD/DA",
+        "status",
+    ]
     rows = []
     for result in bench.controllers:
         rec = result["nominal"]
         sat = f"{rec['saturation']['ad']}/{rec['saturation']['da']}"
-        rows.append(_row(result["controller"], result["code"], rec["J"], rec["J2_ratio"],
-                         rec["J4_ratio"], rec["peak_force_N"], sat, _status(rec)))
+        rows.append(
+            _row(
+                result["controller"],
+                result["code"],
+                rec["J"],
+                rec["J2_ratio"],
+                rec["J4_ratio"],
+                rec["peak_force_N"],
+                sat,
+                _status(rec),
+            )
+        )
         summary = result["summary"]
         if s["perturbed_runs"] and summary["J"] is not None:
             for stat in ("mean", "std", "worst"):
-                ratio = [(summary[key] or {}).get(stat)
-                         for key in ("J2_ratio", "J4_ratio", "peak_force_N")]
-                rows.append(_row(f"  {stat}", "", summary["J"][stat], *ratio, "",
-                                 f"{summary['failed']}/{summary['runs']} failed"
-                                 if stat == "mean" else ""))
+                ratio = [
+                    (summary[key] or {}).get(stat)
+                    for key in ("J2_ratio", "J4_ratio", "peak_force_N")
+                ]
+                rows.append(
+                    _row(
+                        f"  {stat}",
+                        "",
+                        summary["J"][stat],
+                        *ratio,
+                        "",
+                        f"{summary['failed']}/{summary['runs']} failed" if stat == "mean" else "",
+                    )
+                )
     widths = [max(len(str(r[i])) for r in rows + [cols]) for i in range(len(cols))]
     fmt = lambda r: "  ".join(  # noqa: E731
         str(v).ljust(w) if i in (0, 1, len(cols) - 1) else str(v).rjust(w)
-        for i, (v, w) in enumerate(zip(r, widths))).rstrip()
+        for i, (v, w) in enumerate(zip(r, widths))
+    ).rstrip()
     lines = [head, fmt(cols)] + [fmt(r) for r in rows]
     if s["perturbed_runs"]:
-        lines.append(f"nominal plant plus {s['perturbed_runs']} perturbed (Table 2); rows "
-                     "mean/std/worst over all runs with J values")
+        lines.append(
+            f"nominal plant plus {s['perturbed_runs']} perturbed (Table 2); rows "
+            "mean/std/worst over all runs with J values"
+        )
     return "\n".join(lines)

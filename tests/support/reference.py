@@ -42,15 +42,16 @@ def exact_filter(b, a, x, *, x0=None, switches=None) -> list[float]:
     bank = list(b) if switches is not None else [(b, a)]
     iir = any(len(pair[1]) > 1 for pair in bank)
     with mpmath.workdps(50):
-        designs = [([_number(v, iir) for v in bb], [_number(v, iir) for v in aa])
-                   for bb, aa in bank]
+        designs = [
+            ([_number(v, iir) for v in bb], [_number(v, iir) for v in aa]) for bb, aa in bank
+        ]
         current = switches.get(0, 0) if switches else 0
         nb = max(len(d[0]) for d in designs)
         na = max(len(d[1]) for d in designs) - 1
         rest = _number(x0 if x0 is not None else 0.0, iir)
         bb, aa = designs[current]
         dc = sum(bb) / sum(aa)
-        xs = [rest] * (nb - 1)          # newest first
+        xs = [rest] * (nb - 1)  # newest first
         us = [dc * rest] * na
         out = []
         for i, value in enumerate(x):
@@ -61,7 +62,7 @@ def exact_filter(b, a, x, *, x0=None, switches=None) -> list[float]:
             hist = [xi] + xs
             u = sum(bb[k] * hist[k] for k in range(len(bb)))
             u -= sum(aa[k] * us[k - 1] for k in range(1, len(aa)))
-            xs = hist[:nb - 1]
+            xs = hist[: nb - 1]
             us = ([u] + us)[:na]
             out.append(float(u))
         return out

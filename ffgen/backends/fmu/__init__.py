@@ -57,9 +57,14 @@ def guid(ff, core: dict, precision: str) -> str:
     precision, the core's sources, the wrapper's template and ffgen's version), so the same
     design gives the same GUID and any change gives a new one."""
     digest = hashlib.sha256()
-    for part in (ff.name, repr(float(ff.dt)), precision, __version__,
-                 *(f"{k}\n{core[k]}" for k in sorted(core)),
-                 *((template_root() / t).read_text(encoding="utf-8") for t in TEMPLATES)):
+    for part in (
+        ff.name,
+        repr(float(ff.dt)),
+        precision,
+        __version__,
+        *(f"{k}\n{core[k]}" for k in sorted(core)),
+        *((template_root() / t).read_text(encoding="utf-8") for t in TEMPLATES),
+    ):
         digest.update(part.encode("utf-8") + b"\0")
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "ffgen:fmu:" + digest.hexdigest())) + "}"
 
@@ -80,24 +85,38 @@ def sources(ff, *, precision: str = "double", report=None, realization: str = "d
     """
     name = check_name(ff.name)
     check_precision(precision)
-    core = {k: v for k, v in c_backend.render(ff, precision=precision, report=report,
-                                                realization=realization).items()
-            if k.endswith((".c", ".h"))}                 # not the core's makefile
+    core = {
+        k: v
+        for k, v in c_backend.render(
+            ff, precision=precision, report=report, realization=realization
+        ).items()
+        if k.endswith((".c", ".h"))
+    }  # not the core's makefile
     ident = guid(ff, core, precision)
     wrapper = f"{name}_fmi2.c"
     plant = ff.plant.name if ff.plant is not None else "a fitted model"
-    common = {"name": name, "guid": ident, "dt": c_double(ff.dt),
-              "tolerance": c_double(STEP_TOLERANCE)}
+    common = {
+        "name": name,
+        "guid": ident,
+        "dt": c_double(ff.dt),
+        "tolerance": c_double(STEP_TOLERANCE),
+    }
     c_text = render_template(
-        TEMPLATES[0], banner=[comment_safe(x) for x in banner_lines(ff, TEMPLATES[0])],
-        **common)
+        TEMPLATES[0], banner=[comment_safe(x) for x in banner_lines(ff, TEMPLATES[0])], **common
+    )
     xml = render_template(
-        TEMPLATES[1], banner=[_xml_comment(x) for x in banner_lines(ff, TEMPLATES[1])],
-        model_name=quoteattr(name), tool=quoteattr(f"ffgen {__version__}"),
-        description=quoteattr(f"Feedforward actuator controller {name} for {plant} at "
-                              f"{ff.fs:g} Hz ({ff.method}): command u for the desired "
-                              "displacement x_desired"),
-        compiled=sorted([f"{name}.c", wrapper]), **common)
+        TEMPLATES[1],
+        banner=[_xml_comment(x) for x in banner_lines(ff, TEMPLATES[1])],
+        model_name=quoteattr(name),
+        tool=quoteattr(f"ffgen {__version__}"),
+        description=quoteattr(
+            f"Feedforward actuator controller {name} for {plant} at "
+            f"{ff.fs:g} Hz ({ff.method}): command u for the desired "
+            "displacement x_desired"
+        ),
+        compiled=sorted([f"{name}.c", wrapper]),
+        **common,
+    )
     files = {"modelDescription.xml": xml, f"sources/{wrapper}": c_text}
     files.update({f"sources/{k}": v for k, v in core.items()})
     return files
@@ -127,13 +146,15 @@ def render(ff, *, precision: str = "double", report=None, realization: str = "di
     compiler, include = find_compiler(), fmi2_headers()  # refuse before any work
     folder, suffix = platform_binary()
     text = sources(ff, precision=precision, report=report, realization=realization)
-    build = {path.split("/", 1)[1]: body for path, body in text.items()
-             if path.startswith("sources/")}
+    build = {
+        path.split("/", 1)[1]: body for path, body in text.items() if path.startswith("sources/")
+    }
     binary = compile_shared(build, f"{name}{suffix}", compiler=compiler, include=include)
     entries = {path: body.encode("utf-8") for path, body in text.items()}
     entries[f"binaries/{folder}/{name}{suffix}"] = binary
     return {f"{name}.fmu": deterministic_zip(entries)}
 
 
-BACKEND = Backend(name="fmu", render=render, templates=TEMPLATES, accepts=("realization",),
-                  binary=True)
+BACKEND = Backend(
+    name="fmu", render=render, templates=TEMPLATES, accepts=("realization",), binary=True
+)

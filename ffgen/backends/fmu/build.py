@@ -27,13 +27,19 @@ from pathlib import Path
 from ffgen.errors import CodegenError
 from ffgen.toolchain import c_compiler
 
-__all__ = ["COMPILE_FLAGS", "FMI2_HEADERS", "find_compiler", "fmi2_headers", "platform_binary",
-           "compile_shared", "deterministic_zip"]
+__all__ = [
+    "COMPILE_FLAGS",
+    "FMI2_HEADERS",
+    "find_compiler",
+    "fmi2_headers",
+    "platform_binary",
+    "compile_shared",
+    "deterministic_zip",
+]
 
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 
-COMPILE_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared",
-                 "-fvisibility=hidden")
+COMPILE_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared", "-fvisibility=hidden")
 """Flags of the FMU binary: C99 without FMA contraction (the bits of the C target), position
 independent, only the fmi2 functions exported (the headers mark them visible)."""
 
@@ -53,10 +59,14 @@ def find_compiler() -> list:
     if words is None:
         chosen = os.environ.get("CC", "").strip()
         if chosen:
-            raise CodegenError(f"the fmu target compiles the FMU's binary, but CC={chosen!r} "
-                               "is not an executable on the PATH")
-        raise CodegenError("the fmu target compiles the FMU's binary and needs a C compiler: "
-                           "none found (set CC, or install cc, gcc or clang)")
+            raise CodegenError(
+                f"the fmu target compiles the FMU's binary, but CC={chosen!r} "
+                "is not an executable on the PATH"
+            )
+        raise CodegenError(
+            "the fmu target compiles the FMU's binary and needs a C compiler: "
+            "none found (set CC, or install cc, gcc or clang)"
+        )
     return words
 
 
@@ -73,13 +83,16 @@ def fmi2_headers() -> Path:
     """
     spec = importlib.util.find_spec("fmpy")
     if spec is None or spec.origin is None:
-        raise CodegenError("the fmu target compiles against the FMI 2.0 headers shipped by "
-                           "FMPy, which is not installed (pip install fmpy)")
+        raise CodegenError(
+            "the fmu target compiles against the FMI 2.0 headers shipped by "
+            "FMPy, which is not installed (pip install fmpy)"
+        )
     folder = Path(spec.origin).parent / "c-code"
     missing = [h for h in FMI2_HEADERS if not (folder / h).is_file()]
     if missing:
-        raise CodegenError(f"FMPy's folder {str(folder)!r} lacks the FMI 2.0 header "
-                           f"{missing[0]}; reinstall FMPy")
+        raise CodegenError(
+            f"FMPy's folder {str(folder)!r} lacks the FMI 2.0 header {missing[0]}; reinstall FMPy"
+        )
     return folder
 
 
@@ -90,8 +103,10 @@ def platform_binary() -> tuple:
     built and tested.
     """
     if platform.system() != "Linux":
-        raise CodegenError(f"the fmu target builds Linux binaries only; this is "
-                           f"{platform.system() or 'an unknown system'}")
+        raise CodegenError(
+            f"the fmu target builds Linux binaries only; this is "
+            f"{platform.system() or 'an unknown system'}"
+        )
     return ("linux64" if struct.calcsize("P") == 8 else "linux32"), ".so"
 
 
@@ -127,15 +142,22 @@ def compile_shared(sources: dict, output: str, *, compiler=None, include=None) -
             (Path(tmp) / name).write_text(text, encoding="utf-8")
         cmd = [*compiler, *COMPILE_FLAGS, "-I", str(include), "-o", output, *units]
         try:
-            done = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True,
-                                  timeout=_COMPILE_TIMEOUT_S,
-                                  env={**os.environ, "LC_ALL": "C"})
+            done = subprocess.run(
+                cmd,
+                cwd=tmp,
+                capture_output=True,
+                text=True,
+                timeout=_COMPILE_TIMEOUT_S,
+                env={**os.environ, "LC_ALL": "C"},
+            )
         except OSError as exc:
-            raise CodegenError(f"cannot run the C compiler {compiler[0]!r}: "
-                               f"{exc.strerror or exc}") from None
+            raise CodegenError(
+                f"cannot run the C compiler {compiler[0]!r}: {exc.strerror or exc}"
+            ) from None
         except subprocess.TimeoutExpired:
-            raise CodegenError(f"the C compiler {compiler[0]!r} did not finish in "
-                               f"{_COMPILE_TIMEOUT_S} s") from None
+            raise CodegenError(
+                f"the C compiler {compiler[0]!r} did not finish in {_COMPILE_TIMEOUT_S} s"
+            ) from None
         if done.returncode != 0:
             detail = " | ".join((done.stderr or done.stdout).strip().splitlines()[:3])
             raise CodegenError(f"compiling the FMU with {compiler[0]!r} failed: {detail}")

@@ -47,14 +47,14 @@ def render_ffl(ff, lqg, *, precision: str = "double") -> dict:
     if fb in (name, unit):
         raise CodegenError(f"the LQG and the feedforward need different names, got {fb!r}")
     if abs(float(ff.fs) - float(lqg.fs)) > 1e-12 * float(ff.fs):
-        raise CodegenError(f"feedforward {name} runs at {ff.fs:g} Hz, the LQG {fb} at "
-                           f"{lqg.fs:g} Hz; design both at the same rate")
-    ctx = {"name": name, "fb": fb, "unit": unit, "macro": macro_prefix(unit),
-           "real": precision}
+        raise CodegenError(
+            f"feedforward {name} runs at {ff.fs:g} Hz, the LQG {fb} at "
+            f"{lqg.fs:g} Hz; design both at the same rate"
+        )
+    ctx = {"name": name, "fb": fb, "unit": unit, "macro": macro_prefix(unit), "real": precision}
     files = {}
     for template, out in zip(TEMPLATES, (f"{unit}.h", f"{unit}.c")):
         banner = [comment_safe(line) for line in banner_lines(ff, template)]
-        banner.append(comment_safe(f"Feedback: {fb} ({lqg.n_states}-state LQG at "
-                                   f"{lqg.fs:g} Hz)"))
+        banner.append(comment_safe(f"Feedback: {fb} ({lqg.n_states}-state LQG at {lqg.fs:g} Hz)"))
         files[out] = render_template(template, banner=banner, **ctx)
     return files

@@ -59,20 +59,38 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     name = ctx["name"]
     ctx.update(
         core_note=", difference form" if realization == "difference" else "",
-        doc={"is_real_double": doxygen("Whether an argument is a real, full double array.",
-                                       [("p", "the argument")], "1 if it is, else 0"),
-             "gateway": doxygen(
-                 f"u = {name}_mex(x) or {name}_mex(x, x0): the controller over the vector x "
-                 "from rest at 0 (or at x0); u has the shape of x. Bad arguments raise "
-                 f"errors with identifiers ffgen:{name}_mex:<what>.",
-                 [("nlhs", "number of outputs (at most 1)"), ("plhs", "the output u"),
-                  ("nrhs", "number of inputs (1 or 2)"), ("prhs", "x, and optionally x0")])})
-    build = dict(ctx, banner=comment_lines(ff, TEMPLATE_BUILD),
-                 sources=[f"{name}_mex.c", f"{name}.c"])
-    return {f"{name}_mex.c": rewrap_comments(render_template(TEMPLATE_GATEWAY, **ctx)),
-            f"build_{name}_mex.m": rewrap_comments(render_template(TEMPLATE_BUILD, **build))}
+        doc={
+            "is_real_double": doxygen(
+                "Whether an argument is a real, full double array.",
+                [("p", "the argument")],
+                "1 if it is, else 0",
+            ),
+            "gateway": doxygen(
+                f"u = {name}_mex(x) or {name}_mex(x, x0): the controller over the vector x "
+                "from rest at 0 (or at x0); u has the shape of x. Bad arguments raise "
+                f"errors with identifiers ffgen:{name}_mex:<what>.",
+                [
+                    ("nlhs", "number of outputs (at most 1)"),
+                    ("plhs", "the output u"),
+                    ("nrhs", "number of inputs (1 or 2)"),
+                    ("prhs", "x, and optionally x0"),
+                ],
+            ),
+        },
+    )
+    build = dict(
+        ctx, banner=comment_lines(ff, TEMPLATE_BUILD), sources=[f"{name}_mex.c", f"{name}.c"]
+    )
+    return {
+        f"{name}_mex.c": rewrap_comments(render_template(TEMPLATE_GATEWAY, **ctx)),
+        f"build_{name}_mex.m": rewrap_comments(render_template(TEMPLATE_BUILD, **build)),
+    }
 
 
-BACKEND = Backend(name="mex", render=render,
-                  templates=(TEMPLATE_GATEWAY, TEMPLATE_BUILD, TEMPLATE_BUILD_BODY),
-                  requires=("c",), accepts=("realization",))
+BACKEND = Backend(
+    name="mex",
+    render=render,
+    templates=(TEMPLATE_GATEWAY, TEMPLATE_BUILD, TEMPLATE_BUILD_BODY),
+    requires=("c",),
+    accepts=("realization",),
+)

@@ -66,35 +66,46 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     report, realization = resolve_realization(ff, precision, report, realization)
     name = check_name(ff.name)
     if keyword.iskeyword(name):
-        raise CodegenError(f"design name {name!r} is a Python keyword; the module could not "
-                           "be imported; choose another name")
+        raise CodegenError(
+            f"design name {name!r} is a Python keyword; the module could not "
+            "be imported; choose another name"
+        )
     coeffs = coefficients(ff, py_float, realization)
     diff = realization == "difference"
     num = [float(r["literal"]) for r in coeffs.of("w" if diff else "b")]
     nb, na = len(num), len(ff.a) - 1
     hist = [f"d{k}" for k in range(nb - 1)] if diff else [f"x{k + 1}" for k in range(nb - 1)]
     values = ["x_desired"] + ([f"n{k}" for k in range(1, nb)] if diff else hist)
-    differences = [f"n{k} = {'x_desired' if k == 1 else f'n{k - 1}'} - d{k - 1}"
-                   for k in range(1, nb)] if diff else []
+    differences = (
+        [f"n{k} = {'x_desired' if k == 1 else f'n{k - 1}'} - d{k - 1}" for k in range(1, nb)]
+        if diff
+        else []
+    )
     ctx = {
-        "name": name, "realization": realization,
+        "name": name,
+        "realization": realization,
         "banner": banner_lines(ff, TEMPLATE),
         "precision_note": precision != "double",
-        "nb": nb, "na": na, "fs": py_float(ff.fs),
+        "nb": nb,
+        "na": na,
+        "fs": py_float(ff.fs),
         "comment_rows": _comment_rows(coeffs),
-        "definitions": [w for n, t in coeffs.definitions
-                        for w in wrap(t, f"#   {n} = ", "#       ")],
-        "b_tuple": _tuple("B", ff.b), "a_tuple": _tuple("A", ff.a),
+        "definitions": [
+            w for n, t in coeffs.definitions for w in wrap(t, f"#   {n} = ", "#       ")
+        ],
+        "b_tuple": _tuple("B", ff.b),
+        "a_tuple": _tuple("A", ff.a),
         "w_tuple": _tuple("W", num) if diff else None,
         "dc_gain": py_float(dc_gain(ff)),
-        "x_hist": hist, "x_rest": ["x0"] + ["0.0"] * (nb - 2) if diff else ["x0"] * (nb - 1),
-        "x_next": values[:nb - 1],
+        "x_hist": hist,
+        "x_rest": ["x0"] + ["0.0"] * (nb - 2) if diff else ["x0"] * (nb - 1),
+        "x_next": values[: nb - 1],
         "u_hist": [f"u{k + 1}" for k in range(na)],
         "differences": differences,
         "first_term": f"{py_float(num[0])} * x_desired",
         # a + (-c)*v == a - c*v exactly in IEEE arithmetic, so the signs may be split off
         "terms": [_term(+1, v, values[k]) for k, v in enumerate(num) if k]
-                 + [_term(-1, v, f"u{k}") for k, v in enumerate(ff.a) if k],
+        + [_term(-1, v, f"u{k}") for k, v in enumerate(ff.a) if k],
     }
     return {f"{name}.py": render_template(TEMPLATE, **ctx)}
 

@@ -38,36 +38,64 @@ TEMPLATE_BUILD = "sfunction/build_sfun.m.j2"
 def _docs(name: str, dt: str) -> dict:
     s = [("S", "the SimStruct of this block instance")]
     return {
-        "state": doxygen(f"The block's {name}_state, kept in DWork 0.", s,
-                         "a pointer into the DWork of this block"),
-        "pending": doxygen("The flag of a reset that waits for the first input, in DWork 1.",
-                           s, "a pointer into the DWork of this block"),
-        "sample_time": doxygen("Block parameter 1, or the design's sample time when it is "
-                               "absent, [] or -1.", s, "the sample time in s"),
+        "state": doxygen(
+            f"The block's {name}_state, kept in DWork 0.",
+            s,
+            "a pointer into the DWork of this block",
+        ),
+        "pending": doxygen(
+            "The flag of a reset that waits for the first input, in DWork 1.",
+            s,
+            "a pointer into the DWork of this block",
+        ),
+        "sample_time": doxygen(
+            "Block parameter 1, or the design's sample time when it is absent, [] or -1.",
+            s,
+            "the sample time in s",
+        ),
         "is_design_sample_time": doxygen(
             f"Whether ts is the design's sample time {dt} s (to a relative 1e-9).",
-            [("ts", "a sample time in s")], "1 if it is, else 0"),
-        "has_rest": doxygen("Whether block parameter 2 gives a rest position.", s,
-                            "1 if it does, else 0"),
-        "settle": doxygen("Do the reset that waits for the first input (no parameter x0), "
-                          "once.", s + [("x", "the first input sample: the rest position")]),
-        "is_real_scalar": doxygen("Whether a parameter is one finite real double (x - x == 0 "
-                                  "holds for finite x only: no libm needed).",
-                                  [("p", "the parameter")], "1 if it is, else 0"),
-        "check": doxygen("Check the dialog parameters (simulation builds): at most 2; Ts [], "
-                         "-1 or the design's sample time; x0 [] or a finite real scalar. Sets "
-                         "the error status with a one-line message on a bad value.", s),
+            [("ts", "a sample time in s")],
+            "1 if it is, else 0",
+        ),
+        "has_rest": doxygen(
+            "Whether block parameter 2 gives a rest position.", s, "1 if it does, else 0"
+        ),
+        "settle": doxygen(
+            "Do the reset that waits for the first input (no parameter x0), once.",
+            s + [("x", "the first input sample: the rest position")],
+        ),
+        "is_real_scalar": doxygen(
+            "Whether a parameter is one finite real double (x - x == 0 "
+            "holds for finite x only: no libm needed).",
+            [("p", "the parameter")],
+            "1 if it is, else 0",
+        ),
+        "check": doxygen(
+            "Check the dialog parameters (simulation builds): at most 2; Ts [], "
+            "-1 or the design's sample time; x0 [] or a finite real scalar. Sets "
+            "the error status with a one-line message on a bad value.",
+            s,
+        ),
         "sizes": doxygen("Ports, parameters, sample times and DWork of the block.", s),
-        "sample_times": doxygen("The design's sample time, offset 0; another Ts sets the "
-                                "error status.", s),
-        "conditions": doxygen("Called at the start and whenever Simulink resets the block's "
-                              "states (enabled subsystems): init, then rest at x0 or at the "
-                              "first input.", s),
-        "outputs": doxygen("The command for this step, from a copy of the state (calling it "
-                           "twice in a step is harmless).",
-                           s + [("tid", "the task id (unused: one sample time)")]),
-        "mdl_update": doxygen("Advance the state with this step's input.",
-                          s + [("tid", "the task id (unused: one sample time)")]),
+        "sample_times": doxygen(
+            "The design's sample time, offset 0; another Ts sets the error status.", s
+        ),
+        "conditions": doxygen(
+            "Called at the start and whenever Simulink resets the block's "
+            "states (enabled subsystems): init, then rest at x0 or at the "
+            "first input.",
+            s,
+        ),
+        "outputs": doxygen(
+            "The command for this step, from a copy of the state (calling it "
+            "twice in a step is harmless).",
+            s + [("tid", "the task id (unused: one sample time)")],
+        ),
+        "mdl_update": doxygen(
+            "Advance the state with this step's input.",
+            s + [("tid", "the task id (unused: one sample time)")],
+        ),
         "terminate": doxygen("Nothing to free: the state is DWork, owned by Simulink.", s),
     }
 
@@ -102,20 +130,38 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     dt = c_double(ff.dt)
     name = ctx["name"]
     head = f"{name}_sfun: "
-    ctx.update(dt=dt, fs=f"{ff.fs:g}", doc=_docs(name, dt),
-               core_note=", difference form" if realization == "difference" else "",
-               messages=[("COUNT", [head, "at most 2 parameters (Ts, x0)"]),
-                         ("TS", [head, "Ts must be [], -1 or a positive finite scalar"]),
-                         ("RATE", [head, f"Ts must be -1, [] or the design's sample time {dt} s "
-                                         f"(fs = {ff.fs:g} Hz): ",
-                                   "the coefficients hold at that rate only"]),
-                         ("X0", [head, "x0 must be [] or a finite real scalar"])])
-    build = dict(ctx, banner=comment_lines(ff, TEMPLATE_BUILD), sources=[f"{name}_sfun.c",
-                                                                        f"{name}.c"])
-    return {f"{name}_sfun.c": rewrap_comments(render_template(TEMPLATE_SOURCE, **ctx)),
-            f"build_{name}_sfun.m": rewrap_comments(render_template(TEMPLATE_BUILD, **build))}
+    ctx.update(
+        dt=dt,
+        fs=f"{ff.fs:g}",
+        doc=_docs(name, dt),
+        core_note=", difference form" if realization == "difference" else "",
+        messages=[
+            ("COUNT", [head, "at most 2 parameters (Ts, x0)"]),
+            ("TS", [head, "Ts must be [], -1 or a positive finite scalar"]),
+            (
+                "RATE",
+                [
+                    head,
+                    f"Ts must be -1, [] or the design's sample time {dt} s (fs = {ff.fs:g} Hz): ",
+                    "the coefficients hold at that rate only",
+                ],
+            ),
+            ("X0", [head, "x0 must be [] or a finite real scalar"]),
+        ],
+    )
+    build = dict(
+        ctx, banner=comment_lines(ff, TEMPLATE_BUILD), sources=[f"{name}_sfun.c", f"{name}.c"]
+    )
+    return {
+        f"{name}_sfun.c": rewrap_comments(render_template(TEMPLATE_SOURCE, **ctx)),
+        f"build_{name}_sfun.m": rewrap_comments(render_template(TEMPLATE_BUILD, **build)),
+    }
 
 
-BACKEND = Backend(name="sfunction", render=render,
-                  templates=(TEMPLATE_SOURCE, TEMPLATE_BUILD, "mex/build_body.m.j2"),
-                  requires=("c",), accepts=("realization",))
+BACKEND = Backend(
+    name="sfunction",
+    render=render,
+    templates=(TEMPLATE_SOURCE, TEMPLATE_BUILD, "mex/build_body.m.j2"),
+    requires=("c",),
+    accepts=("realization",),
+)
