@@ -624,10 +624,13 @@ def test_noise_gain_is_sqrt_sum_b2_as_in_the_precision_report(fig5):
 
 
 def test_progress_bar_on_a_terminal(fig5, monkeypatch):
+    """fit(progress=True) draws a bar over the runs (the command asks for one on a terminal,
+    not for JSON); none by default."""
     import io
     import sys
 
-    from ffgen.fit import budget
+    from ffgen import progress as progress_module
+    from ffgen.progress import show_progress
 
     class Terminal(io.StringIO):
         def isatty(self):
@@ -635,11 +638,14 @@ def test_progress_bar_on_a_terminal(fig5, monkeypatch):
 
     terminal = Terminal()
     monkeypatch.setattr(sys, "stderr", terminal)
-    monkeypatch.setattr(budget, "PROGRESS_DELAY_S", 0.0)
+    monkeypatch.setattr(progress_module, "DELAY_S", 0.0)
     fit(fig5, FS, iir=(2, 1), objective="minimax")
+    assert terminal.getvalue() == ""
+    fit(fig5, FS, iir=(2, 1), objective="minimax", progress=show_progress("text"))
     shown = terminal.getvalue()
     assert "fit iir2x1:" in shown and "/5 [" in shown and "run/s" in shown
     assert shown.rstrip(" ").endswith("\r")  # cleared when the fit is done
+    assert show_progress("json") is False
 
 
 def test_tiny_pole_radius_is_refused(fig5):

@@ -22,6 +22,7 @@ from ffgen.config.designfile import DesignSpec
 from ffgen.derive.plant import as_plant
 from ffgen.errors import DesignFileError, FitError
 from ffgen.fit import fit
+from ffgen.progress import show_progress
 
 
 def _pair(kind):
@@ -109,7 +110,7 @@ def register(subparsers) -> None:
         "--rho",
         type=positive_float,
         metavar="R",
-        help="IIR pole radius bound, 0 < R < 1 (default 0.99)",
+        help="IIR pole radius bound, 0.001 <= R < 1 (default 0.99)",
     )
     parser.add_argument(
         "--noise-gain-max",
@@ -249,6 +250,6 @@ def result_text(ff) -> str:
 
 def run(args) -> int:
     opts = fit_options(args)
-    ff = fit(opts.pop("plant"), opts.pop("fs"), **opts)
+    ff = fit(opts.pop("plant"), opts.pop("fs"), progress=show_progress(args.format), **opts)
     emit(result_dict(ff), result_text(ff), args.format)
     return 0

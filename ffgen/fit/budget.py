@@ -19,16 +19,18 @@ of iterations). :func:`check_work` refuses a fit whose worst case exceeds
 :data:`MAX_WORST_CASE_S` or whose dense fill exceeds :data:`MAX_FILL_BYTES`, saying which limit
 and what to change.
 
-:class:`Progress` shows a progress bar (tqdm, on standard error) when standard error is a
-terminal and the fit has run for more than 2 s.
+:class:`Progress` shows a progress bar (:mod:`ffgen.progress`: tqdm on standard error) when
+the caller asks for one (the command does on a terminal, not for JSON) and the fit has run for
+more than 2 s.
 """
 
 from __future__ import annotations
 
-import sys
 import time
 
+from ffgen import progress as progress_module
 from ffgen.errors import FitError
+from ffgen.progress import progress
 
 __all__ = [
     "planned_runs",
@@ -38,15 +40,12 @@ __all__ = [
     "Progress",
     "MAX_WORST_CASE_S",
     "MAX_FILL_BYTES",
-    "PROGRESS_DELAY_S",
 ]
 
 MAX_WORST_CASE_S = 600.0
 """Refuse a fit whose estimated worst case (every run to its iteration limit) is longer."""
 MAX_FILL_BYTES = 2e9
 """Refuse an IIR minimax fit whose dense fill (8 K^2 bytes) would need more memory."""
-PROGRESS_DELAY_S = 2.0
-"""A fit shows its progress bar (on a terminal) once it has run this long."""
 
 # (fixed s, s per K n^2) per iteration, by (IIR?, objective)
 _PER_ITERATION = {
@@ -150,24 +149,20 @@ def _duration(seconds: float) -> str:
 
 
 class Progress:
-    """A tqdm bar over a fit's solver runs, on standard error, only on a terminal and only
-    once the fit has run for :data:`PROGRESS_DELAY_S`; the postfix names the run and its
-    iteration."""
+    """A bar over a fit's solver runs (:func:`ffgen.progress.progress`: tqdm on standard
+    error, drawn once the fit has lasted :data:`ffgen.progress.DELAY_S`), when ``enabled``;
+    the postfix names the run and its iteration."""
 
-    def __init__(self, what: str, runs: int):
+    def __init__(self, what: str, runs: int, enabled: bool = False):
         self._bar = None
         self._label, self._started, self._shown = "", time.monotonic(), 0.0
-        if sys.stderr.isatty():
-            from tqdm import tqdm  # 0.1 s to import: only a fit on a terminal needs it
+        if enabled:
+            self._bar = progress(range(runs), total=runs, desc=what, enabled=True, unit="run")
 
-            self._bar = tqdm(
-                total=runs,
-                desc=what,
-                unit="run",
-                delay=PROGRESS_DELAY_S,
-                leave=False,
-                file=sys.stderr,
-            )
+    @property
+    def shown(self) -> bool:
+        """Whether there is a bar."""
+        return self._bar is not None
 
     def begin(self, stage: str, start: str) -> None:
         self._label = f"{stage} from {start}"
@@ -180,7 +175,7 @@ class Progress:
         now = time.monotonic()
         if (
             self._bar is not None
-            and now - self._started > PROGRESS_DELAY_S
+            and now - self._started > progress_module.DELAY_S
             and now - self._shown > 0.5
         ):
             self._shown = now

@@ -24,8 +24,8 @@ white input noise (RMS) to command noise (RMS), as the precision report defines 
 Before any solve, the work the fit may need is estimated and a fit that could not finish in
 reasonable time and memory is refused (:mod:`ffgen.fit.budget`). Every Ipopt run (each start
 of each stage) is limited to ``max_iter`` iterations and recorded in ``info["runs"]``; the
-solves run single-threaded (:func:`ffgen.fit.solver.single_threaded`), and on a terminal a
-progress bar appears for fits that take more than 2 s. A fit that misses its target by 100 %
+solves run single-threaded (:func:`ffgen.fit.solver.single_threaded`), and with ``progress``
+a bar shows on stderr for fits that take more than 2 s. A fit that misses its target by 100 %
 or more somewhere in the band is returned with an :class:`~ffgen.errors.FFGenWarning`.
 
 The result is the same :class:`~ffgen.derive.feedforward.DiscreteFeedforward` the stencil designs
@@ -118,6 +118,7 @@ def fit(
     name: str | None = None,
     max_iter: int = 1000,
     tol: float = 1e-10,
+    progress: bool = False,
 ) -> DiscreteFeedforward:
     """Fit an FIR (``taps``) or IIR (``iir=(nb, na)``) feedforward controller.
 
@@ -134,7 +135,7 @@ def fit(
     objective : {"ls", "minimax"}
         Weighted least squares or minimax of the relative error.
     rho : float
-        IIR pole radius bound, 0 < rho < 1.
+        IIR pole radius bound, 0.001 <= rho < 1.
     noise_gain_max : float, optional
         Bound on the FIR noise gain sqrt(sum b^2) (the RMS of the command for white input
         noise of RMS 1).
@@ -142,6 +143,9 @@ def fit(
         Design name (a C identifier); default like ``ff_fig5_fir5``.
     max_iter, tol : int, float
         Ipopt's iteration limit (of every run: each start of each stage) and tolerance.
+    progress : bool
+        Show a progress bar on stderr (:func:`ffgen.progress.progress`) while the fit runs
+        (drawn after 2 s).
 
     Returns
     -------
@@ -196,20 +200,20 @@ def fit(
     )
     runs = []
     shape = f"fir{nb + 1}" if na == 0 else f"iir{nb}x{na}"
-    progress = Progress(f"fit {shape}", len(planned_runs(na, objective)))
+    bar = Progress(f"fit {shape}", len(planned_runs(na, objective)), enabled=progress)
     try:
         with single_threaded():
             if na == 0:
                 b, record = solve_fir(
-                    target, fs, nb + 1, objective, noise_gain_max, max_iter, tol, runs, progress
+                    target, fs, nb + 1, objective, noise_gain_max, max_iter, tol, runs, bar
                 )
                 a = [1.0]
             else:
                 b, a, record = solve_iir(
-                    target, fs, nb, na, rho, objective, max_iter, tol, runs, progress
+                    target, fs, nb, na, rho, objective, max_iter, tol, runs, bar
                 )
     finally:
-        progress.close()
+        bar.close()
     b = fix_dc(b, a, target.dc)
     if not (np.all(np.isfinite(b)) and np.all(np.isfinite(a))):
         raise FitError("the fit produced non-finite coefficients")

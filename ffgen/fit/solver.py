@@ -119,7 +119,8 @@ def solve(
     """
     if progress is not None:
         progress.begin(stage, start)
-        opti.callback(progress.iteration)
+        if progress.shown:  # a Python call per iteration only for a bar
+            opti.callback(progress.iteration)
     started = time.perf_counter()
     value, stats = run_ipopt(opti, ipopt_options(max_iter, tol, max(float(tol) * 100, 1e-9)))
     status = str(stats.get("return_status", "unknown"))
