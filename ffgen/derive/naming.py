@@ -17,7 +17,6 @@ __all__ = [
     "C_KEYWORDS",
     "check_name",
     "default_design_name",
-    "default_name",
     "macro_prefix",
     "MAX_NAME_LENGTH",
 ]
@@ -83,11 +82,6 @@ def default_design_name(plant_name: str, method: str, accuracy: int | None) -> s
     """
     stem = re.sub(r"[^A-Za-z0-9_]", "_", plant_name.replace(".", "p")) or "plant"
     return f"ff_{stem}_{method}{accuracy if accuracy is not None else ''}"
-
-
-def default_name(ff) -> str:
-    """The name of a design when the user gives none: the design's own name."""
-    return ff.name
 
 
 def macro_prefix(name: str) -> str:
