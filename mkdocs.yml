@@ -54,6 +54,7 @@ nav:
       - "Lab code: LQG, FMU": lab-lqg-fmu.md
       - Adding a target: adding-a-target.md
       - Fitting: fit.md
+      - "Derivative sources and --auto": auto.md
       - Evaluation: evaluation.md
       - LQG and reports: lqg-report.md
       - RTHS benchmark: rths.md

@@ -15,14 +15,13 @@ import ffgen
 from ffgen import DiscreteFeedforward
 from ffgen.analysis.precision import (
     PrecisionOptions,
-    check_error,
-    check_float,
     difference_weights,
     exact_taps,
     impulse_response,
     precision_report,
     rounding_error,
 )
+from ffgen.analysis.precision_rules import check_error, check_float
 from ffgen.errors import CodegenError
 
 PAPER = [(p, m) for p in ("0.0A", "2.5A", "avgA") for m in ("cdm", "bdm")]

@@ -109,3 +109,87 @@ def test_reading_derivatives_beyond_the_integrator_is_refused():
     third = design_sources(PLANT, FS, given=3)
     with pytest.raises(FFGenError, match="x''"):
         rths.feedforward(third)
+
+
+# -- design files and the command line ------------------------------------------------------
+
+
+def _run(argv, capsys):
+    from ffgen.cli import main
+
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's refusal
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+CUBIC = "1/(s^3 + 2*s^2 + 3*s + 1)"
+
+
+def test_cli_given_prints_each_input_and_json_has_the_parts(capsys):
+    import json
+
+    code, out, _ = _run(["design", CUBIC, "--fs", "100", "--given", "1", "--accuracy", "1"], capsys)
+    assert code == 0
+    assert "x: b = [1.0]" in out and "x': b = [10203.0, -20200.0, 10000.0]" in out
+    code, out, _ = _run(
+        ["design", CUBIC, "--fs", "100", "--given", "2", "--lead", "1/2", "--format", "json"],
+        capsys,
+    )
+    data = json.loads(out)
+    assert code == 0 and data["inputs"] == ["x", "x'", "x''"]
+    assert [p["input"] for p in data["parts"]] == ["x", "x'", "x''"]
+    # x' weight: a_1 + a_0 tau with tau = dt/2 (the Taylor shift), a_0 = 1, a_1 = 3
+    assert data["parts"][1]["b"] == [3 + 0.5 / 100]
+    assert data["parts"][0]["closed_forms"]["b"] == ["a_0/b_0"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["design", CUBIC, "--given", "4"],  # beyond what any integrator gives here
+        ["design", "1/(s^2 + 2*s + 1)", "--given", "3"],  # beyond the plant's order
+        ["design", "(s + 5)/(s^3 + 2*s^2 + 3*s + 1)", "--given", "1"],  # a zero
+        ["design", CUBIC, "--given", "1", "--method", "cdm"],
+        ["design", CUBIC, "--lead", "1/2"],  # a lead without derivative sources
+        ["design", CUBIC, "--given", "1", "--lead", "-1"],
+        ["design", CUBIC, "--given", "1", "--lead", "x"],
+        ["table", "1/(s^2 + 2*s + 1)", "--given", "3"],
+        ["table", "--given", "1"],  # no design to tabulate
+    ],
+)
+def test_cli_refuses_unusable_sources(argv, capsys):
+    code, out, err = _run(argv, capsys)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
+
+
+def test_design_file_given_and_lead(tmp_path):
+    from ffgen.config.designfile import load_design_file
+
+    path = tmp_path / "d.toml"
+    path.write_text(f'fs = 100.0\ngiven = 2\nlead = "1/2"\n[plant]\nmodel = "{CUBIC}"\n')
+    src = load_design_file(path).design()
+    ref = design_sources(Plant.from_string(CUBIC), 100.0, given=2, lead=Fraction(1, 2))
+    assert isinstance(src, SourcedFeedforward) and src.parts[2].b == ref.parts[2].b
+    path.write_text(f'given = "two"\n[plant]\nmodel = "{CUBIC}"\n')
+    with pytest.raises(FFGenError, match="given"):
+        load_design_file(path)
+
+
+def test_cli_table_of_sources(capsys):
+    import json
+
+    code, out, _ = _run(
+        ["table", CUBIC, "--fs", "100", "--given", "1", "--accuracy", "1", "--format", "json"],
+        capsys,
+    )
+    rows = json.loads(out)["coefficients"]
+    assert code == 0 and [r["input"] for r in rows] == ["x", "x'", "x'", "x'"]
+    # x' taps by hand: a_1 + a_2/dt + a_3/dt^2, -a_2/dt - 2 a_3/dt^2, a_3/dt^2 (dt = 1/100)
+    assert [r["value"] for r in rows[1:]] == [3 + 200 + 1e4, -200 - 2e4, 1e4]
+    code, out, _ = _run(
+        ["table", CUBIC, "--fs", "100", "--given", "2", "--format", "latex"], capsys
+    )
+    assert code == 0 and out.count(r"\midrule") == 3 and r"$\ddot{x}$" in out

@@ -106,3 +106,67 @@ def test_design_json_builds_no_markdown_table(monkeypatch, capsys):
     monkeypatch.setattr(design_cli, "coefficient_table", no_table)
     assert main(["design", "avgA", "--format", "json"]) == 0
     assert json.loads(capsys.readouterr().out)["closed_forms"]["b"][4] == "3*a_3/(2*b_0*dt**3)"
+
+
+def _taylor_stencil(k, p):
+    """Weights w_i of x_{i}..x_{i-k-p+1} with sum_i w_i x(t - i dt) = dt^k x^(k)(t) + O(dt^(k+p)),
+    from the Taylor expansion solved in SymPy (independent of ffgen's stencils)."""
+    import sympy as sp
+
+    n = k + p
+    w = sp.symbols(f"w0:{n}")
+    eqs = [
+        sum(w[i] * sp.Integer(-i) ** m for i in range(n)) - (sp.factorial(k) if m == k else 0)
+        for m in range(n)
+    ]
+    sol = sp.solve(eqs, w, dict=True)[0]
+    return [sol[v] for v in w]
+
+
+@pytest.mark.parametrize("given,accuracy", [(1, 2), (2, 1), (2, 3)])
+def test_sources_table_matches_a_hand_derivation(given, accuracy):
+    import sympy as sp
+
+    from ffgen.derive.plant import Plant
+    from ffgen.derive.sources import design_sources
+    from ffgen.report.tables import sources_table
+
+    plant = Plant.from_string("7/(s^4 + 2*s^3 + 3*s^2 + 5*s + 11)")
+    n = 4
+    a = sp.symbols(f"a_0:{n + 1}")
+    b0, dt = sp.Symbol("b_0"), sp.Symbol("dt", positive=True)
+    # u = sum_{j<=g} a_j/b_0 x^(j) + sum_{j>g} a_j/b_0 BDM_{j-g}(x^(g)) / dt^(j-g)
+    want = {k: [a[k] / b0] for k in range(given)}
+    top = [a[given] / b0] + [0] * (n - given + accuracy)
+    for j in range(1, n - given + 1):
+        for i, wi in enumerate(_taylor_stencil(j, accuracy)):
+            top[i] += a[given + j] / b0 * wi / dt**j
+    while top and top[-1] == 0:
+        top.pop()
+    want[given] = top
+    rows = sources_table(design_sources(plant, 200.0, given=given, accuracy=accuracy), "json")
+    names = {str(s): s for s in (*a, b0, dt)}
+    got = {}
+    for r in rows:
+        got.setdefault(r["derivative"], []).append(sp.sympify(r["closed_form"], locals=names))
+    assert sorted(got) == list(range(given + 1))
+    for k, forms in got.items():
+        assert len(forms) == len(want[k])
+        assert all(sp.simplify(f - e) == 0 for f, e in zip(forms, want[k])), k
+    # values: the plant's numbers in the closed forms (a_0 = 11, ..., a_4 = 1, b_0 = 7)
+    values = {a[i]: c for i, c in enumerate((11, 5, 3, 2, 1))} | {b0: 7, dt: sp.Rational(1, 200)}
+    for r, form in zip(rows, (f for k in sorted(got) for f in want[k])):
+        assert math.isclose(r["value"], float(form.subs(values)), rel_tol=1e-15)
+
+
+def test_sources_table_groups_rows_per_input():
+    from ffgen.derive.plant import Plant
+    from ffgen.derive.sources import design_sources
+    from ffgen.report.tables import sources_table
+
+    src = design_sources(Plant.from_string("1/(s^3 + 2*s^2 + 3*s + 1)"), 100.0, given=1)
+    md = sources_table(src, "markdown").splitlines()
+    assert md[0] == "| Input | Coefficient | Closed form | Value |"
+    assert [line.split("|")[1].strip() for line in md[2:]] == ["x", "x'", "", "", ""]
+    tex = sources_table(src, "latex")
+    assert tex.count(r"\midrule") == 2 and r"$\dot{x}$ & $\beta_{0}$" in tex

@@ -17,16 +17,32 @@ separates two causes of error:
   noise gain ``sqrt(sum h^2)`` (the one definition: white input noise RMS -> command noise
   RMS). No realization fixes it; only fewer derivatives from samples do (lower accuracy or fs).
 
-The same noise gain turns the quantization of the desired displacement (an A/D of
-``input_bits`` over ``+-input_range_v`` volts at ``metres_per_volt``; by default full scale is
-the paper's +-152.4 mm stroke, an assumption) into command noise; above
-``noise_warn_fraction`` of the command range (the same +-range) a warning is due. Model
-regime: a displacement near ``input_magnitude_m`` varying slowly compared with fs (RTHS).
+The noise model of the inputs (:meth:`PrecisionOptions.noise_model`, an
+:class:`~ffgen.analysis.input_noise.NoiseModel`) says what reaches the command: the desired
+displacement x through an A/D of ``input_bits`` over ``+-input_range_v`` volts at
+``metres_per_volt`` (by default full scale is the paper's +-152.4 mm stroke, an assumption; one
+step is 2 range / 2^bits), plus additive noise (``input_noise_rms_m``, ``input_psd``); each
+derivative input of a multi-input controller (``converters``) its own converter or none; and
+the D/A on the output, ``output_bits`` over ``+-output_range_v`` volts at ``command_per_volt``
+units of the plant input per volt (default: ``metres_per_volt``, so the command range is the
+same +-152.4 mm). :func:`~ffgen.analysis.input_noise.predict` turns it into the command noise,
+its share of the D/A range, the in-band model error and the tracking error through the plant;
+the report's ``command_noise_rms_m`` is the inputs' part of that command noise (without the
+D/A's own step). Above ``noise_warn_fraction`` of the D/A half-range a warning is due; at
+``SATURATION_SIGMAS`` (3) times the command noise RMS reaching the half-range the D/A
+saturates (a Gaussian command noise alone clips more than 0.27 % of the samples) and code is
+refused unless forced (:func:`check_noise`). Model regime: a displacement near
+``input_magnitude_m`` varying slowly compared with fs (RTHS).
+
+A :class:`~ffgen.derive.sources.SourcedFeedforward` is judged part by part (one filter per
+input): the noise of each input goes through its own part, and the rounding figures are those
+of the worst part (the largest error, cancellation ratio and noise gain; None when any part is
+unbounded; float acceptable only if every part is), each relative to that part's own output.
 
 Rules (``ffgen.backends.generate``): the realization is the direct form unless its predicted
 error exceeds the bound of the precision (``double_bound``, ``float_bound``); code whose
-predicted error still exceeds it is refused unless forced (:func:`check_error`). Float is
-refused on the input precision (:func:`check_float`), never on the realization error.
+predicted error still exceeds it is refused unless forced. Float is refused on the input
+precision, never on the realization error (:mod:`ffgen.analysis.precision_rules`).
 """
 
 from __future__ import annotations
@@ -36,6 +52,13 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ffgen.analysis.input_noise import predict
+from ffgen.analysis.precision_options import (
+    SATURATION_SIGMAS,
+    PrecisionOptions,
+    input_name,
+    parse_converters,
+)
 from ffgen.analysis.rounding import (
     REALIZATIONS,
     UNIT_ROUNDOFF,
@@ -48,82 +71,24 @@ from ffgen.analysis.rounding import (
     rounded_taps,
     rounding_error,
 )
+from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.errors import PrecisionError
 
 __all__ = [
     "PrecisionOptions",
     "PrecisionReport",
     "REALIZATIONS",
+    "SATURATION_SIGMAS",
     "precision_report",
+    "parse_converters",
     "rounding_error",
     "input_error",
     "impulse_response",
     "exact_taps",
     "difference_weights",
     "rounded_taps",
-    "check_float",
-    "check_error",
     "UNIT_ROUNDOFF",
 ]
-
-STROKE_M = 0.1524
-"""Half-stroke of the paper's actuator (+-152.4 mm, +-6 in), used for the default scaling."""
-
-
-@dataclass(frozen=True)
-class PrecisionOptions:
-    """Assumptions and bounds of the precision report (all SI; see the module docstring).
-
-    ``double_bound`` (default 1e-6: a fraction of one step of an 18-bit converter, 3.8e-6 of
-    its range) and ``float_bound`` (1e-4) bound the expected relative command error of double
-    and float code; ``noise_warn_fraction`` (1 %) is the share of the command range that
-    quantization noise may take before ``ffgen generate`` warns.
-    """
-
-    input_bits: int = 18
-    input_range_v: float = 3.8
-    metres_per_volt: float = STROKE_M / 3.8
-    input_magnitude_m: float = 0.01
-    float_bound: float = 1e-4
-    double_bound: float = 1e-6
-    noise_warn_fraction: float = 0.01
-
-    def __post_init__(self):
-        if (
-            isinstance(self.input_bits, bool)
-            or not isinstance(self.input_bits, int)
-            or not 1 <= self.input_bits <= 64
-        ):
-            raise PrecisionError(f"input_bits must be an integer in 1..64, not {self.input_bits!r}")
-        for key in (
-            "input_range_v",
-            "metres_per_volt",
-            "input_magnitude_m",
-            "float_bound",
-            "double_bound",
-            "noise_warn_fraction",
-        ):
-            value = getattr(self, key)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not (math.isfinite(value) and value > 0)
-            ):
-                raise PrecisionError(f"{key} must be a positive finite number, not {value!r}")
-
-    @property
-    def lsb_m(self) -> float:
-        """One A/D step in metres: 2 * range / 2^bits * scaling."""
-        return 2.0 * self.input_range_v / 2.0**self.input_bits * self.metres_per_volt
-
-    @property
-    def command_range_m(self) -> float:
-        """Half-range of the command in metres (the converter's +-range at the same scaling)."""
-        return self.input_range_v * self.metres_per_volt
-
-    def bound(self, precision: str) -> float:
-        """The bound on the expected relative command error of ``precision`` code."""
-        return self.double_bound if precision == "double" else self.float_bound
 
 
 @dataclass(frozen=True)
@@ -133,7 +98,10 @@ class PrecisionReport:
     ``rel_error_<p>`` / ``rel_error_bound_<p>`` are the expected / worst-case relative command
     errors of the direct form in precision p (realization and input precision together);
     ``<realization>_error_<p>`` the realization part alone and ``input_error_<p>`` the
-    input-precision part, for either realization.
+    input-precision part, for either realization. ``noise`` is the
+    :class:`~ffgen.analysis.input_noise.Prediction` of the noise model (None: unbounded),
+    ``derivatives`` the inputs, ``parts`` the reports of the parts of a multi-input controller
+    (whose worst figures are the ones above, see the module docstring).
     """
 
     n_taps: int
@@ -160,10 +128,19 @@ class PrecisionReport:
     input_error_double: float | None
     float_ok: bool
     options: PrecisionOptions
+    noise: object = None
+    derivatives: tuple = (0,)
+    parts: tuple = ()
 
     def to_dict(self) -> dict:
-        out = asdict(self)
+        skip = ("options", "noise", "parts")
+        out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k not in skip}
         out["options"] = asdict(self.options)
+        out["noise"] = None if self.noise is None else _finite_dict(self.noise.to_dict())
+        if out["noise"] is not None and out["noise"]["in_band_max_error"] is None:
+            out["noise"]["noise_tracking_rms"] = None  # no plant: nothing to pass through
+        out["da_saturating"] = self.da_saturating
+        out["parts"] = [{k: v for k, v in p.to_dict().items() if k not in skip} for p in self.parts]
         return out
 
     def realization_error(self, realization: str, precision: str) -> float | None:
@@ -188,20 +165,30 @@ class PrecisionReport:
 
     @property
     def noise_warning(self) -> bool:
-        """True when quantization noise takes more than ``noise_warn_fraction`` of the range."""
+        """True when input noise takes more than ``noise_warn_fraction`` of the D/A range."""
         return (
             self.noise_fraction is not None
             and self.noise_fraction > self.options.noise_warn_fraction
         )
+
+    @property
+    def da_saturating(self) -> bool:
+        """True when ``SATURATION_SIGMAS`` times the predicted command noise RMS (inputs and
+        the D/A's own step) reaches the D/A half-range: :func:`check_noise` refuses."""
+        return self.noise is not None and SATURATION_SIGMAS * self.noise.da_share >= 1.0
 
     def warning_text(self, name: str) -> str | None:
         """The one-line warning about command noise, or None when there is nothing to say."""
         if not self.noise_warning:
             return None
         o = self.options
+        extra = [f"{_g(o.input_noise_rms_m)} m RMS additive"] * bool(o.input_noise_rms_m)
+        extra += ["a PSD"] * (o.input_psd is not None)
+        extra += [input_name(k) for k in self.derivatives if k > 0]
+        source = f"{o.input_bits}-bit input quantization"
+        source = f"input noise ({source}, {', '.join(extra)})" if extra else source
         return (
-            f"{name}: {o.input_bits}-bit input quantization gives "
-            f"{_g(self.command_noise_rms_m)} m RMS of command noise "
+            f"{name}: {source} gives {_g(self.command_noise_rms_m)} m RMS of command noise "
             f"({_share(self.noise_fraction)} the +-{o.command_range_m:.4g} m command "
             f"range, noise gain {_g(self.noise_gain)}); fewer derivatives from samples "
             "(lower accuracy or fs) or a fit with a noise bound reduce it"
@@ -215,23 +202,35 @@ class PrecisionReport:
         )
 
     def refused(self, precision: str, realization: str) -> bool:
-        """True when code in ``precision`` and ``realization`` goes against this report."""
+        """True when code in ``precision`` and ``realization`` goes against this report
+        (its precision, or a command noise that saturates the D/A)."""
         value = self.checked_error(realization, precision)
         return (
             (precision == "float" and not self.float_ok)
             or value is None
             or value > self.options.bound(precision)
+            or self.da_saturating
         )
 
-    def lines(self, precision: str | None = None, realization: str | None = None) -> list[str]:
+    def lines(
+        self, precision: str | None = None, realization: str | None = None, noise: bool = False
+    ) -> list[str]:
         """Human-readable report (the C header and ``ffgen generate`` print it); with
-        ``precision`` and ``realization`` it ends with the verdict on that code."""
+        ``precision`` and ``realization`` it ends with the verdict on that code; ``noise``
+        appends :meth:`noise_lines`."""
         o = self.options
         kind = "FIR" if self.is_fir else f"IIR, impulse response of {self.impulse_length} samples"
+        if self.parts:
+            kind = f"{kind}; worst of the parts on {', '.join(map(input_name, self.derivatives))}"
         out = [
             f"Precision report ({self.n_taps} numerator taps, {kind}; h = impulse response):",
             f"  DC gain sum(h) = {self.dc_gain:.10g} (exact); the rounded taps of the direct "
             f"form give {self.dc_gain_direct:.10g}",
+        ]
+        out += [
+            f"  part on {input_name(p.derivatives[0])}: {p.n_taps} taps, cancellation ratio "
+            f"{_g(p.cancellation_ratio)}, noise gain {_g(p.noise_gain)}"
+            for p in self.parts
         ]
         if not self.stable:
             out.append("  UNSTABLE denominator: noise and rounding errors grow without bound")
@@ -281,7 +280,47 @@ class PrecisionReport:
             out.append(
                 f"  this code: {precision}" + (", FORCED against this report" if forced else "")
             )
-        return out
+        return out + (self.noise_lines() if noise else [])
+
+    def noise_lines(self) -> list[str]:
+        """What the noise model predicts (:func:`~ffgen.analysis.input_noise.predict`), in
+        the units of the command (those of the plant input; m at the default scaling)."""
+        o, p = self.options, self.noise
+        if p is None:
+            return ["Input noise: unbounded (unstable denominator)"]
+        model = o.noise_model(1.0, self.derivatives)
+        out = ["Input noise model (white quantization unless a trajectory is given):"]
+        for item, rms in zip(model.inputs, p.command_noise_per_input):
+            adc = item.converter
+            text = f"  {input_name(item.derivative)}: " + (
+                "no converter"
+                if adc is None
+                else f"{adc.bits}-bit A/D over +-{adc.full_scale:.4g} (step {_g(adc.interval)})"
+            )
+            text += f", additive {_g(item.rms)} RMS" * (item.rms > 0) + ", a PSD" * bool(item.psd)
+            out.append(f"{text} -> {_g(rms)} RMS in the command")
+        verdict = "reaches it: SATURATES the D/A" if self.da_saturating else "stays below it"
+        out += [
+            f"  D/A: {o.output_bits}-bit over +-{o.output_range_v:g} V = "
+            f"+-{model.output.full_scale:.4g} of the command",
+            f"  command noise {_g(p.command_noise_rms)} RMS (inputs and D/A step), "
+            f"{_share(p.da_share)} the D/A half-range; {SATURATION_SIGMAS:g} x RMS {verdict}",
+        ]
+        if not math.isfinite(p.in_band_max_error):
+            return out + ["  in-band and tracking errors: no plant to judge against"]
+        lo, hi = p.band_hz
+        model_part = (
+            "model error: no trajectory given"
+            if p.model_error_rms is None
+            else f"model error on the trajectory {_g(p.model_error_rms)} RMS, "
+            f"in all {_g(p.tracking_error_rms)} RMS"
+        )
+        return out + [
+            f"  in-band model error max |T - 1| over {lo:g}-{hi:g} Hz: "
+            f"{_g(p.in_band_max_error)} (T = G e^(-j w dt/2) G_FF, the hold's half sample)",
+            f"  tracking error through the plant: noise {_g(p.noise_tracking_rms)} RMS; "
+            + model_part,
+        ]
 
 
 def _g(value) -> str:
@@ -293,15 +332,23 @@ def _share(fraction: float) -> str:
     return f"{100 * fraction:.2g}% of" if fraction < 1 else f"{fraction:.3g} times"
 
 
-def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionReport:
-    """The precision report of a :class:`~ffgen.derive.feedforward.DiscreteFeedforward`."""
-    o = options or PrecisionOptions()
+def _finite_dict(data: dict) -> dict:
+    """JSON-ready: NaN and infinities (a figure that does not exist) become None."""
+
+    def fix(v):
+        return None if isinstance(v, float) and not math.isfinite(v) else v
+
+    return {k: [fix(x) for x in v] if isinstance(v, list) else fix(v) for k, v in data.items()}
+
+
+def _figures(ff, o: PrecisionOptions, step: float, command_rms: float | None) -> dict:
+    """The rounding figures of one filter whose input has the converter step ``step`` (0: no
+    converter) and gives ``command_rms`` of command noise (None: unbounded)."""
     exact = exact_taps(ff)
     h, stable = impulse_response(ff.b, ff.a)
     dc_exact = sum(exact[0]) / sum(exact[1])
     dc = float(dc_exact)
     abs_sum = float(np.sum(np.abs(h))) if stable else None
-    noise = float(math.sqrt(np.sum(h * h))) if stable else None
     ratio = None
     if stable:
         ratio = abs_sum / abs(dc) if dc != 0 else math.inf
@@ -326,9 +373,8 @@ def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionRe
             return None
         return finite(math.hypot(direct, inp) if which == 0 else direct + inp)
 
-    rms = None if noise is None else o.lsb_m / math.sqrt(12.0) * noise
     input_float = finite(fig["input", "float"][0])
-    return PrecisionReport(
+    return dict(
         n_taps=len(ff.b),
         is_fir=ff.is_fir,
         impulse_length=len(h),
@@ -336,11 +382,11 @@ def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionRe
         dc_gain=dc,
         dc_gain_direct=rounded_dc_gain(exact, "double", "direct"),
         cancellation_ratio=finite(ratio),
-        noise_gain=noise,
-        lsb_m=o.lsb_m,
-        command_noise_rms_m=rms,
-        command_error_max_m=None if abs_sum is None else o.lsb_m / 2.0 * abs_sum,
-        noise_fraction=None if rms is None else rms / o.command_range_m,
+        noise_gain=float(math.sqrt(np.sum(h * h))) if stable else None,
+        lsb_m=step,
+        command_noise_rms_m=command_rms,
+        command_error_max_m=None if abs_sum is None else step / 2.0 * abs_sum,
+        noise_fraction=None if command_rms is None else command_rms / o.command_range_m,
         rel_error_float=total("float", 0),
         rel_error_double=total("double", 0),
         rel_error_bound_float=total("float", 1),
@@ -352,61 +398,66 @@ def precision_report(ff, options: PrecisionOptions | None = None) -> PrecisionRe
         input_error_float=input_float,
         input_error_double=finite(fig["input", "double"][0]),
         float_ok=input_float is not None and input_float <= o.float_bound,
-        options=o,
     )
 
 
-# -- refusals --------------------------------------------------------------------------------------
+_KINDS = ("rel_error", "rel_error_bound", "direct_error", "difference_error", "input_error")
+_WORST = ("cancellation_ratio", "noise_gain", "n_taps", "impulse_length") + tuple(
+    f"{kind}_{p}" for kind in _KINDS for p in ("float", "double")
+)
 
 
-def check_float(report: PrecisionReport, name: str, force_float: bool = False) -> None:
-    """Raise :class:`~ffgen.errors.PrecisionError` when float code is requested for a design
-    whose input precision in float is not enough (the realization cannot fix that)."""
-    if report.float_ok or force_float:
-        return
-    raise PrecisionError(
-        f"float refused for {name}: the input's own float rounding through the noise gain "
-        f"{_g(report.noise_gain)} gives an expected relative command error of "
-        f"{_g(report.input_error_float)}, above the bound {report.options.float_bound:g}, in any "
-        "realization (lower accuracy or fs would reduce it); use double, or --force-float"
-    )
+def precision_report(
+    ff, options: PrecisionOptions | None = None, *, trajectory=None, plant=None
+) -> PrecisionReport:
+    """The precision report of a controller.
 
-
-def check_error(
-    report: PrecisionReport, name: str, precision: str, realization: str, force: bool = False
-) -> None:
-    """Raise :class:`~ffgen.errors.PrecisionError` when the predicted error of the code
-    exceeds the bound of ``precision``.
-
-    Double: the chosen realization's error and the input precision together; the message
-    names the cause and the remedy (the input precision: lower accuracy or fs, i.e. fewer
-    derivatives from samples; the direct form's rounding: ``--realization difference``).
-    Float: the realization's error only (the input precision is :func:`check_float`'s).
-    ``force`` generates anyway.
+    Parameters
+    ----------
+    ff : DiscreteFeedforward or SourcedFeedforward
+        One filter on x, or one per input (then judged by its worst part, module docstring).
+    options : PrecisionOptions, optional
+        Assumptions, bounds and the noise model.
+    trajectory : array_like, optional
+        A representative desired displacement at fs: places the quantization lines and gives
+        the model-error part of the tracking error (:func:`~ffgen.analysis.input_noise.predict`).
+    plant : Plant-like, optional
+        The plant the command drives (default: the controller's own).
     """
-    bound = report.options.bound(precision)
-    inp = getattr(report, f"input_error_{precision}")
-    predicted = report.checked_error(realization, precision)
-    if force or (predicted is not None and predicted <= bound):
-        return
-    head = (
-        f"{precision} code refused for {name}: predicted relative command error "
-        f"{_g(predicted)} in the {realization} form exceeds the bound {bound:g}"
+    o = options or PrecisionOptions()
+    single = isinstance(ff, DiscreteFeedforward)
+    derivatives, parts = ((0,), (ff,)) if single else (tuple(ff.derivatives), tuple(ff.parts))
+    model = o.noise_model(ff.fs, derivatives)
+    stable = all(p.a[1:] == () or np.max(np.abs(np.roots(p.a))) < 1.0 for p in parts)
+    noise, per_input = None, (None,) * len(parts)
+    if stable:
+        hi = min(o.band_hz[1], ff.fs / 2)
+        if o.band_hz[0] >= hi:
+            raise PrecisionError(f"band_hz {o.band_hz} lies above the Nyquist frequency")
+        noise = predict(ff, model, plant=plant, band=(o.band_hz[0], hi), trajectory=trajectory)
+        per_input = noise.command_noise_per_input
+    steps = [0.0 if i.converter is None else i.converter.interval for i in model.inputs]
+    figs = [_figures(p, o, q, rms) for p, q, rms in zip(parts, steps, per_input)]
+    if single:
+        return PrecisionReport(**figs[0], options=o, noise=noise)
+    combined = {k: None if None in (v := [f[k] for f in figs]) else max(v) for k in _WORST}
+    on_x = figs[0] if derivatives[0] == 0 else dict(dc_gain=0.0, dc_gain_direct=0.0)
+    rms = None if noise is None else math.sqrt(sum(v * v for v in per_input))
+    worst = [f["command_error_max_m"] for f in figs]
+    combined.update(
+        is_fir=all(f["is_fir"] for f in figs),
+        stable=all(f["stable"] for f in figs),
+        dc_gain=on_x["dc_gain"],
+        dc_gain_direct=on_x["dc_gain_direct"],
+        lsb_m=o.lsb_m,
+        command_noise_rms_m=rms,
+        command_error_max_m=None if None in worst else sum(worst),
+        noise_fraction=None if rms is None else rms / o.command_range_m,
+        float_ok=all(f["float_ok"] for f in figs),
     )
-    if not report.stable:
-        why = "the denominator A is unstable, so errors grow without bound"
-    elif precision == "double" and (inp is None or inp > bound):
-        why = (
-            f"the input's own {precision} rounding through the noise gain "
-            f"{_g(report.noise_gain)} gives {_g(inp)} in any realization; lower the accuracy "
-            "or fs (fewer derivatives from samples)"
-        )
-    elif realization == "direct":
-        why = (
-            f"the direct form's taps cancel {_g(report.cancellation_ratio)}-fold (their "
-            f"rounded sum gives the DC gain {report.dc_gain_direct:.4g} instead of "
-            f"{report.dc_gain:.4g}); use --realization difference"
-        )
-    else:
-        why = "rounding in the recursion over A; lower fs or the filter order"
-    raise PrecisionError(f"{head}: {why}, or --force")
+    reports = tuple(
+        PrecisionReport(**f, options=o, derivatives=(k,)) for k, f in zip(derivatives, figs)
+    )
+    return PrecisionReport(
+        **combined, options=o, noise=noise, derivatives=derivatives, parts=reports
+    )

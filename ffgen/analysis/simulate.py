@@ -74,6 +74,7 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from ffgen.analysis.adaptive import AdaptiveFeedforward, AdaptiveRunner
 from ffgen.analysis.current_pulse import check_pulse, pulse_schedule
 from ffgen.analysis.metrics import tracking_metrics
 from ffgen.analysis.plant_sampling import (
@@ -114,6 +115,8 @@ class TrackingRun:
         0 where the base plant is active, 1 where the pulse plant is.
     info : dict
         Settings of the run (hold, plants, pulse, noise, initial).
+    theta : numpy.ndarray or None
+        For an adaptive controller, theta at every sample (n x terms, real units).
     """
 
     t: object
@@ -124,6 +127,7 @@ class TrackingRun:
     sensor: object = None
     plant_index: object = None
     info: dict = field(default_factory=dict)
+    theta: object = None
 
     @property
     def error(self):
@@ -154,8 +158,10 @@ def simulate_tracking(
 
     Parameters
     ----------
-    controller : DiscreteFeedforward or None
-        The feedforward; None sends the desired displacement as the command.
+    controller : DiscreteFeedforward, AdaptiveFeedforward or None
+        The feedforward; None sends the desired displacement as the command. An
+        :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward` adapts from the measurement (with
+        its noise) every sample; it runs alone (no ``feedback``) and its theta is recorded.
     plant : Plant (or anything :func:`ffgen.derive.plant.as_plant` takes)
         The "true" plant (the specimen condition during the test).
     reference : array_like
@@ -220,7 +226,15 @@ def simulate_tracking(
     with threadpool_limits(limits=1, user_api="blas"), np.errstate(all="ignore"):
         dplants = [discretize_plant(ss, fs, hold) for ss in sss]
         x0 = float(desired[0]) if initial == "steady" else 0.0
-        if controller is None:
+        runner = None
+        if isinstance(controller, AdaptiveFeedforward):
+            if feedback is not None:
+                raise EvaluationError("an adaptive feedforward runs without feedback")
+            runner = AdaptiveRunner(controller, record=True)
+            feedback = _AdaptiveStep(runner)
+            u_ff = np.zeros(len(desired))
+            u0 = x0 * controller.theta0[0]
+        elif controller is None:
             u_ff = desired.copy()
             u0 = x0
         else:
@@ -258,6 +272,8 @@ def simulate_tracking(
         }
     t = np.arange(n, dtype=float)
     t /= fs
+    if runner is not None:
+        info["adaptive"] = {"updates": runner.updates, "clipped": runner.clipped}
     return TrackingRun(
         t,
         desired,
@@ -267,7 +283,21 @@ def simulate_tracking(
         sensor=np.asarray(sensor, float),
         plant_index=schedule,
         info=info,
+        theta=None if runner is None else np.asarray(runner.history, float),
     )
+
+
+class _AdaptiveStep:
+    """An adaptive feedforward as the loop's feedback: its step makes the whole command."""
+
+    def __init__(self, runner: AdaptiveRunner):
+        self.runner = runner
+
+    def reset(self, x0: float = 0.0) -> None:
+        self.runner.reset(x0)
+
+    def step(self, desired: float, measured: float) -> float:
+        return self.runner.step((desired,), measured)
 
 
 def _controller_output(b, a, x, x0):

@@ -3,17 +3,20 @@
 Before anything is rendered, the design's precision report decides (see
 :mod:`ffgen.analysis.precision`): float is refused when the input's own rounding through the
 noise gain is too large (``force_float`` overrides), the realization defaults to the direct
-form unless its predicted error exceeds the bound, and code whose predicted error still
-exceeds it is refused (``force_precision`` overrides). A warning (:class:`FFGenWarning`, one
-line) follows the writing when input quantization noise takes a sizeable part of the command
-range.
+form unless its predicted error exceeds the bound, code whose predicted error still exceeds
+it is refused, and so is code whose command noise would saturate the D/A: 3 x its predicted
+RMS at or above the D/A half-range (:func:`~ffgen.analysis.precision_rules.check_noise`;
+``force_precision`` overrides both). A warning (:class:`FFGenWarning`, one line) follows the
+writing when input noise takes a sizeable part of the command range
+(``noise_warn_fraction``, 1 %).
 """
 
 from __future__ import annotations
 
 import warnings
 
-from ffgen.analysis.precision import check_error, check_float, precision_report
+from ffgen.analysis.precision import precision_report
+from ffgen.analysis.precision_rules import check_error, check_float, check_noise
 from ffgen.backends import c as c_backend
 from ffgen.backends.base import check_precision, check_realization
 from ffgen.backends.registry import BACKENDS
@@ -65,8 +68,10 @@ def checked_report(
 ):
     """``(report, realization)`` of a design after the precision checks.
 
-    Raises :class:`~ffgen.errors.PrecisionError` for refused float (unless ``force_float``) or
-    a predicted error above the bound (unless ``force_precision``).
+    ``ff`` is a DiscreteFeedforward or a SourcedFeedforward (judged by its worst part, noise
+    through each input's part). Raises :class:`~ffgen.errors.PrecisionError` for refused
+    float (unless ``force_float``), a predicted error above the bound or a command noise that
+    saturates the D/A (unless ``force_precision``).
     """
     check_name(ff.name)
     check_precision(precision)
@@ -77,6 +82,7 @@ def checked_report(
         check_float(report, ff.name, force_float)
     realization = realization or report.default_realization(precision)
     check_error(report, ff.name, precision, realization, force_precision)
+    check_noise(report, ff.name, force_precision)
     return report, realization
 
 
@@ -165,7 +171,7 @@ def bank_realization(reports, precision: str) -> str:
 
 
 def warn_noise(report, name: str) -> None:
-    """Warn (:class:`FFGenWarning`) when quantization noise is a sizeable part of the range."""
+    """Warn (:class:`FFGenWarning`) when input noise is a sizeable part of the D/A range."""
     text = report.warning_text(name)
     if text:
         warnings.warn(text, FFGenWarning, stacklevel=3)
@@ -204,7 +210,8 @@ def generate(
     realization : {"direct", "difference"}, optional
         How the step is evaluated; by default the precision report's choice.
     force_precision : bool
-        Generate even when the predicted error exceeds the bound.
+        Generate even when the predicted error exceeds the bound or the command noise
+        saturates the D/A.
 
     Returns
     -------

@@ -7,9 +7,9 @@
 The designs are the paper's three identified models (Eqs. 38-40: 0.0A, 2.5A, avgA) with CDM
 and second-order BDM at 2000 Hz, each in ``generated/<design name>/`` with every target
 (``ffgen.backends.TARGETS``), and the examples of :data:`EXTRAS`: an IIR fit, a matched
-pole-zero design, a low-pass design, a forced float design, a difference-form design and a
-bank of the three paper models (C only). Files no longer generated are removed from those
-folders.
+pole-zero design, a low-pass design, a forced float design, a difference-form design, a
+controller on x, x' and x'' (derivative sources, :data:`SOURCES`) and a bank of the three
+paper models (C only). Files no longer generated are removed from those folders.
 """
 
 from __future__ import annotations
@@ -20,11 +20,25 @@ from pathlib import Path
 
 from ffgen import design
 from ffgen.backends import TARGETS
+from ffgen.backends.base import resolve_realization
 from ffgen.backends.generate import bank_realization, render_bank_files, render_files
 from ffgen.backends.registry import BACKENDS
+from ffgen.derive.plant import Plant
+from ffgen.derive.sources import design_sources
 from ffgen.files.atomic import write_files
 
-__all__ = ["designs", "extras", "expected_tree", "differences", "update", "main", "EXTRAS", "BANK"]
+__all__ = [
+    "designs",
+    "extras",
+    "sources",
+    "expected_tree",
+    "differences",
+    "update",
+    "main",
+    "EXTRAS",
+    "BANK",
+    "SOURCES",
+]
 
 PLANTS = ("0.0A", "2.5A", "avgA")
 METHODS = (("cdm", None), ("bdm", 2))
@@ -38,8 +52,11 @@ EXTRAS = (
     "ff_avgA_lp3",
     "ff_avgA_bdm2_float",
     "ff_avgA_bdm2_diff",
+    "ff_avgA_bdm2_src2",
 )
 """Folders of the examples beyond the paper designs (besides the bank, :data:`BANK`)."""
+SOURCES = ("ff_avgA_bdm2_src2", 2, 2, "1/2")
+"""The controller on x, x', x'' (derivative sources): folder, given, accuracy, lead."""
 BANK = ("ff_paper_bank", ("a0p0", "a2p5", "avg"))
 """The bank of the paper's three models (BDM2): its name and the labels of its designs."""
 
@@ -64,7 +81,12 @@ def extras() -> list:
     return [
         # rho 0.95: a pole-radius bound with margin (at 0.99 the fit's double pole sits on the
         # bound, and the recursion over A, the same in both realizations, limits accuracy)
-        (fit(Plant.builtin("avgA"), FS, iir=(3, 2), objective="ls", rho=0.95), {}),
+        # forced: its noise gain 7.3e5 turns the 18-bit input into 1.6 times the command range
+        # (generate refuses it); kept as the example of an IIR fit's code, marked FORCED
+        (
+            fit(Plant.builtin("avgA"), FS, iir=(3, 2), objective="ls", rho=0.95),
+            {"force_precision": True},
+        ),
         (design(ZERO_PLANT, fs=FS, discretization="matched", name="ff_zero_matched"), {}),
         (
             design(
@@ -79,6 +101,28 @@ def extras() -> list:
         ),
         (bdm2.with_name("ff_avgA_bdm2_float"), {"precision": "float", "force_float": True}),
         (bdm2.with_name("ff_avgA_bdm2_diff"), {"realization": "difference"}),
+    ]
+
+
+def sources():
+    """The SourcedFeedforward of :data:`SOURCES`: the avgA plant at 2000 Hz on x, x', x''."""
+    name, given, accuracy, lead = SOURCES
+    return design_sources(
+        Plant.builtin("avgA"), FS, given=given, accuracy=accuracy, lead=lead, name=name
+    )
+
+
+def _sources_row(ff) -> list[str]:
+    method = ff.method + (f" (accuracy {ff.accuracy})" if ff.accuracy else "")
+    method += f", inputs {', '.join(ff.inputs)}"
+    _, chosen = resolve_realization(ff, "double")
+    return [
+        ff.name,
+        ff.plant.name,
+        method,
+        "/".join(str(len(p.b)) for p in ff.parts),
+        "/".join(str(len(p.a)) for p in ff.parts),
+        f"double, {chosen}",
     ]
 
 
@@ -120,6 +164,10 @@ def expected_tree() -> dict:
         rows.append(_row(ff, report, precision, realization))
         for name, text in files.items():
             tree[f"{ff.name}/{name}"] = text
+    src = sources()
+    rows.append(_sources_row(src))
+    for name, text in render_files(src, targets)[0].items():
+        tree[f"{src.name}/{name}"] = text
     bank_name, labels = BANK
     members = [design(p, fs=FS, method="bdm", accuracy=2) for p in PLANTS]
     files, reports = render_bank_files(bank_name, members, labels, ["c"])

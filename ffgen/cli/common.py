@@ -7,18 +7,29 @@ import json
 import math
 import sys
 from dataclasses import replace
+from fractions import Fraction
 
+from ffgen.analysis.input_noise import MAX_BITS, Converter, InputNoise, NoiseModel
+from ffgen.analysis.precision import PrecisionOptions
 from ffgen.config.designfile import DesignSpec, load_design_file
 from ffgen.derive.design import DISCRETIZATIONS, METHODS
 from ffgen.derive.plant import as_plant
+from ffgen.derive.sources import MAX_GIVEN
+from ffgen.errors import EvaluationError
 
 __all__ = [
     "add_design_arguments",
+    "add_source_arguments",
+    "add_noise_arguments",
+    "noise_model_from_args",
     "spec_from_args",
     "add_format_argument",
     "emit",
     "positive_float",
+    "nonnegative_float",
 ]
+
+DEFAULT_NOISE = PrecisionOptions()  # the precision report's converter: 18 bits, +-3.8 V, m/V
 
 
 def positive_float(text: str) -> float:
@@ -30,6 +41,187 @@ def positive_float(text: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite number")
     return value
+
+
+def nonnegative_float(text: str) -> float:
+    """argparse type: a finite number >= 0 (noise levels)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
+    return value
+
+
+def _given(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 0 <= value <= MAX_GIVEN:
+        raise argparse.ArgumentTypeError(f"{text!r} must be an integer in 0..{MAX_GIVEN}")
+    return value
+
+
+def _lead(text: str) -> str:
+    """argparse type: samples of delay, exact ("1/2", "0.25", "1"), kept as text."""
+    try:
+        value = Fraction(text.strip())
+    except (ValueError, ZeroDivisionError):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of samples like 1/2") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0 samples")
+    return text.strip()
+
+
+def _bits(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 1 <= value <= MAX_BITS:
+        raise argparse.ArgumentTypeError(f"{text!r} must be an integer in 1..{MAX_BITS}")
+    return value
+
+
+def _noise_list(text: str) -> tuple:
+    """argparse type: one RMS (for x) or one per input, comma separated."""
+    return tuple(nonnegative_float(part.strip()) for part in text.split(","))
+
+
+def add_source_arguments(parser) -> None:
+    """``--given N`` and ``--lead SAMPLES``: the derivative-source design."""
+    parser.add_argument(
+        "--given",
+        type=_given,
+        metavar="N",
+        help=f"highest derivative the integrator provides (0..{MAX_GIVEN}): the controller "
+        "reads x, x', ... x^(N) and takes only the derivatives beyond from backward "
+        "differences (method bdm, all-pole plants)",
+    )
+    parser.add_argument(
+        "--lead",
+        type=_lead,
+        metavar="SAMPLES",
+        help="with --given: samples of delay to compensate, exact (1/2: the zero-order hold)",
+    )
+
+
+def add_noise_arguments(parser, auto: bool = True) -> None:
+    """The input-noise model of ``--auto`` (converters and additive noise, SI units)."""
+    if auto:
+        parser.add_argument(
+            "--auto",
+            action="store_true",
+            help="choose method, accuracy, taps and derivative sources that minimize the "
+            "predicted tracking error under the input-noise model; print every candidate",
+        )
+    parser.add_argument(
+        "--input-bits",
+        type=_bits,
+        metavar="N",
+        help=f"A/D (and D/A) bits, 1..{MAX_BITS} (default {DEFAULT_NOISE.input_bits})",
+    )
+    parser.add_argument(
+        "--input-range",
+        type=positive_float,
+        metavar="V",
+        dest="input_range_v",
+        help=f"A/D range +-V volts (default {DEFAULT_NOISE.input_range_v:g})",
+    )
+    parser.add_argument(
+        "--metres-per-volt",
+        type=positive_float,
+        metavar="M",
+        help="converter scaling in m/V (default 0.1524/3.8: full scale = the paper's "
+        "+-152.4 mm stroke); a derivative input's A/D reads 1 (m/s^k)/V per m/V",
+    )
+    parser.add_argument(
+        "--input-noise-rms",
+        type=_noise_list,
+        metavar="M[,M1,M2]",
+        help="additive white noise per sample before the A/D, in m (one value: on x; or "
+        "one per input x, x', x'') (default 0)",
+    )
+    parser.add_argument(
+        "--output-range",
+        type=positive_float,
+        metavar="V",
+        dest="output_range_v",
+        help="D/A range +-V volts (default: the A/D range)",
+    )
+    parser.add_argument(
+        "--trajectory-rms",
+        type=positive_float,
+        metavar="M",
+        help="RMS of the band-limited white noise the tracking error is predicted on "
+        "(default 0.254 mm, the paper's test signal)",
+    )
+
+
+def noise_model_from_args(args, fs: float, given: int | None = None) -> NoiseModel:
+    """The NoiseModel of the options: one input per derivative 0..given (x alone for None).
+
+    Each converter quantizes to 2 range / 2^bits volts (the precision report's LSB) times
+    ``metres_per_volt`` and clips at +-range; the D/A on the command has the same bits.
+    """
+    bits = getattr(args, "input_bits", None) or DEFAULT_NOISE.input_bits
+    rng = getattr(args, "input_range_v", None) or DEFAULT_NOISE.input_range_v
+    mpv = getattr(args, "metres_per_volt", None) or DEFAULT_NOISE.metres_per_volt
+    out = getattr(args, "output_range_v", None) or rng
+    top = 0 if given is None else given
+    rms = getattr(args, "input_noise_rms", None) or (0.0,)
+    if len(rms) == 1:
+        rms = rms + (0.0,) * top
+    if len(rms) != top + 1:
+        raise EvaluationError(
+            f"--input-noise-rms: one value, or one per input x..x^({top}) ({top + 1}), "
+            f"got {len(rms)}"
+        )
+    adc = Converter(bits, rng * mpv, 2.0 * rng * mpv / 2.0**bits)
+    dac = Converter(bits, out * mpv, 2.0 * out * mpv / 2.0**bits)
+    return NoiseModel(tuple(InputNoise(k, adc, rms[k]) for k in range(top + 1)), dac, fs)
+
+
+NOISE_OPTIONS = {
+    "input_bits": "--input-bits",
+    "input_range_v": "--input-range",
+    "metres_per_volt": "--metres-per-volt",
+    "input_noise_rms": "--input-noise-rms",
+    "output_range_v": "--output-range",
+    "trajectory_rms": "--trajectory-rms",
+}
+
+
+def auto_conflicts(args, auto: bool, chosen=("method", "accuracy", "lead")) -> None:
+    """Refuse options that ``--auto`` chooses itself, and noise options without ``--auto``."""
+    if auto:
+        given = ["--" + k.replace("_", "-") for k in chosen if getattr(args, k, None) is not None]
+        if given:
+            which = "it" if len(given) == 1 else "them"
+            raise EvaluationError(f"--auto chooses {', '.join(given)} itself: drop {which}")
+        return
+    given = [flag for key, flag in NOISE_OPTIONS.items() if getattr(args, key, None) is not None]
+    if given:
+        raise EvaluationError(f"{', '.join(given)} describe the noise for --auto: add --auto")
+
+
+def controller_lines(ctrl) -> list:
+    """A controller's taps, one line per input (x, x', ...), for the text output."""
+    parts = getattr(ctrl, "parts", None)
+    if parts is None:
+        return [
+            f"{ctrl.name}: method {ctrl.method}, fs = {ctrl.fs:g} Hz",
+            "b (ascending powers of z^-1) = [" + ", ".join(repr(v) for v in ctrl.b) + "]",
+            "a = [" + ", ".join(repr(v) for v in ctrl.a) + "]",
+        ]
+    lines = [f"{ctrl.name}: method {ctrl.method}, fs = {ctrl.fs:g} Hz, u = sum_i G_i(z) x^(i)"]
+    for name, part in zip(ctrl.inputs, parts):
+        lines.append(f"{name}: b = [" + ", ".join(repr(v) for v in part.b) + "]")
+        if len(part.a) > 1:
+            lines.append(f"{name}: a = [" + ", ".join(repr(v) for v in part.a) + "]")
+    return lines
 
 
 def add_design_arguments(parser, model_required: bool = True) -> None:
@@ -67,6 +259,7 @@ def add_design_arguments(parser, model_required: bool = True) -> None:
         help="low-pass filter cut-off in Hz (Eq. 11)",
     )
     parser.add_argument("--name", help="design name (a C identifier)")
+    add_source_arguments(parser)
 
 
 def load_model_or_file(model: str) -> DesignSpec:
@@ -91,6 +284,8 @@ def spec_from_args(args):
             lowpass_order=args.lowpass_order,
             lowpass_cutoff_hz=args.lowpass_cutoff,
             name=args.name,
+            given=getattr(args, "given", None),
+            lead=getattr(args, "lead", None),
         ).items()
         if v is not None
     }

@@ -1,14 +1,24 @@
 """ffgen design MODEL|DESIGN.toml [options]: the discrete feedforward controller."""
 
 from ffgen.analysis.precision import precision_report
+from ffgen.analysis.selection import choose_design
 from ffgen.cli.common import (
     add_design_arguments,
     add_format_argument,
+    add_noise_arguments,
+    auto_conflicts,
+    controller_lines,
     emit,
+    noise_model_from_args,
     positive_float,
     spec_from_args,
 )
-from ffgen.report.tables import coefficient_table
+from ffgen.cli.generate import noise_options
+from ffgen.derive.sources import SourcedFeedforward
+from ffgen.errors import DesignError
+from ffgen.report.tables import coefficient_table, sources_table
+
+DEFAULT_BAND_HZ = 50.0
 
 
 def register(sub):
@@ -17,18 +27,32 @@ def register(sub):
     p.add_argument(
         "--band",
         type=positive_float,
-        default=50.0,
         metavar="HZ",
-        help="band for the error against the continuous inverse (default 50 Hz)",
+        help="band for the error against the continuous inverse (default 50 Hz; with "
+        "--auto: the in-band error and the trajectory's band, default the plant's bandwidth)",
+    )
+    add_noise_arguments(p)
+    p.add_argument(
+        "--noise",
+        action="store_true",
+        help="end the precision report with the input-noise predictions (command noise, "
+        "its share of the D/A range, in-band and tracking error; see ffgen generate)",
     )
     add_format_argument(p)
     p.set_defaults(run=run)
 
 
 def run(args) -> int:
-    ff = spec_from_args(args).design()
-    errors = ff.max_errors(args.band)
-    precision = precision_report(ff)
+    spec = spec_from_args(args)
+    if args.auto:
+        return run_auto(args, spec)
+    auto_conflicts(args, auto=False)
+    ff = spec.design()
+    if isinstance(ff, SourcedFeedforward):
+        return _run_sources(args, ff)
+    errors = ff.max_errors(args.band or DEFAULT_BAND_HZ)
+    noise = noise_options(args)  # noise options given: the report predicts the noise too
+    precision = precision_report(ff, noise)
     data = {}
     if args.format == "json":  # the closed forms are printed for the format that shows them
         data = ff.to_dict()
@@ -49,6 +73,60 @@ def run(args) -> int:
         f"largest phase error {errors['max_phase_error_deg']:.4g} deg",
         "",
     ]
-    lines += precision.lines()
+    lines += precision.lines(noise=args.noise or noise is not None)
+    emit(data, "\n".join(lines), args.format)
+    return 0
+
+
+def _run_sources(args, src) -> int:
+    """A controller on x, x', ...: each input's taps and closed forms."""
+    errors = src.max_errors(args.band or DEFAULT_BAND_HZ)
+    data = {}
+    if args.format == "json":
+        data = src.to_dict()
+        data["errors"] = errors
+    info = src.info_dict()
+    lines = [
+        f"Design {src.name}: {src.plant.describe()}",
+        f"fs = {src.fs:g} Hz, method {src.method}, inputs {', '.join(src.inputs)}, "
+        f"lead {info['lead_samples']} samples; {info['note']}",
+        "u = " + " + ".join(f"G_{k}(z) {name}" for k, name in zip(src.derivatives, src.inputs)),
+    ]
+    for name, part in zip(src.inputs, src.parts):
+        lines.append(f"{name}: b = [" + ", ".join(repr(v) for v in part.b) + "]")
+    if args.format == "text":
+        lines += ["", sources_table(src, "markdown")]
+    lines.append(
+        f"Against the continuous inverse over 0-{errors['band_hz']:g} Hz (exact derivatives"
+        + (
+            f", the lead of {info['lead_samples']} samples included"
+            if src.info_dict()["lead_samples"] != "0"
+            else ""
+        )
+        + f"): largest complex error {100 * errors['max_rel_error']:.4g}%"
+    )
+    emit(data, "\n".join(lines), args.format)
+    return 0
+
+
+def run_auto(args, spec) -> int:
+    """``--auto``: every candidate predicted under the noise model, the best one chosen."""
+    auto_conflicts(args, auto=True)
+    if spec.method != "bdm" or spec.lead is not None:
+        raise DesignError("--auto chooses the method and the lead: drop them from the design")
+    noise = noise_model_from_args(args, spec.fs, spec.given)
+    band = (0.0, args.band) if args.band else None
+    choice = choose_design(
+        spec.plant,
+        spec.fs,
+        noise,
+        band=band,
+        given=spec.given,
+        **({"rms": args.trajectory_rms} if args.trajectory_rms else {}),
+    )
+    ctrl = choice.controller.with_name(spec.name) if spec.name else choice.controller
+    data = {"auto": choice.to_dict(), "controller": ctrl.to_dict()} if args.format == "json" else {}
+    lines = [f"Design {ctrl.name}: {spec.plant.describe()}", choice.text(), ""]
+    lines += controller_lines(ctrl)
     emit(data, "\n".join(lines), args.format)
     return 0

@@ -12,14 +12,20 @@ import math
 
 import numpy as np
 
+from ffgen.analysis.selection import choose_design
 from ffgen.cli.common import (
     add_format_argument,
+    add_noise_arguments,
+    auto_conflicts,
+    controller_lines,
     emit,
     load_model_or_file,
+    noise_model_from_args,
     positive_float,
 )
 from ffgen.config.designfile import DesignSpec
 from ffgen.derive.plant import as_plant
+from ffgen.derive.sources import MAX_GIVEN
 from ffgen.errors import DesignFileError, FitError
 from ffgen.fit import fit
 from ffgen.progress import show_progress
@@ -122,6 +128,14 @@ def register(subparsers) -> None:
         "--no-dc", action="store_true", default=None, help="drop the exact DC-gain constraint"
     )
     parser.add_argument("--name", help="design name (a C identifier)")
+    parser.add_argument(
+        "--given",
+        type=int,
+        choices=range(MAX_GIVEN + 1),
+        metavar="N",
+        help="with --auto: the integrator provides x' .. x^(N) too (fits on x .. x^(N))",
+    )
+    add_noise_arguments(parser)
     add_format_argument(parser)
     parser.set_defaults(run=run)
 
@@ -249,7 +263,41 @@ def result_text(ff) -> str:
 
 
 def run(args) -> int:
+    if args.auto:
+        return run_auto(args)
+    auto_conflicts(args, auto=False)
+    if args.given is not None:
+        raise FitError("--given is a setting of --auto here: add --auto")
     opts = fit_options(args)
     ff = fit(opts.pop("plant"), opts.pop("fs"), progress=show_progress(args.format), **opts)
     emit(result_dict(ff), result_text(ff), args.format)
+    return 0
+
+
+_AUTO_CHOSEN = ("taps", "iir", "band", "grid", "objective", "delay", "zoh", "frf", "plants", "rho")
+
+
+def run_auto(args) -> int:
+    """``--auto``: the noise-aware fits (taps, band, noise bound; on x .. x^(N) with
+    --given N) predicted under the noise model, the best one chosen."""
+    auto_conflicts(args, auto=True, chosen=_AUTO_CHOSEN + ("noise_gain_max", "no_dc"))
+    if not args.model:
+        raise FitError("--auto needs MODEL (a plant or a design file)")
+    spec = load_model_or_file(args.model)
+    fs = float(args.fs if args.fs is not None else spec.fs)
+    noise = noise_model_from_args(args, fs, args.given)
+    choice = choose_design(
+        spec.plant,
+        fs,
+        noise,
+        given=args.given,
+        fits_only=True,
+        **({"rms": args.trajectory_rms} if args.trajectory_rms else {}),
+    )
+    name = args.name or spec.name
+    ctrl = choice.controller.with_name(name) if name else choice.controller
+    data = {"auto": choice.to_dict(), "controller": ctrl.to_dict()} if args.format == "json" else {}
+    lines = [f"Fit {ctrl.name}: {spec.plant.describe()}", choice.text(), ""]
+    lines += controller_lines(ctrl)
+    emit(data, "\n".join(lines), args.format)
     return 0

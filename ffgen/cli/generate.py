@@ -2,7 +2,9 @@
 
 Settings come from, in increasing priority: defaults, the ``[codegen]`` table of a TOML design
 file, and the command line. Everything is checked (name, targets, precision, folder, existing
-files) before anything is written; on bad input one line on stderr, exit 2, no file written.
+files, the noise model) before anything is written; on bad input one line on stderr, exit 2,
+no file written. The printed report ends with the noise model's predictions; a design whose
+command noise would saturate the D/A is refused unless ``--force``.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from ffgen.cli.common import (
     add_design_arguments,
     add_format_argument,
     emit,
+    nonnegative_float,
     positive_float,
     spec_from_args,
 )
@@ -59,7 +62,8 @@ def register(sub):
         "--force",
         action="store_true",
         help="overwrite existing files that differ, and generate even when the "
-        "predicted error exceeds the bound (float: see --force-float)",
+        "predicted error exceeds the bound or the command noise saturates the D/A "
+        "(float: see --force-float)",
     )
     p.add_argument(
         "--lqg",
@@ -95,10 +99,65 @@ def register(sub):
         help="largest expected relative command error accepted in double (default 1e-6)",
     )
     p.add_argument(
+        "--input-magnitude",
+        type=positive_float,
+        metavar="M",
+        dest="input_magnitude_m",
+        help="precision report: displacement magnitude in m (default 0.01)",
+    )
+    p.add_argument(
+        "--float-bound",
+        type=positive_float,
+        metavar="REL",
+        help="largest expected relative command error accepted in float (default 1e-4)",
+    )
+    add_noise_arguments(p)
+    add_format_argument(p)
+    p.set_defaults(run=run)
+
+
+def band_pair(text: str) -> tuple:
+    """argparse type: ``LOW,HIGH`` or ``HIGH`` in Hz (the options check the values)."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) not in (1, 2):
+        raise argparse.ArgumentTypeError(f"{text!r}: want LOW,HIGH or HIGH in Hz")
+    return (0.0, values[0]) if len(values) == 1 else tuple(values)
+
+
+NOISE_KEYS = (
+    "input_bits",
+    "input_range_v",
+    "metres_per_volt",
+    "input_noise_rms_m",
+    "converters",
+    "output_bits",
+    "output_range_v",
+    "command_per_volt",
+    "band_hz",
+)
+"""The PrecisionOptions fields that :func:`add_noise_arguments` sets."""
+
+
+def noise_options(args) -> PrecisionOptions | None:
+    """The PrecisionOptions of the noise arguments given (None: none given); also reads the
+    ``--input-noise-rms M[,M1,...]`` list of ``ffgen design`` (its first value is on x)."""
+    given = {k: getattr(args, k) for k in NOISE_KEYS if getattr(args, k, None) is not None}
+    listed = getattr(args, "input_noise_rms", None)
+    if listed:
+        given["input_noise_rms_m"] = listed[0]
+    return PrecisionOptions(**given) if given else None
+
+
+def add_noise_arguments(p) -> None:
+    """The noise model of the precision report (same keys in [codegen]; ffgen design too)."""
+    p.add_argument(
         "--input-bits",
         type=int,
         metavar="N",
-        help="precision report: A/D bits of the desired displacement (default 18)",
+        help="precision report: A/D bits of the desired displacement, 1-32 (default 18)",
     )
     p.add_argument(
         "--input-range",
@@ -115,20 +174,47 @@ def register(sub):
         "scale = the paper's +-152.4 mm stroke)",
     )
     p.add_argument(
-        "--input-magnitude",
-        type=positive_float,
+        "--input-noise-rms",
+        type=nonnegative_float,
         metavar="M",
-        dest="input_magnitude_m",
-        help="precision report: displacement magnitude in m (default 0.01)",
+        dest="input_noise_rms_m",
+        help="noise model: additive white noise on x, RMS per sample in m (default 0)",
     )
     p.add_argument(
-        "--float-bound",
-        type=positive_float,
-        metavar="REL",
-        help="largest expected relative command error accepted in float (default 1e-4)",
+        "--converter",
+        metavar="LIST",
+        dest="converters",
+        help="noise model of derivative inputs, e.g. \"x'=18:0.5,x''=16:10:1e-4,d3=0\": "
+        "NAME=BITS:RANGE[:RMS] (an A/D over +-RANGE in the input's units, plus additive RMS) "
+        "or NAME=RMS (no converter); NAME x', x'', ... or d1, d2, ...; default: exact",
     )
-    add_format_argument(p)
-    p.set_defaults(run=run)
+    p.add_argument(
+        "--output-range",
+        type=positive_float,
+        metavar="V",
+        dest="output_range_v",
+        help="noise model: D/A range +-V volts (default 3.8)",
+    )
+    p.add_argument(
+        "--output-bits",
+        type=int,
+        metavar="N",
+        help="noise model: D/A bits, 1-32 (default 18)",
+    )
+    p.add_argument(
+        "--command-per-volt",
+        type=positive_float,
+        metavar="U",
+        help="noise model: command units (those of the plant input) per D/A volt "
+        "(default: --metres-per-volt)",
+    )
+    p.add_argument(
+        "--noise-band",
+        type=band_pair,
+        metavar="LO,HI",
+        dest="band_hz",
+        help="band of the in-band model error in Hz (default 0,20)",
+    )
 
 
 def codegen_settings(args, spec) -> dict:
@@ -154,6 +240,8 @@ def codegen_settings(args, spec) -> dict:
     if getattr(args, "realization", None) is not None:
         settings["realization"] = args.realization
     settings.pop("bank", None)  # read by run(): the bank's designs, not a setting of each
+    if isinstance(settings.get("converters"), list):
+        settings["converters"] = ",".join(settings["converters"])
     return settings
 
 
@@ -199,7 +287,7 @@ def run(args) -> int:
     lines = [f"{ff.name}: {', '.join(targets)} ({settings['precision']}) in {settings['out']}"]
     lines += [f"  wrote {p}" for p in result.written]
     lines += [f"  unchanged {p}" for p in result.unchanged]
-    lines += [""] + report.lines(settings["precision"], realization)
+    lines += [""] + report.lines(settings["precision"], realization, noise=True)
     emit(data, "\n".join(lines), args.format)
     warn_noise(report, ff.name)
     return 0
@@ -268,7 +356,8 @@ def _run_bank(args) -> int:
     lines += [f"  wrote {p}" for p in result.written]
     lines += [f"  unchanged {p}" for p in result.unchanged]
     for (label, _), ff, report in zip(pairs, designs, reports):
-        lines += ["", f"{label} ({ff.name}):"] + report.lines(settings["precision"], realization)
+        lines += ["", f"{label} ({ff.name}):"]
+        lines += report.lines(settings["precision"], realization, noise=True)
     emit(data, "\n".join(lines), args.format)
     for ff, report in zip(designs, reports):
         warn_noise(report, ff.name)

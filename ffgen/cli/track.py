@@ -122,6 +122,11 @@ def register(sub):
 
 def run(args) -> int:
     spec = spec_from_args(args)
+    if spec.given is not None:
+        raise EvaluationError(
+            "track simulates a controller on the desired displacement alone; a design on "
+            "derivative sources (--given) runs in the RTHS loop: ffgen rths --controller"
+        )
     track = spec.track or TrackTable()
     ff = spec.design()
     fs = ff.fs

@@ -23,7 +23,8 @@ from ffgen.config.schema import (
 )
 from ffgen.derive.design import design
 from ffgen.derive.plant import Plant, as_plant
-from ffgen.errors import DesignFileError, FFGenError
+from ffgen.derive.sources import design_sources
+from ffgen.errors import DesignError, DesignFileError, FFGenError
 from ffgen.files.limits import MiB
 from ffgen.files.toml import read_toml
 
@@ -37,7 +38,12 @@ _PLANT_FORMS = (("model",), ("num", "den"), ("zeros", "poles", "gain"), ("physic
 
 @dataclass(frozen=True)
 class DesignSpec:
-    """Everything :func:`ffgen.derive.design.design` needs, plus the other tables, typed."""
+    """Everything :func:`ffgen.derive.design.design` needs, plus the other tables, typed.
+
+    ``given`` (highest derivative the integrator provides, 0..3; None: the classic design on
+    x alone) and ``lead`` (samples of delay to compensate, e.g. "1/2") select the
+    derivative-source design of :func:`ffgen.derive.sources.design_sources`.
+    """
 
     plant: Plant
     fs: float = 2000.0
@@ -49,6 +55,8 @@ class DesignSpec:
     lowpass_order: int | None = None
     lowpass_cutoff_hz: float | None = None
     name: str | None = None
+    given: int | None = None
+    lead: str | float | None = None
     codegen: CodegenTable | None = None
     fit: FitTable | None = None
     track: TrackTable | None = None
@@ -69,8 +77,41 @@ class DesignSpec:
         )
 
     def design(self):
-        """The stencil design these settings describe."""
-        return design(self.plant, **self.design_kwargs())
+        """The stencil design these settings describe: a DiscreteFeedforward, or with
+        ``given`` set a :class:`~ffgen.derive.sources.SourcedFeedforward`."""
+        if self.given is None:
+            if self.lead is not None:
+                raise DesignError(
+                    f"a lead of {self.lead} samples is a setting of derivative sources: "
+                    "give the highest derivative given too (--given N)"
+                )
+            return design(self.plant, **self.design_kwargs())
+        return self.design_sources()
+
+    def design_sources(self):
+        """The derivative-source design (``given`` set; BDM beyond the highest given)."""
+        given = self.given
+        if isinstance(given, bool) or not isinstance(given, int):
+            raise DesignError(f"the highest derivative given must be an integer, got {given!r}")
+        if self.method != "bdm":
+            raise DesignError(
+                f"derivative sources take the derivatives beyond the given ones from "
+                f"backward differences: method must be bdm, not {self.method}"
+            )
+        if self.zpetc or self.lowpass_order is not None or self.lowpass_cutoff_hz is not None:
+            raise DesignError("derivative sources have no ZPETC or low-pass variant")
+        order = len(self.plant.den) - 1
+        if given > order:
+            raise DesignError(
+                f"given = {given} offers x^({given}), but the inverse of {self.plant.name!r} "
+                f"(order {order}) uses derivatives up to {order}: give at most {order}"
+            )
+        lead = self.lead if self.lead is not None else 0
+        if isinstance(lead, float):  # 0.1 means 1/10, not its binary neighbour
+            lead = repr(lead)
+        return design_sources(
+            self.plant, self.fs, given=given, accuracy=self.accuracy, lead=lead, name=self.name
+        )
 
 
 def _read_toml(path: Path) -> dict:
@@ -131,7 +172,17 @@ def load_design_file(path) -> DesignSpec:
         raise type(exc)(f"{path}: [plant]: {exc}") from None
     given = {
         k: getattr(top, k)
-        for k in ("fs", "method", "accuracy", "discretization", "prewarp_hz", "zpetc", "name")
+        for k in (
+            "fs",
+            "method",
+            "accuracy",
+            "discretization",
+            "prewarp_hz",
+            "zpetc",
+            "name",
+            "given",
+            "lead",
+        )
         if getattr(top, k) is not None
     }
     if top.lowpass is not None:

@@ -95,6 +95,14 @@ class CodegenTable:
     float_bound: float | None = None
     double_bound: float | None = None
     noise_warn_fraction: float | None = None
+    # the noise model (ffgen.analysis.precision_options.PrecisionOptions)
+    input_noise_rms_m: float | None = None
+    input_psd: list[list[float]] | None = None  # [[f_hz, ...], [m^2/Hz, ...]]
+    converters: str | list[str] | None = None  # ["x'=18:0.5", "x''=16:10:1e-4"]
+    output_bits: int | None = None
+    output_range_v: float | None = None
+    command_per_volt: float | None = None
+    band_hz: list[float] | None = None  # [low, high] of the in-band model error
     realization: Literal["direct", "difference"] | None = None
     bank: list[str] | None = None  # ["NAME=MODEL", ...]: one C unit switched by <name>_select
 
@@ -229,6 +237,8 @@ class DesignTable:
     discretization: Discretization | None = None
     prewarp_hz: float | None = None
     zpetc: bool | None = None
+    given: int | None = None  # highest derivative the integrator provides (0..3)
+    lead: str | float | None = None  # samples of delay to compensate: "1/2", 1, 0.25
     lowpass: LowpassTable | None = None
     codegen: CodegenTable | None = None
     fit: FitTable | None = None

@@ -1,4 +1,5 @@
-"""Derivation tables for papers: Table 1 (BDM stencils) and a design's coefficient table.
+"""Derivation tables for papers: Table 1 (BDM stencils), a design's coefficient table and the
+multi-input table of a controller on x, x', x'' (derivative sources, one row group per input).
 
 Formats: LaTeX (booktabs), Markdown and plain data (JSON-ready dicts). The paper's printed
 Table 1 ships as data (:data:`PRINTED_TABLE_1`, transcribed from the extracted text) with
@@ -20,6 +21,7 @@ from ffgen.errors import StencilError
 __all__ = [
     "stencil_table",
     "coefficient_table",
+    "sources_table",
     "table1_errata",
     "PRINTED_TABLE_1",
     "format_stencil",
@@ -169,8 +171,59 @@ def coefficient_table(ff, fmt: str = "markdown"):
             }
             for label, k, letter, c, e, v in rows_data
         ]
-    latex = fmt == "latex"
     header = ["Coefficient", "Closed form", "Value"]
+    rows = _format_rows(rows_data, fmt == "latex")
+    title = (
+        f"Coefficients of {ff.name} (fs = {ff.fs:g} Hz, method {ff.method}): "
+        "G_FF(z) = sum b[k] z^-k / (1 + sum a[k] z^-k)"
+    )
+    return _render(header, rows, fmt, title)
+
+
+_INPUT_LATEX = {0: "$x$", 1: r"$\dot{x}$", 2: r"$\ddot{x}$", 3: r"$\dddot{x}$"}
+
+
+def sources_table(src, fmt: str = "markdown"):
+    """The closed forms of a controller on x, x', x'', ... (a SourcedFeedforward).
+
+    One row group per input: the taps b[k] of G_i(z) (ascending powers of z^-1) on that
+    input, u = sum_i G_i(z) x^(i); closed forms in the plant's a_k, b_0 and dt.
+    """
+    groups = [
+        (k, name, _coefficient_rows(part, letters=False))
+        for k, name, part in zip(src.derivatives, src.inputs, src.parts)
+    ]
+    if fmt == "json":
+        return [
+            {
+                "input": name,
+                "derivative": k,
+                "coefficient": label,
+                "power": power,
+                "closed_form": expr_str(c) if c is not None else None,
+                "exact": expr_str(e) if e is not None else None,
+                "value": v,
+            }
+            for k, name, rows in groups
+            for label, power, _letter, c, e, v in rows
+        ]
+    latex = fmt == "latex"
+    header = ["Input", "Coefficient", "Closed form", "Value"]
+    rows, rules = [], []
+    for k, name, data in groups:
+        if rows:
+            rules.append(len(rows))
+        for i, row in enumerate(_format_rows(data, latex)):
+            label = (_INPUT_LATEX.get(k, f"$x^{{({k})}}$") if latex else name) if i == 0 else ""
+            rows.append([label] + row)
+    title = (
+        f"Coefficients of {src.name} (fs = {src.fs:g} Hz, {src.method}): "
+        "u = sum_i G_i(z) x^(i), G_i(z) = sum b[k] z^-k"
+    )
+    return _render(header, rows, fmt, title, rules)
+
+
+def _format_rows(rows_data, latex: bool) -> list:
     rows = []
     for label, k, letter, closed, _exact, value in rows_data:
         name = f"{label} ({letter})" if letter else label
@@ -185,18 +238,16 @@ def coefficient_table(ff, fmt: str = "markdown"):
             rows.append([name, form, "$" + sp.latex(sp.Float(value, 10)) + "$"])
         else:
             rows.append([name, expr_str(closed) if closed is not None else "-", repr(value)])
-    title = (
-        f"Coefficients of {ff.name} (fs = {ff.fs:g} Hz, method {ff.method}): "
-        "G_FF(z) = sum b[k] z^-k / (1 + sum a[k] z^-k)"
-    )
-    return _render(header, rows, fmt, title)
+    return rows
 
 
-def _coefficient_rows(ff):
-    letters = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+def _coefficient_rows(ff, letters: bool = True):
+    """(label, power, paper letter, closed form, exact, value) per coefficient; the paper's
+    letters A, B, C, ... of an FIR with ``letters``."""
+    names = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
     rows = []
     for k, v in enumerate(ff.b):
-        letter = letters[k] if ff.is_fir and k < len(letters) else None
+        letter = names[k] if letters and ff.is_fir and k < len(names) else None
         rows.append(
             (
                 f"b[{k}]",
@@ -221,7 +272,9 @@ def _coefficient_rows(ff):
     return rows
 
 
-def _render(header, rows, fmt, title):
+def _render(header, rows, fmt, title, rules=()):
+    """The table as LaTeX (booktabs; a midrule before each row index in ``rules``) or
+    Markdown."""
     if fmt == "latex":
         cols = "l" * len(header)
         lines = [
@@ -233,7 +286,10 @@ def _render(header, rows, fmt, title):
             " & ".join(header) + r" \\",
             r"\midrule",
         ]
-        lines += [" & ".join(r) + r" \\" for r in rows]
+        for i, r in enumerate(rows):
+            if i in rules:
+                lines.append(r"\midrule")
+            lines.append(" & ".join(r) + r" \\")
         lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
         return "\n".join(lines) + "\n"
     if fmt == "markdown":

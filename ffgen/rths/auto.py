@@ -41,10 +41,8 @@ from ffgen.analysis.input_noise import (
     signal_spectrum,
 )
 from ffgen.analysis.lqg import design_lqg
-from ffgen.derive.design import design
-from ffgen.derive.sources import design_sources
+from ffgen.analysis.selection import bdm_candidates, fit_candidate, source_candidates
 from ffgen.errors import FFGenError, RTHSError
-from ffgen.fit.regularized import fit_regularized
 from ffgen.rths import controllers as ctl
 from ffgen.rths.linear import (
     feedback_response,
@@ -280,18 +278,8 @@ def _fits(plant):
             f"noise_rms=q/sqrt(12), noise_max={noise:g})"
         )
         out.append(
-            (
-                label,
-                recipe,
-                lambda t=taps, b=band, n=noise, lb=label: fit_regularized(
-                    plant,
-                    FS,
-                    taps=t,
-                    band=(0.0, b),
-                    noise_rms=q,
-                    noise_max=n,
-                    name=lb.replace(".", "p"),
-                ),
+            fit_candidate(
+                plant, FS, label, recipe, taps=taps, band=(0.0, band), noise_rms=q, noise_max=noise
             )
         )
     return out
@@ -307,25 +295,8 @@ def table2_plants(n: int, seed: int = 0) -> list:
 def candidates(plant=None) -> list:
     """The feedforward candidates: (label, recipe, factory) designed on ``plant``."""
     plant = plant if plant is not None else control_plant()
-    out = [
-        (
-            f"bdm{p}",
-            f"design(method='bdm', accuracy={p})",
-            lambda p=p: design(plant, fs=FS, method="bdm", accuracy=p, name=f"bdm{p}"),
-        )
-        for p in (1, 2, 3)
-    ]
-    for given, acc in ((1, 2), (2, 1), (2, 2), (2, 3)):
-        label = f"src{given}_a{acc}"
-        out.append(
-            (
-                label,
-                f"design_sources(given={given}, accuracy={acc}, lead=1/2)",
-                lambda g=given, a=acc, lb=label: design_sources(
-                    plant, FS, given=g, accuracy=a, lead="1/2", name=lb
-                ),
-            )
-        )
+    out = bdm_candidates(plant, FS, (1, 2, 3))
+    out += source_candidates(plant, FS, ((1, 2), (2, 1), (2, 2), (2, 3)), lead="1/2")
     out += _fits(plant)
     return out
 

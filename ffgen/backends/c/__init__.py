@@ -1,7 +1,9 @@
 """Standalone C core: ``<name>.h``, ``<name>.c`` (C89 and C99, no libc, no statics) and the
 build file ``<name>.mk``.
 
-One kernel, written out by :func:`kernel`, serves a single design and a bank of designs:
+One kernel (:func:`ffgen.backends.c.kernel.kernel`) serves a single design, a bank of designs
+and a controller on x and its derivatives (a SourcedFeedforward, one filter per input summed
+in one step, :mod:`ffgen.backends.c.sources`):
 
 * **direct** realization: ``u_i = sum_k b_k x_{i-k} - sum_{k>=1} a_k u_{i-k}``, the history
   x_{i-1}, x_{i-2}, ... in the state;
@@ -20,13 +22,9 @@ per controller instance). A single design has its coefficients as literal macros
 from __future__ import annotations
 
 from ffgen.backends.base import (
-    COMMENT_WIDTH,
     Backend,
     c_double,
     c_float,
-    coefficients,
-    comment_safe,
-    dc_gain,
     doxygen,
     plant_symbol,
     render_template,
@@ -35,30 +33,20 @@ from ffgen.backends.base import (
     wrap,
 )
 from ffgen.backends.base import banner_lines as _banner_lines
+from ffgen.backends.c import sources as _sources
+from ffgen.backends.c.kernel import (
+    TEMPLATES,
+    design_block,
+    header_comment,
+    kernel,
+    signature,
+)
 from ffgen.derive.naming import check_name, macro_prefix
+from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import CodegenError
 from ffgen.version import __version__
 
 __all__ = ["render", "render_bank", "context", "kernel", "signature", "BACKEND", "TEMPLATES"]
-
-TEMPLATES = ("c/controller.h.j2", "c/controller.c.j2", "c/build.mk.j2")
-
-
-def signature(ret: str, function: str, params) -> str:
-    """``ret function(p, q)``: on one line, or broken after commas within 100 columns."""
-    head = f"{ret} {function}("
-    one = head + ", ".join(params) + ")"
-    if len(one) < COMMENT_WIDTH:
-        return one
-    lines, line = [], head
-    for i, p in enumerate(params):
-        piece = p + ("," if i < len(params) - 1 else ")")
-        if line.strip() and line != head and len(line) + 1 + len(piece) >= COMMENT_WIDTH:
-            lines.append(line)
-            line = " " * len(head) + piece
-        else:
-            line += ("" if line == head or not line.strip() else " ") + piece
-    return "\n".join(lines + [line])
 
 
 def _docs(name: str, bank: bool, reset_doc: str) -> dict:
@@ -131,176 +119,6 @@ def _signatures(name: str, bank: bool) -> dict:
     return out
 
 
-def kernel(name: str, nb: int, na: int, realization: str, coef, zero: str) -> dict:
-    """The kernel's C statements (shared by single designs and banks).
-
-    ``coef(kind, k)`` is the C expression of a coefficient (kind "b"/"w" numerator, "a"
-    denominator); ``nb`` numerator coefficients, ``na`` denominator taps a_1..a_na.
-    Returns the state fields and the bodies of init, reset and step.
-    """
-    k_hist = nb - 1
-    diff = realization == "difference"
-    num = "w" if diff else "b"
-    hist = "nabla" if diff else "x"
-    fields = []
-    if k_hist:
-        fields.append(
-            {
-                "decl": f"{name}_real {hist}[{k_hist}]",
-                "doc": "nabla[k] = nabla^k x_{i-1}: differences of the last sample"
-                if diff
-                else "x[k] = x_{i-1-k}: past desired displacements, newest first",
-            }
-        )
-    if na:
-        fields.append(
-            {"decl": f"{name}_real u[{na}]", "doc": "u[k] = u_{i-1-k}: past commands, newest first"}
-        )
-    init = [f"state->{hist}[{k}] = {zero};" for k in range(k_hist)]
-    init += [f"state->u[{k}] = {zero};" for k in range(na)]
-    reset = [f"{name}_real u0 = {coef('dc', 0)} * x0;"] if na else []
-    if diff:
-        reset += [f"state->nabla[{k}] = {'x0' if k == 0 else zero};" for k in range(k_hist)]
-    else:
-        reset += [f"state->x[{k}] = x0;" for k in range(k_hist)]
-    reset += [f"state->u[{k}] = u0;" for k in range(na)]
-    decls = [f"{name}_real u;"]
-    pre, values = [], ["x_desired"]
-    if diff:
-        values += [f"nabla{k}" for k in range(1, nb)]
-        if k_hist:
-            decls += wrap(", ".join(values[1:]) + ";", f"{name}_real ", " " * 4, 96)
-        previous = "x_desired"
-        for k in range(1, nb):
-            pre.append(f"nabla{k} = {previous} - state->nabla[{k - 1}];")
-            previous = f"nabla{k}"
-    else:
-        values += [f"state->x[{k - 1}]" for k in range(1, nb)]
-    terms = [f"{coef(num, k)} * {v}" for k, v in enumerate(values)]
-    terms += [f"{coef('a', k)} * state->u[{k - 1}]" for k in range(1, na + 1)]
-    total = [f"u = {terms[0]}"] + [
-        ("    - " if i >= nb else "    + ") + t for i, t in enumerate(terms) if i
-    ]
-    total[-1] += ";"
-    post = []
-    if diff:
-        post += [f"state->nabla[{k}] = {values[k]};" for k in range(k_hist)]
-    else:
-        post += [f"state->x[{k}] = state->x[{k - 1}];" for k in range(k_hist - 1, 0, -1)]
-        post += ["state->x[0] = x_desired;"] if k_hist else []
-    post += [f"state->u[{k}] = state->u[{k - 1}];" for k in range(na - 1, 0, -1)]
-    post += ["state->u[0] = u;"] if na else []
-    return {
-        "fields": fields,
-        "init": init,
-        "reset": reset,
-        "decls": decls,
-        "pre": pre,
-        "sum": total,
-        "post": post,
-    }
-
-
-def _row_comment(row: dict, fitted_note: str) -> list[str]:
-    label = row["label"]
-    lines = []
-    if row["closed"]:
-        lines += wrap(row["closed"], f"/* {label} = ", " *" + " " * (len(label) + 4))
-    if row["exact"]:
-        exact_prefix = " *" + " " * (len(label) + 2) + "= "
-        lines += wrap(
-            row["exact"],
-            f"/* {label} = " if not lines else exact_prefix,
-            " *" + " " * (len(label) + 4),
-        )
-    if not lines:
-        lines = [f"/* {label}: {fitted_note}"]
-    return lines + [" */"]
-
-
-def _design_block(ff, prefix, literal, realization, label=None, index=None) -> dict:
-    """Comments, macros and table row of one design."""
-    coeffs = coefficients(ff, literal, realization)
-    fitted = (
-        "a fitted value (no closed form)"
-        if realization == "direct"
-        else "from the fitted taps in exact arithmetic, rounded once (no closed form)"
-    )
-    rows = [dict(r, comment=_row_comment(r, fitted)) for r in coeffs.rows]
-    if realization == "direct":
-        intro = [
-            "Taps b[k], a[k] in ascending powers of z^-1, each rounded once from its "
-            "exact value (a ratio of long integers is shown by its first 40 digits)."
-        ]
-    else:
-        intro = [
-            "Weights w[k] of B(z^-1) = sum_k w[k] nabla^k, nabla = 1 - z^-1 (backward "
-            "difference): w[k] = (-1)^k sum_{n>=k} C(n, k) b[n], w[0] = B(1), each "
-            "rounded once from its exact value (a ratio of long integers is shown by its "
-            "first 40 digits)"
-            + ("; taps a[k] in ascending powers of z^-1." if len(ff.a) > 1 else ".")
-        ]
-    if label is not None:
-        intro = [
-            f"Design {label} (index {index}): {ff.name}",
-            *_banner_lines(ff, "c/controller.c.j2")[2:],
-            "",
-        ] + intro
-    intro = [
-        w for line in intro for w in (wrap(line, "", "  ", COMMENT_WIDTH - 3) if line else [""])
-    ]
-    dc = dc_gain(ff)
-    num = coeffs.of("b" if realization == "direct" else "w")
-    den = coeffs.of("a")
-    exact_dc = _dc_exact_text(ff)
-    return {
-        "prefix": prefix,
-        "label": label,
-        "rows": rows,
-        "intro": intro,
-        "table": [],
-        "symbols": [w for line in coeffs.symbols for w in wrap(line, "", "      ", 96)],
-        "definitions": [
-            w for n, t in coeffs.definitions for w in wrap(t, f"{n} = ", " " * (len(n) + 5), 96)
-        ],
-        "dc_gain": literal(dc),
-        "dc_comment": _block_comment(
-            f"DC gain B(1)/A(1) (rounded once from its exact value {exact_dc}), for reset"
-        ),
-        "num_macros": [f"{prefix}_{r['macro']}" for r in num],
-        "den_macros": [f"{prefix}_{r['macro']}" for r in den],
-        "n_num": len(num),
-        "n_den": len(den),
-    }
-
-
-def _block_comment(text: str) -> list[str]:
-    """``/* text */`` on one line when it fits, else wrapped with `` */`` on its own line."""
-    if len(text) + 6 <= COMMENT_WIDTH:
-        return [f"/* {text} */"]
-    return wrap(text, "/* ", " * ") + [" */"]
-
-
-def _dc_exact_text(ff) -> str:
-    if ff.b_exact is None:
-        return "B(1)/A(1) of the fitted taps"
-    import sympy  # already loaded: the design's exact values are SymPy numbers
-
-    value = sympy.Add(*ff.b_exact) / sympy.Add(*ff.a_exact)
-    text = str(value) if value.is_Rational else f"{sympy.N(value, 20)}"
-    return comment_safe(text if len(text) <= 40 else f"{sympy.N(value, 20)}")
-
-
-def _wrap_indented(line: str, width: int) -> list[str]:
-    """A line wrapped within ``width``, continuation lines indented two more spaces."""
-    if not line.strip():
-        return [""]
-    if len(line) <= width:  # as it is: the report aligns its columns
-        return [line]
-    indent = line[: len(line) - len(line.lstrip())]
-    return wrap(line.strip(), indent, indent + "  ", width)
-
-
 def _summary(name: str, realization: str, bank: bool) -> list[str]:
     """The header's description: paragraphs wrapped at 96 columns, formulas kept as they are."""
     if realization == "direct":
@@ -359,13 +177,13 @@ def _unit_context(
     zero = literal(0.0)
     if bank:
         blocks = [
-            _design_block(
+            design_block(
                 ff, f"{NAME}_{macro_prefix(lab)}", literal, realization, label=lab, index=i
             )
             for i, (ff, lab) in enumerate(zip(designs, labels))
         ]
     else:
-        blocks = [_design_block(designs[0], NAME, literal, realization)]
+        blocks = [design_block(designs[0], NAME, literal, realization)]
     nb = max(b["n_num"] for b in blocks)
     na = max(b["n_den"] for b in blocks)
     num = "b" if realization == "direct" else "w"
@@ -427,9 +245,6 @@ def _unit_context(
             for lab, ff, r in zip(labels, designs, reports)
         ]
 
-    def comment(lines):
-        return [w for line in lines for w in _wrap_indented(comment_safe(line), 97)]
-
     table_fields = [f"{name}_real {num}[{nb}]"] + (
         [f"{name}_real a[{na}]", f"{name}_real dc_gain"] if na else []
     )
@@ -450,12 +265,12 @@ def _unit_context(
         "version": __version__,
         "realization": realization,
         "bank": bank,
-        "banner": comment(banner),
-        "banner_c": comment(banner_c),
-        "reports": [comment(block) for block in report_blocks],
+        "banner": header_comment(banner),
+        "banner_c": header_comment(banner_c),
+        "reports": [header_comment(block) for block in report_blocks],
         "summary": _summary(name, realization, bank),
-        "nb": nb,
-        "na": na,
+        "size_macros": [("NB", nb), ("NA", na)],
+        "process_inputs": ["x"],
         "fs": c_double(designs[0].fs),
         "dt": c_double(designs[0].dt),
         "designs": [
@@ -506,12 +321,14 @@ def _files(ctx) -> dict:
 
 
 def render(ff, *, precision: str = "double", report=None, realization=None) -> dict:
-    """``{"<name>.h": text, "<name>.c": text, "<name>.mk": text}`` for a DiscreteFeedforward.
+    """``{"<name>.h": text, "<name>.c": text, "<name>.mk": text}`` for a design.
 
     Parameters
     ----------
-    ff : DiscreteFeedforward
-        The design; ``ff.name`` must be a C identifier (see :func:`naming.check_name`).
+    ff : DiscreteFeedforward or SourcedFeedforward
+        The design; ``ff.name`` must be a C identifier (see :func:`naming.check_name`). A
+        SourcedFeedforward gives one controller with one input per derivative
+        (:mod:`ffgen.backends.c.sources`).
     precision : {"double", "float"}
         Type of ``<name>_real``. This function does not refuse float; ``generate`` does.
     report : PrecisionReport, optional
@@ -519,6 +336,8 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     realization : {"direct", "difference"}, optional
         How the step is evaluated; by default the report's choice for ``precision``.
     """
+    if isinstance(ff, SourcedFeedforward):
+        return _files(_sources.context(ff, precision, report, realization))
     return _files(context(ff, precision, report, realization))
 
 

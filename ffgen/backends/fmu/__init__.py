@@ -4,7 +4,9 @@ The archive holds ``modelDescription.xml``, ``sources/`` (the C core of the ``c`
 byte for byte, plus the FMI wrapper ``<name>_fmi2.c``) and ``binaries/linux64/<name>.so``
 compiled from them at generation time (:mod:`ffgen.backends.fmu.build`). Variables: input
 ``x_desired``, output ``u``, parameter ``sample_time`` (fixed at the design's ``dt``; another
-value, or a communication step other than ``dt``, is refused with fmi2Error).
+value, or a communication step other than ``dt``, is refused with fmi2Error); a controller on
+x and its derivatives (a SourcedFeedforward) also has the inputs ``x_desired_d1`` (x'),
+``x_desired_d2`` (x''), value references 3, 4, ...
 
 One ``fmi2DoStep(t, dt)`` runs one controller step on the ``x_desired`` set at ``t``; ``u``
 then holds that command (no direct feedthrough at a communication point, so the unit never
@@ -40,7 +42,9 @@ from ffgen.backends.fmu.build import (
     fmi2_headers,
     platform_binary,
 )
+from ffgen.backends.inputs import source_inputs
 from ffgen.derive.naming import check_name
+from ffgen.derive.sources import SourcedFeedforward
 from ffgen.version import __version__
 
 __all__ = ["render", "sources", "guid", "BACKEND", "TEMPLATES", "STEP_TOLERANCE"]
@@ -77,6 +81,38 @@ def _xml_comment(line: str) -> str:
     return text
 
 
+def _inputs(ff) -> dict:
+    """The input variables beyond ``x_desired`` (value references 3, 4, ...: one per
+    derivative of a SourcedFeedforward) and the instance fields the core's step reads."""
+    if not isinstance(ff, SourcedFeedforward):
+        return {
+            "extra_inputs": [],
+            "step_args": ["x_desired"],
+            "inputs_doc": "x_desired",
+            "initial_dependencies": "1",
+        }
+    extra, args = [], []
+    for i in source_inputs(ff):
+        field = "x_desired" if i.derivative == 0 else f"x_desired_d{i.derivative}"
+        args.append(field)
+        if i.derivative:
+            extra.append(
+                {
+                    "name": field,
+                    "MACRO": field.upper(),
+                    "vr": 2 + len(extra) + 1,
+                    "doc": f"{i.label} of this sample, from the integrator (units of the "
+                    "plant's output per s^" + str(i.derivative) + ")",
+                }
+            )
+    return {
+        "extra_inputs": extra,
+        "step_args": args,
+        "inputs_doc": ", ".join(args),
+        "initial_dependencies": " ".join(["1"] + [str(v["vr"] + 1) for v in extra]),
+    }
+
+
 def sources(ff, *, precision: str = "double", report=None, realization: str = "direct") -> dict:
     """The text files of the FMU, ``{path in the archive: text}``, without compiling.
 
@@ -100,6 +136,7 @@ def sources(ff, *, precision: str = "double", report=None, realization: str = "d
         "guid": ident,
         "dt": c_double(ff.dt),
         "tolerance": c_double(STEP_TOLERANCE),
+        **_inputs(ff),
     }
     c_text = render_template(
         TEMPLATES[0], banner=[comment_safe(x) for x in banner_lines(ff, TEMPLATES[0])], **common

@@ -22,6 +22,8 @@ from ffgen.backends.base import (
     resolve_realization,
     rewrap_comments,
 )
+from ffgen.backends.inputs import source_inputs
+from ffgen.derive.sources import SourcedFeedforward
 
 __all__ = ["render", "BACKEND"]
 
@@ -30,13 +32,47 @@ TEMPLATE_BUILD = "mex/build_mex.m.j2"
 TEMPLATE_BUILD_BODY = "mex/build_body.m.j2"
 
 
+def _args(ff) -> list[dict]:
+    """The vector arguments: their names (as the core's) and the float core's block buffers."""
+    if not isinstance(ff, SourcedFeedforward):
+        return [{"name": "x", "block": "xb"}]
+    return [{"name": i.arg, "block": "xb" + i.arg[1:]} for i in source_inputs(ff)]
+
+
+def _usage(ff, name: str, call: str) -> list[str]:
+    """The gateway's head comment: its calls and what u is."""
+    if not isinstance(ff, SourcedFeedforward):
+        return [
+            f"  u = {name}_mex(x)       filter the real vector x offline, from rest at 0",
+            f"  u = {name}_mex(x, x0)   from rest at x0 (history filled with x0: no start-up "
+            "spike)",
+            "",
+            f"u is a double array of the shape of x: u(i) = {name}_step(x(i)) in order (through",
+            f"{name}_process), so it equals the standalone C driven sample by sample (and",
+            "scipy.signal.lfilter for x0 = 0).",
+        ]
+    inputs = source_inputs(ff)
+    names = ", ".join(i.arg for i in inputs)
+    return [
+        f"  u = {call})       filter offline, from rest at 0",
+        f"  u = {call}, x0)   from rest at x0 (x history x0, derivatives 0)",
+        "",
+        "with " + ", ".join(f"{i.arg} the vector of {i.label}" for i in inputs) + " (of one "
+        f"length). u is a double array of the shape of x: u(i) = {name}_step({names} at i) in "
+        f"order (through {name}_process), so it equals the standalone C driven sample by "
+        "sample.",
+    ]
+
+
 def render(ff, *, precision: str = "double", report=None, realization=None) -> dict[str, str]:
     """Render the MEX gateway of a design (``report`` is printed by the C core, not here).
 
     Parameters
     ----------
-    ff : DiscreteFeedforward
-        The design; ``ff.name`` names the files and the MATLAB function ``<name>_mex``.
+    ff : DiscreteFeedforward or SourcedFeedforward
+        The design; ``ff.name`` names the files and the MATLAB function ``<name>_mex``. A
+        SourcedFeedforward takes one vector argument per input: ``u = <name>_mex(x, x_d1,
+        x_d2)`` or ``<name>_mex(x, x_d1, x_d2, x0)``.
     precision : {"double", "float"}
         Arithmetic of the C core the gateway is compiled with (a float core gets its samples
         converted block by block).
@@ -57,7 +93,16 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     ctx = matlab_context(ff, precision, TEMPLATE_GATEWAY)
     _, realization = resolve_realization(ff, precision, report, realization)
     name = ctx["name"]
+    args = _args(ff)
+    names = [a["name"] for a in args]
+    call = f"{name}_mex(" + ", ".join(a["name"] for a in args)
     ctx.update(
+        args=args,
+        usage=_usage(ff, name, call),
+        # one C string literal for one input (as ever), two for several (100 columns)
+        usage_pieces=[f"usage: u = {call}) or {call}, x0)"]
+        if len(args) == 1
+        else [f"usage: u = {call}) or ", f"{call}, x0)"],
         core_note=", difference form" if realization == "difference" else "",
         doc={
             "is_real_double": doxygen(
@@ -66,14 +111,15 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
                 "1 if it is, else 0",
             ),
             "gateway": doxygen(
-                f"u = {name}_mex(x) or {name}_mex(x, x0): the controller over the vector x "
-                "from rest at 0 (or at x0); u has the shape of x. Bad arguments raise "
+                f"u = {call}) or {call}, x0): the controller over the "
+                + ("vector x" if len(args) == 1 else "vectors " + ", ".join(names))
+                + " from rest at 0 (or at x0); u has the shape of x. Bad arguments raise "
                 f"errors with identifiers ffgen:{name}_mex:<what>.",
                 [
                     ("nlhs", "number of outputs (at most 1)"),
                     ("plhs", "the output u"),
-                    ("nrhs", "number of inputs (1 or 2)"),
-                    ("prhs", "x, and optionally x0"),
+                    ("nrhs", f"number of inputs ({len(args)} or {len(args) + 1})"),
+                    ("prhs", ", ".join(names) + ", and optionally x0"),
                 ],
             ),
         },

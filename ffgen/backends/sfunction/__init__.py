@@ -1,6 +1,7 @@
 """Simulink Level-2 C MEX S-function (target ``sfunction``) wrapping the standalone C core.
 
-The S-function ``<name>_sfun`` has one input (desired displacement), one output (command),
+The S-function ``<name>_sfun`` has one input (desired displacement; for a controller on x and
+its derivatives, a SourcedFeedforward, one input port per derivative), one output (command),
 direct feedthrough and one discrete sample time: the design's ``dt``. Dialog parameter 1 may
 state it (``-1``, ``[]`` or the same value); any other sample time is refused with one message
 through ``ssSetErrorStatus``, since the coefficients hold at the design's rate only. The core's
@@ -28,6 +29,8 @@ from ffgen.backends.base import (
     resolve_realization,
     rewrap_comments,
 )
+from ffgen.backends.inputs import source_inputs
+from ffgen.derive.sources import SourcedFeedforward
 
 __all__ = ["render", "BACKEND"]
 
@@ -100,13 +103,36 @@ def _docs(name: str, dt: str) -> dict:
     }
 
 
+def _ports(ff) -> list[dict]:
+    """The input ports: the signal pointer and the core-typed value of each."""
+    if not isinstance(ff, SourcedFeedforward):
+        return [{"ptr": "x", "value": "xin"}]
+    return [{"ptr": i.arg, "value": "xin" + i.arg[1:]} for i in source_inputs(ff)]
+
+
+def _port_doc(ff) -> list[str]:
+    head, rest = "Ports:      ", " " * 12
+    if not isinstance(ff, SourcedFeedforward):
+        lines = ["input 0, width 1: desired displacement x (direct feedthrough);"]
+    else:
+        lines = [
+            f"input {n}, width 1: {i.label} ("
+            + ("desired displacement" if not i.derivative else "from the integrator")
+            + ", direct feedthrough);"
+            for n, i in enumerate(source_inputs(ff))
+        ]
+    lines.append("output 0, width 1: command u.")
+    return [(rest if n else head) + line for n, line in enumerate(lines)]
+
+
 def render(ff, *, precision: str = "double", report=None, realization=None) -> dict[str, str]:
     """Render the S-function of a design (``report`` is printed by the C core, not here).
 
     Parameters
     ----------
-    ff : DiscreteFeedforward
-        The design; its ``dt`` is the block's sample time.
+    ff : DiscreteFeedforward or SourcedFeedforward
+        The design; its ``dt`` is the block's sample time. A SourcedFeedforward has one input
+        port per input (x, x', x'', in this order; all with direct feedthrough).
     precision : {"double", "float"}
         Arithmetic of the C core the S-function is compiled with (the block's ports are
         double either way; the S-function converts through ``<name>_real``).
@@ -131,6 +157,9 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     name = ctx["name"]
     head = f"{name}_sfun: "
     ctx.update(
+        ports=_ports(ff),
+        rest_ptr=_ports(ff)[0]["ptr"],  # the first input: x when the controller reads it
+        port_doc=_port_doc(ff),
         dt=dt,
         fs=f"{ff.fs:g}",
         doc=_docs(name, dt),
