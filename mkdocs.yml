@@ -52,6 +52,7 @@ nav:
       - S-function and MEX: sfunction-mex.md
       - "Lab code: realizations, banks, builds": lab-code.md
       - "Lab code: LQG, FMU": lab-lqg-fmu.md
+      - "Adaptive feedforward code": adaptive-code.md
       - Adding a target: adding-a-target.md
       - Fitting: fit.md
       - "Derivative sources and --auto": auto.md
@@ -59,6 +60,7 @@ nav:
       - LQG and reports: lqg-report.md
       - RTHS benchmark: rths.md
       - RTHS controllers: rths-controllers.md
+      - Adaptive feedforward in the loops: adaptive.md
       - Identification: identify.md
       - Design notes: design-notes.md
   - API reference:

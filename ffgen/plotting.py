@@ -13,6 +13,8 @@ the frequency plots (:mod:`ffgen.analysis.freqeval`) and the report's figures
   no trace hides another even where they coincide.
 * :func:`magnitude` / :func:`frequency_axis` -- magnitude values, labels and axis scale of the
   chosen style.
+* :func:`adaptive_figure` -- a tracking error over time and, for an adaptive feedforward,
+  theta_k / theta_k0 of every term beneath it.
 * :func:`figure_bytes` / :func:`save_figure` -- the encoded figure without timestamps (the same
   bytes on every run), written atomically.
 
@@ -44,6 +46,7 @@ __all__ = [
     "frequency_axis",
     "figure_bytes",
     "save_figure",
+    "adaptive_figure",
 ]
 
 PLOT_FORMATS = ("png", "svg", "pdf")
@@ -190,3 +193,26 @@ def save_figure(fig, path, options: PlotOptions, error: type[Exception] = Evalua
         raise error(f"cannot write {str(path)!r}: folder {str(path.parent)!r} does not exist")
     write_atomic(path, figure_bytes(fig, options), error=error)
     return path
+
+
+def adaptive_figure(t, error, desired, theta=None, theta0=None):
+    """The tracking error (% of the desired signal's peak) over time; with ``theta`` (n x
+    terms) and ``theta0`` a second panel of theta_k / theta_k0 beside it."""
+    t, error = np.asarray(t, float), np.asarray(error, float)
+    peak = float(np.max(np.abs(desired))) or 1.0
+    rows = 1 if theta is None else 2
+    fig, axes = new_figure(rows, 2.6 * rows + 0.6)
+    axes[0].plot(t, 100.0 * error / peak, linewidth=0.7)
+    axes[0].set_ylabel("error (% of peak)")
+    if theta is not None:
+        theta = np.asarray(theta, float)
+        for k in range(theta.shape[1]):
+            style = {**trace_style(k), "marker": None}
+            axes[1].plot(t, theta[:, k] / theta0[k], label=f"$\\theta_{k}$", **style)
+        axes[1].set_ylabel(r"$\theta_k / \theta_{k,0}$")
+        axes[1].legend(loc="upper right", fontsize=8, ncol=theta.shape[1])
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    return fig

@@ -172,6 +172,39 @@ def test_cli_auto_bad_options(extra, capsys):
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
 
 
-def test_noise_options_need_auto(capsys):
-    assert main(["design", "avgA", "--input-bits", "12"]) == 2
+def test_noise_options_need_auto_in_fit(capsys):
+    assert main(["fit", "avgA", "--input-bits", "12"]) == 2
     assert "--auto" in capsys.readouterr().err
+
+
+def test_design_noise_options_reach_the_report(capsys):
+    """Without --auto the noise options are the precision report's assumptions."""
+    import json
+
+    assert main(["design", "avgA", "--input-bits", "12", "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)["precision"]
+    assert data["options"]["input_bits"] == 12
+    # 12 bits: the LSB is 2^6 times the 18-bit one, so is the command noise of the input
+    assert main(["design", "avgA", "--format", "json"]) == 0
+    base = json.loads(capsys.readouterr().out)["precision"]
+    assert abs(data["command_noise_rms_m"] / base["command_noise_rms_m"] - 64.0) < 1e-9
+
+
+def test_generate_noise_list_joins_the_derivative_inputs(tmp_path, capsys):
+    """--input-noise-rms M,M1: M on x, M1 on x' through an A/D like x's; the same input
+    named in --converter too is refused before anything is written."""
+    import json
+
+    out = tmp_path / "g"
+    args = ["generate", "avgA", "--given", "1", "--out", str(out), "--format", "json"]
+    assert main(args + ["--input-noise-rms", "1e-6,1e-3"]) == 0
+    options = json.loads(capsys.readouterr().out)["precision_report"]["options"]
+    x_range = 3.8 * 0.1524 / 3.8
+    assert options["input_noise_rms_m"] == 1e-6
+    assert options["converters"] == [[1, 18, x_range, 1e-3]]
+    clash = ["--input-noise-rms", "0,1e-3", "--converter", "x'=16:0.5", "--force"]
+    out2 = tmp_path / "h"
+    assert main(["generate", "avgA", "--given", "1", "--out", str(out2), *clash]) == 2
+    err = capsys.readouterr().err
+    assert "given twice" in err and len(err.strip().splitlines()) == 1
+    assert not out2.exists()

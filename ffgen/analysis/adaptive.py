@@ -21,7 +21,7 @@ inverse so identified lags by that pairing, so (1) advances x by ``lead`` sample
 with the Taylor shift D^k x(t + tau) = sum_l tau^l / l! D^(k+l) x(t), LEAD_TERMS terms.
 
 Every regressor is scaled by the design's coefficient (phi~_k = s_k phi_k, theta~_k =
-theta_k / s_k, s_k = |a_k / b_0|): theta~ starts at 1 and each term of (2) is in volts, so one
+theta_k / s_k, s_k = a_k / b_0): theta~ starts at 1 and each term of (2) is in volts, so one
 covariance scale serves every term. The laws update the adapted subset A of theta~:
 
 * **RLS with forgetting** lambda in (0, 1], on the normalized pair (phi~, e) / |phi~| (the gain
@@ -78,6 +78,38 @@ MAX_TERMS = 8
 # derivatives 0..7 at most: beyond, BDM of x_m is noise whatever the filter
 LEAD_TERMS = 2  # Taylor terms of the lead: (tau D)^3/6 is below 1e-8 at 15 Hz, 2 kHz
 GRADIENT_EPS = 1e-12  # V^2: keeps the normalized gradient finite at rest
+SQRT_ITERATIONS = 5  # Newton steps from a secant guess on [1/4, 1]: error 6e-2 -> below 1 ulp
+_BIG, _SMALL = 2.0**64, 2.0**-64
+_DBL_MAX = 1.7976931348623157e308
+
+
+def newton_sqrt(y: float) -> float:
+    """sqrt(y) from +, * and / only, the same operations as the generated C (no libm there).
+
+    y is scaled by exact powers of 4 into [1/4, 1], where the secant 1/3 + 2/3 y is within 6 %
+    of sqrt(y); SQRT_ITERATIONS Newton steps g <- (g + y / g) / 2 square that error each time,
+    so the result is within an ulp or two of the correctly rounded root. 0, +inf, NaN (and the
+    negative values the step never takes) are returned as they are.
+    """
+    if not 0.0 < y <= _DBL_MAX:
+        return y
+    r = 1.0
+    while y > _BIG:
+        y *= _SMALL * _SMALL
+        r *= _BIG
+    while y < _SMALL:
+        y *= _BIG * _BIG
+        r *= _SMALL
+    while y > 1.0:
+        y *= 0.25
+        r *= 2.0
+    while y < 0.25:
+        y *= 4.0
+        r *= 0.5
+    g = (1.0 + 2.0 * y) / 3.0
+    for _ in range(SQRT_ITERATIONS):
+        g = 0.5 * (g + y / g)
+    return r * g
 
 
 @dataclass(frozen=True)
@@ -285,16 +317,18 @@ def design_adaptive(
     if law not in LAWS:
         raise DesignError(f"unknown adaptation law {law!r}; choose rls or gradient")
     forgetting = _number(forgetting, "forgetting factor", 0.0, 1.0)
-    gain = _number(gain, "gradient gain", 0.0, 2.0)
-    if gain == 2.0:
-        raise DesignError("gradient gain must be below 2 (normalized gradient)")
+    gain = _number(gain, "gradient gain", 0.0)
+    if gain >= 2.0:
+        raise DesignError(
+            f"gradient gain must be in (0, 2) (the normalized gradient), got {gain!r}"
+        )
     u_max = _number(u_max, "command bound u_max", 0.0)
     lead = _number(lead, "lead (samples)", 0.0, 4.0, low_open=False)
     b0 = plant.num[0]
     theta0 = tuple(to_float(den[k] / b0) if k <= n else 0.0 for k in orders)
     if any(v == 0.0 for v in theta0):
         raise DesignError("a design coefficient is zero: the relative bounds need a_k != 0")
-    scale = tuple(abs(v) for v in theta0)
+    scale = theta0  # signed: theta~ = theta / theta0 starts at 1 whatever the signs
     pairs = list(bounds) if bounds and isinstance(bounds[0], (list, tuple)) else [bounds] * terms
     if len(pairs) != terms:
         raise DesignError(f"bounds: one pair per term ({terms}), got {len(pairs)}")
@@ -482,7 +516,7 @@ class AdaptiveRunner:
         if adf.law == "rls":
             # normalized regression (phi, e) / |phi|: the gain no longer depends on the
             # signal's size, so one P_0 serves a millimetre test and a metre one
-            norm = math.sqrt(GRADIENT_EPS + sum(p * p for p in phi))
+            norm = newton_sqrt(GRADIENT_EPS + sum(p * p for p in phi))
             phi = [p / norm for p in phi]
             e = e / norm
             P = self.P
@@ -497,7 +531,11 @@ class AdaptiveRunner:
                     P[i][j] = (P[i][j] - gain[i] * pphi[j]) / lam
             # bound each variance by p0 (P <- D P D, D diagonal, stays positive definite): a
             # direction the signal does not excite cannot take the gain of those it does
-            d = [min(1.0, math.sqrt(adf.p0 / P[i][i])) if P[i][i] > 0 else 1.0 for i in range(na)]
+            # (P_ii <= p0 gives d_ii = 1 without a root: the generated C has no libm)
+            d = [
+                min(1.0, newton_sqrt(adf.p0 / P[i][i])) if P[i][i] > adf.p0 else 1.0
+                for i in range(na)
+            ]
             if min(d) < 1.0:
                 for i in range(na):
                     for j in range(na):

@@ -66,6 +66,9 @@ __all__ = [
     "MAX_METRIC_M",
     "MIN_METRIC_M",
     "BLOCK",
+    "convergence_time",
+    "CONVERGENCE_WINDOW_S",
+    "CONVERGENCE_MARGIN",
 ]
 
 #: Largest displacement (m) the metrics take: sums of squares of larger values overflow.
@@ -340,3 +343,29 @@ def tracking_metrics(
         "samples": int(r.size),
         "duration_s": r.size / fs,
     }
+
+
+CONVERGENCE_WINDOW_S = 0.25  # s: the running error's window
+CONVERGENCE_MARGIN = 1.1  # converged: at most this many times the final level
+
+
+def convergence_time(error, desired, fs: float, window_s: float = CONVERGENCE_WINDOW_S):
+    """(t_c, final): the first time after which the running error of Eq. 41 over
+    ``window_s`` (100 rms(e) / rms(x) of the window ending at t) stays at or below
+    ``CONVERGENCE_MARGIN`` x its final level, the largest running value over the last quarter
+    of the run (the top of the band it settles in: the windowed error of a BLWN track varies
+    with the reference's content even at fixed theta). Normalized by the desired signal of
+    the same window, so a loud stretch of the reference is not taken for a slow convergence.
+    t_c = 0 when the first full window already meets it; (None, None) without a full
+    window."""
+    e, x = np.asarray(error, float), np.asarray(desired, float)
+    w = max(1, int(round(window_s * fs)))
+    if e.size < w:
+        return None, None
+    ce = np.concatenate([[0.0], np.cumsum(e * e)])
+    cx = np.concatenate([[0.0], np.cumsum(x * x)])
+    running = 100.0 * np.sqrt((ce[w:] - ce[:-w]) / np.maximum(cx[w:] - cx[:-w], 1e-300))
+    final = float(np.max(running[-max(1, running.size // 4) :]))
+    above = np.nonzero(running > CONVERGENCE_MARGIN * final)[0]
+    t_c = 0.0 if above.size == 0 else (above[-1] + w) / fs  # end of the last window above
+    return t_c, final

@@ -15,7 +15,7 @@ Examples
 >>> o.converters, round(o.command_range_m, 4)
 (((1, 16, 0.5, 0.0),), 0.1524)
 >>> [i.converter.bits if i.converter else None for i in o.noise_model(2000.0, (0, 1, 2)).inputs]
-[18, 16, None]
+[18, 16, 18]
 """
 
 from __future__ import annotations
@@ -101,7 +101,8 @@ class PrecisionOptions:
     (``input_bits``, ``input_range_v``, ``metres_per_volt``), additive noise on x
     (``input_noise_rms_m``; ``input_psd``: frequencies in Hz and one-sided PSD in m^2/Hz),
     the derivative inputs (``converters``: entries ``(derivative, bits or None, range or
-    None, rms)`` or their text, :func:`parse_converters`; an input not listed is exact), the
+    None, rms)`` or their text, :func:`parse_converters`; an input not listed reads through an
+    A/D like x's: the same bits and range in its own units), the
     D/A (``output_bits``, ``output_range_v``, ``command_per_volt``; None: ``metres_per_volt``)
     and the band of the in-band model error (``band_hz``, default 0-20 Hz).
     """
@@ -184,7 +185,9 @@ class PrecisionOptions:
                 adc = Converter(self.input_bits, x_range, self.lsb_m)
                 inputs.append(InputNoise(0, adc, self.input_noise_rms_m, self.input_psd))
                 continue
-            bits, scale, rms = given.get(k, (None, None, 0.0))
+            # an input not listed reads through an A/D like x's, in its own units
+            x_range = self.input_range_v * self.metres_per_volt
+            bits, scale, rms = given.get(k, (self.input_bits, x_range, 0.0))
             adc = None if bits is None else Converter(bits, scale, 2.0 * scale / 2.0**bits)
             inputs.append(InputNoise(k, adc, rms))
         half = self.command_range_m

@@ -400,17 +400,17 @@ def _check_finite(command, measured, desired):
 
 def write_run(path, run: TrackingRun, error: type[Exception] = EvaluationError) -> None:
     """Write a run atomically (:func:`ffgen.files.atomic.write_atomic`): ``.npz`` (t, desired,
-    command, measured, sensor, plant_index) or ``.csv`` (t_s, desired_m, command_m,
-    measured_m; 17 significant digits).
+    command, measured, sensor, plant_index, and theta of an adaptive run) or ``.csv`` (t_s,
+    desired_m, command_m, measured_m, and theta_0, theta_1, ...; 17 significant digits).
 
     The file's bytes are built in memory first (.npz: the arrays' size; .csv: about 95 bytes a
     sample), then renamed into place, so a failure leaves no partial file.
     """
     path = Path(path)
     buffer = io.BytesIO()
+    theta = () if run.theta is None else (run.theta,)
     if path.suffix.lower() == ".npz":
-        np.savez(
-            buffer,
+        arrays = dict(
             t=run.t,
             desired=run.desired,
             command=run.command,
@@ -418,18 +418,16 @@ def write_run(path, run: TrackingRun, error: type[Exception] = EvaluationError) 
             sensor=run.sensor,
             plant_index=run.plant_index,
         )
+        np.savez(buffer, **arrays, **({"theta": run.theta} if theta else {}))
     elif path.suffix.lower() == ".csv":
-        buffer.write(b"t_s,desired_m,command_m,measured_m\n")
+        head = "t_s,desired_m,command_m,measured_m"
+        if theta:
+            head += "".join(f",theta_{j}" for j in range(run.theta.shape[1]))
+        buffer.write(head.encode() + b"\n")
         step = 1 << 16
+        columns = (run.t, run.desired, run.command, run.measured) + theta
         for a in range(0, len(run.t), step):  # a block at a time: no n x 4 copy
-            block = np.column_stack(
-                [
-                    run.t[a : a + step],
-                    run.desired[a : a + step],
-                    run.command[a : a + step],
-                    run.measured[a : a + step],
-                ]
-            )
+            block = np.column_stack([c[a : a + step] for c in columns])
             np.savetxt(buffer, block, delimiter=",", fmt="%.17g")
     else:
         raise error(f"cannot write {str(path)!r}: use a .csv or .npz file name")

@@ -8,8 +8,9 @@ The designs are the paper's three identified models (Eqs. 38-40: 0.0A, 2.5A, avg
 and second-order BDM at 2000 Hz, each in ``generated/<design name>/`` with every target
 (``ffgen.backends.TARGETS``), and the examples of :data:`EXTRAS`: an IIR fit, a matched
 pole-zero design, a low-pass design, a forced float design, a difference-form design, a
-controller on x, x' and x'' (derivative sources, :data:`SOURCES`) and a bank of the three
-paper models (C only). Files no longer generated are removed from those folders.
+controller on x, x' and x'' (derivative sources, :data:`SOURCES`), the adaptive
+feedforward of avgA (:data:`ADAPTIVE`, every target of :mod:`ffgen.backends.adaptive`) and a
+bank of the three paper models (C only). Files no longer generated are removed from those folders.
 """
 
 from __future__ import annotations
@@ -19,7 +20,9 @@ import sys
 from pathlib import Path
 
 from ffgen import design
+from ffgen.analysis.adaptive import design_adaptive
 from ffgen.backends import TARGETS
+from ffgen.backends import adaptive as adaptive_codegen
 from ffgen.backends.base import resolve_realization
 from ffgen.backends.generate import bank_realization, render_bank_files, render_files
 from ffgen.backends.registry import BACKENDS
@@ -38,6 +41,7 @@ __all__ = [
     "EXTRAS",
     "BANK",
     "SOURCES",
+    "ADAPTIVE",
 ]
 
 PLANTS = ("0.0A", "2.5A", "avgA")
@@ -53,10 +57,13 @@ EXTRAS = (
     "ff_avgA_bdm2_float",
     "ff_avgA_bdm2_diff",
     "ff_avgA_bdm2_src2",
+    "ff_avgA_adaptive",
 )
 """Folders of the examples beyond the paper designs (besides the bank, :data:`BANK`)."""
 SOURCES = ("ff_avgA_bdm2_src2", 2, 2, "1/2")
 """The controller on x, x', x'' (derivative sources): folder, given, accuracy, lead."""
+ADAPTIVE = "ff_avgA_adaptive"
+"""The adaptive feedforward: design_adaptive("avgA", FS) under this name (default tuning)."""
 BANK = ("ff_paper_bank", ("a0p0", "a2p5", "avg"))
 """The bank of the paper's three models (BDM2): its name and the labels of its designs."""
 
@@ -168,6 +175,12 @@ def expected_tree() -> dict:
     rows.append(_sources_row(src))
     for name, text in render_files(src, targets)[0].items():
         tree[f"{src.name}/{name}"] = text
+    adf = design_adaptive("avgA", FS, name=ADAPTIVE)
+    rows.append(
+        [adf.name, adf.plant.name, f"adaptive ({adf.law}), inputs x, x_m", "-", "-", "double"]
+    )
+    for name, text in adaptive_codegen.render(adf).items():
+        tree[f"{adf.name}/{name}"] = text
     bank_name, labels = BANK
     members = [design(p, fs=FS, method="bdm", accuracy=2) for p in PLANTS]
     files, reports = render_bank_files(bank_name, members, labels, ["c"])

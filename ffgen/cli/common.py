@@ -9,7 +9,7 @@ import sys
 from dataclasses import replace
 from fractions import Fraction
 
-from ffgen.analysis.input_noise import MAX_BITS, Converter, InputNoise, NoiseModel
+from ffgen.analysis.input_noise import MAX_BITS, NoiseModel
 from ffgen.analysis.precision import PrecisionOptions
 from ffgen.config.designfile import DesignSpec, load_design_file
 from ffgen.derive.design import DISCRETIZATIONS, METHODS
@@ -108,8 +108,20 @@ def add_source_arguments(parser) -> None:
     )
 
 
+def band_pair(text: str) -> tuple:
+    """argparse type: ``LOW,HIGH`` or ``HIGH`` in Hz (the options check the values)."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) not in (1, 2):
+        raise argparse.ArgumentTypeError(f"{text!r}: want LOW,HIGH or HIGH in Hz")
+    return (0.0, values[0]) if len(values) == 1 else tuple(values)
+
+
 def add_noise_arguments(parser, auto: bool = True) -> None:
-    """The input-noise model of ``--auto`` (converters and additive noise, SI units)."""
+    """The input-noise model (converters, additive noise, D/A; SI units): the precision
+    report's assumptions in ``generate`` and ``design``, the model ``--auto`` designs for."""
     if auto:
         parser.add_argument(
             "--auto",
@@ -121,7 +133,7 @@ def add_noise_arguments(parser, auto: bool = True) -> None:
         "--input-bits",
         type=_bits,
         metavar="N",
-        help=f"A/D (and D/A) bits, 1..{MAX_BITS} (default {DEFAULT_NOISE.input_bits})",
+        help=f"A/D bits of x, 1..{MAX_BITS} (default {DEFAULT_NOISE.input_bits})",
     )
     parser.add_argument(
         "--input-range",
@@ -135,7 +147,7 @@ def add_noise_arguments(parser, auto: bool = True) -> None:
         type=positive_float,
         metavar="M",
         help="converter scaling in m/V (default 0.1524/3.8: full scale = the paper's "
-        "+-152.4 mm stroke); a derivative input's A/D reads 1 (m/s^k)/V per m/V",
+        "+-152.4 mm stroke)",
     )
     parser.add_argument(
         "--input-noise-rms",
@@ -145,43 +157,103 @@ def add_noise_arguments(parser, auto: bool = True) -> None:
         "one per input x, x', x'') (default 0)",
     )
     parser.add_argument(
+        "--converter",
+        metavar="LIST",
+        dest="converters",
+        help="converters of derivative inputs, e.g. \"x'=18:0.5,x''=16:10:1e-4,d3=0\": "
+        "NAME=BITS:RANGE[:RMS] (an A/D over +-RANGE in the input's units, plus additive RMS) "
+        "or NAME=RMS (no converter); NAME x', x'', ... or d1, d2, ...; an input not listed "
+        "reads through an A/D like x's (same bits and range, in its own units)",
+    )
+    parser.add_argument(
         "--output-range",
         type=positive_float,
         metavar="V",
         dest="output_range_v",
-        help="D/A range +-V volts (default: the A/D range)",
+        help=f"D/A range +-V volts (default {DEFAULT_NOISE.output_range_v:g})",
     )
     parser.add_argument(
-        "--trajectory-rms",
-        type=positive_float,
-        metavar="M",
-        help="RMS of the band-limited white noise the tracking error is predicted on "
-        "(default 0.254 mm, the paper's test signal)",
+        "--output-bits", type=_bits, metavar="N", help="D/A bits, 1..32 (default 18)"
     )
+    parser.add_argument(
+        "--command-per-volt",
+        type=positive_float,
+        metavar="U",
+        help="command units (those of the plant input) per D/A volt (default: --metres-per-volt)",
+    )
+    parser.add_argument(
+        "--noise-band",
+        type=band_pair,
+        metavar="LO,HI",
+        dest="band_hz",
+        help="band of the in-band model error in Hz (default 0,20)",
+    )
+    if auto:
+        parser.add_argument(
+            "--trajectory-rms",
+            type=positive_float,
+            metavar="M",
+            help="RMS of the band-limited white noise the tracking error is predicted on "
+            "(default 0.254 mm, the paper's test signal)",
+        )
+
+
+NOISE_KEYS = (
+    "input_bits",
+    "input_range_v",
+    "metres_per_volt",
+    "converters",
+    "output_bits",
+    "output_range_v",
+    "command_per_volt",
+    "band_hz",
+)
+"""The PrecisionOptions fields that :func:`add_noise_arguments` sets by name."""
+
+
+def noise_settings(args) -> dict:
+    """The PrecisionOptions fields given on the command line; ``--input-noise-rms`` as
+    ``input_noise_rms_m`` (its first value, on x) and ``derivative_noise_rms`` (the others)."""
+    given = {k: getattr(args, k) for k in NOISE_KEYS if getattr(args, k, None) is not None}
+    listed = getattr(args, "input_noise_rms", None)
+    if listed:
+        given["input_noise_rms_m"] = listed[0]
+        if len(listed) > 1:
+            given["derivative_noise_rms"] = tuple(listed[1:])
+    return given
+
+
+def precision_options(settings: dict) -> PrecisionOptions:
+    """PrecisionOptions of :func:`noise_settings` (merged with a [codegen] table's): the
+    additive noise of x', x'', ... joins an A/D like x's unless ``--converter`` names them."""
+    settings = dict(settings)
+    extra = settings.pop("derivative_noise_rms", ())
+    options = PrecisionOptions(**settings)
+    if not extra:
+        return options
+    named = {e[0] for e in options.converters}
+    clash = [k for k in range(1, len(extra) + 1) if k in named]
+    if clash:
+        raise EvaluationError(
+            f"the noise of input d{clash[0]} is given twice (--converter and "
+            "--input-noise-rms): give it in one place"
+        )
+    x_range = options.input_range_v * options.metres_per_volt
+    entries = tuple((k, options.input_bits, x_range, rms) for k, rms in enumerate(extra, 1))
+    return replace(options, converters=options.converters + entries)
 
 
 def noise_model_from_args(args, fs: float, given: int | None = None) -> NoiseModel:
-    """The NoiseModel of the options: one input per derivative 0..given (x alone for None).
-
-    Each converter quantizes to 2 range / 2^bits volts (the precision report's LSB) times
-    ``metres_per_volt`` and clips at +-range; the D/A on the command has the same bits.
-    """
-    bits = getattr(args, "input_bits", None) or DEFAULT_NOISE.input_bits
-    rng = getattr(args, "input_range_v", None) or DEFAULT_NOISE.input_range_v
-    mpv = getattr(args, "metres_per_volt", None) or DEFAULT_NOISE.metres_per_volt
-    out = getattr(args, "output_range_v", None) or rng
+    """The NoiseModel of the options: one input per derivative 0..given (x alone for None),
+    built by the precision report's own :meth:`PrecisionOptions.noise_model`."""
     top = 0 if given is None else given
-    rms = getattr(args, "input_noise_rms", None) or (0.0,)
-    if len(rms) == 1:
-        rms = rms + (0.0,) * top
-    if len(rms) != top + 1:
+    listed = getattr(args, "input_noise_rms", None) or ()
+    if len(listed) > top + 1:
         raise EvaluationError(
             f"--input-noise-rms: one value, or one per input x..x^({top}) ({top + 1}), "
-            f"got {len(rms)}"
+            f"got {len(listed)}"
         )
-    adc = Converter(bits, rng * mpv, 2.0 * rng * mpv / 2.0**bits)
-    dac = Converter(bits, out * mpv, 2.0 * out * mpv / 2.0**bits)
-    return NoiseModel(tuple(InputNoise(k, adc, rms[k]) for k in range(top + 1)), dac, fs)
+    return precision_options(noise_settings(args)).noise_model(fs, tuple(range(top + 1)))
 
 
 NOISE_OPTIONS = {
@@ -189,18 +261,27 @@ NOISE_OPTIONS = {
     "input_range_v": "--input-range",
     "metres_per_volt": "--metres-per-volt",
     "input_noise_rms": "--input-noise-rms",
+    "converters": "--converter",
     "output_range_v": "--output-range",
+    "output_bits": "--output-bits",
+    "command_per_volt": "--command-per-volt",
+    "band_hz": "--noise-band",
     "trajectory_rms": "--trajectory-rms",
 }
 
 
-def auto_conflicts(args, auto: bool, chosen=("method", "accuracy", "lead")) -> None:
-    """Refuse options that ``--auto`` chooses itself, and noise options without ``--auto``."""
+def auto_conflicts(
+    args, auto: bool, chosen=("method", "accuracy", "lead"), noise_needs_auto: bool = True
+) -> None:
+    """Refuse options that ``--auto`` chooses itself, and (``noise_needs_auto``) noise options
+    without ``--auto``."""
     if auto:
         given = ["--" + k.replace("_", "-") for k in chosen if getattr(args, k, None) is not None]
         if given:
             which = "it" if len(given) == 1 else "them"
             raise EvaluationError(f"--auto chooses {', '.join(given)} itself: drop {which}")
+        return
+    if not noise_needs_auto:
         return
     given = [flag for key, flag in NOISE_OPTIONS.items() if getattr(args, key, None) is not None]
     if given:

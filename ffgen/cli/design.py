@@ -10,10 +10,11 @@ from ffgen.cli.common import (
     controller_lines,
     emit,
     noise_model_from_args,
+    noise_settings,
     positive_float,
+    precision_options,
     spec_from_args,
 )
-from ffgen.cli.generate import noise_options
 from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import DesignError
 from ffgen.report.tables import coefficient_table, sources_table
@@ -46,13 +47,13 @@ def run(args) -> int:
     spec = spec_from_args(args)
     if args.auto:
         return run_auto(args, spec)
-    auto_conflicts(args, auto=False)
+    auto_conflicts(args, auto=False, noise_needs_auto=False)
     ff = spec.design()
     if isinstance(ff, SourcedFeedforward):
         return _run_sources(args, ff)
     errors = ff.max_errors(args.band or DEFAULT_BAND_HZ)
-    noise = noise_options(args)  # noise options given: the report predicts the noise too
-    precision = precision_report(ff, noise)
+    given = noise_settings(args)  # noise options given: the report predicts the noise too
+    precision = precision_report(ff, precision_options(given) if given else None)
     data = {}
     if args.format == "json":  # the closed forms are printed for the format that shows them
         data = ff.to_dict()
@@ -73,7 +74,7 @@ def run(args) -> int:
         f"largest phase error {errors['max_phase_error_deg']:.4g} deg",
         "",
     ]
-    lines += precision.lines(noise=args.noise or noise is not None)
+    lines += precision.lines(noise=args.noise or bool(given))
     emit(data, "\n".join(lines), args.format)
     return 0
 

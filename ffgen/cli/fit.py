@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 
 import numpy as np
 
@@ -21,6 +20,7 @@ from ffgen.cli.common import (
     emit,
     load_model_or_file,
     noise_model_from_args,
+    nonnegative_float,
     positive_float,
 )
 from ffgen.config.designfile import DesignSpec
@@ -43,16 +43,6 @@ def _pair(kind):
         return values
 
     return parse
-
-
-def _nonnegative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
-    return value
 
 
 def register(subparsers) -> None:
@@ -93,7 +83,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         "--delay",
-        type=_nonnegative_float,
+        type=nonnegative_float,
         metavar="S",
         help="known delay in seconds to compensate (target e^(jw S) D/N)",
     )

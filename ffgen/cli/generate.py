@@ -14,6 +14,7 @@ import dataclasses
 
 from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.precision import PrecisionOptions
+from ffgen.backends import adaptive as adaptive_codegen
 from ffgen.backends import lqg as lqg_codegen
 from ffgen.backends.generate import (
     bank_realization,
@@ -22,12 +23,15 @@ from ffgen.backends.generate import (
     resolve_targets,
     warn_noise,
 )
+from ffgen.cli.adaptive_options import adaptive_from_args, add_adaptive_arguments
 from ffgen.cli.common import (
     add_design_arguments,
     add_format_argument,
+    add_noise_arguments,
     emit,
-    nonnegative_float,
+    noise_settings,
     positive_float,
+    precision_options,
     spec_from_args,
 )
 from ffgen.cli.fit import fit_from_spec
@@ -38,6 +42,7 @@ from ffgen.errors import CodegenError
 from ffgen.files.atomic import write_files
 
 _PRECISION_KEYS = tuple(f.name for f in dataclasses.fields(PrecisionOptions))
+_OPTION_KEYS = _PRECISION_KEYS + ("derivative_noise_rms",)  # see noise_settings
 
 
 def register(sub):
@@ -111,110 +116,10 @@ def register(sub):
         metavar="REL",
         help="largest expected relative command error accepted in float (default 1e-4)",
     )
-    add_noise_arguments(p)
+    add_noise_arguments(p, auto=False)
+    add_adaptive_arguments(p)
     add_format_argument(p)
     p.set_defaults(run=run)
-
-
-def band_pair(text: str) -> tuple:
-    """argparse type: ``LOW,HIGH`` or ``HIGH`` in Hz (the options check the values)."""
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) not in (1, 2):
-        raise argparse.ArgumentTypeError(f"{text!r}: want LOW,HIGH or HIGH in Hz")
-    return (0.0, values[0]) if len(values) == 1 else tuple(values)
-
-
-NOISE_KEYS = (
-    "input_bits",
-    "input_range_v",
-    "metres_per_volt",
-    "input_noise_rms_m",
-    "converters",
-    "output_bits",
-    "output_range_v",
-    "command_per_volt",
-    "band_hz",
-)
-"""The PrecisionOptions fields that :func:`add_noise_arguments` sets."""
-
-
-def noise_options(args) -> PrecisionOptions | None:
-    """The PrecisionOptions of the noise arguments given (None: none given); also reads the
-    ``--input-noise-rms M[,M1,...]`` list of ``ffgen design`` (its first value is on x)."""
-    given = {k: getattr(args, k) for k in NOISE_KEYS if getattr(args, k, None) is not None}
-    listed = getattr(args, "input_noise_rms", None)
-    if listed:
-        given["input_noise_rms_m"] = listed[0]
-    return PrecisionOptions(**given) if given else None
-
-
-def add_noise_arguments(p) -> None:
-    """The noise model of the precision report (same keys in [codegen]; ffgen design too)."""
-    p.add_argument(
-        "--input-bits",
-        type=int,
-        metavar="N",
-        help="precision report: A/D bits of the desired displacement, 1-32 (default 18)",
-    )
-    p.add_argument(
-        "--input-range",
-        type=positive_float,
-        metavar="V",
-        dest="input_range_v",
-        help="precision report: A/D range +-V volts (default 3.8)",
-    )
-    p.add_argument(
-        "--metres-per-volt",
-        type=positive_float,
-        metavar="M",
-        help="precision report: input scaling in m/V (default 0.1524/3.8: full "
-        "scale = the paper's +-152.4 mm stroke)",
-    )
-    p.add_argument(
-        "--input-noise-rms",
-        type=nonnegative_float,
-        metavar="M",
-        dest="input_noise_rms_m",
-        help="noise model: additive white noise on x, RMS per sample in m (default 0)",
-    )
-    p.add_argument(
-        "--converter",
-        metavar="LIST",
-        dest="converters",
-        help="noise model of derivative inputs, e.g. \"x'=18:0.5,x''=16:10:1e-4,d3=0\": "
-        "NAME=BITS:RANGE[:RMS] (an A/D over +-RANGE in the input's units, plus additive RMS) "
-        "or NAME=RMS (no converter); NAME x', x'', ... or d1, d2, ...; default: exact",
-    )
-    p.add_argument(
-        "--output-range",
-        type=positive_float,
-        metavar="V",
-        dest="output_range_v",
-        help="noise model: D/A range +-V volts (default 3.8)",
-    )
-    p.add_argument(
-        "--output-bits",
-        type=int,
-        metavar="N",
-        help="noise model: D/A bits, 1-32 (default 18)",
-    )
-    p.add_argument(
-        "--command-per-volt",
-        type=positive_float,
-        metavar="U",
-        help="noise model: command units (those of the plant input) per D/A volt "
-        "(default: --metres-per-volt)",
-    )
-    p.add_argument(
-        "--noise-band",
-        type=band_pair,
-        metavar="LO,HI",
-        dest="band_hz",
-        help="band of the in-band model error in Hz (default 0,20)",
-    )
 
 
 def codegen_settings(args, spec) -> dict:
@@ -229,6 +134,7 @@ def codegen_settings(args, spec) -> dict:
         value = getattr(args, key, None)
         if value is not None:
             settings[key] = value
+    settings.update(noise_settings(args))
     if args.name is not None:
         settings["name"] = args.name
     settings.setdefault("precision", "double")
@@ -258,8 +164,10 @@ def run(args) -> int:
         spec = dataclasses.replace(spec, name=check_name(settings["name"]))
     if not settings.get("out"):
         raise CodegenError("no output folder: give --out DIR (or out in [codegen])")
+    if getattr(args, "adaptive", False):
+        return _run_adaptive(args, spec, settings)
     targets = resolve_targets(settings["targets"])  # fail fast, before the design
-    options = PrecisionOptions(**{k: settings[k] for k in _PRECISION_KEYS if k in settings})
+    options = precision_options({k: settings[k] for k in _OPTION_KEYS if k in settings})
     ff = _controller(spec)
     files, report = render_files(
         ff,
@@ -293,6 +201,28 @@ def run(args) -> int:
     return 0
 
 
+def _run_adaptive(args, spec, settings) -> int:
+    """``--adaptive``: the adaptive feedforward of the design's plant, every file or none."""
+    targets = [t.strip() for t in settings["targets"].split(",") if t.strip()]
+    adf = adaptive_from_args(args, spec)
+    files = adaptive_codegen.render(adf, targets, precision=settings["precision"])
+    result = write_files(settings["out"], files, force=args.force)
+    data = {
+        "name": adf.name,
+        "targets": targets,
+        "precision": "double",
+        "out": str(settings["out"]),
+        "written": [str(p) for p in result.written],
+        "unchanged": [str(p) for p in result.unchanged],
+        "adaptive": adf.to_dict(),
+    }
+    lines = [f"{adf.name}: adaptive ({adf.law}), {', '.join(targets)} in {settings['out']}"]
+    lines += [f"  wrote {p}" for p in result.written]
+    lines += [f"  unchanged {p}" for p in result.unchanged]
+    emit(data, "\n".join(lines), args.format)
+    return 0
+
+
 def parse_bank(text: str) -> list:
     """``NAME=MODEL,NAME=MODEL`` -> [(name, model)]; models may contain commas in
     parentheses, names are C identifiers."""
@@ -323,7 +253,7 @@ def _run_bank(args) -> int:
     if not settings.get("out"):
         raise CodegenError("no output folder: give --out DIR (or out in [codegen])")
     name = check_name(settings.get("name") or "ff_bank")
-    options = PrecisionOptions(**{k: settings[k] for k in _PRECISION_KEYS if k in settings})
+    options = precision_options({k: settings[k] for k in _OPTION_KEYS if k in settings})
     designs = [_bank_spec(args, model, base).design() for _, model in pairs]
     files, reports = render_bank_files(
         name,

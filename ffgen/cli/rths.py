@@ -14,6 +14,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ffgen import rths
+from ffgen.cli.adaptive_options import adaptive_kwargs, add_adaptive_arguments
 from ffgen.cli.common import add_format_argument, emit, positive_float, spec_from_args
 from ffgen.cli.fit import fit_from_spec
 from ffgen.config.rths_files import is_external_file, read_external, read_frame
@@ -29,7 +30,8 @@ CONTROLLER_HELP = (
     "TOML design file (a [fit] table makes it a fit), or a TOML file with b, a at 4096 Hz; "
     "append +pi or +lqg for feedback; auto: the candidate with the best predicted J2 and J4 "
     "(designed on the nominal plant, checked on plants of Table 2; auto+pi, auto+lqg fix the "
-    "feedback)"
+    "feedback); adaptive or adaptive:MODEL: the adaptive feedforward (ffgen.rths.adaptive, "
+    "designed on the nominal plant or MODEL, tuned by the adaptive options)"
 )
 
 
@@ -148,6 +150,7 @@ def register(subparsers) -> None:
     design.add_argument("--zpetc", action="store_true", default=None)
     design.add_argument("--lowpass-order", type=int)
     design.add_argument("--lowpass-cutoff", type=positive_float, metavar="HZ")
+    add_adaptive_arguments(p)
     p.add_argument("--out", metavar="DIR", help="write PNG figures into DIR")
     add_format_argument(p)
     p.set_defaults(run=run)
@@ -197,6 +200,10 @@ def _controller(token: str, args):
     for tail in ("+pi", "+lqg"):
         if token.endswith(tail):
             base, suffix = token[: -len(tail)].strip(), tail[1:]
+    if _is_adaptive(base):
+        if suffix or args.feedback != "none":
+            raise RTHSError(f"controller {token!r}: the adaptive feedforward takes no feedback")
+        return rths.controller(base, adaptive_options=adaptive_kwargs(args))
     if base.lower() in ("sample", "ideal"):  # --feedback is for feedforward controllers
         return rths.controller(token)
     if base.lower() == "auto":
@@ -230,12 +237,33 @@ def _auto(feedback, args):
     return choice.controller
 
 
+def _is_adaptive(token: str) -> bool:
+    return token.strip().lower().partition(":")[0] == "adaptive"
+
+
+def _adaptive_tokens(args, tokens: list) -> list:
+    """``--adaptive`` alone means ``--controller adaptive``; tuning needs such a controller."""
+    if args.adaptive and not args.compare and args.controller == "sample":
+        tokens = ["adaptive"]
+    adaptive = any(_is_adaptive(t.partition("+")[0]) for t in tokens)
+    if args.adaptive and not adaptive:
+        raise RTHSError(
+            "--adaptive: name the controller adaptive[:MODEL] in --controller/--compare"
+        )
+    if adaptive_kwargs(args) and not adaptive:
+        raise RTHSError(
+            "the adaptive options tune an adaptive controller: --controller adaptive[:MODEL]"
+        )
+    return tokens
+
+
 def run(args) -> int:
     tokens = [
         t for t in (args.compare.split(",") if args.compare else [args.controller]) if t.strip()
     ]
     if not tokens:
         raise RTHSError("--compare needs at least one controller")
+    tokens = _adaptive_tokens(args, tokens)
     controllers = [_controller(t, args) for t in tokens]
     if args.out:
         _check_out(args.out)
@@ -265,6 +293,9 @@ def run(args) -> int:
     if choices:
         data["auto"] = [c.to_dict() for c in choices]
         text = "\n\n".join([c.text() for c in choices] + [text])
+    lines = [rths.adaptive_summary(c) for c in result.controllers if "adaptive" in c]
+    if lines:
+        text = "\n".join([text, *lines])
     emit(data, text, args.format)
     return EXIT_FAILED_RUNS if result.any_failed else 0
 

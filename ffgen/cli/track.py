@@ -1,5 +1,10 @@
 """ffgen track MODEL|DESIGN.toml [design options] --plant PLANT [--reference FILE | --blwn ...]:
-a virtual tracking test of the design against a plant, with RTHS metrics."""
+a virtual tracking test of the design against a plant, with RTHS metrics.
+
+``--adaptive`` runs the adaptive feedforward of the same model instead
+(:func:`ffgen.analysis.adaptive.design_adaptive`, tuned by the options of
+:mod:`ffgen.cli.adaptive_options`) and adds theta at the end, its updates and clipped samples
+and a convergence time (:func:`ffgen.analysis.metrics.convergence_time`) to the report."""
 
 from __future__ import annotations
 
@@ -12,7 +17,12 @@ import numpy as np
 from ffgen.analysis.current_pulse import check_pulse
 from ffgen.analysis.freqeval import error_band, figures_of_merit, frequency_grid
 from ffgen.analysis.lqg import design_lqg
-from ffgen.analysis.metrics import tracking_metrics
+from ffgen.analysis.metrics import (
+    CONVERGENCE_MARGIN,
+    CONVERGENCE_WINDOW_S,
+    convergence_time,
+    tracking_metrics,
+)
 from ffgen.analysis.plant_sampling import sampled_freqresp
 from ffgen.analysis.signals import (
     DEFAULT_BLWN,
@@ -22,6 +32,11 @@ from ffgen.analysis.signals import (
     taper,
 )
 from ffgen.analysis.simulate import simulate_tracking, write_run
+from ffgen.cli.adaptive_options import (
+    adaptive_from_args,
+    adaptive_kwargs,
+    add_adaptive_arguments,
+)
 from ffgen.cli.common import (
     add_design_arguments,
     add_format_argument,
@@ -31,6 +46,7 @@ from ffgen.cli.common import (
 from ffgen.config.schema import BlwnTable, TrackTable
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
+from ffgen.plotting import PlotOptions, adaptive_figure, save_figure
 from ffgen.progress import show_progress
 
 
@@ -114,8 +130,16 @@ def register(sub):
         help="exponent l of the frequency evaluation index (default 2)",
     )
     p.add_argument(
-        "--save", metavar="FILE", help="write t, desired, command, measured (.csv or .npz)"
+        "--save",
+        metavar="FILE",
+        help="write t, desired, command, measured (and theta_k with --adaptive) (.csv or .npz)",
     )
+    p.add_argument(
+        "--plot",
+        metavar="FILE",
+        help="figure of the tracking error (and theta / theta0 with --adaptive): png, svg, pdf",
+    )
+    add_adaptive_arguments(p)
     add_format_argument(p)
     p.set_defaults(run=run)
 
@@ -128,7 +152,18 @@ def run(args) -> int:
             "derivative sources (--given) runs in the RTHS loop: ffgen rths --controller"
         )
     track = spec.track or TrackTable()
-    ff = spec.design()
+    feedback_name = "lqg" if args.lqg else (args.feedback or track.feedback or "none")
+    use_ff = not args.no_feedforward and track.feedforward is not False
+    if args.adaptive:
+        if feedback_name != "none":
+            raise EvaluationError("--adaptive runs without feedback: drop --lqg/--feedback")
+        if not use_ff:
+            raise EvaluationError("--adaptive is a feedforward: drop --no-feedforward")
+        ff = adaptive_from_args(args, spec)
+    else:
+        if adaptive_kwargs(args):
+            raise EvaluationError("the adaptive tuning options need --adaptive")
+        ff = spec.design()
     fs = ff.fs
     plant = (
         as_plant(args.plant)
@@ -141,12 +176,14 @@ def run(args) -> int:
     noise = args.noise if args.noise is not None else (track.noise or 0.0)
     if not (math.isfinite(noise) and noise >= 0):
         raise EvaluationError(f"--noise must be a finite number >= 0, got {noise!r}")
-    feedback_name = "lqg" if args.lqg else (args.feedback or track.feedback or "none")
-    use_ff = not args.no_feedforward and track.feedforward is not False
     reference, ref_info, band = _reference(args, track, fs, initial)
     feedback = design_lqg(ff.plant or spec.plant, fs) if feedback_name == "lqg" else None
     if args.save:
         save_path = _check_save(args.save)
+    if args.plot:
+        plot_options = PlotOptions.for_path(args.plot)
+        if not Path(args.plot).parent.is_dir():
+            raise EvaluationError(f"--plot: folder {str(Path(args.plot).parent)!r} does not exist")
 
     run_ = simulate_tracking(
         ff if use_ff else None,
@@ -176,11 +213,41 @@ def run(args) -> int:
         "reference": ref_info,
     }
     data.update(metrics)
-    data["frequency"] = _frequency(ff if use_ff else None, plant, hold, freq_band)
+    adaptive = run_.theta is not None
+    # the adaptive controller has no fixed frequency response
+    data["frequency"] = (
+        None if adaptive else _frequency(ff if use_ff else None, plant, hold, freq_band)
+    )
+    if adaptive:
+        data["adaptive"] = _adaptive_data(ff, run_, pulse)
     if args.save:
         write_run(save_path, run_)
+    if args.plot:
+        fig = adaptive_figure(
+            run_.t, run_.error, run_.desired, run_.theta, ff.theta0 if adaptive else None
+        )
+        save_figure(fig, args.plot, plot_options)
     emit(data, _text(data), args.format)
     return 0
+
+
+# -- the adaptive feedforward -----------------------------------------------------------------
+def _adaptive_data(adf, run_, pulse) -> dict:
+    # with a pulse, a window of two periods holds both plants and four switches
+    window = max(2.0 / pulse[1], CONVERGENCE_WINDOW_S) if pulse else CONVERGENCE_WINDOW_S
+    t_c, final = convergence_time(run_.error, run_.desired, run_.fs, window)
+    end = [float(v) for v in run_.theta[-1]]
+    return {
+        "law": adf.law,
+        "theta0": list(adf.theta0),
+        "theta_end": end,
+        "theta_ratio": [t / t0 for t, t0 in zip(end, adf.theta0)],
+        "updates": run_.info["adaptive"]["updates"],
+        "clipped": run_.info["adaptive"]["clipped"],
+        "convergence_window_s": window,
+        "convergence_s": t_c,
+        "final_level_percent": final,
+    }
 
 
 # -- pieces -----------------------------------------------------------------------------------
@@ -350,6 +417,21 @@ def _text(d) -> str:
         f"FEI amplitude          {d['fei_amplitude']:10.6f}",
         f"FEI delay              {d['fei_delay_ms']:10.4f} ms (f_eq {d['fei_f_eq_hz']:.3g} Hz)",
     ]
+    adapt = d.get("adaptive")
+    if adapt:
+        conv = adapt["convergence_s"]
+        lines += [
+            "Adaptive ("
+            + adapt["law"]
+            + "): theta/theta0 at the end ["
+            + ", ".join(f"{r:.3f}" for r in adapt["theta_ratio"])
+            + "]",
+            f"Updates {adapt['updates']}, clipped samples {adapt['clipped']}",
+            "Convergence            "
+            + (f"{conv:10.2f} s" if conv is not None else "       n/a")
+            + f" (windows of {adapt['convergence_window_s']:g} s within "
+            f"{CONVERGENCE_MARGIN:g} x the final level {adapt['final_level_percent']:.4f} %)",
+        ]
     freq = d.get("frequency")
     if freq:
         loop = freq["loop"]

@@ -16,8 +16,9 @@ Examples
 [33.1, 2.9]
 """
 
+from ffgen.rths.adaptive import adaptive_summary, loop_adaptive
 from ffgen.rths.benchmark import Benchmark, controller, design_controller, evaluate, make_setup
-from ffgen.rths.controllers import Controller, feedforward, ideal, sample
+from ffgen.rths.controllers import Controller, adaptive, feedforward, ideal, sample
 from ffgen.rths.evaluation import J_NAMES, criteria
 from ffgen.rths.external import external_feedforward
 from ffgen.rths.frames import (
@@ -48,6 +49,9 @@ __all__ = [
     "sample",
     "ideal",
     "feedforward",
+    "adaptive",
+    "loop_adaptive",
+    "adaptive_summary",
     "criteria",
     "J_NAMES",
     "external_feedforward",

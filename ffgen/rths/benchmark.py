@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ffgen.analysis.adaptive import AdaptiveFeedforward
 from ffgen.derive.design import design
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import as_plant
@@ -30,11 +31,12 @@ from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import FFGenWarning, RTHSError
 from ffgen.rths import controllers as ctl
 from ffgen.rths import native
+from ffgen.rths.adaptive import loop_adaptive
 from ffgen.rths.evaluation import J_NAMES, summarize
 from ffgen.rths.executors import check_executor, connect_dask, map_tasks
 from ffgen.rths.frames import Frame, load_case, load_motion
 from ffgen.rths.loop import CODES
-from ffgen.rths.model import FS, NOMINAL, control_plant, draw_parameters, partition
+from ffgen.rths.model import FS, NOMINAL, Parameters, control_plant, draw_parameters, partition
 from ffgen.rths.runs import Setup, Task, run_task
 from ffgen.rths.table import text_table
 
@@ -50,7 +52,12 @@ def design_controller(model=None, method: str = "bdm", accuracy: int = 2, **opti
 
 
 def controller(
-    spec, feedback: str | None = None, *, pi_gains=ctl.PI_GAINS, **design_options
+    spec,
+    feedback: str | None = None,
+    *,
+    pi_gains=ctl.PI_GAINS,
+    adaptive_options=None,
+    **design_options,
 ) -> ctl.Controller:
     """A :class:`~ffgen.rths.controllers.Controller` from what a user names.
 
@@ -58,10 +65,17 @@ def controller(
     (a design of the nominal control plant with ``design_options``); ``"bdmN"`` (BDM of
     accuracy N of the control plant) or ``"cdm"``; a built-in model name or an expression in
     s (designed at 4096 Hz with ``design_options``). A suffix ``+pi`` or ``+lqg`` adds
-    feedback, as does ``feedback`` (``pi_gains``: Kp, Ki of the PI).
+    feedback, as does ``feedback`` (``pi_gains``: Kp, Ki of the PI). ``"adaptive"`` or
+    ``"adaptive:MODEL"`` (or an AdaptiveFeedforward): the adaptive feedforward of
+    :func:`ffgen.rths.adaptive.loop_adaptive` on the nominal plant or MODEL, tuned by
+    ``adaptive_options`` (``design_adaptive`` keywords); it takes no added feedback.
     """
     if isinstance(spec, ctl.Controller):
         return spec
+    if isinstance(spec, AdaptiveFeedforward):
+        if feedback:
+            raise RTHSError("the adaptive feedforward takes no added feedback")
+        return ctl.adaptive(spec)
     if isinstance(spec, (DiscreteFeedforward, SourcedFeedforward)):
         return ctl.feedforward(spec, feedback, pi_gains=pi_gains)
     if not isinstance(spec, str) or not spec.strip():
@@ -71,6 +85,19 @@ def controller(
     if match:
         token, feedback = match[1].strip(), match[2]
     key = token.lower()
+    adaptive = re.fullmatch(r"adaptive(?::(.*))?", token, flags=re.IGNORECASE)
+    if adaptive:
+        if feedback:
+            raise RTHSError(
+                f"controller {spec.strip()!r}: the adaptive feedforward takes no added feedback"
+            )
+        model = (adaptive[1] or "").strip()
+        if adaptive[1] is not None and not model:
+            raise RTHSError("controller 'adaptive:' needs a model after the colon")
+        adf = loop_adaptive(
+            None if model in ("", "plant") else as_plant(model), **(adaptive_options or {})
+        )
+        return ctl.adaptive(adf, label=token)
     if key in ("sample", "ideal"):
         if feedback:
             raise RTHSError(f"controller {key!r} takes no added feedback")
@@ -177,6 +204,7 @@ def evaluate(
     quantization=True,
     seed=0,
     perturbed=0,
+    plants=(),
     jobs=1,
     executor="local",
     scheduler=None,
@@ -184,6 +212,7 @@ def evaluate(
     feedback=None,
     progress=False,
     design_options=None,
+    adaptive_options=None,
 ) -> Benchmark:
     """Run the benchmark loop for each controller on the nominal and ``perturbed`` plants.
 
@@ -204,6 +233,9 @@ def evaluate(
         Seeds the perturbed plants and each run's noise.
     perturbed : int
         Perturbed plants drawn from Table 2 (the benchmark asks for at least 20).
+    plants : sequence of Parameters
+        Named plants (e.g. ``NOMINAL.scaled(k_e=0.5)``) run after the drawn ones, as
+        perturbed runs ``perturbed + 1 ...``.
     jobs, executor, scheduler
         ``jobs`` local processes, or ``executor="dask"`` on ``scheduler`` (an address,
         a cluster or a Client; None: a new local cluster of ``jobs`` workers).
@@ -215,6 +247,8 @@ def evaluate(
         A progress bar (tqdm) on stderr.
     design_options : dict, optional
         Options of ``ffgen.design`` for controllers named by a model (method, accuracy...).
+    adaptive_options : dict, optional
+        ``design_adaptive`` keywords for the ``adaptive`` controllers.
 
     Returns
     -------
@@ -230,11 +264,19 @@ def evaluate(
             f"the number of perturbed runs must be an integer in 0..{MAX_PERTURBED},"
             f" got {perturbed!r}"
         )
+    plants = tuple(plants or ())
+    if not all(isinstance(p, Parameters) for p in plants):
+        raise RTHSError("plants must be ffgen.rths.Parameters (e.g. NOMINAL.scaled(k_e=0.5))")
+    if perturbed + len(plants) > MAX_PERTURBED:
+        raise RTHSError(f"at most {MAX_PERTURBED} perturbed and named plants")
     jobs = check_executor(executor, jobs)
     kind = _check_code(code)
     if isinstance(controllers, (str, DiscreteFeedforward, SourcedFeedforward, ctl.Controller)):
         controllers = [controllers]
-    specs = [controller(c, feedback, **(design_options or {})) for c in controllers]
+    specs = [
+        controller(c, feedback, adaptive_options=adaptive_options, **(design_options or {}))
+        for c in controllers
+    ]
     if not specs:
         raise RTHSError("no controller to run")
     labels = [s.label for s in specs]
@@ -242,7 +284,9 @@ def evaluate(
         raise RTHSError(f"controller names repeat: {', '.join(labels)}")
     client, owned = connect_dask(scheduler, jobs) if executor == "dask" else (None, False)
     try:
-        return _evaluate(setup, specs, int(perturbed), kind, executor, jobs, client, progress)
+        return _evaluate(
+            setup, specs, int(perturbed), plants, kind, executor, jobs, client, progress
+        )
     finally:
         if owned:
             cluster = getattr(client, "cluster", None)
@@ -251,9 +295,10 @@ def evaluate(
                 cluster.close()
 
 
-def _evaluate(setup, specs, perturbed, kind, executor, jobs, client, progress) -> Benchmark:
+def _evaluate(setup, specs, drawn, plants, kind, executor, jobs, client, progress) -> Benchmark:
     rng = np.random.default_rng([setup.seed, 0])
-    params = [NOMINAL] + [draw_parameters(rng) for _ in range(perturbed)]
+    params = [NOMINAL] + [draw_parameters(rng) for _ in range(drawn)] + list(plants)
+    perturbed = len(params) - 1
     ideal = next((s for s in specs if s.kind == "ideal"), ctl.ideal())
     runs = [ideal] + [s for s in specs if s is not ideal]
     built = [_build(s, kind) for s in runs[1:]]
@@ -292,6 +337,9 @@ def _evaluate(setup, specs, perturbed, kind, executor, jobs, client, progress) -
                         "nominal": records[0],
                         "perturbed": records[1:],
                         "summary": summarize(records),
+                        **(
+                            {"adaptive": spec.adaptive.to_dict()} if spec.kind == "adaptive" else {}
+                        ),
                     },
                 )
             )

@@ -24,6 +24,10 @@ feedforward (an ffgen design, a fit, or an external b, a)
     the paper) on the measured displacement ``x_q = AD(x_m)``: ``u_fb = LQG(x_d, x_q)``
     (:func:`ffgen.analysis.lqg.design_lqg`, on the tracking error ``x_q - x_d``) or
     ``u_fb = PI(x_d - x_q)`` (Tustin, incremental as above), or none.
+adaptive (an :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`, :mod:`ffgen.rths.adaptive`)
+    ``x_d = AD(y)`` (and ``v_d``, ``a_d`` as above), ``x_q = AD(x_m)``,
+    ``u = DA(adapt(x_d, v_d, a_d, x_q))``: the controller bounds its own command (the D/A
+    range) and stops adapting while it is clipped; no added feedback.
 """
 
 from __future__ import annotations
@@ -33,7 +37,9 @@ import math
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
+from ffgen.analysis.adaptive import AdaptiveFeedforward
 from ffgen.analysis.lqg import design_lqg
+from ffgen.backends.adaptive import render as render_adaptive
 from ffgen.backends.c import render as render_c
 from ffgen.backends.lqg import render as render_lqg
 from ffgen.backends.python import render as render_python
@@ -48,6 +54,7 @@ __all__ = [
     "sample",
     "ideal",
     "feedforward",
+    "adaptive",
     "ControllerCode",
     "build_code",
     "tustin_first_order",
@@ -95,7 +102,7 @@ class Controller:
 
     Attributes
     ----------
-    kind : {"sample", "ideal", "feedforward"}
+    kind : {"sample", "ideal", "feedforward", "adaptive"}
     label : str
         Shown in tables, JSON ("controller") and figure names.
     feedforward : DiscreteFeedforward, SourcedFeedforward or None
@@ -104,6 +111,8 @@ class Controller:
         Kp, Ki of the feedback PI.
     lqg : LQGController or None
         The LQG feedback (designed by :func:`feedforward` when not given).
+    adaptive : AdaptiveFeedforward or None
+        The adaptive feedforward of an "adaptive" controller.
     """
 
     kind: str
@@ -112,6 +121,7 @@ class Controller:
     feedback: str | None = None
     pi_gains: tuple = PI_GAINS
     lqg: object = field(default=None, compare=False)
+    adaptive: AdaptiveFeedforward | None = None
 
 
 def sample() -> Controller:
@@ -194,6 +204,34 @@ def feedforward(
     )
 
 
+def adaptive(adf: AdaptiveFeedforward, *, label: str | None = None) -> Controller:
+    """An adaptive feedforward controller (:func:`ffgen.rths.adaptive.loop_adaptive` makes
+    one tuned for the loop).
+
+    Parameters
+    ----------
+    adf : AdaptiveFeedforward
+        Designed at fs = 4096 Hz, reading at most x, x', x'' (``given`` <= 2).
+    label : str, optional
+        Default: ``adaptive``.
+    """
+    if not isinstance(adf, AdaptiveFeedforward):
+        raise RTHSError(
+            f"an adaptive controller needs an AdaptiveFeedforward, got {type(adf).__name__}"
+        )
+    if adf.fs != FS:
+        raise RTHSError(
+            f"controller {adf.name!r} runs at {adf.fs:g} Hz; the benchmark loop runs "
+            f"at {FS:g} Hz (design it with fs=4096)"
+        )
+    if adf.given > 2:
+        raise RTHSError(
+            f"controller {adf.name!r} reads derivative {adf.given}; the loop's "
+            "integrator provides x, x' and x''"
+        )
+    return Controller("adaptive", label or "adaptive", adaptive=adf)
+
+
 # -- code --------------------------------------------------------------------------------------
 
 
@@ -205,7 +243,8 @@ class ControllerCode:
     ``py_modules``: ffgen's emitted Python module of every filter; ``parts``: the role of each
     filter ("lead", "pi", "ff", "ff0".."ff2", "fbpi", "lqg") -> module name; ``structure``:
     "sample", "ideal", "ff" (one input) or "src" (derivative sources) with the feedback
-    ("ff", "ff+pi", "ff+lqg", "src", "src+pi", "src+lqg").
+    ("ff", "ff+pi", "ff+lqg", "src", "src+pi", "src+lqg"), or "adapt" (an adaptive
+    feedforward: :mod:`ffgen.backends.adaptive`'s C and Python).
     """
 
     label: str
@@ -251,6 +290,13 @@ def _light(ff: DiscreteFeedforward) -> DiscreteFeedforward:
 
 def build_code(ctrl: Controller) -> ControllerCode:
     """Render the controller's filters with ffgen's backends and write the glue."""
+    if ctrl.kind == "adaptive":
+        name = "rths_adapt"
+        files = render_adaptive(ctrl.adaptive.with_name(name), ("c", "python"))
+        py_modules = {name: files.pop(f"{name}.py")}
+        parts = {"adapt": name}
+        files["rths_glue.h"], files["rths_glue.c"] = c_glue("adapt", parts, ctrl.adaptive.given)
+        return ControllerCode(ctrl.label, "adapt", files, py_modules, parts)
     filters = _filters(ctrl)
     c_files, py_modules = {}, {}
     for ff in filters.values():

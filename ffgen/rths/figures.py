@@ -2,7 +2,9 @@
 
 Per controller (nominal run): ``<label>_tracking.png`` (the specimen floor's desired
 displacement y, measured x_m and reference x_r) and ``<label>_error.png`` (tracking error
-x_m - y and the error against the reference x_m - x_r). With several controllers also
+x_m - y and the error against the reference x_m - x_r); for an adaptive controller also
+``<label>_theta.png`` (theta_k / theta_k0 of every term over time, beside the tracking
+error). With several controllers also
 ``J_compare.png``: J2-J9 per controller on a log scale.
 """
 
@@ -71,6 +73,23 @@ def _error(plt, label, tr):
     return fig
 
 
+def _theta(plt, label, tr):
+    f = tr["floor"]
+    theta = np.asarray(tr["theta"])
+    fig, (top, low) = plt.subplots(2, 1, figsize=(9, 5.4), sharex=True)
+    top.plot(tr["t"], 1e3 * (tr["xm"] - tr["y"][:, f]), lw=0.6)
+    top.set(ylabel="$x_m - y$ (mm)", title=f"{label}: tracking error and theta, nominal plant")
+    t = tr["t"][: theta.shape[0]]
+    for k in range(theta.shape[1]):
+        low.plot(t, theta[:, k] / theta[0, k], lw=1.0, label=f"$\\theta_{k}$")
+    low.set(xlabel="time (s)", ylabel=r"$\theta_k / \theta_{k,0}$")
+    for ax in (top, low):
+        ax.grid(True, alpha=0.3)
+    low.legend(loc="upper right", fontsize=8, ncol=theta.shape[1])
+    fig.tight_layout()
+    return fig
+
+
 def _compare(plt, bench):
     names = bench.settings["J_names"][1:]
     fig, ax = plt.subplots(figsize=(9, 4))
@@ -111,6 +130,10 @@ def write_figures(bench, out_dir) -> list:
         for suffix, draw in (("tracking", _tracking), ("error", _error)):
             fig = draw(plt, result["controller"], trace)
             figures[f"{stem}_{suffix}.png"] = _png(fig)
+            plt.close(fig)
+        if trace.get("theta") is not None and len(trace["theta"]):
+            fig = _theta(plt, result["controller"], trace)
+            figures[f"{stem}_theta.png"] = _png(fig)
             plt.close(fig)
     if len(bench.controllers) > 1:
         fig = _compare(plt, bench)

@@ -16,12 +16,19 @@ integrator, and the measured displacement ``xm``:
 feedback ``+pi`` / ``+lqg`` on ``xq = AD(xm)``
     ``u_fb = u_fb + fbpi(xd - xq)`` (a PI in incremental form) or ``lqg(xd, xq)``.
 
-Roles: "lead", "pi", "ff" (x), "ff0", "ff1", "ff2" (x, x', x''), "fbpi", "lqg".
+``adapt`` (an adaptive feedforward, :mod:`ffgen.backends.adaptive`'s code)
+    ``xd = AD(y); [vd = AD(v); ad = AD(a);] xq = AD(xm); u = DA(adapt(xd, [vd, ad,] xq))``,
+    the inputs up to the controller's ``given``. After every step it records theta and the
+    counts of updates and clipped commands (the trace: N_TERMS + 2 values a sample; the C
+    glue defines ``RTHS_CTRL_TRACE`` and ``rths_ctrl_trace`` for the kernel).
+
+Roles: "lead", "pi", "ff" (x), "ff0", "ff1", "ff2" (x, x', x''), "fbpi", "lqg", "adapt".
 """
 
 from __future__ import annotations
 
 import types
+from array import array
 
 __all__ = ["c_glue", "python_step", "load_python_module", "FF_INPUTS"]
 
@@ -33,6 +40,24 @@ _RAW = ("y", "v", "a")
 
 def _ff_roles(parts: dict) -> list:
     return [r for r in ("ff", "ff0", "ff1", "ff2") if r in parts]
+
+
+def _adapt_c(name: str, given: int):
+    """(members, init lines, step lines, trace lines) of the ``adapt`` glue."""
+    inputs = ", ".join(_AD_NAMES[: given + 1])
+    step = [f"double {_AD_NAMES[k]} = rths_ad(cv, {_RAW[k]});" for k in range(given + 1)]
+    step += [f"(void){_RAW[k]};" for k in range(given + 1, 3)]
+    step += [
+        "double xq = rths_ad(cv, xm);",
+        f"return rths_da(cv, {name}_step(&s->adapt, {inputs}, xq));",
+    ]
+    terms = f"{name.upper()}_N_TERMS"
+    trace = [
+        f"{name}_theta(&s->adapt, out);",
+        f"out[{terms}] = (double)s->adapt.updates;",
+        f"out[{terms} + 1] = (double)s->adapt.clipped;",
+    ]
+    return f"{name}_state adapt;", [f"{name}_init(&s->adapt);"], step, trace
 
 
 def _lines(structure: str, parts: dict):
@@ -91,25 +116,34 @@ def _lines(structure: str, parts: dict):
     return " ".join(members), init, step
 
 
-def c_glue(structure: str, parts: dict):
-    """``rths_glue.h`` and ``rths_glue.c`` for ``structure`` and the filters ``parts``."""
-    members, init, step = _lines(structure, parts)
+def c_glue(structure: str, parts: dict, given: int = 0):
+    """``rths_glue.h`` and ``rths_glue.c`` for ``structure`` and the filters ``parts``
+    (``given``: the highest derivative an ``adapt`` controller reads)."""
+    trace_lines = []
+    if structure == "adapt":
+        members, init, step, trace_lines = _adapt_c(parts["adapt"], given)
+    else:
+        members, init, step = _lines(structure, parts)
     includes = "".join(f'#include "{name}.h"\n' for name in parts.values())
     signature = (
         "double rths_ctrl_step(rths_ctrl_state *s, rths_conv *cv, double y, double v, "
         "double a,\n                      double xm)"
     )
+    trace_signature = "void rths_ctrl_trace(const rths_ctrl_state *s, double *out)"
+    width = (
+        f"#define RTHS_CTRL_TRACE ({parts['adapt'].upper()}_N_TERMS + 2)\n" if trace_lines else ""
+    )
     header = (
         "/* Glue of ffgen.rths: the controller of one run, from ffgen's generated filters. */\n"
         "#ifndef RTHS_GLUE_H\n#define RTHS_GLUE_H\n"
         + includes
+        + width
         + "typedef struct { int quantize; long ad_clips; long da_clips; } rths_conv;\n"
         f"typedef struct {{ {members} }} rths_ctrl_state;\n"
         "double rths_ad(rths_conv *cv, double v);\n"
         "double rths_da(rths_conv *cv, double v);\n"
         "void rths_ctrl_init(rths_ctrl_state *s);\n"
-        f"{signature};\n"
-        "#endif\n"
+        f"{signature};\n" + (f"{trace_signature};\n" if trace_lines else "") + "#endif\n"
     )
     body = (
         '#include "rths_glue.h"\n\n'
@@ -118,6 +152,10 @@ def c_glue(structure: str, parts: dict):
         + "}\n\n"
         f"{signature}\n{{\n" + "".join(f"    {line}\n" for line in step) + "}\n"
     )
+    if trace_lines:
+        body += (
+            f"\n{trace_signature}\n{{\n" + "".join(f"    {line}\n" for line in trace_lines) + "}\n"
+        )
     return header, body
 
 
@@ -144,11 +182,14 @@ def python_step(code, conv):
     """``step(y, v, a, x_m) -> u`` of a :class:`~ffgen.rths.controllers.ControllerCode` on
     the generated Python modules; ``conv`` has ``ad(v)`` and ``da(v)`` (with their counters).
     The same operations in the same order as the C glue."""
+    ad, da = conv.ad, conv.da
+    if code.structure == "adapt":
+        name = code.parts["adapt"]
+        return _adapt_step(load_python_module(name, code.py_modules[name]), ad, da)
     mods = {
         role: _instance(load_python_module(name, code.py_modules[name]))
         for role, name in code.parts.items()
     }
-    ad, da = conv.ad, conv.da
     if code.structure == "ideal":
         return lambda y, v, a, xm: 0.0
     if code.structure == "sample":
@@ -189,3 +230,24 @@ def python_step(code, conv):
         return da(uff)
 
     return step
+
+
+def _adapt_step(module, ad, da):
+    """The ``adapt`` structure on an adaptive controller's generated module (see the module
+    docstring): the step records theta, updates and clipped after every sample."""
+    ctrl = module.Controller()
+    given = int(module.GIVEN)
+    trace = array("d")
+
+    def adapt_step(y, v, a, xm):
+        raw = (y, v, a)
+        inputs = [ad(raw[k]) for k in range(given + 1)]
+        u = ctrl.step(*inputs, ad(xm))
+        trace.extend(ctrl.theta())
+        trace.append(float(ctrl.updates))
+        trace.append(float(ctrl.clipped))
+        return da(u)
+
+    adapt_step.trace = trace
+    adapt_step.width = int(module.N_TERMS) + 2
+    return adapt_step

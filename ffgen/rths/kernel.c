@@ -12,9 +12,17 @@
  *   v, a   = X[3 + floor], acc . [X, f_used, ag[k]]   velocity and acceleration of that floor
  *   u      = rths_ctrl_step(y, v, a, x_m)      controller with its converters (not ideal)
  *   X     <- Ad X + Bd [u, f_used, ag[k], ag[k+1]],   f_used <- f_m (one sample late)
+ *
+ * A glue that defines RTHS_CTRL_TRACE (a width W > 0) and rths_ctrl_trace also records W
+ * values of the controller's state after every step (the adaptive controller's theta and its
+ * counts) into trace_out (n x W); rths_trace_width tells the caller W.
  */
 #include <math.h>
 #include "rths_glue.h"
+
+#ifndef RTHS_CTRL_TRACE
+#define RTHS_CTRL_TRACE 0
+#endif
 
 #define RTHS_NX 11
 #define RTHS_FULL_SCALE 3.8
@@ -55,11 +63,18 @@ double rths_da(rths_conv *cv, double v)
     return v;
 }
 
+/* The width of a row of trace_out (0: the controller records nothing). */
+RTHS_EXPORT long rths_trace_width(void)
+{
+    return RTHS_CTRL_TRACE;
+}
+
 /*
  * One run of n samples. Ad: 11 x 11, Bd: 11 x 4 (row-major); ag: n + 1 samples; nx, nf: n.
  * par = {m_e, c_e, k_e, capacity}; acc: floor acceleration on [X[0..5], f_used, ag].
  * Outputs (n each; y: n x 3, va: n x 2): floor displacements, x_m, F, u, the specimen floor's
  * velocity and acceleration.
+ * trace_out: n x RTHS_CTRL_TRACE values (may be NULL; unused when the width is 0).
  * info = {A/D clips, D/A clips, first sample with |F| >= capacity (-1: none),
  *         first non-finite sample (-1: none)}.
  * Returns the number of samples recorded (n, or fewer when the loop stopped at a
@@ -69,7 +84,7 @@ RTHS_EXPORT long rths_run(long n, const double *Ad, const double *Bd, const doub
                           const double *nx, const double *nf, int ideal, int quantize,
                           int floor_index, const double *par, const double *acc,
                           double *y_out, double *xm_out, double *f_out, double *u_out,
-                          double *va_out, long *info)
+                          double *va_out, long *info, double *trace_out)
 {
     double X[RTHS_NX] = {0.0};
     double next[RTHS_NX];
@@ -105,6 +120,13 @@ RTHS_EXPORT long rths_run(long n, const double *Ad, const double *Bd, const doub
         }
         xm = xe + nx[k];
         u = ideal ? 0.0 : rths_ctrl_step(&state, &cv, y, v, a, xm);
+#if RTHS_CTRL_TRACE > 0
+        if (trace_out != NULL && !ideal) {
+            rths_ctrl_trace(&state, trace_out + (long)RTHS_CTRL_TRACE * k);
+        }
+#else
+        (void)trace_out;
+#endif
         y_out[3 * k] = X[0];
         y_out[3 * k + 1] = X[1];
         y_out[3 * k + 2] = X[2];

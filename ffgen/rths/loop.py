@@ -5,7 +5,9 @@ controller sees y^(floor)_k (with its velocity and acceleration, for controllers
 them) and x_m,k = x_e,k + n_x,k; the command u_k and the force measured
 one sample earlier, f_m,k-1 = F_{k-1} + n_f,k-1, are held over the step while the ground
 acceleration goes linearly from ag_k to ag_k+1. The ideal transfer system has x_e = y at
-every instant and the force that motion implies, F = m_e y'' + c_e y' + k_e y.
+every instant and the force that motion implies, F = m_e y'' + c_e y' + k_e y. An
+adaptive controller's glue also records its theta and counts after every step (``trace``,
+n x (terms + 2), None for other controllers).
 """
 
 from __future__ import annotations
@@ -103,12 +105,18 @@ def run_python(code, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity
         X = Ad @ X + Bd @ w
         f_used = force + nf_list[k]
     recorded = k + 1 if bad >= 0 else n
+    trace = getattr(step, "trace", None)  # an adaptive controller's theta and counts
+    if trace is not None and not ideal:
+        trace = np.frombuffer(trace, dtype=float).reshape(-1, step.width)[:recorded]
+    else:
+        trace = None
     return {
         "y": y_out[:recorded],
         "xm": xm_out[:recorded],
         "force": f_out[:recorded],
         "u": u_out[:recorded],
         "va": va_out[:recorded],
+        "trace": trace,
         "ad_clips": conv.ad_clips,
         "da_clips": conv.da_clips,
         "over": over,

@@ -32,7 +32,7 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from fractions import Fraction
 
 import numpy as np
@@ -105,6 +105,16 @@ class Parameters:
 
     def to_dict(self) -> dict:
         return {"a3": self.a3, "beta1": self.beta1, "beta2": self.beta2, "k_e": self.k_e}
+
+    def scaled(self, **factors) -> Parameters:
+        """These parameters with some multiplied by factors: ``NOMINAL.scaled(k_e=0.5)``."""
+        unknown = sorted(set(factors) - set(self.to_dict()))
+        if unknown:
+            raise RTHSError(
+                f"unknown plant parameter(s) {', '.join(unknown)}; "
+                "choose among a3, beta1, beta2, k_e"
+            )
+        return replace(self, **{k: getattr(self, k) * v for k, v in factors.items()})
 
 
 NOMINAL = Parameters()

@@ -40,7 +40,8 @@ long rths_run(long n, const double *Ad, const double *Bd, const double *ag,
               const double *nx, const double *nf, int ideal, int quantize,
               int floor_index, const double *par, const double *acc,
               double *y_out, double *xm_out, double *f_out, double *u_out, double *va_out,
-              long *info);
+              long *info, double *trace_out);
+long rths_trace_width(void);
 """
 
 _LOCK = threading.Lock()
@@ -105,8 +106,8 @@ class NativeLoop:
         self._ffi, self._lib, self.path = ffi, lib, path
 
     def run(self, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity: float):
-        """Arrays (y n x 3, x_m, F, u, va n x 2), the converter counts and the failure
-        indices."""
+        """Arrays (y n x 3, x_m, F, u, va n x 2, the controller's trace n x W or None), the
+        converter counts and the failure indices."""
         n = nx.size
         ffi = self._ffi
         y, va = np.zeros((n, 3)), np.zeros((n, 2))
@@ -115,6 +116,8 @@ class NativeLoop:
             np.zeros(4, dtype=np.int64) if ffi.sizeof("long") == 8 else np.zeros(4, dtype=np.int32)
         )
         par = np.array([model.m_e, model.c_e, model.k_e, capacity])
+        width = int(self._lib.rths_trace_width())
+        trace = np.zeros((n, width)) if width and not ideal else None
         inputs = [
             np.ascontiguousarray(a, dtype=float)
             for a in (model.Ad, model.Bd, ag, nx, nf, par, model.acc)
@@ -134,6 +137,7 @@ class NativeLoop:
             buf(u),
             buf(va),
             ffi.from_buffer("long[]", info),
+            ffi.NULL if trace is None else buf(trace),
         )
         return {
             "y": y[:recorded],
@@ -141,6 +145,7 @@ class NativeLoop:
             "force": force[:recorded],
             "u": u[:recorded],
             "va": va[:recorded],
+            "trace": None if trace is None else trace[:recorded],
             "ad_clips": int(info[0]),
             "da_clips": int(info[1]),
             "over": int(info[2]),

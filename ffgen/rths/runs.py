@@ -116,6 +116,15 @@ def run_task(task: Task) -> dict:
         capacity=CAPACITY_N,
     )
     record["saturation"] = {"ad": raw["ad_clips"], "da": raw["da_clips"]}
+    trace = raw.get("trace")  # an adaptive controller: theta, updates, clipped per sample
+    theta = None if trace is None else trace[:, :-2]
+    if trace is not None:
+        last = trace[-1] if len(trace) else [0.0, 0.0]
+        record["adaptive"] = {
+            "updates": int(last[-2]),
+            "clipped": int(last[-1]),
+            "theta_end": [float(v) for v in theta[-1]] if len(theta) else None,
+        }
     force = raw["force"]
     if raw["bad"] >= 0:
         record.update(
@@ -145,4 +154,6 @@ def run_task(task: Task) -> dict:
             "va": raw["va"],
             "floor": model.floor,
         }
+        if theta is not None:
+            record["traces"]["theta"] = theta
     return record

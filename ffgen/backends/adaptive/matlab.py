@@ -1,0 +1,70 @@
+"""The S-function and MEX gateway of an adaptive feedforward (they call its C, target ``c``).
+
+``<name>_sfun.c``: a Simulink Level-2 S-function with one input port per input (x, x', x''
+up to ``given``, then the measured x_m), one output u, the state in DWork (no static data);
+``<name>_mex.c``: ``u = <name>_mex(x, ..., xm)`` over vectors, ``[u, theta] = ...`` with
+theta after each sample. Each comes with its ``build_<name>_<kind>.m``.
+"""
+
+from __future__ import annotations
+
+from ffgen.backends.adaptive.python import argument_names
+from ffgen.backends.base import (
+    c_double,
+    comment_lines,
+    matlab_context,
+    render_template,
+    rewrap_comments,
+)
+
+__all__ = ["render_matlab", "TEMPLATES"]
+
+TEMPLATES = (
+    "adaptive_matlab/sfun.c.j2",
+    "adaptive_matlab/mex.c.j2",
+    "adaptive_matlab/build.m.j2",
+    "mex/build_body.m.j2",
+)
+
+_PORT_DOCS = {
+    "x": "desired displacement x",
+    "x_d1": "x' (from the integrator)",
+    "x_d2": "x'' (from the integrator)",
+    "xm": "measured displacement x_m",
+}
+
+
+def render_matlab(adf, kinds) -> dict:
+    """``{file: text}`` for ``kinds`` among "sfunction" and "mex"."""
+    args = argument_names(adf)
+    files = {}
+    for kind, template, what in (
+        ("sfun", "adaptive_matlab/sfun.c.j2", "the Simulink Level-2 C MEX S-function"),
+        ("mex", "adaptive_matlab/mex.c.j2", "the MEX gateway"),
+    ):
+        if ("sfunction" if kind == "sfun" else "mex") not in kinds:
+            continue
+        ctx = matlab_context(adf, "double", template)
+        name = ctx["name"]
+        ctx.update(
+            dt=c_double(adf.dt),
+            ports=[{"doc": _PORT_DOCS[a]} for a in args],
+            args=", ".join(args),
+            n_args=len(args),
+            call=", ".join(f"in[{i}]" for i in range(len(args)))
+            if kind == "sfun"
+            else ", ".join(f"in[{i}][i]" for i in range(len(args))),
+        )
+        files[f"{name}_{kind}.c"] = rewrap_comments(render_template(template, **ctx))
+        build = "adaptive_matlab/build.m.j2"
+        files[f"build_{name}_{kind}.m"] = rewrap_comments(
+            render_template(
+                build,
+                name=name,
+                kind=kind,
+                what=what,
+                banner=comment_lines(adf, build),
+                sources=[f"{name}_{kind}.c", f"{name}.c"],
+            )
+        )
+    return files

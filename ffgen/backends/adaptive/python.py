@@ -1,0 +1,94 @@
+"""The Python module of an adaptive feedforward: ``<name>.py``, standard library only.
+
+Its ``Controller`` runs the step of :class:`ffgen.analysis.adaptive.AdaptiveRunner` with the
+design's numbers as literals, in the same order of operations as the generated C (explicit
+left-to-right sums from 0.0, the clips as Python's ``min``/``max`` evaluate them), so the
+commands and coefficients agree with the reference and the C to rounding.
+"""
+
+from __future__ import annotations
+
+from ffgen.analysis import adaptive
+from ffgen.backends.base import banner_lines, render_template, wrap
+from ffgen.backends.python import py_float
+
+__all__ = ["render_python", "TEMPLATE", "TEMPLATES", "argument_names"]
+
+TEMPLATE = "adaptive_python/module.py.j2"
+TEMPLATES = (TEMPLATE,)
+
+
+def argument_names(adf) -> list[str]:
+    """The step's arguments: x, x_d1, x_d2 (up to ``given``) then xm."""
+    return ["x"] + [f"x_d{k}" for k in range(1, adf.given + 1)] + ["xm"]
+
+
+def _tuple(name: str, values) -> list[str]:
+    """``NAME = (v0, v1,)`` within 100 columns."""
+    text = ", ".join(py_float(v) for v in values) + ",)"
+    return wrap(text, f"{name} = (", " " * (len(name) + 4))
+
+
+def _nested(name: str, rows) -> list[str]:
+    lines = [f"{name} = ("]
+    for values in rows:
+        lines += wrap(", ".join(py_float(v) for v in values) + ",),", "    (", "     ")
+    return lines + [")"]
+
+
+def _constants(adf) -> list[str]:
+    order = len(adf.filter_a) - 1
+    lines = [
+        f"N_TERMS = {len(adf.orders)}",
+        f"N_ADAPT = {len(adf.adapt)}",
+        f"N_HX = {len(adf.ff_weights[0])}  # history of x^(GIVEN), newest first",
+        f"N_FILTER = {max(order, 1)}  # F's past outputs",
+        f"N_HXF = {max((len(w) for w in adf.reg_weights), default=1)}  # F(x_m) history",
+        f"WARMUP = {adf.warmup}",
+    ]
+    lines += _tuple("THETA0", adf.theta0) + _tuple("SCALE", adf.scale)
+    lines += _tuple("LOWER", adf.lower) + _tuple("UPPER", adf.upper)
+    lines += _nested("FF_DIRECT", adf.ff_direct) + _nested("FF_WEIGHTS", adf.ff_weights)
+    lines += _nested("REG_WEIGHTS", adf.reg_weights) + _tuple("FILTER_A", adf.filter_a)
+    scalars = [
+        ("FILTER_GAIN", sum(adf.filter_a), "FILTER_A(1), summed as the reference does"),
+        ("P0", adf.p0, "RLS initial covariance and variance bound (normalized)"),
+        ("FORGETTING", adf.forgetting, "RLS forgetting factor"),
+        ("GAIN", adf.gain, "normalized-gradient gain"),
+        ("EPS", adaptive.GRADIENT_EPS, "keeps the normalizations finite at rest"),
+        ("DEAD_ZONE", adf.dead_zone, "no update for |e| <= DEAD_ZONE"),
+        ("U_MAX", adf.u_max, "command bound"),
+    ]
+    lines += [f"{n} = {py_float(v)}  # {doc}" for n, v, doc in scalars]
+    lines += [
+        f"SQRT_ITERATIONS = {adaptive.SQRT_ITERATIONS}",
+        f"BIG = {py_float(2.0**64)}  # 2^64",
+        f"SMALL = {py_float(2.0**-64)}  # 2^-64",
+        f"DBL_MAX = {py_float(1.7976931348623157e308)}",
+    ]
+    return lines
+
+
+def render_python(adf) -> dict:
+    """``{"<name>.py": text}`` of an :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`."""
+    args = argument_names(adf)
+    inputs = args[:-1]
+    ctx = {
+        "banner": banner_lines(adf, TEMPLATE),
+        "name": adf.name,
+        "fs": py_float(adf.fs),
+        "given": adf.given,
+        "inputs": repr(tuple(adf.inputs)),
+        "inputs_text": ", ".join(inputs),
+        "top": inputs[-1],
+        "law": adf.law,
+        "orders": repr(tuple(adf.orders)),
+        "adapted": repr(tuple(adf.adapted)),
+        "constants": _constants(adf),
+        "step_args": ", ".join(args),
+        "given_list": ", ".join(f"float({a})" for a in inputs),
+        "xm_doc": f"inputs {', '.join(inputs)}, measured displacement xm",
+        "process_args": ", ".join(a + "s" for a in args),
+        "example_args": ", ".join("0.0" for _ in args),
+    }
+    return {f"{adf.name}.py": render_template(TEMPLATE, **ctx)}
