@@ -1,9 +1,9 @@
-"""Controllers for the noisy, quantised RTHS benchmark loop: targets and predictions.
+"""Controllers for the noisy, quantized RTHS benchmark loop: targets and predictions.
 
 For each ground motion (El Centro, Kobe, Morgan Hill, x 0.4) and case 1-4: the benchmark's
 sample controller, the ideal transfer system and ``auto`` (ffgen.rths.auto: candidates
 designed on the nominal plant, chosen from predicted J2 and J4), on the nominal plant plus
-20 perturbed plants of Table 2, noise and 18-bit quantisation on.
+20 perturbed plants of Table 2, noise and 18-bit quantization on.
 
 Targets (El Centro, every case): nominal J2 <= 1.2 x J2_ideal, J4 <= 1.3 x J4_ideal,
 J1 <= 0.5 ms; over the 20 perturbed plants worst J2 <= 1.5 x J2_ideal and no failed run.

@@ -176,3 +176,19 @@ def test_bad_tuning_is_refused(kwargs, words):
 def test_plant_with_zeros_is_refused():
     with pytest.raises(DesignError, match="all-pole"):
         design_adaptive("1.6e7*(s+300)/((s+151.7)*(s^2+250.4*s+1.061e5))", FS)
+
+
+def test_rls_stays_bounded_on_a_long_switching_track():
+    """P is kept exactly symmetric: without it, rounding makes P lose definiteness after
+    some 40000 steps of the pulse and theta bursts to its bounds (measured: 71 % RMS error
+    over 20-30 s, against 1.9 % with it)."""
+    x = blwn((0, 5), 2.54e-4, 30.0, seed=0, fs=FS)
+    adf = design_adaptive("avgA", FS, law="rls", forgetting=0.999, p0=0.1, filter_hz=600.0)
+    run = simulate_tracking(adf, "0.0A", x, FS, pulse=("2.5A", 0.5, 0.5))
+    late = slice(int(20 * FS), None)
+    adaptive = np.sqrt(np.mean(run.error[late] ** 2) / np.mean(x[late] ** 2))
+    fixed_run = simulate_tracking(
+        design("avgA", fs=FS, accuracy=2), "0.0A", x, FS, pulse=("2.5A", 0.5, 0.5)
+    )
+    fixed = np.sqrt(np.mean(fixed_run.error[late] ** 2) / np.mean(x[late] ** 2))
+    assert adaptive < fixed

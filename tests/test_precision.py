@@ -1,5 +1,5 @@
 """Precision report: figures against independent computations (the paper's Eq. 34 in exact
-arithmetic, Parseval on a frequency grid, simulated A/D quantisation) and the rounding model
+arithmetic, Parseval on a frequency grid, simulated A/D quantization) and the rounding model
 against real float32 / float64 / long-double computations with numpy."""
 
 import json
@@ -86,8 +86,8 @@ def test_unstable_denominator_reported_unbounded():
     assert "UNSTABLE" in "\n".join(report.lines())
 
 
-def test_lsb_and_quantisation_noise_by_simulation():
-    """An 18-bit A/D over +-3.8 V at 0.1524/3.8 m/V has an LSB of 0.3048/2^18 m; quantising a
+def test_lsb_and_quantization_noise_by_simulation():
+    """An 18-bit A/D over +-3.8 V at 0.1524/3.8 m/V has an LSB of 0.3048/2^18 m; quantizing a
     displacement with it and filtering gives the predicted command noise RMS."""
     options = PrecisionOptions()
     assert options.lsb_m == pytest.approx(0.3048 / 2**18, rel=1e-15)

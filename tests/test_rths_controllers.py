@@ -1,4 +1,4 @@
-"""Controllers for the noisy, quantised benchmark loop: derivative sources in the loop, the
+"""Controllers for the noisy, quantized benchmark loop: derivative sources in the loop, the
 linear loop's stability, predictions against runs, and ``--controller auto``."""
 
 import json

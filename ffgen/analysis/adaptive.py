@@ -526,9 +526,12 @@ class AdaptiveRunner:
             for i in range(na):
                 self.rel[idx[i]] += gain[i] * e
             lam = adf.forgetting
+            # the upper triangle, mirrored: P stays exactly symmetric (rounding would make it
+            # drift apart and, after some 40000 steps of a switching plant, lose definiteness)
             for i in range(na):
-                for j in range(na):
+                for j in range(i, na):
                     P[i][j] = (P[i][j] - gain[i] * pphi[j]) / lam
+                    P[j][i] = P[i][j]
             # bound each variance by p0 (P <- D P D, D diagonal, stays positive definite): a
             # direction the signal does not excite cannot take the gain of those it does
             # (P_ii <= p0 gives d_ii = 1 without a root: the generated C has no libm)

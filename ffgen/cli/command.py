@@ -66,7 +66,7 @@ def register(sub) -> None:
         "--da-bits",
         type=int,
         metavar="N",
-        help="D/A that plays the command: quantisation interval 2^-N (1-32)",
+        help="D/A that plays the command: quantization interval 2^-N (1-32)",
     )
     p.add_argument(
         "--da-range",

@@ -101,7 +101,7 @@ def register(subparsers) -> None:
     p.add_argument(
         "--no-quantization",
         action="store_true",
-        help="converters clip to +-3.8 but do not quantise",
+        help="converters clip to +-3.8 but do not quantize",
     )
     p.add_argument("--seed", type=_count, default=0, help="seed of plants and noise (default 0)")
     p.add_argument(

@@ -228,7 +228,7 @@ def evaluate(
     intensity : float
         Scale of the ground acceleration (the benchmark's 0.4).
     noise, quantization : bool
-        Sensor noise; 18-bit quantisation of the converters (their +-3.8 clipping stays).
+        Sensor noise; 18-bit quantization of the converters (their +-3.8 clipping stays).
     seed : int
         Seeds the perturbed plants and each run's noise.
     perturbed : int

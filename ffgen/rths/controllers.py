@@ -4,7 +4,7 @@ Every linear filter of a controller is a :class:`~ffgen.derive.feedforward.Discr
 at 4096 Hz and runs as the code ffgen emits for it: the C of :mod:`ffgen.backends.c` (and of
 :mod:`ffgen.backends.lqg` for the LQG), compiled into the loop, or the Python module of
 :mod:`ffgen.backends.python`. A small glue (C, and the same steps in Python) wires the filters
-and the benchmark's 18-bit converters (``AD``: clip then quantise; ``DA``: quantise then clip):
+and the benchmark's 18-bit converters (``AD``: clip then quantize; ``DA``: quantize then clip):
 
 ``sample`` (the benchmark's, reproduces its Table 3)
     ``y1 = AD(y); yp = DA(G_T y1); e = AD(yp - x_m); u = DA(G_C e)`` with the phase lead

@@ -26,7 +26,7 @@
 
 #define RTHS_NX 11
 #define RTHS_FULL_SCALE 3.8
-#define RTHS_STEPS_PER_UNIT 262144.0 /* 2^18: the quantisation interval is 1 / 2^18 */
+#define RTHS_STEPS_PER_UNIT 262144.0 /* 2^18: the quantization interval is 1 / 2^18 */
 
 #if defined(__GNUC__)
 #define RTHS_EXPORT __attribute__((visibility("default")))
@@ -40,7 +40,7 @@ static double rths_quantize(double v)
     return copysign(floor(fabs(v) * RTHS_STEPS_PER_UNIT + 0.5) / RTHS_STEPS_PER_UNIT, v);
 }
 
-/* A/D: clip to +-3.8, then quantise. */
+/* A/D: clip to +-3.8, then quantize. */
 double rths_ad(rths_conv *cv, double v)
 {
     if (v > RTHS_FULL_SCALE || v < -RTHS_FULL_SCALE) {
@@ -50,7 +50,7 @@ double rths_ad(rths_conv *cv, double v)
     return cv->quantize ? rths_quantize(v) : v;
 }
 
-/* D/A: quantise, then clip to +-3.8 (a NaN passes, so the loop sees it). */
+/* D/A: quantize, then clip to +-3.8 (a NaN passes, so the loop sees it). */
 double rths_da(rths_conv *cv, double v)
 {
     if (cv->quantize) {

@@ -41,7 +41,7 @@ class Converters:
         return math.copysign(math.floor(abs(v) * STEPS_PER_UNIT + 0.5) / STEPS_PER_UNIT, v)
 
     def ad(self, v: float) -> float:
-        """Clip to +-3.8, then quantise."""
+        """Clip to +-3.8, then quantize."""
         if v > FULL_SCALE or v < -FULL_SCALE:
             self.ad_clips += 1
             v = FULL_SCALE if v > 0.0 else -FULL_SCALE

@@ -29,7 +29,7 @@ def text_table(bench) -> str:
     head = (
         f"RTHS benchmark: {s['frame']} (specimen at floor {s['specimen_floor']}), "
         f"{s['motion']} x {s['intensity']:g}, noise {'on' if s['noise'] else 'off'}, "
-        f"quantisation {'on' if s['quantization'] else 'off'}, seed {s['seed']}, "
+        f"quantization {'on' if s['quantization'] else 'off'}, seed {s['seed']}, "
         f"{s['steps']} steps at {s['fs']:g} Hz"
     )
     cols = [
