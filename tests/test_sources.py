@@ -91,16 +91,15 @@ def test_plant_with_zeros_is_refused():
         design_sources(Plant.from_string("(s + 5)/(s^3 + 2*s^2 + 3*s + 1)"), 100.0)
 
 
-def test_parts_are_emitted_one_filter_per_input():
+def test_the_loop_runs_one_multi_input_controller():
     src = design_sources(PLANT, FS, given=2, accuracy=2, lead="1/2", name="src2")
     assert isinstance(src, SourcedFeedforward) and src.inputs == ("x", "x'", "x''")
     code = build_code(rths.feedforward(src, "pi"))
-    assert code.structure == "src+pi"
-    assert set(code.parts) == {"ff0", "ff1", "ff2", "fbpi"}
-    for k in range(3):
-        assert f"rths_ff_d{k}.c" in code.c_files
+    assert code.structure == "src+pi" and code.inputs == (0, 1, 2)
+    assert set(code.parts) == {"src", "fbpi"} and "rths_src.c" in code.c_files
     glue = code.c_files["rths_glue.c"]
     assert "rths_ad(cv, v)" in glue and "rths_ad(cv, a)" in glue
+    assert "rths_src_step(&s->src, xd, vd, ad)" in glue
     lone = build_code(rths.feedforward(design_sources(PLANT, FS, given=1)))
     assert "rths_ad(cv, a)" not in lone.c_files["rths_glue.c"]  # x'' is not read
 

@@ -11,8 +11,8 @@ takes those from that one:
 
 with g the highest derivative given and BDM_k the backward-difference stencil of derivative k
 (accuracy p). Each input gets one FIR (:class:`~ffgen.derive.feedforward.DiscreteFeedforward`),
-the controller is their sum (:class:`SourcedFeedforward`), so every single-input code generator
-emits it: one filter per input, summed by the caller. The weights are exact (SymPy Rationals)
+the controller is their sum (:class:`SourcedFeedforward`); every code generator emits it as one
+controller with one argument per input. The weights are exact (SymPy Rationals)
 with closed forms in the model coefficients a_k, b_0 and dt.
 
 Examples

@@ -241,10 +241,11 @@ class ControllerCode:
 
     ``c_files``: ffgen's emitted C of every filter plus ``rths_glue.h``/``rths_glue.c``;
     ``py_modules``: ffgen's emitted Python module of every filter; ``parts``: the role of each
-    filter ("lead", "pi", "ff", "ff0".."ff2", "fbpi", "lqg") -> module name; ``structure``:
+    filter ("lead", "pi", "ff", "src", "fbpi", "lqg") -> module name; ``structure``:
     "sample", "ideal", "ff" (one input) or "src" (derivative sources) with the feedback
     ("ff", "ff+pi", "ff+lqg", "src", "src+pi", "src+lqg"), or "adapt" (an adaptive
-    feedforward: :mod:`ffgen.backends.adaptive`'s C and Python).
+    feedforward: :mod:`ffgen.backends.adaptive`'s C and Python); ``inputs``: the derivatives
+    the feedforward reads (x: 0, x': 1, x'': 2), in its arguments' order.
     """
 
     label: str
@@ -252,6 +253,7 @@ class ControllerCode:
     c_files: dict
     py_modules: dict
     parts: dict
+    inputs: tuple = (0,)
 
     @property
     def key(self) -> str:
@@ -273,9 +275,9 @@ def _filters(ctrl: Controller) -> dict:
         return {}
     ff = ctrl.feedforward
     if isinstance(ff, SourcedFeedforward):
-        parts = {
-            f"ff{k}": _light(p).with_name(f"rths_ff_d{k}") for k, p in zip(ff.derivatives, ff.parts)
-        }
+        # one multi-input controller: ffgen's C and Python of the whole design
+        light = replace(ff, parts=tuple(_light(p) for p in ff.parts))
+        parts = {"src": light.with_name("rths_src")}
     else:
         parts = {"ff": _light(ff).with_name("rths_ff")}
     if ctrl.feedback == "pi":
@@ -314,5 +316,6 @@ def build_code(ctrl: Controller) -> ControllerCode:
         py_modules["rths_lqg"] = files.pop("rths_lqg.py")
         c_files.update(files)
         parts["lqg"] = "rths_lqg"
-    c_files["rths_glue.h"], c_files["rths_glue.c"] = c_glue(structure, parts)
-    return ControllerCode(ctrl.label, structure, c_files, py_modules, parts)
+    inputs = ctrl.feedforward.derivatives if base == "src" else (0,)
+    c_files["rths_glue.h"], c_files["rths_glue.c"] = c_glue(structure, parts, inputs=inputs)
+    return ControllerCode(ctrl.label, structure, c_files, py_modules, parts, inputs)

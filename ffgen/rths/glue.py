@@ -2,17 +2,17 @@
 the same steps in Python.
 
 Every filter is ffgen's emitted code for one :class:`~ffgen.derive.feedforward.DiscreteFeedforward`
-(a role -> module name in ``parts``). The glue's step sees, per sample, the desired
-displacement ``y``, the velocity ``v`` and acceleration ``a`` of the same floor from the
-integrator, and the measured displacement ``xm``:
+or :class:`~ffgen.derive.sources.SourcedFeedforward` (a role -> module name in ``parts``).
+The glue's step sees, per sample, the desired displacement ``y``, the velocity ``v`` and
+acceleration ``a`` of the same floor from the integrator, and the measured displacement ``xm``:
 
 ``sample``
     ``y1 = AD(y); yp = DA(lead(y1)); e = AD(yp - xm); u = DA(u + pi(e))``.
 ``ff`` (one input)
     ``xd = AD(y); u = DA(ff(xd) + u_fb)``.
-``src`` (derivative sources: a multi-input FIR is the sum of single-input FIRs)
-    ``xd = AD(y); vd = AD(v); ad = AD(a); u = DA(ff0(xd) + ff1(vd) + ff2(ad) + u_fb)``, each
-    input with its own converter and only the inputs the controller has.
+``src`` (derivative sources: ffgen's multi-input controller, one call)
+    ``xd = AD(y); vd = AD(v); ad = AD(a); u = DA(src(xd, vd, ad) + u_fb)``, each input with its
+    own converter and only the inputs the controller has (``inputs``: their derivatives).
 feedback ``+pi`` / ``+lqg`` on ``xq = AD(xm)``
     ``u_fb = u_fb + fbpi(xd - xq)`` (a PI in incremental form) or ``lqg(xd, xq)``.
 
@@ -22,7 +22,7 @@ feedback ``+pi`` / ``+lqg`` on ``xq = AD(xm)``
     counts of updates and clipped commands (the trace: N_TERMS + 2 values a sample; the C
     glue defines ``RTHS_CTRL_TRACE`` and ``rths_ctrl_trace`` for the kernel).
 
-Roles: "lead", "pi", "ff" (x), "ff0", "ff1", "ff2" (x, x', x''), "fbpi", "lqg", "adapt".
+Roles: "lead", "pi", "ff" (x), "src" (x and some of x', x''), "fbpi", "lqg", "adapt".
 """
 
 from __future__ import annotations
@@ -30,16 +30,14 @@ from __future__ import annotations
 import types
 from array import array
 
-__all__ = ["c_glue", "python_step", "load_python_module", "FF_INPUTS"]
+__all__ = ["c_glue", "python_step", "load_python_module"]
 
-FF_INPUTS = {"ff": 0, "ff0": 0, "ff1": 1, "ff2": 2}
-"""Feedforward role -> the derivative it reads."""
 _AD_NAMES = ("xd", "vd", "ad")
 _RAW = ("y", "v", "a")
 
 
-def _ff_roles(parts: dict) -> list:
-    return [r for r in ("ff", "ff0", "ff1", "ff2") if r in parts]
+def _ff_role(parts: dict) -> str:
+    return "src" if "src" in parts else "ff"
 
 
 def _adapt_c(name: str, given: int):
@@ -60,7 +58,7 @@ def _adapt_c(name: str, given: int):
     return f"{name}_state adapt;", [f"{name}_init(&s->adapt);"], step, trace
 
 
-def _lines(structure: str, parts: dict):
+def _lines(structure: str, parts: dict, inputs=(0,)):
     """(members, init lines, step lines) of the glue's C."""
     if structure == "ideal":
         return (
@@ -83,19 +81,17 @@ def _lines(structure: str, parts: dict):
                 "return rths_da(cv, s->u);",
             ],
         )
-    roles = _ff_roles(parts)
+    role = _ff_role(parts)
     feedback = structure.partition("+")[2]
-    members = [f"{parts[r]}_state {r};" for r in roles]
-    init = [f"{parts[r]}_init(&s->{r});" for r in roles]
-    used = sorted({FF_INPUTS[r] for r in roles} | {0})
+    members = [f"{parts[role]}_state {role};"]
+    init = [f"{parts[role]}_init(&s->{role});"]
+    used = sorted(set(inputs) | {0})
     step = [f"double {_AD_NAMES[k]} = rths_ad(cv, {_RAW[k]});" for k in used]
     unused = [_RAW[k] for k in range(3) if k not in used] + ([] if feedback else ["xm"])
     if unused:
         step.append(" ".join(f"(void){name};" for name in unused))
-    # one statement per filter: the sum runs left to right, as in the Python glue
-    for i, r in enumerate(roles):
-        call = f"{parts[r]}_step(&s->{r}, {_AD_NAMES[FF_INPUTS[r]]})"
-        step.append(f"double uff = {call};" if i == 0 else f"uff = uff + {call};")
+    args = ", ".join(_AD_NAMES[k] for k in inputs)
+    step.append(f"double uff = {parts[role]}_step(&s->{role}, {args});")
     if feedback == "pi":
         members.append(f"{parts['fbpi']}_state fbpi; double ufb;")
         init += [f"{parts['fbpi']}_init(&s->fbpi);", "s->ufb = 0.0;"]
@@ -116,14 +112,15 @@ def _lines(structure: str, parts: dict):
     return " ".join(members), init, step
 
 
-def c_glue(structure: str, parts: dict, given: int = 0):
+def c_glue(structure: str, parts: dict, given: int = 0, inputs=(0,)):
     """``rths_glue.h`` and ``rths_glue.c`` for ``structure`` and the filters ``parts``
-    (``given``: the highest derivative an ``adapt`` controller reads)."""
+    (``given``: the highest derivative an ``adapt`` controller reads; ``inputs``: the
+    derivatives a ``src`` controller reads, in its arguments' order)."""
     trace_lines = []
     if structure == "adapt":
         members, init, step, trace_lines = _adapt_c(parts["adapt"], given)
     else:
-        members, init, step = _lines(structure, parts)
+        members, init, step = _lines(structure, parts, inputs)
     includes = "".join(f'#include "{name}.h"\n' for name in parts.values())
     signature = (
         "double rths_ctrl_step(rths_ctrl_state *s, rths_conv *cv, double y, double v, "
@@ -203,9 +200,9 @@ def python_step(code, conv):
             return da(acc[0])
 
         return sample_step
-    roles = _ff_roles(code.parts)
-    steps = [(mods[r].step, FF_INPUTS[r]) for r in roles]
-    used = sorted({k for _, k in steps} | {0})
+    ff_step = mods[_ff_role(code.parts)].step
+    inputs = code.inputs
+    used = sorted(set(inputs) | {0})
     feedback = code.structure.partition("+")[2]
     fb = mods["fbpi"].step if feedback == "pi" else mods["lqg"].step if feedback else None
     held = [0.0]
@@ -215,12 +212,7 @@ def python_step(code, conv):
         conv_in = [0.0, 0.0, 0.0]
         for k in used:
             conv_in[k] = ad(raw[k])
-        uff = 0.0
-        first = True
-        for f, k in steps:
-            term = f(conv_in[k])
-            uff = term if first else uff + term
-            first = False
+        uff = ff_step(*[conv_in[k] for k in inputs])
         if feedback == "pi":
             xd, xq = conv_in[0], ad(xm)
             held[0] = held[0] + fb(xd - xq)
