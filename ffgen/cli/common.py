@@ -54,14 +54,23 @@ def nonnegative_float(text: str) -> float:
     return value
 
 
-def _given(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 0 <= value <= MAX_GIVEN:
-        raise argparse.ArgumentTypeError(f"{text!r} must be an integer in 0..{MAX_GIVEN}")
-    return value
+def _integer_in(low: int, high: int):
+    """argparse type: an integer in low..high."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{text!r} must be an integer in {low}..{high}")
+        return value
+
+    return parse
+
+
+_given = _integer_in(0, MAX_GIVEN)
+_bits = _integer_in(1, MAX_BITS)
 
 
 def _lead(text: str) -> str:
@@ -73,16 +82,6 @@ def _lead(text: str) -> str:
     if value < 0:
         raise argparse.ArgumentTypeError(f"{text!r} must be >= 0 samples")
     return text.strip()
-
-
-def _bits(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 1 <= value <= MAX_BITS:
-        raise argparse.ArgumentTypeError(f"{text!r} must be an integer in 1..{MAX_BITS}")
-    return value
 
 
 def _noise_list(text: str) -> tuple:

@@ -9,8 +9,8 @@ commands and coefficients agree with the reference and the C to rounding.
 from __future__ import annotations
 
 from ffgen.analysis import adaptive
-from ffgen.backends.base import banner_lines, render_template, wrap
-from ffgen.backends.python import py_float
+from ffgen.backends.base import banner_lines, render_template
+from ffgen.backends.python import py_float, py_nested, py_tuple
 
 __all__ = ["render_python", "TEMPLATE", "TEMPLATES", "argument_names"]
 
@@ -23,19 +23,6 @@ def argument_names(adf) -> list[str]:
     return ["x"] + [f"x_d{k}" for k in range(1, adf.given + 1)] + ["xm"]
 
 
-def _tuple(name: str, values) -> list[str]:
-    """``NAME = (v0, v1,)`` within 100 columns."""
-    text = ", ".join(py_float(v) for v in values) + ",)"
-    return wrap(text, f"{name} = (", " " * (len(name) + 4))
-
-
-def _nested(name: str, rows) -> list[str]:
-    lines = [f"{name} = ("]
-    for values in rows:
-        lines += wrap(", ".join(py_float(v) for v in values) + ",),", "    (", "     ")
-    return lines + [")"]
-
-
 def _constants(adf) -> list[str]:
     order = len(adf.filter_a) - 1
     lines = [
@@ -46,10 +33,10 @@ def _constants(adf) -> list[str]:
         f"N_HXF = {max((len(w) for w in adf.reg_weights), default=1)}  # F(x_m) history",
         f"WARMUP = {adf.warmup}",
     ]
-    lines += _tuple("THETA0", adf.theta0) + _tuple("SCALE", adf.scale)
-    lines += _tuple("LOWER", adf.lower) + _tuple("UPPER", adf.upper)
-    lines += _nested("FF_DIRECT", adf.ff_direct) + _nested("FF_WEIGHTS", adf.ff_weights)
-    lines += _nested("REG_WEIGHTS", adf.reg_weights) + _tuple("FILTER_A", adf.filter_a)
+    lines += py_tuple("THETA0", adf.theta0) + py_tuple("SCALE", adf.scale)
+    lines += py_tuple("LOWER", adf.lower) + py_tuple("UPPER", adf.upper)
+    lines += py_nested("FF_DIRECT", adf.ff_direct) + py_nested("FF_WEIGHTS", adf.ff_weights)
+    lines += py_nested("REG_WEIGHTS", adf.reg_weights) + py_tuple("FILTER_A", adf.filter_a)
     scalars = [
         ("FILTER_GAIN", sum(adf.filter_a), "FILTER_A(1), summed as the reference does"),
         ("P0", adf.p0, "RLS initial covariance and variance bound (normalized)"),

@@ -31,7 +31,7 @@ from ffgen.derive.naming import check_name
 from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import CodegenError
 
-__all__ = ["render", "py_float", "BACKEND"]
+__all__ = ["render", "py_float", "py_tuple", "py_nested", "BACKEND"]
 
 TEMPLATE = "python/module.py.j2"
 
@@ -48,13 +48,13 @@ def _term(sign: int, value, variable: str) -> str:
     return f"{op} {py_float(abs(value))} * {variable}"
 
 
-def _tuple(name: str, values) -> list[str]:
+def py_tuple(name: str, values) -> list[str]:
     """``NAME = (v0, v1, ...,)`` within 100 columns."""
     text = ", ".join(py_float(v) for v in values) + ",)"
     return wrap(text, f"{name} = (", " " * (len(name) + 4))
 
 
-def _nested(name: str, rows) -> list[str]:
+def py_nested(name: str, rows) -> list[str]:
     """``NAME = (`` one ``(v0, v1, ...,),`` per input ``)``, within 100 columns."""
     lines = [f"{name} = ("]
     for values in rows:
@@ -150,9 +150,9 @@ def _single_context(ff, realization) -> dict:
         "definitions": [
             w for n, t in coeffs.definitions for w in wrap(t, f"#   {n} = ", "#       ")
         ],
-        "b_tuple": _tuple("B", ff.b),
-        "a_tuple": _tuple("A", ff.a),
-        "w_tuple": _tuple("W", num) if diff else None,
+        "b_tuple": py_tuple("B", ff.b),
+        "a_tuple": py_tuple("A", ff.a),
+        "w_tuple": py_tuple("W", num) if diff else None,
         "dc_gain": py_float(dc_gain(ff)),
         "parts": [_part(ff, num, realization)],
         "total": None,
@@ -203,9 +203,9 @@ def _sourced_context(ff, realization) -> dict:
         "na": "(" + "".join(f"{len(i.part.a) - 1}, " for i in inputs).rstrip() + ")",
         "comment_rows": rows,
         "definitions": definitions,
-        "b_tuple": _nested("B", [i.part.b for i in inputs]),
-        "a_tuple": _nested("A", [i.part.a for i in inputs]),
-        "w_tuple": _nested("W", nums) if diff else None,
+        "b_tuple": py_nested("B", [i.part.b for i in inputs]),
+        "a_tuple": py_nested("A", [i.part.a for i in inputs]),
+        "w_tuple": py_nested("W", nums) if diff else None,
         "dc_gain": "(" + ", ".join(py_float(dc_gain(i.part)) for i in inputs) + ",)",
         "parts": parts,
         "total": " + ".join(p["out"] for p in parts),
