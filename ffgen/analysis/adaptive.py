@@ -317,11 +317,11 @@ def design_adaptive(
     if law not in LAWS:
         raise DesignError(f"unknown adaptation law {law!r}; choose rls or gradient")
     forgetting = _number(forgetting, "forgetting factor", 0.0, 1.0)
-    gain = _number(gain, "gradient gain", 0.0)
-    if gain >= 2.0:
+    if isinstance(gain, bool) or not isinstance(gain, (int, float)) or not 0.0 < gain < 2.0:
         raise DesignError(
-            f"gradient gain must be in (0, 2) (the normalized gradient), got {gain!r}"
+            f"gradient gain must be a number in (0, 2) (the normalized gradient), got {gain!r}"
         )
+    gain = float(gain)
     u_max = _number(u_max, "command bound u_max", 0.0)
     lead = _number(lead, "lead (samples)", 0.0, 4.0, low_open=False)
     b0 = plant.num[0]
