@@ -63,6 +63,27 @@ def _mask(run):
     return keep
 
 
+def _reconvergence(run, x, matched_runs, window_s: float = 0.1):
+    """Per segment of the pulse (from a switch to the next): the time after its switch at
+    which the error of Eq. 41 over 0.1 s windows stays within 1.1 x that of the matched
+    design of the active plant, run alone on it over the same windows; 0 when no window
+    fails. Returns (first segment's, median and largest over the segments after SETTLE_S);
+    the segment's length when it never settles."""
+    n, w = run.t.size, int(window_s * FS)
+    edges = [0, *(np.nonzero(np.diff(run.plant_index.astype(int)))[0] + 1), n]
+    times = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        plant, last = int(run.plant_index[a]), 0.0
+        for c in range(a, b - w + 1, w):
+            m = np.zeros(n, bool)
+            m[c : c + w] = True
+            if _eq41(run.error, x, m) > 1.1 * _eq41(matched_runs[plant].error, x, m):
+                last = (c + w - a) / FS
+        times.append((a / FS, last))
+    later = [t for start, t in times if start >= SETTLE_S]
+    return times[0][1], float(np.median(later)), max(later)
+
+
 def table3(band):
     x = blwn(band, 0.000254, 30.0, 0, FS)
     base, other = Plant.builtin("0.0A"), Plant.builtin("2.5A")
@@ -74,12 +95,13 @@ def table3(band):
     m = _mask(fixed)
     segments = [m & (fixed.plant_index == k) for k in (0, 1)]
     rows["fixed avgA"] = [_eq41(fixed.error, x, s) for s in segments] + [_eq41(fixed.error, x, m)]
-    matched = []
+    matched, matched_runs = [], []
     for plant in (base, other):
         run = simulate_tracking(design(plant, fs=FS, method="bdm", accuracy=2), plant, x, FS)
         matched.append(_eq41(run.error, x, run.t >= SETTLE_S))
+        matched_runs.append(run)
     rows["matched BDM2 (alone)"] = matched + [math.nan]
-    conv = {}
+    conv, reach = {}, {}
     laws = (
         ("adaptive gradient", GRADIENT),
         ("adaptive RLS l=0.9999", RLS),
@@ -90,14 +112,25 @@ def table3(band):
         run = simulate_tracking(adf, base, x, FS, pulse=pulse)
         rows[name] = [_eq41(run.error, x, s) for s in segments] + [_eq41(run.error, x, m)]
         conv[name] = convergence_time(run.error, x, FS, 2.0 / PULSE[0])[0]
+        reach[name] = _reconvergence(run, x, matched_runs)
     print(
         f"\nTable 3 setting, BLWN {band[0]}-{band[1]} Hz: RMS error (Eq. 41, %) after "
         f"{SETTLE_S:g} s without {SWITCH_S:g} s after each switch"
     )
-    print(f"{'controller':<22} {'0.0A seg':>9} {'2.5A seg':>9} {'total':>8}  convergence")
+    print(
+        f"{'controller':<22} {'0.0A seg':>9} {'2.5A seg':>9} {'total':>8}  "
+        "convergence  after a switch: first, median, max"
+    )
     for name, (a, b, tot) in rows.items():
-        c = f"{conv[name]:6.2f} s" if name in conv and conv[name] is not None else ""
-        print(f"{name:<22} {a:9.3f} {b:9.3f} {tot:8.3f}  {c}")
+        c = f"{conv[name]:9.2f} s" if conv.get(name) is not None else ""
+        r = "  {:.2f} s, {:.2f} s, {:.2f} s".format(*reach[name]) if name in reach else ""
+        print(f"{name:<22} {a:9.3f} {b:9.3f} {tot:8.3f}  {c:>11}{r}".rstrip())
+    print(
+        "  convergence: ffgen track's definition (analysis.metrics.convergence_time); after a\n"
+        "  switch: until the error over 0.1 s windows stays within 1.1 x the matched design's\n"
+        f"  over the same windows (the first segment, then the segments after {SETTLE_S:g} s;"
+        f" {1 / PULSE[0] * PULSE[1]:g} s: never)"
+    )
     g = rows["adaptive gradient"]
     ok_matched = g[0] <= 1.1 * matched[0] and g[1] <= 1.1 * matched[1]
     ok_fixed = g[2] <= 0.7 * rows["fixed avgA"][2]
