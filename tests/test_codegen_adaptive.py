@@ -8,83 +8,46 @@ import importlib.util
 import math
 import re
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from ffgen.analysis.adaptive import AdaptiveRunner, design_adaptive, newton_sqrt
-from ffgen.analysis.simulate import simulate_tracking
+from ffgen.analysis.adaptive import design_adaptive, newton_sqrt
 from ffgen.backends import adaptive as codegen
 from ffgen.cli import main
-from ffgen.derive.plant import Plant
 from ffgen.errors import CodegenError
 
-FS = 2000.0
-N = 6000
-STRICT = ["-pedantic", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off"]
-SUPPORT = Path(__file__).parent / "support"
 
-CASES = {
-    "grad": {"law": "gradient"},
-    "rls": {"law": "rls"},
-    "rls_given2": {"law": "rls", "given": 2},
-    "clip": {"law": "rls", "u_max": 0.009},
-}
+def _support(module):
+    """A module of tests/support (the tests run with --import-mode=importlib)."""
+    path = Path(__file__).parent / "support" / f"{module}.py"
+    spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
-def run(cmd, **kw):
-    res = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
-    assert res.returncode == 0, f"{' '.join(map(str, cmd))}\n{res.stdout}\n{res.stderr}"
-    return res.stdout
-
-
-def adf_of(case):
-    return design_adaptive("avgA", FS, name=f"ad_{case}", **CASES[case])
+CASES_MODULE = _support("adaptive_cases")
+FS, N, STRICT, SUPPORT, CASES = (
+    CASES_MODULE.FS,
+    CASES_MODULE.N,
+    CASES_MODULE.STRICT,
+    CASES_MODULE.SUPPORT,
+    CASES_MODULE.CASES,
+)
+run, adf_of, reference, rel = (
+    CASES_MODULE.run,
+    CASES_MODULE.adf_of,
+    CASES_MODULE.reference,
+    CASES_MODULE.rel,
+)
 
 
 @pytest.fixture(scope="module")
 def loop():
-    """x (with x', x'' analytic) and x_m from a closed loop: the avgA design adapting on the
-    2.5A plant (ZOH), with sensor noise, so every law has something to learn."""
-    t = np.arange(N) / FS
-    w = 2 * math.pi * 3.0
-    taper = np.minimum(t / 0.5, 1.0)
-    x = 0.01 * np.sin(w * t) * taper
-    run_ = simulate_tracking(
-        design_adaptive("avgA", FS), Plant.builtin("2.5A"), x, FS, noise_std=1e-6, seed=1
-    )
-    # derivatives of the product with the ramp (the ramp's kink only changes x')
-    xd1 = 0.01 * (w * np.cos(w * t) * taper + np.sin(w * t) * (t < 0.5) / 0.5)
-    xd2 = 0.01 * (-(w**2) * np.sin(w * t) * taper + 2 * w * np.cos(w * t) * (t < 0.5) / 0.5)
-    return np.vstack([x, xd1, xd2]), np.asarray(run_.sensor)
-
-
-def reference(adf, xs, xm, x0=0.0, actions=()):
-    """u and theta of AdaptiveRunner; ``actions`` maps a sample to "freeze"/"thaw"/"reset"."""
-    r = AdaptiveRunner(adf)
-    r.reset(x0)
-    act = dict(actions)
-    u, th = [], []
-    for i in range(len(xm)):
-        _act(r, act.get(i), x0)
-        u.append(r.step(list(xs[: adf.given + 1, i]), float(xm[i])))
-        th.append(r.theta)
-    return np.array(u), np.array(th), r
-
-
-def _act(obj, what, x0):
-    if what == "freeze":
-        obj.freeze(True)
-    elif what == "thaw":
-        obj.freeze(False)
-    elif what == "reset":
-        obj.reset(x0)
-
-
-def rel(a, b):
-    return float(np.max(np.abs(np.asarray(a) - b)) / np.max(np.abs(b)))
+    """x, x', x'' and x_m of the closed loop (tests/support/adaptive_cases.py)."""
+    return CASES_MODULE.loop_signals()
 
 
 # -- the text ---------------------------------------------------------------------------------
@@ -249,7 +212,7 @@ def c_run(adf, lib, xs, xm, x0=0.0, actions=()):
     act = dict(actions)
     u, th = [], []
     for i in range(len(xm)):
-        _act(c, act.get(i), x0)
+        CASES_MODULE.act(c, act.get(i), x0)
         u.append(c.step(*xs[: adf.given + 1, i], xm[i]))
         th.append(c.theta())
     return np.array(u), np.array(th)
@@ -415,119 +378,6 @@ def test_powerpc_750_bit_identical(tool, loop, case, tmp_path):
     u_ref, th_ref, _ = reference(adf, xs, xm)
     got = np.array([[float.fromhex(v) for v in line.split()] for line in on_x86.splitlines()])
     assert rel(got[:, 0], u_ref) <= 1e-12 and rel(got[:, 1:], th_ref) <= 1e-12
-
-
-# -- the S-function in a stand-in of Simulink, the MEX gateway in GNU Octave ---------------------
-
-SFUN_HARNESS = """#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include SFUN_SOURCE
-
-/* Plays Simulink for one block: one line of port values per sample, prints u (%a). */
-int main(void)
-{
-    SimStruct S;
-    double in[FFSIM_MAX_PORTS], u = 0.0;
-    int_T i, k;
-    memset(&S, 0, sizeof S);
-    for (i = 0; i < FFSIM_MAX_PORTS; i++) {
-        S.input_ptrs[i][0] = &in[i];
-    }
-    S.output[0] = &u;
-    mdlInitializeSizes(&S);
-    if (ssGetErrorStatus(&S) != NULL) {
-        return 3;
-    }
-    printf("inputs %d\\n", (int) S.n_inputs);
-    for (i = 0; i < S.n_dwork; i++) {
-        S.dwork[i] = calloc((size_t) S.dwork_width[i], sizeof(real_T));
-    }
-    mdlInitializeSampleTimes(&S);
-    mdlInitializeConditions(&S);
-    for (;;) {
-        for (k = 0; k < S.n_inputs; k++) {
-            if (scanf("%lf", &in[k]) != 1) {
-                mdlTerminate(&S);
-                return 0;
-            }
-        }
-        mdlOutputs(&S, 0);
-        mdlOutputs(&S, 0);
-        printf("%a\\n", u);
-        mdlUpdate(&S, 0);
-    }
-}
-"""
-
-
-def _rows(adf, xs, xm) -> str:
-    n_in = adf.given + 1
-    return "".join(
-        " ".join(repr(float(v)) for v in [*xs[:n_in, i], xm[i]]) + "\n" for i in range(len(xm))
-    )
-
-
-@pytest.mark.parametrize("case", ["rls", "rls_given2"])
-def test_sfunction_has_a_port_per_input_and_equals_the_reference(tool, loop, case, tmp_path):
-    gcc = tool("gcc")
-    adf = adf_of(case)
-    xs, xm = loop
-    for name, text in codegen.render(adf, ["sfunction"]).items():
-        (tmp_path / name).write_text(text)
-    (tmp_path / "simulink.c").write_text("/* stand-in: empty */\n")
-    (tmp_path / "cg_sfun.h").write_text("/* stand-in: empty */\n")
-    stand_in = (SUPPORT / "simstruc.h").read_text()
-    (tmp_path / "simstruc.h").write_text(
-        stand_in.replace("#define FFSIM_MAX_PORTS  1", "#define FFSIM_MAX_PORTS  4")
-    )
-    (tmp_path / "harness.c").write_text(SFUN_HARNESS)
-    cmd = [gcc, "-std=c99", *STRICT, "-O2", "-DMATLAB_MEX_FILE"]
-    cmd += [f'-DSFUN_SOURCE="{adf.name}_sfun.c"', f"-I{tmp_path}", "harness.c", f"{adf.name}.c"]
-    run([*cmd, "-o", "harness"], cwd=tmp_path)
-    done = subprocess.run(
-        ["./harness"], cwd=tmp_path, input=_rows(adf, xs, xm), capture_output=True, text=True
-    )
-    assert done.returncode == 0, done.stderr
-    head, *values = done.stdout.split("\n")[:-1]
-    assert head == f"inputs {adf.given + 2}"
-    u_ref, _, _ = reference(adf, xs, xm)  # rest at the first x: 0 here
-    assert rel([float.fromhex(v) for v in values], u_ref) <= 1e-12
-
-
-OCTAVE = """
-build_{name}_mex();
-d = load('in.txt');
-args = num2cell(d, 1);
-[u, theta] = {name}_mex(args{{:}});
-dlmwrite('u.txt', u(:), 'precision', '%.17g');
-dlmwrite('theta.txt', theta, 'precision', '%.17g');
-fid = fopen('errors.txt', 'w');
-try
-  {name}_mex(d(:, 1));
-  fprintf(fid, 'no error\\n');
-catch err
-  fprintf(fid, '%s\\n', err.identifier);
-end
-fclose(fid);
-"""
-
-
-def test_mex_over_vectors_equals_the_reference(tool, loop, tmp_path):
-    octave = shutil.which("octave-cli") or tool("octave")
-    tool("mkoctfile")
-    adf = adf_of("rls")
-    xs, xm = loop
-    for name, text in codegen.render(adf, ["mex"]).items():
-        (tmp_path / name).write_text(text)
-    (tmp_path / "in.txt").write_text(_rows(adf, xs[:, :2000], xm[:2000]))
-    (tmp_path / "drive.m").write_text(OCTAVE.format(name=adf.name))
-    run([octave, "--no-gui", "--quiet", "--eval", "drive"], cwd=tmp_path, timeout=600)
-    u = np.loadtxt(tmp_path / "u.txt")
-    theta = np.loadtxt(tmp_path / "theta.txt", delimiter=",")
-    u_ref, th_ref, _ = reference(adf, xs[:, :2000], xm[:2000])
-    assert rel(u, u_ref) <= 1e-12 and rel(theta, th_ref) <= 1e-12
-    assert (tmp_path / "errors.txt").read_text().strip() == f"ffgen:{adf.name}_mex:nargin"
 
 
 def test_cli_generates_every_file_or_none(tmp_path, capsys):

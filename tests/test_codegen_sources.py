@@ -352,62 +352,6 @@ def test_python_doctest_runs(tmp_path):
 
 # -- the S-function in a three-port stand-in of Simulink -------------------------------------------
 
-SFUN_HARNESS = """#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include SFUN_SOURCE
-
-/* Plays Simulink for one block: reads one line "x x' x''" per sample, prints u (%a). */
-int main(int argc, char **argv)
-{
-    SimStruct S;
-    mxArray ts, x0;
-    double ts_value = -1.0, x0_value = 0.0, in[FFSIM_MAX_PORTS], u = 0.0;
-    int_T i, k;
-    memset(&S, 0, sizeof S);
-    ts.m = ts.n = 1; ts.pr = &ts_value; ts.is_double = 1; ts.is_complex = 0;
-    x0 = ts;
-    x0.pr = &x0_value;
-    if (argc > 1) {
-        x0_value = strtod(argv[1], NULL);
-    } else {
-        x0.m = x0.n = 0;
-    }
-    S.n_params_given = 2;
-    S.params[0] = &ts;
-    S.params[1] = &x0;
-    for (i = 0; i < FFSIM_MAX_PORTS; i++) {
-        S.input_ptrs[i][0] = &in[i];
-    }
-    S.output[0] = &u;
-    mdlInitializeSizes(&S);
-    if (ssGetErrorStatus(&S) != NULL) {
-        return 3;
-    }
-    printf("inputs %d feedthrough", (int) S.n_inputs);
-    for (i = 0; i < S.n_inputs; i++) {
-        printf(" %d", (int) S.input_feedthrough[i]);
-    }
-    printf("\\n");
-    for (i = 0; i < S.n_dwork; i++) {
-        S.dwork[i] = calloc((size_t) S.dwork_width[i], sizeof(real_T));
-    }
-    mdlInitializeSampleTimes(&S);
-    mdlInitializeConditions(&S);
-    for (;;) {
-        for (k = 0; k < S.n_inputs; k++) {
-            if (scanf("%lf", &in[k]) != 1) {
-                mdlTerminate(&S);
-                return ssGetErrorStatus(&S) != NULL ? 3 : 0;
-            }
-        }
-        mdlOutputs(&S, 0);
-        printf("%a\\n", u);
-        mdlUpdate(&S, 0);
-    }
-}
-"""
-
 
 def test_sfunction_has_one_port_per_input_and_equals_the_core(tool, core, tmp_path):
     gcc = tool("gcc")
@@ -416,13 +360,22 @@ def test_sfunction_has_one_port_per_input_and_equals_the_core(tool, core, tmp_pa
         (tmp_path / name).write_text(text)
     (tmp_path / "simulink.c").write_text("/* stand-in: empty */\n")
     (tmp_path / "cg_sfun.h").write_text("/* stand-in: empty */\n")
-    stand_in = (SUPPORT / "simstruc.h").read_text()
-    (tmp_path / "simstruc.h").write_text(
-        stand_in.replace("#define FFSIM_MAX_PORTS  1", "#define FFSIM_MAX_PORTS  3")
-    )
-    (tmp_path / "harness.c").write_text(SFUN_HARNESS)
-    cmd = [gcc, "-std=c99", *STRICT, "-O2", "-ffp-contract=off", "-DMATLAB_MEX_FILE"]
-    cmd += [f'-DSFUN_SOURCE="{ff.name}_sfun.c"', f"-I{tmp_path}", "harness.c", f"{ff.name}.c"]
+    cmd = [
+        gcc,
+        "-std=c99",
+        *STRICT,
+        "-O2",
+        "-ffp-contract=off",
+        "-DMATLAB_MEX_FILE",
+        "-DFFSIM_MAX_PORTS=3",
+    ]
+    cmd += [
+        f'-DSFUN_SOURCE="{ff.name}_sfun.c"',
+        f"-I{tmp_path}",
+        f"-I{SUPPORT}",
+        str(SUPPORT / "multiport_harness.c"),
+        f"{ff.name}.c",
+    ]
     done = subprocess.run([*cmd, "-o", "harness"], cwd=tmp_path, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     xs = inputs(ff, n=1000)

@@ -43,7 +43,9 @@ typedef struct ffsim_mxArray {
 
 /* -- the SimStruct of one block ----------------------------------------------------------- */
 #define FFSIM_MAX_PARAMS 4
+#ifndef FFSIM_MAX_PORTS /* -DFFSIM_MAX_PORTS=N for a block with N input ports */
 #define FFSIM_MAX_PORTS  1
+#endif
 #define FFSIM_MAX_DWORK  4
 
 typedef struct SimStruct_tag {

@@ -1,0 +1,61 @@
+/*
+ * Plays Simulink for one block with several input ports, on the stand-in simstruc.h (not
+ * Simulink, not from MathWorks): compile with -DFFSIM_MAX_PORTS=N -DSFUN_SOURCE="name_sfun.c".
+ * Parameters: the sample time -1 (inherited) and x0 (argv[1], else empty: rest at the first
+ * input). Reads one line of port values per sample, prints "inputs N feedthrough f..." and
+ * then u (%a) per sample; mdlOutputs runs twice a step, as Simulink may call it.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include SFUN_SOURCE
+
+int main(int argc, char **argv)
+{
+    SimStruct S;
+    mxArray ts, x0;
+    double ts_value = -1.0, x0_value = 0.0, in[FFSIM_MAX_PORTS], u = 0.0;
+    int_T i, k;
+    memset(&S, 0, sizeof S);
+    ts.m = ts.n = 1; ts.pr = &ts_value; ts.is_double = 1; ts.is_complex = 0;
+    x0 = ts;
+    x0.pr = &x0_value;
+    if (argc > 1) {
+        x0_value = strtod(argv[1], NULL);
+    } else {
+        x0.m = x0.n = 0;
+    }
+    S.n_params_given = 2;
+    S.params[0] = &ts;
+    S.params[1] = &x0;
+    for (i = 0; i < FFSIM_MAX_PORTS; i++) {
+        S.input_ptrs[i][0] = &in[i];
+    }
+    S.output[0] = &u;
+    mdlInitializeSizes(&S);
+    if (ssGetErrorStatus(&S) != NULL) {
+        return 3;
+    }
+    printf("inputs %d feedthrough", (int) S.n_inputs);
+    for (i = 0; i < S.n_inputs; i++) {
+        printf(" %d", (int) S.input_feedthrough[i]);
+    }
+    printf("\n");
+    for (i = 0; i < S.n_dwork; i++) {
+        S.dwork[i] = calloc((size_t) S.dwork_width[i], sizeof(real_T));
+    }
+    mdlInitializeSampleTimes(&S);
+    mdlInitializeConditions(&S);
+    for (;;) {
+        for (k = 0; k < S.n_inputs; k++) {
+            if (scanf("%lf", &in[k]) != 1) {
+                mdlTerminate(&S);
+                return ssGetErrorStatus(&S) != NULL ? 3 : 0;
+            }
+        }
+        mdlOutputs(&S, 0);
+        mdlOutputs(&S, 0);
+        printf("%a\n", u);
+        mdlUpdate(&S, 0);
+    }
+}

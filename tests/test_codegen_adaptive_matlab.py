@@ -1,0 +1,117 @@
+"""The generated adaptive S-function in a stand-in of Simulink (tests/support/simstruc.h,
+tests/support/multiport_harness.c) and the MEX gateway in GNU Octave reproduce
+ffgen.analysis.adaptive.AdaptiveRunner on a closed loop (commands and coefficients to 1e-12)."""
+
+import importlib.util
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ffgen.backends import adaptive as codegen
+
+
+def _support(module):
+    """A module of tests/support (the tests run with --import-mode=importlib)."""
+    path = Path(__file__).parent / "support" / f"{module}.py"
+    spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+CASES_MODULE = _support("adaptive_cases")
+FS, N, STRICT, SUPPORT, CASES = (
+    CASES_MODULE.FS,
+    CASES_MODULE.N,
+    CASES_MODULE.STRICT,
+    CASES_MODULE.SUPPORT,
+    CASES_MODULE.CASES,
+)
+run, adf_of, reference, rel = (
+    CASES_MODULE.run,
+    CASES_MODULE.adf_of,
+    CASES_MODULE.reference,
+    CASES_MODULE.rel,
+)
+
+
+@pytest.fixture(scope="module")
+def loop():
+    """x, x', x'' and x_m of the closed loop (tests/support/adaptive_cases.py)."""
+    return CASES_MODULE.loop_signals()
+
+
+# -- the S-function in a stand-in of Simulink, the MEX gateway in GNU Octave ---------------------
+
+
+def _rows(adf, xs, xm) -> str:
+    n_in = adf.given + 1
+    return "".join(
+        " ".join(repr(float(v)) for v in [*xs[:n_in, i], xm[i]]) + "\n" for i in range(len(xm))
+    )
+
+
+@pytest.mark.parametrize("case", ["rls", "rls_given2"])
+def test_sfunction_has_a_port_per_input_and_equals_the_reference(tool, loop, case, tmp_path):
+    gcc = tool("gcc")
+    adf = adf_of(case)
+    xs, xm = loop
+    for name, text in codegen.render(adf, ["sfunction"]).items():
+        (tmp_path / name).write_text(text)
+    (tmp_path / "simulink.c").write_text("/* stand-in: empty */\n")
+    (tmp_path / "cg_sfun.h").write_text("/* stand-in: empty */\n")
+    cmd = [gcc, "-std=c99", *STRICT, "-O2", "-DMATLAB_MEX_FILE", "-DFFSIM_MAX_PORTS=4"]
+    cmd += [
+        f'-DSFUN_SOURCE="{adf.name}_sfun.c"',
+        f"-I{tmp_path}",
+        f"-I{SUPPORT}",
+        str(SUPPORT / "multiport_harness.c"),
+        f"{adf.name}.c",
+    ]
+    run([*cmd, "-o", "harness"], cwd=tmp_path)
+    done = subprocess.run(
+        ["./harness"], cwd=tmp_path, input=_rows(adf, xs, xm), capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    head, *values = done.stdout.split("\n")[:-1]
+    assert head.startswith(f"inputs {adf.given + 2} feedthrough")
+    u_ref, _, _ = reference(adf, xs, xm)  # rest at the first x: 0 here
+    assert rel([float.fromhex(v) for v in values], u_ref) <= 1e-12
+
+
+OCTAVE = """
+build_{name}_mex();
+d = load('in.txt');
+args = num2cell(d, 1);
+[u, theta] = {name}_mex(args{{:}});
+dlmwrite('u.txt', u(:), 'precision', '%.17g');
+dlmwrite('theta.txt', theta, 'precision', '%.17g');
+fid = fopen('errors.txt', 'w');
+try
+  {name}_mex(d(:, 1));
+  fprintf(fid, 'no error\\n');
+catch err
+  fprintf(fid, '%s\\n', err.identifier);
+end
+fclose(fid);
+"""
+
+
+def test_mex_over_vectors_equals_the_reference(tool, loop, tmp_path):
+    octave = shutil.which("octave-cli") or tool("octave")
+    tool("mkoctfile")
+    adf = adf_of("rls")
+    xs, xm = loop
+    for name, text in codegen.render(adf, ["mex"]).items():
+        (tmp_path / name).write_text(text)
+    (tmp_path / "in.txt").write_text(_rows(adf, xs[:, :2000], xm[:2000]))
+    (tmp_path / "drive.m").write_text(OCTAVE.format(name=adf.name))
+    run([octave, "--no-gui", "--quiet", "--eval", "drive"], cwd=tmp_path, timeout=600)
+    u = np.loadtxt(tmp_path / "u.txt")
+    theta = np.loadtxt(tmp_path / "theta.txt", delimiter=",")
+    u_ref, th_ref, _ = reference(adf, xs[:, :2000], xm[:2000])
+    assert rel(u, u_ref) <= 1e-12 and rel(theta, th_ref) <= 1e-12
+    assert (tmp_path / "errors.txt").read_text().strip() == f"ffgen:{adf.name}_mex:nargin"
