@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import numbers
 
-__all__ = ["positive_number", "integer_in", "frequency_band"]
+__all__ = ["positive_number", "number_in", "integer_in", "frequency_band"]
 
 
 def positive_number(value, what: str, error: type[Exception]) -> float:
@@ -22,6 +22,37 @@ def positive_number(value, what: str, error: type[Exception]) -> float:
         raise error(f"{what} must be a number, got {value!r}") from None
     if not (math.isfinite(out) and out > 0):
         raise error(f"{what} must be positive and finite, got {value!r}")
+    return out
+
+
+def number_in(
+    value,
+    what: str,
+    error: type[Exception],
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
+    """``value`` as a float when it is a finite real number (not a bool) within the bounds
+    (``None``: unbounded; ``*_open``: the bound itself excluded), else ``error``.
+
+    >>> number_in(0.5, "forgetting factor", ValueError, 0.0, 1.0, low_open=True)
+    0.5
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise error(f"{what} must be a number, got {value!r}")
+    out = float(value)
+    below = low is not None and (out <= low if low_open else out < low)
+    above = high is not None and (out >= high if high_open else out > high)
+    if not math.isfinite(out) or below or above:
+        if high is None:
+            span = "" if low is None else f" {'>' if low_open else '>='} {low:g}"
+        else:
+            left, right = "(" if low_open else "[", ")" if high_open else "]"
+            span = f" in {left}{'-inf' if low is None else f'{low:g}'}, {high:g}{right}"
+        raise error(f"{what} must be a finite number{span}, got {value!r}")
     return out
 
 

@@ -57,7 +57,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from ffgen.checks import integer_in, positive_number
+from ffgen.checks import integer_in, number_in, positive_number
 from ffgen.derive.exact import ascending_rationals, to_float
 from ffgen.derive.naming import check_name
 from ffgen.derive.plant import Plant, as_plant
@@ -221,15 +221,8 @@ class AdaptiveFeedforward:
 
 
 def _number(value, what, low=None, high=None, low_open=True):
-    """A finite number in (low, high] (or [low, high] when not ``low_open``)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise DesignError(f"{what} must be a number, got {value!r}")
-    value = float(value)
-    bad_low = low is not None and (value <= low if low_open else value < low)
-    if not math.isfinite(value) or bad_low or (high is not None and value > high):
-        span = f"{'(' if low_open else '['}{low if low is not None else '-inf'}, {high or 'inf'}]"
-        raise DesignError(f"{what} must be a finite number in {span}, got {value!r}")
-    return value
+    """:func:`ffgen.checks.number_in` with the design's error, in (low, high] by default."""
+    return number_in(value, what, DesignError, low, high, low_open=low_open)
 
 
 def design_adaptive(

@@ -59,6 +59,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ffgen.checks import number_in
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
@@ -86,25 +87,11 @@ MAX_BITS = 32
 
 
 def _nonnegative(value, what: str) -> float:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, numbers.Real)
-        or not math.isfinite(value)
-        or value < 0
-    ):
-        raise EvaluationError(f"{what} must be a finite number >= 0, got {value!r}")
-    return float(value)
+    return number_in(value, what, EvaluationError, 0.0)
 
 
 def _positive(value, what: str) -> float:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, numbers.Real)
-        or not math.isfinite(value)
-        or value <= 0
-    ):
-        raise EvaluationError(f"{what} must be a positive finite number, got {value!r}")
-    return float(value)
+    return number_in(value, what, EvaluationError, 0.0, low_open=True)
 
 
 def white_rms(interval: float) -> float:

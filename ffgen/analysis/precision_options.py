@@ -20,10 +20,10 @@ Examples
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from ffgen.analysis.input_noise import MAX_BITS, Converter, InputNoise, NoiseModel
+from ffgen.checks import number_in
 from ffgen.errors import EvaluationError, PrecisionError
 
 __all__ = ["PrecisionOptions", "parse_converters", "SATURATION_SIGMAS", "STROKE_M", "input_name"]
@@ -46,12 +46,8 @@ def _bits(value, key: str) -> int:
 
 
 def _number(value, key: str, strict: bool = True) -> float:
-    """A finite number > 0 (``strict``) or >= 0."""
-    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-    if not ok or value < 0 or (strict and value == 0):
-        what = "a positive" if strict else "a non-negative"
-        raise PrecisionError(f"{key} must be {what} finite number, not {value!r}")
-    return float(value)
+    """A finite number > 0 (``strict``) or >= 0, else PrecisionError."""
+    return number_in(value, key, PrecisionError, 0.0, low_open=strict)
 
 
 def input_name(k: int) -> str:
