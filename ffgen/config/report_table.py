@@ -24,9 +24,9 @@ of a spec (None: the paper's setting).
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from ffgen.analysis.current_pulse import check_pulse
+from ffgen.checks import number_in
 from ffgen.config.schema import LqgTable, ReportTable
 from ffgen.derive.plant import as_plant
 from ffgen.errors import DesignFileError, EvaluationError, FFGenError
@@ -46,10 +46,7 @@ __all__ = ["settings_from_spec", "report_setup", "write_design_report"]
 def _positive(value, key, default, positive=True) -> float:
     """A [report] number (or its default), checked positive (or non-negative)."""
     value = default if value is None else value
-    if not (math.isfinite(value) and (value > 0 if positive else value >= 0)):
-        sign = "positive" if positive else "non-negative"
-        raise DesignFileError(f"[report] {key} must be a {sign} number, got {value!r}")
-    return float(value)
+    return number_in(value, f"[report] {key}", DesignFileError, 0.0, low_open=positive)
 
 
 def settings_from_spec(spec):
