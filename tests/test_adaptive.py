@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from ffgen.analysis.adaptive import AdaptiveRunner, design_adaptive
+from ffgen.analysis.adaptive import design_adaptive
+from ffgen.analysis.adaptive_step import AdaptiveRunner
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
 from ffgen.derive.design import design

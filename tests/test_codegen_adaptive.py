@@ -1,6 +1,6 @@
 """Generated adaptive feedforward (ffgen.backends.adaptive): the C compiles clean and links
 nothing, and the C (through ctypes), the Python module, the S-function and the MEX gateway
-reproduce ffgen.analysis.adaptive.AdaptiveRunner on a closed loop (commands and coefficients to
+reproduce ffgen.analysis.adaptive_step.AdaptiveRunner on a closed loop (commands and coefficients to
 1e-12 relative); freeze, reset, saturation, both laws, three inputs; the same bits on PowerPC."""
 
 import ctypes
@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ffgen.analysis.adaptive import design_adaptive, newton_sqrt
+from ffgen.analysis.adaptive import design_adaptive
+from ffgen.analysis.adaptive_step import newton_sqrt
 from ffgen.backends import adaptive as codegen
 from ffgen.cli import main
 from ffgen.errors import CodegenError

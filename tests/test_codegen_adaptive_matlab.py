@@ -1,6 +1,6 @@
 """The generated adaptive S-function in a stand-in of Simulink (tests/support/simstruc.h,
 tests/support/multiport_harness.c) and the MEX gateway in GNU Octave reproduce
-ffgen.analysis.adaptive.AdaptiveRunner on a closed loop (commands and coefficients to 1e-12)."""
+ffgen.analysis.adaptive_step.AdaptiveRunner on a closed loop (commands and coefficients to 1e-12)."""
 
 import importlib.util
 import shutil

@@ -74,7 +74,8 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ffgen.analysis.adaptive import AdaptiveFeedforward, AdaptiveRunner
+from ffgen.analysis.adaptive import AdaptiveFeedforward
+from ffgen.analysis.adaptive_step import AdaptiveRunner
 from ffgen.analysis.current_pulse import check_pulse, pulse_schedule
 from ffgen.analysis.metrics import tracking_metrics
 from ffgen.analysis.plant_sampling import (

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ffgen.analysis.adaptive import AdaptiveRunner, design_adaptive
+from ffgen.analysis.adaptive import design_adaptive
+from ffgen.analysis.adaptive_step import AdaptiveRunner
 from ffgen.analysis.simulate import simulate_tracking
 from ffgen.derive.plant import Plant
 

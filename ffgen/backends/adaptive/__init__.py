@@ -3,10 +3,10 @@
 ``render(adf, targets, precision="double")`` returns ``{file name: text}`` for the targets
 ``c`` (``<name>.h`` / ``<name>.c``), ``python`` (``<name>.py``), ``sfunction``
 (``<name>_sfun.c`` and its build script) and ``mex`` (``<name>_mex.c`` and its build script).
-Every target implements the step of :class:`~ffgen.analysis.adaptive.AdaptiveRunner` in its
+Every target implements the step of :class:`~ffgen.analysis.adaptive_step.AdaptiveRunner` in its
 order of operations, so the C and the Python module agree with it to rounding (in practice to
 the bit, with the C built without FMA contraction). The square roots of the RLS law are
-:func:`ffgen.analysis.adaptive.newton_sqrt`, written out in each target: the C calls no
+:func:`ffgen.analysis.adaptive_step.newton_sqrt`, written out in each target: the C calls no
 library function at all. Only double is supported: recursive least squares in float loses the
 covariance's definiteness within seconds at kHz rates.
 """

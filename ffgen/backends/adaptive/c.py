@@ -2,13 +2,13 @@
 
 The numbers are macros (scalars) and ``static const`` tables (read-only data: nothing
 writable, so the code stays reentrant); the step loops over the small dimensions in the order
-of :meth:`ffgen.analysis.adaptive.AdaptiveRunner.step`; shifts of the histories are written
+of :meth:`ffgen.analysis.adaptive_step.AdaptiveRunner.step`; shifts of the histories are written
 out, since a copy loop may be compiled into a ``memmove`` call.
 """
 
 from __future__ import annotations
 
-from ffgen.analysis import adaptive
+from ffgen.analysis import adaptive_step
 from ffgen.backends.adaptive.python import argument_names
 from ffgen.backends.base import c_double, comment_lines, render_template, rewrap_comments
 from ffgen.derive.naming import macro_prefix
@@ -136,12 +136,12 @@ def render_c(adf) -> dict:
         ("P0", c_double(adf.p0), "RLS initial covariance and variance bound (normalized)"),
         ("FORGETTING", c_double(adf.forgetting), "RLS forgetting factor"),
         ("GAIN", c_double(adf.gain), "normalized-gradient gain"),
-        ("EPS", c_double(adaptive.GRADIENT_EPS), "keeps the normalizations finite at rest"),
+        ("EPS", c_double(adaptive_step.GRADIENT_EPS), "keeps the normalizations finite at rest"),
         ("DEAD_ZONE", c_double(adf.dead_zone), "no update for |e| <= DEAD_ZONE"),
     ]
     if adf.law == "rls":
         scalars += [
-            ("SQRT_ITERATIONS", str(adaptive.SQRT_ITERATIONS), "Newton steps of the root"),
+            ("SQRT_ITERATIONS", str(adaptive_step.SQRT_ITERATIONS), "Newton steps of the root"),
             ("BIG", c_double(2.0**64), "2^64"),
             ("SMALL", c_double(2.0**-64), "2^-64"),
             ("DBL_MAX", c_double(1.7976931348623157e308), "the largest double"),

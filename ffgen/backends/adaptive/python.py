@@ -1,6 +1,6 @@
 """The Python module of an adaptive feedforward: ``<name>.py``, standard library only.
 
-Its ``Controller`` runs the step of :class:`ffgen.analysis.adaptive.AdaptiveRunner` with the
+Its ``Controller`` runs the step of :class:`ffgen.analysis.adaptive_step.AdaptiveRunner` with the
 design's numbers as literals, in the same order of operations as the generated C (explicit
 left-to-right sums from 0.0, the clips as Python's ``min``/``max`` evaluate them), so the
 commands and coefficients agree with the reference and the C to rounding.
@@ -8,7 +8,7 @@ commands and coefficients agree with the reference and the C to rounding.
 
 from __future__ import annotations
 
-from ffgen.analysis import adaptive
+from ffgen.analysis import adaptive_step
 from ffgen.backends.base import banner_lines, render_template
 from ffgen.backends.python import py_float, py_nested, py_tuple
 
@@ -42,13 +42,13 @@ def _constants(adf) -> list[str]:
         ("P0", adf.p0, "RLS initial covariance and variance bound (normalized)"),
         ("FORGETTING", adf.forgetting, "RLS forgetting factor"),
         ("GAIN", adf.gain, "normalized-gradient gain"),
-        ("EPS", adaptive.GRADIENT_EPS, "keeps the normalizations finite at rest"),
+        ("EPS", adaptive_step.GRADIENT_EPS, "keeps the normalizations finite at rest"),
         ("DEAD_ZONE", adf.dead_zone, "no update for |e| <= DEAD_ZONE"),
         ("U_MAX", adf.u_max, "command bound"),
     ]
     lines += [f"{n} = {py_float(v)}  # {doc}" for n, v, doc in scalars]
     lines += [
-        f"SQRT_ITERATIONS = {adaptive.SQRT_ITERATIONS}",
+        f"SQRT_ITERATIONS = {adaptive_step.SQRT_ITERATIONS}",
         f"BIG = {py_float(2.0**64)}  # 2^64",
         f"SMALL = {py_float(2.0**-64)}  # 2^-64",
         f"DBL_MAX = {py_float(1.7976931348623157e308)}",
