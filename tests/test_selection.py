@@ -172,9 +172,19 @@ def test_cli_auto_bad_options(extra, capsys):
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
 
 
-def test_noise_options_need_auto_in_fit(capsys):
-    assert main(["fit", "avgA", "--input-bits", "12"]) == 2
-    assert "--auto" in capsys.readouterr().err
+def test_fit_noise_options_predict_the_fitted_controller(capsys):
+    """Without --auto, the noise model judges the fit: its command noise is the input's
+    quantization through the taps, q / sqrt(12) sqrt(sum b^2), plus the D/A's own step."""
+    import json
+
+    args = ["fit", "avgA", "--taps", "6", "--input-bits", "12", "--format", "json"]
+    assert main(args) == 0
+    data = json.loads(capsys.readouterr().out)
+    b = np.array(data["b"])
+    step = 2 * 3.8 / 2**12 * (0.1524 / 3.8)
+    d_a = 2 * 0.1524 / 2**18  # the D/A keeps its default 18 bits
+    want = math.sqrt((step**2 * np.sum(b**2) + d_a**2) / 12)
+    assert abs(data["noise"]["command_noise_rms"] / want - 1) < 1e-9
 
 
 def test_design_noise_options_reach_the_report(capsys):

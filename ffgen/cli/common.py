@@ -244,7 +244,8 @@ def precision_options(settings: dict) -> PrecisionOptions:
 
 def noise_model_from_args(args, fs: float, given: int | None = None) -> NoiseModel:
     """The NoiseModel of the options: one input per derivative 0..given (x alone for None),
-    built by the precision report's own :meth:`PrecisionOptions.noise_model`."""
+    built by the precision report's own :meth:`PrecisionOptions.noise_model` (the same
+    converters, additive noise and D/A as the report assumes)."""
     top = 0 if given is None else given
     listed = getattr(args, "input_noise_rms", None) or ()
     if len(listed) > top + 1:

@@ -11,6 +11,7 @@ import dataclasses
 
 import numpy as np
 
+from ffgen.analysis.precision import precision_report
 from ffgen.analysis.selection import choose_design
 from ffgen.cli.common import (
     add_format_argument,
@@ -20,8 +21,10 @@ from ffgen.cli.common import (
     emit,
     load_model_or_file,
     noise_model_from_args,
+    noise_settings,
     nonnegative_float,
     positive_float,
+    precision_options,
 )
 from ffgen.config.designfile import DesignSpec
 from ffgen.derive.plant import as_plant
@@ -255,12 +258,19 @@ def result_text(ff) -> str:
 def run(args) -> int:
     if args.auto:
         return run_auto(args)
-    auto_conflicts(args, auto=False)
+    auto_conflicts(args, auto=False, noise_needs_auto=False)
     if args.given is not None:
         raise FitError("--given is a setting of --auto here: add --auto")
+    given = noise_settings(args)
+    options = precision_options(given) if given else None  # checked before the fit runs
     opts = fit_options(args)
     ff = fit(opts.pop("plant"), opts.pop("fs"), progress=show_progress(args.format), **opts)
-    emit(result_dict(ff), result_text(ff), args.format)
+    data, text = result_dict(ff), result_text(ff)
+    if options is not None:  # the fitted controller under the noise model given
+        report = precision_report(ff, options)
+        data["noise"] = report.to_dict()["noise"]
+        text += "\n" + "\n".join(report.noise_lines())
+    emit(data, text, args.format)
     return 0
 
 
