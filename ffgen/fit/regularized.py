@@ -33,6 +33,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 
@@ -193,6 +194,18 @@ def _noise_var(theta, covs, taps):
     return out
 
 
+def _one_blas_thread(func):
+    """Run ``func`` with one BLAS thread: the problems are small, threads only cost."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        with threadpool_limits(limits=1, user_api="blas"):
+            return func(*args, **kwargs)
+
+    return wrapper
+
+
+@_one_blas_thread
 def fit_regularized(
     plant=None,
     fs: float = 2000.0,
@@ -267,51 +280,6 @@ def fit_regularized(
         Bad orders, band or noise description; a noise bound below what the DC gain needs;
         an out-of-band bound the taps cannot meet.
     """
-    with threadpool_limits(limits=1, user_api="blas"):  # small problems: threads only cost
-        return _fit(
-            plant,
-            fs,
-            taps,
-            derivatives,
-            poles,
-            band,
-            weights,
-            delay,
-            zoh,
-            plants,
-            robust,
-            out_gain_max,
-            noise_rms,
-            noise_density,
-            noise_max,
-            noise_weight,
-            dc,
-            grid,
-            name,
-        )
-
-
-def _fit(
-    plant,
-    fs,
-    taps,
-    derivatives,
-    poles,
-    band,
-    weights,
-    delay,
-    zoh,
-    plants,
-    robust,
-    out_gain_max,
-    noise_rms,
-    noise_density,
-    noise_max,
-    noise_weight,
-    dc,
-    grid,
-    name,
-):
     fs = positive_number(fs, "fs", FitError)
     derivatives = tuple(integer_in(d, "input derivative", 0, 3, FitError) for d in derivatives)
     if not derivatives or list(derivatives) != sorted(set(derivatives)) or derivatives[0]:
