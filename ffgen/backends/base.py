@@ -228,6 +228,19 @@ def matlab_context(ff, precision: str, template: str) -> dict:
     }
 
 
+def matlab_files(ff, ctx: dict, suffix: str, source_template: str, build_template: str) -> dict:
+    """``<name>_<suffix>.c`` and its MATLAB build script ``build_<name>_<suffix>.m`` (compiling
+    it with the C core ``<name>.c``): the files of the MEX gateway and of the S-function."""
+    name = ctx["name"]
+    build = dict(
+        ctx, banner=comment_lines(ff, build_template), sources=[f"{name}_{suffix}.c", f"{name}.c"]
+    )
+    return {
+        f"{name}_{suffix}.c": rewrap_comments(render_template(source_template, **ctx)),
+        f"build_{name}_{suffix}.m": rewrap_comments(render_template(build_template, **build)),
+    }
+
+
 # -- closed forms and exact values as an engineer reads them -----------------------------------
 
 COMMENT_WIDTH = 100

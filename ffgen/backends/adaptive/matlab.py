@@ -9,13 +9,7 @@ theta after each sample. Each comes with its ``build_<name>_<kind>.m``.
 from __future__ import annotations
 
 from ffgen.backends.adaptive.python import argument_names
-from ffgen.backends.base import (
-    c_double,
-    comment_lines,
-    matlab_context,
-    render_template,
-    rewrap_comments,
-)
+from ffgen.backends.base import c_double, matlab_context, matlab_files
 
 __all__ = ["render_matlab", "TEMPLATES"]
 
@@ -45,7 +39,6 @@ def render_matlab(adf, kinds) -> dict:
         if ("sfunction" if kind == "sfun" else "mex") not in kinds:
             continue
         ctx = matlab_context(adf, "double", template)
-        name = ctx["name"]
         ctx.update(
             dt=c_double(adf.dt),
             ports=[{"doc": _PORT_DOCS[a]} for a in args],
@@ -54,17 +47,8 @@ def render_matlab(adf, kinds) -> dict:
             call=", ".join(f"in[{i}]" for i in range(len(args)))
             if kind == "sfun"
             else ", ".join(f"in[{i}][i]" for i in range(len(args))),
+            kind=kind,
+            what=what,
         )
-        files[f"{name}_{kind}.c"] = rewrap_comments(render_template(template, **ctx))
-        build = "adaptive_matlab/build.m.j2"
-        files[f"build_{name}_{kind}.m"] = rewrap_comments(
-            render_template(
-                build,
-                name=name,
-                kind=kind,
-                what=what,
-                banner=comment_lines(adf, build),
-                sources=[f"{name}_{kind}.c", f"{name}.c"],
-            )
-        )
+        files.update(matlab_files(adf, ctx, kind, template, "adaptive_matlab/build.m.j2"))
     return files

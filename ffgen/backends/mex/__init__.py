@@ -15,12 +15,10 @@ from __future__ import annotations
 
 from ffgen.backends.base import (
     Backend,
-    comment_lines,
     doxygen,
     matlab_context,
-    render_template,
+    matlab_files,
     resolve_realization,
-    rewrap_comments,
 )
 from ffgen.backends.inputs import source_inputs
 from ffgen.derive.sources import SourcedFeedforward
@@ -124,13 +122,7 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
             ),
         },
     )
-    build = dict(
-        ctx, banner=comment_lines(ff, TEMPLATE_BUILD), sources=[f"{name}_mex.c", f"{name}.c"]
-    )
-    return {
-        f"{name}_mex.c": rewrap_comments(render_template(TEMPLATE_GATEWAY, **ctx)),
-        f"build_{name}_mex.m": rewrap_comments(render_template(TEMPLATE_BUILD, **build)),
-    }
+    return matlab_files(ff, ctx, "mex", TEMPLATE_GATEWAY, TEMPLATE_BUILD)
 
 
 BACKEND = Backend(

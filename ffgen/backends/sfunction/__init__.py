@@ -22,12 +22,10 @@ from __future__ import annotations
 from ffgen.backends.base import (
     Backend,
     c_double,
-    comment_lines,
     doxygen,
     matlab_context,
-    render_template,
+    matlab_files,
     resolve_realization,
-    rewrap_comments,
 )
 from ffgen.backends.inputs import source_inputs
 from ffgen.derive.sources import SourcedFeedforward
@@ -178,13 +176,7 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
             ("X0", [head, "x0 must be [] or a finite real scalar"]),
         ],
     )
-    build = dict(
-        ctx, banner=comment_lines(ff, TEMPLATE_BUILD), sources=[f"{name}_sfun.c", f"{name}.c"]
-    )
-    return {
-        f"{name}_sfun.c": rewrap_comments(render_template(TEMPLATE_SOURCE, **ctx)),
-        f"build_{name}_sfun.m": rewrap_comments(render_template(TEMPLATE_BUILD, **build)),
-    }
+    return matlab_files(ff, ctx, "sfun", TEMPLATE_SOURCE, TEMPLATE_BUILD)
 
 
 BACKEND = Backend(
