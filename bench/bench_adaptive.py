@@ -13,7 +13,7 @@ Targets: adaptive at or below the matched error of each plant (within 10 %), and
 Benchmark loop (case 1, El Centro x 0.4, noise and 18-bit converters): plants mismatched
 beyond the benchmark's spread (k_e x 0.5, k_e x 1.5, a3 x 3, each alone) and the nominal
 one, controllers designed on the nominal plant: the ideal transfer system, the fixed
-controller ``--controller auto`` chooses, and ``adaptive`` (ffgen.rths.adaptive).
+controller ``--controller auto`` chooses, and ``adaptive`` (ffgen.rths.adaptive_loop).
 Targets: adaptive J2 <= 1.3 x J2_ideal on each mismatched plant; on the nominal plant the
 adaptive J2 and J4 within 5 % of the fixed controller's (or below).
 

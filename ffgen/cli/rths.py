@@ -30,7 +30,7 @@ CONTROLLER_HELP = (
     "TOML design file (a [fit] table makes it a fit), or a TOML file with b, a at 4096 Hz; "
     "append +pi or +lqg for feedback; auto: the candidate with the best predicted J2 and J4 "
     "(designed on the nominal plant, checked on plants of Table 2; auto+pi, auto+lqg fix the "
-    "feedback); adaptive or adaptive:MODEL: the adaptive feedforward (ffgen.rths.adaptive, "
+    "feedback); adaptive or adaptive:MODEL: the adaptive feedforward (ffgen.rths.adaptive_loop, "
     "designed on the nominal plant or MODEL, tuned by the adaptive options)"
 )
 

@@ -16,7 +16,7 @@ Examples
 [33.1, 2.9]
 """
 
-from ffgen.rths.adaptive import adaptive_summary, loop_adaptive
+from ffgen.rths.adaptive_loop import adaptive_summary, loop_adaptive
 from ffgen.rths.benchmark import Benchmark, controller, design_controller, evaluate, make_setup
 from ffgen.rths.controllers import Controller, adaptive, feedforward, ideal, sample
 from ffgen.rths.evaluation import J_NAMES, criteria

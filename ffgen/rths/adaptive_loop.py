@@ -27,6 +27,7 @@ import math
 
 from ffgen.analysis.adaptive import AdaptiveFeedforward, design_adaptive
 from ffgen.errors import RTHSError
+from ffgen.rths.loop import FULL_SCALE
 from ffgen.rths.model import DISPLACEMENT_NOISE_POWER, FS, control_plant
 
 __all__ = [
@@ -39,7 +40,7 @@ __all__ = [
 
 SENSOR_NOISE_RMS = math.sqrt(DISPLACEMENT_NOISE_POWER * FS)
 """RMS (m) of the displacement sensor's noise per sample."""
-U_MAX = 3.8
+U_MAX = FULL_SCALE
 """The D/A range (V): the adaptive controller's own command bound."""
 LOOP_TUNING = {
     "given": 2,

@@ -31,7 +31,7 @@ from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import FFGenWarning, RTHSError
 from ffgen.rths import controllers as ctl
 from ffgen.rths import native
-from ffgen.rths.adaptive import loop_adaptive
+from ffgen.rths.adaptive_loop import loop_adaptive
 from ffgen.rths.evaluation import J_NAMES, summarize
 from ffgen.rths.executors import check_executor, connect_dask, map_tasks
 from ffgen.rths.frames import Frame, load_case, load_motion
@@ -67,7 +67,7 @@ def controller(
     s (designed at 4096 Hz with ``design_options``). A suffix ``+pi`` or ``+lqg`` adds
     feedback, as does ``feedback`` (``pi_gains``: Kp, Ki of the PI). ``"adaptive"`` or
     ``"adaptive:MODEL"`` (or an AdaptiveFeedforward): the adaptive feedforward of
-    :func:`ffgen.rths.adaptive.loop_adaptive` on the nominal plant or MODEL, tuned by
+    :func:`ffgen.rths.adaptive_loop.loop_adaptive` on the nominal plant or MODEL, tuned by
     ``adaptive_options`` (``design_adaptive`` keywords); it takes no added feedback.
     """
     if isinstance(spec, ctl.Controller):

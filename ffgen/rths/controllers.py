@@ -24,7 +24,7 @@ feedforward (an ffgen design, a fit, or an external b, a)
     the paper) on the measured displacement ``x_q = AD(x_m)``: ``u_fb = LQG(x_d, x_q)``
     (:func:`ffgen.analysis.lqg.design_lqg`, on the tracking error ``x_q - x_d``) or
     ``u_fb = PI(x_d - x_q)`` (Tustin, incremental as above), or none.
-adaptive (an :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`, :mod:`ffgen.rths.adaptive`)
+adaptive (an :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`, :mod:`ffgen.rths.adaptive_loop`)
     ``x_d = AD(y)`` (and ``v_d``, ``a_d`` as above), ``x_q = AD(x_m)``,
     ``u = DA(adapt(x_d, v_d, a_d, x_q))``: the controller bounds its own command (the D/A
     range) and stops adapting while it is clipped; no added feedback.
@@ -205,7 +205,7 @@ def feedforward(
 
 
 def adaptive(adf: AdaptiveFeedforward, *, label: str | None = None) -> Controller:
-    """An adaptive feedforward controller (:func:`ffgen.rths.adaptive.loop_adaptive` makes
+    """An adaptive feedforward controller (:func:`ffgen.rths.adaptive_loop.loop_adaptive` makes
     one tuned for the loop).
 
     Parameters
