@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from ffgen.controller import COMMAND_PORT, derivative_port
 from ffgen.derive.plant import Plant
 from ffgen.errors import DesignError
 
@@ -83,7 +84,28 @@ class DiscreteFeedforward:
         if not (self.fs > 0 and math.isfinite(self.fs)):
             raise ValueError("fs must be positive and finite")
 
+    kind = "feedforward"
+    """Registry key of this controller kind (:class:`ffgen.controller.Controller`)."""
+
     # -- basic facts -----------------------------------------------------------------------
+    @property
+    def derivatives(self) -> tuple:
+        """The uniform view of a feedforward: one part, on x."""
+        return (0,)
+
+    @property
+    def parts(self) -> tuple:
+        """The uniform view of a feedforward: the design itself is its one part."""
+        return (self,)
+
+    @property
+    def input_ports(self) -> tuple:
+        return (derivative_port(0),)
+
+    @property
+    def output_ports(self) -> tuple:
+        return (COMMAND_PORT,)
+
     @property
     def dt(self) -> float:
         return 1.0 / self.fs

@@ -35,6 +35,7 @@ from fractions import Fraction
 import sympy as sp
 
 from ffgen.checks import integer_in, positive_number
+from ffgen.controller import COMMAND_PORT, derivative_port
 from ffgen.derive.exact import ascending_rationals, to_float, to_rational
 from ffgen.derive.feedforward import DiscreteFeedforward, _jsonable
 from ffgen.derive.naming import check_name, default_design_name
@@ -97,9 +98,20 @@ class SourcedFeedforward:
         if any(p.fs != self.fs for p in self.parts):
             raise DesignError("every part of a sourced feedforward runs at the same fs")
 
+    kind = "sourced"
+    """Registry key of this controller kind (:class:`ffgen.controller.Controller`)."""
+
     @property
     def dt(self) -> float:
         return 1.0 / self.fs
+
+    @property
+    def input_ports(self) -> tuple:
+        return tuple(derivative_port(k) for k in self.derivatives)
+
+    @property
+    def output_ports(self) -> tuple:
+        return (COMMAND_PORT,)
 
     @property
     def inputs(self) -> tuple:
