@@ -338,36 +338,6 @@ def test_fast_expand_is_sympys_expand(monkeypatch):
     assert len(checked) > 40
 
 
-def _cpu(fn):
-    import time
-
-    start = time.process_time()
-    fn()
-    return time.process_time() - start
-
-
-def test_large_designs_are_fast():
-    """CPU seconds in process (SymPy imported); before: 2.7 s, 1.4 s and 2.6 s."""
-    poles = lambda n: "*".join(f"(s+{10 * k})" for k in range(1, n + 1))  # noqa: E731
-    ffgen.design("avgA", fs=2000)  # imports and caches out of the way
-    big = _cpu(lambda: ffgen.design(f"1e60/({poles(40)})", fs=2000, accuracy=20).to_dict())
-    matched = _cpu(
-        lambda: ffgen.design(
-            f"1e20*(s+15)*(s+25)*(s+35)/({poles(12)})", fs=2000, discretization="matched"
-        ).to_dict()
-    )
-    lowpass = _cpu(
-        lambda: ffgen.design(
-            f"1e20/({poles(12)})",
-            fs=2000,
-            method="lowpass",
-            lowpass_cutoff_hz=100.0,
-            lowpass_order=12,
-        ).to_dict()
-    )
-    assert big < 1.2 and matched < 0.9 and lowpass < 1.0, (big, matched, lowpass)
-
-
 def test_lowpass_taps_against_scipy_bilinear():
     """The low-pass inverse (Butterworth at 50 digits) against scipy: butter, then Tustin."""
     plant = Plant.from_string("1e6/((s+10)*(s+20)*(s+30))")

@@ -2,7 +2,9 @@
 golden bytes, atomic all-or-nothing writes, and one-line exit-2 refusals of bad input."""
 
 import json
+import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -18,6 +20,29 @@ from ffgen.errors import CodegenError
 from ffgen.files.atomic import write_files
 
 GENERATED = Path(__file__).resolve().parents[1] / "generated"
+
+OPTIMISER_OUTPUT = {"ff_avgA_iir3x2"}
+"""Folders whose numbers an iterative solver (CasADi + Ipopt) found: their last digits depend
+on the library versions (2e-10 apart between two fresh installs), so their numbers are
+compared within :data:`OPTIMISER_RTOL`; every closed-form golden stays byte-exact."""
+OPTIMISER_RTOL = 1e-6
+NUMBER = re.compile(rb"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
+
+
+def same_within(fresh: bytes, committed: bytes, rtol: float) -> bool:
+    """The same text with every number within ``rtol`` (relative, or absolute near 0)."""
+    if NUMBER.split(fresh) != NUMBER.split(committed):
+        return False
+    pairs = zip(NUMBER.findall(fresh), NUMBER.findall(committed))
+    return all(math.isclose(float(a), float(b), rel_tol=rtol, abs_tol=rtol) for a, b in pairs)
+
+
+def test_same_within_tells_close_numbers_from_changed_text():
+    text = b"b[0] = 1537.6881635037928; /* 3 taps */"
+    assert same_within(text, b"b[0] = 1537.6881635041; /* 3 taps */", 1e-6)
+    assert not same_within(text, b"b[0] = 1537.70; /* 3 taps */", 1e-6)
+    assert not same_within(text, b"b[0] = 1537.6881635037928; /* 4 taps */", 1e-6)
+    assert not same_within(text, b"b[1] = 1537.6881635037928; /* 3 taps */", 1e-6)
 
 
 # -- generated/ ------------------------------------------------------------------------------
@@ -40,8 +65,16 @@ def test_generated_folder_is_up_to_date(tree, tmp_path):
     }
     assert sorted(fresh) == sorted(committed)
     for rel in fresh:
-        assert fresh[rel] == committed[rel], f"generated/{rel} is out of date"
-    assert differences(GENERATED, tree) == []
+        if rel.split("/")[0] in OPTIMISER_OUTPUT:
+            assert same_within(fresh[rel], committed[rel], OPTIMISER_RTOL), (
+                f"generated/{rel} is out of date"
+            )
+        else:
+            assert fresh[rel] == committed[rel], f"generated/{rel} is out of date"
+    stale = [
+        rel for rel in differences(GENERATED, tree) if rel.split("/")[0] not in OPTIMISER_OUTPUT
+    ]
+    assert stale == []
 
 
 def test_generated_covers_paper_designs_and_every_available_target(tree):

@@ -3,7 +3,6 @@ virtual Table 3 values, atomic writing, bad input."""
 
 import re
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -237,10 +236,13 @@ def test_cli_bad_input(tmp_path, monkeypatch, capsys, argv):
     "seconds, match", [("1e9", "more than the 5e+07 samples"), ("20000", "lower --seconds")]
 )
 def test_cli_runaway_report_is_refused_at_once(tmp_path, monkeypatch, capsys, seconds, match):
+    from ffgen.report import virtual_table3
+
     monkeypatch.chdir(tmp_path)
-    start = time.perf_counter()
+    # refused before any simulation or noise record is made (no time bound: bench/ times)
+    for name in ("simulate_tracking", "blwn"):
+        monkeypatch.setattr(virtual_table3, name, lambda *a, **k: pytest.fail("work started"))
     assert main(["report", "--out", "o", "--seconds", seconds]) == 2
-    assert time.perf_counter() - start < 20  # the paper setting's designs, no simulation
     err = capsys.readouterr().err
     assert match in err and err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []

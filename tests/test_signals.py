@@ -3,7 +3,6 @@
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -182,10 +181,16 @@ def test_reference_csv_in_many_blocks(tmp_path, monkeypatch):
 
 
 def test_runaway_blwn_is_refused_before_allocating():
-    start = time.perf_counter()
-    with pytest.raises(EvaluationError, match=r"2e\+12 samples, more than the 5e\+07"):
-        blwn((0, 5), 0.254e-3, 1e9, 0, 2000.0)
-    assert time.perf_counter() - start < 1.0
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        with pytest.raises(EvaluationError, match=r"2e\+12 samples, more than the 5e\+07"):
+            blwn((0, 5), 0.254e-3, 1e9, 0, 2000.0)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 1_000_000  # bytes: nothing of the 2e12 samples was allocated
     with pytest.raises(EvaluationError, match="shorter"):
         check_length(MAX_SAMPLES + 1, 2000.0, "a record", "use a shorter one")
     check_length(1000, 2000.0, "a record", "use a shorter one")
