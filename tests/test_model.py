@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import signal
 
+import ffgen
 from ffgen.derive.builtins import builtin_names
 from ffgen.derive.parser import parse_model
 from ffgen.derive.plant import Plant, as_plant
@@ -215,3 +216,53 @@ def test_model_strings_are_ascii_only(text):
     with pytest.raises(ModelError, match="unknown token"):
         parse_model(text)
     assert parse_model("1/(s+1)") == ((Fraction(1),), (Fraction(1), Fraction(1)))
+
+
+# -- state space (issue: a scipy StateSpace of avgA got a zero at +7.5e9 rad/s) ---------------
+def _avga_state_space():
+    g = Plant.builtin("avgA")
+    return g, signal.tf2ss([float(c) for c in g.num], [float(c) for c in g.den])
+
+
+def test_scipy_state_space_converts_exactly_without_spurious_zeros():
+    g, (A, B, C, D) = _avga_state_space()
+    p = as_plant(signal.StateSpace(A, B, C, D))
+    assert p.num == g.num and p.den == g.den  # controllable form: exactly the model
+    assert len(p.zeros()) == 0
+    assert ffgen.design(p, fs=2000).b == ffgen.design(g, fs=2000).b
+
+
+def test_rotated_state_space_keeps_the_model_within_rounding():
+    """An orthogonal change of coordinates rounds the entries; the numerator's spurious
+    leading terms (beyond 1e8 x the pole frequency) are dropped, the rest agrees with
+    scipy's frequency response of the same matrices."""
+    g, (A, B, C, D) = _avga_state_space()
+    Q, _ = np.linalg.qr(np.random.default_rng(0).normal(size=(3, 3)))
+    ss = signal.StateSpace(Q.T @ A @ Q, Q.T @ B, C @ Q, D)
+    p = as_plant(ss)
+    assert len(p.num) == 1 and len(p.den) == 4
+    w = np.linspace(1.0, 2000.0, 50)
+    _, h = signal.freqresp(ss, w)
+    assert np.max(np.abs(p.freqresp(w / (2 * np.pi)) / h - 1)) < 1e-6
+
+
+def test_python_control_state_space_is_a_plant_too():
+    control = pytest.importorskip("control")
+    g, (A, B, C, D) = _avga_state_space()
+    p = as_plant(control.ss(A, B, C, D))
+    assert p.num == g.num and p.den == g.den
+
+
+@pytest.mark.parametrize(
+    "mats, match",
+    [
+        ((np.eye(2), np.ones((2, 2)), np.ones((1, 2)), np.zeros((1, 1))), "single-input"),
+        ((np.eye(21), np.ones((21, 1)), np.ones((1, 21)), np.zeros((1, 1))), "limit 20"),
+        ((np.array([[np.nan]]), [[1.0]], [[1.0]], [[0.0]]), "non-finite"),
+    ],
+)
+def test_bad_state_space_is_refused(mats, match):
+    from ffgen.derive.plant import state_space_polynomials
+
+    with pytest.raises(ModelError, match=match):
+        state_space_polynomials(*mats)

@@ -287,6 +287,14 @@ def as_plant(obj, name: str | None = None) -> Plant:
             return plant if name is None else plant.with_name(name)
         return Plant.from_string(obj, name or "plant")
     module = type(obj).__module__ or ""
+    if module.startswith(("control", "scipy.signal")) and all(
+        hasattr(obj, m) for m in ("A", "B", "C", "D")
+    ):
+        if getattr(obj, "dt", None) not in (0, None):
+            raise ModelError("the state-space system is discrete; a continuous model is needed")
+        source = "python-control" if module.startswith("control") else "scipy.signal"
+        num, den = state_space_polynomials(obj.A, obj.B, obj.C, obj.D)
+        return Plant.from_coeffs(num, den, name or "plant", source)
     if module.startswith("control"):
         num, den = getattr(obj, "num", None), getattr(obj, "den", None)
         try:
@@ -310,3 +318,76 @@ def as_plant(obj, name: str | None = None) -> Plant:
     if isinstance(obj, (tuple, list)) and len(obj) == 2:
         return Plant.from_coeffs(obj[0], obj[1], name or "plant")
     raise ModelError(f"cannot make a plant model from {type(obj).__name__}")
+
+
+MAX_STATE_SPACE_ORDER = 20
+"""Largest state-space model :func:`state_space_polynomials` converts (exact Berkowitz
+determinants grow with the order)."""
+NEGLIGIBLE_TERM = 1e-8
+"""A leading numerator term whose size at the plant's largest pole frequency is below this
+fraction of the largest term is rounding in the matrix entries, not a zero: the zero it adds
+lies beyond 1e8 times that frequency, and the response up to it changes by less than 1e-8
+(see :func:`state_space_polynomials`)."""
+
+
+def state_space_polynomials(a, b, c, d) -> tuple:
+    """Exact numerator and denominator (descending powers of s) of a SISO state-space model.
+
+    Parameters
+    ----------
+    a, b, c, d : array_like
+        The model ``x' = A x + B u``, ``y = C x + D u`` (n x n, n x 1, 1 x n, 1 x 1); each
+        float entry is taken at its shortest decimal repr, as every float ffgen reads.
+
+    Returns
+    -------
+    num, den : tuple of Fraction
+        ``den = det(sI - A)`` and ``num = C adj(sI - A) B + D det(sI - A)``, from the SISO
+        identity ``C adj(sI - A) B = det(sI - A + B C) - det(sI - A)`` (two exact
+        characteristic polynomials, no float root-finding).
+
+    Notes
+    -----
+    scipy's ``ss2tf`` works in floating point and leaves leading numerator terms of about
+    1e-13 where the exact numerator has none (avgA: a zero at +7.5e9 rad/s). Here the
+    arithmetic is exact; a realization with dense matrices still carries the rounding of its
+    entries, so leading numerator terms smaller than :data:`NEGLIGIBLE_TERM` of the largest
+    term, both evaluated at the largest pole's frequency, are dropped as that rounding.
+    """
+    import numpy as np  # lazy: import ffgen stays free of NumPy and SymPy
+    import sympy as sp
+
+    def matrix(m, what):
+        try:
+            arr = np.atleast_2d(np.asarray(m, dtype=float))
+        except (TypeError, ValueError):
+            raise ModelError(f"state-space {what} is not numeric") from None
+        if not np.all(np.isfinite(arr)):
+            raise ModelError(f"state-space {what} has a non-finite entry")
+        return arr
+
+    A, B, C, D = (matrix(m, w) for m, w in zip((a, b, c, d), "ABCD"))
+    n = A.shape[0]
+    if A.shape != (n, n) or n == 0:
+        raise ModelError(f"state-space A must be square and nonempty, got shape {A.shape}")
+    if B.shape != (n, 1) or C.shape != (1, n) or D.shape != (1, 1):
+        raise ModelError("only single-input single-output state-space systems are supported")
+    if n > MAX_STATE_SPACE_ORDER:
+        raise ModelError(f"state-space order {n} is above the limit {MAX_STATE_SPACE_ORDER}")
+
+    def exact(m):
+        return sp.Matrix(*m.shape, [sp.Rational(_exact(float(v), "entry")) for v in m.flat])
+
+    s = sp.Symbol("s")
+    A_, B_, C_ = exact(A), exact(B), exact(C)
+    den = A_.charpoly(s).all_coeffs()
+    coupled = (A_ - B_ * C_).charpoly(s).all_coeffs()
+    d0 = sp.Rational(_exact(float(D[0, 0]), "D"))
+    num = [cp - dp + d0 * dp for cp, dp in zip(coupled, den)]
+    num = [Fraction(int(v.p), int(v.q)) for v in num]
+    den = [Fraction(int(v.p), int(v.q)) for v in den]
+    scale = max(1.0, float(np.max(np.abs(np.roots([float(v) for v in den])))))
+    size = [abs(float(v)) * scale ** (len(num) - 1 - k) for k, v in enumerate(num)]
+    while len(num) > 1 and size[0] <= NEGLIGIBLE_TERM * max(size):
+        num, size = num[1:], size[1:]
+    return tuple(num), tuple(den)
