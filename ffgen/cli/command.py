@@ -21,7 +21,7 @@ from ffgen.analysis.signals import read_reference
 from ffgen.cli.common import add_format_argument, emit, positive_float
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
-from ffgen.files.atomic import write_atomic
+from ffgen.files.atomic import check_output, write_atomic
 
 
 def register(sub) -> None:
@@ -47,6 +47,7 @@ def register(sub) -> None:
     )
     p.add_argument("--fs", type=positive_float, required=True, help="sampling rate in Hz")
     p.add_argument("--out", required=True, metavar="CMD.csv", help="the command file to write")
+    p.add_argument("--force", action="store_true", help="replace --out if it exists")
     p.add_argument(
         "--cutoff",
         type=positive_float,
@@ -94,6 +95,7 @@ def run(args) -> int:
             bits=args.da_bits if args.da_bits is not None else 16,
             full_scale=10.0 if args.da_range is None else args.da_range,
         )
+    check_output(args.out, force=args.force, inputs=[args.reference], error=EvaluationError)
     plant = _plant(args.model)
     x = read_reference(args.reference)
     cmd = offline_command(plant, x, args.fs, cutoff_hz=args.cutoff, tolerance=args.tolerance)

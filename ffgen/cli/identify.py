@@ -22,7 +22,7 @@ from pathlib import Path
 from ffgen.cli.common import add_format_argument, emit, positive_float
 from ffgen.config.plantfile import plant_toml
 from ffgen.errors import IdentificationError
-from ffgen.files.atomic import write_atomic
+from ffgen.files.atomic import check_output, write_atomic
 from ffgen.files.records import read_record
 from ffgen.identify import identify, plot_identification
 from ffgen.plotting import PLOT_FORMATS, PLOT_STYLES, PlotOptions
@@ -143,8 +143,7 @@ def _check_outputs(args):
         if path.resolve() in inputs:
             raise IdentificationError(f"output {str(path)!r} would overwrite a record")
     for path in outs:
-        if path.exists() and not args.force:
-            raise IdentificationError(f"output {str(path)!r} exists; use --force to replace it")
+        check_output(path, force=args.force, error=IdentificationError)
     if (args.plant_out or args.frf_out) and len(args.records) > 1 and not args.average:
         raise IdentificationError(
             "--plant-out/--frf-out write one model: give one record, "

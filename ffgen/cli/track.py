@@ -46,6 +46,7 @@ from ffgen.cli.common import (
 from ffgen.config.schema import BlwnTable, TrackTable
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
+from ffgen.files.atomic import check_output
 from ffgen.plotting import PlotOptions, adaptive_figure, save_figure
 from ffgen.progress import show_progress
 
@@ -139,6 +140,7 @@ def register(sub):
         metavar="FILE",
         help="figure of the tracking error (and theta / theta0 with --adaptive): png, svg, pdf",
     )
+    p.add_argument("--force", action="store_true", help="replace --save/--plot files that exist")
     add_adaptive_arguments(p)
     add_format_argument(p)
     p.set_defaults(run=run)
@@ -180,10 +182,14 @@ def run(args) -> int:
     feedback = design_lqg(ff.plant or spec.plant, fs) if feedback_name == "lqg" else None
     if args.save:
         save_path = _check_save(args.save)
+        check_output(save_path, force=args.force, inputs=_inputs(args), error=EvaluationError)
     if args.plot:
         plot_options = PlotOptions.for_path(args.plot)
         if not Path(args.plot).parent.is_dir():
             raise EvaluationError(f"--plot: folder {str(Path(args.plot).parent)!r} does not exist")
+        check_output(args.plot, force=args.force, inputs=_inputs(args), error=EvaluationError)
+    if args.save and args.plot and Path(args.save).resolve() == Path(args.plot).resolve():
+        raise EvaluationError("--save and --plot name the same file")
 
     run_ = simulate_tracking(
         ff if use_ff else None,
@@ -375,6 +381,12 @@ def _frequency(ff, plant, hold, band):
     f = frequency_grid(error_band(band, fs), 400)
     h = ff.freqresp(f) * sampled_freqresp(plant, fs, f, hold)
     return {"loop": figures_of_merit(f, np.asarray(h), 1.0)}
+
+
+def _inputs(args) -> list:
+    """The files this command reads (an output must not replace them); :func:`check_output`
+    compares them with os.path.samefile, so a model expression that names no file is harmless."""
+    return [p for p in (args.model, getattr(args, "reference", None)) if p]
 
 
 def _check_save(path):

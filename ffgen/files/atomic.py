@@ -4,18 +4,24 @@
 unless ``force``), then writes each file to a temporary sibling and renames it into place.
 If anything fails, files already replaced are restored and temporaries removed, so a failed
 generation leaves the folder as it was. :func:`write_atomic` does the same for one file.
+
+Nothing that is not a regular file is ever replaced (a device node, a FIFO, a folder, a
+symbolic link), whatever ``force`` says; :func:`check_output` is the one check every command
+makes before it computes anything: the folder exists, the target is absent or a regular file
+that ``force`` allows to replace, and it is none of the command's inputs.
 """
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from ffgen.errors import CodegenError
 
-__all__ = ["WriteResult", "write_files", "write_atomic"]
+__all__ = ["WriteResult", "write_files", "write_atomic", "check_output"]
 
 
 @dataclass(frozen=True)
@@ -159,21 +165,77 @@ def _umask() -> int:
     return mask
 
 
+def _not_regular(path: Path) -> str | None:
+    """What ``path`` is when it exists and is not a regular file (None otherwise)."""
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        return f"unreadable ({exc.strerror or exc})"
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISLNK(mode):
+        return "a symbolic link"
+    return "a device, FIFO or socket"
+
+
+def check_output(path, *, force: bool = False, inputs=(), error: type[Exception] = CodegenError):
+    """Refuse an output path before any work is done; returns it as a Path.
+
+    Parameters
+    ----------
+    path : path-like
+        The file a command will write.
+    force : bool
+        Allow replacing an existing regular file (``--force``).
+    inputs : iterable of path-like
+        The command's input files: an output that is one of them is refused even with force.
+    error : exception type
+        Raised with a one-line reason.
+    """
+    path = Path(path)
+    if not path.parent.is_dir():
+        raise error(f"cannot write {str(path)!r}: folder {str(path.parent)!r} does not exist")
+    what = _not_regular(path)
+    if what is not None:
+        raise error(f"{str(path)!r} is {what}; ffgen replaces only regular files")
+    if path.exists():
+        for given in inputs:
+            try:
+                same = os.path.samefile(path, given)
+            except (OSError, ValueError):  # an input that names no file
+                same = False
+            if same:
+                raise error(f"output {str(path)!r} is an input of this command; choose another")
+        if not force:
+            raise error(f"output {str(path)!r} exists; use --force to replace it")
+    return path
+
+
 def write_atomic(path, data, *, error: type[Exception] = CodegenError) -> None:
     """Write ``data`` (bytes, or str written as UTF-8) to ``path`` all or nothing.
 
     The bytes go to a temporary file in the same folder, which is then renamed over ``path``
     (``os.replace``); on any failure the temporary file is removed and ``path`` is as before.
+    A ``path`` that exists and is not a regular file is refused (see :func:`check_output` for
+    the existing-file policy the commands apply first).
 
     Parameters
     ----------
     path : path-like
         Destination file; its folder must exist.
     data : bytes or str
+        The content (str is written as UTF-8).
     error : exception type
         Raised (with the reason) when the folder is missing or the write fails.
     """
     path = Path(path)
+    what = _not_regular(path)
+    if what is not None:
+        raise error(f"{str(path)!r} is {what}; ffgen replaces only regular files")
     if isinstance(data, str):
         data = data.encode("utf-8")
     elif not isinstance(data, (bytes, bytearray, memoryview)):
