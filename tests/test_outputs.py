@@ -88,3 +88,31 @@ def test_check_output_accepts_a_new_file_and_refuses_a_missing_folder(tmp_path):
     assert check_output(tmp_path / "new.csv") == tmp_path / "new.csv"
     with pytest.raises(CodegenError, match="does not exist"):
         check_output(tmp_path / "no" / "new.csv")
+
+
+def test_command_csv_streams_in_blocks_with_the_same_bytes(tmp_path, monkeypatch):
+    """The command file is written block by block (bounded memory for a 5e7-sample record),
+    byte for byte what one savetxt of the whole table gives."""
+    import io
+    from types import SimpleNamespace
+
+    from ffgen.cli import command
+
+    monkeypatch.setattr(command, "CSV_BLOCK", 1000)
+    n = 2500
+    rng = np.random.default_rng(1)
+    cmd = SimpleNamespace(
+        t=np.arange(n) / 1000.0,
+        x=rng.normal(size=n),
+        derivatives=rng.normal(size=(2, n)),
+        u=rng.normal(size=n),
+    )
+    chunks = list(command._csv(cmd))
+    assert len(chunks) == 1 + 3  # the header, then ceil(2500 / 1000) blocks
+    whole = io.StringIO()
+    whole.write("t_s,x_m,dx1,dx2,u\n")
+    np.savetxt(
+        whole, np.column_stack([cmd.t, cmd.x, *cmd.derivatives, cmd.u]), delimiter=",", fmt="%.17g"
+    )
+    write_atomic(tmp_path / "c.csv", iter(chunks))
+    assert (tmp_path / "c.csv").read_text() == whole.getvalue()

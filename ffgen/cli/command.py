@@ -118,13 +118,20 @@ def run(args) -> int:
     return 0
 
 
-def _csv(cmd) -> str:
+CSV_BLOCK = 65536
+"""Rows formatted at a time: the CSV of a 5e7-sample command streams to disk."""
+
+
+def _csv(cmd):
+    """The command file's text, block by block (a generator of str)."""
     cols = ["t_s", "x_m"] + [f"dx{k}" for k in range(1, cmd.derivatives.shape[0] + 1)] + ["u"]
-    data = np.column_stack([cmd.t, cmd.x, *cmd.derivatives, cmd.u])
-    buf = io.StringIO()
-    buf.write(",".join(cols) + "\n")
-    np.savetxt(buf, data, delimiter=",", fmt="%.17g")
-    return buf.getvalue()
+    yield ",".join(cols) + "\n"
+    columns = [cmd.t, cmd.x, *cmd.derivatives, cmd.u]
+    for start in range(0, cmd.t.size, CSV_BLOCK):
+        block = np.column_stack([c[start : start + CSV_BLOCK] for c in columns])
+        buf = io.StringIO()
+        np.savetxt(buf, block, delimiter=",", fmt="%.17g")
+        yield buf.getvalue()
 
 
 def _text(s: dict) -> str:

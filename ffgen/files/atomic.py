@@ -227,8 +227,9 @@ def write_atomic(path, data, *, error: type[Exception] = CodegenError) -> None:
     ----------
     path : path-like
         Destination file; its folder must exist.
-    data : bytes or str
-        The content (str is written as UTF-8).
+    data : bytes, str or iterable of them
+        The content (str is written as UTF-8); an iterable (e.g. a generator of CSV blocks)
+        is written chunk by chunk, so a long record never sits in memory as one string.
     error : exception type
         Raised (with the reason) when the folder is missing or the write fails.
     """
@@ -236,9 +237,11 @@ def write_atomic(path, data, *, error: type[Exception] = CodegenError) -> None:
     what = _not_regular(path)
     if what is not None:
         raise error(f"{str(path)!r} is {what}; ffgen replaces only regular files")
-    if isinstance(data, str):
-        data = data.encode("utf-8")
-    elif not isinstance(data, (bytes, bytearray, memoryview)):
+    if isinstance(data, (str, bytes, bytearray, memoryview)):
+        chunks = (data,)
+    elif hasattr(data, "__iter__"):
+        chunks = data  # streamed: a large file is never held in memory whole
+    else:
         raise TypeError(f"write_atomic writes bytes or str, not {type(data).__name__}")
     if not path.parent.is_dir():
         raise error(f"folder {str(path.parent)!r} does not exist")
@@ -248,7 +251,8 @@ def write_atomic(path, data, *, error: type[Exception] = CodegenError) -> None:
         raise error(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            for chunk in chunks:
+                fh.write(chunk.encode("utf-8") if isinstance(chunk, str) else chunk)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
         os.replace(tmp, path)
     except BaseException as exc:
