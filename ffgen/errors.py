@@ -41,6 +41,11 @@ class CodegenError(FFGenError, ValueError):
     """Code generation was refused (bad name, unwritable folder, differing file, ...)."""
 
 
+class LTIError(FFGenError, ValueError):
+    """An LTI computation was given an ill-posed system (improper, a[0] = 0, bad filter order
+    or cut-off, ...)."""
+
+
 class FitError(FFGenError, ValueError):
     """A discrete fit is ill-posed, infeasible or did not converge."""
 

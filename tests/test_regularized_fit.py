@@ -10,7 +10,8 @@ from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import Plant
 from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import FFGenError, FitError
-from ffgen.fit.regularized import butterworth_denominator, fit_regularized
+from ffgen.fit.regularized import fit_regularized
+from ffgen.lti import matched_butterworth
 from ffgen.rths.model import NOMINAL, PERTURBATION_STD, Parameters, control_plant
 
 FS = 4096.0
@@ -93,7 +94,7 @@ def test_out_of_band_bound():
 
 
 def test_fixed_poles_are_the_matched_butterworth():
-    a = butterworth_denominator(2, 200.0, FS)
+    a = matched_butterworth(2, 200.0, FS)
     wc = 2 * math.pi * 200.0
     poles = wc * np.exp(1j * np.array([3, 5]) * math.pi / 4)  # the analog pair
     assert np.allclose(sorted(np.roots(a), key=np.imag), sorted(np.exp(poles / FS), key=np.imag))

@@ -64,7 +64,7 @@ from ffgen.derive.naming import check_name
 from ffgen.derive.plant import Plant, as_plant
 from ffgen.derive.stencils import bdm_stencil
 from ffgen.errors import DesignError
-from ffgen.fit.regularized import butterworth_denominator
+from ffgen.lti import matched_butterworth
 
 __all__ = [
     "AdaptiveFeedforward",
@@ -311,7 +311,7 @@ def design_adaptive(
     if filter_hz >= fs / 2:
         raise DesignError(f"filter cut-off {filter_hz:g} Hz is at or above Nyquist")
     filter_order = integer_in(filter_order, "filter order", 1, 8, DesignError)
-    filter_a = butterworth_denominator(filter_order, filter_hz, fs)
+    filter_a = matched_butterworth(filter_order, filter_hz, fs)
     dt = 1.0 / fs
     ff_direct, ff_weights = _feedforward_operators(orders, given, accuracy, dt, lead)
     reg_weights = tuple(

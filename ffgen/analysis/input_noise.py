@@ -63,6 +63,7 @@ from ffgen.checks import number_in
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
+from ffgen.lti import discrete_response, lfilter
 
 __all__ = [
     "Converter",
@@ -339,17 +340,12 @@ def controller_parts(controller) -> list:
     ]
 
 
-def _response(b, a, nu):
-    zinv = np.exp(-2j * np.pi * nu)
-    return np.polyval(b[::-1], zinv) / np.polyval(a[::-1], zinv)
-
-
 def loop_response(controller, plant, f_hz, fs: float, delay_s: float = 0.0):
     """T(f) = G(j w) e^{-j w (dt/2 + delay)} sum_i G_i(e^{j w dt}) (j w)^i: how x_e follows x."""
     f = np.asarray(f_hz, dtype=float)
     total = np.zeros(f.shape, dtype=complex)
     for k, b, a in controller_parts(controller):
-        total += _response(b, a, f / fs) * (2j * np.pi * f) ** k
+        total += discrete_response(b, a, f / fs, 1.0) * (2j * np.pi * f) ** k
     g = as_plant(plant).freqresp(f) * np.exp(-2j * np.pi * f * (0.5 / fs + delay_s))
     return g * total
 
@@ -388,13 +384,13 @@ def predict(
         sig = None if x is None else _derivative(x, k, fs)
         spec = item.spectrum(fs, sig, bins)
         spectra.append(spec)
-        per_input.append(spec.through(_response(b, a, nu)))
+        per_input.append(spec.through(discrete_response(b, a, nu, 1.0)))
     out_var = white_rms(noise.output.interval) ** 2 if noise.output is not None else 0.0
     cmd = math.sqrt(sum(per_input) + out_var)
     share = cmd / noise.output.full_scale if noise.output is not None else 0.0
     peak = None
     if x is not None:
-        u = sum(_run(b, a, _derivative(x, k, fs)) for k, b, a in parts)
+        u = sum(lfilter(b, a, _derivative(x, k, fs)) for k, b, a in parts)
         peak = float(np.max(np.abs(u)))
     f_band = np.linspace(lo, hi, 400)
     in_max, in_rms, model_rms, noise_track, track = math.nan, None, None, 0.0, None
@@ -403,7 +399,10 @@ def predict(
         in_max = float(np.max(np.abs(t_band - 1)))
         g = as_plant(plant).freqresp(nu * fs) * np.exp(-1j * np.pi * nu)
         noise_track = math.sqrt(
-            sum(s.through(g * _response(b, a, nu)) for s, (_, b, a) in zip(spectra, parts))
+            sum(
+                s.through(g * discrete_response(b, a, nu, 1.0))
+                for s, (_, b, a) in zip(spectra, parts)
+            )
             + out_var * float(np.mean(np.abs(g) ** 2))
         )
         if x is not None:
@@ -429,15 +428,6 @@ def predict(
         track,
         (float(lo), float(hi)),
     )
-
-
-def _run(b, a, x):
-    """The filter over x from rest (a convolution for an FIR)."""
-    if a.size == 1:
-        return np.convolve(x, b / a[0])[: x.size]
-    from scipy.signal import lfilter  # scipy.signal costs about 1 s: only IIR filters need it
-
-    return lfilter(b, a, x)
 
 
 def _derivative(x, k: int, fs: float):

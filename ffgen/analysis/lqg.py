@@ -45,10 +45,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import matrix_balance, solve_discrete_are
 
-from ffgen.analysis.plant_sampling import sampled_freqresp, zoh
-from ffgen.derive.frequency_response import state_space_response
+from ffgen.analysis.plant_sampling import sampled_freqresp
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
+from ffgen.lti import state_space_response, tf2ss, zoh
 
 __all__ = ["LQGController", "design_lqg", "DEFAULT_WEIGHTS"]
 
@@ -223,16 +223,8 @@ def _zoh(plant, fs):
         raise EvaluationError(f"LQG: plant order {plant.n_poles} exceeds {MAX_ORDER}")
     if not (math.isfinite(fs) and fs > 0):
         raise EvaluationError(f"LQG: fs must be a positive finite number, got {fs!r}")
-    # controllable canonical form (as scipy.signal.tf2ss, which costs ~1 s to import), sampled
-    # exactly with a ZOH
-    n = len(den) - 1
-    a = np.zeros((n, n))
-    a[0, :] = -den[1:] / den[0]
-    a[1:, :-1] = np.eye(n - 1)
-    b = np.zeros((n, 1))
-    b[0, 0] = 1.0
-    c = np.zeros((1, n))
-    c[0, n - len(num) :] = num / den[0]
+    # controllable canonical form (that of scipy.signal.tf2ss), sampled exactly with a ZOH
+    a, b, c, _ = tf2ss(num, den)
     ad, bd, cd = _balance(*zoh(a, b, fs), c)
     if not (np.all(np.isfinite(ad)) and np.all(np.isfinite(bd)) and np.all(np.isfinite(cd))):
         raise EvaluationError("LQG: the discretized plant is not finite")

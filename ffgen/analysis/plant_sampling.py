@@ -51,11 +51,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.linalg import expm
 
-from ffgen.derive.frequency_response import state_space_response
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
+from ffgen.lti import state_space_response, tf2ss, zoh  # zoh: re-exported, as before
 from ffgen.progress import progress
 
 __all__ = [
@@ -128,41 +127,9 @@ def common_state_space(plants):
             C[0, 0] = 1.0
             D = np.zeros((1, 1))
         else:
-            b = np.concatenate([np.zeros(n + 1 - len(num)), num])
-            beta = b[1:] - a * b[0]
-            A = np.zeros((n, n))
-            A[:, 0] = -a
-            A[:-1, 1:] = np.eye(n - 1)
-            B = beta.reshape(n, 1)
-            C = np.zeros((1, n))
-            C[0, 0] = 1.0
-            D = np.array([[b[0]]])
+            A, B, C, D = tf2ss(p.num_float, p.den_float, form="observable")
         out.append((A, B, C, D))
     return out, "physical" if physical else "observable"
-
-
-def zoh(A, B, fs: float):
-    """Exact zero-order-hold sampling of ``x' = A x + B u`` at fs.
-
-    ``expm([[A, B], [0, 0]] / fs) = [[Ad, Bd], [0, I]]``, so ``x_{i+1} = Ad x_i + Bd u_i``
-    when u is held constant over each sample.
-
-    Parameters
-    ----------
-    A : numpy.ndarray, (n, n)
-    B : numpy.ndarray, (n, m)
-    fs : float
-        Sampling rate in Hz.
-
-    Returns
-    -------
-    Ad, Bd : numpy.ndarray
-    """
-    n, m = B.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A / fs, B / fs
-    Phi = expm(M)
-    return Phi[:n, :n], Phi[:n, n:]
 
 
 @dataclass

@@ -73,6 +73,7 @@ from ffgen.analysis.rounding import (
 )
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.errors import PrecisionError
+from ffgen.lti import noise_gain
 
 __all__ = [
     "PrecisionOptions",
@@ -382,7 +383,7 @@ def _figures(ff, o: PrecisionOptions, step: float, command_rms: float | None) ->
         dc_gain=dc,
         dc_gain_direct=rounded_dc_gain(exact, "double", "direct"),
         cancellation_ratio=finite(ratio),
-        noise_gain=float(math.sqrt(np.sum(h * h))) if stable else None,
+        noise_gain=noise_gain(h) if stable else None,
         lsb_m=step,
         command_noise_rms_m=command_rms,
         command_error_max_m=None if abs_sum is None else step / 2.0 * abs_sum,

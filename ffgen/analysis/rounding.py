@@ -15,6 +15,7 @@ from math import comb
 import numpy as np
 
 from ffgen.derive.exact import decimal_fraction
+from ffgen.lti import impulse_response  # re-exported: the one recursion lives in ffgen.lti
 
 __all__ = [
     "UNIT_ROUNDOFF",
@@ -79,32 +80,6 @@ def rounded_taps(values, precision: str) -> list[Fraction]:
 
 
 # -- impulse response and the two error causes ---------------------------------------------------
-
-
-def impulse_response(b, a, max_length: int = 200_000):
-    """Impulse response of B/A, long enough that the neglected tail is below 1e-17 relative.
-
-    Returns ``(h, stable)``; an unstable A gives a short response and ``stable=False``.
-    (A plain recursion: scipy.signal would cost a second of start-up in the CLI.)
-    """
-    b = [float(v) for v in b]
-    a = [float(v) for v in a]
-    if len(a) == 1:
-        return np.asarray(b) / a[0], True
-    radius = float(np.max(np.abs(np.roots(a))))
-    stable = radius < 1.0
-    if stable:
-        tail = int(math.ceil(math.log(1e-17) / math.log(max(radius, 1e-3))))
-        length = min(max(len(b) + len(a) + tail, 16), max_length)
-    else:
-        length = len(b) + len(a)
-    h = [0.0] * length
-    for n in range(length):
-        acc = b[n] if n < len(b) else 0.0
-        for k in range(1, min(len(a), n + 1)):
-            acc -= a[k] * h[n - k]
-        h[n] = acc / a[0]
-    return np.asarray(h), stable
 
 
 def input_error(h, precision: str, magnitude: float, dc_gain: float) -> tuple[float, float]:

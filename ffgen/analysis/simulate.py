@@ -89,6 +89,7 @@ from ffgen.analysis.signals import check_length
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError, FFGenWarning
 from ffgen.files.atomic import write_atomic
+from ffgen.lti import lfilter
 
 __all__ = ["simulate_tracking", "TrackingRun", "write_run", "MAX_DISPLACEMENT_M", "PLAUSIBLE_M"]
 
@@ -240,7 +241,7 @@ def simulate_tracking(
             u0 = x0
         else:
             b, a = np.asarray(controller.b, float), np.asarray(controller.a, float)
-            u_ff = _controller_output(b, a, desired, x0)
+            u_ff = lfilter(b, a, desired, x0=x0)
             u0 = x0 * float(np.sum(b) / np.sum(a))
         state = (
             _equilibrium(sss[schedule[0]], u0) if initial == "steady" else np.zeros(len(sss[0][0]))
@@ -299,26 +300,6 @@ class _AdaptiveStep:
 
     def step(self, desired: float, measured: float) -> float:
         return self.runner.step((desired,), measured)
-
-
-def _controller_output(b, a, x, x0):
-    """Controller run over x, its history at x0 (0: from rest).
-
-    FIR designs (BDM, CDM, fits) use numpy's convolution; only IIR designs need
-    scipy.signal.lfilter, whose import alone costs about a second.
-    """
-    if len(a) == 1:
-        padded = np.concatenate([np.full(len(b) - 1, x0), x])
-        return np.convolve(padded, b / a[0], mode="valid")
-    # scipy.signal costs about 1 s to import: only IIR controllers need it
-    from scipy.signal import lfilter, lfilter_zi
-
-    if x0 == 0.0:
-        return lfilter(b, a, x)
-    m = max(len(b), len(a))
-    bb = np.concatenate([b, np.zeros(m - len(b))])
-    aa = np.concatenate([a, np.zeros(m - len(a))])
-    return lfilter(b, a, x, zi=lfilter_zi(bb, aa) * x0)[0]
 
 
 def _equilibrium(ss, u0):

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field, replace
 from ffgen.controller import COMMAND_PORT, derivative_port
 from ffgen.derive.plant import Plant
 from ffgen.errors import DesignError
+from ffgen.lti import continuous_response, discrete_response, lfilter
 
 __all__ = ["DiscreteFeedforward"]
 
@@ -127,16 +128,10 @@ class DiscreteFeedforward:
     # -- responses ---------------------------------------------------------------------------
     def freqresp(self, f_hz):
         """G_FF(e^{j w dt}) at frequencies in Hz (numpy array)."""
-        # lazy: frequency_response imports NumPy, and import ffgen stays free of it (0.12 s)
-        from ffgen.derive.frequency_response import discrete_response
-
         return discrete_response(self.b, self.a, f_hz, self.fs)
 
     def target_freqresp(self, f_hz):
         """The continuous controller this design approximates, at frequencies in Hz."""
-        # lazy: frequency_response imports NumPy, and import ffgen stays free of it (0.12 s)
-        from ffgen.derive.frequency_response import continuous_response
-
         if self.target_num is None:
             raise ValueError("this design has no continuous target")
         return continuous_response(
@@ -184,9 +179,7 @@ class DiscreteFeedforward:
         return signal.TransferFunction(pad(self.b), pad(self.a), dt=self.dt)
 
     def filter(self, x):
-        """Run the controller over a sequence from rest (scipy.signal.lfilter)."""
-        from scipy.signal import lfilter  # lazy: scipy.signal costs about 1 s to import
-
+        """Run the controller over a sequence from rest (as scipy.signal.lfilter)."""
         return lfilter(self.b, self.a, x)
 
     # -- serialization -------------------------------------------------------------------------

@@ -32,6 +32,7 @@ from numbers import Number, Rational
 from ffgen.derive.builtins import builtin_model, is_builtin
 from ffgen.derive.parser import MAX_DEGREE, format_model, in_double_range, parse_model
 from ffgen.errors import ModelError
+from ffgen.lti import continuous_response
 
 __all__ = ["Plant", "as_plant"]
 
@@ -219,9 +220,6 @@ class Plant:
 
     def freqresp(self, f_hz):
         """G(j 2 pi f) for frequencies in Hz (numpy array)."""
-        # lazy: frequency_response imports NumPy, and import ffgen stays free of it (0.12 s)
-        from ffgen.derive.frequency_response import continuous_response
-
         return continuous_response(self.num_float, self.den_float, f_hz)
 
     def to_scipy(self):

@@ -41,7 +41,6 @@ Examples
 
 from __future__ import annotations
 
-import math
 import re
 import time
 import warnings
@@ -57,6 +56,7 @@ from ffgen.fit.fir import MAX_TAPS, solve_fir
 from ffgen.fit.iir import DEFAULT_RHO, MAX_ORDER, solve_iir
 from ffgen.fit.solver import single_threaded
 from ffgen.fit.target import DEFAULT_GRID, FitTarget, build_target, fix_dc, relative_errors
+from ffgen.lti import noise_gain
 
 __all__ = ["fit", "fit_fir", "fit_iir", "OBJECTIVES"]
 
@@ -217,7 +217,7 @@ def fit(
     b = fix_dc(b, a, target.dc)
     if not (np.all(np.isfinite(b)) and np.all(np.isfinite(a))):
         raise FitError("the fit produced non-finite coefficients")
-    if noise_gain_max is not None and _noise_gain(b) > noise_gain_max:
+    if noise_gain_max is not None and noise_gain(b) > noise_gain_max:
         raise FitError(f"the fit misses the noise-gain bound {noise_gain_max:g}")
     pole_radius = float(np.max(np.abs(np.roots(a)))) if na else 0.0
     if na and not pole_radius < rho:
@@ -249,11 +249,6 @@ def fit(
         target_den=first.num if first is not None else None,
         info=tuple(info.items()),
     )
-
-
-def _noise_gain(b) -> float:
-    """sqrt(sum b^2): white input noise (RMS) to command noise (RMS) of an FIR."""
-    return math.sqrt(math.fsum(v * v for v in b))
 
 
 def _check_delay(target: FitTarget) -> None:
@@ -310,7 +305,7 @@ def _record(target, fs, b, a, objective, record, elapsed, rho, pole_radius, nois
         "max_rel_error_grid": float(np.max(err)),
         "rms_rel_error": float(np.sqrt(np.mean(err**2))),
         "max_rel_error_per_plant": [float(v) for v in per_plant],
-        "noise_gain": _noise_gain(b) if len(a) == 1 else None,
+        "noise_gain": noise_gain(b) if len(a) == 1 else None,
         "noise_gain_max": noise_max,
         "solver": "casadi.Opti + ipopt",
         "solver_status": record["solver_status"],

@@ -46,8 +46,9 @@ from ffgen.derive.naming import check_name
 from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import FFGenError, FitError
 from ffgen.fit.target import build_target
+from ffgen.lti import discrete_response, matched_butterworth, noise_gain
 
-__all__ = ["fit_regularized", "butterworth_denominator", "MAX_TAPS", "NOISE_BINS"]
+__all__ = ["fit_regularized", "MAX_TAPS", "NOISE_BINS"]
 
 MAX_TAPS = 256
 NOISE_BINS = 2048  # resolution of a noise density (normalized frequency 0..1/2)
@@ -57,17 +58,14 @@ MAX_OUT_WEIGHT = 1e6  # an out-of-band point may weigh this many band points, no
 MAX_BAND_ERROR = 0.5  # a bound that leaves more relative error in the band is refused
 
 
-def butterworth_denominator(order: int, cutoff_hz: float, fs: float) -> tuple:
-    """A(z^-1) (ascending, a[0] = 1) with the poles of a Butterworth low-pass, matched
-    (z = e^{p dt}): the fixed denominator of an IIR fit."""
+def _fixed_denominator(order: int, cutoff_hz: float, fs: float) -> tuple:
+    """The fixed denominator of an IIR fit, ``poles=(order, cutoff_hz)``: the matched
+    Butterworth low-pass (:func:`ffgen.lti.matched_butterworth`), its arguments checked here."""
     order = integer_in(order, "pole order", 1, 12, FitError)
-    wc = 2 * math.pi * positive_number(cutoff_hz, "pole cut-off", FitError)
+    positive_number(cutoff_hz, "pole cut-off", FitError)
     if cutoff_hz >= fs / 2:
         raise FitError("the pole cut-off must be below the Nyquist frequency")
-    k = np.arange(order)
-    poles = wc * np.exp(1j * math.pi * (2 * k + order + 1) / (2 * order))
-    a = np.real(np.poly(np.exp(poles / fs)))
-    return tuple(float(v) for v in a)
+    return matched_butterworth(order, cutoff_hz, fs)
 
 
 def _per_input(value, n: int, what: str, check):
@@ -129,7 +127,7 @@ class _Problem:
         """Basis responses: plant x (j w)^d x z^-l / A for every input and tap."""
         f = np.asarray(f_hz, float)
         zinv = np.exp(-2j * np.pi * f / self.fs)
-        inv_a = 1.0 / np.polyval(self.a[::-1], zinv)
+        inv_a = discrete_response((1.0,), self.a, f, self.fs)
         blocks = [
             ((2j * np.pi * f) ** d * inv_a)[:, None] * zinv[:, None] ** np.arange(n)
             for d, n in zip(self.derivatives, self.taps)
@@ -298,7 +296,7 @@ def fit_regularized(
             check_name(name)
         except FFGenError as exc:
             raise FitError(str(exc)) from None
-    a = (1.0,) if poles is None else butterworth_denominator(*poles, fs)
+    a = (1.0,) if poles is None else _fixed_denominator(*poles, fs)
     target = build_target(
         plant, fs, plants=plants, band=band, grid=grid, delay=delay, zoh=zoh, dc=dc, weights=weights
     )
@@ -462,7 +460,7 @@ def _result(
         "rms_rel_error": float(np.sqrt(np.mean(err**2))),
         "max_rel_error_per_plant": [float(v) for v in np.max(err, axis=1)],
         "noise_rms": math.sqrt(_noise_var(np.concatenate(parts), covs, taps)),
-        "noise_gain": [float(math.sqrt(np.sum(p**2))) for p in parts],
+        "noise_gain": [noise_gain(p) for p in parts],
         "noise_max": noise_max,
         "noise_weight": lam,
         "out_gain_max": out_gain_max,

@@ -23,6 +23,7 @@ from ffgen.checks import frequency_band, integer_in, positive_number
 from ffgen.derive.plant import Plant, as_plant
 from ffgen.errors import FitError
 from ffgen.files.frf import FrequencyResponse, read_frf_csv
+from ffgen.lti import discrete_response
 
 __all__ = [
     "FitTarget",
@@ -284,8 +285,7 @@ def _frf_target(frf, models, lo, hi, tau, dc, weights) -> FitTarget:
 # -- a controller against the target ---------------------------------------------------------
 def relative_errors(b, a, fs: float, f_hz, response):
     """|G_d(e^{j w dt}) H(j w) - 1| for b, a (ascending z^-1) against plant-side H, shape (P, K)."""
-    zinv = np.exp(-2j * np.pi * np.asarray(f_hz, dtype=float) / fs)
-    gd = np.polyval(np.asarray(b, float)[::-1], zinv) / np.polyval(np.asarray(a, float)[::-1], zinv)
+    gd = discrete_response(b, a, f_hz, fs)
     return np.abs(gd * np.atleast_2d(response) - 1.0)
 
 

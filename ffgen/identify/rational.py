@@ -44,6 +44,7 @@ from ffgen.checks import frequency_band, integer_in
 from ffgen.errors import IdentificationError
 from ffgen.fit.sanathanan_koerner import SK_ITERATIONS, DCConstraint, numerator_for, sk_denominator
 from ffgen.fit.solver import ipopt_options, run_ipopt
+from ffgen.lti import continuous_response
 
 __all__ = ["RationalFit", "fit_rational", "WEIGHTINGS", "MAX_POLES", "SIGNIFICANT_DIGITS"]
 
@@ -91,8 +92,8 @@ class RationalFit:
     reflected_poles: int = 0
 
     def freqresp(self, f_hz):
-        s = 2j * np.pi * np.asarray(f_hz, dtype=float)
-        return np.polyval(self.num, s) / np.polyval(self.den, s)
+        """The fitted model at frequencies in Hz (numpy array)."""
+        return continuous_response(self.num, self.den, f_hz)
 
 
 def _check_orders(n_poles, n_zeros):
@@ -351,8 +352,7 @@ def fit_rational(
         raise IdentificationError(
             "fitted numerator has a zero leading coefficient; lower the number of zeros"
         )
-    s = 2j * np.pi * fk
-    G = np.polyval(num, s) / np.polyval(den, s)
+    G = continuous_response(num, den, fk)
     err, err_max = _rel_error(G, Hk, wk)
     return RationalFit(
         tuple(num), tuple(den), (lo, hi), n_points, err, err_max, start_err, its, status, reflected

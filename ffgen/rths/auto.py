@@ -43,6 +43,7 @@ from ffgen.analysis.input_noise import (
 from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.selection import bdm_candidates, fit_candidate, source_candidates
 from ffgen.errors import FFGenError, RTHSError
+from ffgen.lti import discrete_response
 from ffgen.rths import controllers as ctl
 from ffgen.rths.linear import (
     feedback_response,
@@ -189,9 +190,8 @@ def responses(ctrl, ctx: Context) -> tuple:
     ((derivative, G_i), ...), the feedback C on e = x_d - x_m and, for the sample
     controller, its lead."""
     nu = ctx.nu
-    zinv = np.exp(-2j * np.pi * nu)
     parts = controller_parts(ctrl.feedforward) if ctrl.kind == "feedforward" else []
-    gi = tuple((k, np.polyval(b[::-1], zinv) / np.polyval(a[::-1], zinv)) for k, b, a in parts)
+    gi = tuple((k, discrete_response(b, a, nu, 1.0)) for k, b, a in parts)
     lead = lead_response(nu * FS) if ctrl.kind == "sample" else None
     return gi, feedback_response(ctrl, nu * FS), lead
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from ffgen.derive.sources import SourcedFeedforward
+from ffgen.lti import discrete_tf2ss, state_space_response
 from ffgen.rths.controllers import LEAD, PI_GAINS, tustin_first_order
 from ffgen.rths.model import FS, loop_model, plant_matrices, rk4_map
 
@@ -39,21 +40,10 @@ __all__ = [
 
 
 def _companion(b, a):
-    """(A, B, C, D) of B(z^-1)/A(z^-1) (ascending powers), controllable canonical form."""
-    b = np.asarray(b, float)
-    a = np.asarray(a, float) / float(a[0])
-    n = max(len(b), len(a)) - 1
-    b = np.concatenate([b, np.zeros(n + 1 - len(b))]) / 1.0
-    a = np.concatenate([a, np.zeros(n + 1 - len(a))])
-    if n == 0:
-        return np.zeros((0, 0)), np.zeros(0), np.zeros(0), float(b[0])
-    A = np.zeros((n, n))
-    A[0, :] = -a[1:]
-    A[1:, :-1] = np.eye(n - 1)
-    B = np.zeros(n)
-    B[0] = 1.0
-    C = b[1:] - b[0] * a[1:]
-    return A, B, C, float(b[0])
+    """(A, B, C, D) of B(z^-1)/A(z^-1) (ascending powers), controllable canonical form, with
+    B and C as vectors and D a float."""
+    A, B, C, D = discrete_tf2ss(b, a)
+    return A, B[:, 0], C[0], float(D[0, 0])
 
 
 def _filters(ctrl, lqg=None):
@@ -142,11 +132,7 @@ def plant_response(params, f_hz, fs: float = FS):
     """The loop plant's sampled response x_e,k / u_k (RK4 step, command held) at f_hz."""
     A, B = plant_matrices(params)
     Ad, Bd = rk4_map(A, B[:, None], np.zeros(5), 1.0 / fs)
-    z = np.exp(2j * np.pi * np.asarray(f_hz, float) / fs)
-    x = np.linalg.solve(
-        z[:, None, None] * np.eye(5) - Ad, np.broadcast_to(Bd[:, 0][:, None], (z.size, 5, 1))
-    )
-    return x[:, 3, 0]
+    return state_space_response(Ad, Bd, np.eye(5)[3], 0.0, f_hz, fs)
 
 
 def feedback_response(ctrl, f_hz, fs: float = FS):
@@ -157,20 +143,9 @@ def feedback_response(ctrl, f_hz, fs: float = FS):
     fb = [flt for flt in _filters(ctrl) if flt[0] in roles] if roles else []
     if not fb:
         return np.zeros(f.shape, dtype=complex)
-    return _response(*fb[0][1], f, fs)
+    return state_space_response(*fb[0][1], f, fs)
 
 
 def lead_response(f_hz, fs: float = FS):
     """The sample controller's phase lead G_T(e^{j w dt}) (Tustin)."""
-    return _response(*_companion(*tustin_first_order(*LEAD)), np.asarray(f_hz, float), fs)
-
-
-def _response(A, B, C, D, f, fs):
-    z = np.exp(2j * np.pi * f / fs)
-    if A.shape[0] == 0:
-        return np.full(f.shape, D, dtype=complex)
-    x = np.linalg.solve(
-        z[:, None, None] * np.eye(A.shape[0]) - A,
-        np.broadcast_to(B[:, None], (z.size, A.shape[0], 1)),
-    )
-    return (x[:, :, 0] @ C) + D
+    return state_space_response(*_companion(*tustin_first_order(*LEAD)), f_hz, fs)
