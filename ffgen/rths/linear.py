@@ -132,7 +132,7 @@ def plant_response(params, f_hz, fs: float = FS):
     """The loop plant's sampled response x_e,k / u_k (RK4 step, command held) at f_hz."""
     A, B = plant_matrices(params)
     Ad, Bd = rk4_map(A, B[:, None], np.zeros(5), 1.0 / fs)
-    return state_space_response(Ad, Bd, np.eye(5)[3], 0.0, f_hz, fs)
+    return state_space_response(Ad, Bd[:, 0], np.eye(5)[3], 0.0, f_hz, fs)
 
 
 def feedback_response(ctrl, f_hz, fs: float = FS):
