@@ -74,4 +74,5 @@ nav:
       - report: api/report.md
       - config: api/config.md
       - files: api/files.md
+      - lti: api/lti.md
       - errors: api/errors.md

@@ -453,12 +453,12 @@ def impulse_response(b, a, max_length: int = 200_000):
     """
     import numpy as np
 
-    b = [float(v) for v in np.atleast_1d(b)]
     a = [float(v) for v in np.atleast_1d(a)]
     if a[0] == 0:
         raise LTIError("the denominator's leading coefficient a[0] must not be 0")
     if len(a) == 1:
-        return np.asarray(b) / a[0], True
+        return np.atleast_1d(np.asarray(b, dtype=float)) / a[0], True
+    b = [float(v) for v in np.atleast_1d(b)]
     radius = float(np.max(np.abs(np.roots(a))))
     stable = radius < 1.0
     if stable:
@@ -506,7 +506,7 @@ def noise_gain(b, a=(1.0,)) -> float:
     h, stable = impulse_response(b, a)
     if not stable:
         return math.inf
-    return math.sqrt(math.fsum(v * v for v in h.tolist()))
+    return math.sqrt(math.fsum((h * h).tolist()))
 
 
 # -- Butterworth -----------------------------------------------------------------------------

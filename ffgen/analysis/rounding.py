@@ -15,7 +15,7 @@ from math import comb
 import numpy as np
 
 from ffgen.derive.exact import decimal_fraction
-from ffgen.lti import impulse_response  # re-exported: the one recursion lives in ffgen.lti
+from ffgen.lti import impulse_response, noise_gain  # impulse_response: re-exported
 
 __all__ = [
     "UNIT_ROUNDOFF",
@@ -92,7 +92,7 @@ def input_error(h, precision: str, magnitude: float, dc_gain: float) -> tuple[fl
     u, x = UNIT_ROUNDOFF[precision], abs(float(magnitude))
     scale = abs(dc_gain * x) if abs(dc_gain * x) > 1e-300 else x
     return (
-        _SIGMA * u * x * math.sqrt(float(np.sum(h * h))) / scale,
+        _SIGMA * u * x * noise_gain(h) / scale,
         u * x * float(np.sum(np.abs(h))) / scale,
     )
 
@@ -158,9 +158,8 @@ def realization_error(b, a, precision, magnitude, realization, exact, dc):
             _SIGMA * u * math.sqrt(float(np.sum(coef**2))),
             u * float(np.sum(coef)),
         )
-    rms = math.hypot(
-        coef_rms, _SIGMA * u * math.sqrt(float(np.sum(step**2)) * float(np.sum(g * g)))
-    )
+    # the rounding of every step, white, through 1/A: its noise gain
+    rms = math.hypot(coef_rms, _SIGMA * u * math.sqrt(float(np.sum(step**2))) * noise_gain(g))
     worst = coef_worst + u * float(np.sum(step)) * float(np.sum(np.abs(g)))
     return rms / scale, worst / scale
 
