@@ -64,7 +64,7 @@ from ffgen.derive.naming import check_name
 from ffgen.derive.plant import Plant, as_plant
 from ffgen.derive.stencils import bdm_stencil
 from ffgen.errors import DesignError
-from ffgen.lti import matched_butterworth
+from ffgen.lti import discrete_response, matched_butterworth
 
 __all__ = [
     "AdaptiveFeedforward",
@@ -376,14 +376,9 @@ def regressor_noise(adf: AdaptiveFeedforward, sensor_rms: float, points: int = 4
     the noise through F and sum_k theta_k D^k_BDM."""
     if sensor_rms == 0.0:
         return 0.0
-    total = 0.0
-    for j in range(points):
-        w = math.pi * (j + 0.5) / points
-        z1 = complex(math.cos(w), -math.sin(w))  # z^-1
-        f = sum(adf.filter_a) / sum(a * z1**i for i, a in enumerate(adf.filter_a))
-        d = adf.theta0[0] + sum(
-            t * sum(c * z1**i for i, c in enumerate(ws))
-            for t, ws in zip(adf.theta0[1:], adf.reg_weights)
-        )
-        total += abs(f * d) ** 2
-    return sensor_rms * math.sqrt(total / points)
+    nu = [(j + 0.5) / (2 * points) for j in range(points)]  # cycles per sample, bin centres
+    f = sum(adf.filter_a) * discrete_response((1.0,), adf.filter_a, nu, 1.0)
+    d = adf.theta0[0] + sum(
+        t * discrete_response(ws, (1.0,), nu, 1.0) for t, ws in zip(adf.theta0[1:], adf.reg_weights)
+    )
+    return sensor_rms * math.sqrt(float((abs(f * d) ** 2).mean()))
