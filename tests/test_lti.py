@@ -86,6 +86,18 @@ def test_state_space_response_without_states_is_the_gain():
     assert got.tolist() == [-2.5 + 0j, -2.5 + 0j]
 
 
+def test_responses_match_python_control_when_installed():
+    control = pytest.importorskip("control")
+    num, den = [2.0, 30.0, 1e4], [1.0, 45.0, 3e3, 6e4]
+    f = np.array([0.0, 1.0, 30.0, 250.0])
+    expected = control.tf(num, den)(2j * np.pi * f)
+    assert np.allclose(lti.continuous_response(num, den, f), expected, rtol=1e-13)
+    b, a = [0.2, -0.1, 0.05], [1.0, -0.5, 0.06]
+    # python-control writes discrete polynomials in descending powers of z
+    expected = control.tf(b, a, 1 / FS)(np.exp(2j * np.pi * f / FS))
+    assert np.allclose(lti.discrete_response(b, a, f, FS), expected, rtol=1e-13)
+
+
 # -- state space -----------------------------------------------------------------------------
 
 
