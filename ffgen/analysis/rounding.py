@@ -15,6 +15,7 @@ from math import comb
 import numpy as np
 
 from ffgen.derive.exact import decimal_fraction
+from ffgen.lti import impulse_response, noise_gain  # impulse_response: re-exported
 
 __all__ = [
     "UNIT_ROUNDOFF",
@@ -81,32 +82,6 @@ def rounded_taps(values, precision: str) -> list[Fraction]:
 # -- impulse response and the two error causes ---------------------------------------------------
 
 
-def impulse_response(b, a, max_length: int = 200_000):
-    """Impulse response of B/A, long enough that the neglected tail is below 1e-17 relative.
-
-    Returns ``(h, stable)``; an unstable A gives a short response and ``stable=False``.
-    (A plain recursion: scipy.signal would cost a second of start-up in the CLI.)
-    """
-    b = [float(v) for v in b]
-    a = [float(v) for v in a]
-    if len(a) == 1:
-        return np.asarray(b) / a[0], True
-    radius = float(np.max(np.abs(np.roots(a))))
-    stable = radius < 1.0
-    if stable:
-        tail = int(math.ceil(math.log(1e-17) / math.log(max(radius, 1e-3))))
-        length = min(max(len(b) + len(a) + tail, 16), max_length)
-    else:
-        length = len(b) + len(a)
-    h = [0.0] * length
-    for n in range(length):
-        acc = b[n] if n < len(b) else 0.0
-        for k in range(1, min(len(a), n + 1)):
-            acc -= a[k] * h[n - k]
-        h[n] = acc / a[0]
-    return np.asarray(h), stable
-
-
 def input_error(h, precision: str, magnitude: float, dc_gain: float) -> tuple[float, float]:
     """Expected and worst-case relative command error from the input's own rounding.
 
@@ -117,7 +92,7 @@ def input_error(h, precision: str, magnitude: float, dc_gain: float) -> tuple[fl
     u, x = UNIT_ROUNDOFF[precision], abs(float(magnitude))
     scale = abs(dc_gain * x) if abs(dc_gain * x) > 1e-300 else x
     return (
-        _SIGMA * u * x * math.sqrt(float(np.sum(h * h))) / scale,
+        _SIGMA * u * x * noise_gain(h) / scale,
         u * x * float(np.sum(np.abs(h))) / scale,
     )
 
@@ -183,9 +158,8 @@ def realization_error(b, a, precision, magnitude, realization, exact, dc):
             _SIGMA * u * math.sqrt(float(np.sum(coef**2))),
             u * float(np.sum(coef)),
         )
-    rms = math.hypot(
-        coef_rms, _SIGMA * u * math.sqrt(float(np.sum(step**2)) * float(np.sum(g * g)))
-    )
+    # the rounding of every step, white, through 1/A: its noise gain
+    rms = math.hypot(coef_rms, _SIGMA * u * math.sqrt(float(np.sum(step**2))) * noise_gain(g))
     worst = coef_worst + u * float(np.sum(step)) * float(np.sum(np.abs(g)))
     return rms / scale, worst / scale
 
