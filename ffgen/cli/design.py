@@ -15,7 +15,6 @@ from ffgen.cli.common import (
     precision_options,
     spec_from_args,
 )
-from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import DesignError
 from ffgen.report.tables import coefficient_table, sources_table
 
@@ -49,7 +48,7 @@ def run(args) -> int:
         return run_auto(args, spec)
     auto_conflicts(args, auto=False, noise_needs_auto=False)
     ff = spec.design()
-    if isinstance(ff, SourcedFeedforward):
+    if ff.kind == "sourced":
         return _run_sources(args, ff)
     errors = ff.max_errors(args.band or DEFAULT_BAND_HZ)
     given = noise_settings(args)  # noise options given: the report predicts the noise too

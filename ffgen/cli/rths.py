@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 from ffgen import rths
@@ -20,6 +19,7 @@ from ffgen.cli.fit import fit_from_spec
 from ffgen.config.rths_files import is_external_file, read_external, read_frame
 from ffgen.errors import RTHSError
 from ffgen.progress import show_progress
+from ffgen.rths.names import parse_name
 
 EXIT_FAILED_RUNS = 3
 
@@ -194,58 +194,33 @@ def _from_file(path: str, args):
     return fit_from_spec(spec) if spec.fit is not None else spec.design()
 
 
-def _controller(token: str, args):
-    token = token.strip()
-    base, suffix = token, None
-    for tail in ("+pi", "+lqg"):
-        if token.endswith(tail):
-            base, suffix = token[: -len(tail)].strip(), tail[1:]
-    if _is_adaptive(base):
-        if suffix or args.feedback != "none":
-            raise RTHSError(f"controller {token!r}: the adaptive feedforward takes no feedback")
-        return rths.controller(base, adaptive_options=adaptive_kwargs(args))
-    if base.lower() in ("sample", "ideal"):  # --feedback is for feedforward controllers
-        return rths.controller(token)
-    if base.lower() == "auto":
-        return _auto(suffix, args)
-    feedback = suffix or (None if args.feedback == "none" else args.feedback)
-    label = token if suffix or not feedback else f"{token}+{feedback}"
-    pi = {"pi_gains": args.pi} if args.pi else {}
-    if base.lower().endswith(".toml"):
-        return rths.feedforward(_from_file(base, args), feedback, label=label, **pi)
-    ctrl = rths.controller(base, feedback, **pi, **_design_options(args))
-    return replace(ctrl, label=label)
+def _load(name: str, args):
+    """A design file's feedforward (TOML), or None: the name is no file, rths designs it."""
+    return _from_file(name, args) if name.lower().endswith(".toml") else None
 
 
-def _auto(feedback, args):
-    """The chooser's controller (ffgen.rths.auto); its table goes with the results."""
-    from ffgen.rths.auto import choose
-
-    setup = rths.make_setup(
-        args.case,
-        read_frame(args.frame) if args.frame else None,
-        args.motion,
-        args.intensity,
-        not args.no_noise,
-        not args.no_quantization,
-        args.seed,
+def _controller(token: str, args, setup):
+    """The controller a --controller/--compare name gives (the grammar of ffgen.rths.names)."""
+    return rths.controller(
+        token,
+        None if args.feedback == "none" else args.feedback,
+        **({"pi_gains": args.pi} if args.pi else {}),
+        adaptive_options=adaptive_kwargs(args),
+        setup=setup,
+        load=lambda name: _load(name, args),
+        **_design_options(args),
     )
-    choice = choose(
-        setup, feedbacks=(feedback,) if feedback else (None, "pi", "lqg"), seed=args.seed
-    )
-    args.auto_choices = getattr(args, "auto_choices", []) + [choice]
-    return choice.controller
 
 
 def _is_adaptive(token: str) -> bool:
-    return token.strip().lower().partition(":")[0] == "adaptive"
+    return parse_name(token).kind == "adaptive"
 
 
 def _adaptive_tokens(args, tokens: list) -> list:
     """``--adaptive`` alone means ``--controller adaptive``; tuning needs such a controller."""
     if args.adaptive and not args.compare and args.controller == "sample":
         tokens = ["adaptive"]
-    adaptive = any(_is_adaptive(t.partition("+")[0]) for t in tokens)
+    adaptive = any(_is_adaptive(t) for t in tokens)
     if args.adaptive and not adaptive:
         raise RTHSError(
             "--adaptive: name the controller adaptive[:MODEL] in --controller/--compare"
@@ -264,19 +239,27 @@ def run(args) -> int:
     if not tokens:
         raise RTHSError("--compare needs at least one controller")
     tokens = _adaptive_tokens(args, tokens)
-    controllers = [_controller(t, args) for t in tokens]
+    setup = rths.make_setup(
+        args.case,
+        read_frame(args.frame) if args.frame else None,
+        args.motion,
+        args.intensity,
+        not args.no_noise,
+        not args.no_quantization,
+        args.seed,
+    )
+    controllers = [_controller(t, args, setup) for t in tokens]
     if args.out:
         _check_out(args.out)
     progress = show_progress(args.format)
     result = rths.evaluate(
         controllers,
-        case=args.case,
-        frame=read_frame(args.frame) if args.frame else None,
-        motion=args.motion,
-        intensity=args.intensity,
-        noise=not args.no_noise,
-        quantization=not args.no_quantization,
-        seed=args.seed,
+        frame=setup.frame,
+        motion=setup.motion,
+        intensity=setup.intensity,
+        noise=setup.noise,
+        quantization=setup.quantization,
+        seed=setup.seed,
         perturbed=args.perturbed,
         jobs=args.jobs,
         executor=args.executor,
@@ -289,7 +272,8 @@ def run(args) -> int:
         if args.format != "json":
             print("\n".join(f"wrote {p}" for p in written), file=sys.stderr)
     data, text = result.to_dict(), result.text()
-    choices = getattr(args, "auto_choices", [])
+    # an auto controller carries the chooser's table of candidates
+    choices = [c.choice for c in controllers if getattr(c, "choice", None) is not None]
     if choices:
         data["auto"] = [c.to_dict() for c in choices]
         text = "\n\n".join([c.text() for c in choices] + [text])

@@ -10,7 +10,6 @@ from ffgen.cli.common import (
     load_model_or_file,
     positive_float,
 )
-from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import StencilError
 from ffgen.report import tables
 
@@ -83,7 +82,7 @@ def _run_design(args) -> int:
         overrides["accuracy"] = orders[0]
     spec = replace(spec, **{k: v for k, v in overrides.items() if v is not None})
     ff = spec.design()
-    multi = isinstance(ff, SourcedFeedforward)
+    multi = ff.kind == "sourced"
     fmt = "markdown" if args.format == "text" else args.format
     table = tables.sources_table(ff, fmt) if multi else tables.coefficient_table(ff, fmt)
     if args.format == "json":

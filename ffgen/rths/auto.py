@@ -37,19 +37,14 @@ from ffgen.analysis.input_noise import (
     Converter,
     InputNoise,
     NoiseModel,
-    controller_parts,
     signal_spectrum,
 )
 from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.selection import bdm_candidates, fit_candidate, source_candidates
 from ffgen.errors import FFGenError, RTHSError
 from ffgen.rths import controllers as ctl
-from ffgen.rths.linear import (
-    feedback_response,
-    lead_response,
-    plant_response,
-    spectral_radius,
-)
+from ffgen.rths.filters import companion_response
+from ffgen.rths.linear import feedback_response, plant_response, spectral_radius
 from ffgen.rths.loop import FULL_SCALE, STEPS_PER_UNIT
 from ffgen.rths.model import (
     DISPLACEMENT_NOISE_POWER,
@@ -190,9 +185,10 @@ def responses(ctrl, ctx: Context) -> tuple:
     controller, its lead."""
     nu = ctx.nu
     zinv = np.exp(-2j * np.pi * nu)
-    parts = controller_parts(ctrl.feedforward) if ctrl.kind == "feedforward" else []
+    parts = ctrl.feedforward_parts()
     gi = tuple((k, np.polyval(b[::-1], zinv) / np.polyval(a[::-1], zinv)) for k, b, a in parts)
-    lead = lead_response(nu * FS) if ctrl.kind == "sample" else None
+    pre = ctrl.prefilter()
+    lead = companion_response(pre, nu * FS) if pre is not None else None
     return gi, feedback_response(ctrl, nu * FS), lead
 
 

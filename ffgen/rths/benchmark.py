@@ -19,24 +19,21 @@ import math
 import numbers
 import re
 import warnings
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ffgen.analysis.adaptive import AdaptiveFeedforward
-from ffgen.derive.design import design
-from ffgen.derive.feedforward import DiscreteFeedforward
-from ffgen.derive.plant import as_plant
-from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import FFGenWarning, RTHSError
 from ffgen.rths import controllers as ctl
 from ffgen.rths import native
-from ffgen.rths.adaptive_loop import loop_adaptive
 from ffgen.rths.evaluation import J_NAMES, summarize
 from ffgen.rths.executors import check_executor, connect_dask, map_tasks
 from ffgen.rths.frames import Frame, load_case, load_motion
+from ffgen.rths.kinds.feedforward import design_controller
 from ffgen.rths.loop import CODES
-from ffgen.rths.model import FS, NOMINAL, Parameters, control_plant, draw_parameters, partition
+from ffgen.rths.model import FS, NOMINAL, Parameters, draw_parameters, partition
+from ffgen.rths.names import NameOptions, resolve
 from ffgen.rths.runs import Setup, Task, run_task
 from ffgen.rths.table import text_table
 
@@ -45,72 +42,51 @@ __all__ = ["evaluate", "Benchmark", "controller", "design_controller", "make_set
 MAX_PERTURBED = 10000
 
 
-def design_controller(model=None, method: str = "bdm", accuracy: int = 2, **options):
-    """``ffgen.design`` at 4096 Hz of ``model`` (default: the nominal control plant)."""
-    plant = control_plant() if model is None else as_plant(model)
-    return design(plant, fs=FS, method=method, accuracy=accuracy, **options)
-
-
 def controller(
     spec,
     feedback: str | None = None,
     *,
     pi_gains=ctl.PI_GAINS,
     adaptive_options=None,
+    setup=None,
+    load=None,
     **design_options,
 ) -> ctl.Controller:
-    """A :class:`~ffgen.rths.controllers.Controller` from what a user names.
+    """A loop controller from what a user names (the grammar of :mod:`ffgen.rths.names`).
 
-    ``spec``: a Controller; ``"sample"``; ``"ideal"``; a DiscreteFeedforward; ``"plant"``
-    (a design of the nominal control plant with ``design_options``); ``"bdmN"`` (BDM of
-    accuracy N of the control plant) or ``"cdm"``; a built-in model name or an expression in
-    s (designed at 4096 Hz with ``design_options``). A suffix ``+pi`` or ``+lqg`` adds
-    feedback, as does ``feedback`` (``pi_gains``: Kp, Ki of the PI). ``"adaptive"`` or
-    ``"adaptive:MODEL"`` (or an AdaptiveFeedforward): the adaptive feedforward of
-    :func:`ffgen.rths.adaptive_loop.loop_adaptive` on the nominal plant or MODEL, tuned by
-    ``adaptive_options`` (``design_adaptive`` keywords); it takes no added feedback.
+    Parameters
+    ----------
+    spec : str, Controller or design
+        A Controller (returned as it is); a design (DiscreteFeedforward, SourcedFeedforward,
+        AdaptiveFeedforward); or a name: ``"sample"``, ``"ideal"``, ``"plant"`` (a design of
+        the nominal control plant with ``design_options``), ``"bdmN"`` (BDM of accuracy N of
+        it), ``"cdm"``, a built-in model name or an expression in s (designed at 4096 Hz),
+        ``"adaptive"`` or ``"adaptive:MODEL"`` (:func:`ffgen.rths.adaptive_loop.loop_adaptive`
+        on the nominal plant or MODEL), ``"auto"`` (:func:`ffgen.rths.auto.choose` for
+        ``setup``); a suffix ``+pi`` or ``+lqg`` adds feedback.
+    feedback : {None, "pi", "lqg"}
+        Default feedback of the kinds that take one (feedforward, auto), when the name has no
+        suffix; the others ignore it.
+    pi_gains : (float, float)
+        Kp, Ki of the PI feedback.
+    adaptive_options : dict, optional
+        ``design_adaptive`` keywords for an adaptive controller.
+    setup : Setup, optional
+        The run an ``auto`` controller is chosen for (default: :func:`make_setup`'s).
+    load : callable, optional
+        ``load(name)`` -> a design read from a file, or None (then the name is a model).
+    **design_options
+        ``ffgen.design`` keywords for a feedforward named by a model.
     """
-    if isinstance(spec, ctl.Controller):
-        return spec
-    if isinstance(spec, AdaptiveFeedforward):
-        if feedback:
-            raise RTHSError("the adaptive feedforward takes no added feedback")
-        return ctl.adaptive(spec)
-    if isinstance(spec, (DiscreteFeedforward, SourcedFeedforward)):
-        return ctl.feedforward(spec, feedback, pi_gains=pi_gains)
-    if not isinstance(spec, str) or not spec.strip():
-        raise RTHSError(f"unknown controller {spec!r}")
-    token = spec.strip()
-    match = re.fullmatch(r"(.*)\+(pi|lqg)", token)
-    if match:
-        token, feedback = match[1].strip(), match[2]
-    key = token.lower()
-    adaptive = re.fullmatch(r"adaptive(?::(.*))?", token, flags=re.IGNORECASE)
-    if adaptive:
-        if feedback:
-            raise RTHSError(
-                f"controller {spec.strip()!r}: the adaptive feedforward takes no added feedback"
-            )
-        model = (adaptive[1] or "").strip()
-        if adaptive[1] is not None and not model:
-            raise RTHSError("controller 'adaptive:' needs a model after the colon")
-        adf = loop_adaptive(
-            None if model in ("", "plant") else as_plant(model), **(adaptive_options or {})
-        )
-        return ctl.adaptive(adf, label=token)
-    if key in ("sample", "ideal"):
-        if feedback:
-            raise RTHSError(f"controller {key!r} takes no added feedback")
-        return ctl.sample() if key == "sample" else ctl.ideal()
-    options = dict(design_options)
-    shorthand = re.fullmatch(r"(bdm)(\d+)|(cdm)", key)
-    if shorthand:
-        options.update(method="bdm", accuracy=int(shorthand[2])) if shorthand[
-            1
-        ] else options.update(method="cdm")
-    model = None if key == "plant" or shorthand else token
-    ff = design_controller(model, **options)
-    return ctl.feedforward(ff, feedback, label=spec.strip(), pi_gains=pi_gains)
+    options = NameOptions(
+        feedback=feedback,
+        pi_gains=pi_gains,
+        design_options=design_options,
+        adaptive_options=dict(adaptive_options or {}),
+        setup=setup,
+        load=load,
+    )
+    return resolve(spec, options)
 
 
 def make_setup(
@@ -179,10 +155,10 @@ def _check_code(code: str) -> str:
     return code
 
 
-def _build(ctrl: ctl.Controller, kind: str):
+def _build(ctrl: ctl.Controller, path: str):
     """The controller's code and the path it runs on (auto: C unless the build fails)."""
-    code = ctl.build_code(ctrl)
-    if kind == "c":
+    code = ctrl.code()
+    if path == "c":
         try:
             native.load(code)
         except RTHSError as exc:
@@ -190,7 +166,7 @@ def _build(ctrl: ctl.Controller, kind: str):
                 f"{exc}; running the generated Python instead", FFGenWarning, stacklevel=3
             )
             return code, "python"
-    return code, kind
+    return code, path
 
 
 def evaluate(
@@ -270,11 +246,17 @@ def evaluate(
     if perturbed + len(plants) > MAX_PERTURBED:
         raise RTHSError(f"at most {MAX_PERTURBED} perturbed and named plants")
     jobs = check_executor(executor, jobs)
-    kind = _check_code(code)
-    if isinstance(controllers, (str, DiscreteFeedforward, SourcedFeedforward, ctl.Controller)):
-        controllers = [controllers]
+    path = _check_code(code)
+    if isinstance(controllers, str) or not isinstance(controllers, Iterable):
+        controllers = [controllers]  # one controller
     specs = [
-        controller(c, feedback, adaptive_options=adaptive_options, **(design_options or {}))
+        controller(
+            c,
+            feedback,
+            adaptive_options=adaptive_options,
+            setup=setup,
+            **(design_options or {}),
+        )
         for c in controllers
     ]
     if not specs:
@@ -285,7 +267,7 @@ def evaluate(
     client, owned = connect_dask(scheduler, jobs) if executor == "dask" else (None, False)
     try:
         return _evaluate(
-            setup, specs, int(perturbed), plants, kind, executor, jobs, client, progress
+            setup, specs, int(perturbed), plants, path, executor, jobs, client, progress
         )
     finally:
         if owned:
@@ -295,21 +277,21 @@ def evaluate(
                 cluster.close()
 
 
-def _evaluate(setup, specs, drawn, plants, kind, executor, jobs, client, progress) -> Benchmark:
+def _evaluate(setup, specs, drawn, plants, path, executor, jobs, client, progress) -> Benchmark:
     rng = np.random.default_rng([setup.seed, 0])
     params = [NOMINAL] + [draw_parameters(rng) for _ in range(drawn)] + list(plants)
     perturbed = len(params) - 1
-    ideal = next((s for s in specs if s.kind == "ideal"), ctl.ideal())
+    ideal = next((s for s in specs if s.perfect), ctl.ideal())
     runs = [ideal] + [s for s in specs if s is not ideal]
-    built = [_build(s, kind) for s in runs[1:]]
+    built = [_build(s, path) for s in runs[1:]]
     # the ideal transfer system calls no controller: it runs in any controller's library
-    built.insert(0, built[0] if built else _build(ideal, kind))
+    built.insert(0, built[0] if built else _build(ideal, path))
     nominal = {
-        s.label: run_task(Task(setup, code, 0, NOMINAL, k, s.kind == "ideal", True))
+        s.label: run_task(Task(setup, code, 0, NOMINAL, k, s.perfect, True))
         for s, (code, k) in zip(runs, built)
     }
     tasks = [
-        Task(setup, code, i, params[i], k, s.kind == "ideal")
+        Task(setup, code, i, params[i], k, s.perfect)
         for s, (code, k) in zip(runs, built)
         for i in range(1, perturbed + 1)
     ]
@@ -321,7 +303,7 @@ def _evaluate(setup, specs, drawn, plants, kind, executor, jobs, client, progres
     floor = by_label[ideal.label]
     traces = {}
     results = []
-    for spec, (code, k) in zip(runs, built):
+    for spec, (_, k) in zip(runs, built):
         records = by_label[spec.label]
         for record, base in zip(records, floor):
             _ratios(record, base)
@@ -333,13 +315,12 @@ def _evaluate(setup, specs, drawn, plants, kind, executor, jobs, client, progres
                     {
                         "controller": spec.label,
                         "code": k,
-                        "structure": "ideal" if spec.kind == "ideal" else code.structure,
+                        # the ideal system runs in another controller's library
+                        "structure": spec.structure,
                         "nominal": records[0],
                         "perturbed": records[1:],
                         "summary": summarize(records),
-                        **(
-                            {"adaptive": spec.adaptive.to_dict()} if spec.kind == "adaptive" else {}
-                        ),
+                        **spec.record(),
                     },
                 )
             )

@@ -24,8 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ffgen.derive.sources import SourcedFeedforward
-from ffgen.rths.controllers import LEAD, PI_GAINS, tustin_first_order
+from ffgen.rths.filters import LEAD, companion, companion_response, tustin_first_order
 from ffgen.rths.model import FS, loop_model, plant_matrices, rk4_map
 
 __all__ = [
@@ -38,53 +37,13 @@ __all__ = [
 ]
 
 
-def _companion(b, a):
-    """(A, B, C, D) of B(z^-1)/A(z^-1) (ascending powers), controllable canonical form."""
-    b = np.asarray(b, float)
-    a = np.asarray(a, float) / float(a[0])
-    n = max(len(b), len(a)) - 1
-    b = np.concatenate([b, np.zeros(n + 1 - len(b))]) / 1.0
-    a = np.concatenate([a, np.zeros(n + 1 - len(a))])
-    if n == 0:
-        return np.zeros((0, 0)), np.zeros(0), np.zeros(0), float(b[0])
-    A = np.zeros((n, n))
-    A[0, :] = -a[1:]
-    A[1:, :-1] = np.eye(n - 1)
-    B = np.zeros(n)
-    B[0] = 1.0
-    C = b[1:] - b[0] * a[1:]
-    return A, B, C, float(b[0])
-
-
-def _filters(ctrl, lqg=None):
-    """[(kind, (A, B, C, D), input)] of the controller's linear parts: input is "x", "v", "a",
-    "e" (x_d - x_m) or "lead-e" for the sample controller's cascade."""
-    if ctrl.kind == "sample":
-        lead = _companion(*tustin_first_order(*LEAD))
-        pi_b, _ = tustin_first_order(PI_GAINS[0], PI_GAINS[1], 1, 0)
-        return [("lead", lead, "x"), ("pi", _companion(pi_b, (1.0, -1.0)), "lead-e")]
-    out = []
-    ff = ctrl.feedforward
-    parts = zip(ff.derivatives, ff.parts) if isinstance(ff, SourcedFeedforward) else [(0, ff)]
-    for k, part in parts:
-        out.append(("ff", _companion(part.b, part.a), "xva"[k]))
-    if ctrl.feedback == "pi":
-        pi_b, _ = tustin_first_order(ctrl.pi_gains[0], ctrl.pi_gains[1], 1, 0)
-        out.append(("fb", _companion(pi_b, (1.0, -1.0)), "e"))
-    elif ctrl.feedback == "lqg":
-        g = lqg or ctrl.lqg
-        # the LQG acts on m = x_m - x_d = -e
-        out.append(("fb", (np.array(g.Ac), np.array(g.Bc), -np.array(g.Cc), -float(g.Dc)), "e"))
-    return out
-
-
 def loop_matrices(ctrl, frame, params, fs: float = FS):
     """(M, E) with z_{k+1} = M z_k + E [ag_k, ag_k+1] for the loop with controller ``ctrl``
     (no noise, no quantization): z = [11 loop states, held force, filter states]. The
     ground acceleration reaches the controller too, through the floor acceleration x''."""
     model = loop_model(frame, params, fs)
     fi = model.floor
-    filters = _filters(ctrl)
+    filters = ctrl.linear_parts()
     n = 12 + sum(f[1][0].shape[0] for f in filters)
     # each signal the controller reads, as a row on [z, ag_k]
     probe = {key: np.zeros(n + 1) for key in ("x", "v", "a", "xm")}
@@ -133,7 +92,7 @@ def closed_loop_matrix(ctrl, frame, params, fs: float = FS):
 
 def spectral_radius(ctrl, frame, params, fs: float = FS) -> float:
     """Largest |eigenvalue| of :func:`closed_loop_matrix` (< 1: the loop is stable)."""
-    if ctrl.kind == "ideal":
+    if ctrl.perfect:  # no controller: nothing of the loop is left to be unstable
         return 0.0
     return float(np.max(np.abs(np.linalg.eigvals(closed_loop_matrix(ctrl, frame, params, fs)))))
 
@@ -150,27 +109,35 @@ def plant_response(params, f_hz, fs: float = FS):
 
 
 def feedback_response(ctrl, f_hz, fs: float = FS):
-    """C(e^{j w dt}) of the feedback on e = x_d - x_m (0 without feedback; the sample
-    controller's PI)."""
+    """C(e^{j w dt}) of the controller's feedback on e = x_d - x_m.
+
+    0 without feedback; the sample controller's PI.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller.
+    f_hz : array_like
+        Frequencies in Hz.
+    fs : float
+        Sampling rate in Hz.
+    """
     f = np.asarray(f_hz, float)
-    roles = ("fb",) if ctrl.kind == "feedforward" else ("pi",) if ctrl.kind == "sample" else ()
-    fb = [flt for flt in _filters(ctrl) if flt[0] in roles] if roles else []
+    role = ctrl.feedback_role
+    fb = [flt for flt in ctrl.linear_parts() if flt[0] == role] if role else []
     if not fb:
         return np.zeros(f.shape, dtype=complex)
-    return _response(*fb[0][1], f, fs)
+    return companion_response(fb[0][1], f, fs)
 
 
 def lead_response(f_hz, fs: float = FS):
-    """The sample controller's phase lead G_T(e^{j w dt}) (Tustin)."""
-    return _response(*_companion(*tustin_first_order(*LEAD)), np.asarray(f_hz, float), fs)
+    """The sample controller's phase lead G_T(e^{j w dt}) (Tustin).
 
-
-def _response(A, B, C, D, f, fs):
-    z = np.exp(2j * np.pi * f / fs)
-    if A.shape[0] == 0:
-        return np.full(f.shape, D, dtype=complex)
-    x = np.linalg.solve(
-        z[:, None, None] * np.eye(A.shape[0]) - A,
-        np.broadcast_to(B[:, None], (z.size, A.shape[0], 1)),
-    )
-    return (x[:, :, 0] @ C) + D
+    Parameters
+    ----------
+    f_hz : array_like
+        Frequencies in Hz.
+    fs : float
+        Sampling rate in Hz.
+    """
+    return companion_response(companion(*tustin_first_order(*LEAD)), np.asarray(f_hz, float), fs)
