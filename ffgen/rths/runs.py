@@ -26,7 +26,7 @@ from ffgen.rths.model import (
     sensor_noise,
 )
 
-__all__ = ["Setup", "Task", "run_task", "finite_or_none"]
+__all__ = ["Setup", "Task", "run_task", "shared_inputs", "prime_inputs", "finite_or_none"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,19 +63,50 @@ class Task:
 
 _CACHE_LOCK = threading.Lock()
 _INPUTS: dict = {}
+_CACHE_SIZE = 8
 
 
-def _inputs(setup: Setup):
-    """Ground acceleration at 4096 Hz and the reference response, once per process."""
+def shared_inputs(setup: Setup):
+    """Ground acceleration at 4096 Hz and the reference response of ``setup``, once per process.
+
+    Parameters
+    ----------
+    setup : Setup
+        The run's settings (frame, motion, intensity).
+
+    Returns
+    -------
+    ag, xr : ndarray
+        The sampled ground acceleration (n + 1) and the reference floor displacements (n x 3).
+    """
     key = setup.key()
     with _CACHE_LOCK:
         if key not in _INPUTS:
             ag = setup.motion.sampled(FS, setup.intensity)
             xr = reference_response(setup.frame, ag[:-1])
-            if len(_INPUTS) > 8:
-                _INPUTS.clear()
-            _INPUTS[key] = (ag, xr)
+            _store(key, (ag, xr))
         return _INPUTS[key]
+
+
+def prime_inputs(setup: Setup, ag, xr) -> None:
+    """Give this process the shared inputs of ``setup`` computed elsewhere (a worker gets the
+    parent's instead of computing the reference response again).
+
+    Parameters
+    ----------
+    setup : Setup
+        The run's settings.
+    ag, xr : ndarray
+        What :func:`shared_inputs` gives for it.
+    """
+    with _CACHE_LOCK:
+        _store(setup.key(), (ag, xr))
+
+
+def _store(key, value) -> None:
+    if len(_INPUTS) > _CACHE_SIZE:
+        _INPUTS.clear()
+    _INPUTS[key] = value
 
 
 def finite_or_none(value):
@@ -87,7 +118,7 @@ def finite_or_none(value):
 def run_task(task: Task) -> dict:
     """Run and evaluate one task; a failure (capacity, divergence) is a result, not an error."""
     setup = task.setup
-    ag, xr = _inputs(setup)
+    ag, xr = shared_inputs(setup)
     n = ag.size - 1
     record = {
         "run": task.index,

@@ -64,6 +64,18 @@ def _light(ff):
     return replace(ff, b_closed=None, a_closed=None, symbols=())
 
 
+def is_linear_feedforward(obj) -> bool:
+    """Whether ``obj`` is a linear feedforward: the uniform view ``derivatives`` / ``parts``
+    (u = sum_i parts[i](z) x^(derivatives[i])) at a rate ``fs``.
+
+    Parameters
+    ----------
+    obj : object
+        A design object.
+    """
+    return all(hasattr(obj, attr) for attr in ("derivatives", "parts", "fs", "kind"))
+
+
 def check_feedforward(ff) -> None:
     """Refuse a feedforward the loop cannot run (RTHSError).
 
@@ -144,7 +156,7 @@ class Feedforward(LoopController):
         plant : Plant, optional
             Model of the LQG design: default the design's own plant, else the nominal plant.
         """
-        if not cls.accepts(ff):
+        if not is_linear_feedforward(ff):
             raise RTHSError(
                 f"a feedforward controller must be a DiscreteFeedforward or a "
                 f"SourcedFeedforward, got {type(ff).__name__}"
@@ -174,7 +186,7 @@ class Feedforward(LoopController):
         obj : object
             A design object.
         """
-        return hasattr(obj, "derivatives") and hasattr(obj, "parts") and hasattr(obj, "fs")
+        return is_linear_feedforward(obj)
 
     @classmethod
     def from_object(cls, obj, feedback, options):
