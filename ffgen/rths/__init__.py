@@ -76,6 +76,13 @@ def write_figures(bench, out_dir) -> list:
     """PNG figures of a result into ``out_dir``; see :func:`ffgen.rths.figures.write_figures`.
 
     Imported lazily: it needs matplotlib.
+
+    Parameters
+    ----------
+    bench : Benchmark
+        A result of :func:`evaluate` (with its nominal traces).
+    out_dir : str or Path
+        Folder for the PNG files (created if missing).
     """
     from ffgen.rths.figures import write_figures as _write
 

@@ -80,7 +80,13 @@ def loop_adaptive(plant=None, **tuning) -> AdaptiveFeedforward:
 
 def adaptive_summary(entry: dict) -> str:
     """One line per adaptive controller of a benchmark result (its nominal run): theta at the
-    end relative to the design, the number of updates and of clipped samples."""
+    end relative to the design, the number of updates and of clipped samples.
+
+    Parameters
+    ----------
+    entry : dict
+        One controller's entry of :meth:`Benchmark.to_dict` (with ``adaptive``).
+    """
     run = entry["nominal"].get("adaptive") or {}
     theta0 = entry["adaptive"]["theta0"]
     end = run.get("theta_end")

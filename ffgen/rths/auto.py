@@ -78,7 +78,17 @@ BINS = 8192
 
 
 def loop_noise_model(frame, noise: bool = True, quantization: bool = True) -> NoiseModel:
-    """The benchmark loop's converters and noises on x, x', x'' and the D/A."""
+    """The benchmark loop's converters and noises on x, x', x'' and the D/A.
+
+    Parameters
+    ----------
+    frame : Frame
+        The reference frame and the specimen floor.
+    noise : bool
+        The sensors' noise (the force sensor's reaches x'').
+    quantization : bool
+        18-bit rounding of the converters.
+    """
     adc = (
         Converter(bits=18, full_scale=FULL_SCALE, interval=1.0 / STEPS_PER_UNIT)
         if quantization
@@ -114,7 +124,17 @@ class Context:
 
 
 def context(setup, check_plants: int = CHECK_PLANTS, seed: int = 0) -> Context:
-    """The shared inputs of the predictions for a :class:`~ffgen.rths.runs.Setup`."""
+    """The shared inputs of the predictions for a :class:`~ffgen.rths.runs.Setup`.
+
+    Parameters
+    ----------
+    setup : Setup
+        The run: frame, motion, intensity, noise and quantization.
+    check_plants : int
+        Plants drawn from Table 2 to judge robustness on.
+    seed : int
+        Seeds those plants (apart from the evaluation's).
+    """
     ag = setup.motion.sampled(FS, setup.intensity)
     y = reference_response(setup.frame, ag[:-1])[:, setup.frame.floor - 1]
     model = loop_noise_model(setup.frame, setup.noise, setup.quantization)
@@ -182,7 +202,15 @@ def _white(variance, response) -> float:
 def responses(ctrl, ctx: Context) -> tuple:
     """The controller's own responses on the context's grid (the same for every plant):
     ((derivative, G_i), ...), the feedback C on e = x_d - x_m and, for the sample
-    controller, its lead."""
+    controller, its lead.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller (:mod:`ffgen.rths.kinds`).
+    ctx : Context
+        The predictions' grid and shared inputs (:func:`context`).
+    """
     nu = ctx.nu
     zinv = np.exp(-2j * np.pi * nu)
     parts = ctrl.feedforward_parts()
@@ -200,6 +228,17 @@ def predict(ctrl, ctx: Context, index: int = 0, own=None) -> dict:
     late (held one sample, then over the next step), the substructure moves
     y = x_r (1 + h Z_e) / (1 + h Z_e T_cl e^{-1.5 j w dt}); the errors are
     x_m - y = (T_cl - 1) y + S n_x + noise and x_m - x_r = T_cl y - x_r + S n_x + noise.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller (:mod:`ffgen.rths.kinds`).
+    ctx : Context
+        The predictions' shared inputs (:func:`context`).
+    index : int
+        The plant ``ctx.plants[index]`` (0: nominal).
+    own : tuple, optional
+        The controller's :func:`responses`, when already computed.
     """
     nu, f = ctx.nu, ctx.nu * FS
     params = ctx.plants[index]
@@ -283,13 +322,27 @@ def _fits(plant):
 
 def table2_plants(n: int, seed: int = 0) -> list:
     """``n`` control plants drawn from the benchmark's uncertainty (Table 2), for a robust fit
-    (``fit_regularized(..., plants=table2_plants(8))``); seeded apart from the runs' plants."""
+    (``fit_regularized(..., plants=table2_plants(8))``); seeded apart from the runs' plants.
+
+    Parameters
+    ----------
+    n : int
+        Number of plants.
+    seed : int
+        Seeds the draws (apart from the runs' plants).
+    """
     rng = np.random.default_rng([seed, 8])
     return [control_plant(draw_parameters(rng), name=f"table2_{i}") for i in range(n)]
 
 
 def candidates(plant=None) -> list:
-    """The feedforward candidates: (label, recipe, factory) designed on ``plant``."""
+    """The feedforward candidates: (label, recipe, factory) designed on ``plant``.
+
+    Parameters
+    ----------
+    plant : Plant, optional
+        The design model (default: the nominal control plant).
+    """
     plant = plant if plant is not None else control_plant()
     out = bdm_candidates(plant, FS, (1, 2, 3))
     out += source_candidates(plant, FS, ((1, 2), (2, 1), (2, 2), (2, 3)), lead="1/2")
@@ -362,6 +415,17 @@ def choose(
     on the nominal plant plus the worst of that sum over ``check_plants`` plants drawn from
     Table 2; a candidate is dropped when the loop is unstable on any of them or when its
     command (signal peak + 5 sigma of noise) leaves no D/A headroom.
+
+    Parameters
+    ----------
+    setup : Setup
+        The run the candidates are judged for.
+    check_plants : int
+        Plants drawn from Table 2 to judge robustness on.
+    feedbacks : sequence of {None, "pi", "lqg"}
+        The feedbacks each candidate is tried with.
+    seed : int
+        Seeds the check plants.
     """
     ctx = context(setup, check_plants, seed)
     plant = control_plant()

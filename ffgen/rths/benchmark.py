@@ -92,7 +92,25 @@ def controller(
 def make_setup(
     case=1, frame=None, motion="elcentro", intensity=0.4, noise=True, quantization=True, seed=0
 ) -> Setup:
-    """The validated settings shared by every run (RTHSError on bad input)."""
+    """The validated settings shared by every run (RTHSError on bad input).
+
+    Parameters
+    ----------
+    case : int
+        Partitioning case 1-4 (when ``frame`` is None).
+    frame : Frame, optional
+        A frame instead of a case.
+    motion : str, Path or GroundMotion
+        "elcentro", "kobe", "morgan" or a file in the benchmark's layout.
+    intensity : float
+        Scale of the ground acceleration (positive).
+    noise : bool
+        Sensor noise.
+    quantization : bool
+        18-bit quantization of the converters.
+    seed : int
+        Seeds the perturbed plants and each run's noise (>= 0).
+    """
     if frame is None:
         frame_obj = load_case(case)
     elif isinstance(frame, Frame):

@@ -75,6 +75,8 @@ def criteria(xm, y, xr, floor: int = 0, fs: float = FS) -> list:
         Floor displacements of the numerical substructure and of the reference frame.
     floor : int
         Index 0..2 of the specimen floor.
+    fs : float
+        Sampling rate in Hz (J1 is a time in ms).
     """
     xm = np.asarray(xm, float)
     y, xr = np.asarray(y, float), np.asarray(xr, float)
@@ -108,7 +110,13 @@ def _stats(rows):
 
 
 def summarize(runs: list) -> dict:
-    """Statistics over the runs (nominal and perturbed) that have J values."""
+    """Statistics over the runs (nominal and perturbed) that have J values.
+
+    Parameters
+    ----------
+    runs : list of dict
+        The run records (nominal first), as :func:`ffgen.rths.runs.run_task` gives them.
+    """
     done = [r for r in runs if r["J"] is not None]
     out = {
         "runs": len(runs),

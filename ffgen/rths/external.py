@@ -30,7 +30,19 @@ def _taps(values, what: str) -> tuple:
 def external_feedforward(
     b, a=(1.0,), *, fs: float = FS, name: str = "external", source: str = "external"
 ) -> DiscreteFeedforward:
-    """The controller ``b``, ``a`` as a DiscreteFeedforward (method "external")."""
+    """The controller ``b``, ``a`` as a DiscreteFeedforward (method "external").
+
+    Parameters
+    ----------
+    b, a : sequence of float
+        Numerator and denominator, ascending powers of z^-1 (``a[0]`` must be 1).
+    fs : float
+        Sampling rate of the taps in Hz (must be the loop's 4096).
+    name : str
+        The controller's name (a C identifier).
+    source : str
+        Where the taps come from (recorded in the design's info).
+    """
     if fs != FS:
         raise RTHSError(
             f"the controller is for fs = {fs!r} Hz; the benchmark loop runs at {FS:g} Hz"

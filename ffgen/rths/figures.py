@@ -24,7 +24,13 @@ __all__ = ["write_figures", "file_stem"]
 
 
 def file_stem(label: str) -> str:
-    """A file-name-safe form of a controller label."""
+    """A file-name-safe form of a controller label.
+
+    Parameters
+    ----------
+    label : str
+        A controller label.
+    """
     return re.sub(r"[^A-Za-z0-9_.+-]", "_", label).strip("._") or "controller"
 
 
@@ -114,7 +120,15 @@ def _compare(plt, bench):
 
 
 def write_figures(bench, out_dir) -> list:
-    """Write the figures into ``out_dir`` (created if missing); returns the paths written."""
+    """Write the figures into ``out_dir`` (created if missing); returns the paths written.
+
+    Parameters
+    ----------
+    bench : Benchmark
+        A result of :func:`ffgen.rths.evaluate` (with its nominal traces).
+    out_dir : str or Path
+        Folder for the PNG files.
+    """
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -110,7 +110,15 @@ class Frame:
 
 
 def is_positive_definite(matrix, semi: bool = False) -> bool:
-    """Whether a symmetric matrix is positive definite (or semidefinite, to rounding)."""
+    """Whether a symmetric matrix is positive definite (or semidefinite, to rounding).
+
+    Parameters
+    ----------
+    matrix : array_like
+        A symmetric matrix.
+    semi : bool
+        Accept a semidefinite matrix.
+    """
     eig = np.linalg.eigvalsh(matrix)
     if semi:
         return bool(eig[0] >= -1e-9 * max(abs(eig[-1]), 1e-300))
@@ -118,7 +126,13 @@ def is_positive_definite(matrix, semi: bool = False) -> bool:
 
 
 def load_case(case) -> Frame:
-    """One of the benchmark's partitioning cases 1-4 (the reference frame of Table 1)."""
+    """One of the benchmark's partitioning cases 1-4 (the reference frame of Table 1).
+
+    Parameters
+    ----------
+    case : int or str
+        1-4.
+    """
     if (
         isinstance(case, bool)
         or not isinstance(case, (int, np.integer, str))
@@ -158,12 +172,26 @@ class GroundMotion:
         return float(self.t[-1])
 
     def steps(self, fs: float) -> int:
-        """Samples of a run at ``fs`` covering the record: t_k = k / fs <= duration."""
+        """Samples of a run at ``fs`` covering the record: t_k = k / fs <= duration.
+
+        Parameters
+        ----------
+        fs : float
+            Sampling rate in Hz.
+        """
         return int(math.floor(self.duration * fs + 1e-9)) + 1
 
     def sampled(self, fs: float, intensity: float) -> np.ndarray:
         """Acceleration times ``intensity`` at t_k = k / fs, k = 0 .. steps(fs) (one sample past
-        the last, held, so that the step from the last sample has an end point)."""
+        the last, held, so that the step from the last sample has an end point).
+
+        Parameters
+        ----------
+        fs : float
+            Sampling rate in Hz.
+        intensity : float
+            Scale of the recorded acceleration.
+        """
         n = self.steps(fs)
         return intensity * np.interp(np.arange(n + 1) / fs, self.t, self.ag)
 
@@ -173,7 +201,13 @@ class GroundMotion:
 
 def load_motion(motion) -> GroundMotion:
     """A built-in record (``elcentro``, ``kobe``, ``morgan``) or a file (``.mat``, ``.npy``,
-    ``.csv``) in the benchmark's layout."""
+    ``.csv``) in the benchmark's layout.
+
+    Parameters
+    ----------
+    motion : str, Path or GroundMotion
+        A built-in name, a file, or a motion (returned as it is).
+    """
     if isinstance(motion, GroundMotion):
         return motion
     if not isinstance(motion, (str, Path)):

@@ -40,7 +40,19 @@ __all__ = [
 def loop_matrices(ctrl, frame, params, fs: float = FS):
     """(M, E) with z_{k+1} = M z_k + E [ag_k, ag_k+1] for the loop with controller ``ctrl``
     (no noise, no quantization): z = [11 loop states, held force, filter states]. The
-    ground acceleration reaches the controller too, through the floor acceleration x''."""
+    ground acceleration reaches the controller too, through the floor acceleration x''.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller (:mod:`ffgen.rths.kinds`).
+    frame : Frame
+        The reference frame and the specimen floor.
+    params : Parameters
+        The control plant's parameters (Table 2).
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    """
     model = loop_model(frame, params, fs)
     fi = model.floor
     filters = ctrl.linear_parts()
@@ -86,19 +98,53 @@ def loop_matrices(ctrl, frame, params, fs: float = FS):
 
 
 def closed_loop_matrix(ctrl, frame, params, fs: float = FS):
-    """M of :func:`loop_matrices`: the loop's free step."""
+    """M of :func:`loop_matrices`: the loop's free step.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller (:mod:`ffgen.rths.kinds`).
+    frame : Frame
+        The reference frame and the specimen floor.
+    params : Parameters
+        The control plant's parameters (Table 2).
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    """
     return loop_matrices(ctrl, frame, params, fs)[0]
 
 
 def spectral_radius(ctrl, frame, params, fs: float = FS) -> float:
-    """Largest |eigenvalue| of :func:`closed_loop_matrix` (< 1: the loop is stable)."""
+    """Largest |eigenvalue| of :func:`closed_loop_matrix` (< 1: the loop is stable).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller (:mod:`ffgen.rths.kinds`).
+    frame : Frame
+        The reference frame and the specimen floor.
+    params : Parameters
+        The control plant's parameters (Table 2).
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    """
     if ctrl.perfect:  # no controller: nothing of the loop is left to be unstable
         return 0.0
     return float(np.max(np.abs(np.linalg.eigvals(closed_loop_matrix(ctrl, frame, params, fs)))))
 
 
 def plant_response(params, f_hz, fs: float = FS):
-    """The loop plant's sampled response x_e,k / u_k (RK4 step, command held) at f_hz."""
+    """The loop plant's sampled response x_e,k / u_k (RK4 step, command held) at f_hz.
+
+    Parameters
+    ----------
+    params : Parameters
+        The control plant's parameters (Table 2).
+    f_hz : array_like
+        Frequencies in Hz.
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    """
     A, B = plant_matrices(params)
     Ad, Bd = rk4_map(A, B[:, None], np.zeros(5), 1.0 / fs)
     z = np.exp(2j * np.pi * np.asarray(f_hz, float) / fs)

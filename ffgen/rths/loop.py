@@ -27,7 +27,13 @@ STEPS_PER_UNIT = 262144.0  # 2^18
 
 
 class Converters:
-    """The 18-bit converters of the Python path, with the same arithmetic as ``kernel.c``."""
+    """The 18-bit converters of the Python path, with the same arithmetic as ``kernel.c``.
+
+    Parameters
+    ----------
+    quantize : bool
+        18-bit quantization (without it the converters only clip).
+    """
 
     def __init__(self, quantize: bool):
         self.quantize = bool(quantize)
@@ -41,14 +47,26 @@ class Converters:
         return math.copysign(math.floor(abs(v) * STEPS_PER_UNIT + 0.5) / STEPS_PER_UNIT, v)
 
     def ad(self, v: float) -> float:
-        """Clip to +-3.8, then quantize."""
+        """Clip to +-3.8, then quantize.
+
+        Parameters
+        ----------
+        v : float
+            The analog value.
+        """
         if v > FULL_SCALE or v < -FULL_SCALE:
             self.ad_clips += 1
             v = FULL_SCALE if v > 0.0 else -FULL_SCALE
         return self._quantize(v) if self.quantize else v
 
     def da(self, v: float) -> float:
-        """Quantise, then clip to +-3.8 (a NaN passes)."""
+        """Quantise, then clip to +-3.8 (a NaN passes).
+
+        Parameters
+        ----------
+        v : float
+            The command.
+        """
         if self.quantize:
             v = self._quantize(v)
         if v > FULL_SCALE or v < -FULL_SCALE:
@@ -58,7 +76,25 @@ class Converters:
 
 
 def run_python(code, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity: float):
-    """The loop in Python on the generated Python modules (the path without a C compiler)."""
+    """The loop in Python on the generated Python modules (the path without a C compiler).
+
+    Parameters
+    ----------
+    code : ControllerCode
+        The controller's sources.
+    model : LoopModel
+        The loop's one-step map for the run's frame and plant.
+    ag : ndarray
+        Ground acceleration at the samples (n + 1 values).
+    nx, nf : ndarray
+        Displacement (m) and force (N) sensor noise per sample (n values).
+    ideal : bool
+        The ideal transfer system (x_e = y; the controller is not called).
+    quantize : bool
+        18-bit quantization of the converters (their clipping stays).
+    capacity : float
+        The actuator's force capacity (N): a run reaching it is failed.
+    """
     conv = Converters(quantize)
     step = python_step(code, conv)
     n = nx.size
@@ -125,7 +161,27 @@ def run_python(code, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity
 
 
 def run_loop(code, model, ag, nx, nf, *, kind: str, ideal: bool, quantize: bool, capacity: float):
-    """One run on the path ``kind`` ("c" or "python")."""
+    """One run on the path ``kind`` ("c" or "python").
+
+    Parameters
+    ----------
+    code : ControllerCode
+        The controller's sources.
+    model : LoopModel
+        The loop's one-step map for the run's frame and plant.
+    ag : ndarray
+        Ground acceleration at the samples (n + 1 values).
+    nx, nf : ndarray
+        Displacement (m) and force (N) sensor noise per sample (n values).
+    kind : {"c", "python"}
+        The compiled C (:mod:`ffgen.rths.native`) or the generated Python.
+    ideal : bool
+        The ideal transfer system (x_e = y; the controller is not called).
+    quantize : bool
+        18-bit quantization of the converters (their clipping stays).
+    capacity : float
+        The actuator's force capacity (N): a run reaching it is failed.
+    """
     if kind == "c":
         return load(code).run(model, ag, nx, nf, ideal=ideal, quantize=quantize, capacity=capacity)
     return run_python(code, model, ag, nx, nf, ideal=ideal, quantize=quantize, capacity=capacity)

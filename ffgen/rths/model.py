@@ -107,7 +107,13 @@ class Parameters:
         return {"a3": self.a3, "beta1": self.beta1, "beta2": self.beta2, "k_e": self.k_e}
 
     def scaled(self, **factors) -> Parameters:
-        """These parameters with some multiplied by factors: ``NOMINAL.scaled(k_e=0.5)``."""
+        """These parameters with some multiplied by factors: ``NOMINAL.scaled(k_e=0.5)``.
+
+        Parameters
+        ----------
+        **factors
+            Parameter name (a3, beta1, beta2, k_e) -> factor.
+        """
         unknown = sorted(set(factors) - set(self.to_dict()))
         if unknown:
             raise RTHSError(
@@ -123,7 +129,13 @@ PERTURBATION_STD = {"a3": 1.3, "beta1": 3.3, "beta2": 3.31e3, "k_e": 5e4}
 
 
 def draw_parameters(rng: np.random.Generator) -> Parameters:
-    """One perturbed plant: a3, beta1, beta2, k_e drawn in that order from ``rng``."""
+    """One perturbed plant: a3, beta1, beta2, k_e drawn in that order from ``rng``.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The stream the draws come from.
+    """
     values = {
         key: float(getattr(NOMINAL, key) + std * rng.standard_normal())
         for key, std in PERTURBATION_STD.items()
@@ -150,6 +162,13 @@ def control_plant(params: Parameters = NOMINAL, name: str = "rths_plant") -> Pla
     ``D(s) = ((m_e s^2 + c_e s + k_e)(s + a3) + a2 s)(s^2 + beta1 s + beta2) + a1b0``,
     ``N = g a1b0``; exact from the decimal parameters except c_e (a square root, taken at
     its double value).
+
+    Parameters
+    ----------
+    params : Parameters
+        The control plant's parameters (Table 2).
+    name : str
+        The Plant's name.
     """
     specimen = [_exact(M_E), _exact(params.c_e), _exact(params.k_e)]
     den = _pmul(specimen, [Fraction(1), _exact(params.a3)])
@@ -191,7 +210,15 @@ class LoopModel:
 
 
 def partition(frame: Frame, params: Parameters):
-    """M_N, K_N, C_N of the numerical substructure (the frame minus the specimen)."""
+    """M_N, K_N, C_N of the numerical substructure (the frame minus the specimen).
+
+    Parameters
+    ----------
+    frame : Frame
+        The reference frame and the specimen floor.
+    params : Parameters
+        The control plant's parameters (Table 2).
+    """
     i = frame.floor - 1
     MN, KN, CN = frame.M.copy(), frame.K.copy(), frame.C.copy()
     MN[i, i] -= params.m_e
@@ -212,7 +239,13 @@ def partition(frame: Frame, params: Parameters):
 
 
 def plant_matrices(params: Parameters):
-    """Continuous A (5 x 5), B (5,) of the control plant, states [q, q', F, x_e, x_e']."""
+    """Continuous A (5 x 5), B (5,) of the control plant, states [q, q', F, x_e, x_e'].
+
+    Parameters
+    ----------
+    params : Parameters
+        The control plant's parameters (Table 2).
+    """
     g, a1b0, a2, m_e = float(G), float(A1B0), float(A2), params.m_e
     A = np.zeros((5, 5))
     A[0, 1] = 1.0
@@ -226,7 +259,15 @@ def plant_matrices(params: Parameters):
 
 
 def substructure_matrices(frame: Frame, params: Parameters):
-    """Continuous A (6 x 6), and the input columns for f (at the floor) and ag."""
+    """Continuous A (6 x 6), and the input columns for f (at the floor) and ag.
+
+    Parameters
+    ----------
+    frame : Frame
+        The reference frame and the specimen floor.
+    params : Parameters
+        The control plant's parameters (Table 2).
+    """
     MN, KN, CN = partition(frame, params)
     inv = np.linalg.inv(MN)
     A = np.zeros((6, 6))
@@ -245,6 +286,17 @@ def rk4_map(A, B_held, b_linear, h: float):
 
     Returns ``(Ad, Bd)`` with ``x(h) = Ad x + Bd [w..., a(0), a(h)]`` exactly as RK4 computes it
     (stages at 0, h/2, h/2, h; a(h/2) is the mean of the ends).
+
+    Parameters
+    ----------
+    A : ndarray
+        State matrix (n x n).
+    B_held : ndarray
+        Input columns of the inputs held over the step (n x m).
+    b_linear : ndarray
+        Input column of the input a(t) linear over the step (n,).
+    h : float
+        Step length in s.
     """
     n = A.shape[0]
 
@@ -265,7 +317,17 @@ def rk4_map(A, B_held, b_linear, h: float):
 
 
 def loop_model(frame: Frame, params: Parameters = NOMINAL, fs: float = FS) -> LoopModel:
-    """The exact one-step map of the whole loop for ``frame`` and plant ``params``."""
+    """The exact one-step map of the whole loop for ``frame`` and plant ``params``.
+
+    Parameters
+    ----------
+    frame : Frame
+        The reference frame and the specimen floor.
+    params : Parameters
+        The control plant's parameters (Table 2).
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    """
     As, b_f, b_ag = substructure_matrices(frame, params)
     Ap, bp = plant_matrices(params)
     A = np.zeros((11, 11))
@@ -291,7 +353,17 @@ def loop_model(frame: Frame, params: Parameters = NOMINAL, fs: float = FS) -> Lo
 def reference_response(frame: Frame, ag, fs: float = FS) -> np.ndarray:
     """Floor displacements (N x 3) of the full frame from rest under the sampled ground
     acceleration ``ag`` (length N, linear between samples): the exact first-order-hold
-    solution, as ``lsim`` computes it, in the frame's modal coordinates."""
+    solution, as ``lsim`` computes it, in the frame's modal coordinates.
+
+    Parameters
+    ----------
+    frame : Frame
+        The reference frame and the specimen floor.
+    ag : array_like
+        Ground acceleration at the samples (m/s^2).
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    """
     ag = np.asarray(ag, dtype=float)
     h = 1.0 / fs
     inv = np.linalg.inv(frame.M)
@@ -329,6 +401,15 @@ def linear_recursion(lam, drive, max_block: int = 2048):
     Inside a block of B samples, ``z_i = lam^(i+1) cumsum(drive_j lam^-(j+1))``; B is chosen
     so that lam^-B stays below 1e8 (no growth that rounding could notice), and the blocks'
     end states are carried forward with one short loop over the blocks.
+
+    Parameters
+    ----------
+    lam : array_like
+        The poles, one per column (|lam| < 1).
+    drive : ndarray
+        The input, N x columns.
+    max_block : int
+        Largest block of samples summed at once.
     """
     lam = np.asarray(lam, dtype=complex)
     n, m = drive.shape
@@ -354,7 +435,21 @@ def linear_recursion(lam, drive, max_block: int = 2048):
 def sensor_noise(n: int, seed: int, run: int, fs: float = FS, enabled: bool = True):
     """Displacement (m) and force (N) sensor noise of run ``run``: band-limited white noise
     of the benchmark's powers, sqrt(power * fs) per sample, from two independent streams
-    seeded by (seed, stream, run) so every controller sees the same noise."""
+    seeded by (seed, stream, run) so every controller sees the same noise.
+
+    Parameters
+    ----------
+    n : int
+        Samples.
+    seed : int
+        The evaluation's seed.
+    run : int
+        Index of the run (0: nominal).
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    enabled : bool
+        False: zeros.
+    """
     if not enabled:
         return np.zeros(n), np.zeros(n)
     nx = math.sqrt(DISPLACEMENT_NOISE_POWER * fs) * np.random.default_rng(

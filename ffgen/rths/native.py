@@ -100,14 +100,40 @@ def _library_key(code, cc) -> str:
 
 
 class NativeLoop:
-    """The loop of one controller as compiled C; :meth:`run` is one simulation."""
+    """The loop of one controller as compiled C; :meth:`run` is one simulation.
+
+    Parameters
+    ----------
+    ffi : cffi.FFI
+        The interface the library was opened with.
+    lib : object
+        The opened library.
+    path : Path
+        Where the library is.
+    """
 
     def __init__(self, ffi, lib, path: Path):
         self._ffi, self._lib, self.path = ffi, lib, path
 
     def run(self, model, ag, nx, nf, *, ideal: bool, quantize: bool, capacity: float):
         """Arrays (y n x 3, x_m, F, u, va n x 2, the controller's trace n x W or None), the
-        converter counts and the failure indices."""
+        converter counts and the failure indices.
+
+        Parameters
+        ----------
+        model : LoopModel
+            The loop's one-step map for the run's frame and plant.
+        ag : ndarray
+            Ground acceleration at the samples (n + 1 values).
+        nx, nf : ndarray
+            Displacement and force sensor noise per sample (n values).
+        ideal : bool
+            The ideal transfer system (x_e = y; the controller is not called).
+        quantize : bool
+            18-bit quantization of the converters (their clipping stays).
+        capacity : float
+            The actuator's force capacity (N): a run reaching it is failed.
+        """
         n = nx.size
         ffi = self._ffi
         y, va = np.zeros((n, 3)), np.zeros((n, 2))
@@ -154,7 +180,13 @@ class NativeLoop:
 
 
 def load(code) -> NativeLoop:
-    """The compiled loop for a :class:`~ffgen.rths.controllers.ControllerCode` (built once)."""
+    """The compiled loop for a :class:`~ffgen.rths.controllers.ControllerCode` (built once).
+
+    Parameters
+    ----------
+    code : ControllerCode
+        The controller's sources (the library is named by their hash).
+    """
     with _LOCK:
         cc = compiler()
         if cc is None:

@@ -110,13 +110,25 @@ def _store(key, value) -> None:
 
 
 def finite_or_none(value):
-    """A float for JSON: None when it is not finite."""
+    """A float for JSON: None when it is not finite.
+
+    Parameters
+    ----------
+    value : float
+        A number.
+    """
     value = float(value)
     return value if math.isfinite(value) else None
 
 
 def run_task(task: Task) -> dict:
-    """Run and evaluate one task; a failure (capacity, divergence) is a result, not an error."""
+    """Run and evaluate one task; a failure (capacity, divergence) is a result, not an error.
+
+    Parameters
+    ----------
+    task : Task
+        The run: setup, controller code, plant, code path.
+    """
     setup = task.setup
     ag, xr = shared_inputs(setup)
     n = ag.size - 1

@@ -24,7 +24,13 @@ def _status(record: dict) -> str:
 
 
 def text_table(bench) -> str:
-    """One row per controller (nominal run); with perturbed runs also mean, std and worst."""
+    """One row per controller (nominal run); with perturbed runs also mean, std and worst.
+
+    Parameters
+    ----------
+    bench : Benchmark
+        A result of :func:`ffgen.rths.evaluate`.
+    """
     s = bench.settings
     head = (
         f"RTHS benchmark: {s['frame']} (specimen at floor {s['specimen_floor']}), "
