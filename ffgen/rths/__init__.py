@@ -38,11 +38,13 @@ from ffgen.rths.model import (
     control_plant,
     draw_parameters,
 )
+from ffgen.rths.names import parse_name
 
 __all__ = [
     "evaluate",
     "Benchmark",
     "controller",
+    "parse_name",
     "design_controller",
     "make_setup",
     "Controller",
