@@ -31,7 +31,8 @@ CONTROLLER_HELP = (
     "append +pi or +lqg for feedback; auto: the candidate with the best predicted J2 and J4 "
     "(designed on the nominal plant, checked on plants of Table 2; auto+pi, auto+lqg fix the "
     "feedback); adaptive or adaptive:MODEL: the adaptive feedforward (ffgen.rths.adaptive_loop, "
-    "designed on the nominal plant or MODEL, tuned by the adaptive options)"
+    "designed on the nominal plant or MODEL, tuned by the adaptive options). One grammar "
+    "with the Python API: KIND[:ARG][+pi|+lqg] (ffgen.rths.names)"
 )
 
 
@@ -61,6 +62,13 @@ def _gains(text: str):
 
 
 def register(subparsers) -> None:
+    """Add ``ffgen rths`` to the command line.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommands of ``ffgen``.
+    """
     p = subparsers.add_parser(
         "rths",
         help="virtual RTHS benchmark (Silva et al. 2020): J1-J9 of a controller",
@@ -233,6 +241,13 @@ def _adaptive_tokens(args, tokens: list) -> list:
 
 
 def run(args) -> int:
+    """Run ``ffgen rths``: the exit status (0, or 3 when some run failed).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments.
+    """
     tokens = [
         t for t in (args.compare.split(",") if args.compare else [args.controller]) if t.strip()
     ]
