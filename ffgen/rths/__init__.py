@@ -38,11 +38,13 @@ from ffgen.rths.model import (
     control_plant,
     draw_parameters,
 )
+from ffgen.rths.names import parse_name
 
 __all__ = [
     "evaluate",
     "Benchmark",
     "controller",
+    "parse_name",
     "design_controller",
     "make_setup",
     "Controller",
@@ -76,6 +78,13 @@ def write_figures(bench, out_dir) -> list:
     """PNG figures of a result into ``out_dir``; see :func:`ffgen.rths.figures.write_figures`.
 
     Imported lazily: it needs matplotlib.
+
+    Parameters
+    ----------
+    bench : Benchmark
+        A result of :func:`evaluate` (with its nominal traces).
+    out_dir : str or Path
+        Folder for the PNG files (created if missing).
     """
     from ffgen.rths.figures import write_figures as _write
 

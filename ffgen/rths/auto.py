@@ -37,7 +37,6 @@ from ffgen.analysis.input_noise import (
     Converter,
     InputNoise,
     NoiseModel,
-    controller_parts,
     signal_spectrum,
 )
 from ffgen.analysis.lqg import design_lqg
@@ -45,12 +44,8 @@ from ffgen.analysis.selection import bdm_candidates, fit_candidate, source_candi
 from ffgen.errors import FFGenError, RTHSError
 from ffgen.lti import discrete_response
 from ffgen.rths import controllers as ctl
-from ffgen.rths.linear import (
-    feedback_response,
-    lead_response,
-    plant_response,
-    spectral_radius,
-)
+from ffgen.rths.filters import companion_response
+from ffgen.rths.linear import feedback_response, plant_response, spectral_radius
 from ffgen.rths.loop import FULL_SCALE, STEPS_PER_UNIT
 from ffgen.rths.model import (
     DISPLACEMENT_NOISE_POWER,
@@ -84,7 +79,17 @@ BINS = 8192
 
 
 def loop_noise_model(frame, noise: bool = True, quantization: bool = True) -> NoiseModel:
-    """The benchmark loop's converters and noises on x, x', x'' and the D/A."""
+    """The benchmark loop's converters and noises on x, x', x'' and the D/A.
+
+    Parameters
+    ----------
+    frame : Frame
+        The reference frame and the specimen floor.
+    noise : bool
+        The sensors' noise (the force sensor's reaches x'').
+    quantization : bool
+        18-bit rounding of the converters.
+    """
     adc = (
         Converter(bits=18, full_scale=FULL_SCALE, interval=1.0 / STEPS_PER_UNIT)
         if quantization
@@ -120,7 +125,17 @@ class Context:
 
 
 def context(setup, check_plants: int = CHECK_PLANTS, seed: int = 0) -> Context:
-    """The shared inputs of the predictions for a :class:`~ffgen.rths.runs.Setup`."""
+    """The shared inputs of the predictions for a :class:`~ffgen.rths.runs.Setup`.
+
+    Parameters
+    ----------
+    setup : Setup
+        The run: frame, motion, intensity, noise and quantization.
+    check_plants : int
+        Plants drawn from Table 2 to judge robustness on.
+    seed : int
+        Seeds those plants (apart from the evaluation's).
+    """
     ag = setup.motion.sampled(FS, setup.intensity)
     y = reference_response(setup.frame, ag[:-1])[:, setup.frame.floor - 1]
     model = loop_noise_model(setup.frame, setup.noise, setup.quantization)
@@ -188,11 +203,20 @@ def _white(variance, response) -> float:
 def responses(ctrl, ctx: Context) -> tuple:
     """The controller's own responses on the context's grid (the same for every plant):
     ((derivative, G_i), ...), the feedback C on e = x_d - x_m and, for the sample
-    controller, its lead."""
+    controller, its lead.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller (:mod:`ffgen.rths.kinds`).
+    ctx : Context
+        The predictions' grid and shared inputs (:func:`context`).
+    """
     nu = ctx.nu
-    parts = controller_parts(ctrl.feedforward) if ctrl.kind == "feedforward" else []
+    parts = ctrl.feedforward_parts()
     gi = tuple((k, discrete_response(b, a, nu, 1.0)) for k, b, a in parts)
-    lead = lead_response(nu * FS) if ctrl.kind == "sample" else None
+    pre = ctrl.prefilter()
+    lead = companion_response(pre, nu * FS) if pre is not None else None
     return gi, feedback_response(ctrl, nu * FS), lead
 
 
@@ -204,6 +228,17 @@ def predict(ctrl, ctx: Context, index: int = 0, own=None) -> dict:
     late (held one sample, then over the next step), the substructure moves
     y = x_r (1 + h Z_e) / (1 + h Z_e T_cl e^{-1.5 j w dt}); the errors are
     x_m - y = (T_cl - 1) y + S n_x + noise and x_m - x_r = T_cl y - x_r + S n_x + noise.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller (:mod:`ffgen.rths.kinds`).
+    ctx : Context
+        The predictions' shared inputs (:func:`context`).
+    index : int
+        The plant ``ctx.plants[index]`` (0: nominal).
+    own : tuple, optional
+        The controller's :func:`responses`, when already computed.
     """
     nu, f = ctx.nu, ctx.nu * FS
     params = ctx.plants[index]
@@ -287,13 +322,27 @@ def _fits(plant):
 
 def table2_plants(n: int, seed: int = 0) -> list:
     """``n`` control plants drawn from the benchmark's uncertainty (Table 2), for a robust fit
-    (``fit_regularized(..., plants=table2_plants(8))``); seeded apart from the runs' plants."""
+    (``fit_regularized(..., plants=table2_plants(8))``); seeded apart from the runs' plants.
+
+    Parameters
+    ----------
+    n : int
+        Number of plants.
+    seed : int
+        Seeds the draws (apart from the runs' plants).
+    """
     rng = np.random.default_rng([seed, 8])
     return [control_plant(draw_parameters(rng), name=f"table2_{i}") for i in range(n)]
 
 
 def candidates(plant=None) -> list:
-    """The feedforward candidates: (label, recipe, factory) designed on ``plant``."""
+    """The feedforward candidates: (label, recipe, factory) designed on ``plant``.
+
+    Parameters
+    ----------
+    plant : Plant, optional
+        The design model (default: the nominal control plant).
+    """
     plant = plant if plant is not None else control_plant()
     out = bdm_candidates(plant, FS, (1, 2, 3))
     out += source_candidates(plant, FS, ((1, 2), (2, 1), (2, 2), (2, 3)), lead="1/2")
@@ -366,6 +415,17 @@ def choose(
     on the nominal plant plus the worst of that sum over ``check_plants`` plants drawn from
     Table 2; a candidate is dropped when the loop is unstable on any of them or when its
     command (signal peak + 5 sigma of noise) leaves no D/A headroom.
+
+    Parameters
+    ----------
+    setup : Setup
+        The run the candidates are judged for.
+    check_plants : int
+        Plants drawn from Table 2 to judge robustness on.
+    feedbacks : sequence of {None, "pi", "lqg"}
+        The feedbacks each candidate is tried with.
+    seed : int
+        Seeds the check plants.
     """
     ctx = context(setup, check_plants, seed)
     plant = control_plant()

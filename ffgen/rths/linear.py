@@ -24,9 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ffgen.derive.sources import SourcedFeedforward
-from ffgen.lti import discrete_tf2ss, state_space_response
-from ffgen.rths.controllers import LEAD, PI_GAINS, tustin_first_order
+from ffgen.lti import state_space_response
+from ffgen.rths.filters import LEAD, companion, companion_response, tustin_first_order
 from ffgen.rths.model import FS, loop_model, plant_matrices, rk4_map
 
 __all__ = [
@@ -39,42 +38,25 @@ __all__ = [
 ]
 
 
-def _companion(b, a):
-    """(A, B, C, D) of B(z^-1)/A(z^-1) (ascending powers), controllable canonical form, with
-    B and C as vectors and D a float."""
-    A, B, C, D = discrete_tf2ss(b, a)
-    return A, B[:, 0], C[0], float(D[0, 0])
-
-
-def _filters(ctrl, lqg=None):
-    """[(kind, (A, B, C, D), input)] of the controller's linear parts: input is "x", "v", "a",
-    "e" (x_d - x_m) or "lead-e" for the sample controller's cascade."""
-    if ctrl.kind == "sample":
-        lead = _companion(*tustin_first_order(*LEAD))
-        pi_b, _ = tustin_first_order(PI_GAINS[0], PI_GAINS[1], 1, 0)
-        return [("lead", lead, "x"), ("pi", _companion(pi_b, (1.0, -1.0)), "lead-e")]
-    out = []
-    ff = ctrl.feedforward
-    parts = zip(ff.derivatives, ff.parts) if isinstance(ff, SourcedFeedforward) else [(0, ff)]
-    for k, part in parts:
-        out.append(("ff", _companion(part.b, part.a), "xva"[k]))
-    if ctrl.feedback == "pi":
-        pi_b, _ = tustin_first_order(ctrl.pi_gains[0], ctrl.pi_gains[1], 1, 0)
-        out.append(("fb", _companion(pi_b, (1.0, -1.0)), "e"))
-    elif ctrl.feedback == "lqg":
-        g = lqg or ctrl.lqg
-        # the LQG acts on m = x_m - x_d = -e
-        out.append(("fb", (np.array(g.Ac), np.array(g.Bc), -np.array(g.Cc), -float(g.Dc)), "e"))
-    return out
-
-
 def loop_matrices(ctrl, frame, params, fs: float = FS):
     """(M, E) with z_{k+1} = M z_k + E [ag_k, ag_k+1] for the loop with controller ``ctrl``
     (no noise, no quantization): z = [11 loop states, held force, filter states]. The
-    ground acceleration reaches the controller too, through the floor acceleration x''."""
+    ground acceleration reaches the controller too, through the floor acceleration x''.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller (:mod:`ffgen.rths.kinds`).
+    frame : Frame
+        The reference frame and the specimen floor.
+    params : Parameters
+        The control plant's parameters (Table 2).
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    """
     model = loop_model(frame, params, fs)
     fi = model.floor
-    filters = _filters(ctrl)
+    filters = ctrl.linear_parts()
     n = 12 + sum(f[1][0].shape[0] for f in filters)
     # each signal the controller reads, as a row on [z, ag_k]
     probe = {key: np.zeros(n + 1) for key in ("x", "v", "a", "xm")}
@@ -117,35 +99,88 @@ def loop_matrices(ctrl, frame, params, fs: float = FS):
 
 
 def closed_loop_matrix(ctrl, frame, params, fs: float = FS):
-    """M of :func:`loop_matrices`: the loop's free step."""
+    """M of :func:`loop_matrices`: the loop's free step.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller (:mod:`ffgen.rths.kinds`).
+    frame : Frame
+        The reference frame and the specimen floor.
+    params : Parameters
+        The control plant's parameters (Table 2).
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    """
     return loop_matrices(ctrl, frame, params, fs)[0]
 
 
 def spectral_radius(ctrl, frame, params, fs: float = FS) -> float:
-    """Largest |eigenvalue| of :func:`closed_loop_matrix` (< 1: the loop is stable)."""
-    if ctrl.kind == "ideal":
+    """Largest |eigenvalue| of :func:`closed_loop_matrix` (< 1: the loop is stable).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller (:mod:`ffgen.rths.kinds`).
+    frame : Frame
+        The reference frame and the specimen floor.
+    params : Parameters
+        The control plant's parameters (Table 2).
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    """
+    if ctrl.perfect:  # no controller: nothing of the loop is left to be unstable
         return 0.0
     return float(np.max(np.abs(np.linalg.eigvals(closed_loop_matrix(ctrl, frame, params, fs)))))
 
 
 def plant_response(params, f_hz, fs: float = FS):
-    """The loop plant's sampled response x_e,k / u_k (RK4 step, command held) at f_hz."""
+    """The loop plant's sampled response x_e,k / u_k (RK4 step, command held) at f_hz.
+
+    Parameters
+    ----------
+    params : Parameters
+        The control plant's parameters (Table 2).
+    f_hz : array_like
+        Frequencies in Hz.
+    fs : float
+        Sampling rate in Hz (the loop's 4096).
+    """
     A, B = plant_matrices(params)
     Ad, Bd = rk4_map(A, B[:, None], np.zeros(5), 1.0 / fs)
     return state_space_response(Ad, Bd[:, 0], np.eye(5)[3], 0.0, f_hz, fs)
 
 
 def feedback_response(ctrl, f_hz, fs: float = FS):
-    """C(e^{j w dt}) of the feedback on e = x_d - x_m (0 without feedback; the sample
-    controller's PI)."""
+    """C(e^{j w dt}) of the controller's feedback on e = x_d - x_m.
+
+    0 without feedback; the sample controller's PI.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A loop controller.
+    f_hz : array_like
+        Frequencies in Hz.
+    fs : float
+        Sampling rate in Hz.
+    """
     f = np.asarray(f_hz, float)
-    roles = ("fb",) if ctrl.kind == "feedforward" else ("pi",) if ctrl.kind == "sample" else ()
-    fb = [flt for flt in _filters(ctrl) if flt[0] in roles] if roles else []
+    role = ctrl.feedback_role
+    fb = [flt for flt in ctrl.linear_parts() if flt[0] == role] if role else []
     if not fb:
         return np.zeros(f.shape, dtype=complex)
-    return state_space_response(*fb[0][1], f, fs)
+    return companion_response(fb[0][1], f, fs)
 
 
 def lead_response(f_hz, fs: float = FS):
-    """The sample controller's phase lead G_T(e^{j w dt}) (Tustin)."""
-    return state_space_response(*_companion(*tustin_first_order(*LEAD)), f_hz, fs)
+    """The sample controller's phase lead G_T(e^{j w dt}) (Tustin).
+
+    Parameters
+    ----------
+    f_hz : array_like
+        Frequencies in Hz.
+    fs : float
+        Sampling rate in Hz.
+    """
+    return companion_response(companion(*tustin_first_order(*LEAD)), np.asarray(f_hz, float), fs)
