@@ -5,7 +5,7 @@ import os
 import pytest
 
 import ffgen
-from ffgen.backends.base import template_root
+from ffgen.backends.templating import template_root
 
 TEMPLATES = [
     "c/controller.c.j2",

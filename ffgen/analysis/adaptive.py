@@ -59,6 +59,7 @@ import math
 from dataclasses import dataclass, replace
 
 from ffgen.checks import integer_in, number_in, positive_number
+from ffgen.controller import COMMAND_PORT, Port, derivative_port
 from ffgen.derive.exact import ascending_rationals, to_float
 from ffgen.derive.naming import check_name
 from ffgen.derive.plant import Plant, as_plant
@@ -146,9 +147,22 @@ class AdaptiveFeedforward:
     filter_hz: float = 0.0
     method: str = "adaptive"
 
+    kind = "adaptive"
+    """Registry key of this controller kind (:class:`ffgen.controller.Controller`)."""
+
     @property
     def dt(self) -> float:
         return 1.0 / self.fs
+
+    @property
+    def input_ports(self) -> tuple:
+        """x, x', ... up to ``given`` (from the integrator), then the measured x_m."""
+        measured = Port("x_m", "m", "measured displacement")
+        return tuple(derivative_port(k) for k in range(self.given + 1)) + (measured,)
+
+    @property
+    def output_ports(self) -> tuple:
+        return (COMMAND_PORT,)
 
     @property
     def inputs(self) -> tuple:

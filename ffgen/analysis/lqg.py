@@ -40,13 +40,15 @@ True
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.linalg import matrix_balance, solve_discrete_are
 
 from ffgen.analysis.plant_sampling import sampled_freqresp, zoh
+from ffgen.controller import Port
 from ffgen.derive.frequency_response import state_space_response
+from ffgen.derive.naming import check_name
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
 
@@ -105,6 +107,27 @@ class LQGController:
 
     def __post_init__(self):
         self.reset()
+
+    kind = "lqg"
+    """Registry key of this controller kind (:class:`ffgen.controller.Controller`)."""
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.fs
+
+    @property
+    def input_ports(self) -> tuple:
+        return (
+            Port("x_desired", "m", "desired displacement"),
+            Port("x_measured", "m", "measured displacement"),
+        )
+
+    @property
+    def output_ports(self) -> tuple:
+        return (Port("u_fb", "command", "correction added to the feedforward command"),)
+
+    def with_name(self, name: str) -> LQGController:
+        return replace(self, name=check_name(name), _state=[])
 
     # -- protocol of ffgen.analysis.simulate (feedback=...) -------------------------------------
     @property

@@ -1,26 +1,20 @@
-"""Targets -> files -> folder: check everything, render every backend, write all or nothing.
+"""Controller -> files -> folder: check everything, render every target, write all or none.
 
-Before anything is rendered, the design's precision report decides (see
-:mod:`ffgen.analysis.precision`): float is refused when the input's own rounding through the
-noise gain is too large (``force_float`` overrides), the realization defaults to the direct
-form unless its predicted error exceeds the bound, code whose predicted error still exceeds
-it is refused, and so is code whose command noise would saturate the D/A: 3 x its predicted
-RMS at or above the D/A half-range (:func:`~ffgen.analysis.precision_rules.check_noise`;
-``force_precision`` overrides both). A warning (:class:`FFGenWarning`, one line) follows the
-writing when input noise takes a sizeable part of the command range
-(``noise_warn_fraction``, 1 %).
+One entry point for every controller kind: :func:`render_files` looks the controller's
+``kind`` up in the registry (:mod:`ffgen.backends.registry`), runs the kind's check once
+(for a feedforward, the precision report of :mod:`ffgen.backends.checks`), then renders each
+target's generator of that kind. A warning (:class:`FFGenWarning`, one line) follows the
+writing when input noise takes a sizeable part of the command range (``noise_warn_fraction``,
+1 %).
 """
 
 from __future__ import annotations
 
 import warnings
 
-from ffgen.analysis.precision import precision_report
-from ffgen.analysis.precision_rules import check_error, check_float, check_noise
-from ffgen.backends import c as c_backend
-from ffgen.backends.base import check_precision, check_realization
-from ffgen.backends.registry import BACKENDS
-from ffgen.derive.naming import check_name
+from ffgen.backends import registry
+from ffgen.backends.bank import make_bank
+from ffgen.backends.checks import bank_realization, checked_report
 from ffgen.errors import CodegenError, FFGenWarning
 from ffgen.files.atomic import write_files
 
@@ -35,59 +29,54 @@ __all__ = [
     "warn_noise",
 ]
 
-TARGETS = tuple(BACKENDS)
+TARGETS = tuple(registry.REGISTRY.targets)
 """Target names, in the order their files are rendered and listed."""
 
 
-def resolve_targets(targets) -> list:
-    """Validated target names in the order of ``TARGETS``, with the targets they require.
+def resolve_targets(targets, kind: str = "feedforward") -> list:
+    """Validated target names in the registry's order, with the targets they require.
 
-    ``targets`` is a list of names or a comma-separated string.
+    Parameters
+    ----------
+    targets : list of str or str
+        Names, or a comma-separated string.
+    kind : str
+        The controller kind they are for (``"feedforward"``, ``"bank"``, ...): each target
+        must have a generator of that kind.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    CodegenError
+        No target, an unknown one, or one without a generator of ``kind``.
     """
+    table = registry.REGISTRY
+    names = tuple(table.targets)
     if isinstance(targets, str):
         targets = targets.split(",")
     wanted = [str(t).strip() for t in targets]
     if not wanted or any(not t for t in wanted):
-        raise CodegenError("no target given; choose from " + ", ".join(TARGETS))
-    unknown = [t for t in wanted if t not in BACKENDS]
+        raise CodegenError("no target given; choose from " + ", ".join(names))
+    unknown = [t for t in wanted if t not in table.targets]
     if unknown:
-        raise CodegenError(f"unknown target {unknown[0]!r}; choose from " + ", ".join(TARGETS))
+        raise CodegenError(f"unknown target {unknown[0]!r}; choose from " + ", ".join(names))
     for t in list(wanted):
-        wanted.extend(BACKENDS[t].requires)
-    return [t for t in TARGETS if t in wanted]
-
-
-def checked_report(
-    ff,
-    *,
-    precision="double",
-    force_float=False,
-    options=None,
-    realization=None,
-    force_precision=False,
-):
-    """``(report, realization)`` of a design after the precision checks.
-
-    ``ff`` is a DiscreteFeedforward or a SourcedFeedforward (judged by its worst part, noise
-    through each input's part). Raises :class:`~ffgen.errors.PrecisionError` for refused
-    float (unless ``force_float``), a predicted error above the bound or a command noise that
-    saturates the D/A (unless ``force_precision``).
-    """
-    check_name(ff.name)
-    check_precision(precision)
-    if realization is not None:
-        check_realization(realization)
-    report = precision_report(ff, options)
-    if precision == "float":
-        check_float(report, ff.name, force_float)
-    realization = realization or report.default_realization(precision)
-    check_error(report, ff.name, precision, realization, force_precision)
-    check_noise(report, ff.name, force_precision)
-    return report, realization
+        wanted.extend(table.targets[t].requires)
+    supported = table.targets_of(kind)
+    missing = [t for t in wanted if t not in supported]
+    if missing:
+        raise CodegenError(
+            f"no {kind} code for target {missing[0]!r}; a {kind} has the targets "
+            + ", ".join(supported)
+        )
+    return [t for t in names if t in wanted]
 
 
 def render_files(
-    ff,
+    controller,
     targets,
     *,
     precision="double",
@@ -96,16 +85,44 @@ def render_files(
     realization=None,
     force_precision=False,
 ):
-    """Render every target into one ``{file name: text}`` dict, after all checks.
+    """Render every target of one controller into one ``{file name: text}`` dict.
 
-    Returns ``(files, report)``; raises CodegenError for a bad name, an unknown target, a
-    refused float request, a refused precision or two targets that disagree on a file.
-    ``realization`` (``"direct"`` or ``"difference"``; default: the report's choice) goes to
-    every backend that accepts it.
+    Parameters
+    ----------
+    controller : Controller
+        Any registered kind (a DiscreteFeedforward, SourcedFeedforward, Bank,
+        AdaptiveFeedforward, LQGController, FeedforwardLQG).
+    targets : list of str or str
+        See :func:`resolve_targets`.
+    precision : {"double", "float"}
+    force_float : bool
+        Generate float code even when the precision report refuses it.
+    options : PrecisionOptions, optional
+        Assumptions and bounds of the precision report.
+    realization : {"direct", "difference"}, optional
+        Default: the kind's check decides (the report's choice).
+    force_precision : bool
+        Generate even when the predicted error exceeds the bound or the noise saturates.
+
+    Returns
+    -------
+    tuple
+        ``(files, report)``: ``report`` is what the kind's check returned (a
+        PrecisionReport, a bank's tuple of them, or None).
+
+    Raises
+    ------
+    CodegenError
+        A bad name, an unknown target, a refused float request, a refused precision or two
+        targets that disagree on a file.
     """
-    names = resolve_targets(targets)
-    report, realization = checked_report(
-        ff,
+    table = registry.REGISTRY
+    kind = controller.kind
+    if kind not in table.kinds:
+        raise CodegenError(f"no code generation for controllers of kind {kind!r}")
+    names = resolve_targets(targets, kind)
+    report, realization = table.kinds[kind].check(
+        controller,
         precision=precision,
         force_float=force_float,
         options=options,
@@ -114,64 +131,50 @@ def render_files(
     )
     files = {}
     for target in names:
-        backend = BACKENDS[target]
-        extra = {"realization": realization} if "realization" in backend.accepts else {}
-        for fname, text in backend.render(ff, precision=precision, report=report, **extra).items():
+        generator = table.generators[(kind, target)]
+        rendered = generator.render(
+            controller, precision=precision, report=report, realization=realization
+        )
+        for fname, text in rendered.items():
             if fname in files and files[fname] != text:
                 raise CodegenError(f"targets disagree on the content of {fname!r}")
             files[fname] = text
     return files, report
 
 
-def render_bank_files(
-    name,
-    designs,
-    labels,
-    targets=("c",),
-    *,
-    precision="double",
-    force_float=False,
-    options=None,
-    realization=None,
-    force_precision=False,
-):
-    """One C unit of a bank of designs (:func:`ffgen.backends.c.render_bank`), after the
-    checks of every design; returns ``(files, reports)``. Only target ``c`` takes a bank."""
-    if [t for t in resolve_targets(targets) if t != "c"]:
-        raise CodegenError("a bank generates one C unit: give --target c")
-    checked = [
-        checked_report(
-            ff,
-            precision=precision,
-            force_float=force_float,
-            options=options,
-            realization=realization,
-            force_precision=force_precision,
-        )
-        for ff in designs
-    ]
-    reports = [r for r, _ in checked]
-    if realization is None:
-        realization = bank_realization(reports, precision)
-        for ff, report in zip(designs, reports):
-            check_error(report, ff.name, precision, realization, force_precision)
-    files = c_backend.render_bank(
-        name, designs, labels, precision=precision, reports=reports, realization=realization
-    )
-    return files, reports
+def render_bank_files(name, designs, labels, targets=("c",), **options):
+    """One C unit of a bank of designs, after the checks of every design.
 
+    Parameters
+    ----------
+    name : str
+        Name of the unit.
+    designs : sequence of DiscreteFeedforward
+    labels : sequence of str
+        One per design.
+    targets : list of str or str
+        The targets of a bank (``c``).
+    **options
+        As for :func:`render_files`.
 
-def bank_realization(reports, precision: str) -> str:
-    """One realization for a bank: "difference" when any design's report asks for it."""
-    return (
-        "difference"
-        if any(r.default_realization(precision) == "difference" for r in reports)
-        else "direct"
-    )
+    Returns
+    -------
+    tuple
+        ``(files, reports)``, one report per design.
+    """
+    files, reports = render_files(make_bank(name, designs, labels), targets, **options)
+    return files, list(reports)
 
 
 def warn_noise(report, name: str) -> None:
-    """Warn (:class:`FFGenWarning`) when input noise is a sizeable part of the D/A range."""
+    """Warn (:class:`FFGenWarning`) when input noise is a sizeable part of the D/A range.
+
+    Parameters
+    ----------
+    report : PrecisionReport
+    name : str
+        The design's name, in the message.
+    """
     text = report.warning_text(name)
     if text:
         warnings.warn(text, FFGenWarning, stacklevel=3)
@@ -193,11 +196,11 @@ def generate(
 
     Parameters
     ----------
-    ff : DiscreteFeedforward
+    ff : DiscreteFeedforward or SourcedFeedforward
         The design; its ``name`` names files and symbols (a C identifier, not a keyword).
     targets : list of str or str
-        Any of :data:`TARGETS` ("c", "sfunction", "python", "mex"); "sfunction" and "mex"
-        require "c" since they include ``<name>.h``.
+        Any of :data:`TARGETS` ("c", "sfunction", "python", "mex", "fmu"); "sfunction" and
+        "mex" require "c" since they include ``<name>.h``.
     out_dir : path-like
         Folder, created if missing.
     force : bool

@@ -49,20 +49,37 @@ class SourceInput:
 
 
 def source_inputs(ff) -> list[SourceInput]:
-    """The inputs of a SourcedFeedforward, in its order (increasing derivative)."""
+    """The inputs of a feedforward in its order (increasing derivative), from the uniform
+    view ``derivatives`` / ``parts`` / ``input_ports``: a single design has the one input x.
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward or SourcedFeedforward
+    """
     return [
-        SourceInput(k, "x" if k == 0 else f"x_d{k}", label, f"d{k}_", part)
-        for k, label, part in zip(ff.derivatives, ff.inputs, ff.parts)
+        SourceInput(k, "x" if k == 0 else f"x_d{k}", port.name, f"d{k}_", part)
+        for k, port, part in zip(ff.derivatives, ff.input_ports, ff.parts)
     ]
 
 
 def part_reports(ff, options=None) -> list:
-    """The precision report of each input's part of a SourcedFeedforward."""
+    """The precision report of each input's part of a feedforward.
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward or SourcedFeedforward
+    options : PrecisionOptions, optional
+    """
     return [precision_report(p, options) for p in ff.parts]
 
 
 def provenance_lines(ff) -> list[str]:
-    """``key: value`` lines of a design's ``info`` (its provenance), values as JSON text."""
+    """``key: value`` lines of a design's ``info`` (its provenance), values as JSON text.
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward or SourcedFeedforward
+    """
     out = []
     for key, value in ff.info:
         value = _jsonable(value)

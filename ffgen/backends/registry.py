@@ -1,9 +1,28 @@
-"""The targets ``ffgen generate --target`` knows: one line per backend package."""
+"""The registry of code generation: (controller kind x target), one line per package.
 
-from ffgen.backends import c, fmu, mex, python, sfunction
+Each package declares its :class:`~ffgen.backends.protocol.Target`, its
+:class:`~ffgen.backends.protocol.Kind` and its generators in a ``REGISTRY`` tuple; the order of
+the packages here is the order in which targets are rendered and listed. A new target or a new
+controller kind is one package and one line here.
+"""
 
-BACKENDS = {
-    backend.name: backend
-    for backend in (c.BACKEND, sfunction.BACKEND, python.BACKEND, mex.BACKEND, fmu.BACKEND)
-}
-"""Target name -> :class:`ffgen.backends.base.Backend`, in the order files are rendered."""
+from ffgen.backends import adaptive, bank, c, fmu, kinds, lqg, mex, python, sfunction
+from ffgen.backends.protocol import Registry
+
+__all__ = ["REGISTRY", "PACKAGES"]
+
+PACKAGES = (
+    kinds,  # feedforward, sourced
+    bank,  # bank
+    c,
+    sfunction,
+    python,
+    mex,
+    fmu,
+    adaptive,  # adaptive: c, python, sfunction, mex
+    lqg,  # lqg: c, python; feedforward_lqg: c
+)
+"""The packages, in the order of their targets."""
+
+REGISTRY = Registry(*PACKAGES)
+"""Targets, kinds and generators of :data:`PACKAGES`."""

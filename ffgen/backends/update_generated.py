@@ -9,7 +9,7 @@ and second-order BDM at 2000 Hz, each in ``generated/<design name>/`` with every
 (``ffgen.backends.TARGETS``), and the examples of :data:`EXTRAS`: an IIR fit, a matched
 pole-zero design, a low-pass design, a forced float design, a difference-form design, a
 controller on x, x' and x'' (derivative sources, :data:`SOURCES`), the adaptive
-feedforward of avgA (:data:`ADAPTIVE`, every target of :mod:`ffgen.backends.adaptive`) and a
+feedforward of avgA (:data:`ADAPTIVE`, every target of the kind ``adaptive``) and a
 bank of the three paper models (C only). Files no longer generated are removed from those folders.
 """
 
@@ -22,10 +22,9 @@ from pathlib import Path
 from ffgen import design
 from ffgen.analysis.adaptive import design_adaptive
 from ffgen.backends import TARGETS
-from ffgen.backends import adaptive as adaptive_codegen
-from ffgen.backends.base import resolve_realization
-from ffgen.backends.generate import bank_realization, render_bank_files, render_files
-from ffgen.backends.registry import BACKENDS
+from ffgen.backends.checks import bank_realization, resolve_realization
+from ffgen.backends.generate import render_bank_files, render_files
+from ffgen.backends.registry import REGISTRY
 from ffgen.derive.plant import Plant
 from ffgen.derive.sources import design_sources
 from ffgen.files.atomic import write_files
@@ -162,7 +161,7 @@ def _row(ff, report, precision, realization) -> list[str]:
 def expected_tree() -> dict:
     """``{relative path: text}`` of the whole generated/ folder."""
     # compiled outputs depend on the toolchain: generated/ keeps the text targets
-    targets = [t for t in TARGETS if not BACKENDS[t].binary]
+    targets = [t for t in TARGETS if not REGISTRY.targets[t].binary]
     tree, rows = {}, []
     for ff, options in [(ff, {}) for ff in designs()] + extras():
         files, report = render_files(ff, targets, **options)
@@ -179,7 +178,7 @@ def expected_tree() -> dict:
     rows.append(
         [adf.name, adf.plant.name, f"adaptive ({adf.law}), inputs x, x_m", "-", "-", "double"]
     )
-    for name, text in adaptive_codegen.render(adf).items():
+    for name, text in render_files(adf, REGISTRY.targets_of("adaptive"))[0].items():
         tree[f"{adf.name}/{name}"] = text
     bank_name, labels = BANK
     members = [design(p, fs=FS, method="bdm", accuracy=2) for p in PLANTS]

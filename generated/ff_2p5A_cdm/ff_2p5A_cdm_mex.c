@@ -20,7 +20,7 @@
 
 /**
  * @brief Whether an argument is a real, full double array.
- * @param p the argument
+ * @param[in] p the argument
  * @return 1 if it is, else 0
  */
 static int is_real_double(const mxArray *p)
@@ -32,10 +32,10 @@ static int is_real_double(const mxArray *p)
  * @brief u = ff_2p5A_cdm_mex(x) or ff_2p5A_cdm_mex(x, x0): the controller over the vector x from
  *        rest at 0 (or at x0); u has the shape of x. Bad arguments raise errors with identifiers
  *        ffgen:ff_2p5A_cdm_mex:<what>.
- * @param nlhs number of outputs (at most 1)
- * @param plhs the output u
- * @param nrhs number of inputs (1 or 2)
- * @param prhs x, and optionally x0
+ * @param[in] nlhs number of outputs (at most 1)
+ * @param[in] plhs the output u
+ * @param[in] nrhs number of inputs (1 or 2)
+ * @param[in] prhs x, and optionally x0
  */
 void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
 {

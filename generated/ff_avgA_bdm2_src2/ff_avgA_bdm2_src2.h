@@ -118,7 +118,7 @@ typedef struct {
 
 /**
  * @brief Zero the history of every input: at rest at x = 0.
- * @param state the caller-owned state of one controller instance
+ * @param[in] state the caller-owned state of one controller instance
  */
 void ff_avgA_bdm2_src2_init(ff_avgA_bdm2_src2_state *state);
 
@@ -126,17 +126,17 @@ void ff_avgA_bdm2_src2_init(ff_avgA_bdm2_src2_state *state);
  * @brief Put the controller at rest at x0 (the filter on x at rest at x0, the filters on the
  *        derivatives at rest at 0), so that the first command after a start at x0 is not a
  *        derivative spike.
- * @param state the caller-owned state of one controller instance
- * @param x0 the rest position (the desired displacement held before the start)
+ * @param[in] state the caller-owned state of one controller instance
+ * @param[in] x0 the rest position (the desired displacement held before the start)
  */
 void ff_avgA_bdm2_src2_reset(ff_avgA_bdm2_src2_state *state, ff_avgA_bdm2_src2_real x0);
 
 /**
  * @brief One sample: the command u = G_0 x + G_1 x' + G_2 x'' for this step's inputs.
- * @param state the caller-owned state of one controller instance (updated)
- * @param x x at this sample (the desired displacement)
- * @param x_d1 x' at this sample (from the integrator)
- * @param x_d2 x'' at this sample (from the integrator)
+ * @param[in] state the caller-owned state of one controller instance (updated)
+ * @param[in] x x at this sample (the desired displacement)
+ * @param[in] x_d1 x' at this sample (from the integrator)
+ * @param[in] x_d2 x'' at this sample (from the integrator)
  * @return the command u_i
  */
 ff_avgA_bdm2_src2_real ff_avgA_bdm2_src2_step(ff_avgA_bdm2_src2_state *state,
@@ -147,12 +147,12 @@ ff_avgA_bdm2_src2_real ff_avgA_bdm2_src2_step(ff_avgA_bdm2_src2_state *state,
 /**
  * @brief A block of samples: u[k] = ff_avgA_bdm2_src2_step(state, x[k], x_d1[k], x_d2[k]) for k = 0
  *        .. n-1, in order.
- * @param state the caller-owned state of one controller instance (updated)
- * @param x n samples of x
- * @param x_d1 n samples of x'
- * @param x_d2 n samples of x''
- * @param u n commands (may be the same array as x)
- * @param n the number of samples
+ * @param[in] state the caller-owned state of one controller instance (updated)
+ * @param[in] x n samples of x
+ * @param[in] x_d1 n samples of x'
+ * @param[in] x_d2 n samples of x''
+ * @param[in] u n commands (may be the same array as x)
+ * @param[in] n the number of samples
  */
 void ff_avgA_bdm2_src2_process(ff_avgA_bdm2_src2_state *state, const ff_avgA_bdm2_src2_real *x,
                                const ff_avgA_bdm2_src2_real *x_d1,

@@ -22,7 +22,7 @@
 
 /**
  * @brief Whether an argument is a real, full double array.
- * @param p the argument
+ * @param[in] p the argument
  * @return 1 if it is, else 0
  */
 static int is_real_double(const mxArray *p)
@@ -34,10 +34,10 @@ static int is_real_double(const mxArray *p)
  * @brief u = ff_avgA_bdm2_src2_mex(x, x_d1, x_d2) or ff_avgA_bdm2_src2_mex(x, x_d1, x_d2, x0): the
  *        controller over the vectors x, x_d1, x_d2 from rest at 0 (or at x0); u has the shape of x.
  *        Bad arguments raise errors with identifiers ffgen:ff_avgA_bdm2_src2_mex:<what>.
- * @param nlhs number of outputs (at most 1)
- * @param plhs the output u
- * @param nrhs number of inputs (3 or 4)
- * @param prhs x, x_d1, x_d2, and optionally x0
+ * @param[in] nlhs number of outputs (at most 1)
+ * @param[in] plhs the output u
+ * @param[in] nrhs number of inputs (3 or 4)
+ * @param[in] prhs x, x_d1, x_d2, and optionally x0
  */
 void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
 {

@@ -64,32 +64,32 @@ typedef struct {
 
 /**
  * @brief Zero the history: at rest at x = 0.
- * @param state the caller-owned state of one controller instance
+ * @param[in] state the caller-owned state of one controller instance
  */
 void ff_avgA_lp3_init(ff_avgA_lp3_state *state);
 
 /**
  * @brief Put the controller at rest at x0 (x history = x0, u history = DC gain * x0), so that the
  *        first command after a start at x0 is not a derivative spike.
- * @param state the caller-owned state of one controller instance
- * @param x0 the rest position (the desired displacement held before the start)
+ * @param[in] state the caller-owned state of one controller instance
+ * @param[in] x0 the rest position (the desired displacement held before the start)
  */
 void ff_avgA_lp3_reset(ff_avgA_lp3_state *state, ff_avgA_lp3_real x0);
 
 /**
  * @brief One sample: the command for the desired displacement at this step.
- * @param state the caller-owned state of one controller instance (updated)
- * @param x_desired the desired displacement x_i at this sample
+ * @param[in] state the caller-owned state of one controller instance (updated)
+ * @param[in] x_desired the desired displacement x_i at this sample
  * @return the command u_i
  */
 ff_avgA_lp3_real ff_avgA_lp3_step(ff_avgA_lp3_state *state, ff_avgA_lp3_real x_desired);
 
 /**
  * @brief A block of samples: u[k] = ff_avgA_lp3_step(state, x[k]) for k = 0 .. n-1, in order.
- * @param state the caller-owned state of one controller instance (updated)
- * @param x n desired displacements
- * @param u n commands (may be the same array as x)
- * @param n the number of samples
+ * @param[in] state the caller-owned state of one controller instance (updated)
+ * @param[in] x n desired displacements
+ * @param[in] u n commands (may be the same array as x)
+ * @param[in] n the number of samples
  */
 void ff_avgA_lp3_process(ff_avgA_lp3_state *state, const ff_avgA_lp3_real *x, ff_avgA_lp3_real *u,
                          size_t n);

@@ -112,7 +112,7 @@ typedef struct {
 
 /**
  * @brief Zero the history: at rest at x = 0, design 0 selected.
- * @param state the caller-owned state of one controller instance
+ * @param[in] state the caller-owned state of one controller instance
  */
 void ff_paper_bank_init(ff_paper_bank_state *state);
 
@@ -120,25 +120,25 @@ void ff_paper_bank_init(ff_paper_bank_state *state);
  * @brief Put the controller at rest at x0 (x history = x0), so that the first command after a start
  *        at x0 is not a derivative spike; for the selected design (call ff_paper_bank_init once
  *        before: it selects design 0).
- * @param state the caller-owned state of one controller instance
- * @param x0 the rest position (the desired displacement held before the start)
+ * @param[in] state the caller-owned state of one controller instance
+ * @param[in] x0 the rest position (the desired displacement held before the start)
  */
 void ff_paper_bank_reset(ff_paper_bank_state *state, ff_paper_bank_real x0);
 
 /**
  * @brief One sample: the command for the desired displacement at this step.
- * @param state the caller-owned state of one controller instance (updated)
- * @param x_desired the desired displacement x_i at this sample
+ * @param[in] state the caller-owned state of one controller instance (updated)
+ * @param[in] x_desired the desired displacement x_i at this sample
  * @return the command u_i
  */
 ff_paper_bank_real ff_paper_bank_step(ff_paper_bank_state *state, ff_paper_bank_real x_desired);
 
 /**
  * @brief A block of samples: u[k] = ff_paper_bank_step(state, x[k]) for k = 0 .. n-1, in order.
- * @param state the caller-owned state of one controller instance (updated)
- * @param x n desired displacements
- * @param u n commands (may be the same array as x)
- * @param n the number of samples
+ * @param[in] state the caller-owned state of one controller instance (updated)
+ * @param[in] x n desired displacements
+ * @param[in] u n commands (may be the same array as x)
+ * @param[in] n the number of samples
  */
 void ff_paper_bank_process(ff_paper_bank_state *state, const ff_paper_bank_real *x,
                            ff_paper_bank_real *u, size_t n);
@@ -149,9 +149,9 @@ void ff_paper_bank_process(ff_paper_bank_state *state, const ff_paper_bank_real 
  *        same past: no start-up transient. At rest at x the command moves from DC_old x to DC_new x
  *        (a FIR design at once, an IIR design through its recursion from the old commands); moving
  *        slowly, by the difference of the two designs' responses to the same past.
- * @param state the caller-owned state of one controller instance
- * @param design the index of the design, 0 .. FF_PAPER_BANK_N_DESIGNS - 1 (the index macros of this
- *        header)
+ * @param[in] state the caller-owned state of one controller instance
+ * @param[in] design the index of the design, 0 .. FF_PAPER_BANK_N_DESIGNS - 1 (the index macros of
+ *        this header)
  * @return 0 on success, -1 for an index out of range (the state is then unchanged)
  */
 int ff_paper_bank_select(ff_paper_bank_state *state, unsigned int design);

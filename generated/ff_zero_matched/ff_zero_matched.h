@@ -65,22 +65,22 @@ typedef struct {
 
 /**
  * @brief Zero the history: at rest at x = 0.
- * @param state the caller-owned state of one controller instance
+ * @param[in] state the caller-owned state of one controller instance
  */
 void ff_zero_matched_init(ff_zero_matched_state *state);
 
 /**
  * @brief Put the controller at rest at x0 (x history = x0, u history = DC gain * x0), so that the
  *        first command after a start at x0 is not a derivative spike.
- * @param state the caller-owned state of one controller instance
- * @param x0 the rest position (the desired displacement held before the start)
+ * @param[in] state the caller-owned state of one controller instance
+ * @param[in] x0 the rest position (the desired displacement held before the start)
  */
 void ff_zero_matched_reset(ff_zero_matched_state *state, ff_zero_matched_real x0);
 
 /**
  * @brief One sample: the command for the desired displacement at this step.
- * @param state the caller-owned state of one controller instance (updated)
- * @param x_desired the desired displacement x_i at this sample
+ * @param[in] state the caller-owned state of one controller instance (updated)
+ * @param[in] x_desired the desired displacement x_i at this sample
  * @return the command u_i
  */
 ff_zero_matched_real ff_zero_matched_step(ff_zero_matched_state *state,
@@ -88,10 +88,10 @@ ff_zero_matched_real ff_zero_matched_step(ff_zero_matched_state *state,
 
 /**
  * @brief A block of samples: u[k] = ff_zero_matched_step(state, x[k]) for k = 0 .. n-1, in order.
- * @param state the caller-owned state of one controller instance (updated)
- * @param x n desired displacements
- * @param u n commands (may be the same array as x)
- * @param n the number of samples
+ * @param[in] state the caller-owned state of one controller instance (updated)
+ * @param[in] x n desired displacements
+ * @param[in] u n commands (may be the same array as x)
+ * @param[in] n the number of samples
  */
 void ff_zero_matched_process(ff_zero_matched_state *state, const ff_zero_matched_real *x,
                              ff_zero_matched_real *u, size_t n);

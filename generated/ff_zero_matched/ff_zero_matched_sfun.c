@@ -62,7 +62,7 @@
 
 /**
  * @brief The block's ff_zero_matched_state, kept in DWork 0.
- * @param S the SimStruct of this block instance
+ * @param[in] S the SimStruct of this block instance
  * @return a pointer into the DWork of this block
  */
 static ff_zero_matched_state *sfun_state(SimStruct *S)
@@ -72,7 +72,7 @@ static ff_zero_matched_state *sfun_state(SimStruct *S)
 
 /**
  * @brief The flag of a reset that waits for the first input, in DWork 1.
- * @param S the SimStruct of this block instance
+ * @param[in] S the SimStruct of this block instance
  * @return a pointer into the DWork of this block
  */
 static boolean_T *sfun_reset_pending(SimStruct *S)
@@ -82,7 +82,7 @@ static boolean_T *sfun_reset_pending(SimStruct *S)
 
 /**
  * @brief Block parameter 1, or the design's sample time when it is absent, [] or -1.
- * @param S the SimStruct of this block instance
+ * @param[in] S the SimStruct of this block instance
  * @return the sample time in s
  */
 static real_T sfun_sample_time(SimStruct *S)
@@ -99,7 +99,7 @@ static real_T sfun_sample_time(SimStruct *S)
 
 /**
  * @brief Whether ts is the design's sample time 0.0005 s (to a relative 1e-9).
- * @param ts a sample time in s
+ * @param[in] ts a sample time in s
  * @return 1 if it is, else 0
  */
 static int_T sfun_is_design_sample_time(real_T ts)
@@ -113,7 +113,7 @@ static int_T sfun_is_design_sample_time(real_T ts)
 
 /**
  * @brief Whether block parameter 2 gives a rest position.
- * @param S the SimStruct of this block instance
+ * @param[in] S the SimStruct of this block instance
  * @return 1 if it does, else 0
  */
 static int_T sfun_has_rest_position(SimStruct *S)
@@ -124,8 +124,8 @@ static int_T sfun_has_rest_position(SimStruct *S)
 
 /**
  * @brief Do the reset that waits for the first input (no parameter x0), once.
- * @param S the SimStruct of this block instance
- * @param x the first input sample: the rest position
+ * @param[in] S the SimStruct of this block instance
+ * @param[in] x the first input sample: the rest position
  */
 static void sfun_settle(SimStruct *S, real_T x)
 {
@@ -141,7 +141,7 @@ static void sfun_settle(SimStruct *S, real_T x)
 /**
  * @brief Whether a parameter is one finite real double (x - x == 0 holds for finite x only: no libm
  *        needed).
- * @param p the parameter
+ * @param[in] p the parameter
  * @return 1 if it is, else 0
  */
 static int_T sfun_is_real_scalar(const mxArray *p)
@@ -155,7 +155,7 @@ static int_T sfun_is_real_scalar(const mxArray *p)
  * @brief Check the dialog parameters (simulation builds): at most 2; Ts [], -1 or the design's
  *        sample time; x0 [] or a finite real scalar. Sets the error status with a one-line message
  *        on a bad value.
- * @param S the SimStruct of this block instance
+ * @param[in] S the SimStruct of this block instance
  */
 static void mdlCheckParameters(SimStruct *S)
 {
@@ -189,7 +189,7 @@ static void mdlCheckParameters(SimStruct *S)
 
 /**
  * @brief Ports, parameters, sample times and DWork of the block.
- * @param S the SimStruct of this block instance
+ * @param[in] S the SimStruct of this block instance
  */
 static void mdlInitializeSizes(SimStruct *S)
 {
@@ -245,7 +245,7 @@ static void mdlInitializeSizes(SimStruct *S)
 
 /**
  * @brief The design's sample time, offset 0; another Ts sets the error status.
- * @param S the SimStruct of this block instance
+ * @param[in] S the SimStruct of this block instance
  */
 static void mdlInitializeSampleTimes(SimStruct *S)
 {
@@ -262,7 +262,7 @@ static void mdlInitializeSampleTimes(SimStruct *S)
 /**
  * @brief Called at the start and whenever Simulink resets the block's states (enabled subsystems):
  *        init, then rest at x0 or at the first input.
- * @param S the SimStruct of this block instance
+ * @param[in] S the SimStruct of this block instance
  */
 static void mdlInitializeConditions(SimStruct *S)
 {
@@ -280,8 +280,8 @@ static void mdlInitializeConditions(SimStruct *S)
 /**
  * @brief The command for this step, from a copy of the state (calling it twice in a step is
  *        harmless).
- * @param S the SimStruct of this block instance
- * @param tid the task id (unused: one sample time)
+ * @param[in] S the SimStruct of this block instance
+ * @param[in] tid the task id (unused: one sample time)
  */
 static void mdlOutputs(SimStruct *S, int_T tid)
 {
@@ -300,8 +300,8 @@ static void mdlOutputs(SimStruct *S, int_T tid)
 #define MDL_UPDATE
 /**
  * @brief Advance the state with this step's input.
- * @param S the SimStruct of this block instance
- * @param tid the task id (unused: one sample time)
+ * @param[in] S the SimStruct of this block instance
+ * @param[in] tid the task id (unused: one sample time)
  */
 static void mdlUpdate(SimStruct *S, int_T tid)
 {
@@ -315,7 +315,7 @@ static void mdlUpdate(SimStruct *S, int_T tid)
 
 /**
  * @brief Nothing to free: the state is DWork, owned by Simulink.
- * @param S the SimStruct of this block instance
+ * @param[in] S the SimStruct of this block instance
  */
 static void mdlTerminate(SimStruct *S)
 {

@@ -10,7 +10,11 @@ from __future__ import annotations
 
 from ffgen.analysis import adaptive_step
 from ffgen.backends.adaptive.python import argument_names
-from ffgen.backends.base import c_double, comment_lines, render_template, rewrap_comments
+from ffgen.backends.banner import banner_lines
+from ffgen.backends.c.printer import c_double
+from ffgen.backends.layout import rewrap_comments
+from ffgen.backends.matlab import MatlabPrinter
+from ffgen.backends.templating import render_template
 from ffgen.derive.naming import macro_prefix
 from ffgen.version import __version__
 
@@ -179,6 +183,8 @@ def render_c(adf) -> dict:
     }
     files = {}
     for template, out in zip(TEMPLATES, (f"{name}.h", f"{name}.c")):
-        text = render_template(template, banner=comment_lines(adf, template), **ctx)
+        # the banner on one line each, as the MATLAB files of the same unit print it
+        banner = MatlabPrinter().banner(banner_lines(adf, template))
+        text = render_template(template, banner=banner, **ctx)
         files[out] = rewrap_comments(text)
     return files

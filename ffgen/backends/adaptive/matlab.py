@@ -9,7 +9,7 @@ theta after each sample. Each comes with its ``build_<name>_<kind>.m``.
 from __future__ import annotations
 
 from ffgen.backends.adaptive.python import argument_names
-from ffgen.backends.base import c_double, matlab_context, matlab_files
+from ffgen.backends.matlab import MatlabPrinter, matlab_context, matlab_files
 
 __all__ = ["render_matlab", "TEMPLATES"]
 
@@ -40,7 +40,7 @@ def render_matlab(adf, kinds) -> dict:
             continue
         ctx = matlab_context(adf, "double", template)
         ctx.update(
-            dt=c_double(adf.dt),
+            dt=MatlabPrinter().double(adf.dt),
             ports=[{"doc": _PORT_DOCS[a]} for a in args],
             args=", ".join(args),
             n_args=len(args),

@@ -9,13 +9,15 @@ commands and coefficients agree with the reference and the C to rounding.
 from __future__ import annotations
 
 from ffgen.analysis import adaptive_step
-from ffgen.backends.base import banner_lines, render_template
-from ffgen.backends.python import py_float, py_nested, py_tuple
+from ffgen.backends.banner import banner_lines
+from ffgen.backends.python.printer import PythonPrinter, py_float
+from ffgen.backends.templating import render_template
 
 __all__ = ["render_python", "TEMPLATE", "TEMPLATES", "argument_names"]
 
 TEMPLATE = "adaptive_python/module.py.j2"
 TEMPLATES = (TEMPLATE,)
+PRINTER = PythonPrinter()
 
 
 def argument_names(adf) -> list[str]:
@@ -24,6 +26,7 @@ def argument_names(adf) -> list[str]:
 
 
 def _constants(adf) -> list[str]:
+    py_tuple, py_nested = PRINTER.tuple, PRINTER.nested
     order = len(adf.filter_a) - 1
     lines = [
         f"N_TERMS = {len(adf.orders)}",
@@ -61,7 +64,7 @@ def render_python(adf) -> dict:
     args = argument_names(adf)
     inputs = args[:-1]
     ctx = {
-        "banner": banner_lines(adf, TEMPLATE),
+        "banner": PRINTER.banner(banner_lines(adf, TEMPLATE)),
         "name": adf.name,
         "fs": py_float(adf.fs),
         "given": adf.given,

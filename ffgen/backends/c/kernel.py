@@ -6,24 +6,11 @@ Shared by a single design, a bank (:mod:`ffgen.backends.c`) and a controller on 
 
 from __future__ import annotations
 
-from ffgen.backends.base import (
-    COMMENT_WIDTH,
-    coefficients,
-    comment_safe,
-    dc_gain,
-    wrap,
-)
-from ffgen.backends.base import banner_lines as _banner_lines
+from ffgen.backends.banner import banner_lines as _banner_lines
+from ffgen.backends.coefficients import coefficients, dc_gain
+from ffgen.backends.layout import COMMENT_WIDTH, wrap
 
-__all__ = [
-    "TEMPLATES",
-    "signature",
-    "kernel",
-    "design_block",
-    "block_comment",
-    "wrap_indented",
-    "header_comment",
-]
+__all__ = ["TEMPLATES", "signature", "kernel", "design_block"]
 
 TEMPLATES = ("c/controller.h.j2", "c/controller.c.j2", "c/build.mk.j2")
 
@@ -155,10 +142,26 @@ def _row_comment(row: dict, fitted_note: str) -> list[str]:
     return lines + [" */"]
 
 
-def design_block(ff, prefix, literal, realization, label=None, index=None, heading=()) -> dict:
+def design_block(ff, prefix, printer, realization, label=None, index=None, heading=()) -> dict:
     """Comments, macros and table row of one design (a bank's ``label`` and ``index``, or the
-    ``heading`` lines of one input of a controller on several inputs, head its comment)."""
-    coeffs = coefficients(ff, literal, realization)
+    ``heading`` lines of one input of a controller on several inputs, head its comment).
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward
+    prefix : str
+        Prefix of its macros.
+    printer : CPrinter
+        Literals and comments in the unit's precision.
+    realization : {"direct", "difference"}
+    label : str, optional
+        A bank's label of the design.
+    index : int, optional
+        Its index in the bank.
+    heading : sequence of str
+        Lines that head the comment (one input of a derivative-sourced controller).
+    """
+    coeffs = coefficients(ff, printer, realization)
     fitted = (
         "a fitted value (no closed form)"
         if realization == "direct"
@@ -192,7 +195,7 @@ def design_block(ff, prefix, literal, realization, label=None, index=None, headi
     dc = dc_gain(ff)
     num = coeffs.of("b" if realization == "direct" else "w")
     den = coeffs.of("a")
-    exact_dc = _dc_exact_text(ff)
+    exact_dc = _dc_exact_text(ff, printer)
     return {
         "prefix": prefix,
         "label": label,
@@ -203,8 +206,8 @@ def design_block(ff, prefix, literal, realization, label=None, index=None, headi
         "definitions": [
             w for n, t in coeffs.definitions for w in wrap(t, f"{n} = ", " " * (len(n) + 5), 96)
         ],
-        "dc_gain": literal(dc),
-        "dc_comment": block_comment(
+        "dc_gain": printer.literal(dc),
+        "dc_comment": printer.block(
             f"DC gain B(1)/A(1) (rounded once from its exact value {exact_dc}), for reset"
         ),
         "num_macros": [f"{prefix}_{r['macro']}" for r in num],
@@ -214,33 +217,11 @@ def design_block(ff, prefix, literal, realization, label=None, index=None, headi
     }
 
 
-def block_comment(text: str) -> list[str]:
-    """``/* text */`` on one line when it fits, else wrapped with `` */`` on its own line."""
-    if len(text) + 6 <= COMMENT_WIDTH:
-        return [f"/* {text} */"]
-    return wrap(text, "/* ", " * ") + [" */"]
-
-
-def _dc_exact_text(ff) -> str:
+def _dc_exact_text(ff, printer) -> str:
     if ff.b_exact is None:
         return "B(1)/A(1) of the fitted taps"
     import sympy  # already loaded: the design's exact values are SymPy numbers
 
     value = sympy.Add(*ff.b_exact) / sympy.Add(*ff.a_exact)
     text = str(value) if value.is_Rational else f"{sympy.N(value, 20)}"
-    return comment_safe(text if len(text) <= 40 else f"{sympy.N(value, 20)}")
-
-
-def wrap_indented(line: str, width: int) -> list[str]:
-    """A line wrapped within ``width``, continuation lines indented two more spaces."""
-    if not line.strip():
-        return [""]
-    if len(line) <= width:  # as it is: the report aligns its columns
-        return [line]
-    indent = line[: len(line) - len(line.lstrip())]
-    return wrap(line.strip(), indent, indent + "  ", width)
-
-
-def header_comment(lines) -> list[str]:
-    """Lines of the files' head comment: made comment-safe, wrapped within 97 columns."""
-    return [w for line in lines for w in wrap_indented(comment_safe(line), 97)]
+    return printer.comment_safe(text if len(text) <= 40 else f"{sympy.N(value, 20)}")

@@ -11,16 +11,12 @@ design's, the filters on the derivatives at rest at 0. One realization for every
 
 from __future__ import annotations
 
-from ffgen.backends.base import banner_lines as _banner_lines
-from ffgen.backends.base import (
-    c_double,
-    c_float,
-    doxygen,
-    resolve_realization,
-    wrap,
-)
-from ffgen.backends.c.kernel import TEMPLATES, design_block, header_comment, kernel, signature
+from ffgen.backends.banner import banner_lines as _banner_lines
+from ffgen.backends.c.kernel import TEMPLATES, design_block, kernel, signature
+from ffgen.backends.c.printer import CPrinter
+from ffgen.backends.checks import resolve_realization
 from ffgen.backends.inputs import part_reports, provenance_lines, source_inputs
+from ffgen.backends.layout import wrap
 from ffgen.derive.naming import check_name, macro_prefix
 from ffgen.version import __version__
 
@@ -43,6 +39,7 @@ def _heading(i) -> list[str]:
 
 
 def _docs(name: str, inputs, reset_doc: str) -> dict:
+    doxygen = CPrinter().doxygen
     state = ("state", "the caller-owned state of one controller instance")
     updated = ("state", "the caller-owned state of one controller instance (updated)")
     step_params = [updated] + [
@@ -114,13 +111,13 @@ def context(ff, precision: str = "double", report=None, realization=None) -> dic
     reports = part_reports(ff, getattr(report, "options", None))
     name = check_name(ff.name)
     NAME = macro_prefix(name)
-    literal = c_double if precision == "double" else c_float
-    zero = literal(0.0)
+    printer = CPrinter(precision)
+    zero = printer.literal(0.0)
     inputs = source_inputs(ff)
     blocks, kernels, sizes = [], [], [("N_INPUTS", len(inputs))]
     for i in inputs:
         prefix = f"{NAME}_{macro_prefix(i.tag[:-1])}"
-        block = design_block(i.part, prefix, literal, realization, heading=_heading(i))
+        block = design_block(i.part, prefix, printer, realization, heading=_heading(i))
 
         def coef(kind, k, prefix=prefix):
             return f"{prefix}_DC_GAIN" if kind == "dc" else f"{prefix}_{kind.upper()}{k}"
@@ -170,14 +167,14 @@ def context(ff, precision: str = "double", report=None, realization=None) -> dic
         "version": __version__,
         "realization": realization,
         "bank": False,
-        "banner": header_comment(_banner_lines(ff, TEMPLATES[0])),
-        "banner_c": header_comment(_banner_lines(ff, TEMPLATES[1])),
-        "reports": [header_comment(block) for block in report_blocks],
+        "banner": printer.header(_banner_lines(ff, TEMPLATES[0])),
+        "banner_c": printer.header(_banner_lines(ff, TEMPLATES[1])),
+        "reports": [printer.header(block) for block in report_blocks],
         "summary": _summary(name, inputs, realization),
         "size_macros": sizes,
         "process_inputs": [i.arg for i in inputs],
-        "fs": c_double(ff.fs),
-        "dt": c_double(ff.dt),
+        "fs": printer.double(ff.fs),
+        "dt": printer.double(ff.dt),
         "designs": blocks,
         "state_doc": wrap(
             "Caller-owned state, one per controller instance: for each input the history of "

@@ -23,18 +23,11 @@ from __future__ import annotations
 
 import hashlib
 import uuid
-from xml.sax.saxutils import escape, quoteattr
 
 from ffgen.backends import c as c_backend
-from ffgen.backends.base import (
-    Backend,
-    banner_lines,
-    c_double,
-    check_precision,
-    comment_safe,
-    render_template,
-    template_root,
-)
+from ffgen.backends.banner import banner_lines
+from ffgen.backends.c.printer import CPrinter
+from ffgen.backends.checks import check_precision
 from ffgen.backends.fmu.build import (
     compile_shared,
     deterministic_zip,
@@ -42,12 +35,14 @@ from ffgen.backends.fmu.build import (
     fmi2_headers,
     platform_binary,
 )
+from ffgen.backends.fmu.printer import XmlPrinter
 from ffgen.backends.inputs import source_inputs
+from ffgen.backends.protocol import Generator, Target
+from ffgen.backends.templating import render_template, template_root
 from ffgen.derive.naming import check_name
-from ffgen.derive.sources import SourcedFeedforward
 from ffgen.version import __version__
 
-__all__ = ["render", "sources", "guid", "BACKEND", "TEMPLATES", "STEP_TOLERANCE"]
+__all__ = ["render", "sources", "guid", "REGISTRY", "TEMPLATES", "STEP_TOLERANCE"]
 
 TEMPLATES = ("fmu/fmi2.c.j2", "fmu/modelDescription.xml.j2")
 
@@ -73,24 +68,9 @@ def guid(ff, core: dict, precision: str) -> str:
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "ffgen:fmu:" + digest.hexdigest())) + "}"
 
 
-def _xml_comment(line: str) -> str:
-    """Text that is safe inside an XML comment (no '--')."""
-    text = escape(line)
-    while "--" in text:
-        text = text.replace("--", "- -")
-    return text
-
-
 def _inputs(ff) -> dict:
     """The input variables beyond ``x_desired`` (value references 3, 4, ...: one per
     derivative of a SourcedFeedforward) and the instance fields the core's step reads."""
-    if not isinstance(ff, SourcedFeedforward):
-        return {
-            "extra_inputs": [],
-            "step_args": ["x_desired"],
-            "inputs_doc": "x_desired",
-            "initial_dependencies": "1",
-        }
     extra, args = [], []
     for i in source_inputs(ff):
         field = "x_desired" if i.derivative == 0 else f"x_desired_d{i.derivative}"
@@ -131,22 +111,23 @@ def sources(ff, *, precision: str = "double", report=None, realization: str = "d
     ident = guid(ff, core, precision)
     wrapper = f"{name}_fmi2.c"
     plant = ff.plant.name if ff.plant is not None else "a fitted model"
+    xml_printer = XmlPrinter()
     common = {
         "name": name,
         "guid": ident,
-        "dt": c_double(ff.dt),
-        "tolerance": c_double(STEP_TOLERANCE),
+        "dt": xml_printer.literal(ff.dt),
+        "tolerance": xml_printer.literal(STEP_TOLERANCE),
         **_inputs(ff),
     }
     c_text = render_template(
-        TEMPLATES[0], banner=[comment_safe(x) for x in banner_lines(ff, TEMPLATES[0])], **common
+        TEMPLATES[0], banner=CPrinter(precision).banner(banner_lines(ff, TEMPLATES[0])), **common
     )
     xml = render_template(
         TEMPLATES[1],
-        banner=[_xml_comment(x) for x in banner_lines(ff, TEMPLATES[1])],
-        model_name=quoteattr(name),
-        tool=quoteattr(f"ffgen {__version__}"),
-        description=quoteattr(
+        banner=xml_printer.banner(banner_lines(ff, TEMPLATES[1])),
+        model_name=xml_printer.attribute(name),
+        tool=xml_printer.attribute(f"ffgen {__version__}"),
+        description=xml_printer.attribute(
             f"Feedforward actuator controller {name} for {plant} at "
             f"{ff.fs:g} Hz ({ff.method}): command u for the desired "
             "displacement x_desired"
@@ -192,6 +173,8 @@ def render(ff, *, precision: str = "double", report=None, realization: str = "di
     return {f"{name}.fmu": deterministic_zip(entries)}
 
 
-BACKEND = Backend(
-    name="fmu", render=render, templates=TEMPLATES, accepts=("realization",), binary=True
+REGISTRY = (
+    Target("fmu", XmlPrinter, binary=True),
+    Generator("feedforward", "fmu", render, TEMPLATES),
+    Generator("sourced", "fmu", render, TEMPLATES),
 )

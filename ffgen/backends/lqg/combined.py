@@ -1,6 +1,7 @@
 """The loop of Fig. 3 of the paper in one C call: feedforward plus LQG feedback.
 
-``render_ffl(ff, lqg)`` emits ``<ff.name>_ffl.h`` / ``<ff.name>_ffl.c``, a small unit on top
+A :class:`FeedforwardLQG` (kind ``"feedforward_lqg"``) is the pair; ``render_ffl(ff, lqg)``
+emits ``<ff.name>_ffl.h`` / ``<ff.name>_ffl.c``, a small unit on top
 of the feedforward core (``<ff.name>.h``, the ``c`` target) and the LQG compensator
 (``<lqg.name>.h``, :func:`ffgen.backends.lqg.render`)::
 
@@ -15,13 +16,138 @@ correction, in that order, as in :func:`ffgen.analysis.simulate.simulate_trackin
 
 from __future__ import annotations
 
-from ffgen.backends.base import banner_lines, check_precision, comment_safe, render_template
+from dataclasses import dataclass
+
+from ffgen.backends.banner import banner_lines
+from ffgen.backends.c.printer import CPrinter
+from ffgen.backends.checks import check_precision
+from ffgen.backends.protocol import Generator, Kind
+from ffgen.backends.templating import render_template
+from ffgen.controller import COMMAND_PORT, Port
 from ffgen.derive.naming import check_name, macro_prefix
 from ffgen.errors import CodegenError
 
-__all__ = ["render_ffl", "TEMPLATES"]
+__all__ = ["FeedforwardLQG", "render_ffl", "REGISTRY", "TEMPLATES"]
 
 TEMPLATES = ("lqg_c/ffl.h.j2", "lqg_c/ffl.c.j2")
+
+
+@dataclass(frozen=True)
+class FeedforwardLQG:
+    """Feedforward plus LQG feedback in one unit (Fig. 3 of the paper).
+
+    Attributes
+    ----------
+    feedforward : DiscreteFeedforward
+        Its C core is ``<feedforward.name>.h/.c`` (target ``c``).
+    lqg : LQGController
+        Its C is ``<lqg.name>.h/.c`` (:func:`ffgen.backends.lqg.render`).
+
+    Raises
+    ------
+    CodegenError
+        Unusable names, the two sharing a name, different sampling rates.
+    """
+
+    feedforward: object
+    lqg: object
+
+    kind = "feedforward_lqg"
+    """Registry key of this controller kind (:class:`ffgen.controller.Controller`)."""
+
+    def __post_init__(self):
+        name, fb = check_name(self.feedforward.name), check_name(self.lqg.name)
+        unit = check_name(f"{name}_ffl")
+        if fb in (name, unit):
+            raise CodegenError(f"the LQG and the feedforward need different names, got {fb!r}")
+        ff_fs, fb_fs = float(self.feedforward.fs), float(self.lqg.fs)
+        if abs(ff_fs - fb_fs) > 1e-12 * ff_fs:
+            raise CodegenError(
+                f"feedforward {name} runs at {self.feedforward.fs:g} Hz, the LQG {fb} at "
+                f"{self.lqg.fs:g} Hz; design both at the same rate"
+            )
+
+    @property
+    def name(self) -> str:
+        """The unit's name, ``<feedforward.name>_ffl``."""
+        return f"{self.feedforward.name}_ffl"
+
+    @property
+    def fs(self) -> float:
+        return self.feedforward.fs
+
+    @property
+    def dt(self) -> float:
+        return self.feedforward.dt
+
+    @property
+    def input_ports(self) -> tuple:
+        return (
+            Port("x_desired", "m", "desired displacement"),
+            Port("x_measured", "m", "measured displacement"),
+        )
+
+    @property
+    def output_ports(self) -> tuple:
+        return (COMMAND_PORT,)
+
+    def with_name(self, name: str) -> FeedforwardLQG:
+        """The pair with the feedforward renamed ``name`` (the unit is ``<name>_ffl``)."""
+        return FeedforwardLQG(self.feedforward.with_name(name), self.lqg)
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "kind": self.kind,
+            "fs": self.fs,
+            "feedforward": self.feedforward.to_dict(),
+            "lqg": self.lqg.to_dict(),
+        }
+
+
+def check_ffl(
+    pair,
+    *,
+    precision="double",
+    force_float=False,
+    options=None,
+    realization=None,
+    force_precision=False,
+):
+    """Refuse an unknown precision; ``(None, None)`` (the two units carry their reports).
+
+    Parameters
+    ----------
+    pair : FeedforwardLQG
+    precision : {"double", "float"}
+    force_float, options, realization, force_precision
+        Accepted for the uniform check.
+    """
+    check_precision(precision)
+    return None, None
+
+
+def render_unit(pair, *, precision="double", report=None, realization=None) -> dict:
+    """``{"<name>_ffl.h": text, "<name>_ffl.c": text}`` of a :class:`FeedforwardLQG`.
+
+    Parameters
+    ----------
+    pair : FeedforwardLQG
+    precision : {"double", "float"}
+        Must be the precision both units were generated with (the C checks the sizes).
+    report, realization
+        Unused (the uniform generator signature).
+    """
+    ff, lqg = pair.feedforward, pair.lqg
+    name, fb, unit = ff.name, lqg.name, pair.name
+    ctx = {"name": name, "fb": fb, "unit": unit, "macro": macro_prefix(unit), "real": precision}
+    printer = CPrinter(precision)
+    files = {}
+    for template, out in zip(TEMPLATES, (f"{unit}.h", f"{unit}.c")):
+        banner = banner_lines(ff, template)
+        banner.append(f"Feedback: {fb} ({lqg.n_states}-state LQG at {lqg.fs:g} Hz)")
+        files[out] = render_template(template, banner=printer.banner(banner), **ctx)
+    return files
 
 
 def render_ffl(ff, lqg, *, precision: str = "double") -> dict:
@@ -41,20 +167,13 @@ def render_ffl(ff, lqg, *, precision: str = "double") -> dict:
     CodegenError
         Unusable names, the two sharing a name, different sampling rates, a bad precision.
     """
+    from ffgen.backends.generate import render_files  # the registry imports this package
+
     check_precision(precision)
-    name, fb = check_name(ff.name), check_name(lqg.name)
-    unit = check_name(f"{name}_ffl")
-    if fb in (name, unit):
-        raise CodegenError(f"the LQG and the feedforward need different names, got {fb!r}")
-    if abs(float(ff.fs) - float(lqg.fs)) > 1e-12 * float(ff.fs):
-        raise CodegenError(
-            f"feedforward {name} runs at {ff.fs:g} Hz, the LQG {fb} at "
-            f"{lqg.fs:g} Hz; design both at the same rate"
-        )
-    ctx = {"name": name, "fb": fb, "unit": unit, "macro": macro_prefix(unit), "real": precision}
-    files = {}
-    for template, out in zip(TEMPLATES, (f"{unit}.h", f"{unit}.c")):
-        banner = [comment_safe(line) for line in banner_lines(ff, template)]
-        banner.append(comment_safe(f"Feedback: {fb} ({lqg.n_states}-state LQG at {lqg.fs:g} Hz)"))
-        files[out] = render_template(template, banner=banner, **ctx)
-    return files
+    return render_files(FeedforwardLQG(ff, lqg), ("c",), precision=precision)[0]
+
+
+REGISTRY = (
+    Kind("feedforward_lqg", check_ffl),
+    Generator("feedforward_lqg", "c", render_unit, TEMPLATES),
+)

@@ -8,22 +8,17 @@ derivative spike. ``u`` has the shape of ``x``. ``build_<name>_mex.m`` compiles 
 ``-std=c99 -ffp-contract=off`` to gcc and clang so the gateway keeps the core's bits.
 
 The S-function target is a MEX file too: both take their names and banner from
-:func:`ffgen.backends.base.matlab_context` and share the build script's body.
+:func:`ffgen.backends.matlab.matlab_context` and share the build script's body.
 """
 
 from __future__ import annotations
 
-from ffgen.backends.base import (
-    Backend,
-    doxygen,
-    matlab_context,
-    matlab_files,
-    resolve_realization,
-)
+from ffgen.backends.checks import resolve_realization
 from ffgen.backends.inputs import source_inputs
-from ffgen.derive.sources import SourcedFeedforward
+from ffgen.backends.matlab import MatlabPrinter, matlab_context, matlab_files
+from ffgen.backends.protocol import Generator, Target
 
-__all__ = ["render", "BACKEND"]
+__all__ = ["render", "REGISTRY"]
 
 TEMPLATE_GATEWAY = "mex/gateway.c.j2"
 TEMPLATE_BUILD = "mex/build_mex.m.j2"
@@ -32,14 +27,12 @@ TEMPLATE_BUILD_BODY = "mex/build_body.m.j2"
 
 def _args(ff) -> list[dict]:
     """The vector arguments: their names (as the core's) and the float core's block buffers."""
-    if not isinstance(ff, SourcedFeedforward):
-        return [{"name": "x", "block": "xb"}]
     return [{"name": i.arg, "block": "xb" + i.arg[1:]} for i in source_inputs(ff)]
 
 
 def _usage(ff, name: str, call: str) -> list[str]:
     """The gateway's head comment: its calls and what u is."""
-    if not isinstance(ff, SourcedFeedforward):
+    if len(ff.input_ports) == 1:
         return [
             f"  u = {name}_mex(x)       filter the real vector x offline, from rest at 0",
             f"  u = {name}_mex(x, x0)   from rest at x0 (history filled with x0: no start-up "
@@ -89,6 +82,7 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
         For a design name refused by ``naming.check_name``, or an unknown precision.
     """
     ctx = matlab_context(ff, precision, TEMPLATE_GATEWAY)
+    doxygen = MatlabPrinter(precision).doxygen
     _, realization = resolve_realization(ff, precision, report, realization)
     name = ctx["name"]
     args = _args(ff)
@@ -125,10 +119,10 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     return matlab_files(ff, ctx, "mex", TEMPLATE_GATEWAY, TEMPLATE_BUILD)
 
 
-BACKEND = Backend(
-    name="mex",
-    render=render,
-    templates=(TEMPLATE_GATEWAY, TEMPLATE_BUILD, TEMPLATE_BUILD_BODY),
-    requires=("c",),
-    accepts=("realization",),
+TEMPLATES = (TEMPLATE_GATEWAY, TEMPLATE_BUILD, TEMPLATE_BUILD_BODY)
+
+REGISTRY = (
+    Target("mex", MatlabPrinter, requires=("c",)),
+    Generator("feedforward", "mex", render, TEMPLATES),
+    Generator("sourced", "mex", render, TEMPLATES),
 )

@@ -17,49 +17,27 @@ from __future__ import annotations
 
 import keyword
 
-from ffgen.backends.base import (
-    Backend,
-    banner_lines,
-    coefficients,
-    dc_gain,
-    render_template,
-    resolve_realization,
-    wrap,
-)
+from ffgen.backends.banner import banner_lines
+from ffgen.backends.checks import resolve_realization
+from ffgen.backends.coefficients import coefficients, dc_gain
 from ffgen.backends.inputs import source_inputs
+from ffgen.backends.layout import wrap
+from ffgen.backends.protocol import Generator, Target
+from ffgen.backends.python.printer import PythonPrinter, py_float
+from ffgen.backends.templating import render_template
 from ffgen.derive.naming import check_name
-from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import CodegenError
 
-__all__ = ["render", "py_float", "py_tuple", "py_nested", "BACKEND"]
+__all__ = ["render", "py_float", "REGISTRY"]
 
 TEMPLATE = "python/module.py.j2"
-
-
-def py_float(value) -> str:
-    """A Python float literal that round-trips exactly."""
-    text = repr(float(value))
-    return text if ("." in text or "e" in text or "n" in text) else text + ".0"
+PRINTER = PythonPrinter()
 
 
 def _term(sign: int, value, variable: str) -> str:
     value = sign * float(value)
     op = "-" if value < 0 or (value == 0 and str(value).startswith("-")) else "+"
     return f"{op} {py_float(abs(value))} * {variable}"
-
-
-def py_tuple(name: str, values) -> list[str]:
-    """``NAME = (v0, v1, ...,)`` within 100 columns."""
-    text = ", ".join(py_float(v) for v in values) + ",)"
-    return wrap(text, f"{name} = (", " " * (len(name) + 4))
-
-
-def py_nested(name: str, rows) -> list[str]:
-    """``NAME = (`` one ``(v0, v1, ...,),`` per input ``)``, within 100 columns."""
-    lines = [f"{name} = ("]
-    for values in rows:
-        lines += wrap(", ".join(py_float(v) for v in values) + ",),", "    (", "     ")
-    return lines + [")"]
 
 
 def _comment_rows(coeffs) -> list[str]:
@@ -123,15 +101,12 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     SourcedFeedforward (one argument per input)."""
     report, realization = resolve_realization(ff, precision, report, realization)
     name = _check(ff.name)
-    if isinstance(ff, SourcedFeedforward):
-        ctx = _sourced_context(ff, realization)
-    else:
-        ctx = _single_context(ff, realization)
+    ctx = _CONTEXTS[ff.kind](ff, realization)
     ctx.update(
         first_block=ctx["blocks"][0],
         name=name,
         realization=realization,
-        banner=banner_lines(ff, TEMPLATE),
+        banner=PRINTER.banner(banner_lines(ff, TEMPLATE)),
         precision_note=precision != "double",
         fs=py_float(ff.fs),
     )
@@ -139,7 +114,7 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
 
 
 def _single_context(ff, realization) -> dict:
-    coeffs = coefficients(ff, py_float, realization)
+    coeffs = coefficients(ff, PRINTER, realization)
     diff = realization == "difference"
     num = [float(r["literal"]) for r in coeffs.of("w" if diff else "b")]
     return {
@@ -150,9 +125,9 @@ def _single_context(ff, realization) -> dict:
         "definitions": [
             w for n, t in coeffs.definitions for w in wrap(t, f"#   {n} = ", "#       ")
         ],
-        "b_tuple": py_tuple("B", ff.b),
-        "a_tuple": py_tuple("A", ff.a),
-        "w_tuple": py_tuple("W", num) if diff else None,
+        "b_tuple": PRINTER.tuple("B", ff.b),
+        "a_tuple": PRINTER.tuple("A", ff.a),
+        "w_tuple": PRINTER.tuple("W", num) if diff else None,
         "dc_gain": py_float(dc_gain(ff)),
         "parts": [_part(ff, num, realization)],
         "total": None,
@@ -172,7 +147,7 @@ def _sourced_context(ff, realization) -> dict:
     inputs = source_inputs(ff)
     parts, rows, definitions, nums = [], [], [], []
     for index, i in enumerate(inputs):
-        coeffs = coefficients(i.part, py_float, realization)
+        coeffs = coefficients(i.part, PRINTER, realization)
         num = [float(r["literal"]) for r in coeffs.of("w" if diff else "b")]
         nums.append(num)
         rows += [f"# input {index}: {i.arg} = {i.label} ({i.part.name})"] + _comment_rows(coeffs)
@@ -203,9 +178,9 @@ def _sourced_context(ff, realization) -> dict:
         "na": "(" + "".join(f"{len(i.part.a) - 1}, " for i in inputs).rstrip() + ")",
         "comment_rows": rows,
         "definitions": definitions,
-        "b_tuple": py_nested("B", [i.part.b for i in inputs]),
-        "a_tuple": py_nested("A", [i.part.a for i in inputs]),
-        "w_tuple": py_nested("W", nums) if diff else None,
+        "b_tuple": PRINTER.nested("B", [i.part.b for i in inputs]),
+        "a_tuple": PRINTER.nested("A", [i.part.a for i in inputs]),
+        "w_tuple": PRINTER.nested("W", nums) if diff else None,
         "dc_gain": "(" + ", ".join(py_float(dc_gain(i.part)) for i in inputs) + ",)",
         "parts": parts,
         "total": " + ".join(p["out"] for p in parts),
@@ -220,4 +195,11 @@ def _sourced_context(ff, realization) -> dict:
     }
 
 
-BACKEND = Backend(name="python", render=render, templates=(TEMPLATE,), accepts=("realization",))
+_CONTEXTS = {"feedforward": _single_context, "sourced": _sourced_context}
+"""The template variables of each feedforward kind."""
+
+REGISTRY = (
+    Target("python", PythonPrinter),
+    Generator("feedforward", "python", render, (TEMPLATE,)),
+    Generator("sourced", "python", render, (TEMPLATE,)),
+)

@@ -19,24 +19,19 @@ spike. ``build_<name>_sfun.m`` compiles with ``-std=c99 -ffp-contract=off`` for 
 
 from __future__ import annotations
 
-from ffgen.backends.base import (
-    Backend,
-    c_double,
-    doxygen,
-    matlab_context,
-    matlab_files,
-    resolve_realization,
-)
+from ffgen.backends.checks import resolve_realization
 from ffgen.backends.inputs import source_inputs
-from ffgen.derive.sources import SourcedFeedforward
+from ffgen.backends.matlab import MatlabPrinter, matlab_context, matlab_files
+from ffgen.backends.protocol import Generator, Target
 
-__all__ = ["render", "BACKEND"]
+__all__ = ["render", "REGISTRY"]
 
 TEMPLATE_SOURCE = "sfunction/sfun.c.j2"
 TEMPLATE_BUILD = "sfunction/build_sfun.m.j2"
 
 
 def _docs(name: str, dt: str) -> dict:
+    doxygen = MatlabPrinter().doxygen
     s = [("S", "the SimStruct of this block instance")]
     return {
         "state": doxygen(
@@ -103,14 +98,12 @@ def _docs(name: str, dt: str) -> dict:
 
 def _ports(ff) -> list[dict]:
     """The input ports: the signal pointer and the core-typed value of each."""
-    if not isinstance(ff, SourcedFeedforward):
-        return [{"ptr": "x", "value": "xin"}]
     return [{"ptr": i.arg, "value": "xin" + i.arg[1:]} for i in source_inputs(ff)]
 
 
 def _port_doc(ff) -> list[str]:
     head, rest = "Ports:      ", " " * 12
-    if not isinstance(ff, SourcedFeedforward):
+    if len(ff.input_ports) == 1:
         lines = ["input 0, width 1: desired displacement x (direct feedthrough);"]
     else:
         lines = [
@@ -151,7 +144,7 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     """
     ctx = matlab_context(ff, precision, TEMPLATE_SOURCE)
     _, realization = resolve_realization(ff, precision, report, realization)
-    dt = c_double(ff.dt)
+    dt = MatlabPrinter(precision).double(ff.dt)
     name = ctx["name"]
     head = f"{name}_sfun: "
     ctx.update(
@@ -179,10 +172,10 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     return matlab_files(ff, ctx, "sfun", TEMPLATE_SOURCE, TEMPLATE_BUILD)
 
 
-BACKEND = Backend(
-    name="sfunction",
-    render=render,
-    templates=(TEMPLATE_SOURCE, TEMPLATE_BUILD, "mex/build_body.m.j2"),
-    requires=("c",),
-    accepts=("realization",),
+TEMPLATES = (TEMPLATE_SOURCE, TEMPLATE_BUILD, "mex/build_body.m.j2")
+
+REGISTRY = (
+    Target("sfunction", MatlabPrinter, requires=("c",)),
+    Generator("feedforward", "sfunction", render, TEMPLATES),
+    Generator("sourced", "sfunction", render, TEMPLATES),
 )
