@@ -11,10 +11,10 @@ TEMPLATES = [
     "c/controller.c.j2",
     "c/controller.h.j2",
     "python/module.py.j2",
-    "sfunction/sfun.c.j2",
-    "mex/gateway.c.j2",
-    "lqg_c/lqg.c.j2",
-    "lqg_python/lqg.py.j2",
+    "matlab/sfun.c.j2",
+    "matlab/mex.c.j2",
+    "c/lqg.c.j2",
+    "python/lqg.py.j2",
 ]
 
 

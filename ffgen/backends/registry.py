@@ -6,10 +6,12 @@ the packages here is the order in which targets are rendered and listed. A new t
 controller kind is one package and one line here.
 """
 
+from contextlib import contextmanager
+
 from ffgen.backends import adaptive, bank, c, fmu, kinds, lqg, mex, python, sfunction
 from ffgen.backends.protocol import Registry
 
-__all__ = ["REGISTRY", "PACKAGES"]
+__all__ = ["REGISTRY", "PACKAGES", "extended"]
 
 PACKAGES = (
     kinds,  # feedforward, sourced
@@ -26,3 +28,22 @@ PACKAGES = (
 
 REGISTRY = Registry(*PACKAGES)
 """Targets, kinds and generators of :data:`PACKAGES`."""
+
+
+@contextmanager
+def extended(*packages):
+    """The registry with further packages while the ``with`` block runs (a lab's own target
+    or controller kind, a test's toy); yields the extended :class:`Registry`.
+
+    Parameters
+    ----------
+    *packages : module or object
+        Each with a ``REGISTRY`` tuple, as the packages of :data:`PACKAGES`.
+    """
+    global REGISTRY
+    saved = REGISTRY
+    REGISTRY = Registry(*PACKAGES, *packages)
+    try:
+        yield REGISTRY
+    finally:
+        REGISTRY = saved

@@ -9,12 +9,16 @@ or expression is formatted in Python by the language's printer.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
 
 import jinja2
 
-__all__ = ["template_root", "environment", "render_template"]
+__all__ = ["template_root", "environment", "render_template", "extra_templates"]
+
+_EXTRA_FOLDERS: list = []
+"""Template folders searched after :func:`template_root` (see :func:`extra_templates`)."""
 
 
 def template_root() -> Path:
@@ -31,8 +35,9 @@ def template_root() -> Path:
 @cache
 def environment() -> jinja2.Environment:
     """The Jinja2 environment over :func:`template_root` (StrictUndefined, trim_blocks)."""
+    folders = [str(template_root()), *(str(f) for f in _EXTRA_FOLDERS)]
     return jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(template_root())),
+        loader=jinja2.FileSystemLoader(folders),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
         lstrip_blocks=True,
@@ -56,3 +61,25 @@ def render_template(path: str, **context) -> str:
     str
     """
     return environment().get_template(path).render(**context)
+
+
+@contextmanager
+def extra_templates(folder):
+    """Also search ``folder`` for templates while the ``with`` block runs.
+
+    For a target or controller kind that lives outside ffgen (a lab's own package, a test):
+    its templates, laid out by language like ffgen's (``c/mine.h.j2``), may import ffgen's
+    macros (``c/macros.j2``).
+
+    Parameters
+    ----------
+    folder : path-like
+        A folder of templates.
+    """
+    _EXTRA_FOLDERS.append(Path(folder))
+    environment.cache_clear()
+    try:
+        yield
+    finally:
+        _EXTRA_FOLDERS.remove(Path(folder))
+        environment.cache_clear()

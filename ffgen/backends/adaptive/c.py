@@ -20,7 +20,7 @@ from ffgen.version import __version__
 
 __all__ = ["render_c", "c_signature", "TEMPLATES"]
 
-TEMPLATES = ("adaptive_c/adaptive.h.j2", "adaptive_c/adaptive.c.j2")
+TEMPLATES = ("c/adaptive.h.j2", "c/adaptive.c.j2")
 
 _INPUT_DOCS = {
     "x": "the desired displacement of this sample",
@@ -150,8 +150,10 @@ def render_c(adf) -> dict:
             ("SMALL", c_double(2.0**-64), "2^-64"),
             ("DBL_MAX", c_double(1.7976931348623157e308), "the largest double"),
         ]
-    docs = [("state", "the caller-owned state of one controller instance (updated)")]
+    docs = [("state", "the caller-owned state of one controller instance (updated)", "in,out")]
     ctx = {
+        "file": f"{name}.h",
+        "brief": f"Adaptive feedforward {name} in derivative form: the C API of {name}.c.",
         "name": name,
         "NAME": macro_prefix(name),
         "version": __version__,
@@ -176,10 +178,10 @@ def render_c(adf) -> dict:
         "step_sig": step_sig,
         "process_sig": process_sig,
         "process_call": process_call,
-        "step_params": docs + [(a, _INPUT_DOCS[a]) for a in args],
+        "step_params": docs + [(a, _INPUT_DOCS[a], "in") for a in args],
         "process_params": docs
-        + [(a, f"n values: {_INPUT_DOCS[a]}") for a in args]
-        + [("u", "n commands (written; may be one of the input arrays)")],
+        + [(a, f"n values: {_INPUT_DOCS[a]}", "in") for a in args]
+        + [("u", "n commands (written; may be one of the input arrays)", "out")],
     }
     files = {}
     for template, out in zip(TEMPLATES, (f"{name}.h", f"{name}.c")):

@@ -14,10 +14,10 @@ from ffgen.backends.matlab import MatlabPrinter, matlab_context, matlab_files
 __all__ = ["render_matlab", "TEMPLATES"]
 
 TEMPLATES = (
-    "adaptive_matlab/sfun.c.j2",
-    "adaptive_matlab/mex.c.j2",
-    "adaptive_matlab/build.m.j2",
-    "mex/build_body.m.j2",
+    "matlab/adaptive_sfun.c.j2",
+    "matlab/adaptive_mex.c.j2",
+    "matlab/adaptive_build.m.j2",
+    "matlab/build_body.m.j2",
 )
 
 _PORT_DOCS = {
@@ -33,8 +33,8 @@ def render_matlab(adf, kinds) -> dict:
     args = argument_names(adf)
     files = {}
     for kind, template, what in (
-        ("sfun", "adaptive_matlab/sfun.c.j2", "the Simulink Level-2 C MEX S-function"),
-        ("mex", "adaptive_matlab/mex.c.j2", "the MEX gateway"),
+        ("sfun", "matlab/adaptive_sfun.c.j2", "the Simulink Level-2 C MEX S-function"),
+        ("mex", "matlab/adaptive_mex.c.j2", "the MEX gateway"),
     ):
         if ("sfunction" if kind == "sfun" else "mex") not in kinds:
             continue
@@ -50,5 +50,5 @@ def render_matlab(adf, kinds) -> dict:
             kind=kind,
             what=what,
         )
-        files.update(matlab_files(adf, ctx, kind, template, "adaptive_matlab/build.m.j2"))
+        files.update(matlab_files(adf, ctx, kind, template, "matlab/adaptive_build.m.j2"))
     return files

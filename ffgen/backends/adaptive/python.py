@@ -15,7 +15,7 @@ from ffgen.backends.templating import render_template
 
 __all__ = ["render_python", "TEMPLATE", "TEMPLATES", "argument_names"]
 
-TEMPLATE = "adaptive_python/module.py.j2"
+TEMPLATE = "python/adaptive.py.j2"
 TEMPLATES = (TEMPLATE,)
 PRINTER = PythonPrinter()
 

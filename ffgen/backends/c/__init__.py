@@ -40,8 +40,8 @@ __all__ = ["render", "render_bank", "context", "kernel", "signature", "REGISTRY"
 def _docs(name: str, bank: bool, reset_doc: str) -> dict:
     """The Doxygen block of every function of the core."""
     doxygen = CPrinter().doxygen
-    state = ("state", "the caller-owned state of one controller instance")
-    updated = ("state", "the caller-owned state of one controller instance (updated)")
+    state = ("state", "the caller-owned state of one controller instance (written)", "out")
+    updated = ("state", "the caller-owned state of one controller instance (updated)", "in,out")
     out = {
         "init": doxygen(
             "Zero the history: at rest at x = 0" + (", design 0 selected." if bank else "."),
@@ -55,7 +55,7 @@ def _docs(name: str, bank: bool, reset_doc: str) -> dict:
                 if bank
                 else "."
             ),
-            [state, ("x0", "the rest position (the desired displacement held before the start)")],
+            [updated, ("x0", "the rest position (the desired displacement held before the start)")],
         ),
         "step": doxygen(
             "One sample: the command for the desired displacement at this step.",
@@ -67,7 +67,7 @@ def _docs(name: str, bank: bool, reset_doc: str) -> dict:
             [
                 updated,
                 ("x", "n desired displacements"),
-                ("u", "n commands (may be the same array as x)"),
+                ("u", "n commands (may be the same array as x)", "out"),
                 ("n", "the number of samples"),
             ],
         ),
@@ -81,7 +81,7 @@ def _docs(name: str, bank: bool, reset_doc: str) -> dict:
             "recursion from the old commands); moving slowly, by the difference of the two "
             "designs' responses to the same past.",
             [
-                state,
+                updated,
                 (
                     "design",
                     f"the index of the design, 0 .. {macro_prefix(name)}_N_DESIGNS "
@@ -255,7 +255,10 @@ def _unit_context(
         "banner_c": printer.header(banner_c),
         "reports": [printer.header(block) for block in report_blocks],
         "summary": _summary(name, realization, bank),
-        "size_macros": [("NB", nb), ("NA", na)],
+        "size_macros": [
+            ("NB", nb, "Number of numerator coefficients (taps b[k] or weights w[k])."),
+            ("NA", na, "Number of denominator taps a[1] .. a[NA] (0: a FIR design)."),
+        ],
         "process_inputs": ["x"],
         "fs": printer.double(designs[0].fs),
         "dt": printer.double(designs[0].dt),
@@ -290,9 +293,25 @@ def _unit_context(
     }
 
 
+_FUNCTIONS = ("init", "reset", "step", "process", "select")
+
+
+def _header_view(ctx) -> dict:
+    """The header's Doxygen pieces: file, brief, members with ``/**<`` docs, declarations."""
+    printer = CPrinter(ctx["real"])
+    name = ctx["name"]
+    return {
+        "file": f"{name}.h",
+        "brief": f"Feedforward controller {name}: the C API of {name}.c.",
+        "fields": [dict(f, lines=printer.member(f["decl"], f["doc"])) for f in ctx["fields"]],
+        "functions": [(ctx["doc"][k], ctx["sig"][k]) for k in _FUNCTIONS if k in ctx["sig"]],
+    }
+
+
 def _files(ctx) -> dict:
     header, source, build = TEMPLATES
     name = ctx["name"]
+    ctx = dict(ctx, **_header_view(ctx))
     return {
         f"{name}.h": render_template(header, **ctx),
         f"{name}.c": render_template(source, **ctx),

@@ -88,6 +88,21 @@ class CPrinter(Printer):
             return [f"/* {text} */"]
         return wrap(text, "/* ", " * ") + [" */"]
 
+    def member(self, decl: str, doc: str, indent: str = "    ") -> list[str]:
+        """A struct member with its Doxygen ``/**< doc */``, wrapped within 100 columns.
+
+        Parameters
+        ----------
+        decl : str
+            The declaration without ``;`` (``double x[2]``).
+        doc : str
+            What the member holds.
+        indent : str
+            Prefix of the member's line.
+        """
+        head = f"{indent}{decl}; /**< "
+        return wrap(f"{comment_safe(doc)} */", head, " " * (len(head) - 4) + "    ")
+
     def doxygen(self, brief: str, params=(), returns: str | None = None, indent: str = "") -> str:
         """A Doxygen block ``/** @brief ... @param[dir] ... @return ... */`` within 100 columns.
 

@@ -40,8 +40,8 @@ def _heading(i) -> list[str]:
 
 def _docs(name: str, inputs, reset_doc: str) -> dict:
     doxygen = CPrinter().doxygen
-    state = ("state", "the caller-owned state of one controller instance")
-    updated = ("state", "the caller-owned state of one controller instance (updated)")
+    state = ("state", "the caller-owned state of one controller instance (written)", "out")
+    updated = ("state", "the caller-owned state of one controller instance (updated)", "in,out")
     step_params = [updated] + [
         (
             i.arg,
@@ -56,7 +56,7 @@ def _docs(name: str, inputs, reset_doc: str) -> dict:
         "reset": doxygen(
             f"Put the controller at rest at x0 ({reset_doc}), so that the first command "
             "after a start at x0 is not a derivative spike.",
-            [state, ("x0", "the rest position (the desired displacement held before the start)")],
+            [updated, ("x0", "the rest position (the desired displacement held before the start)")],
         ),
         "step": doxygen(
             f"One sample: the command u = {sums} for this step's inputs.",
@@ -70,7 +70,7 @@ def _docs(name: str, inputs, reset_doc: str) -> dict:
             [updated]
             + [(i.arg, f"n samples of {i.label}") for i in inputs]
             + [
-                ("u", "n commands (may be the same array as x)"),
+                ("u", "n commands (may be the same array as x)", "out"),
                 ("n", "the number of samples"),
             ],
         ),
@@ -114,7 +114,8 @@ def context(ff, precision: str = "double", report=None, realization=None) -> dic
     printer = CPrinter(precision)
     zero = printer.literal(0.0)
     inputs = source_inputs(ff)
-    blocks, kernels, sizes = [], [], [("N_INPUTS", len(inputs))]
+    sizes = [("N_INPUTS", len(inputs), "Number of inputs: x and the derivatives it is given.")]
+    blocks, kernels = [], []
     for i in inputs:
         prefix = f"{NAME}_{macro_prefix(i.tag[:-1])}"
         block = design_block(i.part, prefix, printer, realization, heading=_heading(i))
@@ -137,8 +138,16 @@ def context(ff, precision: str = "double", report=None, realization=None) -> dic
         blocks.append(dict(block, LABEL=None, what=i.part.name))
         kernels.append(kern)
         sizes += [
-            (f"{macro_prefix(i.tag)}NB", block["n_num"]),
-            (f"{macro_prefix(i.tag)}NA", block["n_den"]),
+            (
+                f"{macro_prefix(i.tag)}NB",
+                block["n_num"],
+                f"Number of numerator coefficients of the filter on {i.label}.",
+            ),
+            (
+                f"{macro_prefix(i.tag)}NA",
+                block["n_den"],
+                f"Number of denominator taps of the filter on {i.label} (0: FIR).",
+            ),
         ]
     fields = [f for k in kernels for f in k["fields"]]
     init = [s for k in kernels for s in k["init"]]

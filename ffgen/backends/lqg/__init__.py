@@ -21,7 +21,7 @@ from ffgen.backends.banner import generated_line
 from ffgen.backends.c.printer import CPrinter
 from ffgen.backends.checks import check_precision
 from ffgen.backends.lqg import combined
-from ffgen.backends.lqg.combined import FeedforwardLQG, render_ffl
+from ffgen.backends.lqg.combined import FeedforwardLQG, render_ffl, tracking_api
 from ffgen.backends.protocol import Generator, Kind
 from ffgen.backends.python.printer import PythonPrinter
 from ffgen.backends.templating import render_template
@@ -39,8 +39,8 @@ __all__ = [
     "TEMPLATES",
 ]
 
-C_TEMPLATES = ("lqg_c/lqg.h.j2", "lqg_c/lqg.c.j2")
-PYTHON_TEMPLATE = "lqg_python/lqg.py.j2"
+C_TEMPLATES = ("c/lqg.h.j2", "c/lqg.c.j2")
+PYTHON_TEMPLATE = "python/lqg.py.j2"
 TEMPLATES = (*C_TEMPLATES, PYTHON_TEMPLATE)
 
 
@@ -78,7 +78,26 @@ def _c_context(lqg, name: str, precision: str) -> dict:
         [(f"{macro}_BC{i}", "m")] + [(f"{macro}_AC{i}_{j}", s[j]) for j in range(n)]
         for i in range(n)
     ]
+    functions = tracking_api(
+        name,
+        "compensator instance",
+        ("desired", "measured"),
+        {
+            "init": "Zero the state: at rest.",
+            "reset": "Put the compensator at rest at the displacement x0. It sees only the error "
+            "measured - desired, which is zero at rest anywhere: the zero state for every x0.",
+            "x0": "the rest position (accepted for the common convention; no effect)",
+            "step": "One sample: the correction added to the feedforward command of this sample.",
+            "returns": "the correction u_fb_i",
+            "process": f"A block of samples: u[k] = {name}_step(state, desired[k], measured[k]) "
+            "for k = 0 .. n-1, in order (offline, or for measurements known in advance).",
+            "u": "n corrections (may be the same array as desired or measured)",
+        },
+    )
     return {
+        "file": f"{name}.h",
+        "brief": f"LQG feedback compensator {name} on the tracking error: the C API of {name}.c.",
+        "functions": functions,
         "name": name,
         "macro": macro,
         "n": n,

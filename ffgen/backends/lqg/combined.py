@@ -27,9 +27,9 @@ from ffgen.controller import COMMAND_PORT, Port
 from ffgen.derive.naming import check_name, macro_prefix
 from ffgen.errors import CodegenError
 
-__all__ = ["FeedforwardLQG", "render_ffl", "REGISTRY", "TEMPLATES"]
+__all__ = ["FeedforwardLQG", "render_ffl", "tracking_api", "REGISTRY", "TEMPLATES"]
 
-TEMPLATES = ("lqg_c/ffl.h.j2", "lqg_c/ffl.c.j2")
+TEMPLATES = ("c/ffl.h.j2", "c/ffl.c.j2")
 
 
 @dataclass(frozen=True)
@@ -105,6 +105,71 @@ class FeedforwardLQG:
         }
 
 
+def tracking_api(unit: str, instance: str, inputs, docs: dict) -> list:
+    """The declarations of a unit on (desired, measured) pairs: the LQG compensator and the
+    FF+LQG unit share them (``<unit>_init``, ``_reset``, ``_step``, ``_process``).
+
+    Parameters
+    ----------
+    unit : str
+        The symbol prefix.
+    instance : str
+        What one state is the state of (``"compensator instance"``).
+    inputs : tuple of str
+        The desired and the measured displacement's parameter names.
+    docs : dict
+        The briefs ``init``, ``reset``, ``step``, ``process`` and the texts ``x0``,
+        ``returns`` and ``u``.
+
+    Returns
+    -------
+    list of tuple
+        ``(Doxygen block, prototype)`` per function.
+    """
+    doxygen = CPrinter().doxygen
+    real, ptr = f"{unit}_real", f"{unit}_state *state"
+    more = "\n    "  # the parameters after state on continuation lines
+    desired, measured = inputs
+    written = ("state", f"the caller-owned state of one {instance} (written)", "out")
+    updated = ("state", f"the caller-owned state of one {instance} (updated)", "in,out")
+    return [
+        (doxygen(docs["init"], [written]), f"void {unit}_init({ptr})"),
+        (
+            doxygen(docs["reset"], [updated, ("x0", docs["x0"])]),
+            f"void {unit}_reset({ptr},{more}{real} x0)",
+        ),
+        (
+            doxygen(
+                docs["step"],
+                [
+                    updated,
+                    (desired, "the desired displacement of this sample"),
+                    (measured, "the displacement measured before this sample's command is sent"),
+                ],
+                docs["returns"],
+            ),
+            f"{real} {unit}_step({ptr},{more}{real} {desired}, {real} {measured})",
+        ),
+        (
+            doxygen(
+                docs["process"],
+                [
+                    updated,
+                    (desired, "n desired displacements"),
+                    (
+                        measured,
+                        "n measurements, each the one available when its command is computed",
+                    ),
+                    ("u", docs["u"], "out"),
+                    ("n", "the number of samples"),
+                ],
+            ),
+            f"void {unit}_process({ptr},{more}const {real} *{desired}, const {real} *{measured},"
+            f"{more}{real} *u, size_t n)",
+        ),
+    ]
+
+
 def check_ffl(
     pair,
     *,
@@ -140,7 +205,32 @@ def render_unit(pair, *, precision="double", report=None, realization=None) -> d
     """
     ff, lqg = pair.feedforward, pair.lqg
     name, fb, unit = ff.name, lqg.name, pair.name
-    ctx = {"name": name, "fb": fb, "unit": unit, "macro": macro_prefix(unit), "real": precision}
+    functions = tracking_api(
+        unit,
+        "instance",
+        ("x_desired", "x_measured"),
+        {
+            "init": "Both at rest at x = 0.",
+            "reset": "Both at rest at the displacement x0 (feedforward history x0, zero LQG "
+            "state), so the first command after a start at x0 is not a derivative spike.",
+            "x0": "the rest position",
+            "step": "One sample: the command for x_desired, given the displacement x_measured.",
+            "returns": "the command u_i (feedforward command + LQG correction)",
+            "process": f"A block of samples: u[k] = {unit}_step(state, x_desired[k], "
+            "x_measured[k]) for k = 0 .. n-1, in order (offline, over recorded measurements).",
+            "u": "n commands (may be the same array as x_desired or x_measured)",
+        },
+    )
+    ctx = {
+        "file": f"{unit}.h",
+        "brief": f"Feedforward {name} plus LQG feedback {fb} in one call: the C API of {unit}.c.",
+        "name": name,
+        "fb": fb,
+        "unit": unit,
+        "macro": macro_prefix(unit),
+        "real": precision,
+        "functions": functions,
+    }
     printer = CPrinter(precision)
     files = {}
     for template, out in zip(TEMPLATES, (f"{unit}.h", f"{unit}.c")):

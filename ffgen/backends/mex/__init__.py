@@ -20,9 +20,9 @@ from ffgen.backends.protocol import Generator, Target
 
 __all__ = ["render", "REGISTRY"]
 
-TEMPLATE_GATEWAY = "mex/gateway.c.j2"
-TEMPLATE_BUILD = "mex/build_mex.m.j2"
-TEMPLATE_BUILD_BODY = "mex/build_body.m.j2"
+TEMPLATE_GATEWAY = "matlab/mex.c.j2"
+TEMPLATE_BUILD = "matlab/build_mex.m.j2"
+TEMPLATE_BUILD_BODY = "matlab/build_body.m.j2"
 
 
 def _args(ff) -> list[dict]:

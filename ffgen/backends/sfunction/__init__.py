@@ -26,8 +26,8 @@ from ffgen.backends.protocol import Generator, Target
 
 __all__ = ["render", "REGISTRY"]
 
-TEMPLATE_SOURCE = "sfunction/sfun.c.j2"
-TEMPLATE_BUILD = "sfunction/build_sfun.m.j2"
+TEMPLATE_SOURCE = "matlab/sfun.c.j2"
+TEMPLATE_BUILD = "matlab/build_sfun.m.j2"
 
 
 def _docs(name: str, dt: str) -> dict:
@@ -172,7 +172,7 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     return matlab_files(ff, ctx, "sfun", TEMPLATE_SOURCE, TEMPLATE_BUILD)
 
 
-TEMPLATES = (TEMPLATE_SOURCE, TEMPLATE_BUILD, "mex/build_body.m.j2")
+TEMPLATES = (TEMPLATE_SOURCE, TEMPLATE_BUILD, "matlab/build_body.m.j2")
 
 REGISTRY = (
     Target("sfunction", MatlabPrinter, requires=("c",)),
