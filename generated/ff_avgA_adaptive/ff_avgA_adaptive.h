@@ -66,12 +66,16 @@ extern "C" {
  */
 typedef struct {
     double rel[FF_AVGA_ADAPTIVE_N_TERMS]; /**< theta_k / scale_k (1 at the design), per term */
-    double P[FF_AVGA_ADAPTIVE_N_ADAPT][FF_AVGA_ADAPTIVE_N_ADAPT]; /**< covariance of the normalized RLS
-        over the adapted terms (unused by the gradient law) */
+    double P[FF_AVGA_ADAPTIVE_N_ADAPT][FF_AVGA_ADAPTIVE_N_ADAPT]; /**< covariance of the normalized
+                                                                       RLS over the adapted terms
+                                                                       (unused by the gradient law)
+                                                                       */
     double hx[FF_AVGA_ADAPTIVE_N_HX]; /**< x_i, x_i-1, ... (newest first) */
     double xf[FF_AVGA_ADAPTIVE_N_FILTER]; /**< past outputs of F on x_m, newest first */
-    double uf[FF_AVGA_ADAPTIVE_N_FILTER]; /**< past outputs of F on u, newest first (uf[0] = F(u)_i-1) */
-    double hxf[FF_AVGA_ADAPTIVE_N_HXF]; /**< F(x_m)_i, F(x_m)_i-1, ... for the regressors (newest first) */
+    double uf[FF_AVGA_ADAPTIVE_N_FILTER]; /**< past outputs of F on u, newest first (uf[0] =
+                                               F(u)_i-1 in the step) */
+    double hxf[FF_AVGA_ADAPTIVE_N_HXF]; /**< F(x_m)_i, F(x_m)_i-1, ... for the regressors (newest
+                                             first) */
     unsigned long count; /**< samples seen, up to WARMUP */
     unsigned long updates; /**< updates made since the last reset (wraps around) */
     unsigned long clipped; /**< commands clipped since the last reset (wraps around) */

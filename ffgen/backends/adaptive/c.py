@@ -11,7 +11,7 @@ from __future__ import annotations
 from ffgen.analysis import adaptive_step
 from ffgen.backends.adaptive.python import argument_names
 from ffgen.backends.banner import banner_lines
-from ffgen.backends.c.printer import c_double
+from ffgen.backends.c.printer import CPrinter, c_double
 from ffgen.backends.layout import rewrap_comments
 from ffgen.backends.matlab import MatlabPrinter
 from ffgen.backends.templating import render_template
@@ -129,6 +129,33 @@ def _tables(adf) -> list[dict]:
     return tables
 
 
+def _fields(NAME: str, top: str) -> list[dict]:
+    """The members of the state with their ``/**<`` docs (wrapped by the C printer)."""
+    printer = CPrinter()
+    members = [
+        (f"double rel[{NAME}_N_TERMS]", "theta_k / scale_k (1 at the design), per term"),
+        (
+            f"double P[{NAME}_N_ADAPT][{NAME}_N_ADAPT]",
+            "covariance of the normalized RLS over the adapted terms (unused by the gradient law)",
+        ),
+        (f"double hx[{NAME}_N_HX]", f"{top}_i, {top}_i-1, ... (newest first)"),
+        (f"double xf[{NAME}_N_FILTER]", "past outputs of F on x_m, newest first"),
+        (
+            f"double uf[{NAME}_N_FILTER]",
+            "past outputs of F on u, newest first (uf[0] = F(u)_i-1 in the step)",
+        ),
+        (
+            f"double hxf[{NAME}_N_HXF]",
+            "F(x_m)_i, F(x_m)_i-1, ... for the regressors (newest first)",
+        ),
+        ("unsigned long count", "samples seen, up to WARMUP"),
+        ("unsigned long updates", "updates made since the last reset (wraps around)"),
+        ("unsigned long clipped", "commands clipped since the last reset (wraps around)"),
+        ("int frozen", "nonzero: no adaptation"),
+    ]
+    return [{"lines": printer.member(decl, doc)} for decl, doc in members]
+
+
 def render_c(adf) -> dict:
     """``{"<name>.h": text, "<name>.c": text}`` of an AdaptiveFeedforward (double)."""
     name = adf.name
@@ -152,6 +179,7 @@ def render_c(adf) -> dict:
         ]
     docs = [("state", "the caller-owned state of one controller instance (updated)", "in,out")]
     ctx = {
+        "fields": _fields(macro_prefix(name), adf.inputs[-2]),
         "file": f"{name}.h",
         "brief": f"Adaptive feedforward {name} in derivative form: the C API of {name}.c.",
         "name": name,
