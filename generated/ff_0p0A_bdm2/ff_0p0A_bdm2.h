@@ -3,13 +3,9 @@
  * @file ff_0p0A_bdm2.h
  * @brief Feedforward controller ff_0p0A_bdm2: the C API of ff_0p0A_bdm2.c.
  *
-
  * Design: ff_0p0A_bdm2
-
  * Plant: 0.0A: G(s) = 17300000/(s^3 + 408*s^2 + (13615231/100)*s + 17354673)
-
  * Sampling: fs = 2000 Hz (dt = 0.0005 s); method: bdm, accuracy 2
-
  *
  * Precision report (5 numerator taps, FIR; h = impulse response):
  *   DC gain sum(h) = 1.003160289 (exact); the rounded taps of the direct form give 1.003160289

@@ -3,13 +3,9 @@
  * @file ff_2p5A_bdm2.h
  * @brief Feedforward controller ff_2p5A_bdm2: the C API of ff_2p5A_bdm2.c.
  *
-
  * Design: ff_2p5A_bdm2
-
  * Plant: 2.5A: G(s) = 16130000/(s^3 + (2294/5)*s^2 + (4116533/25)*s + 16251620)
-
  * Sampling: fs = 2000 Hz (dt = 0.0005 s); method: bdm, accuracy 2
-
  *
  * Precision report (5 numerator taps, FIR; h = impulse response):
  *   DC gain sum(h) = 1.007539988 (exact); the rounded taps of the direct form give 1.007539988

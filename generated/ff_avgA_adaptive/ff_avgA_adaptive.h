@@ -3,13 +3,9 @@
  * @file ff_avgA_adaptive.h
  * @brief Adaptive feedforward ff_avgA_adaptive in derivative form: the C API of ff_avgA_adaptive.c.
  *
-
  * Design: ff_avgA_adaptive
-
  * Plant: avgA: G(s) = 16000000/(s^3 + (4021/10)*s^2 + (3602142/25)*s + 16095370)
-
  * Sampling: fs = 2000 Hz (dt = 0.0005 s); method: adaptive, accuracy 2
-
  *
  * @par Algorithm
  * Adaptive feedforward in derivative form (ffgen.analysis.adaptive):

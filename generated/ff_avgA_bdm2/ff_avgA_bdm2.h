@@ -3,13 +3,9 @@
  * @file ff_avgA_bdm2.h
  * @brief Feedforward controller ff_avgA_bdm2: the C API of ff_avgA_bdm2.c.
  *
-
  * Design: ff_avgA_bdm2
-
  * Plant: avgA: G(s) = 16000000/(s^3 + (4021/10)*s^2 + (3602142/25)*s + 16095370)
-
  * Sampling: fs = 2000 Hz (dt = 0.0005 s); method: bdm, accuracy 2
-
  *
  * Precision report (5 numerator taps, FIR; h = impulse response):
  *   DC gain sum(h) = 1.005960625 (exact); the rounded taps of the direct form give 1.005960625

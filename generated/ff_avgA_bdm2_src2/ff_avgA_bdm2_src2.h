@@ -3,15 +3,10 @@
  * @file ff_avgA_bdm2_src2.h
  * @brief Feedforward controller ff_avgA_bdm2_src2: the C API of ff_avgA_bdm2_src2.c.
  *
-
  * Design: ff_avgA_bdm2_src2
-
  * Plant: avgA: G(s) = 16000000/(s^3 + (4021/10)*s^2 + (3602142/25)*s + 16095370)
-
  * Sampling: fs = 2000 Hz (dt = 0.0005 s); method: sources-bdm, accuracy 2
-
  * Inputs: x, x_d1 = x', x_d2 = x'' (derivatives from the integrator)
-
  *
  * Provenance (info of the design):
  *   given: 2

@@ -3,11 +3,8 @@
  * @file ff_paper_bank.h
  * @brief Feedforward controller ff_paper_bank: the C API of ff_paper_bank.c.
  *
-
  * Bank ff_paper_bank: a0p0 = ff_0p0A_bdm2, a2p5 = ff_2p5A_bdm2, avg = ff_avgA_bdm2
-
  * Sampling: fs = 2000 Hz (dt = 0.0005 s)
-
  *
  * Design a0p0 (ff_0p0A_bdm2):
  * Precision report (5 numerator taps, FIR; h = impulse response):

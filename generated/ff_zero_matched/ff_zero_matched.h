@@ -3,13 +3,9 @@
  * @file ff_zero_matched.h
  * @brief Feedforward controller ff_zero_matched: the C API of ff_zero_matched.c.
  *
-
  * Design: ff_zero_matched
-
  * Plant: plant: G(s) = (16000000*s + 4800000000)/(s^3 + (4021/10)*s^2 + (3602142/25)*s + 16095370)
-
  * Sampling: fs = 2000 Hz (dt = 0.0005 s); method: bdm, accuracy 2, proper parts by matched
-
  *
  * Precision report (5 numerator taps, IIR, impulse response of 268 samples; h = impulse response):
  *   DC gain sum(h) = 0.003353202083 (exact); the rounded taps of the direct form give
