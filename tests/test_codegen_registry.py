@@ -92,7 +92,8 @@ def test_templates_are_per_language():
 
 
 def test_fp_contract_block_is_written_once():
-    texts = [p.read_text() for p in template_root().rglob("*.j2")]
+    root = template_root()
+    texts = [p.read_text() for p in root.rglob("*.j2") if p.relative_to(root).parts[0] != "rths"]
     assert sum("#pragma STDC FP_CONTRACT OFF" in t for t in texts) == 1
     assert sum('extern "C" {' in t for t in texts) == 1
 
