@@ -5,16 +5,16 @@ import os
 import pytest
 
 import ffgen
-from ffgen.backends.base import template_root
+from ffgen.backends.templating import template_root
 
 TEMPLATES = [
     "c/controller.c.j2",
     "c/controller.h.j2",
     "python/module.py.j2",
-    "sfunction/sfun.c.j2",
-    "mex/gateway.c.j2",
-    "lqg_c/lqg.c.j2",
-    "lqg_python/lqg.py.j2",
+    "matlab/sfun.c.j2",
+    "matlab/mex.c.j2",
+    "c/lqg.c.j2",
+    "python/lqg.py.j2",
 ]
 
 

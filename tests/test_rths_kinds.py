@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ffgen import rths
-from ffgen.backends.base import template_root
+from ffgen.backends.templating import template_root
 from ffgen.cli import main
 from ffgen.errors import RTHSError
 from ffgen.rths import executors, runs

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import types
 
-from ffgen.backends.base import render_template
+from ffgen.backends.templating import render_template
 from ffgen.rths.kinds import kind_class
 
 __all__ = [

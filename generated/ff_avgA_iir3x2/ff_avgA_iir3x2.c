@@ -6,9 +6,11 @@
  */
 #include "ff_avgA_iir3x2.h"
 
-/* The same bits on every IEEE 754 machine need a fixed evaluation order (written out below)
- * and no fused multiply-add: build with -std=c99 (or c89) or -ffp-contract=off (see
- * ff_avgA_iir3x2.mk); clang and MSVC also honour the pragma. */
+/* The same bits on every IEEE 754 machine need a fixed evaluation order and no fused
+ * multiply-add: build with -std=c99 (or c89) or -ffp-contract=off; clang and MSVC also
+ * honour the pragma. Evaluation order: as written out below, left to right.
+ * The flags: ff_avgA_iir3x2.mk.
+ */
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #elif defined(_MSC_VER)

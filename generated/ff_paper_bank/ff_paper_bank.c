@@ -5,9 +5,11 @@
  */
 #include "ff_paper_bank.h"
 
-/* The same bits on every IEEE 754 machine need a fixed evaluation order (written out below)
- * and no fused multiply-add: build with -std=c99 (or c89) or -ffp-contract=off (see
- * ff_paper_bank.mk); clang and MSVC also honour the pragma. */
+/* The same bits on every IEEE 754 machine need a fixed evaluation order and no fused
+ * multiply-add: build with -std=c99 (or c89) or -ffp-contract=off; clang and MSVC also
+ * honour the pragma. Evaluation order: as written out below, left to right.
+ * The flags: ff_paper_bank.mk.
+ */
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #elif defined(_MSC_VER)

@@ -10,13 +10,17 @@ from __future__ import annotations
 
 from ffgen.analysis import adaptive_step
 from ffgen.backends.adaptive.python import argument_names
-from ffgen.backends.base import c_double, comment_lines, render_template, rewrap_comments
+from ffgen.backends.banner import banner_lines
+from ffgen.backends.c.printer import CPrinter, c_double
+from ffgen.backends.layout import rewrap_comments
+from ffgen.backends.matlab import MatlabPrinter
+from ffgen.backends.templating import render_template
 from ffgen.derive.naming import macro_prefix
 from ffgen.version import __version__
 
 __all__ = ["render_c", "c_signature", "TEMPLATES"]
 
-TEMPLATES = ("adaptive_c/adaptive.h.j2", "adaptive_c/adaptive.c.j2")
+TEMPLATES = ("c/adaptive.h.j2", "c/adaptive.c.j2")
 
 _INPUT_DOCS = {
     "x": "the desired displacement of this sample",
@@ -125,6 +129,33 @@ def _tables(adf) -> list[dict]:
     return tables
 
 
+def _fields(NAME: str, top: str) -> list[dict]:
+    """The members of the state with their ``/**<`` docs (wrapped by the C printer)."""
+    printer = CPrinter()
+    members = [
+        (f"double rel[{NAME}_N_TERMS]", "theta_k / scale_k (1 at the design), per term"),
+        (
+            f"double P[{NAME}_N_ADAPT][{NAME}_N_ADAPT]",
+            "covariance of the normalized RLS over the adapted terms (unused by the gradient law)",
+        ),
+        (f"double hx[{NAME}_N_HX]", f"{top}_i, {top}_i-1, ... (newest first)"),
+        (f"double xf[{NAME}_N_FILTER]", "past outputs of F on x_m, newest first"),
+        (
+            f"double uf[{NAME}_N_FILTER]",
+            "past outputs of F on u, newest first (uf[0] = F(u)_i-1 in the step)",
+        ),
+        (
+            f"double hxf[{NAME}_N_HXF]",
+            "F(x_m)_i, F(x_m)_i-1, ... for the regressors (newest first)",
+        ),
+        ("unsigned long count", "samples seen, up to WARMUP"),
+        ("unsigned long updates", "updates made since the last reset (wraps around)"),
+        ("unsigned long clipped", "commands clipped since the last reset (wraps around)"),
+        ("int frozen", "nonzero: no adaptation"),
+    ]
+    return [{"lines": printer.member(decl, doc)} for decl, doc in members]
+
+
 def render_c(adf) -> dict:
     """``{"<name>.h": text, "<name>.c": text}`` of an AdaptiveFeedforward (double)."""
     name = adf.name
@@ -146,8 +177,11 @@ def render_c(adf) -> dict:
             ("SMALL", c_double(2.0**-64), "2^-64"),
             ("DBL_MAX", c_double(1.7976931348623157e308), "the largest double"),
         ]
-    docs = [("state", "the caller-owned state of one controller instance (updated)")]
+    docs = [("state", "the caller-owned state of one controller instance (updated)", "in,out")]
     ctx = {
+        "fields": _fields(macro_prefix(name), adf.inputs[-2]),
+        "file": f"{name}.h",
+        "brief": f"Adaptive feedforward {name} in derivative form: the C API of {name}.c.",
         "name": name,
         "NAME": macro_prefix(name),
         "version": __version__,
@@ -172,13 +206,15 @@ def render_c(adf) -> dict:
         "step_sig": step_sig,
         "process_sig": process_sig,
         "process_call": process_call,
-        "step_params": docs + [(a, _INPUT_DOCS[a]) for a in args],
+        "step_params": docs + [(a, _INPUT_DOCS[a], "in") for a in args],
         "process_params": docs
-        + [(a, f"n values: {_INPUT_DOCS[a]}") for a in args]
-        + [("u", "n commands (written; may be one of the input arrays)")],
+        + [(a, f"n values: {_INPUT_DOCS[a]}", "in") for a in args]
+        + [("u", "n commands (written; may be one of the input arrays)", "out")],
     }
     files = {}
     for template, out in zip(TEMPLATES, (f"{name}.h", f"{name}.c")):
-        text = render_template(template, banner=comment_lines(adf, template), **ctx)
+        # the banner on one line each, as the MATLAB files of the same unit print it
+        banner = MatlabPrinter().banner(banner_lines(adf, template))
+        text = render_template(template, banner=banner, **ctx)
         files[out] = rewrap_comments(text)
     return files

@@ -9,15 +9,15 @@ theta after each sample. Each comes with its ``build_<name>_<kind>.m``.
 from __future__ import annotations
 
 from ffgen.backends.adaptive.python import argument_names
-from ffgen.backends.base import c_double, matlab_context, matlab_files
+from ffgen.backends.matlab import MatlabPrinter, matlab_context, matlab_files
 
 __all__ = ["render_matlab", "TEMPLATES"]
 
 TEMPLATES = (
-    "adaptive_matlab/sfun.c.j2",
-    "adaptive_matlab/mex.c.j2",
-    "adaptive_matlab/build.m.j2",
-    "mex/build_body.m.j2",
+    "matlab/adaptive_sfun.c.j2",
+    "matlab/adaptive_mex.c.j2",
+    "matlab/adaptive_build.m.j2",
+    "matlab/build_body.m.j2",
 )
 
 _PORT_DOCS = {
@@ -33,14 +33,14 @@ def render_matlab(adf, kinds) -> dict:
     args = argument_names(adf)
     files = {}
     for kind, template, what in (
-        ("sfun", "adaptive_matlab/sfun.c.j2", "the Simulink Level-2 C MEX S-function"),
-        ("mex", "adaptive_matlab/mex.c.j2", "the MEX gateway"),
+        ("sfun", "matlab/adaptive_sfun.c.j2", "the Simulink Level-2 C MEX S-function"),
+        ("mex", "matlab/adaptive_mex.c.j2", "the MEX gateway"),
     ):
         if ("sfunction" if kind == "sfun" else "mex") not in kinds:
             continue
         ctx = matlab_context(adf, "double", template)
         ctx.update(
-            dt=c_double(adf.dt),
+            dt=MatlabPrinter().double(adf.dt),
             ports=[{"doc": _PORT_DOCS[a]} for a in args],
             args=", ".join(args),
             n_args=len(args),
@@ -50,5 +50,5 @@ def render_matlab(adf, kinds) -> dict:
             kind=kind,
             what=what,
         )
-        files.update(matlab_files(adf, ctx, kind, template, "adaptive_matlab/build.m.j2"))
+        files.update(matlab_files(adf, ctx, kind, template, "matlab/adaptive_build.m.j2"))
     return files
