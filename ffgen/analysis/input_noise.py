@@ -60,7 +60,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ffgen.checks import number_in
-from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
 from ffgen.lti import discrete_response, lfilter
@@ -329,8 +328,6 @@ class Prediction:
 def controller_parts(controller) -> list:
     """[(derivative, b, a), ...] of a controller: one part for a DiscreteFeedforward (on x),
     one per input for a SourcedFeedforward."""
-    if isinstance(controller, DiscreteFeedforward):
-        return [(0, np.asarray(controller.b, float), np.asarray(controller.a, float))]
     parts = getattr(controller, "parts", None)
     if parts is None:
         raise EvaluationError(f"not a controller: {type(controller).__name__}")

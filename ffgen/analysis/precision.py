@@ -71,7 +71,6 @@ from ffgen.analysis.rounding import (
     rounded_taps,
     rounding_error,
 )
-from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.errors import PrecisionError
 from ffgen.lti import noise_gain
 
@@ -426,8 +425,8 @@ def precision_report(
         The plant the command drives (default: the controller's own).
     """
     o = options or PrecisionOptions()
-    single = isinstance(ff, DiscreteFeedforward)
-    derivatives, parts = ((0,), (ff,)) if single else (tuple(ff.derivatives), tuple(ff.parts))
+    single = ff.kind == "feedforward"  # one part: its own report, not a combination
+    derivatives, parts = tuple(ff.derivatives), tuple(ff.parts)
     model = o.noise_model(ff.fs, derivatives)
     stable = all(p.a[1:] == () or np.max(np.abs(np.roots(p.a))) < 1.0 for p in parts)
     noise, per_input = None, (None,) * len(parts)

@@ -74,7 +74,6 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ffgen.analysis.adaptive import AdaptiveFeedforward
 from ffgen.analysis.adaptive_step import AdaptiveRunner
 from ffgen.analysis.current_pulse import check_pulse, pulse_schedule
 from ffgen.analysis.metrics import tracking_metrics
@@ -229,7 +228,7 @@ def simulate_tracking(
         dplants = [discretize_plant(ss, fs, hold) for ss in sss]
         x0 = float(desired[0]) if initial == "steady" else 0.0
         runner = None
-        if isinstance(controller, AdaptiveFeedforward):
+        if getattr(controller, "kind", None) == "adaptive":
             if feedback is not None:
                 raise EvaluationError("an adaptive feedforward runs without feedback")
             runner = AdaptiveRunner(controller, record=True)

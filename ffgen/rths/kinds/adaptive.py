@@ -79,7 +79,7 @@ class Adaptive(LoopController):
         obj : object
             A design object.
         """
-        return isinstance(obj, AdaptiveFeedforward)
+        return getattr(obj, "kind", None) == "adaptive"
 
     @classmethod
     def from_object(cls, obj, feedback, options):
