@@ -6,14 +6,17 @@ import argparse
 import json
 import math
 import sys
-from dataclasses import replace
 from fractions import Fraction
 
 from ffgen.analysis.input_noise import MAX_BITS, NoiseModel
 from ffgen.analysis.precision import PrecisionOptions
-from ffgen.config.designfile import DesignSpec, load_design_file
+from ffgen.config.described import (
+    DescribedController,
+    load_controller,
+    load_spec,
+    precision_options,
+)
 from ffgen.derive.design import DISCRETIZATIONS, METHODS
-from ffgen.derive.plant import as_plant
 from ffgen.derive.sources import MAX_GIVEN
 from ffgen.errors import EvaluationError
 
@@ -23,6 +26,9 @@ __all__ = [
     "add_noise_arguments",
     "noise_model_from_args",
     "spec_from_args",
+    "design_overrides",
+    "described_from_args",
+    "precision_options",
     "add_format_argument",
     "emit",
     "positive_float",
@@ -222,26 +228,6 @@ def noise_settings(args) -> dict:
     return given
 
 
-def precision_options(settings: dict) -> PrecisionOptions:
-    """PrecisionOptions of :func:`noise_settings` (merged with a [codegen] table's): the
-    additive noise of x', x'', ... joins an A/D like x's unless ``--converter`` names them."""
-    settings = dict(settings)
-    extra = settings.pop("derivative_noise_rms", ())
-    options = PrecisionOptions(**settings)
-    if not extra:
-        return options
-    named = {e[0] for e in options.converters}
-    clash = [k for k in range(1, len(extra) + 1) if k in named]
-    if clash:
-        raise EvaluationError(
-            f"the noise of input d{clash[0]} is given twice (--converter and "
-            "--input-noise-rms): give it in one place"
-        )
-    x_range = options.input_range_v * options.metres_per_volt
-    entries = tuple((k, options.input_bits, x_range, rms) for k, rms in enumerate(extra, 1))
-    return replace(options, converters=options.converters + entries)
-
-
 def noise_model_from_args(args, fs: float, given: int | None = None) -> NoiseModel:
     """The NoiseModel of the options: one input per derivative 0..given (x alone for None),
     built by the precision report's own :meth:`PrecisionOptions.noise_model` (the same
@@ -343,34 +329,55 @@ def add_design_arguments(parser, model_required: bool = True) -> None:
     add_source_arguments(parser)
 
 
-def load_model_or_file(model: str) -> DesignSpec:
-    """The settings of MODEL: a TOML design file (``*.toml``), or a plant with the defaults."""
-    if model.endswith(".toml"):
-        return load_design_file(model)
-    return DesignSpec(plant=as_plant(model))
+load_model_or_file = load_spec  # the settings of MODEL (a design file, or a plant)
+
+
+def design_overrides(args) -> dict:
+    """The design options given on the command line, as DesignSpec fields (None: not given).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options of :func:`add_design_arguments` (missing ones count as not given).
+    """
+    keys = dict(
+        fs="fs",
+        method="method",
+        accuracy="accuracy",
+        discretization="discretization",
+        prewarp_hz="prewarp",
+        zpetc="zpetc",
+        lowpass_order="lowpass_order",
+        lowpass_cutoff_hz="lowpass_cutoff",
+        name="name",
+        given="given",
+        lead="lead",
+    )
+    return {field: getattr(args, option, None) for field, option in keys.items()}
+
+
+def described_from_args(args, **options) -> DescribedController:
+    """The controller MODEL (name, expression or TOML file) describes, with the options given.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``args.model`` and the options of :func:`add_design_arguments`.
+    **options
+        ``fit`` and ``codegen`` overrides of :func:`ffgen.config.described.load_controller`.
+    """
+    return load_controller(args.model, design=design_overrides(args), **options)
 
 
 def spec_from_args(args):
-    """A DesignSpec from MODEL (name, expression or TOML file) and the options given."""
-    spec = load_model_or_file(args.model)
-    overrides = {
-        k: v
-        for k, v in dict(
-            fs=args.fs,
-            method=args.method,
-            accuracy=args.accuracy,
-            discretization=args.discretization,
-            prewarp_hz=args.prewarp,
-            zpetc=args.zpetc,
-            lowpass_order=args.lowpass_order,
-            lowpass_cutoff_hz=args.lowpass_cutoff,
-            name=args.name,
-            given=getattr(args, "given", None),
-            lead=getattr(args, "lead", None),
-        ).items()
-        if v is not None
-    }
-    return replace(spec, **overrides)
+    """A DesignSpec from MODEL (name, expression or TOML file) and the options given.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``args.model`` and the options of :func:`add_design_arguments`.
+    """
+    return described_from_args(args).spec
 
 
 def add_format_argument(parser, choices=("text", "json")) -> None:

@@ -8,11 +8,11 @@ from ffgen.cli.common import (
     add_noise_arguments,
     auto_conflicts,
     controller_lines,
+    described_from_args,
     emit,
     noise_model_from_args,
     noise_settings,
     positive_float,
-    precision_options,
     spec_from_args,
 )
 from ffgen.derive.sources import SourcedFeedforward
@@ -44,16 +44,16 @@ def register(sub):
 
 
 def run(args) -> int:
-    spec = spec_from_args(args)
     if args.auto:
-        return run_auto(args, spec)
+        return run_auto(args, spec_from_args(args))
     auto_conflicts(args, auto=False, noise_needs_auto=False)
-    ff = spec.design()
+    # the controller generate writes: [fit], [codegen] name and options included
+    described = described_from_args(args, codegen=noise_settings(args))
+    ff = described.controller
     if isinstance(ff, SourcedFeedforward):
         return _run_sources(args, ff)
     errors = ff.max_errors(args.band or DEFAULT_BAND_HZ)
-    given = noise_settings(args)  # noise options given: the report predicts the noise too
-    precision = precision_report(ff, precision_options(given) if given else None)
+    precision = precision_report(ff, described.options)
     data = {}
     if args.format == "json":  # the closed forms are printed for the format that shows them
         data = ff.to_dict()
@@ -74,7 +74,8 @@ def run(args) -> int:
         f"largest phase error {errors['max_phase_error_deg']:.4g} deg",
         "",
     ]
-    lines += precision.lines(noise=args.noise or bool(given))
+    # noise options given (here or in [codegen]): the report predicts the noise too
+    lines += precision.lines(noise=args.noise or described.noise_given)
     emit(data, "\n".join(lines), args.format)
     return 0
 

@@ -7,7 +7,6 @@ command line wins). See docs/fit.md.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 
 import numpy as np
 
@@ -19,17 +18,16 @@ from ffgen.cli.common import (
     auto_conflicts,
     controller_lines,
     emit,
-    load_model_or_file,
     noise_model_from_args,
     noise_settings,
     nonnegative_float,
     positive_float,
     precision_options,
 )
-from ffgen.config.designfile import DesignSpec
-from ffgen.derive.plant import as_plant
+from ffgen.config.described import fit_arguments, load_controller, load_spec
+from ffgen.defaults import defaults
 from ffgen.derive.sources import MAX_GIVEN
-from ffgen.errors import DesignFileError, FitError
+from ffgen.errors import FitError
 from ffgen.fit import fit
 from ffgen.progress import show_progress
 
@@ -63,7 +61,11 @@ def register(subparsers) -> None:
         help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s, or a "
         "TOML design file with a [fit] table; optional with --plants/--frf",
     )
-    parser.add_argument("--fs", type=positive_float, help="sampling rate in Hz (default 2000)")
+    parser.add_argument(
+        "--fs",
+        type=positive_float,
+        help=f"sampling rate in Hz (default {defaults['ffgen.fs']:g})",
+    )
     shape = parser.add_mutually_exclusive_group()
     shape.add_argument("--taps", type=int, metavar="N", help="FIR with N taps (Eq. 36)")
     shape.add_argument(
@@ -133,50 +135,21 @@ def register(subparsers) -> None:
     parser.set_defaults(run=run)
 
 
-def _fit_table(spec: DesignSpec) -> dict:
-    """The [fit] table of a design file as keyword options (keys not given left out)."""
-    table = {k: v for k, v in dataclasses.asdict(spec.fit).items() if v is not None}
-    for key in ("iir", "band"):
-        if key in table and len(table[key]) != 2:
-            raise DesignFileError(f"{spec.path}: [fit] {key} must have two entries")
-    return table
-
-
 def fit_from_spec(spec):
-    """Fit the design a TOML design file describes with its ``[fit]`` table.
+    """The fitted controller of a design file's ``[fit]`` table (kept for library users:
+    :func:`ffgen.config.described.load_controller` decides it for every command).
 
-    For commands (generate, table, report) that want the fitted controller of a design file.
+    Parameters
+    ----------
+    spec : DesignSpec
+        Loaded settings with a ``[fit]`` table.
     """
-    opts = _finish(_fit_table(spec), spec.plant)
-    name = opts.pop("name", spec.name)
-    return fit(spec.plant, spec.fs, name=name, **opts)
+    return load_controller(spec, fit={}).controller
 
 
-def _finish(opts: dict, plant) -> dict:
-    """Check and convert merged options into keyword arguments of :func:`ffgen.fit.fit`."""
-    if "taps" not in opts and "iir" not in opts:
-        raise FitError("give --taps N (FIR) or --iir NB,NA (IIR), or taps/iir in [fit]")
-    if plant is None and not opts.get("plants") and not opts.get("frf"):
-        raise FitError("nothing to fit: give MODEL, --plants or --frf")
-    if "iir" in opts:
-        opts["iir"] = tuple(opts["iir"])
-    if "delay_s" in opts:
-        opts["delay"] = float(opts.pop("delay_s"))
-    if "plants" in opts:
-        opts["plants"] = [as_plant(p) for p in opts["plants"]]
-    return opts
-
-
-def fit_options(args) -> dict:
-    """Keyword arguments of :func:`ffgen.fit.fit` from MODEL/TOML and the command line."""
-    opts, plant, fs, name = {}, None, 2000.0, None
-    if args.model:
-        spec = load_model_or_file(args.model)
-        plant, fs, name = spec.plant, spec.fs, spec.name
-        if spec.fit is not None:
-            opts = _fit_table(spec)
-            name = opts.pop("name", name)
-    cli = {
+def _cli_fit(args) -> dict:
+    """The fit options given on the command line, as [fit] table fields (None: not given)."""
+    return {
         "taps": args.taps,
         "iir": args.iir,
         "band": args.band,
@@ -190,15 +163,25 @@ def fit_options(args) -> dict:
         "dc": False if args.no_dc else None,
         "plants": [p.strip() for p in args.plants.split(",") if p.strip()] if args.plants else None,
     }
-    if args.taps is not None or args.iir is not None:  # the CLI's shape replaces the file's
-        opts.pop("taps", None)
-        opts.pop("iir", None)
-    opts.update({k: v for k, v in cli.items() if v is not None})
-    opts = _finish(opts, plant)
-    opts.update(
-        plant=plant, fs=float(args.fs if args.fs is not None else fs), name=args.name or name
+
+
+def fit_options(args) -> dict:
+    """Keyword arguments of :func:`ffgen.fit.fit` from MODEL/TOML and the command line.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of ``ffgen fit``.
+    """
+    if not args.model:  # --plants or --frf alone
+        opts = fit_arguments(None, _cli_fit(args))
+        fs = args.fs if args.fs is not None else defaults["ffgen.fs"]
+        return {**opts, "plant": None, "fs": float(fs), "name": args.name}
+    described = load_controller(
+        args.model, design={"fs": args.fs, "name": args.name}, fit=_cli_fit(args)
     )
-    return opts
+    spec = described.spec
+    return {**described.fit, "plant": spec.plant, "fs": float(spec.fs), "name": spec.name}
 
 
 def result_dict(ff) -> dict:
@@ -283,7 +266,7 @@ def run_auto(args) -> int:
     auto_conflicts(args, auto=True, chosen=_AUTO_CHOSEN + ("noise_gain_max", "no_dc"))
     if not args.model:
         raise FitError("--auto needs MODEL (a plant or a design file)")
-    spec = load_model_or_file(args.model)
+    spec = load_spec(args.model)
     fs = float(args.fs if args.fs is not None else spec.fs)
     noise = noise_model_from_args(args, fs, args.given)
     choice = choose_design(

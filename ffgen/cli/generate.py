@@ -13,7 +13,6 @@ import argparse
 import dataclasses
 
 from ffgen.analysis.lqg import design_lqg
-from ffgen.analysis.precision import PrecisionOptions
 from ffgen.backends import adaptive as adaptive_codegen
 from ffgen.backends import lqg as lqg_codegen
 from ffgen.backends.generate import (
@@ -28,21 +27,21 @@ from ffgen.cli.common import (
     add_design_arguments,
     add_format_argument,
     add_noise_arguments,
+    described_from_args,
     emit,
     noise_settings,
     positive_float,
-    precision_options,
     spec_from_args,
 )
-from ffgen.cli.fit import fit_from_spec
+from ffgen.config.described import codegen_options
 from ffgen.config.schema import CodegenTable
 from ffgen.derive.naming import check_name
 from ffgen.derive.plant import as_plant
 from ffgen.errors import CodegenError
 from ffgen.files.atomic import write_files
 
-_PRECISION_KEYS = tuple(f.name for f in dataclasses.fields(PrecisionOptions))
-_OPTION_KEYS = _PRECISION_KEYS + ("derivative_noise_rms",)  # see noise_settings
+# the precision report's bounds set on the command line (the noise options: noise_settings)
+_PRECISION_KEYS = ("double_bound", "float_bound", "input_magnitude_m")
 
 
 def register(sub):
@@ -123,32 +122,39 @@ def register(sub):
 
 
 def codegen_settings(args, spec) -> dict:
-    """Merged settings: [codegen] table of the design file, overridden by the command line."""
+    """What generate writes: [codegen] table of the design file, overridden by the command
+    line (name, targets, out, precision, force_float, realization; the precision report's
+    options are :func:`precision_overrides`, merged by the config layer)."""
     table = spec.codegen or CodegenTable()
-    settings = {k: v for k, v in dataclasses.asdict(table).items() if v is not None}
+    settings = {
+        k: v
+        for k, v in dataclasses.asdict(table).items()
+        if v is not None and k in ("name", "targets", "out", "precision", "realization")
+    }
     targets = settings.get("targets", "c")
     if isinstance(targets, list):
         targets = ",".join(targets)
     settings["targets"] = args.target if args.target is not None else targets
-    for key in ("out", "precision") + _PRECISION_KEYS:
+    for key in ("out", "precision"):
         value = getattr(args, key, None)
         if value is not None:
             settings[key] = value
-    settings.update(noise_settings(args))
     if args.name is not None:
         settings["name"] = args.name
     settings.setdefault("precision", "double")
     settings["force_float"] = (
-        bool(args.force_float)
-        if args.force_float is not None
-        else bool(settings.get("force_float", False))
+        bool(args.force_float) if args.force_float is not None else bool(table.force_float or False)
     )
     if getattr(args, "realization", None) is not None:
         settings["realization"] = args.realization
-    settings.pop("bank", None)  # read by run(): the bank's designs, not a setting of each
-    if isinstance(settings.get("converters"), list):
-        settings["converters"] = ",".join(settings["converters"])
     return settings
+
+
+def precision_overrides(args) -> dict:
+    """The precision report's options given on the command line (bounds and noise model)."""
+    given = {k: getattr(args, k, None) for k in _PRECISION_KEYS}
+    given.update(noise_settings(args))
+    return given
 
 
 def run(args) -> int:
@@ -158,23 +164,21 @@ def run(args) -> int:
             args = argparse.Namespace(**{**vars(args), "bank": ",".join(table.bank)})
     if args.bank is not None:
         return _run_bank(args)
-    spec = spec_from_args(args)
+    described = described_from_args(args, codegen=precision_overrides(args))
+    spec = described.spec
     settings = codegen_settings(args, spec)
-    if settings.get("name") is not None:
-        spec = dataclasses.replace(spec, name=check_name(settings["name"]))
     if not settings.get("out"):
         raise CodegenError("no output folder: give --out DIR (or out in [codegen])")
     if getattr(args, "adaptive", False):
         return _run_adaptive(args, spec, settings)
     targets = resolve_targets(settings["targets"])  # fail fast, before the design
-    options = precision_options({k: settings[k] for k in _OPTION_KEYS if k in settings})
-    ff = _controller(spec)
+    ff = described.controller
     files, report = render_files(
         ff,
         targets,
         precision=settings["precision"],
         force_float=settings["force_float"],
-        options=options,
+        options=described.options,
         realization=settings.get("realization"),
         force_precision=args.force,
     )
@@ -249,11 +253,12 @@ def _run_bank(args) -> int:
         )
     pairs = parse_bank(args.bank)
     base = spec_from_args(args) if args.model.endswith(".toml") else None
-    settings = codegen_settings(args, base or _bank_spec(args, pairs[0][1]))
+    first = base or _bank_spec(args, pairs[0][1])
+    settings = codegen_settings(args, first)
     if not settings.get("out"):
         raise CodegenError("no output folder: give --out DIR (or out in [codegen])")
     name = check_name(settings.get("name") or "ff_bank")
-    options = precision_options({k: settings[k] for k in _OPTION_KEYS if k in settings})
+    options = codegen_options(first.codegen, precision_overrides(args))
     designs = [_bank_spec(args, model, base).design() for _, model in pairs]
     files, reports = render_bank_files(
         name,
@@ -301,14 +306,6 @@ def _bank_spec(args, model, base=None):
         return dataclasses.replace(base, plant=as_plant(model), name=None)
     member = argparse.Namespace(**{**vars(args), "model": model, "name": None})
     return spec_from_args(member)
-
-
-def _controller(spec):
-    """The design's controller: fitted when the design file has a [fit] table."""
-    if spec.fit is not None:
-        ff = fit_from_spec(spec)
-        return ff if spec.name is None else ff.with_name(spec.name)
-    return spec.design()
 
 
 def _lqg_files(spec, ff, precision, with_ffl=False) -> dict:

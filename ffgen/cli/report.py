@@ -4,9 +4,9 @@ virtual Table 3 (see ffgen.report and docs/lqg-report.md)."""
 from ffgen.cli.common import (
     add_format_argument,
     emit,
-    load_model_or_file,
     positive_float,
 )
+from ffgen.config.described import load_spec
 from ffgen.config.report_table import report_setup
 from ffgen.plotting import PLOT_FORMATS, PLOT_STYLES, PlotOptions
 from ffgen.progress import show_progress
@@ -83,4 +83,4 @@ def run(args) -> int:
 
 
 def _spec(design):
-    return None if design is None else load_model_or_file(design)
+    return None if design is None else load_spec(design)

@@ -15,8 +15,8 @@ from pathlib import Path
 
 from ffgen import rths
 from ffgen.cli.adaptive_options import adaptive_kwargs, add_adaptive_arguments
-from ffgen.cli.common import add_format_argument, emit, positive_float, spec_from_args
-from ffgen.cli.fit import fit_from_spec
+from ffgen.cli.common import add_format_argument, emit, positive_float
+from ffgen.config.described import load_controller
 from ffgen.config.rths_files import is_external_file, read_external, read_frame
 from ffgen.errors import RTHSError
 from ffgen.progress import show_progress
@@ -177,21 +177,8 @@ def _from_file(path: str, args):
         raise RTHSError(f"controller file {path!r} not found")
     if is_external_file(path):
         return read_external(path)
-    spec = spec_from_args(
-        argparse.Namespace(
-            model=path,
-            fs=None,
-            method=args.method,
-            accuracy=args.accuracy,
-            discretization=args.discretization,
-            prewarp=None,
-            zpetc=args.zpetc,
-            lowpass_order=args.lowpass_order,
-            lowpass_cutoff=args.lowpass_cutoff,
-            name=None,
-        )
-    )
-    return fit_from_spec(spec) if spec.fit is not None else spec.design()
+    # the controller every command makes of the file ([fit] included), at the file's fs
+    return load_controller(path, design=_design_options(args)).controller
 
 
 def _controller(token: str, args):

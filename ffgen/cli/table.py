@@ -1,15 +1,13 @@
 """ffgen table: Table 1 for any orders, --errata (the printed Table 1 checked), or the
 coefficient table of a design (MODEL; with --given, one row group per input x, x', x'')."""
 
-from dataclasses import replace
-
 from ffgen.cli.common import (
     add_format_argument,
     add_source_arguments,
     emit,
-    load_model_or_file,
     positive_float,
 )
+from ffgen.config.described import load_controller
 from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import StencilError
 from ffgen.report import tables
@@ -74,15 +72,13 @@ def run(args) -> int:
 
 def _run_design(args) -> int:
     """The coefficient table of MODEL's design (multi-input with --given)."""
-    spec = load_model_or_file(args.model)
     overrides = {k: getattr(args, k) for k in ("fs", "name", "given", "lead")}
     if args.accuracy is not None:
         orders = tables.parse_range(args.accuracy, "--accuracy")
         if len(orders) != 1:
             raise StencilError(f"with MODEL, --accuracy is one order, got {args.accuracy!r}")
         overrides["accuracy"] = orders[0]
-    spec = replace(spec, **{k: v for k, v in overrides.items() if v is not None})
-    ff = spec.design()
+    ff = load_controller(args.model, design=overrides).controller  # [fit] included
     multi = isinstance(ff, SourcedFeedforward)
     fmt = "markdown" if args.format == "text" else args.format
     table = tables.sources_table(ff, fmt) if multi else tables.coefficient_table(ff, fmt)

@@ -40,8 +40,8 @@ from ffgen.cli.adaptive_options import (
 from ffgen.cli.common import (
     add_design_arguments,
     add_format_argument,
+    described_from_args,
     emit,
-    spec_from_args,
 )
 from ffgen.config.schema import BlwnTable, TrackTable
 from ffgen.derive.plant import as_plant
@@ -145,7 +145,8 @@ def register(sub):
 
 
 def run(args) -> int:
-    spec = spec_from_args(args)
+    described = described_from_args(args)
+    spec = described.spec
     if spec.given is not None:
         raise EvaluationError(
             "track simulates a controller on the desired displacement alone; a design on "
@@ -163,7 +164,7 @@ def run(args) -> int:
     else:
         if adaptive_kwargs(args):
             raise EvaluationError("the adaptive tuning options need --adaptive")
-        ff = spec.design()
+        ff = described.controller  # the design, or the fit of a [fit] table
     fs = ff.fs
     plant = (
         as_plant(args.plant)

@@ -27,6 +27,7 @@ import dataclasses
 
 from ffgen.analysis.current_pulse import check_pulse
 from ffgen.checks import number_in
+from ffgen.config.described import load_controller
 from ffgen.config.schema import LqgTable, ReportTable
 from ffgen.derive.plant import as_plant
 from ffgen.errors import DesignFileError, EvaluationError, FFGenError
@@ -122,7 +123,8 @@ def report_setup(spec) -> ReportSetup:
     """The :class:`~ffgen.report.document.ReportSetup` of a DesignSpec: its design, and the
     conditions and settings of its ``[report]`` table (:func:`settings_from_spec`)."""
     conditions, model, settings = settings_from_spec(spec)
-    return ReportSetup(spec.design(), model, tuple(conditions), settings, spec.name or model.name)
+    ctrl = load_controller(spec).controller  # the fit of a [fit] table, as generate emits
+    return ReportSetup(ctrl, model, tuple(conditions), settings, spec.name or model.name)
 
 
 def write_design_report(
