@@ -276,8 +276,8 @@ def auto_conflicts(
 
 def controller_lines(ctrl) -> list:
     """A controller's taps, one line per input (x, x', ...), for the text output."""
-    parts = getattr(ctrl, "parts", None)
-    if parts is None:
+    parts = ctrl.parts
+    if len(parts) == 1 and parts[0] is ctrl:  # one filter on x: it is its own one part
         return [
             f"{ctrl.name}: method {ctrl.method}, fs = {ctrl.fs:g} Hz",
             "b (ascending powers of z^-1) = [" + ", ".join(repr(v) for v in ctrl.b) + "]",
