@@ -22,9 +22,17 @@ entries' values; a test checks that they agree with this table.
 
 from __future__ import annotations
 
+import dataclasses
 from contextlib import contextmanager
 
-__all__ = ["defaults", "DOCUMENTATION", "set_defaults", "reset_defaults", "use_defaults"]
+__all__ = [
+    "defaults",
+    "DOCUMENTATION",
+    "set_defaults",
+    "reset_defaults",
+    "use_defaults",
+    "default_field",
+]
 
 _TABLE = {
     # key: (value, what it is)
@@ -66,6 +74,18 @@ DOCUMENTATION = {key: doc for key, (_, doc) in _TABLE.items()}
 
 defaults = {key: value for key, (value, _) in _TABLE.items()}
 """The current defaults, key -> value (see :data:`DOCUMENTATION`)."""
+
+
+def default_field(key: str):
+    """A dataclass field whose default is read from :data:`defaults` when an instance is made.
+
+    Parameters
+    ----------
+    key : str
+        A key of the table, e.g. ``"ffgen.fs"``.
+    """
+    _check_keys((key,))
+    return dataclasses.field(default_factory=lambda: defaults[key])
 
 
 def _check_keys(keys) -> None:

@@ -33,6 +33,7 @@ import warnings
 import numpy as np
 
 from ffgen.analysis.plant_sampling import sampled_freqresp
+from ffgen.defaults import defaults
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError, FFGenWarning
 from ffgen.plotting import (
@@ -63,8 +64,10 @@ __all__ = [
 NYQUIST_MARGIN = 0.999
 
 
-def frequency_grid(band_hz: float = 50.0, points: int = 500, f_min: float | None = None):
-    """Linear grid from ``f_min`` (default band/500) to ``band_hz``."""
+def frequency_grid(band_hz: float | None = None, points: int = 500, f_min: float | None = None):
+    """Linear grid from ``f_min`` (default band/500) to ``band_hz`` (default
+    ``defaults["evaluation.band_hz"]``, 50 Hz)."""
+    band_hz = defaults["evaluation.band_hz"] if band_hz is None else band_hz
     if not (isinstance(band_hz, (int, float)) and math.isfinite(band_hz) and band_hz > 0):
         raise EvaluationError(f"band must be a positive frequency in Hz, got {band_hz!r}")
     if points < 2:
@@ -152,10 +155,12 @@ def figures_of_merit(f_hz, h, h_ref=1.0) -> dict:
 
 
 def evaluate_design(
-    ff, band_hz: float = 50.0, plant=None, hold: str = "zoh", points: int = 500
+    ff, band_hz: float | None = None, plant=None, hold: str = "zoh", points: int = 500
 ) -> dict:
     """Figures of merit of one design: controller vs target and loop vs 1, from band/500 to
-    ``band_hz`` (at most just below Nyquist, :func:`error_band`)."""
+    ``band_hz`` (at most just below Nyquist, :func:`error_band`; default
+    ``defaults["evaluation.band_hz"]``)."""
+    band_hz = defaults["evaluation.band_hz"] if band_hz is None else band_hz
     f = frequency_grid(error_band(band_hz, ff.fs), points)
     out = {"name": ff.name, "fs": ff.fs, "method": ff.method, "hold": hold}
     if ff.target_num is not None:
@@ -170,7 +175,7 @@ def evaluate_design(
 
 
 def evaluate_designs(
-    designs, band_hz: float = 50.0, plant=None, hold: str = "zoh", points: int = 500
+    designs, band_hz: float | None = None, plant=None, hold: str = "zoh", points: int = 500
 ) -> list:
     """:func:`evaluate_design` for several designs (e.g. one method at several fs, Fig. 6)."""
     return [evaluate_design(d, band_hz, plant, hold, points) for d in designs]
@@ -210,7 +215,7 @@ def _save(fig, axes, path, options):
 def plot_controllers(
     designs,
     path,
-    band_hz: float = 50.0,
+    band_hz: float | None = None,
     points: int = 500,
     title: str = "Feedforward controller vs continuous inverse",
     options: PlotOptions | None = None,
@@ -220,6 +225,7 @@ def plot_controllers(
     ``options`` sets format, dpi and axes style (default PNG, paper axes)."""
     options = options or PlotOptions()
     designs = list(designs)
+    band_hz = defaults["evaluation.band_hz"] if band_hz is None else band_hz
     f = frequency_grid(error_band(band_hz, min(d.fs for d in designs)), points)
     fig, axes = _three_panels(title, options)
     drawn = set()
@@ -238,7 +244,7 @@ def plot_loops(
     designs,
     path,
     plant=None,
-    band_hz: float = 50.0,
+    band_hz: float | None = None,
     hold: str = "zoh",
     points: int = 500,
     title: str | None = None,
@@ -249,6 +255,7 @@ def plot_loops(
     ``options`` sets format, dpi and axes style (default PNG, paper axes)."""
     options = options or PlotOptions()
     designs = list(designs)
+    band_hz = defaults["evaluation.band_hz"] if band_hz is None else band_hz
     f = frequency_grid(error_band(band_hz, min(d.fs for d in designs)), points)
     name = getattr(plant, "name", None) or (designs[0].plant.name if designs[0].plant else "")
     fig, axes = _three_panels(

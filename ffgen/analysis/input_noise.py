@@ -60,6 +60,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ffgen.checks import number_in
+from ffgen.defaults import default_field
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
@@ -107,8 +108,8 @@ class Converter:
     converters quantize to 1/2^18 and clip at +-3.8, 1 V standing for 1 m).
     """
 
-    bits: int = 18
-    full_scale: float = 3.8
+    bits: int = default_field("converter.bits")
+    full_scale: float = default_field("converter.range_v")
     interval: float | None = None
 
     def __post_init__(self):

@@ -20,15 +20,16 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ffgen.analysis.input_noise import MAX_BITS, Converter, InputNoise, NoiseModel
 from ffgen.checks import number_in
+from ffgen.defaults import default_field, defaults
 from ffgen.errors import EvaluationError, PrecisionError
 
 __all__ = ["PrecisionOptions", "parse_converters", "SATURATION_SIGMAS", "STROKE_M", "input_name"]
 
-STROKE_M = 0.1524
+STROKE_M = defaults["converter.stroke_m"]
 """Half-stroke of the paper's actuator (+-152.4 mm, +-6 in), used for the default scaling."""
 
 SATURATION_SIGMAS = 3.0
@@ -103,20 +104,22 @@ class PrecisionOptions:
     and the band of the in-band model error (``band_hz``, default 0-20 Hz).
     """
 
-    input_bits: int = 18
-    input_range_v: float = 3.8
-    metres_per_volt: float = STROKE_M / 3.8
-    input_magnitude_m: float = 0.01
-    float_bound: float = 1e-4
-    double_bound: float = 1e-6
-    noise_warn_fraction: float = 0.01
+    input_bits: int = default_field("converter.bits")
+    input_range_v: float = default_field("converter.range_v")
+    metres_per_volt: float = field(
+        default_factory=lambda: defaults["converter.stroke_m"] / defaults["converter.range_v"]
+    )
+    input_magnitude_m: float = default_field("precision.input_magnitude_m")
+    float_bound: float = default_field("precision.float_bound")
+    double_bound: float = default_field("precision.double_bound")
+    noise_warn_fraction: float = default_field("precision.noise_warn_fraction")
     input_noise_rms_m: float = 0.0
     input_psd: tuple | None = None
     converters: tuple | str = ()
-    output_bits: int = 18
-    output_range_v: float = 3.8
+    output_bits: int = default_field("converter.bits")
+    output_range_v: float = default_field("converter.range_v")
     command_per_volt: float | None = None
-    band_hz: tuple = (0.0, 20.0)
+    band_hz: tuple = default_field("noise.band_hz")
 
     def __post_init__(self):
         _bits(self.input_bits, "input_bits")

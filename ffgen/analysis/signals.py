@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ffgen.defaults import defaults
 from ffgen.errors import DataFileError, EvaluationError
 from ffgen.files.columns import count_text_lines, npy_header, read_npy_columns, text_blocks
 from ffgen.files.limits import MiB, check_regular_file
@@ -99,7 +100,7 @@ def blwn(
     rms: float = 0.254e-3,
     duration_s: float = 60.0,
     seed: int = 0,
-    fs: float = 2000.0,
+    fs: float | None = None,
     taper_s: float | None = None,
 ):
     """Band-limited white noise that starts and ends at rest.
@@ -114,8 +115,8 @@ def blwn(
         Length in seconds; ``round(duration_s * fs)`` samples at ``t = i / fs``.
     seed : int
         Seed of :func:`numpy.random.default_rng` (the signal is reproducible).
-    fs : float
-        Sampling rate in Hz.
+    fs : float, optional
+        Sampling rate in Hz (default ``defaults["ffgen.fs"]``, 2000).
     taper_s : float, optional
         Ramp length at each end; default ``min(1 s, duration / 10)``.
 
@@ -130,6 +131,7 @@ def blwn(
     >>> len(x), abs(float(x[0])), round(float((x**2).mean() ** 0.5), 12)
     (10000, 0.0, 0.001)
     """
+    fs = defaults["ffgen.fs"] if fs is None else fs
     lo, hi = _band(band_hz)
     for name, value in (("rms", rms), ("duration", duration_s), ("fs", fs)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):

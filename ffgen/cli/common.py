@@ -9,13 +9,13 @@ import sys
 from fractions import Fraction
 
 from ffgen.analysis.input_noise import MAX_BITS, NoiseModel
-from ffgen.analysis.precision import PrecisionOptions
 from ffgen.config.described import (
     DescribedController,
     load_controller,
     load_spec,
     precision_options,
 )
+from ffgen.defaults import defaults
 from ffgen.derive.design import DISCRETIZATIONS, METHODS
 from ffgen.derive.sources import MAX_GIVEN
 from ffgen.errors import EvaluationError
@@ -34,8 +34,6 @@ __all__ = [
     "positive_float",
     "nonnegative_float",
 ]
-
-DEFAULT_NOISE = PrecisionOptions()  # the precision report's converter: 18 bits, +-3.8 V, m/V
 
 
 def positive_float(text: str) -> float:
@@ -138,20 +136,21 @@ def add_noise_arguments(parser, auto: bool = True) -> None:
         "--input-bits",
         type=_bits,
         metavar="N",
-        help=f"A/D bits of x, 1..{MAX_BITS} (default {DEFAULT_NOISE.input_bits})",
+        help=f"A/D bits of x, 1..{MAX_BITS} (default {defaults['converter.bits']})",
     )
     parser.add_argument(
         "--input-range",
         type=positive_float,
         metavar="V",
         dest="input_range_v",
-        help=f"A/D range +-V volts (default {DEFAULT_NOISE.input_range_v:g})",
+        help=f"A/D range +-V volts (default {defaults['converter.range_v']:g})",
     )
     parser.add_argument(
         "--metres-per-volt",
         type=positive_float,
         metavar="M",
-        help="converter scaling in m/V (default 0.1524/3.8: full scale = the paper's "
+        help=f"converter scaling in m/V (default {defaults['converter.stroke_m']:g}/"
+        f"{defaults['converter.range_v']:g}: full scale = the paper's "
         "+-152.4 mm stroke)",
     )
     parser.add_argument(
@@ -175,10 +174,13 @@ def add_noise_arguments(parser, auto: bool = True) -> None:
         type=positive_float,
         metavar="V",
         dest="output_range_v",
-        help=f"D/A range +-V volts (default {DEFAULT_NOISE.output_range_v:g})",
+        help=f"D/A range +-V volts (default {defaults['converter.range_v']:g})",
     )
     parser.add_argument(
-        "--output-bits", type=_bits, metavar="N", help="D/A bits, 1..32 (default 18)"
+        "--output-bits",
+        type=_bits,
+        metavar="N",
+        help=f"D/A bits, 1..{MAX_BITS} (default {defaults['converter.bits']})",
     )
     parser.add_argument(
         "--command-per-volt",
@@ -191,7 +193,9 @@ def add_noise_arguments(parser, auto: bool = True) -> None:
         type=band_pair,
         metavar="LO,HI",
         dest="band_hz",
-        help="band of the in-band model error in Hz (default 0,20)",
+        help="band of the in-band model error in Hz (default "
+        + ",".join(f"{f:g}" for f in defaults["noise.band_hz"])
+        + ")",
     )
     if auto:
         parser.add_argument(
@@ -301,7 +305,11 @@ def add_design_arguments(parser, model_required: bool = True) -> None:
         help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s such "
         "as '1.6e7/((s+151.7)*(s^2+250.4*s+1.061e5))', or a TOML design file",
     )
-    parser.add_argument("--fs", type=positive_float, help="sampling rate in Hz (default 2000)")
+    parser.add_argument(
+        "--fs",
+        type=positive_float,
+        help=f"sampling rate in Hz (default {defaults['ffgen.fs']:g})",
+    )
     parser.add_argument(
         "--method", choices=METHODS, help="how the improper inverse is made causal (default bdm)"
     )

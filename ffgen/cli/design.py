@@ -15,11 +15,10 @@ from ffgen.cli.common import (
     positive_float,
     spec_from_args,
 )
+from ffgen.defaults import defaults
 from ffgen.derive.sources import SourcedFeedforward
 from ffgen.errors import DesignError
 from ffgen.report.tables import coefficient_table, sources_table
-
-DEFAULT_BAND_HZ = 50.0
 
 
 def register(sub):
@@ -29,7 +28,8 @@ def register(sub):
         "--band",
         type=positive_float,
         metavar="HZ",
-        help="band for the error against the continuous inverse (default 50 Hz; with "
+        help="band for the error against the continuous inverse (default "
+        f"{defaults['evaluation.band_hz']:g} Hz; with "
         "--auto: the in-band error and the trajectory's band, default the plant's bandwidth)",
     )
     add_noise_arguments(p)
@@ -52,7 +52,7 @@ def run(args) -> int:
     ff = described.controller
     if isinstance(ff, SourcedFeedforward):
         return _run_sources(args, ff)
-    errors = ff.max_errors(args.band or DEFAULT_BAND_HZ)
+    errors = ff.max_errors(args.band or defaults["evaluation.band_hz"])
     precision = precision_report(ff, described.options)
     data = {}
     if args.format == "json":  # the closed forms are printed for the format that shows them
@@ -82,7 +82,7 @@ def run(args) -> int:
 
 def _run_sources(args, src) -> int:
     """A controller on x, x', ...: each input's taps and closed forms."""
-    errors = src.max_errors(args.band or DEFAULT_BAND_HZ)
+    errors = src.max_errors(args.band or defaults["evaluation.band_hz"])
     data = {}
     if args.format == "json":
         data = src.to_dict()

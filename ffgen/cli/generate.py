@@ -35,6 +35,7 @@ from ffgen.cli.common import (
 )
 from ffgen.config.described import codegen_options
 from ffgen.config.schema import CodegenTable
+from ffgen.defaults import defaults
 from ffgen.derive.naming import check_name
 from ffgen.derive.plant import as_plant
 from ffgen.errors import CodegenError
@@ -100,20 +101,23 @@ def register(sub):
         "--double-bound",
         type=positive_float,
         metavar="REL",
-        help="largest expected relative command error accepted in double (default 1e-6)",
+        help="largest expected relative command error accepted in double "
+        f"(default {defaults['precision.double_bound']:g})",
     )
     p.add_argument(
         "--input-magnitude",
         type=positive_float,
         metavar="M",
         dest="input_magnitude_m",
-        help="precision report: displacement magnitude in m (default 0.01)",
+        help="precision report: displacement magnitude in m "
+        f"(default {defaults['precision.input_magnitude_m']:g})",
     )
     p.add_argument(
         "--float-bound",
         type=positive_float,
         metavar="REL",
-        help="largest expected relative command error accepted in float (default 1e-4)",
+        help="largest expected relative command error accepted in float "
+        f"(default {defaults['precision.float_bound']:g})",
     )
     add_noise_arguments(p, auto=False)
     add_adaptive_arguments(p)

@@ -44,6 +44,7 @@ from ffgen.cli.common import (
     emit,
 )
 from ffgen.config.schema import BlwnTable, TrackTable
+from ffgen.defaults import defaults
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
 from ffgen.plotting import PlotOptions, adaptive_figure, save_figure
@@ -199,7 +200,7 @@ def run(args) -> int:
         progress=show_progress(args.format),
     )
     metrics = tracking_metrics(run_.desired, run_.measured, fs, fei_exponent=args.fei_exponent)
-    freq_band = args.band or band or 50.0
+    freq_band = args.band or band or defaults["evaluation.band_hz"]
     data = {
         "design": ff.name,
         "method": ff.method if use_ff else "none",

@@ -300,7 +300,8 @@ def load_controller(
     codegen_name = codegen_given.get("name", spec.codegen.name if spec.codegen else None)
     names = (changes.get("name"), codegen_name, fit_name if fitting else None, spec.name)
     name = next((n for n in names if n is not None), None)
-    changes["name"] = None if name is None else check_name(name)
+    # the designs check their own names; a [codegen] name is checked here, as generate did
+    changes["name"] = check_name(name) if name is codegen_name and name is not None else name
     spec = replace(spec, **changes)
     settings = _codegen_settings(spec.codegen, codegen_given)
     options = precision_options(settings)

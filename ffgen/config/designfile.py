@@ -9,7 +9,7 @@ other tables, typed, for the commands that read them.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from ffgen.config.loader import load_table
@@ -21,7 +21,7 @@ from ffgen.config.schema import (
     ReportTable,
     TrackTable,
 )
-from ffgen.defaults import defaults
+from ffgen.defaults import default_field
 from ffgen.derive.design import design
 from ffgen.derive.plant import Plant, as_plant
 from ffgen.derive.sources import design_sources
@@ -47,7 +47,7 @@ class DesignSpec:
     """
 
     plant: Plant
-    fs: float = field(default_factory=lambda: defaults["ffgen.fs"])
+    fs: float = default_field("ffgen.fs")
     method: str = "bdm"
     accuracy: int = 2
     discretization: str = "tustin"

@@ -21,6 +21,7 @@ from fractions import Fraction
 import sympy as sp
 
 from ffgen.checks import integer_in, positive_number
+from ffgen.defaults import defaults
 from ffgen.derive.closedform import finish_expr, finish_ring
 from ffgen.derive.discretize import discretize, tustin_constant
 from ffgen.derive.exact import decimal_fraction, to_float, to_rational
@@ -54,7 +55,7 @@ def _root_values(asc, prefix):
 
 def design(
     plant,
-    fs=2000.0,
+    fs=None,
     method: str = "bdm",
     accuracy: int = 2,
     discretization: str = "tustin",
@@ -71,8 +72,8 @@ def design(
     plant : Plant, str, scipy/python-control system or (num, den)
         G(s); coefficient lists in descending powers of s (see
         :func:`ffgen.derive.plant.as_plant`).
-    fs : float
-        Sampling rate in Hz.
+    fs : float, optional
+        Sampling rate in Hz (default ``defaults["ffgen.fs"]``, 2000).
     method : {"bdm", "cdm", "lowpass", "proper"}
         How the derivatives of the improper inverse are obtained: backward differences of
         order ``accuracy``; CDM with linear acceleration extrapolation (at most three
@@ -94,6 +95,7 @@ def design(
         ``b``, ``a`` in ascending powers of z^-1 with closed forms and exact values.
     """
     plant = as_plant(plant)
+    fs = defaults["ffgen.fs"] if fs is None else fs
     if name is not None:
         try:
             check_name(name)

@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from ffgen.controller import COMMAND_PORT, derivative_port
+from ffgen.defaults import defaults
 from ffgen.derive.plant import Plant
 from ffgen.errors import DesignError
 
@@ -143,8 +144,9 @@ class DiscreteFeedforward:
             [float(c) for c in self.target_num], [float(c) for c in self.target_den], f_hz
         )
 
-    def max_errors(self, band_hz: float = 50.0, points: int = 501) -> dict:
-        """Largest errors against the target over 0..``band_hz`` Hz (``points`` frequencies).
+    def max_errors(self, band_hz: float | None = None, points: int = 501) -> dict:
+        """Largest errors against the target over 0..``band_hz`` Hz (``points`` frequencies;
+        None: ``defaults["evaluation.band_hz"]``, 50 Hz).
 
         Keys: ``max_rel_error``, the complex relative error max |H/H_t - 1| (magnitude and
         phase together); ``max_mag_error``, the magnitude error max ||H/H_t| - 1|, and the
@@ -155,6 +157,7 @@ class DiscreteFeedforward:
         """
         import numpy as np  # lazy: import ffgen stays free of NumPy (0.12 s)
 
+        band_hz = defaults["evaluation.band_hz"] if band_hz is None else band_hz
         nyquist = self.fs / 2
         if not (isinstance(band_hz, (int, float)) and 0 < band_hz <= nyquist):
             raise DesignError(

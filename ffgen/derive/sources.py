@@ -36,6 +36,7 @@ import sympy as sp
 
 from ffgen.checks import integer_in, positive_number
 from ffgen.controller import COMMAND_PORT, derivative_port
+from ffgen.defaults import defaults
 from ffgen.derive.exact import ascending_rationals, to_float, to_rational
 from ffgen.derive.feedforward import DiscreteFeedforward, _jsonable
 from ffgen.derive.naming import check_name, default_design_name
@@ -146,12 +147,14 @@ class SourcedFeedforward:
             p.freqresp(f) * (2j * np.pi * f) ** k for k, p in zip(self.derivatives, self.parts)
         )
 
-    def max_errors(self, band_hz: float = 50.0, points: int = 501) -> dict:
-        """Largest relative error of :meth:`freqresp` against the plant's inverse."""
+    def max_errors(self, band_hz: float | None = None, points: int = 501) -> dict:
+        """Largest relative error of :meth:`freqresp` against the plant's inverse over
+        0..``band_hz`` Hz (None: ``defaults["evaluation.band_hz"]``, 50 Hz)."""
         import numpy as np  # lazy, see freqresp
 
         if self.plant is None:
             raise DesignError("this controller has no plant to compare with")
+        band_hz = defaults["evaluation.band_hz"] if band_hz is None else band_hz
         f = np.linspace(0.0, band_hz, points)
         ratio = self.freqresp(f) * self.plant.freqresp(f)
         return {"band_hz": band_hz, "max_rel_error": float(np.max(np.abs(ratio - 1)))}

@@ -49,6 +49,7 @@ import warnings
 import numpy as np
 
 from ffgen.checks import integer_in, positive_number
+from ffgen.defaults import defaults
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.naming import check_name
 from ffgen.errors import FFGenError, FFGenWarning, FitError
@@ -100,7 +101,7 @@ def _check_shape(taps, iir, rho, noise_gain_max) -> tuple[int, int, float | None
 
 def fit(
     plant=None,
-    fs: float = 2000.0,
+    fs: float | None = None,
     *,
     taps: int | None = None,
     iir=None,
@@ -126,8 +127,8 @@ def fit(
     ----------
     plant, plants, frf, band, grid, delay, zoh, dc, weights
         The target; see :func:`ffgen.fit.target.build_target`.
-    fs : float
-        Sampling rate in Hz.
+    fs : float, optional
+        Sampling rate in Hz (default ``defaults["ffgen.fs"]``, 2000).
     taps : int, optional
         Number of FIR taps b_0..b_{taps-1} (Eq. 36).
     iir : (int, int), optional
@@ -168,6 +169,7 @@ def fit(
             check_name(name)
         except FFGenError as exc:
             raise FitError(str(exc)) from None
+    fs = defaults["ffgen.fs"] if fs is None else fs
     fs = positive_number(fs, "fs", FitError)
     target = build_target(
         plant,
@@ -323,13 +325,13 @@ def _record(target, fs, b, a, objective, record, elapsed, rho, pole_radius, nois
     return info
 
 
-def fit_fir(plant=None, fs: float = 2000.0, taps: int = 5, **options) -> DiscreteFeedforward:
+def fit_fir(plant=None, fs: float | None = None, taps: int = 5, **options) -> DiscreteFeedforward:
     """FIR fit (Eq. 36); see :func:`fit`."""
     return fit(plant, fs, taps=taps, **options)
 
 
 def fit_iir(
-    plant=None, fs: float = 2000.0, nb: int = 2, na: int = 2, **options
+    plant=None, fs: float | None = None, nb: int = 2, na: int = 2, **options
 ) -> DiscreteFeedforward:
     """IIR fit (Eq. 37) with numerator order nb and denominator order na; see :func:`fit`."""
     return fit(plant, fs, iir=(nb, na), **options)

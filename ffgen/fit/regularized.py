@@ -41,6 +41,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ffgen.checks import integer_in, positive_number
+from ffgen.defaults import defaults
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.naming import check_name
 from ffgen.derive.sources import SourcedFeedforward
@@ -208,7 +209,7 @@ def _one_blas_thread(func):
 @_one_blas_thread
 def fit_regularized(
     plant=None,
-    fs: float = 2000.0,
+    fs: float | None = None,
     *,
     taps=8,
     derivatives=(0,),
@@ -235,8 +236,8 @@ def fit_regularized(
     plant, plants : Plant-like
         The plant, and further plants for a robust fit (``robust="mean"``: least squares over
         all; ``"minimax"``: reweighted toward the worst plant).
-    fs : float
-        Sampling rate in Hz.
+    fs : float, optional
+        Sampling rate in Hz (default ``defaults["ffgen.fs"]``, 2000).
     taps : int or sequence of int
         Taps per input (FIR numerator length; with ``poles``, numerator length).
     derivatives : sequence of int
@@ -280,6 +281,7 @@ def fit_regularized(
         Bad orders, band or noise description; a noise bound below what the DC gain needs;
         an out-of-band bound the taps cannot meet.
     """
+    fs = defaults["ffgen.fs"] if fs is None else fs
     fs = positive_number(fs, "fs", FitError)
     derivatives = tuple(integer_in(d, "input derivative", 0, 3, FitError) for d in derivatives)
     if not derivatives or list(derivatives) != sorted(set(derivatives)) or derivatives[0]:

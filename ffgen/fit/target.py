@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffgen.checks import frequency_band, integer_in, positive_number
+from ffgen.defaults import defaults
 from ffgen.derive.plant import Plant, as_plant
 from ffgen.errors import FitError
 from ffgen.files.frf import FrequencyResponse, read_frf_csv
@@ -41,8 +42,15 @@ MAX_GRID = 20000
 
 
 def default_band(fs: float) -> tuple[float, float]:
-    """0 to 50 Hz at 2 kHz, scaled with the sampling rate otherwise."""
-    return (0.0, 50.0 * fs / 2000.0)
+    """0 to ``defaults["fit.band_hz"]`` (50 Hz) at ``defaults["ffgen.fs"]`` (2 kHz), scaled
+    with the sampling rate otherwise.
+
+    Parameters
+    ----------
+    fs : float
+        Sampling rate in Hz.
+    """
+    return (0.0, defaults["fit.band_hz"] * fs / defaults["ffgen.fs"])
 
 
 @dataclass(frozen=True)
@@ -159,7 +167,7 @@ def _check_response(response, labels) -> None:
 # -- the target ------------------------------------------------------------------------------
 def build_target(
     plant=None,
-    fs: float = 2000.0,
+    fs: float | None = None,
     *,
     plants=None,
     frf=None,
@@ -177,8 +185,8 @@ def build_target(
     plant : Plant-like or None
         Nominal plant model (first of the robust set; with ``frf`` only the recorded model and
         the DC gain when the FRF has no 0 Hz point).
-    fs : float
-        Sampling rate in Hz.
+    fs : float, optional
+        Sampling rate in Hz (default ``defaults["ffgen.fs"]``, 2000).
     plants : sequence of Plant-like, optional
         Further plants for a robust fit (the set is ``plant`` followed by these).
     frf : FrequencyResponse or path, optional
@@ -208,6 +216,7 @@ def build_target(
         Bad fs, band, grid, delay, DC request or weights; nothing to fit; a response that is
         not finite or zero on the band.
     """
+    fs = defaults["ffgen.fs"] if fs is None else fs
     fs = positive_number(fs, "fs", FitError)
     lo, hi = default_band(fs) if band is None else frequency_band(band, fs / 2, FitError)
     if not (isinstance(delay, (int, float)) and math.isfinite(delay) and delay >= 0):

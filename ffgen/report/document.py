@@ -42,6 +42,7 @@ from threadpoolctl import threadpool_limits
 
 from ffgen.analysis.freqeval import evaluate_design, plot_controllers, plot_loops
 from ffgen.analysis.signals import check_length
+from ffgen.defaults import defaults
 from ffgen.derive.design import design
 from ffgen.derive.feedforward import DiscreteFeedforward
 from ffgen.derive.plant import Plant
@@ -246,7 +247,7 @@ def _build(
             continue
         if all(ff.b != other.b or ff.a != other.a for other in ffs):
             ffs.append(ff)
-    band = min(50.0, fs / 4)
+    band = min(defaults["evaluation.band_hz"], fs / 4)
     md += ["## Frequency domain", ""]
     with_target = [ff for ff in ffs if ff.target_num is not None]
     if with_target:

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
+from ffgen.defaults import default_field
 from ffgen.derive.design import design
 from ffgen.derive.plant import Plant
 from ffgen.errors import FFGenError
@@ -116,7 +117,7 @@ class TableSettings:
         Discretization of the stencil designs.
     """
 
-    fs: float = 2000.0
+    fs: float = default_field("ffgen.fs")
     bands: tuple = BANDS
     rms_m: float = DEFAULT_RMS_M
     seconds: float = DEFAULT_SECONDS

@@ -42,6 +42,7 @@ from ffgen.analysis.input_noise import (
 )
 from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.selection import bdm_candidates, fit_candidate, source_candidates
+from ffgen.defaults import defaults
 from ffgen.errors import FFGenError, RTHSError
 from ffgen.rths import controllers as ctl
 from ffgen.rths.linear import (
@@ -85,7 +86,7 @@ BINS = 8192
 def loop_noise_model(frame, noise: bool = True, quantization: bool = True) -> NoiseModel:
     """The benchmark loop's converters and noises on x, x', x'' and the D/A."""
     adc = (
-        Converter(bits=18, full_scale=FULL_SCALE, interval=1.0 / STEPS_PER_UNIT)
+        Converter(defaults["converter.bits"], FULL_SCALE, 1.0 / STEPS_PER_UNIT)
         if quantization
         else None
     )

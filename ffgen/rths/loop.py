@@ -16,14 +16,17 @@ import math
 
 import numpy as np
 
+from ffgen.defaults import defaults
 from ffgen.rths.glue import python_step
 from ffgen.rths.native import load
 
 __all__ = ["Converters", "run_python", "run_loop", "CODES"]
 
 CODES = ("c", "python")
-FULL_SCALE = 3.8
-STEPS_PER_UNIT = 262144.0  # 2^18
+# the benchmark's converters as kernel.c is compiled with them (RTHS_FULL_SCALE,
+# RTHS_STEPS_PER_UNIT); tests/test_defaults.py checks that the two agree
+FULL_SCALE = defaults["converter.range_v"]
+STEPS_PER_UNIT = 2.0 ** defaults["converter.bits"]  # 2^18
 
 
 class Converters:
