@@ -12,8 +12,8 @@ from scipy import signal
 from ffgen import progress as progress_module
 from ffgen.analysis.signals import blwn
 from ffgen.cli import main
+from ffgen.cli.report import write_design_report  # was in ffgen.config.report_table
 from ffgen.config.designfile import load_design_file
-from ffgen.config.report_table import write_design_report
 from ffgen.derive.plant import Plant
 from ffgen.errors import DesignFileError, EvaluationError
 from ffgen.progress import progress, show_progress

@@ -61,9 +61,8 @@ def register(sub):
 
 
 def run(args) -> int:
-    spec = _spec(args.design)
-    result = write_report(
-        None if spec is None else report_setup(spec),
+    result = write_design_report(
+        _spec(args.design),
         args.out,
         force=args.force,
         seconds=args.seconds,
@@ -84,3 +83,27 @@ def run(args) -> int:
 
 def _spec(design):
     return None if design is None else load_spec(design)
+
+
+def write_design_report(spec, out_dir, **options) -> dict:
+    """:func:`ffgen.report.document.write_report` of a DesignSpec (None: the paper's setting).
+
+    Parameters
+    ----------
+    spec : DesignSpec or None
+        The design file's settings (its controller and ``[report]`` table), or None.
+    out_dir : str or Path
+        The report folder.
+    **options
+        ``force``, ``seconds``, ``plots``, ``progress`` of
+        :func:`ffgen.report.document.write_report`.
+
+    Raises
+    ------
+    DesignFileError
+        A bad ``[report]`` table (nothing is written).
+    EvaluationError
+        See :func:`ffgen.report.document.write_report`.
+    """
+    setup = None if spec is None else report_setup(spec)
+    return write_report(setup, out_dir, **options)

@@ -17,8 +17,8 @@
 :func:`settings_from_spec` turns a :class:`~ffgen.config.designfile.DesignSpec` and this table
 into the plain arguments of the report (conditions, design model,
 :class:`~ffgen.report.virtual_table3.TableSettings`); :func:`report_setup` adds the design into a
-:class:`~ffgen.report.document.ReportSetup`, and :func:`write_design_report` writes the report
-of a spec (None: the paper's setting).
+:class:`~ffgen.report.document.ReportSetup`. Writing the report is the report layer's
+(:func:`ffgen.report.document.write_report`; ``ffgen report``: :mod:`ffgen.cli.report`).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from ffgen.config.described import load_controller
 from ffgen.config.schema import LqgTable, ReportTable
 from ffgen.derive.plant import as_plant
 from ffgen.errors import DesignFileError, EvaluationError, FFGenError
-from ffgen.report.document import ReportSetup, write_report
+from ffgen.report.document import ReportSetup
 from ffgen.report.virtual_table3 import (
     DEFAULT_PULSE,
     DEFAULT_RMS_M,
@@ -41,7 +41,7 @@ from ffgen.report.virtual_table3 import (
     TableSettings,
 )
 
-__all__ = ["settings_from_spec", "report_setup", "write_design_report"]
+__all__ = ["settings_from_spec", "report_setup"]
 
 
 def _positive(value, key, default, positive=True) -> float:
@@ -125,19 +125,3 @@ def report_setup(spec) -> ReportSetup:
     conditions, model, settings = settings_from_spec(spec)
     ctrl = load_controller(spec).controller  # the fit of a [fit] table, as generate emits
     return ReportSetup(ctrl, model, tuple(conditions), settings, spec.name or model.name)
-
-
-def write_design_report(
-    spec, out_dir, *, force: bool = False, seconds: float | None = None
-) -> dict:
-    """:func:`ffgen.report.document.write_report` of a DesignSpec (None: the paper's setting).
-
-    Raises
-    ------
-    DesignFileError
-        A bad ``[report]`` table (nothing is written).
-    EvaluationError
-        See :func:`ffgen.report.document.write_report`.
-    """
-    setup = None if spec is None else report_setup(spec)
-    return write_report(setup, out_dir, force=force, seconds=seconds)
