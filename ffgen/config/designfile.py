@@ -120,7 +120,24 @@ def _read_toml(path: Path) -> dict:
 
 
 def plant_from_table(table: str | PlantTable, path, name: str = "plant", depth: int = 0) -> Plant:
-    """The plant of a (loaded) ``[plant]`` table of the design file ``path``."""
+    """The plant of a (loaded) ``[plant]`` table of the design file ``path``.
+
+    Parameters
+    ----------
+    table : str or PlantTable
+        A model string (built-in name or expression in s) or the loaded table.
+    path : str or Path
+        The design file (for messages; a ``file`` entry is already resolved against it).
+    name : str
+        The plant's name when the table gives none.
+    depth : int
+        How many ``file`` references led here (more than 4 are refused).
+
+    Raises
+    ------
+    DesignFileError
+        Not exactly one of the plant forms, or ``file`` references nested too deeply.
+    """
     if isinstance(table, str):
         return as_plant(table)
     given = tuple(
@@ -159,7 +176,22 @@ def plant_from_table(table: str | PlantTable, path, name: str = "plant", depth: 
 
 
 def load_design_file(path) -> DesignSpec:
-    """Read and check a TOML design file (every table, strictly)."""
+    """Read and check a TOML design file (every table, strictly).
+
+    The settings are the file's; which controller they describe (with ``[fit]``,
+    ``[codegen]`` and the command line's overrides) is
+    :func:`ffgen.config.described.load_controller`'s to decide.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML design file (at most :data:`MAX_DESIGN_FILE_BYTES`).
+
+    Raises
+    ------
+    DesignFileError
+        A file that cannot be read, an unknown key, a value of the wrong type, no ``[plant]``.
+    """
     path = Path(path)
     data = _read_toml(path)
     if "plant" not in data:

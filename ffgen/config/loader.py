@@ -21,7 +21,17 @@ _PLURALS = {bool: "booleans", int: "integers", float: "numbers", str: "strings"}
 
 
 def where(path, table: str, key: str | None = None) -> str:
-    """``design.toml: [fit] taps`` — the place a message is about."""
+    """``design.toml: [fit] taps`` — the place a message is about.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    table : str
+        Dotted name of the table (``""``: the top level).
+    key : str, optional
+        The key inside the table.
+    """
     place = f"[{table}]" if table else ""
     if key is not None:
         place = f"{place} {key}".strip()
@@ -31,8 +41,22 @@ def where(path, table: str, key: str | None = None) -> str:
 def load_table(cls, data, path, table: str = ""):
     """An instance of the dataclass ``cls`` from the TOML table ``data``.
 
-    ``path`` is the design file (for messages and for resolving file names), ``table`` the
-    dotted name of the table (``""`` for the top level).
+    Parameters
+    ----------
+    cls : type
+        A dataclass of :mod:`ffgen.config.schema`: its annotations are the schema.
+    data : dict
+        The parsed TOML table.
+    path : str or Path
+        The design file (for messages and for resolving file names).
+    table : str
+        Dotted name of the table (``""`` for the top level).
+
+    Raises
+    ------
+    DesignFileError
+        An unknown key (the closest valid one suggested), a missing key, a value of the
+        wrong type.
     """
     if not isinstance(data, dict):
         raise DesignFileError(f"{where(path, table)} must be a table")

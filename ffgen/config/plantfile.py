@@ -27,7 +27,13 @@ def _toml_value(value) -> str:
 def plant_toml(result) -> str:
     """The plant TOML of an IdentificationResult: a ``[plant]`` table (name, source, num, den;
     descending powers of s) that ``[plant] file = "..."`` in a design file reads, plus an
-    ``[identification]`` table recording how it was made."""
+    ``[identification]`` table recording how it was made.
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        What :func:`ffgen.identify.identify` returned.
+    """
     d = result.to_dict()
     plant = [
         ("name", result.plant.name),

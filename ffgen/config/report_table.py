@@ -56,6 +56,11 @@ def settings_from_spec(spec):
     The loader has checked keys and types (:class:`~ffgen.config.schema.ReportTable`); this
     checks ranges and what needs the plants.
 
+    Parameters
+    ----------
+    spec : DesignSpec
+        The design file's settings.
+
     Raises
     ------
     DesignFileError
@@ -120,8 +125,15 @@ def settings_from_spec(spec):
 
 
 def report_setup(spec) -> ReportSetup:
-    """The :class:`~ffgen.report.document.ReportSetup` of a DesignSpec: its design, and the
-    conditions and settings of its ``[report]`` table (:func:`settings_from_spec`)."""
+    """The :class:`~ffgen.report.document.ReportSetup` of a DesignSpec: the controller the file
+    describes (:func:`~ffgen.config.described.load_controller`), and the conditions and settings
+    of its ``[report]`` table (:func:`settings_from_spec`).
+
+    Parameters
+    ----------
+    spec : DesignSpec
+        The design file's settings.
+    """
     conditions, model, settings = settings_from_spec(spec)
     ctrl = load_controller(spec).controller  # the fit of a [fit] table, as generate emits
     return ReportSetup(ctrl, model, tuple(conditions), settings, spec.name or model.name)

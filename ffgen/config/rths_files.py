@@ -46,7 +46,18 @@ def _load(cls, path: Path, what: str):
 
 
 def read_frame(path) -> Frame:
-    """The frame of a TOML frame file."""
+    """The frame of a TOML frame file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A frame file (:class:`~ffgen.config.schema.FrameFile`).
+
+    Raises
+    ------
+    RTHSError
+        A file that does not fit the schema, or matrices that are not 3 x 3.
+    """
     path = Path(path)
     table = _load(FrameFile, path, "frame file")
     try:
@@ -59,12 +70,29 @@ def read_frame(path) -> Frame:
 
 
 def is_external_file(path) -> bool:
-    """Whether a TOML file is a controller file (top-level ``b``), not a design file."""
+    """Whether a TOML file is a controller file (top-level ``b``), not a design file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML file.
+    """
     return "b" in read_toml(Path(path), "controller file", RTHSError)
 
 
 def read_external(path) -> DiscreteFeedforward:
-    """The controller of a controller file, as a DiscreteFeedforward (method "external")."""
+    """The controller of a controller file, as a DiscreteFeedforward (method "external").
+
+    Parameters
+    ----------
+    path : str or Path
+        A controller file (:class:`~ffgen.config.schema.ControllerFile`).
+
+    Raises
+    ------
+    RTHSError
+        A file that does not fit the schema, or a controller the loop cannot run.
+    """
     path = Path(path)
     table = _load(ControllerFile, path, "controller file")
     stem = re.sub(r"\W", "_", path.stem)
