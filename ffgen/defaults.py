@@ -54,6 +54,12 @@ _TABLE = {
         "upper edge in Hz of a fit's default band at the rate ffgen.fs, scaled with fs",
     ),
     "noise.band_hz": ((0.0, 20.0), "band (low, high) in Hz of the in-band model error"),
+    "reference.band_hz": ((0.0, 5.0), "band (low, high) in Hz of the default BLWN reference"),
+    "reference.rms_m": (
+        0.254e-3,
+        "RMS in m of the default BLWN reference (the paper's identification RMS, 0.254 mm)",
+    ),
+    "reference.seconds": (60.0, "length in s of the default BLWN reference of ffgen track"),
     "precision.input_magnitude_m": (0.01, "displacement magnitude of the precision report, m"),
     "precision.double_bound": (
         1e-6,

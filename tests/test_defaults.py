@@ -24,6 +24,7 @@ from ffgen.defaults import (
 from ffgen.derive.design import design
 from ffgen.derive.plant import Plant
 from ffgen.derive.sources import design_sources
+from ffgen.errors import EvaluationError
 from ffgen.fit import fit
 from ffgen.fit.target import default_band
 from ffgen.report.virtual_table3 import TableSettings
@@ -82,6 +83,18 @@ def test_the_sampling_rate_is_read_when_called():
         # the fit band is 50 Hz at the table's rate, scaled with fs
         assert default_band(4000.0) == (0.0, 50.0) and default_band(2000.0) == (0.0, 25.0)
     assert design(plant).fs == 2000.0 and default_band(2000.0) == (0.0, 50.0)
+
+
+def test_the_reference_is_read_when_called():
+    with use_defaults({"reference.seconds": 2.0, "reference.rms_m": 1e-3}):
+        x = blwn(fs=1000.0)
+    assert len(x) == 2000 and np.sqrt(np.mean(x**2)) == pytest.approx(1e-3, rel=1e-12)
+    with (
+        use_defaults({"reference.band_hz": (0.0, 400.0)}),
+        pytest.raises(EvaluationError, match="Nyquist"),
+    ):
+        blwn(fs=500.0)  # a 400 Hz band is above Nyquist at 500 Hz: the table's band is used
+    assert len(blwn(fs=100.0)) == 6000  # 60 s
 
 
 def test_the_command_line_reads_the_table(capsys):

@@ -48,8 +48,13 @@ __all__ = [
 ]
 
 #: Default BLWN of ``ffgen track``: 0-5 Hz, 0.254 mm RMS (the paper's identification RMS),
-#: 60 s, seed 0.
-DEFAULT_BLWN = ((0.0, 5.0), 0.254e-3, 60.0, 0)
+#: 60 s, seed 0 (the ``reference.*`` entries of :data:`ffgen.defaults.defaults` at import).
+DEFAULT_BLWN = (
+    defaults["reference.band_hz"],
+    defaults["reference.rms_m"],
+    defaults["reference.seconds"],
+    0,
+)
 #: Shortest reference accepted (the metrics need a few cycles of data).
 MIN_SAMPLES = 16
 #: Longest record ffgen simulates: 5e7 samples (almost 7 hours at 2 kHz). A track of that
@@ -96,9 +101,9 @@ def _taper_in_place(x, fs, seconds, ends):
 
 
 def blwn(
-    band_hz=(0.0, 5.0),
-    rms: float = 0.254e-3,
-    duration_s: float = 60.0,
+    band_hz=None,
+    rms: float | None = None,
+    duration_s: float | None = None,
     seed: int = 0,
     fs: float | None = None,
     taper_s: float | None = None,
@@ -107,12 +112,15 @@ def blwn(
 
     Parameters
     ----------
-    band_hz : (float, float) or float
-        Pass band in Hz (a single number means 0..band). The DC bin is never included.
-    rms : float
-        RMS of the returned signal in metres (after tapering; exact).
-    duration_s : float
-        Length in seconds; ``round(duration_s * fs)`` samples at ``t = i / fs``.
+    band_hz : (float, float) or float, optional
+        Pass band in Hz (a single number means 0..band; default
+        ``defaults["reference.band_hz"]``, 0-5 Hz). The DC bin is never included.
+    rms : float, optional
+        RMS of the returned signal in metres (after tapering; exact; default
+        ``defaults["reference.rms_m"]``, 0.254 mm).
+    duration_s : float, optional
+        Length in seconds; ``round(duration_s * fs)`` samples at ``t = i / fs`` (default
+        ``defaults["reference.seconds"]``, 60 s).
     seed : int
         Seed of :func:`numpy.random.default_rng` (the signal is reproducible).
     fs : float, optional
@@ -132,6 +140,9 @@ def blwn(
     (10000, 0.0, 0.001)
     """
     fs = defaults["ffgen.fs"] if fs is None else fs
+    band_hz = defaults["reference.band_hz"] if band_hz is None else band_hz
+    rms = defaults["reference.rms_m"] if rms is None else rms
+    duration_s = defaults["reference.seconds"] if duration_s is None else duration_s
     lo, hi = _band(band_hz)
     for name, value in (("rms", rms), ("duration", duration_s), ("fs", fs)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):

@@ -25,7 +25,6 @@ from ffgen.analysis.metrics import (
 )
 from ffgen.analysis.plant_sampling import sampled_freqresp
 from ffgen.analysis.signals import (
-    DEFAULT_BLWN,
     blwn,
     read_reference,
     rest_problem,
@@ -74,8 +73,10 @@ def register(sub):
     src.add_argument(
         "--blwn",
         metavar="BAND,RMS,SECONDS,SEED",
-        help="band-limited white noise, e.g. 0-5,0.000254,60,0 (band in Hz, RMS in "
-        "m; default 0-5 Hz, 0.254 mm, 60 s, seed 0)",
+        help="band-limited white noise, e.g. 0-5,0.000254,60,0 (band in Hz, RMS in m; default "
+        + "-".join(f"{f:g}" for f in defaults["reference.band_hz"])
+        + f" Hz, {1e3 * defaults['reference.rms_m']:g} mm, "
+        f"{defaults['reference.seconds']:g} s, seed 0)",
     )
     p.add_argument(
         "--hold",
@@ -278,8 +279,14 @@ def _pulse(text, table, fs):
     return check_pulse(pulse, fs)
 
 
+def _default_blwn():
+    """(band, RMS, seconds, seed 0) of the default BLWN, from the defaults table."""
+    band = tuple(defaults["reference.band_hz"])
+    return band, defaults["reference.rms_m"], defaults["reference.seconds"], 0
+
+
 def _parse_blwn(text):
-    (lo, hi), rms, seconds, seed = DEFAULT_BLWN
+    (lo, hi), rms, seconds, seed = _default_blwn()
     if text is None:
         return (lo, hi), rms, seconds, seed
     parts = [s.strip() for s in str(text).split(",")]
@@ -309,7 +316,7 @@ def _parse_blwn(text):
 def _blwn_from_table(table: str | BlwnTable):
     if isinstance(table, str):
         return _parse_blwn(table)
-    (lo, hi), rms, seconds, seed = DEFAULT_BLWN
+    (lo, hi), rms, seconds, seed = _default_blwn()
     if table.band is not None:
         band = (0.0, table.band) if isinstance(table.band, float) else table.band
         if len(band) != 2:

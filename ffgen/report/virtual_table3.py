@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
-from ffgen.defaults import default_field
+from ffgen.defaults import default_field, defaults
 from ffgen.derive.design import design
 from ffgen.derive.plant import Plant
 from ffgen.errors import FFGenError
@@ -57,7 +57,7 @@ __all__ = [
 BANDS = ((0.0, 5.0), (0.0, 15.0))
 # The paper gives no RMS for the tracking records; 0.254 mm is its identification RMS. In a
 # linear noise-free simulation the RMS error in percent does not depend on the amplitude.
-DEFAULT_RMS_M = 0.254e-3
+DEFAULT_RMS_M = defaults["reference.rms_m"]
 DEFAULT_SECONDS = 30.0  # 15 periods of the 0.5 Hz pulse
 DEFAULT_SEED = 0
 DEFAULT_PULSE = (0.5, 0.5)  # Hz, duty (Table 3)
