@@ -264,7 +264,8 @@ def load_controller(
     ----------
     source : str, os.PathLike or DesignSpec
         A TOML design file, a built-in plant name or expression in s, or loaded settings
-        (:func:`load_spec`).
+        (:func:`load_spec`; read as loaded from the file, so pass the loaded spec, not a
+        :attr:`DescribedController.spec`, whose name is already decided).
     design : dict, optional
         Design settings (fields of :class:`~ffgen.config.designfile.DesignSpec`: ``fs``,
         ``method``, ``accuracy``, ``discretization``, ``prewarp_hz``, ``zpetc``,

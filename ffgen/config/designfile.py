@@ -65,6 +65,7 @@ class DesignSpec:
     path: str | None = None
 
     def design_kwargs(self) -> dict:
+        """The keyword arguments of :func:`ffgen.derive.design.design` these settings give."""
         return dict(
             fs=self.fs,
             method=self.method,
