@@ -6,14 +6,17 @@ import argparse
 import json
 import math
 import sys
-from dataclasses import replace
 from fractions import Fraction
 
 from ffgen.analysis.input_noise import MAX_BITS, NoiseModel
-from ffgen.analysis.precision import PrecisionOptions
-from ffgen.config.designfile import DesignSpec, load_design_file
+from ffgen.config.described import (
+    DescribedController,
+    load_controller,
+    load_spec,
+    precision_options,
+)
+from ffgen.defaults import defaults
 from ffgen.derive.design import DISCRETIZATIONS, METHODS
-from ffgen.derive.plant import as_plant
 from ffgen.derive.sources import MAX_GIVEN
 from ffgen.errors import EvaluationError
 
@@ -23,13 +26,14 @@ __all__ = [
     "add_noise_arguments",
     "noise_model_from_args",
     "spec_from_args",
+    "design_overrides",
+    "described_from_args",
+    "precision_options",
     "add_format_argument",
     "emit",
     "positive_float",
     "nonnegative_float",
 ]
-
-DEFAULT_NOISE = PrecisionOptions()  # the precision report's converter: 18 bits, +-3.8 V, m/V
 
 
 def positive_float(text: str) -> float:
@@ -132,20 +136,21 @@ def add_noise_arguments(parser, auto: bool = True) -> None:
         "--input-bits",
         type=_bits,
         metavar="N",
-        help=f"A/D bits of x, 1..{MAX_BITS} (default {DEFAULT_NOISE.input_bits})",
+        help=f"A/D bits of x, 1..{MAX_BITS} (default {defaults['converter.bits']})",
     )
     parser.add_argument(
         "--input-range",
         type=positive_float,
         metavar="V",
         dest="input_range_v",
-        help=f"A/D range +-V volts (default {DEFAULT_NOISE.input_range_v:g})",
+        help=f"A/D range +-V volts (default {defaults['converter.range_v']:g})",
     )
     parser.add_argument(
         "--metres-per-volt",
         type=positive_float,
         metavar="M",
-        help="converter scaling in m/V (default 0.1524/3.8: full scale = the paper's "
+        help=f"converter scaling in m/V (default {defaults['converter.stroke_m']:g}/"
+        f"{defaults['converter.range_v']:g}: full scale = the paper's "
         "+-152.4 mm stroke)",
     )
     parser.add_argument(
@@ -169,10 +174,13 @@ def add_noise_arguments(parser, auto: bool = True) -> None:
         type=positive_float,
         metavar="V",
         dest="output_range_v",
-        help=f"D/A range +-V volts (default {DEFAULT_NOISE.output_range_v:g})",
+        help=f"D/A range +-V volts (default {defaults['converter.range_v']:g})",
     )
     parser.add_argument(
-        "--output-bits", type=_bits, metavar="N", help="D/A bits, 1..32 (default 18)"
+        "--output-bits",
+        type=_bits,
+        metavar="N",
+        help=f"D/A bits, 1..{MAX_BITS} (default {defaults['converter.bits']})",
     )
     parser.add_argument(
         "--command-per-volt",
@@ -185,7 +193,9 @@ def add_noise_arguments(parser, auto: bool = True) -> None:
         type=band_pair,
         metavar="LO,HI",
         dest="band_hz",
-        help="band of the in-band model error in Hz (default 0,20)",
+        help="band of the in-band model error in Hz (default "
+        + ",".join(f"{f:g}" for f in defaults["noise.band_hz"])
+        + ")",
     )
     if auto:
         parser.add_argument(
@@ -220,26 +230,6 @@ def noise_settings(args) -> dict:
         if len(listed) > 1:
             given["derivative_noise_rms"] = tuple(listed[1:])
     return given
-
-
-def precision_options(settings: dict) -> PrecisionOptions:
-    """PrecisionOptions of :func:`noise_settings` (merged with a [codegen] table's): the
-    additive noise of x', x'', ... joins an A/D like x's unless ``--converter`` names them."""
-    settings = dict(settings)
-    extra = settings.pop("derivative_noise_rms", ())
-    options = PrecisionOptions(**settings)
-    if not extra:
-        return options
-    named = {e[0] for e in options.converters}
-    clash = [k for k in range(1, len(extra) + 1) if k in named]
-    if clash:
-        raise EvaluationError(
-            f"the noise of input d{clash[0]} is given twice (--converter and "
-            "--input-noise-rms): give it in one place"
-        )
-    x_range = options.input_range_v * options.metres_per_volt
-    entries = tuple((k, options.input_bits, x_range, rms) for k, rms in enumerate(extra, 1))
-    return replace(options, converters=options.converters + entries)
 
 
 def noise_model_from_args(args, fs: float, given: int | None = None) -> NoiseModel:
@@ -290,8 +280,8 @@ def auto_conflicts(
 
 def controller_lines(ctrl) -> list:
     """A controller's taps, one line per input (x, x', ...), for the text output."""
-    parts = getattr(ctrl, "parts", None)
-    if parts is None:
+    parts = ctrl.parts
+    if len(parts) == 1 and parts[0] is ctrl:  # one filter on x: it is its own one part
         return [
             f"{ctrl.name}: method {ctrl.method}, fs = {ctrl.fs:g} Hz",
             "b (ascending powers of z^-1) = [" + ", ".join(repr(v) for v in ctrl.b) + "]",
@@ -315,7 +305,11 @@ def add_design_arguments(parser, model_required: bool = True) -> None:
         help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s such "
         "as '1.6e7/((s+151.7)*(s^2+250.4*s+1.061e5))', or a TOML design file",
     )
-    parser.add_argument("--fs", type=positive_float, help="sampling rate in Hz (default 2000)")
+    parser.add_argument(
+        "--fs",
+        type=positive_float,
+        help=f"sampling rate in Hz (default {defaults['ffgen.fs']:g})",
+    )
     parser.add_argument(
         "--method", choices=METHODS, help="how the improper inverse is made causal (default bdm)"
     )
@@ -343,34 +337,55 @@ def add_design_arguments(parser, model_required: bool = True) -> None:
     add_source_arguments(parser)
 
 
-def load_model_or_file(model: str) -> DesignSpec:
-    """The settings of MODEL: a TOML design file (``*.toml``), or a plant with the defaults."""
-    if model.endswith(".toml"):
-        return load_design_file(model)
-    return DesignSpec(plant=as_plant(model))
+load_model_or_file = load_spec  # the settings of MODEL (a design file, or a plant)
+
+
+def design_overrides(args) -> dict:
+    """The design options given on the command line, as DesignSpec fields (None: not given).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options of :func:`add_design_arguments` (missing ones count as not given).
+    """
+    keys = dict(
+        fs="fs",
+        method="method",
+        accuracy="accuracy",
+        discretization="discretization",
+        prewarp_hz="prewarp",
+        zpetc="zpetc",
+        lowpass_order="lowpass_order",
+        lowpass_cutoff_hz="lowpass_cutoff",
+        name="name",
+        given="given",
+        lead="lead",
+    )
+    return {field: getattr(args, option, None) for field, option in keys.items()}
+
+
+def described_from_args(args, **options) -> DescribedController:
+    """The controller MODEL (name, expression or TOML file) describes, with the options given.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``args.model`` and the options of :func:`add_design_arguments`.
+    **options
+        ``fit`` and ``codegen`` overrides of :func:`ffgen.config.described.load_controller`.
+    """
+    return load_controller(args.model, design=design_overrides(args), **options)
 
 
 def spec_from_args(args):
-    """A DesignSpec from MODEL (name, expression or TOML file) and the options given."""
-    spec = load_model_or_file(args.model)
-    overrides = {
-        k: v
-        for k, v in dict(
-            fs=args.fs,
-            method=args.method,
-            accuracy=args.accuracy,
-            discretization=args.discretization,
-            prewarp_hz=args.prewarp,
-            zpetc=args.zpetc,
-            lowpass_order=args.lowpass_order,
-            lowpass_cutoff_hz=args.lowpass_cutoff,
-            name=args.name,
-            given=getattr(args, "given", None),
-            lead=getattr(args, "lead", None),
-        ).items()
-        if v is not None
-    }
-    return replace(spec, **overrides)
+    """A DesignSpec from MODEL (name, expression or TOML file) and the options given.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``args.model`` and the options of :func:`add_design_arguments`.
+    """
+    return described_from_args(args).spec
 
 
 def add_format_argument(parser, choices=("text", "json")) -> None:

@@ -8,17 +8,16 @@ from ffgen.cli.common import (
     add_noise_arguments,
     auto_conflicts,
     controller_lines,
+    described_from_args,
     emit,
     noise_model_from_args,
     noise_settings,
     positive_float,
-    precision_options,
     spec_from_args,
 )
+from ffgen.defaults import defaults
 from ffgen.errors import DesignError
 from ffgen.report.tables import coefficient_table, sources_table
-
-DEFAULT_BAND_HZ = 50.0
 
 
 def register(sub):
@@ -28,7 +27,8 @@ def register(sub):
         "--band",
         type=positive_float,
         metavar="HZ",
-        help="band for the error against the continuous inverse (default 50 Hz; with "
+        help="band for the error against the continuous inverse (default "
+        f"{defaults['evaluation.band_hz']:g} Hz; with "
         "--auto: the in-band error and the trajectory's band, default the plant's bandwidth)",
     )
     add_noise_arguments(p)
@@ -43,16 +43,16 @@ def register(sub):
 
 
 def run(args) -> int:
-    spec = spec_from_args(args)
     if args.auto:
-        return run_auto(args, spec)
+        return run_auto(args, spec_from_args(args))
     auto_conflicts(args, auto=False, noise_needs_auto=False)
-    ff = spec.design()
+    # the controller generate writes: [fit], [codegen] name and options included
+    described = described_from_args(args, codegen=noise_settings(args))
+    ff = described.controller
     if ff.kind == "sourced":
         return _run_sources(args, ff)
-    errors = ff.max_errors(args.band or DEFAULT_BAND_HZ)
-    given = noise_settings(args)  # noise options given: the report predicts the noise too
-    precision = precision_report(ff, precision_options(given) if given else None)
+    errors = ff.max_errors(args.band or defaults["evaluation.band_hz"])
+    precision = precision_report(ff, described.options)
     data = {}
     if args.format == "json":  # the closed forms are printed for the format that shows them
         data = ff.to_dict()
@@ -73,14 +73,15 @@ def run(args) -> int:
         f"largest phase error {errors['max_phase_error_deg']:.4g} deg",
         "",
     ]
-    lines += precision.lines(noise=args.noise or bool(given))
+    # noise options given (here or in [codegen]): the report predicts the noise too
+    lines += precision.lines(noise=args.noise or described.noise_given)
     emit(data, "\n".join(lines), args.format)
     return 0
 
 
 def _run_sources(args, src) -> int:
     """A controller on x, x', ...: each input's taps and closed forms."""
-    errors = src.max_errors(args.band or DEFAULT_BAND_HZ)
+    errors = src.max_errors(args.band or defaults["evaluation.band_hz"])
     data = {}
     if args.format == "json":
         data = src.to_dict()

@@ -4,9 +4,9 @@ virtual Table 3 (see ffgen.report and docs/lqg-report.md)."""
 from ffgen.cli.common import (
     add_format_argument,
     emit,
-    load_model_or_file,
     positive_float,
 )
+from ffgen.config.described import load_spec
 from ffgen.config.report_table import report_setup
 from ffgen.plotting import PLOT_FORMATS, PLOT_STYLES, PlotOptions
 from ffgen.progress import show_progress
@@ -61,9 +61,8 @@ def register(sub):
 
 
 def run(args) -> int:
-    spec = _spec(args.design)
-    result = write_report(
-        None if spec is None else report_setup(spec),
+    result = write_design_report(
+        _spec(args.design),
         args.out,
         force=args.force,
         seconds=args.seconds,
@@ -83,4 +82,28 @@ def run(args) -> int:
 
 
 def _spec(design):
-    return None if design is None else load_model_or_file(design)
+    return None if design is None else load_spec(design)
+
+
+def write_design_report(spec, out_dir, **options) -> dict:
+    """:func:`ffgen.report.document.write_report` of a DesignSpec (None: the paper's setting).
+
+    Parameters
+    ----------
+    spec : DesignSpec or None
+        The design file's settings (its controller and ``[report]`` table), or None.
+    out_dir : str or Path
+        The report folder.
+    **options
+        ``force``, ``seconds``, ``plots``, ``progress`` of
+        :func:`ffgen.report.document.write_report`.
+
+    Raises
+    ------
+    DesignFileError
+        A bad ``[report]`` table (nothing is written).
+    EvaluationError
+        See :func:`ffgen.report.document.write_report`.
+    """
+    setup = None if spec is None else report_setup(spec)
+    return write_report(setup, out_dir, **options)

@@ -25,7 +25,6 @@ from ffgen.analysis.metrics import (
 )
 from ffgen.analysis.plant_sampling import sampled_freqresp
 from ffgen.analysis.signals import (
-    DEFAULT_BLWN,
     blwn,
     read_reference,
     rest_problem,
@@ -40,10 +39,11 @@ from ffgen.cli.adaptive_options import (
 from ffgen.cli.common import (
     add_design_arguments,
     add_format_argument,
+    described_from_args,
     emit,
-    spec_from_args,
 )
 from ffgen.config.schema import BlwnTable, TrackTable
+from ffgen.defaults import defaults
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
 from ffgen.files.atomic import check_output
@@ -74,8 +74,10 @@ def register(sub):
     src.add_argument(
         "--blwn",
         metavar="BAND,RMS,SECONDS,SEED",
-        help="band-limited white noise, e.g. 0-5,0.000254,60,0 (band in Hz, RMS in "
-        "m; default 0-5 Hz, 0.254 mm, 60 s, seed 0)",
+        help="band-limited white noise, e.g. 0-5,0.000254,60,0 (band in Hz, RMS in m; default "
+        + "-".join(f"{f:g}" for f in defaults["reference.band_hz"])
+        + f" Hz, {1e3 * defaults['reference.rms_m']:g} mm, "
+        f"{defaults['reference.seconds']:g} s, seed 0)",
     )
     p.add_argument(
         "--hold",
@@ -147,7 +149,8 @@ def register(sub):
 
 
 def run(args) -> int:
-    spec = spec_from_args(args)
+    described = described_from_args(args)
+    spec = described.spec
     if spec.given is not None:
         raise EvaluationError(
             "track simulates a controller on the desired displacement alone; a design on "
@@ -165,7 +168,7 @@ def run(args) -> int:
     else:
         if adaptive_kwargs(args):
             raise EvaluationError("the adaptive tuning options need --adaptive")
-        ff = spec.design()
+        ff = described.controller  # the design, or the fit of a [fit] table
     fs = ff.fs
     plant = (
         as_plant(args.plant)
@@ -204,7 +207,7 @@ def run(args) -> int:
         progress=show_progress(args.format),
     )
     metrics = tracking_metrics(run_.desired, run_.measured, fs, fei_exponent=args.fei_exponent)
-    freq_band = args.band or band or 50.0
+    freq_band = args.band or band or defaults["evaluation.band_hz"]
     data = {
         "design": ff.name,
         "method": ff.method if use_ff else "none",
@@ -282,8 +285,14 @@ def _pulse(text, table, fs):
     return check_pulse(pulse, fs)
 
 
+def _default_blwn():
+    """(band, RMS, seconds, seed 0) of the default BLWN, from the defaults table."""
+    band = tuple(defaults["reference.band_hz"])
+    return band, defaults["reference.rms_m"], defaults["reference.seconds"], 0
+
+
 def _parse_blwn(text):
-    (lo, hi), rms, seconds, seed = DEFAULT_BLWN
+    (lo, hi), rms, seconds, seed = _default_blwn()
     if text is None:
         return (lo, hi), rms, seconds, seed
     parts = [s.strip() for s in str(text).split(",")]
@@ -313,7 +322,7 @@ def _parse_blwn(text):
 def _blwn_from_table(table: str | BlwnTable):
     if isinstance(table, str):
         return _parse_blwn(table)
-    (lo, hi), rms, seconds, seed = DEFAULT_BLWN
+    (lo, hi), rms, seconds, seed = _default_blwn()
     if table.band is not None:
         band = (0.0, table.band) if isinstance(table.band, float) else table.band
         if len(band) != 2:

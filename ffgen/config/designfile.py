@@ -21,6 +21,7 @@ from ffgen.config.schema import (
     ReportTable,
     TrackTable,
 )
+from ffgen.defaults import default_field
 from ffgen.derive.design import design
 from ffgen.derive.plant import Plant, as_plant
 from ffgen.derive.sources import design_sources
@@ -46,7 +47,7 @@ class DesignSpec:
     """
 
     plant: Plant
-    fs: float = 2000.0
+    fs: float = default_field("ffgen.fs")
     method: str = "bdm"
     accuracy: int = 2
     discretization: str = "tustin"
@@ -64,6 +65,7 @@ class DesignSpec:
     path: str | None = None
 
     def design_kwargs(self) -> dict:
+        """The keyword arguments of :func:`ffgen.derive.design.design` these settings give."""
         return dict(
             fs=self.fs,
             method=self.method,
@@ -119,7 +121,24 @@ def _read_toml(path: Path) -> dict:
 
 
 def plant_from_table(table: str | PlantTable, path, name: str = "plant", depth: int = 0) -> Plant:
-    """The plant of a (loaded) ``[plant]`` table of the design file ``path``."""
+    """The plant of a (loaded) ``[plant]`` table of the design file ``path``.
+
+    Parameters
+    ----------
+    table : str or PlantTable
+        A model string (built-in name or expression in s) or the loaded table.
+    path : str or Path
+        The design file (for messages; a ``file`` entry is already resolved against it).
+    name : str
+        The plant's name when the table gives none.
+    depth : int
+        How many ``file`` references led here (more than 4 are refused).
+
+    Raises
+    ------
+    DesignFileError
+        Not exactly one of the plant forms, or ``file`` references nested too deeply.
+    """
     if isinstance(table, str):
         return as_plant(table)
     given = tuple(
@@ -158,7 +177,22 @@ def plant_from_table(table: str | PlantTable, path, name: str = "plant", depth: 
 
 
 def load_design_file(path) -> DesignSpec:
-    """Read and check a TOML design file (every table, strictly)."""
+    """Read and check a TOML design file (every table, strictly).
+
+    The settings are the file's; which controller they describe (with ``[fit]``,
+    ``[codegen]`` and the command line's overrides) is
+    :func:`ffgen.config.described.load_controller`'s to decide.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML design file (at most :data:`MAX_DESIGN_FILE_BYTES`).
+
+    Raises
+    ------
+    DesignFileError
+        A file that cannot be read, an unknown key, a value of the wrong type, no ``[plant]``.
+    """
     path = Path(path)
     data = _read_toml(path)
     if "plant" not in data:

@@ -41,6 +41,7 @@ from ffgen.analysis.input_noise import (
 )
 from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.selection import bdm_candidates, fit_candidate, source_candidates
+from ffgen.defaults import defaults
 from ffgen.errors import FFGenError, RTHSError
 from ffgen.lti import discrete_response
 from ffgen.rths import controllers as ctl
@@ -91,7 +92,7 @@ def loop_noise_model(frame, noise: bool = True, quantization: bool = True) -> No
         18-bit rounding of the converters.
     """
     adc = (
-        Converter(bits=18, full_scale=FULL_SCALE, interval=1.0 / STEPS_PER_UNIT)
+        Converter(defaults["converter.bits"], FULL_SCALE, 1.0 / STEPS_PER_UNIT)
         if quantization
         else None
     )
