@@ -58,6 +58,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from ffgen.analysis.choices import LAWS
 from ffgen.checks import integer_in, number_in, positive_number
 from ffgen.derive.exact import ascending_rationals, to_float
 from ffgen.derive.naming import check_name
@@ -73,7 +74,6 @@ __all__ = [
     "MAX_TERMS",
 ]
 
-LAWS = ("rls", "gradient")
 MAX_TERMS = 8
 # derivatives 0..7 at most: beyond, BDM of x_m is noise whatever the filter
 LEAD_TERMS = 2  # Taylor terms of the lead: (tau D)^3/6 is below 1e-8 at 15 Hz, 2 kHz

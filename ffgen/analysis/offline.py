@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ffgen.analysis.choices import OFFLINE_TOLERANCE as DEFAULT_TOLERANCE
 from ffgen.analysis.plant_sampling import common_state_space, discretize_plant, run_open
 from ffgen.analysis.signals import MIN_SAMPLES, rest_problem
 from ffgen.checks import positive_number
@@ -53,7 +54,6 @@ METHOD = (
     "frequency-domain inverse of the ZOH-sampled plant on the zero-padded reference, "
     "zero-phase band limit (raised cosine from the cut-off to twice it)"
 )
-DEFAULT_TOLERANCE = 1e-4
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,6 +21,7 @@ from fractions import Fraction
 import sympy as sp
 
 from ffgen.checks import integer_in, positive_number
+from ffgen.derive.choices import DISCRETIZATIONS, METHODS
 from ffgen.derive.closedform import finish_expr, finish_ring
 from ffgen.derive.discretize import discretize, tustin_constant
 from ffgen.derive.exact import decimal_fraction, to_float, to_rational
@@ -32,10 +33,6 @@ from ffgen.errors import DesignError, FFGenError, FFGenWarning
 
 __all__ = ["design", "METHODS", "DISCRETIZATIONS", "MAX_ACCURACY", "FFGenWarning"]
 
-METHODS = ("bdm", "cdm", "lowpass", "proper")
-"""How the improper inverse is made causal."""
-DISCRETIZATIONS = ("tustin", "matched")
-"""How the proper parts are discretized."""
 MAX_ACCURACY = 20
 """Highest BDM accuracy order a design accepts."""
 

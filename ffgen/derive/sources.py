@@ -36,6 +36,7 @@ import sympy as sp
 
 from ffgen.checks import integer_in, positive_number
 from ffgen.controller import COMMAND_PORT, derivative_port
+from ffgen.derive.choices import MAX_GIVEN
 from ffgen.derive.exact import ascending_rationals, to_float, to_rational
 from ffgen.derive.feedforward import DiscreteFeedforward, _jsonable
 from ffgen.derive.naming import check_name, default_design_name
@@ -46,7 +47,6 @@ from ffgen.errors import DesignError
 __all__ = ["SourcedFeedforward", "design_sources", "INPUT_NAMES", "MAX_GIVEN"]
 
 INPUT_NAMES = ("x", "x'", "x''", "x'''")
-MAX_GIVEN = 3
 SHIFT_TERMS = 3  # derivatives beyond the plant order that the Taylor shift of a lead keeps
 
 
