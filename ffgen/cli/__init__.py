@@ -1,8 +1,12 @@
 """Command-line interface: ``ffgen <command> ...``.
 
-Each command lives in ``ffgen/commands/<command>.py`` and exposes ``register(subparsers)``.
-Command modules import heavy libraries only inside their ``run`` functions, so start-up stays
-fast. Exit status: 0 on success, 2 on bad input (one line on stderr, never a traceback).
+Each command has two modules: its parser, ``ffgen/cli/parsers/<command>.py`` with
+``register(subparsers)``, built from light modules only (:mod:`ffgen.cli.arguments`, the
+choices of :mod:`ffgen.derive.choices` and :mod:`ffgen.analysis.choices`); and its
+implementation, ``ffgen/cli/<command>.py`` with ``run(args)``, imported only when the command
+runs. So ``ffgen --help``, ``ffgen --version`` and the parsing of any command load no SymPy,
+SciPy, CasADi, Jinja2 or Matplotlib (``tests/test_cli_startup.py`` checks it).
+Exit status: 0 on success, 2 on bad input (one line on stderr, never a traceback).
 """
 
 from __future__ import annotations
@@ -42,8 +46,8 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     first = next((a for a in argv or () if not a.startswith("-")), None)
     for name in [first] if first in COMMANDS else COMMANDS:
-        # importing a command module is what costs time: only the one that runs
-        importlib.import_module(f"ffgen.cli.{name}").register(sub)
+        # parsers are light; with a command named, the others are not even imported
+        importlib.import_module(f"ffgen.cli.parsers.{name}").register(sub)
     return parser
 
 

@@ -1,201 +1,33 @@
-"""Options and output shared by the CLI commands."""
+"""What the commands share when they run: the design, noise model and output of the options.
+
+The options themselves (argparse types and groups) are in :mod:`ffgen.cli.arguments`, which
+loads nothing heavy; this module loads the design layers, so only a running command imports it.
+"""
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
 from dataclasses import replace
-from fractions import Fraction
 
-from ffgen.analysis.input_noise import MAX_BITS, NoiseModel
+from ffgen.analysis.input_noise import NoiseModel
 from ffgen.analysis.precision import PrecisionOptions
 from ffgen.config.designfile import DesignSpec, load_design_file
-from ffgen.derive.design import DISCRETIZATIONS, METHODS
 from ffgen.derive.plant import as_plant
-from ffgen.derive.sources import MAX_GIVEN
 from ffgen.errors import EvaluationError
 
 __all__ = [
-    "add_design_arguments",
-    "add_source_arguments",
-    "add_noise_arguments",
+    "noise_settings",
+    "precision_options",
     "noise_model_from_args",
+    "auto_conflicts",
+    "controller_lines",
+    "load_model_or_file",
     "spec_from_args",
-    "add_format_argument",
+    "finite_json",
     "emit",
-    "positive_float",
-    "nonnegative_float",
 ]
-
-DEFAULT_NOISE = PrecisionOptions()  # the precision report's converter: 18 bits, +-3.8 V, m/V
-
-
-def positive_float(text: str) -> float:
-    """argparse type: a finite number > 0 (fs, frequencies)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite number")
-    return value
-
-
-def nonnegative_float(text: str) -> float:
-    """argparse type: a finite number >= 0 (noise levels)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
-    return value
-
-
-def _integer_in(low: int, high: int):
-    """argparse type: an integer in low..high."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-        if not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"{text!r} must be an integer in {low}..{high}")
-        return value
-
-    return parse
-
-
-_given = _integer_in(0, MAX_GIVEN)
-_bits = _integer_in(1, MAX_BITS)
-
-
-def _lead(text: str) -> str:
-    """argparse type: samples of delay, exact ("1/2", "0.25", "1"), kept as text."""
-    try:
-        value = Fraction(text.strip())
-    except (ValueError, ZeroDivisionError):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of samples like 1/2") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0 samples")
-    return text.strip()
-
-
-def _noise_list(text: str) -> tuple:
-    """argparse type: one RMS (for x) or one per input, comma separated."""
-    return tuple(nonnegative_float(part.strip()) for part in text.split(","))
-
-
-def add_source_arguments(parser) -> None:
-    """``--given N`` and ``--lead SAMPLES``: the derivative-source design."""
-    parser.add_argument(
-        "--given",
-        type=_given,
-        metavar="N",
-        help=f"highest derivative the integrator provides (0..{MAX_GIVEN}): the controller "
-        "reads x, x', ... x^(N) and takes only the derivatives beyond from backward "
-        "differences (method bdm, all-pole plants)",
-    )
-    parser.add_argument(
-        "--lead",
-        type=_lead,
-        metavar="SAMPLES",
-        help="with --given: samples of delay to compensate, exact (1/2: the zero-order hold)",
-    )
-
-
-def band_pair(text: str) -> tuple:
-    """argparse type: ``LOW,HIGH`` or ``HIGH`` in Hz (the options check the values)."""
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) not in (1, 2):
-        raise argparse.ArgumentTypeError(f"{text!r}: want LOW,HIGH or HIGH in Hz")
-    return (0.0, values[0]) if len(values) == 1 else tuple(values)
-
-
-def add_noise_arguments(parser, auto: bool = True) -> None:
-    """The input-noise model (converters, additive noise, D/A; SI units): the precision
-    report's assumptions in ``generate`` and ``design``, the model ``--auto`` designs for."""
-    if auto:
-        parser.add_argument(
-            "--auto",
-            action="store_true",
-            help="choose method, accuracy, taps and derivative sources that minimize the "
-            "predicted tracking error under the input-noise model; print every candidate",
-        )
-    parser.add_argument(
-        "--input-bits",
-        type=_bits,
-        metavar="N",
-        help=f"A/D bits of x, 1..{MAX_BITS} (default {DEFAULT_NOISE.input_bits})",
-    )
-    parser.add_argument(
-        "--input-range",
-        type=positive_float,
-        metavar="V",
-        dest="input_range_v",
-        help=f"A/D range +-V volts (default {DEFAULT_NOISE.input_range_v:g})",
-    )
-    parser.add_argument(
-        "--metres-per-volt",
-        type=positive_float,
-        metavar="M",
-        help="converter scaling in m/V (default 0.1524/3.8: full scale = the paper's "
-        "+-152.4 mm stroke)",
-    )
-    parser.add_argument(
-        "--input-noise-rms",
-        type=_noise_list,
-        metavar="M[,M1,M2]",
-        help="additive white noise per sample before the A/D, in m (one value: on x; or "
-        "one per input x, x', x'') (default 0)",
-    )
-    parser.add_argument(
-        "--converter",
-        metavar="LIST",
-        dest="converters",
-        help="converters of derivative inputs, e.g. \"x'=18:0.5,x''=16:10:1e-4,d3=0\": "
-        "NAME=BITS:RANGE[:RMS] (an A/D over +-RANGE in the input's units, plus additive RMS) "
-        "or NAME=RMS (no converter); NAME x', x'', ... or d1, d2, ...; an input not listed "
-        "reads through an A/D like x's (same bits and range, in its own units)",
-    )
-    parser.add_argument(
-        "--output-range",
-        type=positive_float,
-        metavar="V",
-        dest="output_range_v",
-        help=f"D/A range +-V volts (default {DEFAULT_NOISE.output_range_v:g})",
-    )
-    parser.add_argument(
-        "--output-bits", type=_bits, metavar="N", help="D/A bits, 1..32 (default 18)"
-    )
-    parser.add_argument(
-        "--command-per-volt",
-        type=positive_float,
-        metavar="U",
-        help="command units (those of the plant input) per D/A volt (default: --metres-per-volt)",
-    )
-    parser.add_argument(
-        "--noise-band",
-        type=band_pair,
-        metavar="LO,HI",
-        dest="band_hz",
-        help="band of the in-band model error in Hz (default 0,20)",
-    )
-    if auto:
-        parser.add_argument(
-            "--trajectory-rms",
-            type=positive_float,
-            metavar="M",
-            help="RMS of the band-limited white noise the tracking error is predicted on "
-            "(default 0.254 mm, the paper's test signal)",
-        )
-
 
 NOISE_KEYS = (
     "input_bits",
@@ -207,7 +39,7 @@ NOISE_KEYS = (
     "command_per_volt",
     "band_hz",
 )
-"""The PrecisionOptions fields that :func:`add_noise_arguments` sets by name."""
+"""The PrecisionOptions fields that :func:`ffgen.cli.arguments.add_noise_arguments` sets."""
 
 
 def noise_settings(args) -> dict:
@@ -305,44 +137,6 @@ def controller_lines(ctrl) -> list:
     return lines
 
 
-def add_design_arguments(parser, model_required: bool = True) -> None:
-    """MODEL plus the design options of ``ffgen design`` (overriding a TOML file's values)."""
-    parser.add_argument(
-        "model",
-        metavar="MODEL",
-        nargs=None if model_required else "?",
-        default=None if model_required else "avgA",
-        help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s such "
-        "as '1.6e7/((s+151.7)*(s^2+250.4*s+1.061e5))', or a TOML design file",
-    )
-    parser.add_argument("--fs", type=positive_float, help="sampling rate in Hz (default 2000)")
-    parser.add_argument(
-        "--method", choices=METHODS, help="how the improper inverse is made causal (default bdm)"
-    )
-    parser.add_argument("--accuracy", type=int, help="BDM accuracy order (default 2)")
-    parser.add_argument(
-        "--discretization",
-        choices=DISCRETIZATIONS,
-        help="discretization of the proper parts (default tustin)",
-    )
-    parser.add_argument("--prewarp", type=float, metavar="HZ", help="Tustin prewarp frequency")
-    parser.add_argument(
-        "--zpetc",
-        action="store_true",
-        default=None,
-        help="use ZPETC (Eqs. 16-20) for right-half-plane zeros of the plant",
-    )
-    parser.add_argument("--lowpass-order", type=int, help="low-pass filter order (Eq. 11)")
-    parser.add_argument(
-        "--lowpass-cutoff",
-        type=positive_float,
-        metavar="HZ",
-        help="low-pass filter cut-off in Hz (Eq. 11)",
-    )
-    parser.add_argument("--name", help="design name (a C identifier)")
-    add_source_arguments(parser)
-
-
 def load_model_or_file(model: str) -> DesignSpec:
     """The settings of MODEL: a TOML design file (``*.toml``), or a plant with the defaults."""
     if model.endswith(".toml"):
@@ -371,15 +165,6 @@ def spec_from_args(args):
         if v is not None
     }
     return replace(spec, **overrides)
-
-
-def add_format_argument(parser, choices=("text", "json")) -> None:
-    parser.add_argument(
-        "--format",
-        choices=choices,
-        default=choices[0],
-        help=f"output format (default {choices[0]})",
-    )
 
 
 def finite_json(data) -> str:

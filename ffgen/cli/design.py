@@ -3,15 +3,11 @@
 from ffgen.analysis.precision import precision_report
 from ffgen.analysis.selection import choose_design
 from ffgen.cli.common import (
-    add_design_arguments,
-    add_format_argument,
-    add_noise_arguments,
     auto_conflicts,
     controller_lines,
     emit,
     noise_model_from_args,
     noise_settings,
-    positive_float,
     precision_options,
     spec_from_args,
 )
@@ -20,27 +16,6 @@ from ffgen.errors import DesignError
 from ffgen.report.tables import coefficient_table, sources_table
 
 DEFAULT_BAND_HZ = 50.0
-
-
-def register(sub):
-    p = sub.add_parser("design", help="design the discrete feedforward controller of a model")
-    add_design_arguments(p)
-    p.add_argument(
-        "--band",
-        type=positive_float,
-        metavar="HZ",
-        help="band for the error against the continuous inverse (default 50 Hz; with "
-        "--auto: the in-band error and the trajectory's band, default the plant's bandwidth)",
-    )
-    add_noise_arguments(p)
-    p.add_argument(
-        "--noise",
-        action="store_true",
-        help="end the precision report with the input-noise predictions (command noise, "
-        "its share of the D/A range, in-band and tracking error; see ffgen generate)",
-    )
-    add_format_argument(p)
-    p.set_defaults(run=run)
 
 
 def run(args) -> int:

@@ -6,7 +6,6 @@ command line wins). See docs/fit.md.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 
 import numpy as np
@@ -14,123 +13,19 @@ import numpy as np
 from ffgen.analysis.precision import precision_report
 from ffgen.analysis.selection import choose_design
 from ffgen.cli.common import (
-    add_format_argument,
-    add_noise_arguments,
     auto_conflicts,
     controller_lines,
     emit,
     load_model_or_file,
     noise_model_from_args,
     noise_settings,
-    nonnegative_float,
-    positive_float,
     precision_options,
 )
 from ffgen.config.designfile import DesignSpec
 from ffgen.derive.plant import as_plant
-from ffgen.derive.sources import MAX_GIVEN
 from ffgen.errors import DesignFileError, FitError
 from ffgen.fit import fit
 from ffgen.progress import show_progress
-
-
-def _pair(kind):
-    def parse(text: str):
-        parts = [p.strip() for p in text.split(",")]
-        try:
-            values = [kind(p) for p in parts]
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not two numbers 'A,B'") from None
-        if len(values) != 2:
-            raise argparse.ArgumentTypeError(f"{text!r} is not two numbers 'A,B'")
-        return values
-
-    return parse
-
-
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "fit",
-        help="fit an FIR or IIR controller to the inverse in the frequency domain",
-        description="Fit a discrete FIR (Eq. 36) or IIR (Eq. 37) feedforward controller to the "
-        "continuous inverse D/N of a plant (optionally times e^(jw tau)), to the "
-        "inverse of a measured plant FRF, or robustly to several plants.",
-    )
-    parser.add_argument(
-        "model",
-        metavar="MODEL",
-        nargs="?",
-        help="built-in name (0.0A, 2.5A, avgA, fig5), an expression in s, or a "
-        "TOML design file with a [fit] table; optional with --plants/--frf",
-    )
-    parser.add_argument("--fs", type=positive_float, help="sampling rate in Hz (default 2000)")
-    shape = parser.add_mutually_exclusive_group()
-    shape.add_argument("--taps", type=int, metavar="N", help="FIR with N taps (Eq. 36)")
-    shape.add_argument(
-        "--iir",
-        type=_pair(int),
-        metavar="NB,NA",
-        help="IIR with numerator order NB and denominator order NA (Eq. 37)",
-    )
-    parser.add_argument(
-        "--band",
-        type=_pair(float),
-        metavar="LO,HI",
-        help="fit band in Hz (default 0,50 at 2 kHz, scaled with fs)",
-    )
-    parser.add_argument("--grid", type=int, metavar="N", help="grid points (default 200)")
-    parser.add_argument(
-        "--objective",
-        choices=("ls", "minimax"),
-        help="least squares or minimax of the relative error (default ls)",
-    )
-    parser.add_argument(
-        "--delay",
-        type=nonnegative_float,
-        metavar="S",
-        help="known delay in seconds to compensate (target e^(jw S) D/N)",
-    )
-    parser.add_argument(
-        "--zoh",
-        action="store_true",
-        default=None,
-        help="also compensate the half-sample delay of the DAC's zero-order hold",
-    )
-    parser.add_argument(
-        "--frf",
-        metavar="FILE.csv",
-        help="measured PLANT frequency response (freq_hz,re,im or "
-        "freq_hz,mag|mag_db,phase_deg); its inverse is fitted",
-    )
-    parser.add_argument(
-        "--plants", metavar="A,B,..", help="further plants for a robust fit (with MODEL, if given)"
-    )
-    parser.add_argument(
-        "--rho",
-        type=positive_float,
-        metavar="R",
-        help="IIR pole radius bound, 0.001 <= R < 1 (default 0.99)",
-    )
-    parser.add_argument(
-        "--noise-gain-max",
-        type=positive_float,
-        metavar="G",
-        help="FIR noise-gain bound sqrt(sum(b^2)) <= G (input noise RMS to command noise RMS)",
-    )
-    parser.add_argument(
-        "--no-dc", action="store_true", default=None, help="drop the exact DC-gain constraint"
-    )
-    parser.add_argument("--name", help="design name (a C identifier)")
-    parser.add_argument(
-        "--given",
-        type=int,
-        choices=range(MAX_GIVEN + 1),
-        metavar="N",
-        help="with --auto: the integrator provides x' .. x^(N) too (fits on x .. x^(N))",
-    )
-    add_noise_arguments(parser)
-    add_format_argument(parser)
-    parser.set_defaults(run=run)
 
 
 def _fit_table(spec: DesignSpec) -> dict:

@@ -1,17 +1,8 @@
 """ffgen stencil --derivative K --accuracy P [--method bdm|cdm]: one finite-difference stencil."""
 
-from ffgen.cli.common import add_format_argument, emit
+from ffgen.cli.common import emit
 from ffgen.derive.stencils import stencil
 from ffgen.report.tables import format_stencil_weights
-
-
-def register(sub):
-    p = sub.add_parser("stencil", help="weights of a BDM (or CDM) derivative stencil")
-    p.add_argument("--derivative", "-k", type=int, required=True, help="derivative order k")
-    p.add_argument("--accuracy", "-p", type=int, default=2, help="BDM accuracy order (default 2)")
-    p.add_argument("--method", choices=("bdm", "cdm"), default="bdm")
-    add_format_argument(p)
-    p.set_defaults(run=run)
 
 
 def run(args) -> int:

@@ -35,11 +35,8 @@ from ffgen.analysis.simulate import simulate_tracking, write_run
 from ffgen.cli.adaptive_options import (
     adaptive_from_args,
     adaptive_kwargs,
-    add_adaptive_arguments,
 )
 from ffgen.cli.common import (
-    add_design_arguments,
-    add_format_argument,
     emit,
     spec_from_args,
 )
@@ -48,100 +45,6 @@ from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
 from ffgen.plotting import PlotOptions, adaptive_figure, save_figure
 from ffgen.progress import show_progress
-
-
-def register(sub):
-    p = sub.add_parser(
-        "track",
-        help="virtual tracking test of a design against a plant model",
-        description="Simulate the design driving a plant model (the 'true' "
-        "specimen) and report tracking metrics: RMS error (Eq. 41), "
-        "peak error, J1-J3 of the RTHS benchmark, TI and FEI.",
-    )
-    add_design_arguments(p)
-    p.add_argument(
-        "--plant",
-        metavar="PLANT",
-        help="the plant driven (built-in name or expression in s; default: the design's model)",
-    )
-    src = p.add_mutually_exclusive_group()
-    src.add_argument(
-        "--reference",
-        metavar="FILE",
-        help="desired displacement (m) at fs: one column, CSV without header or .npy",
-    )
-    src.add_argument(
-        "--blwn",
-        metavar="BAND,RMS,SECONDS,SEED",
-        help="band-limited white noise, e.g. 0-5,0.000254,60,0 (band in Hz, RMS in "
-        "m; default 0-5 Hz, 0.254 mm, 60 s, seed 0)",
-    )
-    p.add_argument(
-        "--hold",
-        choices=("zoh", "none"),
-        help="zoh: real DAC, exact ZOH sampling (default); none: Tustin, no hold delay",
-    )
-    p.add_argument(
-        "--pulse",
-        metavar="PLANT2,HZ,DUTY",
-        help="current pulse: switch between --plant and PLANT2 at HZ with DUTY (0-1)",
-    )
-    p.add_argument(
-        "--noise",
-        type=float,
-        metavar="STD",
-        help="standard deviation (m) of noise on the measurement fed back",
-    )
-    p.add_argument("--feedback", choices=("none", "lqg"), help="feedback controller (default none)")
-    p.add_argument("--lqg", action="store_true", help="same as --feedback lqg")
-    p.add_argument(
-        "--no-feedforward",
-        action="store_true",
-        help="send the desired displacement as the command (the 'None' row)",
-    )
-    p.add_argument(
-        "--init",
-        choices=("rest", "steady"),
-        dest="initial",
-        help="start at rest (default) or in equilibrium at the first reference value",
-    )
-    p.add_argument(
-        "--taper",
-        type=float,
-        metavar="SECONDS",
-        help="ramp the start of a reference file in over SECONDS",
-    )
-    p.add_argument(
-        "--start-as-is",
-        action="store_true",
-        help="accept a reference that does not start at rest (warning only)",
-    )
-    p.add_argument(
-        "--band",
-        type=float,
-        metavar="HZ",
-        help="band of the frequency figures of merit (default: the BLWN band or 50 Hz)",
-    )
-    p.add_argument(
-        "--fei-exponent",
-        type=float,
-        default=2.0,
-        metavar="L",
-        help="exponent l of the frequency evaluation index (default 2)",
-    )
-    p.add_argument(
-        "--save",
-        metavar="FILE",
-        help="write t, desired, command, measured (and theta_k with --adaptive) (.csv or .npz)",
-    )
-    p.add_argument(
-        "--plot",
-        metavar="FILE",
-        help="figure of the tracking error (and theta / theta0 with --adaptive): png, svg, pdf",
-    )
-    add_adaptive_arguments(p)
-    add_format_argument(p)
-    p.set_defaults(run=run)
 
 
 def run(args) -> int:
