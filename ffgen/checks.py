@@ -13,7 +13,17 @@ __all__ = ["positive_number", "number_in", "integer_in", "frequency_band"]
 
 
 def positive_number(value, what: str, error: type[Exception]) -> float:
-    """``value`` as a float when it is a finite number > 0 (not a bool), else ``error``."""
+    """``value`` as a float when it is a finite number > 0 (not a bool), else ``error``.
+
+    Parameters
+    ----------
+    value : object
+        The number given: a real number or its text (a bool is refused).
+    what : str
+        What the number is, for the message ("sampling rate").
+    error : type of Exception
+        The exception raised when ``value`` is not a finite number > 0.
+    """
     if isinstance(value, bool) or not isinstance(value, (numbers.Real, str)):
         raise error(f"{what} must be a number, got {value!r}")
     try:
@@ -38,6 +48,19 @@ def number_in(
     """``value`` as a float when it is a finite real number (not a bool) within the bounds
     (``None``: unbounded; ``*_open``: the bound itself excluded), else ``error``.
 
+    Parameters
+    ----------
+    value : object
+        The number given: a real number (a bool or text is refused).
+    what : str
+        What the number is, for the message.
+    error : type of Exception
+        The exception raised when ``value`` is not a finite number within the bounds.
+    low, high : float, optional
+        The bounds; None: unbounded on that side.
+    low_open, high_open : bool
+        Exclude the bound itself (an open interval on that side).
+
     >>> number_in(0.5, "forgetting factor", ValueError, 0.0, 1.0, low_open=True)
     0.5
     """
@@ -57,7 +80,21 @@ def number_in(
 
 
 def integer_in(value, what: str, low: int, high: int | None, error: type[Exception]) -> int:
-    """``value`` when it is an integer (not a bool) in ``low..high`` (``high`` None: no bound)."""
+    """``value`` when it is an integer (not a bool) in ``low..high`` (``high`` None: no bound).
+
+    Parameters
+    ----------
+    value : object
+        The integer given (an int or numpy integer; a bool is refused).
+    what : str
+        What the integer is, for the message ("number of taps").
+    low : int
+        The smallest value accepted.
+    high : int or None
+        The largest value accepted; None: no upper bound.
+    error : type of Exception
+        The exception raised when ``value`` is not an integer in ``low..high``.
+    """
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise error(f"{what} must be an integer, got {value!r}")
     value = int(value)
@@ -74,6 +111,17 @@ def frequency_band(
 
     ``limit`` names what ``f_max`` is in the message (the Nyquist frequency, the data's highest
     frequency, ...).
+
+    Parameters
+    ----------
+    band : sequence of two numbers
+        ``(low, high)`` in Hz.
+    f_max : float
+        The highest frequency allowed for ``high`` (Hz).
+    error : type of Exception
+        The exception raised when the band is malformed or out of range.
+    limit : str
+        What ``f_max`` is, for the message.
     """
     try:
         lo, hi = (float(v) for v in band)

@@ -27,7 +27,15 @@ DELAY_S = 2.0
 
 def show_progress(fmt: str = "text", stream=None) -> bool:
     """True when progress bars should be drawn: ``stream`` (default ``sys.stderr``) is a
-    terminal and the output format ``fmt`` is not "json"."""
+    terminal and the output format ``fmt`` is not "json".
+
+    Parameters
+    ----------
+    fmt : str
+        The command's output format; "json" never draws bars.
+    stream : file-like, optional
+        The stream the bars would go to (default ``sys.stderr``).
+    """
     if fmt == "json":
         return False
     stream = sys.stderr if stream is None else stream

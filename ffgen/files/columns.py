@@ -43,6 +43,11 @@ CHUNK_BYTES = 4 * MiB
 def npy_header(path):
     """``(shape, dtype)`` of a .npy file, read from its header alone.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The .npy file.
+
     Raises
     ------
     DataFileError
@@ -82,6 +87,13 @@ def read_npy_columns(path, columns):
     :data:`CHUNK_BYTES` at a time, so memory is the output plus one chunk. The caller checks
     shape and dtype first (:func:`npy_header`) and the size of the file
     (:func:`ffgen.files.limits.check_regular_file`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The .npy file (1-D, or 2-D with samples in rows).
+    columns : sequence of int
+        The 0-based column indices to keep, in the order returned.
     """
     try:
         with open(path, "rb") as fh:
@@ -125,6 +137,13 @@ def count_text_lines(path, what: str) -> int:
 
     Raises DataFileError when a line is longer than :data:`MAX_LINE_BYTES` (a binary file,
     or one without line breaks), before any of it is decoded.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The text file.
+    what : str
+        What the file is, for the message.
     """
     lines, run = 0, 0
     try:
@@ -149,7 +168,13 @@ def count_text_lines(path, what: str) -> int:
 
 def text_blocks(fh):
     """``(number of the block's first line, lines)`` of a text stream, about
-    :data:`CHUNK_BYTES` characters at a time (whole lines, line breaks kept)."""
+    :data:`CHUNK_BYTES` characters at a time (whole lines, line breaks kept).
+
+    Parameters
+    ----------
+    fh : text stream
+        An open text file, read from its current position.
+    """
     number = 1
     while block := fh.readlines(CHUNK_BYTES):
         yield number, block

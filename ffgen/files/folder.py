@@ -21,7 +21,15 @@ __all__ = ["check_report_folder", "staged_folder"]
 
 def check_report_folder(out_dir: Path, force: bool) -> None:
     """Raise EvaluationError unless ``out_dir`` can be (re)placed: absent, an empty folder, or
-    a non-empty folder with ``force``; its parent must be a writable folder."""
+    a non-empty folder with ``force``; its parent must be a writable folder.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        The folder a report will occupy.
+    force : bool
+        Accept a non-empty folder (it will be replaced).
+    """
     if out_dir.exists():
         if not out_dir.is_dir():
             raise EvaluationError(f"{str(out_dir)!r} exists and is not a folder")
@@ -37,7 +45,13 @@ def check_report_folder(out_dir: Path, force: bool) -> None:
 @contextmanager
 def staged_folder(out_dir: Path):
     """Yield a temporary sibling folder of ``out_dir``; it replaces ``out_dir`` when the block
-    ends normally and is removed when the block raises."""
+    ends normally and is removed when the block raises.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        The folder the staged one replaces at the end of the block.
+    """
     parent = out_dir.resolve().parent
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=parent))

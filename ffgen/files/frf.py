@@ -155,7 +155,17 @@ def _number(text: str, what: str, where: str) -> float:
 
 
 def parse_frf_csv(stream, name: str = "frf", source: str = "<stream>") -> FrequencyResponse:
-    """Parse CSV text (an open text stream) into a :class:`FrequencyResponse`, row by row."""
+    """Parse CSV text (an open text stream) into a :class:`FrequencyResponse`, row by row.
+
+    Parameters
+    ----------
+    stream : text stream
+        Open CSV text with a header row (see the module docstring for the columns).
+    name : str
+        The name of the response.
+    source : str
+        Where the text comes from, for the messages (``source:line``).
+    """
     roles = header = None
     needed = 0
     f, values = [], []
@@ -203,6 +213,11 @@ def _complex(x: float, y: float, roles: dict) -> complex:
 def read_frf_csv(path) -> FrequencyResponse:
     """Read a measured plant FRF from a CSV file (see the module docstring for the columns).
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file; its stem names the response.
+
     Raises
     ------
     DataFileError
@@ -226,6 +241,17 @@ def write_frf_csv(path, f_hz, values, layout: str = "reim") -> None:
     """Write an FRF as CSV in one of the layouts "reim", "magphase" or "dbphase", atomically.
 
     Numbers are written with ``repr`` so that a "reim" file reads back bit for bit.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file to write.
+    f_hz : array_like of float
+        Frequencies in Hz.
+    values : array_like of complex
+        The plant's response at ``f_hz``.
+    layout : {"reim", "magphase", "dbphase"}
+        Real and imaginary parts, magnitude and phase in degrees, or magnitude in dB and phase.
     """
     f = np.asarray(f_hz, dtype=float)
     h = np.asarray(values, dtype=complex)

@@ -16,7 +16,19 @@ MiB = 1 << 20
 
 
 def check_regular_file(path, limit: int, what: str, error: type[Exception]) -> int:
-    """The size of ``path`` in bytes; ``error`` unless it is a regular file of at most ``limit``."""
+    """The size of ``path`` in bytes; ``error`` unless it is a regular file of at most ``limit``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    limit : int
+        The largest size accepted, in bytes.
+    what : str
+        What the file is, for the message.
+    error : type of Exception
+        The exception raised for a missing, irregular or too large file.
+    """
     try:
         info = os.stat(path)
     except FileNotFoundError:
@@ -35,7 +47,19 @@ def check_regular_file(path, limit: int, what: str, error: type[Exception]) -> i
 
 
 def read_bytes_limited(path, limit: int, what: str, error: type[Exception]) -> bytes:
-    """The content of a regular file of at most ``limit`` bytes (see :func:`check_regular_file`)."""
+    """The content of a regular file of at most ``limit`` bytes (see :func:`check_regular_file`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    limit : int
+        The largest size accepted, in bytes.
+    what : str
+        What the file is, for the message.
+    error : type of Exception
+        The exception raised for a missing, irregular or too large file.
+    """
     check_regular_file(path, limit, what, error)
     try:
         with open(Path(path), "rb") as fh:

@@ -159,7 +159,17 @@ class Record:
 
 
 def check_segment(record: Record, nperseg: int, noverlap: int) -> int:
-    """Number of Welch segments of ``record``; raise when fewer than :data:`MIN_SEGMENTS`."""
+    """Number of Welch segments of ``record``; raise when fewer than :data:`MIN_SEGMENTS`.
+
+    Parameters
+    ----------
+    record : Record
+        The test record.
+    nperseg : int
+        Welch segment length in samples.
+    noverlap : int
+        Samples shared by consecutive segments.
+    """
     step = nperseg - noverlap
     n_seg = 0 if record.n_samples < nperseg else 1 + (record.n_samples - nperseg) // step
     if n_seg < MIN_SEGMENTS:

@@ -18,7 +18,19 @@ MAX_TOML_BYTES = 1 * MiB
 
 
 def read_toml(path, what: str, error: type[Exception], limit: int = MAX_TOML_BYTES) -> dict:
-    """The tables of the TOML file ``path``; ``error`` (one line) if it cannot be read."""
+    """The tables of the TOML file ``path``; ``error`` (one line) if it cannot be read.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file.
+    what : str
+        What the file is, for the message ("design file").
+    error : type of Exception
+        The exception raised (one line) when the file cannot be read or parsed.
+    limit : int
+        The largest file size accepted, in bytes.
+    """
     data = read_bytes_limited(path, limit, what, error)
     try:
         return tomllib.loads(data.decode("utf-8"))
