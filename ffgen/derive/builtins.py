@@ -36,7 +36,13 @@ def builtin_names() -> list[str]:
 
 
 def is_builtin(name: str) -> bool:
-    """True when ``name`` (case-insensitive, surrounding blanks ignored) is a built-in model."""
+    """True when ``name`` (case-insensitive, surrounding blanks ignored) is a built-in model.
+
+    Parameters
+    ----------
+    name : str
+        The name to look up.
+    """
     return _canonical(name) is not None
 
 
@@ -44,6 +50,11 @@ def builtin_model(name: str) -> tuple[str, str, str]:
     """``(name as listed, model string, source)`` of a built-in model (case-insensitive).
 
     Raises :class:`~ffgen.errors.UnknownModelError`, listing the known names, for any other.
+
+    Parameters
+    ----------
+    name : str
+        A built-in model's name, in any case ("avga" finds "avgA").
     """
     known = _canonical(name)
     if known is None:

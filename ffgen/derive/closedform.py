@@ -57,6 +57,21 @@ def finish_ring(raw, gens, symbols, dt, values, clear_power):
     ``gens`` are the ring generators (model coefficients then 1/dt), ``symbols`` the SymPy
     symbols standing for all but the last, ``values`` the exact value of every generator and
     ``clear_power`` the power of dt that clears 1/dt from A_0 (the degree m of N for Tustin).
+
+    Parameters
+    ----------
+    raw : Discretized
+        Raw B(w), A(w) as ring polynomials (A[0] not yet 1).
+    gens : tuple
+        The ring's generators: the model coefficients, then 1/dt.
+    symbols : tuple of sympy.Symbol
+        The symbols standing for all generators but the last.
+    dt : sympy.Symbol
+        The sampling interval's symbol.
+    values : dict
+        The exact value of every generator.
+    clear_power : int
+        The power of dt that clears 1/dt from A_0.
     """
     point = [to_fraction(v) for v in values]
     a0 = raw.a[0]
@@ -85,7 +100,17 @@ def finish_ring(raw, gens, symbols, dt, values, clear_power):
 
 
 def finish_expr(raw, values, clear):
-    """Closed forms and exact values from SymPy expressions (``clear`` tidies powers of dt)."""
+    """Closed forms and exact values from SymPy expressions (``clear`` tidies powers of dt).
+
+    Parameters
+    ----------
+    raw : Discretized
+        Raw B(w), A(w) as SymPy expressions (A[0] not yet 1).
+    values : dict
+        Exact values of the symbols in the expressions.
+    clear : sympy.Expr
+        The factor (a power of dt) that tidies A_0.
+    """
     products = {}
     a0 = expand(raw.a[0] * clear, products)
 
@@ -160,6 +185,13 @@ def expand(expr, products=None):
     products of sums kept in ``products``. A term with a sum in its denominator is, as
     ``expand`` leaves it, its expanded numerator over its whole denominator multiplied out.
     Any other term goes to ``sympy.expand`` itself.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        The expression to expand.
+    products : dict, optional
+        A cache of expanded products of sums, shared between calls on related expressions.
     """
     products = {} if products is None else products
     out = []

@@ -75,12 +75,19 @@ def design(
         order ``accuracy``; CDM with linear acceleration extrapolation (at most three
         derivatives); a Butterworth low-pass of ``lowpass_order`` at ``lowpass_cutoff_hz``
         (Eq. 11; any derivatives still left use BDM); or "proper" for an inverse that needs none.
+    accuracy : int
+        BDM accuracy order, 1..:data:`MAX_ACCURACY`: the stencils' error is O(dt^accuracy).
     discretization : {"tustin", "matched"}
         For the proper parts (the filters over N(s)); irrelevant when N is a constant.
     prewarp_hz : float
         Tustin prewarp frequency (0: none).
     zpetc : bool
         Apply ZPETC (Eqs. 16-20) to right-half-plane zeros instead of refusing them.
+    lowpass_order : int, optional
+        Order of the Butterworth low-pass (method "lowpass"; default: the plant's relative
+        degree, which makes the inverse proper).
+    lowpass_cutoff_hz : float, optional
+        Cut-off of that low-pass in Hz (required with method "lowpass").
     name : str, optional
         Design name (a C identifier, :func:`ffgen.derive.naming.check_name`), by default like
         ``ff_avgA_bdm2``.

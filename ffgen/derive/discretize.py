@@ -39,7 +39,15 @@ ONE_PLUS_W = [sp.Integer(1), sp.Integer(1)]
 
 
 def tustin_constant(dt, prewarp_hz=None):
-    """c in s = c (1 - w)/(1 + w): 2/dt, or w_p / tan(w_p dt / 2) with prewarping at f_p."""
+    """c in s = c (1 - w)/(1 + w): 2/dt, or w_p / tan(w_p dt / 2) with prewarping at f_p.
+
+    Parameters
+    ----------
+    dt : sympy.Expr or Fraction
+        The sampling interval in s.
+    prewarp_hz : float, optional
+        Prewarp frequency f_p in Hz; None or 0: no prewarping.
+    """
     if not prewarp_hz:
         return 2 / dt
     wp = 2 * sp.pi * sp.nsimplify(prewarp_hz, rational=True)
@@ -102,6 +110,27 @@ def discretize(
     (:func:`tustin_constant`), ``inv_dt`` stands for 1/dt. For matched pole-zero,
     ``pole_syms`` stand for the roots of ``den`` and ``zero_syms`` for the nonzero roots of
     the proper numerator (P, or num when the inverse is proper).
+
+    Parameters
+    ----------
+    num, den : sequence
+        The continuous controller's numerator and denominator, ascending powers of s (SymPy
+        expressions or ring elements).
+    c : object
+        The Tustin constant (:func:`tustin_constant`), exact or symbolic.
+    inv_dt : object
+        What stands for 1/dt in the stencils.
+    dt : sympy.Expr, optional
+        The sampling interval (needed by matched pole-zero for e^{p dt}).
+    derivative_method : {"bdm", "cdm"}
+        The stencils of the derivative terms.
+    accuracy : int
+        BDM accuracy order.
+    discretization : {"tustin", "matched"}
+        How the proper parts are discretized.
+    pole_syms, zero_syms : tuple of sympy.Symbol
+        Matched pole-zero: symbols of the roots of ``den`` and of the nonzero roots of the proper
+        numerator.
     """
     n, m = len(num) - 1, len(den) - 1
     if discretization not in ("tustin", "matched"):

@@ -40,17 +40,35 @@ EVAL_DIGITS = 40  # working precision (significant digits) for values that are n
 
 def to_rational(value) -> sp.Rational:
     """An exact rational (Fraction, int, SymPy or polynomial-ring coefficient) as a SymPy
-    Rational."""
+    Rational.
+
+    Parameters
+    ----------
+    value : Fraction, int, sympy.Rational or ring coefficient
+        The exact number.
+    """
     return sp.Rational(int(value.numerator), int(value.denominator))
 
 
 def to_fraction(value) -> Fraction:
-    """An exact rational (SymPy Rational, int, polynomial-ring coefficient) as a Fraction."""
+    """An exact rational (SymPy Rational, int, polynomial-ring coefficient) as a Fraction.
+
+    Parameters
+    ----------
+    value : sympy.Rational, int or ring coefficient
+        The exact number.
+    """
     return Fraction(int(value.numerator), int(value.denominator))
 
 
 def ascending_rationals(coeffs_desc) -> tuple:
-    """Fractions in descending powers (a Plant's) as SymPy Rationals in ascending powers."""
+    """Fractions in descending powers (a Plant's) as SymPy Rationals in ascending powers.
+
+    Parameters
+    ----------
+    coeffs_desc : sequence of Fraction
+        Coefficients in descending powers.
+    """
     return tuple(to_rational(c) for c in reversed(coeffs_desc))
 
 
@@ -61,6 +79,11 @@ def decimal_fraction(value) -> Fraction:
     An imaginary part below that precision (relative to the real part: the residue of
     complex-conjugate roots, as in matched pole-zero) is dropped; a larger one is an error,
     since the coefficients of a real controller are real.
+
+    Parameters
+    ----------
+    value : sympy.Expr
+        A real number (possibly with a negligible imaginary residue).
     """
     if value.is_Rational:
         return to_fraction(value)
@@ -79,6 +102,15 @@ def to_float(value, name: str = "a value", hint: str = _HINT) -> float:
     Rationals are rounded correctly; other values are evaluated at :data:`EVAL_DIGITS`
     digits first (:func:`decimal_fraction`). A value beyond the range of a double is a
     :class:`~ffgen.errors.DesignError` naming it as ``name``, with ``hint`` on what to change.
+
+    Parameters
+    ----------
+    value : sympy.Expr
+        The exact number.
+    name : str
+        What the value is, for the message when it overflows a double.
+    hint : str
+        What to change, for that message.
     """
     return _rounded(decimal_fraction(value), name, hint)
 

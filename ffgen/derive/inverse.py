@@ -76,6 +76,11 @@ def polynomial_roots(asc):
     Repeated roots slow mpmath's simultaneous iteration down to a standstill, so a rational
     polynomial is first split into square-free factors (Yun's algorithm, exact); each factor's
     roots are found alone and repeated as often as the factor divides the polynomial.
+
+    Parameters
+    ----------
+    asc : sequence
+        The polynomial's exact coefficients, ascending powers.
     """
     if len(asc) < 2:
         return []
@@ -163,6 +168,17 @@ def continuous_target(
     Raises :class:`DesignError` for right-half-plane zeros without ``zpetc``, and for a zero
     at s = 0 (its inverse is an integrator). An unstable plant pole gives an
     :class:`FFGenWarning`: the inverse cancels it, which is legitimate but worth knowing.
+
+    Parameters
+    ----------
+    plant : Plant
+        G(s) = N(s)/D(s).
+    zpetc : bool
+        Apply ZPETC to right-half-plane zeros instead of refusing them.
+    lowpass_order : int, optional
+        Order of a Butterworth low-pass that multiplies the inverse (Eq. 11).
+    lowpass_cutoff_hz : float, optional
+        Its cut-off in Hz.
     """
     num = ascending_rationals(plant.den)  # G_FF numerator: the plant's D
     den = ascending_rationals(plant.num)  # G_FF denominator: the plant's N
@@ -220,6 +236,13 @@ def butterworth_asc(order: int, cutoff_hz) -> tuple:
     """Ascending coefficients of the Butterworth polynomial with C(0) = 1, exact SymPy.
 
     c_k = prod_{mu=1..k} cos((mu-1) g) / sin(mu g), g = pi/(2 order), times wc^-k.
+
+    Parameters
+    ----------
+    order : int
+        The filter order.
+    cutoff_hz : float or Fraction
+        The cut-off frequency in Hz.
     """
     g = sp.pi / (2 * order)
     wc = 2 * sp.pi * sp.nsimplify(cutoff_hz, rational=True)
@@ -270,7 +293,15 @@ def _lowpass(num, den, order, cutoff_hz):
 
 
 def split_improper(num, den) -> Split:
-    """Eq. 12 for ascending ``num`` (degree n) and ``den`` (degree m < n)."""
+    """Eq. 12 for ascending ``num`` (degree n) and ``den`` (degree m < n).
+
+    Parameters
+    ----------
+    num : sequence
+        The numerator, ascending powers of s (degree n).
+    den : sequence
+        The denominator, ascending powers of s (degree m < n).
+    """
     n, m = len(num) - 1, len(den) - 1
     if n <= m:
         raise DesignError("split_improper needs an improper inverse (n > m)")

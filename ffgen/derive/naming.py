@@ -45,6 +45,11 @@ _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 def check_name(name) -> str:
     """Return ``name`` if it is usable as a design name, else raise :class:`CodegenError`.
 
+    Parameters
+    ----------
+    name : str
+        The design name to check.
+
     Examples
     --------
     >>> check_name("ff_avgA_bdm2")
@@ -75,6 +80,15 @@ def check_name(name) -> str:
 def default_design_name(plant_name: str, method: str, accuracy: int | None) -> str:
     """The name :func:`ffgen.derive.design.design` gives a design when the user gives none.
 
+    Parameters
+    ----------
+    plant_name : str
+        The plant's name ("0.0A" becomes "0p0A").
+    method : str
+        The design method.
+    accuracy : int or None
+        The BDM accuracy order (None: not part of the name).
+
     Examples
     --------
     >>> default_design_name("0.0A", "cdm", None), default_design_name("avgA", "bdm", 2)
@@ -86,5 +100,11 @@ def default_design_name(plant_name: str, method: str, accuracy: int | None) -> s
 
 def macro_prefix(name: str) -> str:
     """Prefix of the generated macros: the name upper-cased (``ff_avgA_bdm2`` ->
-    ``FF_AVGA_BDM2``)."""
+    ``FF_AVGA_BDM2``).
+
+    Parameters
+    ----------
+    name : str
+        The design name.
+    """
     return name.upper()

@@ -48,7 +48,13 @@ MAX_DEGREE = 40
 
 
 def in_double_range(value: Fraction) -> bool:
-    """True when the value survives the final rounding to double (no overflow/underflow)."""
+    """True when the value survives the final rounding to double (no overflow/underflow).
+
+    Parameters
+    ----------
+    value : Fraction
+        The exact value.
+    """
     try:
         x = float(value)
     except OverflowError:
@@ -228,6 +234,11 @@ def parse_model(text: str) -> tuple[tuple, tuple]:
     Raises :class:`ModelSyntaxError` for anything outside the grammar (so Python code in a
     model string is rejected as an unknown token, never run) and :class:`ModelError` for a
     zero numerator.
+
+    Parameters
+    ----------
+    text : str
+        The model string, e.g. ``"1.6e7/((s+151.7)*(s^2+250.4*s+1.061e5))"``.
     """
     if not isinstance(text, str):
         raise ModelSyntaxError("model must be a string")
@@ -243,7 +254,13 @@ def parse_model(text: str) -> tuple[tuple, tuple]:
 
 
 def format_model(num, den) -> str:
-    """Descending exact coefficients as a model string that :func:`parse_model` reads back."""
+    """Descending exact coefficients as a model string that :func:`parse_model` reads back.
+
+    Parameters
+    ----------
+    num, den : sequence of Fraction
+        Exact coefficients, descending powers of s.
+    """
     return f"{_wrapped(num)}/{_wrapped(den)}"
 
 

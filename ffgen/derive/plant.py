@@ -277,6 +277,14 @@ def as_plant(obj, name: str | None = None) -> Plant:
     LTI object or a python-control TransferFunction into a :class:`Plant`.
 
     python-control is recognised by duck typing, so it is never imported here.
+
+    Parameters
+    ----------
+    obj : Plant, str, tuple or LTI object
+        The plant: a Plant, a built-in name, a model string, ``(num, den)`` in descending
+        powers of s, a scipy.signal LTI object or a python-control TransferFunction.
+    name : str, optional
+        The name of the Plant (default: from ``obj``).
     """
     if isinstance(obj, Plant):
         return obj if name is None else obj.with_name(name)

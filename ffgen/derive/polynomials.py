@@ -20,13 +20,25 @@ __all__ = ["padd", "pmul", "ppow", "ptrim", "is_zero", "prem", "pdiv_exact", "pg
 
 
 def padd(p, q) -> list:
-    """p + q."""
+    """p + q.
+
+    Parameters
+    ----------
+    p, q : sequence
+        Coefficients, ascending powers.
+    """
     n = max(len(p), len(q))
     return [(p[i] if i < len(p) else 0) + (q[i] if i < len(q) else 0) for i in range(n)]
 
 
 def pmul(p, q) -> list:
-    """p q, skipping zero coefficients (the closed forms stay small)."""
+    """p q, skipping zero coefficients (the closed forms stay small).
+
+    Parameters
+    ----------
+    p, q : sequence
+        Coefficients, ascending powers.
+    """
     out = [_zero(p)] * (len(p) + len(q) - 1)
     for i, x in enumerate(p):
         if x != 0:
@@ -37,7 +49,15 @@ def pmul(p, q) -> list:
 
 
 def ppow(p, k: int) -> list:
-    """p**k for an integer k >= 0."""
+    """p**k for an integer k >= 0.
+
+    Parameters
+    ----------
+    p : sequence
+        Coefficients, ascending powers.
+    k : int
+        The exponent, >= 0.
+    """
     out = [p[0] ** 0]  # one, of the coefficients' own type
     for _ in range(k):
         out = pmul(out, p)
@@ -45,7 +65,13 @@ def ppow(p, k: int) -> list:
 
 
 def ptrim(p) -> tuple:
-    """p without zero coefficients of the highest powers (the zero polynomial keeps one)."""
+    """p without zero coefficients of the highest powers (the zero polynomial keeps one).
+
+    Parameters
+    ----------
+    p : sequence
+        Coefficients, ascending powers.
+    """
     p = list(p)
     while len(p) > 1 and p[-1] == 0:
         p.pop()
@@ -53,12 +79,26 @@ def ptrim(p) -> tuple:
 
 
 def is_zero(p) -> bool:
-    """True for the zero polynomial."""
+    """True for the zero polynomial.
+
+    Parameters
+    ----------
+    p : sequence
+        Coefficients, ascending powers.
+    """
     return all(c == 0 for c in p)
 
 
 def prem(p, q) -> tuple:
-    """Remainder of p divided by a nonzero q (trimmed)."""
+    """Remainder of p divided by a nonzero q (trimmed).
+
+    Parameters
+    ----------
+    p : sequence
+        The dividend's coefficients, ascending powers (field elements).
+    q : sequence
+        The divisor's, nonzero.
+    """
     p = list(p)
     while len(p) >= len(q) and not is_zero(p):
         factor = p[-1] / q[-1]
@@ -71,7 +111,15 @@ def prem(p, q) -> tuple:
 
 
 def pdiv_exact(p, q) -> tuple:
-    """p / q when q divides p (trimmed); the zero polynomial when p is zero."""
+    """p / q when q divides p (trimmed); the zero polynomial when p is zero.
+
+    Parameters
+    ----------
+    p : sequence
+        The dividend's coefficients, ascending powers (field elements).
+    q : sequence
+        The divisor's, which divides p.
+    """
     if len(p) < len(q):  # only the zero polynomial is divisible by a q of higher degree
         return (_zero(q),)
     p = list(p)
@@ -84,7 +132,13 @@ def pdiv_exact(p, q) -> tuple:
 
 
 def pgcd(p, q) -> tuple:
-    """Monic greatest common divisor of p and q (Euclid)."""
+    """Monic greatest common divisor of p and q (Euclid).
+
+    Parameters
+    ----------
+    p, q : sequence
+        Coefficients, ascending powers (field elements).
+    """
     p, q = ptrim(p), ptrim(q)
     if is_zero(p):
         return q

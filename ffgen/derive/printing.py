@@ -39,7 +39,13 @@ class _Unsupported(Exception):
 
 
 def expr_str(expr) -> str:
-    """``str(expr)`` (SymPy's ``StrPrinter``), fast for the shapes of closed forms."""
+    """``str(expr)`` (SymPy's ``StrPrinter``), fast for the shapes of closed forms.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        A closed form.
+    """
     _SUMS.clear()
     try:
         return _print(expr)

@@ -111,7 +111,15 @@ def _bdm_weights(derivative: int, accuracy: int) -> tuple:
 
 
 def bdm_stencil(derivative: int, accuracy: int) -> Stencil:
-    """Backward-difference stencil of ``derivative`` with error O(dt^accuracy)."""
+    """Backward-difference stencil of ``derivative`` with error O(dt^accuracy).
+
+    Parameters
+    ----------
+    derivative : int
+        The derivative order k, 1..MAX_ORDER.
+    accuracy : int
+        The accuracy order p, 1..MAX_ORDER.
+    """
     k = integer_in(derivative, "derivative order", 1, MAX_ORDER, StencilError)
     p = integer_in(accuracy, "accuracy order", 1, MAX_ORDER, StencilError)
     weights = tuple(sp.Rational(w.numerator, w.denominator) for w in _bdm_weights(k, p))
@@ -139,7 +147,13 @@ def _cdm_table():
 
 
 def cdm_stencil(derivative: int) -> Stencil:
-    """CDM with linear acceleration extrapolation: derivative 0..3 from x_i..x_{i-3}."""
+    """CDM with linear acceleration extrapolation: derivative 0..3 from x_i..x_{i-3}.
+
+    Parameters
+    ----------
+    derivative : int
+        The derivative order, 0..3.
+    """
     derivative = integer_in(derivative, "derivative order", 0, None, StencilError)
     if derivative > CDM_MAX_DERIVATIVE:
         raise StencilError(
@@ -152,7 +166,17 @@ def cdm_stencil(derivative: int) -> Stencil:
 
 
 def stencil(method: str, derivative: int, accuracy: int | None = None) -> Stencil:
-    """Dispatch on ``method`` ("bdm" or "cdm")."""
+    """Dispatch on ``method`` ("bdm" or "cdm").
+
+    Parameters
+    ----------
+    method : {"bdm", "cdm"}
+        Backward differences or CDM.
+    derivative : int
+        The derivative order.
+    accuracy : int, optional
+        The BDM accuracy order (not used by CDM).
+    """
     if method == "bdm":
         return bdm_stencil(derivative, accuracy if accuracy is not None else 2)
     if method == "cdm":
