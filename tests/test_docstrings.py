@@ -73,10 +73,11 @@ def _pending(module_name: str):
 
 
 def _entry(name: str, doc: str) -> bool:
-    """True when ``name`` (or ``*name``/``**name``) has a ``name : type`` line, alone or in a
-    comma-separated group (``b, a : tuple``)."""
+    """True when ``name`` (or ``*name``/``**name``) has an entry line at the left margin:
+    ``name : type``, or in a comma-separated group (``b, a : tuple``), or without a type (a
+    group whose description refers to another function's)."""
     name = re.escape(name)
-    return bool(re.search(rf"\n *(?:[*\w]+, )*\**{name}(?:, [*\w]+)* :", "\n" + doc))
+    return bool(re.search(rf"\n(?:[*\w]+, )*\**{name}(?:, [*\w]+)*(?: :|\n)", "\n" + doc + "\n"))
 
 
 def undocumented(module) -> list:
@@ -138,6 +139,8 @@ def test_the_check_finds_a_missing_parameter():
     assert _entry("a", doc_ok) and _entry("b", doc_ok)
     assert _entry("a", doc_half) and not _entry("b", doc_half)
     assert not _entry("kwargs", doc_ok) and _entry("kwargs", "X\n**kwargs : dict")
+    assert _entry("band", "X\nplant, band\n    See build_target.")
+    assert not _entry("The", "X\na : int\n    The")  # a description is indented
 
 
 def test_every_module_of_the_package_is_checked():

@@ -61,7 +61,15 @@ _STAGES = {"ls": "least squares", "minimax": "minimax"}
 
 
 def planned_runs(na: int, objective: str) -> list[str]:
-    """The objective of every Ipopt run a fit makes, in order (``na`` 0 for an FIR)."""
+    """The objective of every Ipopt run a fit makes, in order (``na`` 0 for an FIR).
+
+    Parameters
+    ----------
+    na : int
+        Denominator order (0 for an FIR).
+    objective : {"ls", "minimax"}
+        The fit's objective.
+    """
     if na == 0:
         return [objective]
     return ["ls", "ls"] + (["minimax"] * 3 if objective == "minimax" else [])
@@ -69,7 +77,17 @@ def planned_runs(na: int, objective: str) -> list[str]:
 
 def unknowns(nb: int, na: int, objective: str, dc: bool) -> int:
     """Ipopt's unknowns: free numerator taps (one is fixed by a DC constraint), the
-    denominator's reflection coefficients, and the bound s of the minimax epigraph."""
+    denominator's reflection coefficients, and the bound s of the minimax epigraph.
+
+    Parameters
+    ----------
+    nb, na : int
+        Numerator and denominator orders (na 0 for an FIR; nb + 1 taps).
+    objective : {"ls", "minimax"}
+        The fit's objective (minimax adds the epigraph bound).
+    dc : bool
+        Whether a DC constraint fixes one tap.
+    """
     return nb + (0 if dc else 1) + na + (1 if objective == "minimax" else 0)
 
 
@@ -80,7 +98,21 @@ def _seconds_per_iteration(run: str, rows: int, n: int, iir: bool) -> float:
 
 
 def worst_case(rows: int, nb: int, na: int, objective: str, dc: bool, max_iter: int) -> float:
-    """Seconds of the fit when every run goes to its iteration limit (see the module notes)."""
+    """Seconds of the fit when every run goes to its iteration limit (see the module notes).
+
+    Parameters
+    ----------
+    rows : int
+        Error terms: grid points times plants.
+    nb, na : int
+        Numerator and denominator orders.
+    objective : {"ls", "minimax"}
+        The fit's objective.
+    dc : bool
+        Whether a DC constraint fixes one tap.
+    max_iter : int
+        Ipopt's iteration limit per run.
+    """
     total = 0.0
     iterations = max_iter if na else min(max_iter, _FIR_ITERATIONS)
     for run in planned_runs(na, objective):
@@ -94,7 +126,23 @@ def check_work(
 ) -> float:
     """The worst case in seconds, or FitError when the fit could not finish in reasonable
     time and memory: which limit, and the grid that would fit (``rows`` error terms are
-    grid points times ``plants``)."""
+    grid points times ``plants``).
+
+    Parameters
+    ----------
+    rows : int
+        Error terms: grid points times ``plants``.
+    nb, na : int
+        Numerator and denominator orders.
+    objective : {"ls", "minimax"}
+        The fit's objective.
+    dc : bool
+        Whether a DC constraint fixes one tap.
+    max_iter : int
+        Ipopt's iteration limit per run.
+    plants : int
+        Number of plants fitted at once (to suggest a grid that fits).
+    """
 
     def fill(k):
         return 8.0 * k * k if na and objective == "minimax" else 0.0

@@ -46,6 +46,27 @@ def solve_fir(
     ``noise_gain_max`` bounds the noise gain sqrt(sum b^2). The Ipopt run is appended to
     ``runs`` (see :func:`ffgen.fit.solver.solve`).
 
+    Parameters
+    ----------
+    target : FitTarget
+        What is fitted, on its grid.
+    fs : float
+        Sampling rate in Hz.
+    taps : int
+        Number of taps.
+    objective : {"ls", "minimax"}
+        Least squares or minimax of the relative error.
+    noise_gain_max : float or None
+        Bound on sqrt(sum b^2); None: unbounded.
+    max_iter : int
+        Ipopt's iteration limit.
+    tol : float
+        Ipopt's tolerance.
+    runs : list, optional
+        Receives the :class:`~ffgen.fit.solver.SolverRun` of the Ipopt run.
+    progress : Progress, optional
+        Hears of every iteration.
+
     Returns
     -------
     (list of float, dict)

@@ -324,12 +324,36 @@ def _record(target, fs, b, a, objective, record, elapsed, rho, pole_radius, nois
 
 
 def fit_fir(plant=None, fs: float = 2000.0, taps: int = 5, **options) -> DiscreteFeedforward:
-    """FIR fit (Eq. 36); see :func:`fit`."""
+    """FIR fit (Eq. 36); see :func:`fit`.
+
+    Parameters
+    ----------
+    plant : Plant-like, optional
+        The plant whose inverse is fitted (see :func:`fit`).
+    fs : float
+        Sampling rate in Hz.
+    taps : int
+        Number of FIR taps.
+    **options
+        Any other keyword of :func:`fit` (an unknown one is a TypeError).
+    """
     return fit(plant, fs, taps=taps, **options)
 
 
 def fit_iir(
     plant=None, fs: float = 2000.0, nb: int = 2, na: int = 2, **options
 ) -> DiscreteFeedforward:
-    """IIR fit (Eq. 37) with numerator order nb and denominator order na; see :func:`fit`."""
+    """IIR fit (Eq. 37) with numerator order nb and denominator order na; see :func:`fit`.
+
+    Parameters
+    ----------
+    plant : Plant-like, optional
+        The plant whose inverse is fitted (see :func:`fit`).
+    fs : float
+        Sampling rate in Hz.
+    nb, na : int
+        Numerator and denominator orders.
+    **options
+        Any other keyword of :func:`fit` (an unknown one is a TypeError).
+    """
     return fit(plant, fs, iir=(nb, na), **options)

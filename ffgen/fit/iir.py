@@ -37,7 +37,13 @@ K_MAX = 1.0 - 1e-4  # reflection-coefficient bound: poles strictly inside rho, w
 
 # -- the stable parametrization --------------------------------------------------------------
 def step_up(k):
-    """Reflection coefficients -> monic polynomial (ascending powers), Levinson step-up."""
+    """Reflection coefficients -> monic polynomial (ascending powers), Levinson step-up.
+
+    Parameters
+    ----------
+    k : sequence of float
+        Reflection coefficients.
+    """
     a = [1.0]
     for m, km in enumerate(k, start=1):
         prev = a + [0.0]
@@ -46,7 +52,13 @@ def step_up(k):
 
 
 def step_down(a):
-    """Monic polynomial (ascending) -> reflection coefficients, or None if not Schur-stable."""
+    """Monic polynomial (ascending) -> reflection coefficients, or None if not Schur-stable.
+
+    Parameters
+    ----------
+    a : sequence of float
+        A monic polynomial, ascending powers (a[0] = 1).
+    """
     a = [float(v) for v in a]
     k = []
     for m in range(len(a) - 1, 0, -1):
@@ -68,7 +80,15 @@ def _k_from_a(a, rho):
 
 
 def stabilize(a, rho):
-    """Move poles of a (ascending z^-1) to at most 0.95 rho (reflected if outside)."""
+    """Move poles of a (ascending z^-1) to at most 0.95 rho (reflected if outside).
+
+    Parameters
+    ----------
+    a : sequence of float
+        A monic denominator, ascending powers of z^-1.
+    rho : float
+        The pole radius bound.
+    """
     poles = np.roots(a) if len(a) > 1 else np.zeros(0)
     limit = 0.95 * rho
     fixed = []
@@ -187,6 +207,27 @@ def solve_iir(
     least-squares stage from those two, whose optimum is one more start (and a candidate:
     minimax is never worse than it). Every Ipopt run, converged or not, is appended to
     ``runs`` (:class:`ffgen.fit.solver.SolverRun`), each limited to ``max_iter`` iterations.
+
+    Parameters
+    ----------
+    target : FitTarget
+        What is fitted, on its grid.
+    fs : float
+        Sampling rate in Hz.
+    nb, na : int
+        Numerator and denominator orders.
+    rho : float
+        Pole radius bound.
+    objective : {"ls", "minimax"}
+        Least squares or minimax of the relative error.
+    max_iter : int
+        Ipopt's iteration limit per run.
+    tol : float
+        Ipopt's tolerance.
+    runs : list, optional
+        Receives every :class:`~ffgen.fit.solver.SolverRun`.
+    progress : Progress, optional
+        Hears of every iteration.
 
     Returns
     -------

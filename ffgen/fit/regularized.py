@@ -59,7 +59,17 @@ MAX_BAND_ERROR = 0.5  # a bound that leaves more relative error in the band is r
 
 def butterworth_denominator(order: int, cutoff_hz: float, fs: float) -> tuple:
     """A(z^-1) (ascending, a[0] = 1) with the poles of a Butterworth low-pass, matched
-    (z = e^{p dt}): the fixed denominator of an IIR fit."""
+    (z = e^{p dt}): the fixed denominator of an IIR fit.
+
+    Parameters
+    ----------
+    order : int
+        Number of poles, 1..12.
+    cutoff_hz : float
+        The low-pass cut-off in Hz, below fs/2.
+    fs : float
+        Sampling rate in Hz.
+    """
     order = integer_in(order, "pole order", 1, 12, FitError)
     wc = 2 * math.pi * positive_number(cutoff_hz, "pole cut-off", FitError)
     if cutoff_hz >= fs / 2:
@@ -233,8 +243,9 @@ def fit_regularized(
     Parameters
     ----------
     plant, plants : Plant-like
-        The plant, and further plants for a robust fit (``robust="mean"``: least squares over
-        all; ``"minimax"``: reweighted toward the worst plant).
+        The plant, and further plants for a robust fit.
+    robust : {"mean", "minimax"}
+        With several plants: least squares over all, or reweighted toward the worst plant.
     fs : float
         Sampling rate in Hz.
     taps : int or sequence of int

@@ -62,6 +62,17 @@ def constrained_lstsq(m, rhs, row=None, value: float = 0.0):
 
     The columns of ``m`` are scaled to unit norm first: the powers of s or z^-1 of a
     rational fit differ by orders of magnitude.
+
+    Parameters
+    ----------
+    m : ndarray
+        The matrix (rows: equations).
+    rhs : ndarray
+        The right-hand side.
+    row : ndarray, optional
+        The constraint's coefficients; None: unconstrained.
+    value : float
+        The constraint's value.
     """
     m = np.asarray(m, dtype=float)
     norms = np.linalg.norm(m, axis=0)
@@ -156,7 +167,21 @@ def sk_denominator(
 
 def numerator_for(num_cols, den_cols, den_basis, a, dc: DCConstraint | None = None):
     """The least-squares ``b`` of the true weighted error ``(num_cols @ b - den_cols @ a) / A``
-    for a fixed denominator ``a`` (``A = den_basis @ a``), with the DC constraint if given."""
+    for a fixed denominator ``a`` (``A = den_basis @ a``), with the DC constraint if given.
+
+    Parameters
+    ----------
+    num_cols : ndarray
+        Weighted numerator basis (columns: powers).
+    den_cols : ndarray
+        Weighted denominator basis times the target.
+    den_basis : ndarray
+        Denominator basis, for A = den_basis @ a.
+    a : ndarray
+        The fixed denominator.
+    dc : DCConstraint, optional
+        The DC constraint on b.
+    """
     a = np.asarray(a, dtype=float)
     scale = 1.0 / (np.asarray(den_basis) @ a)
     mc = np.asarray(num_cols) * scale[:, None]

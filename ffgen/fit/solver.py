@@ -68,6 +68,15 @@ def ipopt_options(max_iter: int, tol: float, acceptable_tol: float | None = None
     """Options of ``Opti.solver("ipopt", ...)``: no output at all, the given limits.
 
     ``acceptable_tol`` None keeps Ipopt's default "acceptable" level (1e-6).
+
+    Parameters
+    ----------
+    max_iter : int
+        Iteration limit.
+    tol : float
+        Convergence tolerance.
+    acceptable_tol : float, optional
+        Ipopt's "acceptable" tolerance (None: its default).
     """
     options = {
         "print_time": False,
@@ -83,7 +92,13 @@ def ipopt_options(max_iter: int, tol: float, acceptable_tol: float | None = None
 
 
 def succeeded(status) -> bool:
-    """Whether an Ipopt return status means the point it returned is a solution."""
+    """Whether an Ipopt return status means the point it returned is a solution.
+
+    Parameters
+    ----------
+    status : str
+        Ipopt's return status.
+    """
     return status in SUCCESS_STATUSES
 
 
@@ -92,6 +107,13 @@ def run_ipopt(opti, options: dict):
 
     ``value(expr)`` evaluates at Ipopt's last point; ``stats["return_status"]`` says how it
     ended (judge it with :func:`succeeded`).
+
+    Parameters
+    ----------
+    opti : casadi.Opti
+        The problem.
+    options : dict
+        Ipopt options (:func:`ipopt_options`).
     """
     opti.solver("ipopt", options)
     try:
@@ -116,6 +138,25 @@ def solve(
     The run is appended to ``runs`` (a list of :class:`SolverRun`) whether or not it
     succeeded; ``progress`` (:class:`ffgen.fit.budget.Progress`), if given, hears of every
     iteration. The error names ``what`` (the fit), the stage and the start.
+
+    Parameters
+    ----------
+    opti : casadi.Opti
+        The problem.
+    what : str
+        The fit, for the error message.
+    max_iter : int
+        Iteration limit.
+    tol : float
+        Convergence tolerance.
+    runs : list, optional
+        Receives the :class:`SolverRun`.
+    stage : str
+        The stage of the fit ("ls", "minimax"), for the record and message.
+    start : str
+        The start of this run, for the record and message.
+    progress : Progress, optional
+        Hears of every iteration.
     """
     if progress is not None:
         progress.begin(stage, start)

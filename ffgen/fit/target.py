@@ -41,7 +41,13 @@ MAX_GRID = 20000
 
 
 def default_band(fs: float) -> tuple[float, float]:
-    """0 to 50 Hz at 2 kHz, scaled with the sampling rate otherwise."""
+    """0 to 50 Hz at 2 kHz, scaled with the sampling rate otherwise.
+
+    Parameters
+    ----------
+    fs : float
+        Sampling rate in Hz.
+    """
     return (0.0, 50.0 * fs / 2000.0)
 
 
@@ -283,14 +289,34 @@ def _frf_target(frf, models, lo, hi, tau, dc, weights) -> FitTarget:
 
 # -- a controller against the target ---------------------------------------------------------
 def relative_errors(b, a, fs: float, f_hz, response):
-    """|G_d(e^{j w dt}) H(j w) - 1| for b, a (ascending z^-1) against plant-side H, shape (P, K)."""
+    """|G_d(e^{j w dt}) H(j w) - 1| for b, a (ascending z^-1) against plant-side H, shape (P, K).
+
+    Parameters
+    ----------
+    b, a : sequence of float
+        The controller, ascending powers of z^-1.
+    fs : float
+        Sampling rate in Hz.
+    f_hz : ndarray
+        Frequencies in Hz (K).
+    response : ndarray
+        Plant-side responses H, shape (P, K).
+    """
     zinv = np.exp(-2j * np.pi * np.asarray(f_hz, dtype=float) / fs)
     gd = np.polyval(np.asarray(b, float)[::-1], zinv) / np.polyval(np.asarray(a, float)[::-1], zinv)
     return np.abs(gd * np.atleast_2d(response) - 1.0)
 
 
 def fix_dc(b, a, dc):
-    """Set the last tap so that sum(b) / sum(a) == dc to rounding (sums taken exactly)."""
+    """Set the last tap so that sum(b) / sum(a) == dc to rounding (sums taken exactly).
+
+    Parameters
+    ----------
+    b, a : sequence of float
+        The controller, ascending powers of z^-1.
+    dc : float
+        The DC gain wanted.
+    """
     if dc is None:
         return list(b)
     b = [float(v) for v in b]
@@ -299,7 +325,17 @@ def fix_dc(b, a, dc):
 
 
 def z_powers(target: FitTarget, n: int, fs: float):
-    """z^-i, i = 0..n-1, on the grid, repeated for every plant: shape (P K, n)."""
+    """z^-i, i = 0..n-1, on the grid, repeated for every plant: shape (P K, n).
+
+    Parameters
+    ----------
+    target : FitTarget
+        The target's grid and plants.
+    n : int
+        Number of powers.
+    fs : float
+        Sampling rate in Hz.
+    """
     zinv = np.exp(-2j * np.pi * target.f_hz / fs)
     return np.tile(zinv[:, None] ** np.arange(n)[None, :], (len(target.labels), 1))
 
@@ -308,6 +344,15 @@ def weighted_rows(target: FitTarget, n: int, fs: float):
     """Complex matrix V[r, i] = W_r H_r z_r^-i over all rows r = (plant, frequency), and W_r.
 
     The relative error of an FIR b is W (H B - 1) = V b - W, stacked over the plants.
+
+    Parameters
+    ----------
+    target : FitTarget
+        The target: grid, plants, responses and weights.
+    n : int
+        Number of taps.
+    fs : float
+        Sampling rate in Hz.
     """
     zinv = np.exp(-2j * np.pi * target.f_hz / fs)
     powers = zinv[:, None] ** np.arange(n)[None, :]

@@ -100,7 +100,15 @@ class FRFEstimate:
 
 
 def response_time_lag(f, H):
-    """``-phase / (2 pi f)`` in seconds of a response H at f (phase unwrapped; NaN at f = 0)."""
+    """``-phase / (2 pi f)`` in seconds of a response H at f (phase unwrapped; NaN at f = 0).
+
+    Parameters
+    ----------
+    f : ndarray
+        Frequencies in Hz.
+    H : ndarray
+        The complex response at ``f``.
+    """
     f = np.asarray(f, dtype=float)
     phase = np.unwrap(np.angle(H))
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -110,7 +118,15 @@ def response_time_lag(f, H):
 
 def default_segment(fs: float, n_samples: int) -> int:
     """Default Welch segment: the power of two nearest 2 s of data, halved (down to 64)
-    until the record holds at least 8 half-overlapping segments."""
+    until the record holds at least 8 half-overlapping segments.
+
+    Parameters
+    ----------
+    fs : float
+        Sampling rate in Hz.
+    n_samples : int
+        Length of the record.
+    """
     nperseg = 2 ** max(6, round(math.log2(2.0 * fs)))
     while nperseg > 64 and 1 + (n_samples - nperseg) // (nperseg // 2) < 8:
         nperseg //= 2
@@ -216,6 +232,13 @@ def average_frfs(frfs, label: str = "avg") -> FRFEstimate:
 
     The coherence of the average is the smallest coherence of its members at each
     frequency: the average is only as trustworthy as its least certain member.
+
+    Parameters
+    ----------
+    frfs : sequence of FRFEstimate
+        Estimates on the same grid (same fs and segment).
+    label : str
+        Label of the average.
     """
     frfs = list(frfs)
     if not frfs:

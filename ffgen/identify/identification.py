@@ -209,7 +209,17 @@ def identify_frf(
     name: str | None = None,
     refine: bool = True,
 ) -> IdentificationResult:
-    """Fit a model to a measured frequency response; see :func:`fit_rational`."""
+    """Fit a model to a measured frequency response; see :func:`fit_rational`.
+
+    Parameters
+    ----------
+    frf : FRFEstimate
+        The measured frequency response (with its coherence).
+    n_poles, n_zeros, band, weighting, dc_gain, refine
+        See :func:`~ffgen.identify.rational.fit_rational`.
+    name : str, optional
+        Name of the model (default: the estimate's label).
+    """
     band = frequency_band(band, frf.fs / 2, IdentificationError)
     # small least-squares problems: one BLAS thread, the same model on every machine
     with threadpool_limits(limits=1, user_api="blas"):
