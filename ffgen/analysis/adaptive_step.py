@@ -28,6 +28,11 @@ def newton_sqrt(y: float) -> float:
     of sqrt(y); SQRT_ITERATIONS Newton steps g <- (g + y / g) / 2 square that error each time,
     so the result is within an ulp or two of the correctly rounded root. 0, +inf, NaN (and the
     negative values the step never takes) are returned as they are.
+
+    Parameters
+    ----------
+    y : float
+        The number whose square root is wanted.
     """
     if not 0.0 < y <= _DBL_MAX:
         return y

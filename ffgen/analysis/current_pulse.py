@@ -24,13 +24,32 @@ __all__ = ["pulse_schedule", "check_pulse"]
 
 
 def pulse_schedule(n: int, fs: float, freq_hz: float, duty: float):
-    """0/1 per sample (int8): 1 (pulse plant) during the first ``duty`` of each period at t_i."""
+    """0/1 per sample (int8): 1 (pulse plant) during the first ``duty`` of each period at t_i.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples.
+    fs : float
+        Sampling rate in Hz.
+    freq_hz : float
+        Pulse frequency in Hz.
+    duty : float
+        Share of each period on the pulse plant, in (0, 1).
+    """
     phase = np.mod(np.arange(n) * (freq_hz / fs), 1.0)
     return (phase < duty - 1e-12).astype(np.int8)
 
 
 def check_pulse(pulse, fs):
     """(plant2, freq_hz, duty) checked: 0 < freq < Nyquist, 0 < duty < 1.
+
+    Parameters
+    ----------
+    pulse : tuple
+        ``(plant2, freq_hz, duty)``: the pulse plant (Plant-like), its frequency and duty.
+    fs : float
+        Sampling rate in Hz.
 
     Returns
     -------

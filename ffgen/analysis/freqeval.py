@@ -64,7 +64,17 @@ NYQUIST_MARGIN = 0.999
 
 
 def frequency_grid(band_hz: float = 50.0, points: int = 500, f_min: float | None = None):
-    """Linear grid from ``f_min`` (default band/500) to ``band_hz``."""
+    """Linear grid from ``f_min`` (default band/500) to ``band_hz``.
+
+    Parameters
+    ----------
+    band_hz : float
+        Upper end of the grid in Hz.
+    points : int
+        Number of points.
+    f_min : float, optional
+        Lower end in Hz (default ``band_hz / 500``).
+    """
     if not (isinstance(band_hz, (int, float)) and math.isfinite(band_hz) and band_hz > 0):
         raise EvaluationError(f"band must be a positive frequency in Hz, got {band_hz!r}")
     if points < 2:
@@ -77,7 +87,15 @@ def frequency_grid(band_hz: float = 50.0, points: int = 500, f_min: float | None
 
 def error_band(band_hz: float, fs: float) -> float:
     """Upper edge (Hz) of the error figures of a design at ``fs``: ``band_hz``, or just below
-    Nyquist when it reaches that far -- with a warning when it passes Nyquist."""
+    Nyquist when it reaches that far -- with a warning when it passes Nyquist.
+
+    Parameters
+    ----------
+    band_hz : float
+        The band asked for, in Hz.
+    fs : float
+        Sampling rate in Hz.
+    """
     top = NYQUIST_MARGIN * fs / 2
     if band_hz > fs / 2:
         warnings.warn(
@@ -90,7 +108,15 @@ def error_band(band_hz: float, fs: float) -> float:
 
 
 def response_curves(f_hz, h) -> dict:
-    """Magnitude, unwrapped phase (deg) and time lag -phase/w (ms) of a response."""
+    """Magnitude, unwrapped phase (deg) and time lag -phase/w (ms) of a response.
+
+    Parameters
+    ----------
+    f_hz : ndarray
+        Frequencies in Hz.
+    h : ndarray
+        The complex response at ``f_hz``.
+    """
     f = np.asarray(f_hz, dtype=float)
     h = np.asarray(h, dtype=complex)
     phase = np.unwrap(np.angle(h))
@@ -104,7 +130,15 @@ def response_curves(f_hz, h) -> dict:
 
 
 def controller_response(ff, f_hz) -> dict:
-    """The discrete controller and its continuous target at ``f_hz``."""
+    """The discrete controller and its continuous target at ``f_hz``.
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward
+        The controller (with its plant, for the continuous target).
+    f_hz : ndarray
+        Frequencies in Hz.
+    """
     if ff.target_num is None:
         raise EvaluationError(f"design {ff.name} has no continuous target to compare with")
     return {
@@ -114,7 +148,19 @@ def controller_response(ff, f_hz) -> dict:
 
 
 def loop_response(ff, plant=None, f_hz=None, hold: str = "zoh") -> dict:
-    """Controller x sampled plant at ``f_hz`` (ideal: 1). ``ff=None``: the plant alone."""
+    """Controller x sampled plant at ``f_hz`` (ideal: 1). ``ff=None``: the plant alone.
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward
+        The controller; its fs samples the plant.
+    plant : Plant-like, optional
+        The plant (default: the controller's own).
+    f_hz : ndarray
+        Frequencies in Hz.
+    hold : {"zoh", "none"}
+        The hold model of the sampled plant (:func:`ffgen.analysis.sampled_freqresp`).
+    """
     if plant is None:
         if ff is None or ff.plant is None:
             raise EvaluationError("a plant is needed for the loop response")
@@ -128,7 +174,17 @@ def loop_response(ff, plant=None, f_hz=None, hold: str = "zoh") -> dict:
 
 
 def figures_of_merit(f_hz, h, h_ref=1.0) -> dict:
-    """Largest magnitude, phase and time-lag errors of ``h`` against ``h_ref`` in the band."""
+    """Largest magnitude, phase and time-lag errors of ``h`` against ``h_ref`` in the band.
+
+    Parameters
+    ----------
+    f_hz : ndarray
+        Frequencies in Hz.
+    h : ndarray
+        The complex response judged.
+    h_ref : complex or ndarray
+        The reference response (1: ideal tracking).
+    """
     f = np.asarray(f_hz, dtype=float)
     if np.any(f <= 0):
         raise EvaluationError("figures of merit need frequencies above 0 Hz (time lag)")
@@ -155,7 +211,21 @@ def evaluate_design(
     ff, band_hz: float = 50.0, plant=None, hold: str = "zoh", points: int = 500
 ) -> dict:
     """Figures of merit of one design: controller vs target and loop vs 1, from band/500 to
-    ``band_hz`` (at most just below Nyquist, :func:`error_band`)."""
+    ``band_hz`` (at most just below Nyquist, :func:`error_band`).
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward
+        The design.
+    band_hz : float
+        Upper edge of the band in Hz.
+    plant : Plant-like, optional
+        The plant of the loop (default: the design's own).
+    hold : {"zoh", "none"}
+        The hold model of the sampled plant.
+    points : int
+        Number of grid points.
+    """
     f = frequency_grid(error_band(band_hz, ff.fs), points)
     out = {"name": ff.name, "fs": ff.fs, "method": ff.method, "hold": hold}
     if ff.target_num is not None:
@@ -172,7 +242,15 @@ def evaluate_design(
 def evaluate_designs(
     designs, band_hz: float = 50.0, plant=None, hold: str = "zoh", points: int = 500
 ) -> list:
-    """:func:`evaluate_design` for several designs (e.g. one method at several fs, Fig. 6)."""
+    """:func:`evaluate_design` for several designs (e.g. one method at several fs, Fig. 6).
+
+    Parameters
+    ----------
+    designs : sequence of DiscreteFeedforward
+        The designs.
+    band_hz, plant, hold, points
+        As for :func:`evaluate_design`.
+    """
     return [evaluate_design(d, band_hz, plant, hold, points) for d in designs]
 
 
@@ -217,7 +295,23 @@ def plot_controllers(
 ):
     """Figure: each discrete controller and its continuous target (Figs. 5 and 6).
 
-    ``options`` sets format, dpi and axes style (default PNG, paper axes)."""
+    ``options`` sets format, dpi and axes style (default PNG, paper axes).
+
+    Parameters
+    ----------
+    designs : sequence of DiscreteFeedforward
+        The designs, each drawn against its continuous target.
+    path : str or os.PathLike
+        The figure file.
+    band_hz : float
+        Upper edge of the band in Hz.
+    points : int
+        Number of grid points.
+    title : str
+        The figure's title.
+    options : PlotOptions, optional
+        Format, dpi and axes style.
+    """
     options = options or PlotOptions()
     designs = list(designs)
     f = frequency_grid(error_band(band_hz, min(d.fs for d in designs)), points)
@@ -246,7 +340,27 @@ def plot_loops(
 ):
     """Figure: controller x sampled plant against the ideal 1 (Figs. 9 and 10, virtually).
 
-    ``options`` sets format, dpi and axes style (default PNG, paper axes)."""
+    ``options`` sets format, dpi and axes style (default PNG, paper axes).
+
+    Parameters
+    ----------
+    designs : sequence of DiscreteFeedforward
+        The designs.
+    path : str or os.PathLike
+        The figure file.
+    plant : Plant-like, optional
+        The plant of the loops (default: each design's own).
+    band_hz : float
+        Upper edge of the band in Hz.
+    hold : {"zoh", "none"}
+        The hold model of the sampled plant.
+    points : int
+        Number of grid points.
+    title : str, optional
+        The figure's title.
+    options : PlotOptions, optional
+        Format, dpi and axes style.
+    """
     options = options or PlotOptions()
     designs = list(designs)
     f = frequency_grid(error_band(band_hz, min(d.fs for d in designs)), points)

@@ -95,7 +95,13 @@ def _positive(value, what: str) -> float:
 
 
 def white_rms(interval: float) -> float:
-    """RMS q/sqrt(12) of a uniform rounding error of interval q."""
+    """RMS q/sqrt(12) of a uniform rounding error of interval q.
+
+    Parameters
+    ----------
+    interval : float
+        The quantization interval q.
+    """
     return interval / math.sqrt(12.0)
 
 
@@ -327,7 +333,13 @@ class Prediction:
 
 def controller_parts(controller) -> list:
     """[(derivative, b, a), ...] of a controller: one part for a DiscreteFeedforward (on x),
-    one per input for a SourcedFeedforward."""
+    one per input for a SourcedFeedforward.
+
+    Parameters
+    ----------
+    controller : DiscreteFeedforward or SourcedFeedforward
+        The controller.
+    """
     if isinstance(controller, DiscreteFeedforward):
         return [(0, np.asarray(controller.b, float), np.asarray(controller.a, float))]
     parts = getattr(controller, "parts", None)
@@ -345,7 +357,21 @@ def _response(b, a, nu):
 
 
 def loop_response(controller, plant, f_hz, fs: float, delay_s: float = 0.0):
-    """T(f) = G(j w) e^{-j w (dt/2 + delay)} sum_i G_i(e^{j w dt}) (j w)^i: how x_e follows x."""
+    """T(f) = G(j w) e^{-j w (dt/2 + delay)} sum_i G_i(e^{j w dt}) (j w)^i: how x_e follows x.
+
+    Parameters
+    ----------
+    controller : DiscreteFeedforward or SourcedFeedforward
+        The controller.
+    plant : Plant
+        The plant G(s) the command drives.
+    f_hz : ndarray
+        Frequencies in Hz.
+    fs : float
+        Sampling rate in Hz.
+    delay_s : float
+        Further delay in seconds besides the hold's half sample.
+    """
     f = np.asarray(f_hz, dtype=float)
     total = np.zeros(f.shape, dtype=complex)
     for k, b, a in controller_parts(controller):
@@ -373,6 +399,8 @@ def predict(
         A representative desired signal x (samples at fs): places the quantization lines of
         each input (its derivatives by central differences), weights the model error by its
         spectrum and gives the command's peak.
+    bins : int
+        Frequency bins of the normalized band [0, 1/2] the spectra are computed on.
     """
     fs = noise.fs
     parts = controller_parts(controller)
@@ -448,7 +476,15 @@ def _derivative(x, k: int, fs: float):
 
 
 def signal_spectrum(x, bins: int = BINS) -> NoiseSpectrum:
-    """The signal's one-sided density on the bins (averaged periodogram, Hann window)."""
+    """The signal's one-sided density on the bins (averaged periodogram, Hann window).
+
+    Parameters
+    ----------
+    x : array_like
+        The signal.
+    bins : int
+        Number of bins of the normalized band [0, 1/2].
+    """
     n = 4 * bins
     x = np.asarray(x, float) - np.mean(x)
     if x.size < n:

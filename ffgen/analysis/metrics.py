@@ -143,6 +143,11 @@ def _error_std(r, y) -> float:
 def rms_error_percent(desired, measured) -> float:
     """Eq. 41: 100 sqrt(sum (r - y)^2 / sum r^2).
 
+    Parameters
+    ----------
+    desired, measured : array_like
+        Reference r and measured displacement y, sample by sample.
+
     >>> round(rms_error_percent([1.0, -1.0], [0.9, -0.9]), 12)
     10.0
     """
@@ -151,20 +156,38 @@ def rms_error_percent(desired, measured) -> float:
 
 
 def peak_error_percent(desired, measured) -> float:
-    """100 max|y - r| / max|r|."""
+    """100 max|y - r| / max|r|.
+
+    Parameters
+    ----------
+    desired, measured : array_like
+        Reference r and measured displacement y, sample by sample.
+    """
     r, y = _pair(desired, measured)
     peak = max(float(r.max()), -float(r.min()))
     return 100.0 * _error_peak(r, y) / _nonzero(peak, "peak")
 
 
 def j2_percent(desired, measured) -> float:
-    """RTHS benchmark J2: 100 std(y - r) / std(r)."""
+    """RTHS benchmark J2: 100 std(y - r) / std(r).
+
+    Parameters
+    ----------
+    desired, measured : array_like
+        Reference r and measured displacement y, sample by sample.
+    """
     r, y = _pair(desired, measured)
     return 100.0 * _error_std(r, y) / _nonzero(_std(r), "standard deviation")
 
 
 def j3_percent(desired, measured) -> float:
-    """RTHS benchmark J3: 100 max|y - r| / max|r|."""
+    """RTHS benchmark J3: 100 max|y - r| / max|r|.
+
+    Parameters
+    ----------
+    desired, measured : array_like
+        Reference r and measured displacement y, sample by sample.
+    """
     return peak_error_percent(desired, measured)
 
 
@@ -173,6 +196,15 @@ def j1_delay(desired, measured, fs: float, max_lag_s: float = 0.1) -> dict:
 
     Returns ``{"J1_ms": integer-lag delay, "J1_interp_ms": parabolic refinement,
     "correlation": the best coefficient}``. Positive: the measurement lags.
+
+    Parameters
+    ----------
+    desired, measured : array_like
+        Reference and measured displacement, sample by sample.
+    fs : float
+        Sampling rate in Hz.
+    max_lag_s : float
+        Largest delay searched, in seconds.
 
     >>> import numpy as np
     >>> x = np.sin(np.linspace(0.0, 20.0, 2000)) ** 3
@@ -244,6 +276,13 @@ def _edge_sums(x, lag, power):
 def tracking_indicator(desired, measured, history: bool = False):
     """Mercan-Ricles tracking indicator TI (m^2) at the last sample, or its whole history.
 
+    Parameters
+    ----------
+    desired, measured : array_like
+        Reference and measured displacement (m), sample by sample.
+    history : bool
+        Return TI at every sample instead of the last.
+
     >>> import numpy as np
     >>> t = np.linspace(0, 1, 100001)
     >>> ti = tracking_indicator(np.sin(2*np.pi*t), np.sin(2*np.pi*t - 0.1))
@@ -268,6 +307,15 @@ def fei(desired, measured, fs: float, l: float = 2.0) -> dict:  # noqa: E741 - t
     """Frequency evaluation index (Guo et al. 2014): amplitude, phase, f_eq, delay.
 
     Returns ``{"amplitude", "phase_rad", "f_eq_hz", "delay_ms"}``.
+
+    Parameters
+    ----------
+    desired, measured : array_like
+        Reference and measured displacement, sample by sample.
+    fs : float
+        Sampling rate in Hz.
+    l : float
+        The index's exponent l.
     """
     r, y = _pair(desired, measured)
     if not (isinstance(l, (int, float)) and math.isfinite(l) and l > 0):
@@ -319,7 +367,19 @@ def fei(desired, measured, fs: float, l: float = 2.0) -> dict:  # noqa: E741 - t
 def tracking_metrics(
     desired, measured, fs: float, *, fei_exponent: float = 2.0, max_lag_s: float = 0.1
 ) -> dict:
-    """Every metric above in one dict (keys as in ``ffgen track --format json``)."""
+    """Every metric above in one dict (keys as in ``ffgen track --format json``).
+
+    Parameters
+    ----------
+    desired, measured : array_like
+        Reference and measured displacement, sample by sample.
+    fs : float
+        Sampling rate in Hz.
+    fei_exponent : float
+        The exponent l of :func:`fei`.
+    max_lag_s : float
+        Largest delay :func:`j1_delay` searches, in seconds.
+    """
     r, y = _pair(desired, measured)
     j1 = j1_delay(r, y, fs, max_lag_s)
     index = fei(r, y, fs, fei_exponent)
@@ -357,7 +417,19 @@ def convergence_time(error, desired, fs: float, window_s: float = CONVERGENCE_WI
     with the reference's content even at fixed theta). Normalized by the desired signal of
     the same window, so a loud stretch of the reference is not taken for a slow convergence.
     t_c = 0 when the first full window already meets it; (None, None) without a full
-    window."""
+    window.
+
+    Parameters
+    ----------
+    error : array_like
+        Tracking error e, sample by sample.
+    desired : array_like
+        The desired signal x of the same samples.
+    fs : float
+        Sampling rate in Hz.
+    window_s : float
+        Length of the running window in seconds.
+    """
     e, x = np.asarray(error, float), np.asarray(desired, float)
     w = max(1, int(round(window_s * fs)))
     if e.size < w:

@@ -207,6 +207,15 @@ class DiscretePlant:
 def discretize_plant(ss, fs: float, hold: str = "zoh") -> DiscretePlant:
     """Sample one continuous (A, B, C, D) at fs with a zero-order hold or Tustin's rule.
 
+    Parameters
+    ----------
+    ss : tuple
+        The continuous state space (A, B, C, D) of one plant.
+    fs : float
+        Sampling rate in Hz.
+    hold : {"zoh", "none"}
+        Zero-order hold, or Tustin's rule (no hold delay).
+
     Raises
     ------
     EvaluationError
@@ -247,6 +256,17 @@ def sampled_freqresp(plant, fs: float, f_hz, hold: str = "zoh"):
 
     ``hold="zoh"``: the exact ZOH equivalent; ``hold="none"``: Tustin, i.e. G(j 2 pi f_c)
     with ``f_c = (fs / pi) tan(pi f / fs)``.
+
+    Parameters
+    ----------
+    plant : Plant-like
+        The continuous plant.
+    fs : float
+        Sampling rate in Hz.
+    f_hz : ndarray
+        Frequencies in Hz.
+    hold : {"zoh", "none"}
+        The hold model.
     """
     (ss,), _ = common_state_space([plant])
     return discretize_plant(ss, fs, hold).freqresp(f_hz, fs)
@@ -288,6 +308,19 @@ def run_open(dplants, schedule, u, x_phys, show: bool = False):
     physical state ``x_phys``; the state is carried across a switch in physical coordinates.
 
     ``show`` draws a progress bar (:func:`ffgen.progress.progress`).
+
+    Parameters
+    ----------
+    dplants : sequence of DiscretePlant
+        The sampled plants.
+    schedule : ndarray of int
+        Index into ``dplants`` per sample.
+    u : ndarray
+        The command.
+    x_phys : ndarray
+        The initial physical state.
+    show : bool
+        Draw a progress bar.
     """
     n = len(u)
     y = np.empty(n)
@@ -341,6 +374,27 @@ def run_closed(
     the same sequence as one draw of n). Across a switch at sample b the physical state
     x_b = xi_b + E_p u_b needs the command u_b, which the feedback computes at b; the
     conversion is therefore made after that step.
+
+    Parameters
+    ----------
+    dplants : sequence of DiscretePlant
+        The sampled plants.
+    schedule : ndarray of int
+        Index into ``dplants`` per sample.
+    u_ff : ndarray
+        The feedforward command.
+    desired : ndarray
+        The desired displacement, handed to the feedback.
+    x_phys : ndarray
+        The initial physical state.
+    feedback : object
+        Has ``step(desired_i, sensor_i)`` -> the feedback command of sample i.
+    noise_std : float
+        Standard deviation of the Gaussian sensor noise.
+    seed : int
+        Seed of that noise.
+    show : bool
+        Draw a progress bar.
     """
     n = len(u_ff)
     command, measured, sensor = np.empty(n), np.empty(n), np.empty(n)

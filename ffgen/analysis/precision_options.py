@@ -51,7 +51,13 @@ def _number(value, key: str, strict: bool = True) -> float:
 
 
 def input_name(k: int) -> str:
-    """x, x', x'', ... for derivative k."""
+    """x, x', x'', ... for derivative k.
+
+    Parameters
+    ----------
+    k : int
+        The derivative order (0: x).
+    """
     return "x" + "'" * k
 
 
@@ -62,6 +68,11 @@ def parse_converters(text: str) -> tuple:
     An entry is ``NAME=BITS:RANGE[:RMS]`` (an A/D of BITS over +-RANGE in the input's own
     units, m/s, m/s^2, ..., plus additive white noise of RMS per sample) or ``NAME=RMS`` (no
     converter, additive noise only; 0: exact). NAME is x', x'', ... or d1, d2, ...
+
+    Parameters
+    ----------
+    text : str
+        The comma-separated entries.
     """
     out = []
     for item in (s.strip() for s in str(text).split(",")):

@@ -25,7 +25,17 @@ __all__ = ["check_float", "check_error", "check_noise"]
 
 def check_float(report: PrecisionReport, name: str, force_float: bool = False) -> None:
     """Raise :class:`~ffgen.errors.PrecisionError` when float code is requested for a design
-    whose input precision in float is not enough (the realization cannot fix that)."""
+    whose input precision in float is not enough (the realization cannot fix that).
+
+    Parameters
+    ----------
+    report : PrecisionReport
+        The design's precision report.
+    name : str
+        The design's name, for the message.
+    force_float : bool
+        Generate float code anyway.
+    """
     if report.float_ok or force_float:
         return
     raise PrecisionError(
@@ -47,6 +57,19 @@ def check_error(
     derivatives from samples; the direct form's rounding: ``--realization difference``).
     Float: the realization's error only (the input precision is :func:`check_float`'s).
     ``force`` generates anyway.
+
+    Parameters
+    ----------
+    report : PrecisionReport
+        The design's precision report.
+    name : str
+        The design's name, for the message.
+    precision : {"double", "float"}
+        The arithmetic of the code.
+    realization : {"direct", "difference"}
+        How the step is evaluated.
+    force : bool
+        Generate anyway.
     """
     bound = report.options.bound(precision)
     inp = getattr(report, f"input_error_{precision}")
@@ -79,7 +102,17 @@ def check_error(
 def check_noise(report: PrecisionReport, name: str, force: bool = False) -> None:
     """Raise :class:`~ffgen.errors.PrecisionError` when the predicted command noise would
     saturate the D/A (:attr:`PrecisionReport.da_saturating`: ``SATURATION_SIGMAS`` times its
-    RMS at or above the D/A half-range); ``force`` generates anyway."""
+    RMS at or above the D/A half-range); ``force`` generates anyway.
+
+    Parameters
+    ----------
+    report : PrecisionReport
+        The design's precision report.
+    name : str
+        The design's name, for the message.
+    force : bool
+        Generate anyway.
+    """
     if force or not report.da_saturating:
         return
     p, half = report.noise, report.options.command_range_m

@@ -43,7 +43,13 @@ _SIGMA = 1.0 / math.sqrt(3.0)  # a relative rounding error uniform on [-u, u] ha
 
 def exact_taps(ff) -> tuple[tuple[Fraction, ...], tuple[Fraction, ...]]:
     """``(b, a)`` as Fractions: the design's exact values, or its floats when it has none
-    (a fitted design *is* its floats)."""
+    (a fitted design *is* its floats).
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward
+        The design.
+    """
     if ff.b_exact is not None and ff.a_exact is not None:
         return (tuple(map(decimal_fraction, ff.b_exact)), tuple(map(decimal_fraction, ff.a_exact)))
     return tuple(map(Fraction, ff.b)), tuple(map(Fraction, ff.a))
@@ -58,6 +64,11 @@ def difference_weights(b) -> tuple:
     series of ``(-ln(1 - nabla))^j`` truncated at the accuracy) times its weight
     d_j/(n_0 dt^j), d_j and n_j the coefficients of s^j in the plant's D(s) and N(s).
 
+    Parameters
+    ----------
+    b : sequence
+        Taps b_0, b_1, ... of B(z^-1) (Fractions, SymPy numbers or expressions).
+
     Examples
     --------
     >>> difference_weights([3, -4, 1])          # 3 - 4 z^-1 + z^-2 = nabla^2 + 2 nabla
@@ -68,7 +79,15 @@ def difference_weights(b) -> tuple:
 
 
 def rounded_taps(values, precision: str) -> list[Fraction]:
-    """Exact values rounded once to double (and then to float): what the code multiplies by."""
+    """Exact values rounded once to double (and then to float): what the code multiplies by.
+
+    Parameters
+    ----------
+    values : sequence of Fraction
+        The exact taps.
+    precision : {"double", "float"}
+        The arithmetic of the code.
+    """
     doubles = [float(v) for v in values]
     if precision == "float":
         with np.errstate(over="ignore"):  # beyond the float range: infinite, refused later
@@ -86,6 +105,13 @@ def impulse_response(b, a, max_length: int = 200_000):
 
     Returns ``(h, stable)``; an unstable A gives a short response and ``stable=False``.
     (A plain recursion: scipy.signal would cost a second of start-up in the CLI.)
+
+    Parameters
+    ----------
+    b, a : sequence of float
+        The filter, ascending powers of z^-1.
+    max_length : int
+        Largest number of samples computed.
     """
     b = [float(v) for v in b]
     a = [float(v) for v in a]
@@ -113,6 +139,17 @@ def input_error(h, precision: str, magnitude: float, dc_gain: float) -> tuple[fl
     Each input sample carries a relative error uniform on [-u, u] (RMS u/sqrt(3)); through
     B/A that is ``u/sqrt(3) |X| sqrt(sum h^2)`` RMS and at most ``u |X| sum|h|``, relative to
     ``|Y| = |DC gain * X|`` (to |X| when the DC gain is 0).
+
+    Parameters
+    ----------
+    h : ndarray
+        Impulse response of B/A.
+    precision : {"double", "float"}
+        The arithmetic of the code.
+    magnitude : float
+        The input's magnitude |X|.
+    dc_gain : float
+        B(1)/A(1).
     """
     u, x = UNIT_ROUNDOFF[precision], abs(float(magnitude))
     scale = abs(dc_gain * x) if abs(dc_gain * x) > 1e-300 else x
@@ -141,6 +178,19 @@ def rounding_error(
     the sum over |Y|; the worst case replaces root-sum-squares by sums of magnitudes. For a
     FIR design in direct form the worst case is about u times the cancellation ratio.
 
+    Parameters
+    ----------
+    b, a : sequence of float
+        The filter, ascending powers of z^-1.
+    precision : {"double", "float"}
+        The arithmetic of the code.
+    magnitude : float
+        The input's magnitude |X|.
+    realization : {"direct", "difference"}
+        How the step is evaluated.
+    exact : tuple, optional
+        The exact taps ``(b, a)`` as Fractions (:func:`exact_taps`), for the coefficient error.
+
     Returns
     -------
     expected, bound : float
@@ -160,7 +210,23 @@ def rounding_error(
 
 
 def realization_error(b, a, precision, magnitude, realization, exact, dc):
-    """Expected and worst-case relative error of the step's arithmetic (2. and 3. above)."""
+    """Expected and worst-case relative error of the step's arithmetic (2. and 3. above).
+
+    Parameters
+    ----------
+    b, a : sequence of float
+        The filter, ascending powers of z^-1.
+    precision : {"double", "float"}
+        The arithmetic of the code.
+    magnitude : float
+        The input's magnitude |X|.
+    realization : {"direct", "difference"}
+        How the step is evaluated.
+    exact : tuple
+        The exact taps ``(b, a)`` as Fractions.
+    dc : float
+        The DC gain B(1)/A(1).
+    """
     u = UNIT_ROUNDOFF[precision]
     b, a = np.asarray(b, float), np.asarray(a, float)
     g = impulse_response([1.0], a)[0]
@@ -191,7 +257,17 @@ def realization_error(b, a, precision, magnitude, realization, exact, dc):
 
 
 def rounded_dc_gain(exact, precision, realization) -> float:
-    """The DC gain the code computes: its rounded coefficients' B(1)/A(1), in exact arithmetic."""
+    """The DC gain the code computes: its rounded coefficients' B(1)/A(1), in exact arithmetic.
+
+    Parameters
+    ----------
+    exact : tuple
+        The exact taps ``(b, a)`` as Fractions.
+    precision : {"double", "float"}
+        The arithmetic of the code.
+    realization : {"direct", "difference"}
+        How the step is evaluated.
+    """
     b, a = exact
     try:
         den = sum(rounded_taps(a, precision))

@@ -102,7 +102,15 @@ MAX_BAND_FRACTION = 0.4  # of fs: the band and every fit band stay below 0.4 fs 
 
 
 def bandwidth(plant, fs: float) -> float:
-    """The plant's -3 dB frequency in Hz (first drop below |G(0)|/sqrt 2), at most fs/2."""
+    """The plant's -3 dB frequency in Hz (first drop below |G(0)|/sqrt 2), at most fs/2.
+
+    Parameters
+    ----------
+    plant : Plant-like
+        The plant.
+    fs : float
+        Sampling rate in Hz (the result is at most fs/2).
+    """
     plant = as_plant(plant)
     f = np.geomspace(1e-3, fs / 2, 4000)
     g = np.abs(plant.freqresp(f))
@@ -116,7 +124,19 @@ def _name(label: str) -> str:
 
 
 def bdm_candidates(plant, fs: float, accuracies=BDM_ACCURACIES, method: str = "bdm") -> list:
-    """(label, recipe, factory) of the stencil designs on x: ``bdm<p>`` / ``cdm<p>``."""
+    """(label, recipe, factory) of the stencil designs on x: ``bdm<p>`` / ``cdm<p>``.
+
+    Parameters
+    ----------
+    plant : Plant-like
+        The plant.
+    fs : float
+        Sampling rate in Hz.
+    accuracies : sequence of int
+        Accuracy orders of the candidates.
+    method : {"bdm", "cdm"}
+        The stencils.
+    """
     return [
         (
             f"{method}{p}",
@@ -128,7 +148,19 @@ def bdm_candidates(plant, fs: float, accuracies=BDM_ACCURACIES, method: str = "b
 
 
 def source_candidates(plant, fs: float, pairs, lead: str = LEAD) -> list:
-    """(label, recipe, factory) of derivative-source designs ``src<given>_a<accuracy>``."""
+    """(label, recipe, factory) of derivative-source designs ``src<given>_a<accuracy>``.
+
+    Parameters
+    ----------
+    plant : Plant-like
+        The plant (all-pole).
+    fs : float
+        Sampling rate in Hz.
+    pairs : iterable of (int, int)
+        ``(given, accuracy)`` of each candidate.
+    lead : str
+        Samples of delay to compensate, exact ("1/2").
+    """
     return [
         (
             f"src{g}_a{a}",
@@ -142,7 +174,22 @@ def source_candidates(plant, fs: float, pairs, lead: str = LEAD) -> list:
 
 
 def fit_candidate(plant, fs: float, label: str, recipe: str, **options) -> tuple:
-    """(label, recipe, factory) of a :func:`fit_regularized` (hold compensated) fit."""
+    """(label, recipe, factory) of a :func:`fit_regularized` (hold compensated) fit.
+
+    Parameters
+    ----------
+    plant : Plant-like
+        The plant.
+    fs : float
+        Sampling rate in Hz.
+    label : str
+        The candidate's label (and its design's name).
+    recipe : str
+        How the candidate is made, for the table.
+    **options
+        Keywords of :func:`~ffgen.fit.regularized.fit_regularized` (an unknown one is a
+        TypeError when the factory runs).
+    """
     return (
         label,
         recipe,
@@ -152,7 +199,17 @@ def fit_candidate(plant, fs: float, label: str, recipe: str, **options) -> tuple
 
 def available_given(plant, noise: NoiseModel, given=None) -> int:
     """The highest derivative a source design may read: ``given`` ("max": every input of the
-    noise model from x up), at most the plant's order and :data:`MAX_GIVEN`; 0 for None."""
+    noise model from x up), at most the plant's order and :data:`MAX_GIVEN`; 0 for None.
+
+    Parameters
+    ----------
+    plant : Plant-like
+        The plant (its order bounds the result).
+    noise : NoiseModel
+        The noise model (its inputs bound "max").
+    given : int or "max", optional
+        The derivatives asked for; None: 0.
+    """
     if given is None:
         return 0
     have = {item.derivative for item in noise.inputs}
@@ -173,7 +230,25 @@ def candidates(
     plant, fs: float, noise: NoiseModel, *, band, trajectory, given=None, fits_only=False
 ) -> list:
     """Every candidate of :func:`choose_design`: (label, recipe, factory), see the module;
-    ``fits_only``: the fits alone."""
+    ``fits_only``: the fits alone.
+
+    Parameters
+    ----------
+    plant : Plant-like
+        The plant.
+    fs : float
+        Sampling rate in Hz.
+    noise : NoiseModel
+        The input noise the candidates are judged under.
+    band : (float, float)
+        The in-band error's band in Hz, as :func:`choose_design` takes it.
+    trajectory : ndarray
+        A representative desired signal; its spectrum weights the fits' noise.
+    given : int or "max", optional
+        Derivatives the integrator provides (see :func:`available_given`).
+    fits_only : bool
+        Only the fits.
+    """
     plant = as_plant(plant)
     f_bw = min(bandwidth(plant, fs), MAX_BAND_FRACTION * fs / 2.5)
     all_pole = len(plant.num) == 1 and not fits_only

@@ -66,7 +66,13 @@ REST_TOLERANCE = 0.01
 
 def smootherstep(s):
     """Quintic ramp 6 s^5 - 15 s^4 + 10 s^3 on [0, 1]: value, slope and curvature are 0 at
-    s = 0 and match 1 at s = 1."""
+    s = 0 and match 1 at s = 1.
+
+    Parameters
+    ----------
+    s : float or ndarray
+        Position on the ramp (clipped to [0, 1]).
+    """
     s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     return s * s * s * (s * (6.0 * s - 15.0) + 10.0)
 
@@ -75,6 +81,17 @@ def taper(x, fs: float, seconds: float, ends: str = "both"):
     """Multiply the start (and end) of ``x`` by a smootherstep ramp ``seconds`` long.
 
     ``ends`` is "start", "end" or "both". Returns a new array.
+
+    Parameters
+    ----------
+    x : ndarray
+        The signal.
+    fs : float
+        Sampling rate in Hz.
+    seconds : float
+        Length of each ramp.
+    ends : {"start", "end", "both"}
+        Which ends are ramped.
     """
     x = np.array(x, dtype=float)
     _taper_in_place(x, fs, seconds, ends)
@@ -238,6 +255,11 @@ def read_reference(path):
     The file must be a regular file of at most :data:`MAX_REFERENCE_BYTES` holding at most
     :data:`MAX_SAMPLES` samples; it is read in blocks (memory: the result, 8 bytes a sample).
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV or .npy file.
+
     Raises
     ------
     DataFileError
@@ -351,6 +373,15 @@ def rest_problem(x, fs: float, tolerance: float = REST_TOLERANCE) -> str | None:
 
     Near rest means: the first value is within ``tolerance`` of the peak value, and the first
     two steps are within ``tolerance`` of the largest step (no initial velocity).
+
+    Parameters
+    ----------
+    x : ndarray
+        The reference.
+    fs : float
+        Sampling rate in Hz.
+    tolerance : float
+        Share of the peak value (and of the largest step) counted as rest.
     """
     x = np.asarray(x, dtype=float)
     peak = float(np.max(np.abs(x)))

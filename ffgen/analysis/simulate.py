@@ -406,6 +406,15 @@ def write_run(path, run: TrackingRun, error: type[Exception] = EvaluationError) 
 
     The file's bytes are built in memory first (.npz: the arrays' size; .csv: about 95 bytes a
     sample), then renamed into place, so a failure leaves no partial file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file: ``.npz`` or ``.csv``.
+    run : TrackingRun
+        The run.
+    error : type of Exception
+        The exception raised when the file cannot be written.
     """
     path = Path(path)
     buffer = io.BytesIO()
