@@ -33,7 +33,13 @@ DEFAULT_NOISE = PrecisionOptions()  # the precision report's converter: 18 bits,
 
 
 def positive_float(text: str) -> float:
-    """argparse type: a finite number > 0 (fs, frequencies)."""
+    """argparse type: a finite number > 0 (fs, frequencies).
+
+    Parameters
+    ----------
+    text : str
+        The option's text.
+    """
     try:
         value = float(text)
     except ValueError:
@@ -44,7 +50,13 @@ def positive_float(text: str) -> float:
 
 
 def nonnegative_float(text: str) -> float:
-    """argparse type: a finite number >= 0 (noise levels)."""
+    """argparse type: a finite number >= 0 (noise levels).
+
+    Parameters
+    ----------
+    text : str
+        The option's text.
+    """
     try:
         value = float(text)
     except ValueError:
@@ -55,7 +67,13 @@ def nonnegative_float(text: str) -> float:
 
 
 def integer_in(low: int, high: int):
-    """argparse type: an integer in low..high."""
+    """argparse type: an integer in low..high.
+
+    Parameters
+    ----------
+    low, high : int
+        The bounds, both included.
+    """
 
     def parse(text: str) -> int:
         try:
@@ -154,7 +172,13 @@ _noise_list = comma_list(nonnegative_float, "one RMS, or one per input, comma se
 
 
 def add_source_arguments(parser) -> None:
-    """``--given N`` and ``--lead SAMPLES``: the derivative-source design."""
+    """``--given N`` and ``--lead SAMPLES``: the derivative-source design.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    """
     parser.add_argument(
         "--given",
         type=_given,
@@ -173,7 +197,15 @@ def add_source_arguments(parser) -> None:
 
 def add_noise_arguments(parser, auto: bool = True) -> None:
     """The input-noise model (converters, additive noise, D/A; SI units): the precision
-    report's assumptions in ``generate`` and ``design``, the model ``--auto`` designs for."""
+    report's assumptions in ``generate`` and ``design``, the model ``--auto`` designs for.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    auto : bool
+        Also ``--auto`` and ``--trajectory-rms``.
+    """
     if auto:
         parser.add_argument(
             "--auto",
@@ -251,7 +283,15 @@ def add_noise_arguments(parser, auto: bool = True) -> None:
 
 
 def add_design_arguments(parser, model_required: bool = True) -> None:
-    """MODEL plus the design options of ``ffgen design`` (overriding a TOML file's values)."""
+    """MODEL plus the design options of ``ffgen design`` (overriding a TOML file's values).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    model_required : bool
+        MODEL is required; False: optional, default avgA.
+    """
     parser.add_argument(
         "model",
         metavar="MODEL",
@@ -289,6 +329,15 @@ def add_design_arguments(parser, model_required: bool = True) -> None:
 
 
 def add_format_argument(parser, choices=("text", "json")) -> None:
+    """``--format``: how the command prints its result (the first choice by default).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    choices : tuple of str
+        The formats offered.
+    """
     parser.add_argument(
         "--format",
         choices=choices,
@@ -298,7 +347,13 @@ def add_format_argument(parser, choices=("text", "json")) -> None:
 
 
 def add_adaptive_arguments(parser) -> None:
-    """``--adaptive`` and its tuning options."""
+    """``--adaptive`` and its tuning options.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    """
     g = parser.add_argument_group("adaptive feedforward (--adaptive)")
     g.add_argument(
         "--adaptive",

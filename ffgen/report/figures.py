@@ -35,7 +35,23 @@ def plot_lqg_tracking(
     lqg, ff, plants, band_hz: float, path, options: PlotOptions | None = None
 ) -> None:
     """Figure: tracking response y/r (magnitude, time lag) of ``ff`` on each plant (ZOH), with
-    and without the LQG feedback ``lqg``, from 0 to ``band_hz``."""
+    and without the LQG feedback ``lqg``, from 0 to ``band_hz``.
+
+    Parameters
+    ----------
+    lqg : LQGController
+        The LQG feedback.
+    ff : DiscreteFeedforward
+        The feedforward controller.
+    plants : sequence of Plant
+        The plants the loop is evaluated on.
+    band_hz : float
+        Upper edge of the frequency axis in Hz.
+    path : str or os.PathLike
+        The figure file.
+    options : PlotOptions, optional
+        Format, dpi and axes style.
+    """
     options = options or PlotOptions()
     f = frequency_grid(band_hz, 400)
     fig, axes = new_figure(2, 6.0)
@@ -68,7 +84,25 @@ def plot_pulse_history(
     and without the LQG feedback: displacements, errors (µm) and the active plant.
 
     Only the first ``PULSE_WINDOW_S[1]`` seconds are simulated: the loop is causal, so the
-    window is the same as in a run of the whole record."""
+    window is the same as in a run of the whole record.
+
+    Parameters
+    ----------
+    cond : Condition
+        The pulsed condition.
+    ff : DiscreteFeedforward
+        The feedforward controller.
+    lqg : LQGController
+        The LQG feedback.
+    settings : TableSettings
+        The reference signal's settings.
+    path : str or os.PathLike
+        The figure file.
+    options : PlotOptions, optional
+        Format, dpi and axes style.
+    progress : bool
+        Draw progress bars.
+    """
     options = options or PlotOptions()
     ref = blwn(settings.bands[0], settings.rms_m, settings.seconds, settings.seed, settings.fs)
     ref = ref[: int(round(PULSE_WINDOW_S[1] * settings.fs))]

@@ -60,7 +60,15 @@ def _den(den: int, k: int) -> str:
 
 
 def parse_range(text: str, what: str) -> list[int]:
-    """'1-4' -> [1, 2, 3, 4]; '2' -> [2]; '1,3' -> [1, 3]."""
+    """'1-4' -> [1, 2, 3, 4]; '2' -> [2]; '1,3' -> [1, 3].
+
+    Parameters
+    ----------
+    text : str
+        The range: ``"1-4"``, ``"2"`` or ``"1,3"``.
+    what : str
+        What the numbers are, for the message.
+    """
     out = []
     try:
         for part in str(text).split(","):
@@ -90,12 +98,30 @@ def _x(j: int, latex: bool) -> str:
 
 
 def format_stencil(derivative: int, accuracy: int, latex: bool = False) -> str:
-    """One cell: (3 x_i - 4 x_{i-1} + x_{i-2}) / (2 dt)."""
+    """One cell: (3 x_i - 4 x_{i-1} + x_{i-2}) / (2 dt).
+
+    Parameters
+    ----------
+    derivative : int
+        The derivative order k.
+    accuracy : int
+        The BDM accuracy order p.
+    latex : bool
+        LaTeX instead of plain text.
+    """
     return format_stencil_weights(bdm_stencil(derivative, accuracy), latex)
 
 
 def format_stencil_weights(st, latex: bool = False) -> str:
-    """A Stencil as text: integer numerators over their common denominator times dt^k."""
+    """A Stencil as text: integer numerators over their common denominator times dt^k.
+
+    Parameters
+    ----------
+    st : Stencil
+        The stencil.
+    latex : bool
+        LaTeX instead of plain text.
+    """
     derivative = st.derivative
     nums, den = _integer_form(st.weights)
     terms = []
@@ -130,7 +156,15 @@ def _accuracy_label(p: int) -> str:
 
 
 def stencil_table(derivatives, accuracies, fmt: str = "markdown"):
-    """Table 1 for any ranges of derivative and accuracy orders."""
+    """Table 1 for any ranges of derivative and accuracy orders.
+
+    Parameters
+    ----------
+    derivatives, accuracies : iterable of int
+        The derivative orders (rows) and accuracy orders (columns).
+    fmt : {"markdown", "latex", "json"}
+        The output format.
+    """
     if fmt == "json":
         return [bdm_stencil(k, p).as_dict() for k in derivatives for p in accuracies]
     latex = fmt == "latex"
@@ -157,6 +191,13 @@ def coefficient_table(ff, fmt: str = "markdown"):
     The discrete coefficients are labelled b[k], a[k] (LaTeX: beta_k, alpha_k) so they are not
     confused with the continuous a_k, b_k of the closed forms; for an FIR the paper's letters
     (A, B, C, ... of Eqs. 31 and 34) are given too.
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward
+        The design.
+    fmt : {"markdown", "latex", "json"}
+        The output format.
     """
     rows_data = _coefficient_rows(ff)
     if fmt == "json":
@@ -188,6 +229,13 @@ def sources_table(src, fmt: str = "markdown"):
 
     One row group per input: the taps b[k] of G_i(z) (ascending powers of z^-1) on that
     input, u = sum_i G_i(z) x^(i); closed forms in the plant's a_k, b_0 and dt.
+
+    Parameters
+    ----------
+    src : SourcedFeedforward
+        The controller.
+    fmt : {"markdown", "latex", "json"}
+        The output format.
     """
     groups = [
         (k, name, _coefficient_rows(part, letters=False))

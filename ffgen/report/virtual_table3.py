@@ -225,7 +225,19 @@ def simulations(
     conditions, design_model: Plant, settings: TableSettings | None = None, extra=None
 ) -> int:
     """Number of tracking simulations :func:`virtual_table3` runs at most (rows that cannot
-    be built are left out, so it may run fewer)."""
+    be built are left out, so it may run fewer).
+
+    Parameters
+    ----------
+    conditions : sequence of Condition
+        The specimen conditions.
+    design_model : Plant
+        The model the common controllers are designed on.
+    settings : TableSettings, optional
+        How the table is computed.
+    extra : DiscreteFeedforward, optional
+        A further design.
+    """
     settings = settings or TableSettings()
     return len(settings.bands) * sum(
         len(_row_plan(c, design_model, settings.fit, extra)) for c in conditions
@@ -247,6 +259,19 @@ def virtual_table3(
 
     Rows that cannot be built (a CDM for a model that is not three-pole, a fit that fails, an
     LQG the model does not allow) are left out with a note.
+
+    Parameters
+    ----------
+    conditions : sequence of Condition
+        The specimen conditions (columns of the table).
+    design_model : Plant
+        The model the common controllers are designed on.
+    settings : TableSettings, optional
+        How the table is computed (default: the paper's).
+    progress : bool or callable, optional
+        True: a progress bar on stderr; a callable: called with each finished row.
+    extra : DiscreteFeedforward, optional
+        A further design evaluated on every condition.
     """
     settings = settings or TableSettings()
     start = time.perf_counter()
@@ -308,7 +333,15 @@ def virtual_table3(
 
 def hold_delay_floor_percent(band_hz, fs: float) -> float:
     """RMS error (%) a pure half-sample delay (the ZOH) alone causes on flat BLWN in the band:
-    |1 - e^{-j w dt/2}| ~ w dt/2, averaged in power over the band."""
+    |1 - e^{-j w dt/2}| ~ w dt/2, averaged in power over the band.
+
+    Parameters
+    ----------
+    band_hz : (float, float)
+        The BLWN band in Hz.
+    fs : float
+        Sampling rate in Hz.
+    """
     lo, hi = band_hz
     tau = 0.5 / fs
     # mean of (2 pi f tau)^2 over [lo, hi]
@@ -318,7 +351,13 @@ def hold_delay_floor_percent(band_hz, fs: float) -> float:
 
 def lqg_ratios(table: Table3) -> list:
     """(condition, band index, ratio) of 'avgA BDM + LQG' over 'avgA BDM' where the plant is
-    not the design model (the pulse, and the mismatched constant conditions)."""
+    not the design model (the pulse, and the mismatched constant conditions).
+
+    Parameters
+    ----------
+    table : Table3
+        The computed table.
+    """
     out = []
     by = {(r["condition"], r["row"]): r for r in table.rows}
     avg = table.design_model.name
@@ -334,12 +373,26 @@ def lqg_ratios(table: Table3) -> list:
 
 
 def band_label(band) -> str:
-    """'0-5 Hz BLWN' for the band (0, 5)."""
+    """'0-5 Hz BLWN' for the band (0, 5).
+
+    Parameters
+    ----------
+    band : (float, float)
+        The band in Hz.
+    """
     return f"{band[0]:g}-{band[1]:g} Hz BLWN"
 
 
 def table3_markdown(table: Table3, paper: bool = False) -> str:
-    """The table in Markdown; with ``paper=True`` the paper's measured values beside it."""
+    """The table in Markdown; with ``paper=True`` the paper's measured values beside it.
+
+    Parameters
+    ----------
+    table : Table3
+        The computed table.
+    paper : bool
+        Put the paper's measured values beside it.
+    """
     bands = table.settings.bands
     header = ["Condition", "Controller"] + [f"RMS error (%) {band_label(b)}" for b in bands]
     if paper:
