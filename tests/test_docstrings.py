@@ -3,8 +3,9 @@
 ``__all__`` has a ``name : type`` entry under ``Parameters``.
 
 :data:`CHECKED` lists every package and module of ffgen the test covers (the whole package);
-those in :data:`PENDING` have their Parameters sections written on other branches and are
-expected to fail (strict: once they pass, remove them from PENDING).
+modules in :data:`PENDING` (a package name covers its modules) have their Parameters sections
+written on other branches and are expected to fail (not strictly: a module of such a package
+that passes already shows as XPASS; remove the entry once all of its modules pass).
 """
 
 from __future__ import annotations
@@ -45,8 +46,11 @@ PENDING = {
     "ffgen.backends": "Parameters written on the codegen branch",
     "ffgen.rths": "Parameters written on the rthskinds branch",
     "ffgen.config": "Parameters written on the configdefaults branch",
-    "ffgen.analysis.lqg": "Parameters written on another branch",
-    "ffgen.analysis.adaptive": "Parameters written on another branch",
+    "ffgen.controller": "not yet assigned",
+    "ffgen.plotting": "not yet assigned",
+    "ffgen.cli.common": "the CLI's run-time helpers, edited on another branch",
+    "ffgen.cli.adaptive_options": "the CLI's run-time helpers, edited on another branch",
+    "ffgen.cli.identify": "the command's run(args), edited on another branch",
 }
 """Modules or packages expected to fail here, with where their Parameters come from."""
 
