@@ -11,6 +11,7 @@ from ffgen.cli.arguments import (
     positive_float,
 )
 from ffgen.cli.parsers import run_in
+from ffgen.derive.choices import DISCRETIZATIONS, METHODS
 
 CONTROLLER_HELP = (
     "sample (the benchmark's PI + phase lead), ideal (a perfect transfer system), plant (an "
@@ -128,9 +129,9 @@ def register(subparsers) -> None:
         help="gains of the PI feedback (default 2,95: the sample controller's)",
     )
     design = p.add_argument_group("design options (controllers named by a model or plant)")
-    design.add_argument("--method", choices=("bdm", "cdm", "lowpass", "proper"))
+    design.add_argument("--method", choices=METHODS)
     design.add_argument("--accuracy", type=int)
-    design.add_argument("--discretization", choices=("tustin", "matched"))
+    design.add_argument("--discretization", choices=DISCRETIZATIONS)
     design.add_argument("--zpetc", action="store_true", default=None)
     design.add_argument("--lowpass-order", type=int)
     design.add_argument("--lowpass-cutoff", type=positive_float, metavar="HZ")
