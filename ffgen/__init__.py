@@ -23,8 +23,18 @@ Most used
 """
 
 import importlib
+from typing import TYPE_CHECKING
 
 from ffgen.lazy import attach
+
+if TYPE_CHECKING:  # the lazy names, for static readers (type checkers, the API reference)
+    from ffgen.derive.builtins import builtin_names as builtin_names
+    from ffgen.derive.design import design as design
+    from ffgen.derive.feedforward import DiscreteFeedforward as DiscreteFeedforward
+    from ffgen.derive.plant import Plant as Plant
+    from ffgen.derive.plant import as_plant as as_plant
+    from ffgen.errors import FFGenError as FFGenError
+    from ffgen.version import __version__ as __version__
 
 LAYERS = ("derive", "fit", "identify", "analysis", "backends", "rths", "report", "files", "config")
 """The layer packages, reachable as attributes of ``ffgen`` (imported on first use)."""
