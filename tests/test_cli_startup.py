@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -18,8 +19,8 @@ ROOT = Path(__file__).resolve().parents[1]
 HEAVY = {"sympy", "scipy", "casadi", "jinja2", "matplotlib"}
 
 
-def _imported(args: list) -> set:
-    """Top-level packages in the ``-X importtime`` log of ``python -X importtime ARGS``."""
+def _modules(args: list) -> set:
+    """Modules in the ``-X importtime`` log of ``python -X importtime ARGS``."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     out = subprocess.run(
         [sys.executable, "-X", "importtime", *args],
@@ -32,8 +33,12 @@ def _imported(args: list) -> set:
     lines = [line for line in out.stderr.splitlines() if line.startswith("import time:")]
     assert len(lines) > 20, "no import log: was -X importtime honoured?"
     # "import time: self | cumulative | <indent>module"; the header row names no module
-    names = {line.rsplit("|", 1)[1].strip() for line in lines[1:]}
-    return {name.split(".")[0] for name in names}
+    return {line.rsplit("|", 1)[1].strip() for line in lines[1:]}
+
+
+def _imported(args: list) -> set:
+    """Top-level packages in the ``-X importtime`` log of ``python -X importtime ARGS``."""
+    return {name.split(".")[0] for name in _modules(args)}
 
 
 @pytest.mark.parametrize(
@@ -45,6 +50,30 @@ def test_start_loads_no_heavy_library(argv):
     imported = _imported(["-m", "ffgen", *argv])
     assert "ffgen" in imported  # the log is the one of ffgen's start
     assert not imported & HEAVY, f"ffgen {' '.join(argv)} imported {sorted(imported & HEAVY)}"
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["--help"]], ids=["--version", "--help"])
+def test_version_and_help_import_no_parser_and_no_numpy(argv):
+    modules = _modules(["-m", "ffgen", *argv])
+    parsers = sorted(m for m in modules if m.startswith("ffgen.cli.parsers."))
+    assert not parsers, f"ffgen {argv[0]} imported {parsers}"
+    assert "numpy" not in {m.split(".")[0] for m in modules}
+
+
+def test_help_lists_every_command():
+    out = subprocess.run(
+        [sys.executable, "-m", "ffgen", "--help"],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=dict(os.environ, PYTHONPATH=str(ROOT)),
+    )
+    listed = [m[1] for m in re.finditer(r"^ {4}(\S+) ", out.stdout, re.MULTILINE)]
+    assert listed == ["stencil", "table", "design", "generate", "fit", "track", "report"] + [
+        "identify",
+        "rths",
+        "command",
+    ]
 
 
 @pytest.mark.parametrize("command", COMMANDS)

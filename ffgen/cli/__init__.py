@@ -5,7 +5,8 @@ Each command has two modules: its parser, ``ffgen/cli/parsers/<command>.py`` wit
 choices of :mod:`ffgen.derive.choices` and :mod:`ffgen.analysis.choices`); and its
 implementation, ``ffgen/cli/<command>.py`` with ``run(args)``, imported only when the command
 runs. So ``ffgen --help``, ``ffgen --version`` and the parsing of any command load no SymPy,
-SciPy, CasADi, Jinja2 or Matplotlib (``tests/test_cli_startup.py`` checks it).
+SciPy, CasADi, Jinja2 or Matplotlib (``tests/test_cli_startup.py`` checks it); ``--help`` and
+``--version`` import no parser at all (the command list is :data:`~ffgen.cli.parsers.SUMMARIES`).
 Exit status: 0 on success, 2 on bad input (one line on stderr, never a traceback).
 """
 
@@ -17,21 +18,11 @@ import os
 import sys
 import warnings
 
+from ffgen.cli.parsers import SUMMARIES
 from ffgen.errors import FFGenError, FFGenWarning
 from ffgen.version import __version__
 
-COMMANDS = (
-    "stencil",
-    "table",
-    "design",
-    "generate",
-    "fit",
-    "track",
-    "report",
-    "identify",
-    "rths",
-    "command",
-)
+COMMANDS = tuple(SUMMARIES)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -45,9 +36,11 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"ffgen {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     first = next((a for a in argv or () if not a.startswith("-")), None)
-    for name in [first] if first in COMMANDS else COMMANDS:
-        # parsers are light; with a command named, the others are not even imported
-        importlib.import_module(f"ffgen.cli.parsers.{name}").register(sub)
+    if first in COMMANDS:  # only the parser of the command named
+        importlib.import_module(f"ffgen.cli.parsers.{first}").register(sub)
+        return parser
+    for name in COMMANDS:  # --help, --version or a bad command: the list is all it needs
+        sub.add_parser(name, help=SUMMARIES[name])
     return parser
 
 

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from ffgen.analysis.choices import OFFLINE_TOLERANCE as DEFAULT_TOLERANCE
 from ffgen.cli.arguments import add_format_argument, positive_float
-from ffgen.cli.parsers import run_in
+from ffgen.cli.parsers import add_command, run_in
 
 
 def register(sub) -> None:
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "command",
-        help="feedforward command for a known trajectory (non-causal derivatives)",
         description="Compute the command that makes the plant follow a reference known in "
         "advance: the inverse of the ZOH-sampled plant applied in the frequency "
         "domain to the band-limited reference (smooth, non-causal derivatives), "

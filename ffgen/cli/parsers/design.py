@@ -8,11 +8,11 @@ from ffgen.cli.arguments import (
     add_noise_arguments,
     positive_float,
 )
-from ffgen.cli.parsers import run_in
+from ffgen.cli.parsers import add_command, run_in
 
 
 def register(sub):
-    p = sub.add_parser("design", help="design the discrete feedforward controller of a model")
+    p = add_command(sub, "design")
     add_design_arguments(p)
     p.add_argument(
         "--band",

@@ -9,14 +9,14 @@ from ffgen.cli.arguments import (
     nonnegative_float,
     positive_float,
 )
-from ffgen.cli.parsers import run_in
+from ffgen.cli.parsers import add_command, run_in
 from ffgen.derive.choices import MAX_GIVEN
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "fit",
-        help="fit an FIR or IIR controller to the inverse in the frequency domain",
         description="Fit a discrete FIR (Eq. 36) or IIR (Eq. 37) feedforward controller to the "
         "continuous inverse D/N of a plant (optionally times e^(jw tau)), to the "
         "inverse of a measured plant FRF, or robustly to several plants.",

@@ -9,13 +9,13 @@ from ffgen.cli.arguments import (
     add_noise_arguments,
     positive_float,
 )
-from ffgen.cli.parsers import run_in
+from ffgen.cli.parsers import add_command, run_in
 
 
 def register(sub):
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "generate",
-        help="generate C, S-function, Python and MEX code of a design",
         description="Generate code for a design. Settings may also come from "
         "the [codegen] table of a TOML design file.",
     )

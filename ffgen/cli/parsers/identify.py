@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ffgen.cli.arguments import add_format_argument, comma_pair, positive_float
-from ffgen.cli.parsers import run_in
+from ffgen.cli.parsers import add_command, run_in
 from ffgen.plotting import PLOT_FORMATS, PLOT_STYLES
 
 _band = comma_pair(float, "LOW,HIGH in Hz (e.g. 0,40)")
@@ -20,9 +20,9 @@ _columns = comma_pair(_column, "COMMAND,MEASURED (indices or names)")
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = add_command(
+        subparsers,
         "identify",
-        help="identify a plant model from BLWN test records",
         description="Estimate the displacement transfer function (H1, Welch) of test records "
         "and fit a stable rational model (Levy/SK start, CasADi refinement).",
     )

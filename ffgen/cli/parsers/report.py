@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 from ffgen.cli.arguments import add_format_argument, positive_float
-from ffgen.cli.parsers import run_in
+from ffgen.cli.parsers import add_command, run_in
 from ffgen.plotting import PLOT_FORMATS, PLOT_STYLES
 
 
 def register(sub):
-    p = sub.add_parser(
-        "report",
-        help="evaluation report: design, frequency plots, virtual "
-        "Table 3 (none/CDM/BDM/fitted/LQG)",
-    )
+    p = add_command(sub, "report")
     p.add_argument(
         "design",
         metavar="DESIGN",

@@ -10,7 +10,7 @@ from ffgen.cli.arguments import (
     comma_pair,
     positive_float,
 )
-from ffgen.cli.parsers import run_in
+from ffgen.cli.parsers import add_command, run_in
 from ffgen.derive.choices import DISCRETIZATIONS, METHODS
 
 CONTROLLER_HELP = (
@@ -46,9 +46,9 @@ _gains = comma_pair(float, "two numbers 'KP,KI'")
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = add_command(
+        subparsers,
         "rths",
-        help="virtual RTHS benchmark (Silva et al. 2020): J1-J9 of a controller",
         description="Run the virtual real-time hybrid simulation benchmark of Silva et al. "
         "(2020) at 4096 Hz with the benchmark's sample controller, an ideal "
         "transfer system or ffgen controllers (run as the generated C, or the "

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 from ffgen.cli.arguments import add_format_argument, add_source_arguments, positive_float
-from ffgen.cli.parsers import run_in
+from ffgen.cli.parsers import add_command, run_in
 
 
 def register(sub):
-    p = sub.add_parser(
-        "table", help="BDM derivation table (Table 1), its errata, or a design's coefficients"
-    )
+    p = add_command(sub, "table")
     p.add_argument(
         "model",
         metavar="MODEL",

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from ffgen.cli.arguments import add_adaptive_arguments, add_design_arguments, add_format_argument
-from ffgen.cli.parsers import run_in
+from ffgen.cli.parsers import add_command, run_in
 
 
 def register(sub):
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "track",
-        help="virtual tracking test of a design against a plant model",
         description="Simulate the design driving a plant model (the 'true' "
         "specimen) and report tracking metrics: RMS error (Eq. 41), "
         "peak error, J1-J3 of the RTHS benchmark, TI and FEI.",
