@@ -3,43 +3,17 @@
 from ffgen.analysis.precision import precision_report
 from ffgen.analysis.selection import choose_design
 from ffgen.cli.common import (
-    add_design_arguments,
-    add_format_argument,
-    add_noise_arguments,
     auto_conflicts,
     controller_lines,
     described_from_args,
     emit,
     noise_model_from_args,
     noise_settings,
-    positive_float,
     spec_from_args,
 )
 from ffgen.defaults import defaults
 from ffgen.errors import DesignError
 from ffgen.report.tables import coefficient_table, sources_table
-
-
-def register(sub):
-    p = sub.add_parser("design", help="design the discrete feedforward controller of a model")
-    add_design_arguments(p)
-    p.add_argument(
-        "--band",
-        type=positive_float,
-        metavar="HZ",
-        help="band for the error against the continuous inverse (default "
-        f"{defaults['evaluation.band_hz']:g} Hz; with "
-        "--auto: the in-band error and the trajectory's band, default the plant's bandwidth)",
-    )
-    add_noise_arguments(p)
-    p.add_argument(
-        "--noise",
-        action="store_true",
-        help="end the precision report with the input-noise predictions (command noise, "
-        "its share of the D/A range, in-band and tracking error; see ffgen generate)",
-    )
-    add_format_argument(p)
-    p.set_defaults(run=run)
 
 
 def run(args) -> int:

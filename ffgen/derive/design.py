@@ -22,6 +22,7 @@ import sympy as sp
 
 from ffgen.checks import integer_in, positive_number
 from ffgen.defaults import defaults
+from ffgen.derive.choices import DISCRETIZATIONS, METHODS
 from ffgen.derive.closedform import finish_expr, finish_ring
 from ffgen.derive.discretize import discretize, tustin_constant
 from ffgen.derive.exact import decimal_fraction, to_float, to_rational
@@ -33,10 +34,6 @@ from ffgen.errors import DesignError, FFGenError, FFGenWarning
 
 __all__ = ["design", "METHODS", "DISCRETIZATIONS", "MAX_ACCURACY", "FFGenWarning"]
 
-METHODS = ("bdm", "cdm", "lowpass", "proper")
-"""How the improper inverse is made causal."""
-DISCRETIZATIONS = ("tustin", "matched")
-"""How the proper parts are discretized."""
 MAX_ACCURACY = 20
 """Highest BDM accuracy order a design accepts."""
 
@@ -79,12 +76,19 @@ def design(
         order ``accuracy``; CDM with linear acceleration extrapolation (at most three
         derivatives); a Butterworth low-pass of ``lowpass_order`` at ``lowpass_cutoff_hz``
         (Eq. 11; any derivatives still left use BDM); or "proper" for an inverse that needs none.
+    accuracy : int
+        BDM accuracy order, 1..:data:`MAX_ACCURACY`: the stencils' error is O(dt^accuracy).
     discretization : {"tustin", "matched"}
         For the proper parts (the filters over N(s)); irrelevant when N is a constant.
     prewarp_hz : float
         Tustin prewarp frequency (0: none).
     zpetc : bool
         Apply ZPETC (Eqs. 16-20) to right-half-plane zeros instead of refusing them.
+    lowpass_order : int, optional
+        Order of the Butterworth low-pass (method "lowpass"; default: the plant's relative
+        degree, which makes the inverse proper).
+    lowpass_cutoff_hz : float, optional
+        Cut-off of that low-pass in Hz (required with method "lowpass").
     name : str, optional
         Design name (a C identifier, :func:`ffgen.derive.naming.check_name`), by default like
         ``ff_avgA_bdm2``.

@@ -61,7 +61,17 @@ MAX_BAND_ERROR = 0.5  # a bound that leaves more relative error in the band is r
 
 def _fixed_denominator(order: int, cutoff_hz: float, fs: float) -> tuple:
     """The fixed denominator of an IIR fit, ``poles=(order, cutoff_hz)``: the matched
-    Butterworth low-pass (:func:`ffgen.lti.matched_butterworth`), its arguments checked here."""
+    Butterworth low-pass (:func:`ffgen.lti.matched_butterworth`), its arguments checked here.
+
+    Parameters
+    ----------
+    order : int
+        Number of poles, 1..12.
+    cutoff_hz : float
+        The low-pass cut-off in Hz, below fs/2.
+    fs : float
+        Sampling rate in Hz.
+    """
     order = integer_in(order, "pole order", 1, 12, FitError)
     positive_number(cutoff_hz, "pole cut-off", FitError)
     if cutoff_hz >= fs / 2:
