@@ -268,7 +268,9 @@ def _wrapped(coeffs) -> str:
     """A polynomial for use as a numerator or denominator: in parentheses unless one term."""
     text = _poly_str(coeffs)
     single = sum(1 for c in coeffs if c != 0) == 1
-    return text if single and (text.startswith("(") or "*" not in text) else f"({text})"
+    # a bare atom only: "1/(1/2)*s" would read back as (1/(1/2))*s
+    atom = single and not any(ch in text for ch in "*/-+ ")
+    return text if atom else f"({text})"
 
 
 def _poly_str(coeffs) -> str:
