@@ -52,7 +52,13 @@ _DERIVATIVE_WORDS = ("desired displacement", "its velocity", "its acceleration",
 
 
 def derivative_port(k: int) -> Port:
-    """The port of derivative ``k`` of the desired displacement: x, x', x'', ..."""
+    """The port of derivative ``k`` of the desired displacement: x, x', x'', ...
+
+    Parameters
+    ----------
+    k : int
+        The derivative (0 for x itself).
+    """
     unit = _DERIVATIVE_UNITS[k] if k < len(_DERIVATIVE_UNITS) else f"m/s^{k}"
     word = _DERIVATIVE_WORDS[k] if k < len(_DERIVATIVE_WORDS) else f"its derivative {k}"
     return Port("x" + "'" * k, unit, word)

@@ -130,7 +130,15 @@ class PlotOptions:
 
 
 def new_figure(rows: int, height: float, width: float = 7.0):
-    """``(figure, axes)``: a matplotlib Figure with ``rows`` panels sharing the x axis."""
+    """``(figure, axes)``: a matplotlib Figure with ``rows`` panels sharing the x axis.
+
+    Parameters
+    ----------
+    rows : int
+        Number of panels, one above the other.
+    height, width : float
+        Figure size in inches.
+    """
     # matplotlib costs about 0.3 s to import: only a figure needs it
     from matplotlib.figure import Figure
 
@@ -141,7 +149,13 @@ def new_figure(rows: int, height: float, width: float = 7.0):
 
 def trace_style(index: int) -> dict:
     """Line style, marker and z-order of the ``index``-th trace: no two neighbours alike, and
-    each trace's markers offset from the others' so they do not sit on top of each other."""
+    each trace's markers offset from the others' so they do not sit on top of each other.
+
+    Parameters
+    ----------
+    index : int
+        The trace's position among those drawn on the same axes.
+    """
     return {
         "linestyle": _LINES[index % len(_LINES)],
         "marker": _MARKERS[index % len(_MARKERS)],
@@ -153,7 +167,15 @@ def trace_style(index: int) -> dict:
 
 
 def magnitude(values, options: PlotOptions):
-    """``|values|`` for the paper style, ``20 log10 |values|`` (dB) for the Bode style."""
+    """``|values|`` for the paper style, ``20 log10 |values|`` (dB) for the Bode style.
+
+    Parameters
+    ----------
+    values : array_like
+        Complex responses.
+    options : PlotOptions
+        The figure options (their ``style``).
+    """
     mag = np.abs(np.asarray(values))
     if options.style == "bode":
         with np.errstate(divide="ignore"):
@@ -163,7 +185,17 @@ def magnitude(values, options: PlotOptions):
 
 def frequency_axis(axes, options: PlotOptions, what: str = "magnitude") -> None:
     """Label the magnitude panel ``axes[0]`` and the frequency axis of the last panel in the
-    chosen style (logarithmic frequency for the Bode style)."""
+    chosen style (logarithmic frequency for the Bode style).
+
+    Parameters
+    ----------
+    axes : sequence of matplotlib Axes
+        The panels, magnitude first.
+    options : PlotOptions
+        The figure options (their ``style``).
+    what : str
+        Label of the magnitude panel.
+    """
     axes[0].set_ylabel(f"{what} (dB)" if options.style == "bode" else what)
     axes[-1].set_xlabel("frequency (Hz)")
     if options.style == "bode":
@@ -173,7 +205,15 @@ def frequency_axis(axes, options: PlotOptions, what: str = "magnitude") -> None:
 
 def figure_bytes(fig, options: PlotOptions) -> bytes:
     """The figure encoded in ``options.format`` at ``options.dpi``, without the timestamps and
-    versions the formats would embed, so the same figure gives the same bytes."""
+    versions the formats would embed, so the same figure gives the same bytes.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+        The figure.
+    options : PlotOptions
+        Format and dpi.
+    """
     # matplotlib costs about 0.3 s to import: only a figure needs it
     import matplotlib
 
@@ -187,7 +227,19 @@ def figure_bytes(fig, options: PlotOptions) -> bytes:
 
 def save_figure(fig, path, options: PlotOptions, error: type[Exception] = EvaluationError):
     """Write the figure to ``path`` atomically (:func:`ffgen.files.atomic.write_atomic`);
-    returns the path."""
+    returns the path.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+        The figure.
+    path : str or os.PathLike
+        The file to write (its folder must exist).
+    options : PlotOptions
+        Format and dpi.
+    error : exception type
+        Raised with the reason when the folder is missing or the write fails.
+    """
     path = Path(path)
     if not path.parent.is_dir():  # before drawing anything
         raise error(f"cannot write {str(path)!r}: folder {str(path.parent)!r} does not exist")
@@ -197,7 +249,19 @@ def save_figure(fig, path, options: PlotOptions, error: type[Exception] = Evalua
 
 def adaptive_figure(t, error, desired, theta=None, theta0=None):
     """The tracking error (% of the desired signal's peak) over time; with ``theta`` (n x
-    terms) and ``theta0`` a second panel of theta_k / theta_k0 beside it."""
+    terms) and ``theta0`` a second panel of theta_k / theta_k0 beside it.
+
+    Parameters
+    ----------
+    t : array_like
+        Time in s.
+    error : array_like
+        Tracking error (desired - measured), in m.
+    desired : array_like
+        The desired displacement (its peak scales the error to %).
+    theta, theta0 : array_like, optional
+        The adapted coefficients over time (n x terms) and their design values.
+    """
     t, error = np.asarray(t, float), np.asarray(error, float)
     peak = float(np.max(np.abs(desired))) or 1.0
     rows = 1 if theta is None else 2

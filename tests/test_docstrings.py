@@ -25,6 +25,8 @@ CHECKED = (
     "ffgen.errors",
     "ffgen.version",
     "ffgen.controller",
+    "ffgen.defaults",
+    "ffgen.lti",
     "ffgen.checks",
     "ffgen.progress",
     "ffgen.toolchain",
@@ -42,16 +44,7 @@ CHECKED = (
 )
 """Every package (with all its modules) and top-level module the test covers."""
 
-PENDING = {
-    "ffgen.backends": "Parameters written on the codegen branch",
-    "ffgen.rths": "Parameters written on the rthskinds branch",
-    "ffgen.config": "Parameters written on the configdefaults branch",
-    "ffgen.controller": "not yet assigned",
-    "ffgen.plotting": "not yet assigned",
-    "ffgen.cli.common": "the CLI's run-time helpers, edited on another branch",
-    "ffgen.cli.adaptive_options": "the CLI's run-time helpers, edited on another branch",
-    "ffgen.cli.identify": "the command's run(args), edited on another branch",
-}
+PENDING: dict = {}
 """Modules or packages expected to fail here, with where their Parameters come from."""
 
 

@@ -14,7 +14,13 @@ __all__ = ["adaptive_from_args", "adaptive_kwargs"]
 
 
 def adaptive_kwargs(args) -> dict:
-    """The tuning given on the command line, as ``design_adaptive`` keywords."""
+    """The tuning given on the command line, as ``design_adaptive`` keywords.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (the adaptive ones; missing ones count as not given).
+    """
     names = {
         "law": "law",
         "forgetting": "forgetting",
@@ -35,7 +41,15 @@ def adaptive_kwargs(args) -> dict:
 
 
 def adaptive_from_args(args, spec):
-    """The adaptive feedforward of a DesignSpec with the command line's tuning."""
+    """The adaptive feedforward of a DesignSpec with the command line's tuning.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    spec : DesignSpec
+        The design settings (plant, fs, name, accuracy, derivative sources).
+    """
     return design_adaptive(
         spec.plant,
         spec.fs,

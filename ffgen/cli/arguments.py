@@ -30,7 +30,6 @@ __all__ = [
 ]
 
 
-
 def positive_float(text: str) -> float:
     """argparse type: a finite number > 0 (fs, frequencies).
 

@@ -48,7 +48,13 @@ NOISE_KEYS = (
 
 def noise_settings(args) -> dict:
     """The PrecisionOptions fields given on the command line; ``--input-noise-rms`` as
-    ``input_noise_rms_m`` (its first value, on x) and ``derivative_noise_rms`` (the others)."""
+    ``input_noise_rms_m`` (its first value, on x) and ``derivative_noise_rms`` (the others).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (missing ones count as not given).
+    """
     given = {k: getattr(args, k) for k in NOISE_KEYS if getattr(args, k, None) is not None}
     listed = getattr(args, "input_noise_rms", None)
     if listed:
@@ -61,7 +67,17 @@ def noise_settings(args) -> dict:
 def noise_model_from_args(args, fs: float, given: int | None = None) -> NoiseModel:
     """The NoiseModel of the options: one input per derivative 0..given (x alone for None),
     built by the precision report's own :meth:`PrecisionOptions.noise_model` (the same
-    converters, additive noise and D/A as the report assumes)."""
+    converters, additive noise and D/A as the report assumes).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed noise options.
+    fs : float
+        Sampling rate in Hz.
+    given : int, optional
+        Highest derivative read from the integrator (None: x alone).
+    """
     top = 0 if given is None else given
     listed = getattr(args, "input_noise_rms", None) or ()
     if len(listed) > top + 1:
@@ -90,7 +106,19 @@ def auto_conflicts(
     args, auto: bool, chosen=("method", "accuracy", "lead"), noise_needs_auto: bool = True
 ) -> None:
     """Refuse options that ``--auto`` chooses itself, and (``noise_needs_auto``) noise options
-    without ``--auto``."""
+    without ``--auto``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    auto : bool
+        Whether ``--auto`` was given.
+    chosen : tuple of str
+        The option names ``--auto`` chooses.
+    noise_needs_auto : bool
+        Whether the noise options mean anything without ``--auto``.
+    """
     if auto:
         given = ["--" + k.replace("_", "-") for k in chosen if getattr(args, k, None) is not None]
         if given:
@@ -105,7 +133,13 @@ def auto_conflicts(
 
 
 def controller_lines(ctrl) -> list:
-    """A controller's taps, one line per input (x, x', ...), for the text output."""
+    """A controller's taps, one line per input (x, x', ...), for the text output.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A feedforward (one part) or a derivative-sourced controller.
+    """
     parts = ctrl.parts
     if len(parts) == 1 and parts[0] is ctrl:  # one filter on x: it is its own one part
         return [
@@ -177,6 +211,11 @@ def finite_json(data) -> str:
 
     JSON has no NaN or infinity: such a value is written as null and its place listed, with
     the value, under the top-level key ``"not_finite"`` (e.g. the DC gain of an integrator).
+
+    Parameters
+    ----------
+    data : dict
+        The result.
     """
     places = {}
 
@@ -197,7 +236,17 @@ def finite_json(data) -> str:
 
 
 def emit(data, text: str, fmt: str) -> None:
-    """Print the result: JSON (full double precision) or the text form, in one write."""
+    """Print the result: JSON (full double precision) or the text form, in one write.
+
+    Parameters
+    ----------
+    data : dict
+        The result, for ``--format json``.
+    text : str
+        The text form.
+    fmt : {"text", "json"}
+        The output format.
+    """
     out = finite_json(data) if fmt == "json" else (text if text.endswith("\n") else text + "\n")
     sys.stdout.write(out)
     sys.stdout.flush()

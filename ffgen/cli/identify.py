@@ -53,7 +53,13 @@ def _check_outputs(args):
 
 
 def run(args) -> int:
+    """Run ``ffgen identify``; returns the exit status.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (ffgen.cli.parsers.identify).
+    """
     _check_outputs(args)
     plot_options = (
         PlotOptions.for_path(args.plot, args.plot_format, args.dpi, args.plot_style)

@@ -242,8 +242,9 @@ def fit_regularized(
     Parameters
     ----------
     plant, plants : Plant-like
-        The plant, and further plants for a robust fit (``robust="mean"``: least squares over
-        all; ``"minimax"``: reweighted toward the worst plant).
+        The plant, and further plants for a robust fit.
+    robust : {"mean", "minimax"}
+        With several plants: least squares over all, or reweighted toward the worst plant.
     fs : float, optional
         Sampling rate in Hz (default ``defaults["ffgen.fs"]``, 2000).
     taps : int or sequence of int
