@@ -232,6 +232,12 @@ def test_cli_generates_all_available_targets(tmp_path, capsys):
     )
     assert status == 0, err
     assert (tmp_path / "ff_avgA_bdm2.c").is_file() and (tmp_path / "ff_avgA_bdm2.py").is_file()
+    # success is quiet: one line; the report with --report
+    assert out.count("\n") == 1 and out.startswith("ff_avgA_bdm2: wrote ")
+    status, out, err = cli(
+        ["generate", "avgA", "--target", targets, "--out", str(tmp_path), "--report"], capsys
+    )
+    assert status == 0, err
     assert "Precision report" in out and "cancellation ratio" in out
     status, out, err = cli(
         [

@@ -269,7 +269,10 @@ class PrecisionReport:
                 f"{_g(self.predicted_error(realization, precision))} (bound "
                 f"{o.bound(precision):g})"
             )
-        verdict = "acceptable" if self.float_ok else "REFUSED unless forced"
+        # a judgement of float for this design, not of the code being written (double by default)
+        verdict = (
+            "acceptable" if self.float_ok else "too imprecise, not generated without --force-float"
+        )
         out.append(f"  float: {verdict} (bound {o.float_bound:g} on the expected relative error)")
         if precision is not None:
             forced = (

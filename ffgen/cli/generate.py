@@ -115,17 +115,34 @@ def run(args) -> int:
         "unchanged": [str(p) for p in result.unchanged],
         "precision_report": report.to_dict(),
     }
-    lines = [f"{ff.name}: {', '.join(targets)} ({settings['precision']}) in {settings['out']}"]
-    lines += [f"  wrote {p}" for p in result.written]
-    lines += [f"  unchanged {p}" for p in result.unchanged]
-    lines += [""] + report.lines(settings["precision"], realization, noise=True)
+    lines = [
+        _summary(ff.name, targets, f"{settings['precision']}, {realization} form", settings, result)
+    ]
+    if args.report:  # success is quiet: the report on request (always in JSON)
+        lines += [f"  wrote {p}" for p in result.written]
+        lines += [f"  unchanged {p}" for p in result.unchanged]
+        lines += [""] + report.lines(settings["precision"], realization, noise=True)
     emit(data, "\n".join(lines), args.format)
     warn_noise(report, ff.name)
     return 0
 
 
+def _summary(name, targets, how, settings, result) -> str:
+    """The one line a successful ``generate`` prints (the file list with ``--report``)."""
+    unchanged = f", {len(result.unchanged)} unchanged" if result.unchanged else ""
+    return (
+        f"{name}: wrote {len(result.written)} files{unchanged} in {settings['out']} "
+        f"({', '.join(targets)}; {how})"
+    )
+
+
 def _run_adaptive(args, spec, settings) -> int:
     """``--adaptive``: the adaptive feedforward of the design's plant, every file or none."""
+    if args.lqg:
+        raise CodegenError(
+            "--lqg with --adaptive: the adaptive feedforward adapts from the measured "
+            "displacement and has no LQG pairing; generate the LQG from the plant separately"
+        )
     targets = [t.strip() for t in settings["targets"].split(",") if t.strip()]
     adf = adaptive_from_args(args, spec)
     files = adaptive_codegen.render(adf, targets, precision=settings["precision"])
@@ -139,9 +156,10 @@ def _run_adaptive(args, spec, settings) -> int:
         "unchanged": [str(p) for p in result.unchanged],
         "adaptive": adf.to_dict(),
     }
-    lines = [f"{adf.name}: adaptive ({adf.law}), {', '.join(targets)} in {settings['out']}"]
-    lines += [f"  wrote {p}" for p in result.written]
-    lines += [f"  unchanged {p}" for p in result.unchanged]
+    lines = [_summary(adf.name, targets, f"adaptive, {adf.law}", settings, result)]
+    if args.report:
+        lines += [f"  wrote {p}" for p in result.written]
+        lines += [f"  unchanged {p}" for p in result.unchanged]
     emit(data, "\n".join(lines), args.format)
     return 0
 
@@ -203,15 +221,15 @@ def _run_bank(args) -> int:
         "unchanged": [str(p) for p in result.unchanged],
         "precision_reports": {label: r.to_dict() for (label, _), r in zip(pairs, reports)},
     }
-    lines = [
-        f"{name}: bank of {len(designs)} ({', '.join(label for label, _ in pairs)}), c "
-        f"({settings['precision']}, {realization}) in {settings['out']}"
-    ]
-    lines += [f"  wrote {p}" for p in result.written]
-    lines += [f"  unchanged {p}" for p in result.unchanged]
-    for (label, _), ff, report in zip(pairs, designs, reports):
-        lines += ["", f"{label} ({ff.name}):"]
-        lines += report.lines(settings["precision"], realization, noise=True)
+    labels = ", ".join(label for label, _ in pairs)
+    how = f"bank of {len(designs)}: {labels}; {settings['precision']}, {realization} form"
+    lines = [_summary(name, ["c"], how, settings, result)]
+    if args.report:
+        lines += [f"  wrote {p}" for p in result.written]
+        lines += [f"  unchanged {p}" for p in result.unchanged]
+        for (label, _), ff, report in zip(pairs, designs, reports):
+            lines += ["", f"{label} ({ff.name}):"]
+            lines += report.lines(settings["precision"], realization, noise=True)
     emit(data, "\n".join(lines), args.format)
     for ff, report in zip(designs, reports):
         warn_noise(report, ff.name)

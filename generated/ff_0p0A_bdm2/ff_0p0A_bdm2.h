@@ -21,7 +21,8 @@
  *     direct form, all causes:      float 0.000433, double 8.94e-13
  *     worst case (direct form):     float 0.00231, double 4.66e-12
  *   realization: direct form, predicted double error 8.94e-13 (bound 1e-06)
- *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
+ *   float: too imprecise, not generated without --force-float (bound 0.0001 on the expected
+ *     relative error)
  *   this code: double
  */
 #ifndef FF_0P0A_BDM2_H

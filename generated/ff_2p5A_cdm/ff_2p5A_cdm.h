@@ -20,7 +20,8 @@
  *     direct form, all causes:      float 0.00016, double 4.11e-13
  *     worst case (direct form):     float 0.0008, double 1.72e-12
  *   realization: direct form, predicted double error 4.11e-13 (bound 1e-06)
- *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
+ *   float: too imprecise, not generated without --force-float (bound 0.0001 on the expected
+ *     relative error)
  *   this code: double
  */
 #ifndef FF_2P5A_CDM_H

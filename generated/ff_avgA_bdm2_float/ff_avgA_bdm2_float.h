@@ -21,7 +21,8 @@
  *     direct form, all causes:      float 0.000487, double 1.01e-12
  *     worst case (direct form):     float 0.00261, double 5.11e-12
  *   realization: difference form, predicted float error 0.00031 (bound 0.0001)
- *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
+ *   float: too imprecise, not generated without --force-float (bound 0.0001 on the expected
+ *     relative error)
  *   this code: float, FORCED against this report
  */
 #ifndef FF_AVGA_BDM2_FLOAT_H

@@ -20,7 +20,8 @@
  *     direct form, all causes:      float 0.000158, double 3.32e-13
  *     worst case (direct form):     float 0.000789, double 1.56e-12
  *   realization: direct form, predicted double error 3.32e-13 (bound 1e-06)
- *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
+ *   float: too imprecise, not generated without --force-float (bound 0.0001 on the expected
+ *     relative error)
  *   this code: double
  */
 #ifndef FF_AVGA_CDM_H

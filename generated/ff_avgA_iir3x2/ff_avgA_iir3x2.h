@@ -21,7 +21,8 @@
  *     direct form, all causes:      float 0.0294, double 5.48e-11
  *     worst case (direct form):     float 0.871, double 1.62e-09
  *   realization: direct form, predicted double error 5.48e-11 (bound 1e-06)
- *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
+ *   float: too imprecise, not generated without --force-float (bound 0.0001 on the expected
+ *     relative error)
  *   this code: double, FORCED against this report
  */
 #ifndef FF_AVGA_IIR3X2_H

@@ -21,7 +21,8 @@
  *     direct form, all causes:      float 0.000433, double 8.94e-13
  *     worst case (direct form):     float 0.00231, double 4.66e-12
  *   realization: direct form, predicted double error 8.94e-13 (bound 1e-06)
- *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
+ *   float: too imprecise, not generated without --force-float (bound 0.0001 on the expected
+ *     relative error)
  *   this code: double
  *
  * Design a2p5 (ff_2p5A_bdm2):
@@ -39,7 +40,8 @@
  *     direct form, all causes:      float 0.000512, double 9.16e-13
  *     worst case (direct form):     float 0.00268, double 4.89e-12
  *   realization: direct form, predicted double error 9.16e-13 (bound 1e-06)
- *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
+ *   float: too imprecise, not generated without --force-float (bound 0.0001 on the expected
+ *     relative error)
  *   this code: double
  *
  * Design avg (ff_avgA_bdm2):
@@ -57,7 +59,8 @@
  *     direct form, all causes:      float 0.000487, double 1.01e-12
  *     worst case (direct form):     float 0.00261, double 5.11e-12
  *   realization: direct form, predicted double error 1.01e-12 (bound 1e-06)
- *   float: REFUSED unless forced (bound 0.0001 on the expected relative error)
+ *   float: too imprecise, not generated without --force-float (bound 0.0001 on the expected
+ *     relative error)
  *   this code: double
  */
 #ifndef FF_PAPER_BANK_H

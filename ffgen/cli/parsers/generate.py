@@ -32,6 +32,13 @@ def register(sub):
         "--precision", choices=("double", "float"), help="arithmetic of the C code (default double)"
     )
     p.add_argument(
+        "--report",
+        "-v",
+        action="store_true",
+        help="print the files written and the precision and noise report (success prints "
+        "one line; --format json always has the report)",
+    )
+    p.add_argument(
         "--force",
         action="store_true",
         help="overwrite existing files that differ, and generate even when the "
