@@ -192,3 +192,23 @@ def test_cli_table_of_sources(capsys):
         ["table", CUBIC, "--fs", "100", "--given", "2", "--format", "latex"], capsys
     )
     assert code == 0 and out.count(r"\midrule") == 3 and r"$\ddot{x}$" in out
+
+
+def test_cli_design_with_sources_reports_the_noise_of_each_converter(capsys):
+    """--converter and --noise act on a derivative-sourced design (they were ignored): the
+    command noise of x' through its own 10-bit A/D over +-0.5 is the part's tap times the
+    converter's white quantization, step / sqrt(12)."""
+    import json
+    import math
+
+    from ffgen.cli import main
+
+    args = ["design", "avgA", "--given", "2", "--converter", "x'=10:0.5", "--format", "json"]
+    assert main(args) == 0
+    data = json.loads(capsys.readouterr().out)
+    tap = data["parts"][1]["b"][0]  # the one tap on x'
+    step = 2 * 0.5 / 2**10
+    per_input = data["precision"]["noise"]["command_noise_per_input"]
+    assert math.isclose(per_input[1], abs(tap) * step / math.sqrt(12), rel_tol=1e-9)
+    assert main(["design", "avgA", "--given", "2", "--noise"]) == 0
+    assert "Input noise model" in capsys.readouterr().out

@@ -24,7 +24,7 @@ def run(args) -> int:
     described = described_from_args(args, codegen=noise_settings(args))
     ff = described.controller
     if ff.kind == "sourced":
-        return _run_sources(args, ff)
+        return _run_sources(args, ff, described)
     errors = ff.max_errors(args.band or defaults["evaluation.band_hz"])
     precision = precision_report(ff, described.options)
     data = {}
@@ -53,13 +53,17 @@ def run(args) -> int:
     return 0
 
 
-def _run_sources(args, src) -> int:
-    """A controller on x, x', ...: each input's taps and closed forms."""
+def _run_sources(args, src, described) -> int:
+    """A controller on x, x', ...: each input's taps and closed forms, and the precision and
+    noise report of the whole controller (its converters on every input: --noise, --converter
+    and the other noise options act here as for one input)."""
     errors = src.max_errors(args.band or defaults["evaluation.band_hz"])
+    precision = precision_report(src, described.options)
     data = {}
     if args.format == "json":
         data = src.to_dict()
         data["errors"] = errors
+        data["precision"] = precision.to_dict()
     info = src.info_dict()
     lines = [
         f"Design {src.name}: {src.plant.describe()}",
@@ -80,6 +84,7 @@ def _run_sources(args, src) -> int:
         )
         + f"): largest complex error {100 * errors['max_rel_error']:.4g}%"
     )
+    lines += [""] + precision.lines(noise=args.noise or described.noise_given)
     emit(data, "\n".join(lines), args.format)
     return 0
 
