@@ -231,3 +231,15 @@ def test_primed_inputs_are_not_recomputed(short_motion, monkeypatch):
     got = runs.shared_inputs(make_setup(motion=short_motion))
     assert got[0] is ag and got[1] is xr
     runs._INPUTS.clear()
+
+
+def test_local_workers_are_capped_by_cores_and_tasks(monkeypatch):
+    """--jobs 10000 starts no more processes than the machine has cores or the run has tasks."""
+    from ffgen.rths import executors
+
+    monkeypatch.setattr(executors.os, "cpu_count", lambda: 2)
+    assert executors.local_workers(10000) == 2
+    assert executors.local_workers(10000, tasks=1) == 1
+    assert executors.local_workers(1, tasks=40) == 1
+    monkeypatch.setattr(executors.os, "cpu_count", lambda: None)
+    assert executors.local_workers(8) == 1

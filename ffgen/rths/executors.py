@@ -18,7 +18,7 @@ from ffgen.errors import RTHSError
 from ffgen.progress import progress as show_bar
 from ffgen.rths.runs import prime_inputs, run_task, shared_inputs
 
-__all__ = ["EXECUTORS", "WorkerPool", "check_executor", "connect_dask", "map_tasks"]
+__all__ = ["EXECUTORS", "WorkerPool", "check_executor", "connect_dask", "local_workers", "map_tasks"]
 
 EXECUTORS = ("local", "dask")
 DASK_TIMEOUT_S = 5
@@ -39,6 +39,21 @@ def check_executor(executor: str, jobs) -> int:
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise RTHSError(f"jobs must be an integer >= 1, got {jobs!r}")
     return jobs
+
+
+def local_workers(jobs: int, tasks: int | None = None) -> int:
+    """Processes to start on this machine for ``jobs``: at most one per core and per task
+    (``--jobs 10000`` started 18 processes and 2.2 GB for nothing).
+
+    Parameters
+    ----------
+    jobs : int
+        The parallelism asked for.
+    tasks : int, optional
+        The number of tasks to run (no more workers than tasks).
+    """
+    cap = os.cpu_count() or 1
+    return max(1, min(jobs, cap, tasks if tasks is not None else jobs))
 
 
 def connect_dask(scheduler, jobs: int):
@@ -63,7 +78,9 @@ def connect_dask(scheduler, jobs: int):
             "the dask executor needs dask.distributed: pip install 'ffgen[distributed]'"
         ) from None
     if scheduler is None:
-        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, dashboard_address=None)
+        cluster = LocalCluster(
+            n_workers=local_workers(jobs), threads_per_worker=1, dashboard_address=None
+        )
         return Client(cluster), True
     if isinstance(scheduler, Client):
         return scheduler, False
@@ -177,5 +194,5 @@ def map_tasks(
     if jobs == 1:
         return [run_task(task) for task in show_bar(tasks, **bar)]
     setups = {task.setup.key(): task.setup for task in tasks}
-    with WorkerPool(min(jobs, len(tasks)), setups.values()) as pool:
+    with WorkerPool(local_workers(jobs, len(tasks)), setups.values()) as pool:
         return pool.map(tasks, progress)
