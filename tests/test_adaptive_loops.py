@@ -137,7 +137,7 @@ def test_convergence_time_of_a_step_change():
 @pytest.fixture(scope="module")
 def short_motion(tmp_path_factory):
     motion = load_motion("elcentro")
-    keep = motion.t <= 3.0
+    keep = motion.t <= 6.0  # the record is still until 5 s: one second of motion
     path = tmp_path_factory.mktemp("motion") / "short.npy"
     np.save(path, np.vstack([motion.t[keep], motion.ag[keep]]))
     return path

@@ -340,3 +340,21 @@ def test_api_errors_are_typed():
         with pytest.raises(RTHSError):
             rths.evaluate(["sample"], **kwargs)
     assert issubclass(RTHSError, FFGenError) and issubclass(RTHSError, ValueError)
+
+
+@pytest.mark.parametrize(
+    "t, ag, match",
+    [
+        (np.arange(4000) / 1000.0, np.zeros(4000), "zero everywhere"),
+        (np.array([0.0, 0.001]), np.array([0.1, 0.2]), "less than the 1 s"),
+    ],
+)
+def test_motions_without_meaning_for_the_criteria_are_refused(t, ag, match, tmp_path, capsys):
+    """An all-zero or two-sample motion gave J2 1633 % or 69 739 % with status ok."""
+    with pytest.raises(RTHSError, match=match):
+        rths.GroundMotion(t, ag, name="bad")
+    path = tmp_path / "bad.npy"
+    np.save(path, np.vstack([t, ag]))
+    assert main(["rths", "--motion", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and match in err

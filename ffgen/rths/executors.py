@@ -18,7 +18,14 @@ from ffgen.errors import RTHSError
 from ffgen.progress import progress as show_bar
 from ffgen.rths.runs import prime_inputs, run_task, shared_inputs
 
-__all__ = ["EXECUTORS", "WorkerPool", "check_executor", "connect_dask", "local_workers", "map_tasks"]
+__all__ = [
+    "EXECUTORS",
+    "WorkerPool",
+    "check_executor",
+    "connect_dask",
+    "local_workers",
+    "map_tasks",
+]
 
 EXECUTORS = ("local", "dask")
 DASK_TIMEOUT_S = 5

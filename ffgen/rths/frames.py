@@ -47,6 +47,8 @@ MOTIONS = {
 
 MAX_FILE_BYTES = 64 * MiB
 MAX_DURATION_S = 600.0  # 2.5 million loop steps at 4096 Hz
+MIN_DURATION_S = 1.0
+"""Shortest ground motion the loop evaluates (s): J1 correlates over it, J2-J9 normalize by it."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,6 +164,15 @@ class GroundMotion:
             raise RTHSError(f"{where}: the time row must start at 0 and increase strictly")
         if t[-1] > MAX_DURATION_S:
             raise RTHSError(f"{where}: lasts {t[-1]:g} s, more than {MAX_DURATION_S:g} s")
+        # J2-J9 divide by the response's RMS or peak, J1 needs a correlation window: a motion
+        # without either gives figures like J2 16 329 % that look fine and mean nothing
+        if t[-1] < MIN_DURATION_S:
+            raise RTHSError(
+                f"{where}: lasts {t[-1]:g} s, less than the {MIN_DURATION_S:g} s the "
+                "evaluation criteria need"
+            )
+        if not np.any(ag):
+            raise RTHSError(f"{where}: the acceleration is zero everywhere; J1-J9 need a motion")
         for value in (t, ag):
             value.setflags(write=False)
         object.__setattr__(self, "t", t)
