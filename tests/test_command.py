@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -130,4 +131,24 @@ def test_cli_bad_reference_exits_2_and_writes_nothing(bad, tmp_path, capsys):
     code = main(["command", str(ref), "--model", "1/(s+1)", "--fs", "1000", "--out", str(out)])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "scale, model, match",
+    [
+        (1e307, "avgA", "beyond 1e\\+100 m"),
+        (1e90, "1e-250/((s+100)*(s+200)*(s+300))", "overflows a double"),
+    ],
+)
+def test_cli_refuses_what_would_write_nan(scale, model, match, tmp_path, capsys):
+    """A reference near 1e308 wrote NaN with exit 0: refused, nothing written."""
+    x, _ = _reference()
+    ref = tmp_path / "ref.npy"
+    np.save(ref, scale * x / np.max(np.abs(x)))
+    out = tmp_path / "cmd.csv"
+    args = ["command", str(ref), "--model", model, "--fs", "1000", "--out", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and re.search(match, err), err
     assert not out.exists()

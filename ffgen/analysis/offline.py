@@ -44,6 +44,7 @@ import numpy as np
 from ffgen.analysis.choices import OFFLINE_TOLERANCE as DEFAULT_TOLERANCE
 from ffgen.analysis.plant_sampling import common_state_space, discretize_plant, run_open
 from ffgen.analysis.signals import MIN_SAMPLES, rest_problem
+from ffgen.analysis.simulate import MAX_DISPLACEMENT_M
 from ffgen.checks import positive_number
 from ffgen.derive.plant import as_plant
 from ffgen.errors import EvaluationError
@@ -111,6 +112,12 @@ def _check_reference(x, fs):
     bad = np.flatnonzero(~np.isfinite(x))
     if bad.size:
         raise EvaluationError(f"reference sample {bad[0] + 1} is {x[bad[0]]}: not finite")
+    peak = float(np.max(np.abs(x)))
+    if peak > MAX_DISPLACEMENT_M:
+        raise EvaluationError(
+            f"the reference peaks at {peak:.3g} m, beyond {MAX_DISPLACEMENT_M:g} m: its "
+            "derivatives and the command would overflow; give the displacement in metres"
+        )
     for end, seq in (("start", x), ("end", x[::-1])):
         problem = rest_problem(seq, fs)
         if problem:
@@ -209,6 +216,11 @@ def offline_command(
         "simulated_rms_error": float(np.sqrt(np.mean((y - x) ** 2))),
         "simulated_peak_error": float(np.max(np.abs(y - x))),
     }
+    if not all(np.all(np.isfinite(v)) for v in (u, x_full, ders)):  # a double overflowed
+        raise EvaluationError(
+            "the command or a derivative of the reference overflows a double; scale the "
+            "reference (metres) or raise the cut-off's smoothing (lower --cutoff)"
+        )
     return OfflineCommand(
         np.arange(x.size) / fs, x_full[pad : pad + x.size], ders, u, fs, cutoff, METHOD, error
     )
