@@ -163,3 +163,23 @@ def test_cli_bad_converter_exits_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and "bits" in err
     assert not out.exists()
+
+
+def test_loop_response_of_a_plant_with_an_integrator_is_finite_at_dc():
+    """G has a pole at s = 0 (infinite at 0 Hz); T = G G_FF has a finite limit there, which
+    the report evaluates instead of printing NumPy's divide-by-zero warnings and a NaN."""
+    import warnings
+
+    import ffgen
+    from ffgen.analysis.input_noise import loop_response
+
+    plant = "1/(s*(s+10)*(s+20))"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ffgen.errors.FFGenWarning)  # the unstable-pole note
+        ff = ffgen.design(plant, fs=2000)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        t = loop_response(ff, plant, np.array([0.0, 1.0]), 2000.0)
+    assert np.all(np.isfinite(t))
+    near = loop_response(ff, plant, np.array([1e-4]), 2000.0)  # the limit, from nearby
+    assert abs(t[0] - near[0]) < 1e-3

@@ -367,10 +367,13 @@ def loop_response(controller, plant, f_hz, fs: float, delay_s: float = 0.0):
         Further delay in seconds besides the hold's half sample.
     """
     f = np.asarray(f_hz, dtype=float)
+    plant = as_plant(plant)
+    if plant.den[-1] == 0:  # a pole at s = 0: G is infinite at 0 Hz, T has a finite limit there
+        f = np.where(f == 0, 1e-9 * fs, f)
     total = np.zeros(f.shape, dtype=complex)
     for k, b, a in controller_parts(controller):
         total += discrete_response(b, a, f / fs, 1.0) * (2j * np.pi * f) ** k
-    g = as_plant(plant).freqresp(f) * np.exp(-2j * np.pi * f * (0.5 / fs + delay_s))
+    g = plant.freqresp(f) * np.exp(-2j * np.pi * f * (0.5 / fs + delay_s))
     return g * total
 
 
