@@ -503,10 +503,14 @@ def noise_gain(b, a=(1.0,)) -> float:
     >>> round(noise_gain([1.0], [1.0, -0.5]) ** 2, 12)  # 1 / (1 - 0.25)
     1.333333333333
     """
+    import numpy as np  # lazy: import ffgen.lti stays free of NumPy
+
     h, stable = impulse_response(b, a)
     if not stable:
         return math.inf
-    return math.sqrt(math.fsum((h * h).tolist()))
+    with np.errstate(over="ignore"):  # taps near 1e154 and beyond: an infinite gain
+        squares = (h * h).tolist()
+    return math.sqrt(math.fsum(squares))
 
 
 # -- Butterworth -----------------------------------------------------------------------------

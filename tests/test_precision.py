@@ -395,3 +395,31 @@ def test_report_names_the_realization_and_json_has_both():
     ):
         assert key in data
     json.dumps(data, allow_nan=False)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["design", "avgA", "--input-noise-rms", "1e308"],
+        ["design", "avgA", "--given", "2", "--input-noise-rms", "0.001,1e200", "--noise"],
+    ],
+)
+def test_overflowing_noise_levels_are_refused_in_one_line(argv, capsys):
+    """They were internal errors (OverflowError, exit 1)."""
+    from ffgen.cli import main
+
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "1e+100" in err
+
+
+def test_a_design_whose_taps_square_to_inf_reports_it_without_numpy_warnings(capsys):
+    """Taps near 1e308: the noise gain is inf, said in the report, and no RuntimeWarning."""
+    import warnings
+
+    from ffgen.cli import main
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        assert main(["design", "1/(s+1e308)"]) == 0
+    assert "noise gain sqrt(sum h^2) = inf" in capsys.readouterr().out

@@ -427,6 +427,13 @@ def precision_report(
     plant : Plant-like, optional
         The plant the command drives (default: the controller's own).
     """
+    # figures beyond double (taps near 1e154 square to inf) are reported as inf and judged
+    # by the refusals, not printed as NumPy overflow warnings
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _precision_report(ff, options, trajectory=trajectory, plant=plant)
+
+
+def _precision_report(ff, options, *, trajectory, plant) -> PrecisionReport:
     o = options or PrecisionOptions()
     single = ff.kind == "feedforward"  # one part: its own report, not a combination
     derivatives, parts = tuple(ff.derivatives), tuple(ff.parts)

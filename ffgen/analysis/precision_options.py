@@ -46,9 +46,15 @@ def _bits(value, key: str) -> int:
     return value
 
 
+MAX_LEVEL = 1e100
+"""Largest level, range or bound the noise model takes: its squares (variances) stay finite in
+double (1e308 as an RMS overflowed to an internal error)."""
+
+
 def _number(value, key: str, strict: bool = True) -> float:
-    """A finite number > 0 (``strict``) or >= 0, else PrecisionError."""
-    return number_in(value, key, PrecisionError, 0.0, low_open=strict)
+    """A finite number > 0 (``strict``) or >= 0, at most :data:`MAX_LEVEL`, else
+    PrecisionError."""
+    return number_in(value, key, PrecisionError, 0.0, MAX_LEVEL, low_open=strict)
 
 
 def input_name(k: int) -> str:
