@@ -218,3 +218,22 @@ def test_generate_noise_list_joins_the_derivative_inputs(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "given twice" in err and len(err.strip().splitlines()) == 1
     assert not out2.exists()
+
+
+def test_generate_auto_writes_the_controller_design_auto_chooses(tmp_path, capsys):
+    """--auto was a dead end (the winner could not become code): generate --auto writes the
+    same controller, name and taps, that design --auto prints."""
+    import importlib.util
+
+    from ffgen.cli import main
+
+    assert main(["design", "avgA", "--auto", "--format", "json"]) == 0
+    chosen = json.loads(capsys.readouterr().out)["controller"]
+    out = tmp_path / "auto"
+    assert main(["generate", "avgA", "--auto", "--target", "python", "--out", str(out)]) == 0
+    capsys.readouterr()
+    path = out / f"{chosen['name']}.py"
+    spec = importlib.util.spec_from_file_location("auto_ff", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert list(module.B) == chosen["b"] and list(module.A) == chosen["a"]

@@ -17,13 +17,14 @@ from ffgen.config.described import (
     load_spec,
     precision_options,
 )
-from ffgen.errors import EvaluationError
+from ffgen.errors import DesignError, EvaluationError
 
 __all__ = [
     "noise_settings",
     "precision_options",
     "noise_model_from_args",
     "auto_conflicts",
+    "auto_choice",
     "controller_lines",
     "load_model_or_file",
     "spec_from_args",
@@ -130,6 +131,33 @@ def auto_conflicts(
     given = [flag for key, flag in NOISE_OPTIONS.items() if getattr(args, key, None) is not None]
     if given:
         raise EvaluationError(f"{', '.join(given)} describe the noise for --auto: add --auto")
+
+
+def auto_choice(args, spec) -> tuple:
+    """``(choice, controller)`` of ``--auto``: every candidate predicted under the noise model
+    of the options, the best one named as the design asks (``design`` prints it, ``generate``
+    writes it: the same controller).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (noise model, ``--band``, ``--trajectory-rms``).
+    spec : DesignSpec
+        The design settings (plant, fs, name, derivative sources).
+    """
+    from ffgen.analysis.selection import choose_design  # lazy: only --auto needs it
+
+    auto_conflicts(args, auto=True)
+    if spec.method != "bdm" or spec.lead is not None:
+        raise DesignError("--auto chooses the method and the lead: drop them from the design")
+    noise = noise_model_from_args(args, spec.fs, spec.given)
+    band = (0.0, args.band) if getattr(args, "band", None) else None
+    rms = getattr(args, "trajectory_rms", None)
+    choice = choose_design(
+        spec.plant, spec.fs, noise, band=band, given=spec.given, **({"rms": rms} if rms else {})
+    )
+    ctrl = choice.controller.with_name(spec.name) if spec.name else choice.controller
+    return choice, ctrl
 
 
 def controller_lines(ctrl) -> list:

@@ -1,18 +1,16 @@
 """ffgen design MODEL|DESIGN.toml [options]: the discrete feedforward controller."""
 
 from ffgen.analysis.precision import precision_report
-from ffgen.analysis.selection import choose_design
 from ffgen.cli.common import (
+    auto_choice,
     auto_conflicts,
     controller_lines,
     described_from_args,
     emit,
-    noise_model_from_args,
     noise_settings,
     spec_from_args,
 )
 from ffgen.defaults import defaults
-from ffgen.errors import DesignError
 from ffgen.report.tables import coefficient_table, sources_table
 
 
@@ -91,20 +89,7 @@ def _run_sources(args, src, described) -> int:
 
 def run_auto(args, spec) -> int:
     """``--auto``: every candidate predicted under the noise model, the best one chosen."""
-    auto_conflicts(args, auto=True)
-    if spec.method != "bdm" or spec.lead is not None:
-        raise DesignError("--auto chooses the method and the lead: drop them from the design")
-    noise = noise_model_from_args(args, spec.fs, spec.given)
-    band = (0.0, args.band) if args.band else None
-    choice = choose_design(
-        spec.plant,
-        spec.fs,
-        noise,
-        band=band,
-        given=spec.given,
-        **({"rms": args.trajectory_rms} if args.trajectory_rms else {}),
-    )
-    ctrl = choice.controller.with_name(spec.name) if spec.name else choice.controller
+    choice, ctrl = auto_choice(args, spec)
     data = {"auto": choice.to_dict(), "controller": ctrl.to_dict()} if args.format == "json" else {}
     lines = [f"Design {ctrl.name}: {spec.plant.describe()}", choice.text(), ""]
     lines += controller_lines(ctrl)

@@ -24,6 +24,7 @@ from ffgen.backends.generate import (
 )
 from ffgen.cli.adaptive_options import adaptive_from_args
 from ffgen.cli.common import (
+    auto_choice,
     described_from_args,
     emit,
     noise_settings,
@@ -91,7 +92,8 @@ def run(args) -> int:
     if getattr(args, "adaptive", False):
         return _run_adaptive(args, spec, settings)
     targets = resolve_targets(settings["targets"])  # fail fast, before the design
-    ff = described.controller
+    # --auto: the same choice ffgen design --auto prints, so its winner becomes code
+    ff = auto_choice(args, spec)[1] if args.auto else described.controller
     files, report = render_files(
         ff,
         targets,

@@ -94,7 +94,7 @@ def register(sub):
         help="largest expected relative command error accepted in float "
         f"(default {defaults['precision.float_bound']:g})",
     )
-    add_noise_arguments(p, auto=False)
+    add_noise_arguments(p)  # with --auto: generate the candidate ffgen design --auto chooses
     add_adaptive_arguments(p)
     add_format_argument(p)
     p.set_defaults(run=run_in("generate"))
