@@ -56,6 +56,7 @@ nav:
       - Adding a target: adding-a-target.md
       - Fitting: fit.md
       - "Derivative sources and --auto": auto.md
+      - Coupled actuators (MIMO): mimo.md
       - Evaluation: evaluation.md
       - LQG and reports: lqg-report.md
       - RTHS benchmark: rths.md

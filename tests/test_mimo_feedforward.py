@@ -86,12 +86,12 @@ def test_filter_is_the_sum_of_scipy_lfilter_per_entry():
     )
 
 
-def test_marths_coupling_full_against_decentralised():
+def test_marths_coupling_full_against_decentralized():
     g = MimoPlant.builtin("maRTHS")
     f = np.linspace(0.0, 20.0, 201)
     full = design_mimo(g, fs=1024.0, accuracy=2)
-    dec = design_mimo(g, fs=1024.0, accuracy=2, structure="decentralised")
-    # decentralised, continuous: I - G diag(G)^-1 from the zpk data in floating point
+    dec = design_mimo(g, fs=1024.0, accuracy=2, structure="decentralized")
+    # decentralized, continuous: I - G diag(G)^-1 from the zpk data in floating point
     response = marths_response(f)
     diag_inverse = np.zeros_like(response)
     for k in range(2):
@@ -106,7 +106,7 @@ def test_marths_coupling_full_against_decentralised():
     assert coupling_report(dec, f).summary()["max_sigma"] > 0.16
     assert dec.entry(0, 1).method == "zero"
     assert full.entry(0, 0).accuracy == 2
-    # each diagonal entry of the decentralised design is the SISO design of G_ii: x^(2), x^(3)
+    # each diagonal entry of the decentralized design is the SISO design of G_ii: x^(2), x^(3)
     assert dec.entry(0, 0).info_dict()["inverse_relative_degree"] == 2
     assert dec.entry(1, 1).info_dict()["inverse_relative_degree"] == 3
 
@@ -117,7 +117,7 @@ def test_bad_requests_are_refused():
     with pytest.raises(DesignError, match="method"):
         design_mimo(TRIANGULAR, method="lowpass")
     with pytest.raises(DesignError, match="zero"):
-        design_mimo([["0", "1/(s+1)"], ["1/(s+2)", "0"]], structure="decentralised")
+        design_mimo([["0", "1/(s+1)"], ["1/(s+2)", "0"]], structure="decentralized")
     with pytest.raises(DesignError, match="Nyquist"):
         coupling_report(design_mimo(TRIANGULAR, fs=100.0), [60.0])
     with pytest.raises(DesignError, match="improper"):

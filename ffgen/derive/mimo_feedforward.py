@@ -4,7 +4,7 @@
 (:func:`ffgen.derive.mimo_inverse.mimo_inverse`) discretized on its own by the SISO path
 (:func:`ffgen.derive.design.design`: BDM of any accuracy or CDM for the derivative terms,
 Tustin or matched pole-zero for the proper parts, closed forms like Eq. 34 per entry), or the
-decentralised one, diag(G_11^-1, ..., G_pp^-1), one SISO inverse per actuator. Entry (i, j)
+decentralized one, diag(G_11^-1, ..., G_pp^-1), one SISO inverse per actuator. Entry (i, j)
 maps the desired displacement x_{j+1} to the command u_{i+1}:
 
     u_i = sum_j H_ij(z) x_j.
@@ -45,7 +45,7 @@ from ffgen.lti import lfilter
 
 __all__ = ["MimoFeedforward", "CouplingReport", "design_mimo", "coupling_report", "STRUCTURES"]
 
-STRUCTURES = ("full", "decentralised")
+STRUCTURES = ("full", "decentralized")
 """Which inverse :func:`design_mimo` discretizes: all of G^-1, or diag(G)^-1."""
 
 
@@ -62,7 +62,7 @@ class MimoFeedforward:
     plant : MimoPlant
         The plant inverted.
     structure : str
-        ``"full"`` (G^-1) or ``"decentralised"`` (diag(G)^-1).
+        ``"full"`` (G^-1) or ``"decentralized"`` (diag(G)^-1).
     name : str
         Design name, a C identifier.
     inverse : MimoInverse or None
@@ -244,7 +244,7 @@ def design_mimo(
         For each entry's proper part.
     prewarp_hz : float
         Tustin prewarp frequency (0: none).
-    structure : {"full", "decentralised"}
+    structure : {"full", "decentralized"}
         Discretize G^-1 = adj(G)/det(G), or one SISO inverse G_ii^-1 per actuator.
     name : str, optional
         Design name (a C identifier), by default like ``ff_maRTHS_full_bdm2``; entry (i, j) is
@@ -257,7 +257,7 @@ def design_mimo(
     """
     plant = as_mimo_plant(plant)
     if structure not in STRUCTURES:
-        raise DesignError(f"unknown structure {structure!r}; choose full or decentralised")
+        raise DesignError(f"unknown structure {structure!r}; choose full or decentralized")
     if method not in ("bdm", "cdm", "proper"):
         raise DesignError(f"unknown MIMO method {method!r}; choose bdm, cdm or proper")
     if name is None:
@@ -283,9 +283,9 @@ def design_mimo(
             entry_name = f"{name}_{i + 1}{j + 1}"
             if structure == "full" and not inverse.is_zero(i, j):
                 row.append(_entry_design(inverse, i, j, entry_name, options))
-            elif structure == "decentralised" and i == j:
+            elif structure == "decentralized" and i == j:
                 if plant.is_zero(i, i):
-                    raise DesignError(f"G_{i + 1}{i + 1} is zero: no decentralised inverse")
+                    raise DesignError(f"G_{i + 1}{i + 1} is zero: no decentralized inverse")
                 row.append(design(plant.entry(i, i), name=entry_name, **options))
             else:
                 row.append(_zero_entry(float(fs), entry_name))
