@@ -21,6 +21,7 @@ from ffgen.backends.python.printer import PythonPrinter
 from ffgen.backends.registry import REGISTRY
 from ffgen.backends.templating import template_root
 from ffgen.controller import Controller, Port
+from ffgen.derive.mimo_feedforward import design_mimo
 from ffgen.derive.plant import Plant
 from ffgen.derive.sources import design_sources
 from ffgen.errors import CodegenError
@@ -39,6 +40,7 @@ def controllers():
         "adaptive": design_adaptive("avgA", 2000.0, name="ff_adapt"),
         "lqg": LQG,
         "feedforward_lqg": FeedforwardLQG(FF, LQG),
+        "mimo": design_mimo([["1/(s+1)", "0"], ["1/(s+2)", "1/(s+3)"]], 2000.0, name="ff_mimo"),
     }
 
 

@@ -8,7 +8,7 @@ controller kind is one package and one line here.
 
 from contextlib import contextmanager
 
-from ffgen.backends import adaptive, bank, c, fmu, kinds, lqg, mex, python, sfunction
+from ffgen.backends import adaptive, bank, c, fmu, kinds, lqg, mex, mimo, python, sfunction
 from ffgen.backends.protocol import Registry
 
 __all__ = ["REGISTRY", "PACKAGES", "extended"]
@@ -23,6 +23,7 @@ PACKAGES = (
     fmu,
     adaptive,  # adaptive: c, python, sfunction, mex
     lqg,  # lqg: c, python; feedforward_lqg: c
+    mimo,  # mimo: c, python
 )
 """The packages, in the order of their targets."""
 
