@@ -115,19 +115,20 @@ def test_registered_for_c_and_python():
     assert REGISTRY.targets_of("mimo") == ("c", "python")
 
 
-def build(tool, tmp_path, ff, std, precision="double"):
+def build(tool, tmp_path, ff, std, precision="double", compiler="gcc", flags=(), exe="drive"):
     files, _ = render_files(ff, ("c",), precision=precision)
     folder = write_all(tmp_path, files)
     (folder / "driver.c").write_text(DRIVER)
     sources = [folder / n for n in files if n.endswith(".c")]
-    exe = folder / "drive"
+    exe = folder / exe
     run(
         [
-            tool("gcc"),
+            tool(compiler),
             f"-std={std}",
             *STRICT,
             "-O2",
             "-ffp-contract=off",
+            *flags,
             f"-DUNIT={ff.name}",
             f'-DHEADER="{ff.name}.h"',
             f"-DP={ff.size}",
@@ -141,10 +142,12 @@ def build(tool, tmp_path, ff, std, precision="double"):
     return exe
 
 
-def drive(exe, tmp_path, x, mode="step", reset=0):
+def drive(exe, tmp_path, x, mode="step", reset=0, qemu=None):
     data = tmp_path / "x.txt"
     data.write_text("".join(" ".join(repr(float(v)) for v in row) + "\n" for row in x))
-    return np.array([float(v) for v in run([exe, data, mode, reset]).split()]).reshape(x.shape)
+    prefix = [qemu, "-cpu", "750gx"] if qemu else []
+    out = run([*prefix, exe, data, mode, reset])
+    return np.array([float(v) for v in out.split()]).reshape(x.shape)
 
 
 def python_module(tmp_path, ff):
@@ -207,3 +210,23 @@ def test_the_unit_calls_nothing_but_its_entries(tool, tmp_path, designs):
     assert undefined == sorted(f"{e}_{f}" for e in entries for f in ("init", "reset", "step"))
     kinds = {row[-1]: row[-2] for row in table if len(row) == 3}
     assert not any(k in "bBdDcCgGsS" for k in kinds.values())  # no writable data
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_powerpc_750_bit_identical(tool, tmp_path, designs, inputs, precision):
+    ff = designs["marths"] if precision == "double" else designs["triangular"]
+    ppc = build(
+        tool,
+        tmp_path,
+        ff,
+        "c99",
+        precision,
+        "powerpc-linux-gnu-gcc",
+        ["-mcpu=750", "-static"],
+        "drive_ppc",
+    )
+    x86 = build(tool, tmp_path, ff, "c99", precision)
+    qemu = tool("qemu-ppc")
+    for mode in ("step", "process"):
+        on_x86 = drive(x86, tmp_path, inputs, mode, 1)
+        assert np.array_equal(drive(ppc, tmp_path, inputs, mode, 1, qemu=qemu), on_x86)

@@ -122,3 +122,18 @@ def test_bad_requests_are_refused():
         coupling_report(design_mimo(TRIANGULAR, fs=100.0), [60.0])
     with pytest.raises(DesignError, match="improper"):
         design_mimo(TRIANGULAR, method="proper")
+
+
+@pytest.mark.parametrize(
+    "options", [dict(method="cdm"), dict(discretization="matched"), dict(accuracy=3)]
+)
+def test_marths_other_derivative_methods_and_discretizations(options):
+    g = MimoPlant.builtin("maRTHS")
+    ff = design_mimo(g, fs=1024.0, **options)
+    entry = ff.entry(1, 0)
+    assert entry.method == options.get("method", "bdm")
+    assert entry.discretization == options.get("discretization", "tustin")
+    # each entry's target is still the exact inverse: the continuous coupling error is rounding
+    f = np.linspace(0.0, 20.0, 41)
+    assert coupling_report(ff, f, continuous=True).summary()["max_sigma"] < 1e-12
+    assert coupling_report(ff, f).summary()["max_sigma"] < 0.02
