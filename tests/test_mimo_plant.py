@@ -119,3 +119,12 @@ def test_non_square_state_space_and_unknown_builtin():
         MimoPlant.from_state_space([[-1.0]], [[1.0]], [[1.0], [2.0]], [[0.0], [0.0]])
     with pytest.raises(UnknownModelError, match="maRTHS"):
         MimoPlant.builtin("nope")
+
+
+def test_coefficients_as_numbers_strings_and_arrays():
+    g = MimoPlant.from_coeffs([[("12", np.array([1.0, 4.0])), (0, [1])], [(1, "2"), ([3], [1, 1])]])
+    assert g.entry(0, 0).num == (Fraction(12),) and g.entry(0, 0).den == (1, 4)
+    assert g.is_zero(0, 1)
+    assert g.entry(1, 0).num == (Fraction(1, 2),) and g.entry(1, 0).den == (1,)
+    with pytest.raises(ModelError, match="list of rows"):
+        MimoPlant.from_coeffs([1, 2])

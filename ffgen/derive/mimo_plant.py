@@ -128,12 +128,22 @@ def _exact_poly_from_roots(roots, what: str) -> list:
     return poly
 
 
+def _coefficient_list(coeffs) -> list:
+    """A coefficient sequence as a list; a single number (or numeric string) as one term."""
+    if isinstance(coeffs, (str, bytes)) or not hasattr(coeffs, "__iter__"):
+        return [coeffs]
+    return list(coeffs)
+
+
 def _rows(matrix, what: str) -> list:
     """The matrix as a list of rows, square, 1 <= p <= MAX_SIZE (ModelError otherwise)."""
     if isinstance(matrix, (str, bytes)) or not hasattr(matrix, "__iter__"):
         raise ModelError(f"the {what} must be a matrix (a list of rows)")
-    rows = [list(row) for row in matrix]
-    if not rows or any(isinstance(row, (str, bytes)) for row in matrix):
+    raw = list(matrix)
+    if not raw or any(isinstance(row, (str, bytes)) or not hasattr(row, "__iter__") for row in raw):
+        raise ModelError(f"the {what} must be a nonempty list of rows")
+    rows = [list(row) for row in raw]
+    if not rows:
         raise ModelError(f"the {what} must be a nonempty list of rows")
     widths = {len(row) for row in rows}
     if len(widths) != 1:
@@ -229,8 +239,7 @@ class MimoPlant:
             if not (isinstance(pair, (tuple, list)) and len(pair) == 2):
                 raise ModelError("expected a (num, den) pair")
             num, den = pair
-            num = [num] if not hasattr(num, "__iter__") else list(num)
-            den = [den] if not hasattr(den, "__iter__") else list(den)
+            num, den = _coefficient_list(num), _coefficient_list(den)
             if order == "ascending":
                 num, den = num[::-1], den[::-1]
             elif order != "descending":
