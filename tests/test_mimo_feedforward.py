@@ -137,3 +137,17 @@ def test_marths_other_derivative_methods_and_discretizations(options):
     f = np.linspace(0.0, 20.0, 41)
     assert coupling_report(ff, f, continuous=True).summary()["max_sigma"] < 1e-12
     assert coupling_report(ff, f).summary()["max_sigma"] < 0.02
+
+
+def test_coupling_entry_equals_an_independent_tustin_plus_backward_difference():
+    # H_21 = -(s+1)(s+3)/(s+2): Eq. 12 with N = s + 2, P = -3 - 4 s and the derivative term
+    # -s^1 s^1 / N; Tustin (scipy.signal.bilinear) for P/N and s/N, BDM of order 1 for s^1
+    fs = 500.0
+    ff = design_mimo(TRIANGULAR, fs=fs, accuracy=1)
+    b_proper, a_proper = signal.bilinear([-4.0, -3.0], [1.0, 2.0], fs)
+    b_term, a_term = signal.bilinear([-1.0, 0.0], [1.0, 2.0], fs)
+    np.testing.assert_allclose(a_term, a_proper, rtol=1e-15)
+    b = np.polyadd(np.append(b_proper, 0.0), np.convolve(b_term, [fs, -fs]))
+    entry = ff.entry(1, 0)
+    np.testing.assert_allclose(entry.a, a_proper, rtol=1e-14)
+    np.testing.assert_allclose(entry.b, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
