@@ -423,3 +423,21 @@ def test_a_design_whose_taps_square_to_inf_reports_it_without_numpy_warnings(cap
         warnings.simplefilter("error", RuntimeWarning)
         assert main(["design", "1/(s+1e308)"]) == 0
     assert "noise gain sqrt(sum h^2) = inf" in capsys.readouterr().out
+
+
+def test_the_difference_form_dc_gain_needs_only_the_taps_sum(monkeypatch):
+    """w_0 = B(1): the report of a 4096-tap controller took minutes computing every
+    difference-form weight (O(n^2) exact sums) to use the first; the figures are unchanged."""
+    from ffgen.analysis import rounding
+    from ffgen.analysis.precision import precision_report
+    from ffgen.rths.external import external_feedforward
+
+    rng = np.random.default_rng(0)
+    b = rng.normal(size=64) * 1e-3
+    b[0] += 1
+    ff = external_feedforward(list(b), name="wide")
+    before = precision_report(ff).to_dict()
+    monkeypatch.setattr(
+        rounding, "difference_weights", lambda b: pytest.fail("all the weights were computed")
+    )
+    assert precision_report(ff).to_dict() == before

@@ -243,3 +243,25 @@ def test_local_workers_are_capped_by_cores_and_tasks(monkeypatch):
     assert executors.local_workers(1, tasks=40) == 1
     monkeypatch.setattr(executors.os, "cpu_count", lambda: None)
     assert executors.local_workers(8) == 1
+
+
+def test_a_compiler_past_the_time_limit_is_killed_with_its_children(monkeypatch, tmp_path):
+    """The build runs in its own process group: at the limit the group is killed (a plain
+    timeout left the compiler's children running) and the error says what to do."""
+    import time
+
+    from ffgen.errors import RTHSError
+    from ffgen.rths import native
+
+    monkeypatch.setattr(native, "BUILD_TIMEOUT_S", 1)
+    pidfile = tmp_path / "child.pid"
+    script = f"sleep 60 & echo $! > {pidfile}; wait"
+    with pytest.raises(RTHSError, match="took more than 1 s"):
+        native._compile(["sh", "-c", script], tmp_path, "slow")
+    child = int(pidfile.read_text())
+    time.sleep(0.2)
+    try:  # gone, or a zombie waiting for init to reap it: not running either way
+        state = open(f"/proc/{child}/stat").read().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        state = "gone"
+    assert state in ("gone", "Z", "X"), state

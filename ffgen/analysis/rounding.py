@@ -202,7 +202,8 @@ def realization_error(b, a, precision, magnitude, realization, exact, dc):
     y = dc * x
     scale = abs(y) if abs(y) > 1e-300 else abs(x)
     if realization == "difference":
-        first = float(difference_weights(list(exact[0]))[0]) if exact else float(np.sum(b))
+        # w_0 = B(1), the sum of the exact taps (the other weights are not needed: O(n^2))
+        first = float(sum(exact[0])) if exact else float(np.sum(b))
         coeffs, values = np.r_[first, -a[1:]], np.r_[x, np.full(len(a) - 1, y)]
     else:
         coeffs = np.r_[b, -a[1:]]
@@ -239,7 +240,7 @@ def rounded_dc_gain(exact, precision, realization) -> float:
     try:
         den = sum(rounded_taps(a, precision))
         num = (
-            rounded_taps([difference_weights(list(b))[0]], precision)[0]
+            rounded_taps([sum(b)], precision)[0]  # w_0 = B(1), the exact taps' sum
             if realization == "difference"
             else sum(rounded_taps(b, precision))
         )

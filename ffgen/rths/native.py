@@ -18,6 +18,7 @@ import atexit
 import hashlib
 import os
 import shutil
+import signal
 import stat
 import subprocess
 import tempfile
@@ -206,6 +207,32 @@ def load(code) -> NativeLoop:
         return loop
 
 
+def _compile(command, folder: Path, label: str) -> tuple:
+    """Run the compiler in its own process group; on the time limit the whole group is killed
+    (the driver's cc1/as children too, which a plain timeout leaves running)."""
+    try:
+        proc = subprocess.Popen(
+            command,
+            cwd=folder,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
+    except OSError as exc:
+        raise RTHSError(f"C build of controller {label!r} failed: {exc}") from None
+    try:
+        _, stderr = proc.communicate(timeout=BUILD_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise RTHSError(
+            f"C build of controller {label!r} took more than {BUILD_TIMEOUT_S} s; use "
+            "code='python' (--code python) or fewer taps"
+        ) from None
+    return proc.returncode, stderr
+
+
 def _build(code, cc, library: Path) -> None:
     """Compile into a private subfolder, then move the library into place atomically."""
     build = Path(tempfile.mkdtemp(prefix="build-", dir=library.parent))
@@ -215,14 +242,9 @@ def _build(code, cc, library: Path) -> None:
         shutil.copyfile(KERNEL, build / KERNEL.name)
         sources = [KERNEL.name] + sorted(n for n in code.c_files if n.endswith(".c"))
         command = [*cc, *CFLAGS, "-o", "loop.so", *sources, "-lm"]
-        try:
-            done = subprocess.run(
-                command, cwd=build, capture_output=True, text=True, timeout=BUILD_TIMEOUT_S
-            )
-        except (OSError, subprocess.TimeoutExpired) as exc:
-            raise RTHSError(f"C build of controller {code.label!r} failed: {exc}") from None
-        if done.returncode != 0:
-            first = (done.stderr.strip().splitlines() or ["(no message)"])[0]
+        returncode, stderr = _compile(command, build, code.label)
+        if returncode != 0:
+            first = (stderr.strip().splitlines() or ["(no message)"])[0]
             raise RTHSError(f"C build of controller {code.label!r} failed: {first}")
         os.replace(build / "loop.so", library)
     finally:
