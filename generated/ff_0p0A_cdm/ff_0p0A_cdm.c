@@ -47,18 +47,25 @@
 /* DC gain B(1)/A(1) (rounded once from its exact value 17354673/17300000), for reset */
 #define FF_0P0A_CDM_DC_GAIN (1.003160289017341)
 
+/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
+ * a call of memset: the unit needs no C library, whatever the optimisation level. */
+static void ff_0p0A_cdm_fill(ff_0p0A_cdm_real volatile *v, int n,
+    ff_0p0A_cdm_real value)
+{
+    int k;
+    for (k = 0; k < n; ++k) {
+        v[k] = value;
+    }
+}
+
 void ff_0p0A_cdm_init(ff_0p0A_cdm_state *state)
 {
-    state->x[0] = 0.0;
-    state->x[1] = 0.0;
-    state->x[2] = 0.0;
+    ff_0p0A_cdm_fill(state->x, 3, 0.0);
 }
 
 void ff_0p0A_cdm_reset(ff_0p0A_cdm_state *state, ff_0p0A_cdm_real x0)
 {
-    state->x[0] = x0;
-    state->x[1] = x0;
-    state->x[2] = x0;
+    ff_0p0A_cdm_fill(state->x, 3, x0);
 }
 
 ff_0p0A_cdm_real ff_0p0A_cdm_step(ff_0p0A_cdm_state *state, ff_0p0A_cdm_real x_desired)

@@ -47,18 +47,25 @@
 /* DC gain B(1)/A(1) (rounded once from its exact value 812581/806500), for reset */
 #define FF_2P5A_CDM_DC_GAIN (1.007539987600744)
 
+/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
+ * a call of memset: the unit needs no C library, whatever the optimisation level. */
+static void ff_2p5A_cdm_fill(ff_2p5A_cdm_real volatile *v, int n,
+    ff_2p5A_cdm_real value)
+{
+    int k;
+    for (k = 0; k < n; ++k) {
+        v[k] = value;
+    }
+}
+
 void ff_2p5A_cdm_init(ff_2p5A_cdm_state *state)
 {
-    state->x[0] = 0.0;
-    state->x[1] = 0.0;
-    state->x[2] = 0.0;
+    ff_2p5A_cdm_fill(state->x, 3, 0.0);
 }
 
 void ff_2p5A_cdm_reset(ff_2p5A_cdm_state *state, ff_2p5A_cdm_real x0)
 {
-    state->x[0] = x0;
-    state->x[1] = x0;
-    state->x[2] = x0;
+    ff_2p5A_cdm_fill(state->x, 3, x0);
 }
 
 ff_2p5A_cdm_real ff_2p5A_cdm_step(ff_2p5A_cdm_state *state, ff_2p5A_cdm_real x_desired)

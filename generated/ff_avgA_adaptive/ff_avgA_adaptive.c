@@ -170,6 +170,17 @@ static void ff_avgA_adaptive_update(ff_avgA_adaptive_state *state, const double 
     state->updates += 1;
 }
 
+/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
+ * a call of memset: the unit needs no C library, whatever the optimisation level. */
+static void ff_avgA_adaptive_fill(double volatile *v, int n,
+    double value)
+{
+    int k;
+    for (k = 0; k < n; ++k) {
+        v[k] = value;
+    }
+}
+
 void ff_avgA_adaptive_init(ff_avgA_adaptive_state *state)
 {
     state->frozen = 0;
@@ -179,25 +190,16 @@ void ff_avgA_adaptive_init(ff_avgA_adaptive_state *state)
 void ff_avgA_adaptive_reset(ff_avgA_adaptive_state *state, double x0)
 {
     const double u0 = ff_avgA_adaptive_THETA0[0] * x0;
-    int i, j;
-    for (i = 0; i < FF_AVGA_ADAPTIVE_N_TERMS; ++i) {
-        state->rel[i] = 1.0;
-    }
+    int i;
+    ff_avgA_adaptive_fill(state->rel, FF_AVGA_ADAPTIVE_N_TERMS, 1.0);
     for (i = 0; i < FF_AVGA_ADAPTIVE_N_ADAPT; ++i) {
-        for (j = 0; j < FF_AVGA_ADAPTIVE_N_ADAPT; ++j) {
-            state->P[i][j] = i == j ? FF_AVGA_ADAPTIVE_P0 : 0.0;
-        }
+        ff_avgA_adaptive_fill(state->P[i], FF_AVGA_ADAPTIVE_N_ADAPT, 0.0);
+        state->P[i][i] = FF_AVGA_ADAPTIVE_P0;
     }
-    for (i = 0; i < FF_AVGA_ADAPTIVE_N_HX; ++i) {
-        state->hx[i] = x0;
-    }
-    for (i = 0; i < FF_AVGA_ADAPTIVE_N_FILTER; ++i) {
-        state->xf[i] = x0;
-        state->uf[i] = u0;
-    }
-    for (i = 0; i < FF_AVGA_ADAPTIVE_N_HXF; ++i) {
-        state->hxf[i] = x0;
-    }
+    ff_avgA_adaptive_fill(state->hx, FF_AVGA_ADAPTIVE_N_HX, x0);
+    ff_avgA_adaptive_fill(state->xf, FF_AVGA_ADAPTIVE_N_FILTER, x0);
+    ff_avgA_adaptive_fill(state->uf, FF_AVGA_ADAPTIVE_N_FILTER, u0);
+    ff_avgA_adaptive_fill(state->hxf, FF_AVGA_ADAPTIVE_N_HXF, x0);
     state->count = 0;
     state->updates = 0;
     state->clipped = 0;

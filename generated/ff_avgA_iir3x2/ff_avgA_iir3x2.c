@@ -42,23 +42,28 @@
 /* DC gain B(1)/A(1) (rounded once from its exact value B(1)/A(1) of the fitted taps), for reset */
 #define FF_AVGA_IIR3X2_DC_GAIN (1.0059606249999729)
 
+/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
+ * a call of memset: the unit needs no C library, whatever the optimisation level. */
+static void ff_avgA_iir3x2_fill(ff_avgA_iir3x2_real volatile *v, int n,
+    ff_avgA_iir3x2_real value)
+{
+    int k;
+    for (k = 0; k < n; ++k) {
+        v[k] = value;
+    }
+}
+
 void ff_avgA_iir3x2_init(ff_avgA_iir3x2_state *state)
 {
-    state->x[0] = 0.0;
-    state->x[1] = 0.0;
-    state->x[2] = 0.0;
-    state->u[0] = 0.0;
-    state->u[1] = 0.0;
+    ff_avgA_iir3x2_fill(state->x, 3, 0.0);
+    ff_avgA_iir3x2_fill(state->u, 2, 0.0);
 }
 
 void ff_avgA_iir3x2_reset(ff_avgA_iir3x2_state *state, ff_avgA_iir3x2_real x0)
 {
     ff_avgA_iir3x2_real u0 = FF_AVGA_IIR3X2_DC_GAIN * x0;
-    state->x[0] = x0;
-    state->x[1] = x0;
-    state->x[2] = x0;
-    state->u[0] = u0;
-    state->u[1] = u0;
+    ff_avgA_iir3x2_fill(state->x, 3, x0);
+    ff_avgA_iir3x2_fill(state->u, 2, u0);
 }
 
 ff_avgA_iir3x2_real ff_avgA_iir3x2_step(ff_avgA_iir3x2_state *state, ff_avgA_iir3x2_real x_desired)

@@ -151,21 +151,26 @@ static const ff_paper_bank_coeffs ff_paper_bank_designs[FF_PAPER_BANK_N_DESIGNS]
     }
 };
 
+/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
+ * a call of memset: the unit needs no C library, whatever the optimisation level. */
+static void ff_paper_bank_fill(ff_paper_bank_real volatile *v, int n,
+    ff_paper_bank_real value)
+{
+    int k;
+    for (k = 0; k < n; ++k) {
+        v[k] = value;
+    }
+}
+
 void ff_paper_bank_init(ff_paper_bank_state *state)
 {
-    state->x[0] = 0.0;
-    state->x[1] = 0.0;
-    state->x[2] = 0.0;
-    state->x[3] = 0.0;
+    ff_paper_bank_fill(state->x, 4, 0.0);
     state->design = 0;
 }
 
 void ff_paper_bank_reset(ff_paper_bank_state *state, ff_paper_bank_real x0)
 {
-    state->x[0] = x0;
-    state->x[1] = x0;
-    state->x[2] = x0;
-    state->x[3] = x0;
+    ff_paper_bank_fill(state->x, 4, x0);
 }
 
 ff_paper_bank_real ff_paper_bank_step(ff_paper_bank_state *state, ff_paper_bank_real x_desired)

@@ -213,7 +213,7 @@ def _unit_context(
         fields = [
             {"decl": f"{name}_real unused", "doc": "a pure gain has no history; C needs one member"}
         ]
-        init, reset = [f"state->unused = {zero};"], ["state->unused = x0;"]
+        init, reset = [f"{name}_fill(&state->unused, 1, {zero});"], ["state->unused = x0;"]
         kern["post"] = ["(void)state;"]
     if banner_for is not None:
         banner = _banner_lines(banner_for, TEMPLATES[0])
