@@ -58,7 +58,7 @@ def test_render_gives_every_target_and_refuses_float_and_unknown_targets():
     adf = adf_of("grad")
     files = codegen.render(adf)
     assert sorted(files) == sorted(
-        [f"{adf.name}{s}" for s in (".c", ".h", ".py", "_sfun.c", "_mex.c")]
+        [f"{adf.name}{s}" for s in (".c", ".h", ".mk", ".py", "_sfun.c", "_mex.c")]
         + [f"build_{adf.name}_sfun.m", f"build_{adf.name}_mex.m"]
     )
     assert sorted(codegen.render(adf, ["python"])) == [f"{adf.name}.py"]

@@ -523,7 +523,7 @@ def test_ffl_sanitizers_clean(tool, tmp_path, pair, closed_loop):
 def test_ffl_text_and_refusals(pair):
     ff, feedback = pair
     files = render_ffl(ff, feedback)
-    assert sorted(files) == [f"{ff.name}_ffl.c", f"{ff.name}_ffl.h"]
+    assert sorted(files) == [f"{ff.name}.mk", f"{ff.name}_ffl.c", f"{ff.name}_ffl.h"]
     header = files[f"{ff.name}_ffl.h"]
     assert f'#include "{ff.name}.h"' in header and f'#include "{ff.name}_lqg.h"' in header
     assert files == render_ffl(ff, design_lqg(ff.plant, FS, name=f"{ff.name}_lqg"))

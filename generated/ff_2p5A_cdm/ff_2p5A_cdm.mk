@@ -3,28 +3,33 @@
 # Plant: 2.5A: G(s) = 16130000/(s^3 + (2294/5)*s^2 + (4116533/25)*s + 16251620)
 # Sampling: fs = 2000 Hz (dt = 0.0005 s); method: cdm
 #
-# Builds ff_2p5A_cdm.c with the flags that keep its bits on every IEEE 754 machine: ISO C
-# (-std=c99: no GNU extensions, so no contraction into fused multiply-adds) and
-# -ffp-contract=off; CFLAGS may be overridden, FP_FLAGS should not.
-# Targets of make -f ff_2p5A_cdm.mk: all (the default; the host object ff_2p5A_cdm.o by $(CC), e.g.
-# gcc or clang), ppc (the object ff_2p5A_cdm_ppc.o for the dSPACE DS1103's PowerPC 750GX, by
+# Builds ff_2p5A_cdm.c with the flags that keep the bits on every IEEE 754 machine: ISO C (-std=c99:
+# no GNU extensions, so no contraction into fused multiply-adds) and -ffp-contract=off. CFLAGS may
+# be overridden; FP_FLAGS come last on every command line so that they win over CFLAGS, and should
+# not be changed. Never build with -ffp-contract=fast (clang then ignores the FP_CONTRACT pragma and
+# no macro lets the code notice) nor with -ffast-math or -Ofast (the code stops with #error).
+# Targets of make -f ff_2p5A_cdm.mk: all (the default; the host objects ff_2p5A_cdm.o by $(CC), e.g.
+# gcc or clang), ppc (the objects ff_2p5A_cdm_ppc.o for the dSPACE DS1103's PowerPC 750GX, by
 # $(PPC_CC)), clean.
 PPC_CC = powerpc-linux-gnu-gcc
 PPC_FLAGS = -mcpu=750
 FP_FLAGS = -std=c99 -ffp-contract=off
 CFLAGS = -O2 -Wall -Wextra -pedantic
+HEADERS = ff_2p5A_cdm.h
+OBJECTS = ff_2p5A_cdm.o
+PPC_OBJECTS = ff_2p5A_cdm_ppc.o
 
-all: ff_2p5A_cdm.o
+all: $(OBJECTS)
 
-ff_2p5A_cdm.o: ff_2p5A_cdm.c ff_2p5A_cdm.h
-	$(CC) $(FP_FLAGS) $(CFLAGS) -c ff_2p5A_cdm.c -o $@
+ppc: $(PPC_OBJECTS)
 
-ppc: ff_2p5A_cdm_ppc.o
+ff_2p5A_cdm.o: ff_2p5A_cdm.c $(HEADERS)
+	$(CC) $(CFLAGS) $(FP_FLAGS) -c ff_2p5A_cdm.c -o $@
 
-ff_2p5A_cdm_ppc.o: ff_2p5A_cdm.c ff_2p5A_cdm.h
-	$(PPC_CC) $(PPC_FLAGS) $(FP_FLAGS) $(CFLAGS) -c ff_2p5A_cdm.c -o $@
+ff_2p5A_cdm_ppc.o: ff_2p5A_cdm.c $(HEADERS)
+	$(PPC_CC) $(PPC_FLAGS) $(CFLAGS) $(FP_FLAGS) -c ff_2p5A_cdm.c -o $@
 
 clean:
-	rm -f ff_2p5A_cdm.o ff_2p5A_cdm_ppc.o
+	rm -f $(OBJECTS) $(PPC_OBJECTS)
 
 .PHONY: all ppc clean

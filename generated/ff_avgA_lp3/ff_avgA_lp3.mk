@@ -3,28 +3,33 @@
 # Plant: avgA: G(s) = 16000000/(s^3 + (4021/10)*s^2 + (3602142/25)*s + 16095370)
 # Sampling: fs = 2000 Hz (dt = 0.0005 s); method: lowpass, proper parts by tustin
 #
-# Builds ff_avgA_lp3.c with the flags that keep its bits on every IEEE 754 machine: ISO C
-# (-std=c99: no GNU extensions, so no contraction into fused multiply-adds) and
-# -ffp-contract=off; CFLAGS may be overridden, FP_FLAGS should not.
-# Targets of make -f ff_avgA_lp3.mk: all (the default; the host object ff_avgA_lp3.o by $(CC), e.g.
-# gcc or clang), ppc (the object ff_avgA_lp3_ppc.o for the dSPACE DS1103's PowerPC 750GX, by
+# Builds ff_avgA_lp3.c with the flags that keep the bits on every IEEE 754 machine: ISO C (-std=c99:
+# no GNU extensions, so no contraction into fused multiply-adds) and -ffp-contract=off. CFLAGS may
+# be overridden; FP_FLAGS come last on every command line so that they win over CFLAGS, and should
+# not be changed. Never build with -ffp-contract=fast (clang then ignores the FP_CONTRACT pragma and
+# no macro lets the code notice) nor with -ffast-math or -Ofast (the code stops with #error).
+# Targets of make -f ff_avgA_lp3.mk: all (the default; the host objects ff_avgA_lp3.o by $(CC), e.g.
+# gcc or clang), ppc (the objects ff_avgA_lp3_ppc.o for the dSPACE DS1103's PowerPC 750GX, by
 # $(PPC_CC)), clean.
 PPC_CC = powerpc-linux-gnu-gcc
 PPC_FLAGS = -mcpu=750
 FP_FLAGS = -std=c99 -ffp-contract=off
 CFLAGS = -O2 -Wall -Wextra -pedantic
+HEADERS = ff_avgA_lp3.h
+OBJECTS = ff_avgA_lp3.o
+PPC_OBJECTS = ff_avgA_lp3_ppc.o
 
-all: ff_avgA_lp3.o
+all: $(OBJECTS)
 
-ff_avgA_lp3.o: ff_avgA_lp3.c ff_avgA_lp3.h
-	$(CC) $(FP_FLAGS) $(CFLAGS) -c ff_avgA_lp3.c -o $@
+ppc: $(PPC_OBJECTS)
 
-ppc: ff_avgA_lp3_ppc.o
+ff_avgA_lp3.o: ff_avgA_lp3.c $(HEADERS)
+	$(CC) $(CFLAGS) $(FP_FLAGS) -c ff_avgA_lp3.c -o $@
 
-ff_avgA_lp3_ppc.o: ff_avgA_lp3.c ff_avgA_lp3.h
-	$(PPC_CC) $(PPC_FLAGS) $(FP_FLAGS) $(CFLAGS) -c ff_avgA_lp3.c -o $@
+ff_avgA_lp3_ppc.o: ff_avgA_lp3.c $(HEADERS)
+	$(PPC_CC) $(PPC_FLAGS) $(CFLAGS) $(FP_FLAGS) -c ff_avgA_lp3.c -o $@
 
 clean:
-	rm -f ff_avgA_lp3.o ff_avgA_lp3_ppc.o
+	rm -f $(OBJECTS) $(PPC_OBJECTS)
 
 .PHONY: all ppc clean

@@ -2,28 +2,34 @@
 # Bank ff_paper_bank: a0p0 = ff_0p0A_bdm2, a2p5 = ff_2p5A_bdm2, avg = ff_avgA_bdm2
 # Sampling: fs = 2000 Hz (dt = 0.0005 s)
 #
-# Builds ff_paper_bank.c with the flags that keep its bits on every IEEE 754 machine: ISO C
-# (-std=c99: no GNU extensions, so no contraction into fused multiply-adds) and
-# -ffp-contract=off; CFLAGS may be overridden, FP_FLAGS should not.
-# Targets of make -f ff_paper_bank.mk: all (the default; the host object ff_paper_bank.o by $(CC),
-# e.g. gcc or clang), ppc (the object ff_paper_bank_ppc.o for the dSPACE DS1103's PowerPC 750GX, by
+# Builds ff_paper_bank.c with the flags that keep the bits on every IEEE 754 machine: ISO C
+# (-std=c99: no GNU extensions, so no contraction into fused multiply-adds) and -ffp-contract=off.
+# CFLAGS may be overridden; FP_FLAGS come last on every command line so that they win over CFLAGS,
+# and should not be changed. Never build with -ffp-contract=fast (clang then ignores the FP_CONTRACT
+# pragma and no macro lets the code notice) nor with -ffast-math or -Ofast (the code stops with
+# #error).
+# Targets of make -f ff_paper_bank.mk: all (the default; the host objects ff_paper_bank.o by $(CC),
+# e.g. gcc or clang), ppc (the objects ff_paper_bank_ppc.o for the dSPACE DS1103's PowerPC 750GX, by
 # $(PPC_CC)), clean.
 PPC_CC = powerpc-linux-gnu-gcc
 PPC_FLAGS = -mcpu=750
 FP_FLAGS = -std=c99 -ffp-contract=off
 CFLAGS = -O2 -Wall -Wextra -pedantic
+HEADERS = ff_paper_bank.h
+OBJECTS = ff_paper_bank.o
+PPC_OBJECTS = ff_paper_bank_ppc.o
 
-all: ff_paper_bank.o
+all: $(OBJECTS)
 
-ff_paper_bank.o: ff_paper_bank.c ff_paper_bank.h
-	$(CC) $(FP_FLAGS) $(CFLAGS) -c ff_paper_bank.c -o $@
+ppc: $(PPC_OBJECTS)
 
-ppc: ff_paper_bank_ppc.o
+ff_paper_bank.o: ff_paper_bank.c $(HEADERS)
+	$(CC) $(CFLAGS) $(FP_FLAGS) -c ff_paper_bank.c -o $@
 
-ff_paper_bank_ppc.o: ff_paper_bank.c ff_paper_bank.h
-	$(PPC_CC) $(PPC_FLAGS) $(FP_FLAGS) $(CFLAGS) -c ff_paper_bank.c -o $@
+ff_paper_bank_ppc.o: ff_paper_bank.c $(HEADERS)
+	$(PPC_CC) $(PPC_FLAGS) $(CFLAGS) $(FP_FLAGS) -c ff_paper_bank.c -o $@
 
 clean:
-	rm -f ff_paper_bank.o ff_paper_bank_ppc.o
+	rm -f $(OBJECTS) $(PPC_OBJECTS)
 
 .PHONY: all ppc clean

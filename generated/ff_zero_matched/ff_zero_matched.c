@@ -9,8 +9,12 @@
 /* The same bits on every IEEE 754 machine need a fixed evaluation order and no fused
  * multiply-add: build with -std=c99 (or c89) or -ffp-contract=off; clang and MSVC also
  * honour the pragma. Evaluation order: as written out below, left to right.
+ * Never -ffp-contract=fast (it overrides the pragma; no macro shows it) nor -ffast-math.
  * The flags: ff_zero_matched.mk.
  */
+#if defined(__FAST_MATH__)
+#error "built with -ffast-math or -Ofast: sums reordered and fused, the bits differ; drop it"
+#endif
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #elif defined(_MSC_VER)

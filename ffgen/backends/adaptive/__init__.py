@@ -15,9 +15,10 @@ covariance's definiteness within seconds at kHz rates.
 from __future__ import annotations
 
 from ffgen.backends.adaptive import c, matlab, python
-from ffgen.backends.adaptive.c import render_c
+from ffgen.backends.adaptive.c import render_build, render_c
 from ffgen.backends.adaptive.matlab import render_matlab
 from ffgen.backends.adaptive.python import render_python
+from ffgen.backends.c.build import BUILD_TEMPLATE
 from ffgen.backends.checks import check_precision
 from ffgen.backends.protocol import Generator, Kind
 from ffgen.derive.naming import check_name
@@ -66,7 +67,7 @@ def _mex(adf, *, precision="double", report=None, realization=None) -> dict:
 
 
 def _c(adf, *, precision="double", report=None, realization=None) -> dict:
-    return render_c(adf)
+    return {**render_c(adf), **render_build(adf)}
 
 
 def _python(adf, *, precision="double", report=None, realization=None) -> dict:
@@ -75,7 +76,7 @@ def _python(adf, *, precision="double", report=None, realization=None) -> dict:
 
 REGISTRY = (
     Kind("adaptive", check_adaptive),
-    Generator("adaptive", "c", _c, c.TEMPLATES),
+    Generator("adaptive", "c", _c, (*c.TEMPLATES, BUILD_TEMPLATE)),
     Generator("adaptive", "python", _python, python.TEMPLATES),
     Generator("adaptive", "sfunction", _sfunction, matlab.TEMPLATES),
     Generator("adaptive", "mex", _mex, matlab.TEMPLATES),

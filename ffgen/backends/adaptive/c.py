@@ -11,6 +11,7 @@ from __future__ import annotations
 from ffgen.analysis import adaptive_step
 from ffgen.backends.adaptive.python import argument_names
 from ffgen.backends.banner import banner_lines
+from ffgen.backends.c.build import BUILD_TEMPLATE, build_file
 from ffgen.backends.c.printer import CPrinter, c_double
 from ffgen.backends.layout import rewrap_comments
 from ffgen.backends.matlab import MatlabPrinter
@@ -18,7 +19,7 @@ from ffgen.backends.templating import render_template
 from ffgen.derive.naming import macro_prefix
 from ffgen.version import __version__
 
-__all__ = ["render_c", "c_signature", "TEMPLATES"]
+__all__ = ["render_c", "render_build", "c_signature", "TEMPLATES"]
 
 TEMPLATES = ("c/adaptive.h.j2", "c/adaptive.c.j2")
 
@@ -218,3 +219,14 @@ def render_c(adf) -> dict:
         text = render_template(template, banner=banner, **ctx)
         files[out] = rewrap_comments(text)
     return files
+
+
+def render_build(adf) -> dict:
+    """``{"<name>.mk": text}``: the build file of the C core (target ``c``).
+
+    Parameters
+    ----------
+    adf : AdaptiveFeedforward
+    """
+    banner = banner_lines(adf, BUILD_TEMPLATE)
+    return {f"{adf.name}.mk": build_file(adf.name, [adf.name], banner)}

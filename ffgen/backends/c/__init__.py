@@ -25,10 +25,11 @@ from ffgen.backends.bank import make_bank
 from ffgen.backends.banner import banner_lines as _banner_lines
 from ffgen.backends.banner import generated_line
 from ffgen.backends.c import sources as _sources
+from ffgen.backends.c.build import build_file
 from ffgen.backends.c.kernel import TEMPLATES, design_block, kernel, signature
 from ffgen.backends.c.printer import CPrinter
 from ffgen.backends.checks import resolve_realization
-from ffgen.backends.layout import rewrap_comments, wrap
+from ffgen.backends.layout import wrap
 from ffgen.backends.protocol import Generator, Target
 from ffgen.backends.templating import render_template
 from ffgen.derive.naming import check_name, macro_prefix
@@ -315,12 +316,8 @@ def _files(ctx) -> dict:
     return {
         f"{name}.h": render_template(header, **ctx),
         f"{name}.c": render_template(source, **ctx),
-        f"{name}.mk": rewrap_comments(
-            render_template(
-                build,
-                name=name,
-                banner=[line.replace(TEMPLATES[0], build) for line in ctx["banner"]],
-            )
+        f"{name}.mk": build_file(
+            name, [name], [line.replace(TEMPLATES[0], build) for line in ctx["banner"]]
         ),
     }
 

@@ -7,12 +7,13 @@ Shared by a single design, a bank (:mod:`ffgen.backends.c`) and a controller on 
 from __future__ import annotations
 
 from ffgen.backends.banner import banner_lines as _banner_lines
+from ffgen.backends.c.build import BUILD_TEMPLATE
 from ffgen.backends.coefficients import coefficients, dc_gain
 from ffgen.backends.layout import COMMENT_WIDTH, wrap
 
 __all__ = ["TEMPLATES", "signature", "kernel", "design_block"]
 
-TEMPLATES = ("c/controller.h.j2", "c/controller.c.j2", "c/build.mk.j2")
+TEMPLATES = ("c/controller.h.j2", "c/controller.c.j2", BUILD_TEMPLATE)
 
 
 def signature(ret: str, function: str, params) -> str:

@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ffgen.backends.banner import banner_lines
+from ffgen.backends.c.build import BUILD_TEMPLATE, build_file
 from ffgen.backends.c.printer import CPrinter
 from ffgen.backends.checks import check_precision
 from ffgen.backends.protocol import Generator, Kind
@@ -193,7 +194,9 @@ def check_ffl(
 
 
 def render_unit(pair, *, precision="double", report=None, realization=None) -> dict:
-    """``{"<name>_ffl.h": text, "<name>_ffl.c": text}`` of a :class:`FeedforwardLQG`.
+    """``{"<name>_ffl.h": text, "<name>_ffl.c": text, "<name>.mk": text}`` of a
+    :class:`FeedforwardLQG`; the build file compiles ``<name>.c``, the feedback's C and
+    ``<name>_ffl.c`` (and replaces the feedforward's own ``<name>.mk``).
 
     Parameters
     ----------
@@ -237,11 +240,16 @@ def render_unit(pair, *, precision="double", report=None, realization=None) -> d
         banner = banner_lines(ff, template)
         banner.append(f"Feedback: {fb} ({lqg.n_states}-state LQG at {lqg.fs:g} Hz)")
         files[out] = render_template(template, banner=printer.banner(banner), **ctx)
+    # <name>.mk builds the whole unit: it replaces the feedforward's own build file
+    banner = banner_lines(ff, BUILD_TEMPLATE)
+    banner.append(f"Feedback: {fb} ({lqg.n_states}-state LQG at {lqg.fs:g} Hz)")
+    files[f"{name}.mk"] = build_file(name, [name, fb, unit], banner)
     return files
 
 
 def render_ffl(ff, lqg, *, precision: str = "double") -> dict:
-    """``{"<ff.name>_ffl.h": text, "<ff.name>_ffl.c": text}`` for ``ff`` with ``lqg``.
+    """``{"<ff.name>_ffl.h": text, "<ff.name>_ffl.c": text, "<ff.name>.mk": text}`` for ``ff``
+    with ``lqg`` (the build file compiles all three units).
 
     Parameters
     ----------
@@ -265,5 +273,5 @@ def render_ffl(ff, lqg, *, precision: str = "double") -> dict:
 
 REGISTRY = (
     Kind("feedforward_lqg", check_ffl),
-    Generator("feedforward_lqg", "c", render_unit, TEMPLATES),
+    Generator("feedforward_lqg", "c", render_unit, (*TEMPLATES, BUILD_TEMPLATE)),
 )
