@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 import zipfile
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -169,6 +170,84 @@ def test_fmi_calls_one_by_one(fmus, tmp_path):
         slave.terminate()
     finally:
         slave.freeInstance()
+
+
+class Slave:
+    """An instantiated FMU2Slave of ``path`` with its value references (``vr``); freed by
+    ``with``."""
+
+    def __init__(self, path, folder):
+        folder = fmpy.extract(str(path), str(folder))
+        md = fmpy.read_model_description(folder)
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=folder,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="slave",
+        )
+
+    def __enter__(self):
+        self.fmu.instantiate()
+        return self
+
+    def __exit__(self, *exc):
+        self.fmu.freeInstance()
+
+    def get(self, name):
+        return self.fmu.getReal([self.vr[name]])[0]
+
+    def set(self, name, value):
+        self.fmu.setReal([self.vr[name]], [float(value)])
+
+
+@pytest.mark.parametrize("which", ["ff_avgA_bdm2", "ff_avgA_lp3"])
+def test_u_in_initialization_mode_is_the_command_at_rest(fmus, which, tmp_path):
+    """u is declared calculated with x_desired as its initial dependency: in initialization
+    mode it reads as the command at rest at the x_desired set so far, DC gain * x0 (from the
+    exact taps), and the same value after leaving initialization."""
+    ff, path = fmus[which]
+    dc = float(sum(Fraction(b) for b in ff.b) / sum(Fraction(a) for a in ff.a))
+    with Slave(path, tmp_path) as slave:
+        slave.fmu.setupExperiment(startTime=0.0)
+        slave.fmu.enterInitializationMode()
+        for x0 in (0.0125, -0.003):
+            slave.set("x_desired", x0)
+            assert slave.get("u") == pytest.approx(dc * x0, rel=1e-12, abs=0.0)
+        slave.fmu.exitInitializationMode()
+        assert slave.get("u") == pytest.approx(dc * -0.003, rel=1e-12, abs=0.0)
+
+
+def test_a_jump_in_the_communication_point_is_refused(fmus, tmp_path):
+    """fmi2DoStep runs only at the point where the last step ended (the start time first):
+    a jump forward, a repeated step and a step before the start are errors that leave the FMU
+    where it was, so the step at the right point still gives the Python model's command."""
+    ff, path = fmus["ff_avgA_bdm2"]
+    x = signal(40)
+    start = 0.25
+    with Slave(path, tmp_path) as slave:
+        slave.fmu.setupExperiment(startTime=start)
+        slave.fmu.enterInitializationMode()
+        slave.fmu.exitInitializationMode()
+        with pytest.raises(FMICallException, match="fmi2DoStep"):
+            slave.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=ff.dt)
+        got, t = [], start
+        for k, xk in enumerate(x):
+            slave.set("x_desired", xk)
+            if k == 10:
+                for wrong in (t + ff.dt, t - ff.dt, t + 3 * ff.dt):
+                    with pytest.raises(FMICallException, match="fmi2DoStep"):
+                        slave.fmu.doStep(
+                            currentCommunicationPoint=wrong, communicationStepSize=ff.dt
+                        )
+            # the master's point, computed from the start as FMPy does: within an ulp of the sum
+            t = start + k * ff.dt
+            slave.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=ff.dt)
+            t = start + (k + 1) * ff.dt
+            got.append(slave.get("u"))
+        assert np.max(np.abs(np.array(got) - ff.filter(x))) <= fir_bound(ff, x)
+        with pytest.raises(FMICallException, match="fmi2DoStep"):
+            slave.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=2 * ff.dt)
 
 
 def test_other_step_sizes_are_refused(fmus):

@@ -11,8 +11,11 @@ x and its derivatives (a SourcedFeedforward) also has the inputs ``x_desired_d1`
 One ``fmi2DoStep(t, dt)`` runs one controller step on the ``x_desired`` set at ``t``; ``u``
 then holds that command (no direct feedthrough at a communication point, so the unit never
 closes an algebraic loop). FMPy records the value after the step at ``t + dt``, so its result
-``u[1:]`` is ``ff.filter(x)[:-1]`` for an input that starts at rest at 0. Leaving
-initialization puts the controller at rest at the initial ``x_desired``.
+``u[1:]`` is ``ff.filter(x)[:-1]`` for an input that starts at rest at 0. ``t`` must be
+where the last step ended (the start time first): a jump in the communication point is refused
+with fmi2Error, and so is a step of several ``dt`` (no sub-stepping). Leaving initialization
+puts the controller at rest at the initial ``x_desired``; in initialization mode ``u`` reads as
+that command at rest, computed from the inputs set so far.
 
 A binary target in the backend protocol: :func:`render` returns ``{"<name>.fmu": bytes}``
 (text targets return str); :func:`ffgen.files.atomic.write_files` writes bytes as they are.
