@@ -54,16 +54,21 @@ def _rows(adf, xs, xm) -> str:
     )
 
 
-@pytest.mark.parametrize("case", ["rls", "rls_given2"])
-def test_sfunction_has_a_port_per_input_and_equals_the_reference(tool, loop, case, tmp_path):
-    gcc = tool("gcc")
-    adf = adf_of(case)
-    xs, xm = loop
+def _sfun_rows(adf, xs, xm, freeze=None) -> str:
+    """The S-function's ports per sample: the inputs, x_m and the freeze input (0 unless
+    given)."""
+    freeze = np.zeros(len(xm)) if freeze is None else freeze
+    lines = _rows(adf, xs, xm).splitlines()
+    return "".join(f"{line} {float(f)!r}\n" for line, f in zip(lines, freeze))
+
+
+def _harness(gcc, adf, tmp_path):
+    """The multiport stand-in of Simulink around the adaptive S-function of ``adf``."""
     for name, text in codegen.render(adf, ["sfunction"]).items():
         (tmp_path / name).write_text(text)
     (tmp_path / "simulink.c").write_text("/* stand-in: empty */\n")
     (tmp_path / "cg_sfun.h").write_text("/* stand-in: empty */\n")
-    cmd = [gcc, "-std=c99", *STRICT, "-O2", "-DMATLAB_MEX_FILE", "-DFFSIM_MAX_PORTS=4"]
+    cmd = [gcc, "-std=c99", *STRICT, "-O2", "-DMATLAB_MEX_FILE", "-DFFSIM_MAX_PORTS=5"]
     cmd += [
         f'-DSFUN_SOURCE="{adf.name}_sfun.c"',
         f"-I{tmp_path}",
@@ -72,14 +77,65 @@ def test_sfunction_has_a_port_per_input_and_equals_the_reference(tool, loop, cas
         f"{adf.name}.c",
     ]
     run([*cmd, "-o", "harness"], cwd=tmp_path)
+    return tmp_path / "harness"
+
+
+def _drive(harness, rows, *args):
     done = subprocess.run(
-        ["./harness"], cwd=tmp_path, input=_rows(adf, xs, xm), capture_output=True, text=True
+        [str(harness), *args], cwd=harness.parent, input=rows, capture_output=True, text=True
     )
+    return done
+
+
+@pytest.mark.parametrize("case", ["rls", "rls_given2"])
+def test_sfunction_has_a_port_per_input_and_equals_the_reference(tool, loop, case, tmp_path):
+    """Ports x (and x', x''), x_m, freeze; only the feedforward's inputs have direct
+    feedthrough (u_i does not depend on x_m,i: the harness gives mdlOutputs NaN for the
+    others), and the commands are the reference's."""
+    gcc = tool("gcc")
+    adf = adf_of(case)
+    xs, xm = loop
+    done = _drive(_harness(gcc, adf, tmp_path), _sfun_rows(adf, xs, xm))
     assert done.returncode == 0, done.stderr
     head, *values = done.stdout.split("\n")[:-1]
-    assert head.startswith(f"inputs {adf.given + 2} feedthrough")
+    assert head == f"inputs {adf.given + 3} feedthrough" + " 1" * (adf.given + 1) + " 0 0"
     u_ref, _, _ = reference(adf, xs, xm)  # rest at the first x: 0 here
     assert rel([float.fromhex(v) for v in values], u_ref) <= 1e-12
+
+
+def test_sfunction_freeze_input_stops_the_adaptation(tool, loop, tmp_path):
+    """Freeze = 1 over samples 600..1399 holds theta there (the reference frozen and thawed
+    at those samples), and the commands differ from those of the block that adapts."""
+    gcc = tool("gcc")
+    adf = adf_of("rls")
+    xs, xm = loop
+    n = 2000
+    xs, xm = xs[:, :n], xm[:n]
+    freeze = np.zeros(n)
+    freeze[600:1400] = 1.0
+    done = _drive(_harness(gcc, adf, tmp_path), _sfun_rows(adf, xs, xm, freeze))
+    assert done.returncode == 0, done.stderr
+    u = np.array([float.fromhex(v) for v in done.stdout.split("\n")[1:-1]])
+    u_frozen, _, _ = reference(adf, xs, xm, actions={600: "freeze", 1400: "thaw"})
+    u_adapting, _, _ = reference(adf, xs, xm)
+    assert rel(u, u_frozen) <= 1e-12
+    assert rel(u, u_adapting) > 1e-9
+
+
+def test_sfunction_inherited_sample_time_is_checked(tool, loop, tmp_path):
+    """Ts = -1 (the harness's parameter): the design's rate from propagation, or -1 (a
+    triggered subsystem), runs; another inherited rate sets the error status in mdlStart."""
+    gcc = tool("gcc")
+    adf = adf_of("rls")
+    xs, xm = loop
+    harness = _harness(gcc, adf, tmp_path)
+    rows = _sfun_rows(adf, xs[:, :50], xm[:50])
+    for inherited in ((), (repr(adf.dt),)):
+        assert _drive(harness, rows, "[]", *inherited).returncode == 0
+    for inherited in ("0.001", "0"):
+        done = _drive(harness, rows, "[]", inherited)
+        assert done.returncode == 3
+        assert "inherits a sample time other than the design's" in done.stderr
 
 
 OCTAVE = """

@@ -269,11 +269,11 @@ def test_block_sizes_ports_and_dwork(build):
     "params, expected",
     [
         ((), 0.0005),
-        (("-1",), 0.0005),
+        (("-1",), -1.0),  # Simulink's inherited sample time (a triggered subsystem keeps it)
         (("[]",), 0.0005),
         (("0.0005",), 0.0005),
         (("0.0005", "[]"), 0.0005),
-        (("-1", "0.5"), 0.0005),
+        (("-1", "0.5"), -1.0),
     ],
 )
 def test_sample_time_from_design_or_parameter(build, params, expected):
@@ -313,6 +313,38 @@ def test_a_sample_time_other_than_the_designs_is_refused(build, tmp_path, mexfil
         "-1, [] or the design's sample time 0.0005 s (fs = 2000 Hz): the "
         "coefficients hold at that rate only"
     ]
+
+
+def test_inherited_sample_time_is_checked_after_propagation(build, tmp_path):
+    """Ts = -1 is Simulink's inherited sample time: the block takes the rate propagation gives
+    it when that is the design's, runs with -1 (a triggered or function-call subsystem, where
+    the trigger sets the rate), and refuses any other inherited rate (discrete, continuous or
+    constant) in mdlStart with one message."""
+    exe = build("fir")
+    assert float(info(exe, "-p", "-1", "-inherit", "0.0005")["sample_time"]) == 0.0005
+    x = desired(4, 300)
+    xin = write_input(tmp_path, "x.txt", x)
+    x0 = float(x[0])
+    ff = design("fir")
+    for extra in ((), ("-inherit", "0.0005")):  # triggered, then the design's rate inherited
+        block = [float(v) for v in lines(exe, "run", xin, "-p", "-1", "-p", repr(x0), *extra)]
+        assert rel_error(block, lfilter_from_rest_at(ff, x, x0)) <= 1e-12
+    for ts in ("0.001", "0.00025", "0", "inf"):
+        done = run(exe, "run", xin, "-p", "-1", "-inherit", ts, check=False)
+        assert done.returncode == 3, ts
+        assert done.stderr.strip().splitlines() == [
+            "harness: error status after mdlStart: ff_avgA_bdm2_sfun: Ts = -1 inherits a "
+            "sample time other than the design's 0.0005 s (fs = 2000 Hz): the coefficients "
+            "hold at that rate only"
+        ]
+
+
+def test_block_declares_operating_point_thread_safety_and_no_constant_rate(build):
+    """The DWork is the whole state (the default operating point saves it), there is no static
+    data (thread safe), and an inherited constant sample time is disallowed."""
+    blk = info(build("fir"))
+    assert (blk["operating_point"], blk["thread_safety"]) == ("1", "1")
+    assert int(blk["options"]) & 0x4  # SS_OPTION_DISALLOW_CONSTANT_SAMPLE_TIME (stand-in)
 
 
 def test_difference_form_block_equals_its_core_and_lfilter(tool, tmp_path):

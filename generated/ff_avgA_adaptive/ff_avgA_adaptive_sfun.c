@@ -7,10 +7,18 @@
  * Simulink Level-2 C MEX S-function ff_avgA_adaptive_sfun: the adaptive feedforward
  * ff_avgA_adaptive
  * (ff_avgA_adaptive.h, ff_avgA_adaptive.c) in one block.
- * Ports:      input 0: desired displacement x; input 1: measured displacement x_m; 
- *             output 0: command u. Width 1 each; every input has direct feedthrough.
- * Parameters: Ts ([], -1 or the design's sample time 0.0005 s; any other is refused: the
+ * Ports: input 0: desired displacement x; input 1: measured displacement x_m; input 2: freeze
+ * (nonzero: no adaptation);
+ *             output 0: command u. Width 1 each. Only the inputs of the feedforward (x and
+ *             its derivatives) have direct feedthrough: u_i does not depend on x_m,i (the
+ *             update after u uses it) nor on the freeze input (nonzero: no adaptation in
+ *             this step; theta is kept), so the block closes no algebraic loop through x_m.
+ * Parameters: Ts ([] or the design's sample time 0.0005 s; -1: inherited, for a triggered
+ *             or function-call subsystem that runs at the design's rate; an inherited rate
+ *             that is known and differs is refused in mdlStart, any other Ts at once: the
  *             coefficients hold at that rate only), x0 ([]: rest at the first input x).
+ * Compliance: the DWork is the whole state (default operating point), no static data (thread
+ *             safe at run time).
  * The caller-owned ff_avgA_adaptive_state lives in DWork 0 of each block instance (no static data):
  * mdlOutputs computes the command from a copy of it, mdlUpdate steps it with the same inputs,
  * so the output sequence is ff_avgA_adaptive_step called once per sample.
@@ -25,11 +33,17 @@
 /* The design's sample time in s, and the relative tolerance of a given one. */
 #define FF_AVGA_ADAPTIVE_SFUN_DT 0.0005
 #define FF_AVGA_ADAPTIVE_SFUN_DT_TOLERANCE 1e-9
-#define FF_AVGA_ADAPTIVE_SFUN_N_PORTS 2
+#define FF_AVGA_ADAPTIVE_SFUN_N_PORTS 3
+/* The first N_FEEDTHROUGH ports (x and its derivatives) are read in mdlOutputs; x_m and the
+ * freeze input, the last two, only in mdlUpdate. */
+#define FF_AVGA_ADAPTIVE_SFUN_N_FEEDTHROUGH 1
+#define FF_AVGA_ADAPTIVE_SFUN_FREEZE 2
 #define FF_AVGA_ADAPTIVE_SFUN_MSG_PARAMS \
     "ff_avgA_adaptive_sfun: parameters are Ts ([], -1 or 0.0005 s) and x0 ([] or a finite scalar)"
 #define FF_AVGA_ADAPTIVE_SFUN_MSG_RATE \
     "ff_avgA_adaptive_sfun: the sample time must be the design's 0.0005 s"
+#define FF_AVGA_ADAPTIVE_SFUN_MSG_INHERITED \
+    "ff_avgA_adaptive_sfun: Ts = -1 inherits a sample time other than the design's 0.0005 s"
 
 /* real_T elements that hold one ff_avgA_adaptive_state. */
 #define FF_AVGA_ADAPTIVE_SFUN_STATE_WIDTH \
@@ -121,7 +135,7 @@ static void mdlInitializeSizes(SimStruct *S)
     }
     for (i = 0; i < FF_AVGA_ADAPTIVE_SFUN_N_PORTS; i++) {
         ssSetInputPortWidth(S, i, 1);
-        ssSetInputPortDirectFeedThrough(S, i, 1);
+        ssSetInputPortDirectFeedThrough(S, i, i < FF_AVGA_ADAPTIVE_SFUN_N_FEEDTHROUGH);
     }
     if (!ssSetNumOutputPorts(S, 1)) {
         return;
@@ -138,17 +152,43 @@ static void mdlInitializeSizes(SimStruct *S)
     ssSetDWorkDataType(S, 0, SS_DOUBLE);
     ssSetDWorkWidth(S, 1, 1);
     ssSetDWorkDataType(S, 1, SS_BOOLEAN);
-    ssSetOptions(S, SS_OPTION_EXCEPTION_FREE_CODE | SS_OPTION_WORKS_WITH_CODE_REUSE);
+    ssSetOptions(S, SS_OPTION_EXCEPTION_FREE_CODE | SS_OPTION_WORKS_WITH_CODE_REUSE
+                    | SS_OPTION_DISALLOW_CONSTANT_SAMPLE_TIME);
+#if defined(ssSetOperatingPointCompliance)
+    ssSetOperatingPointCompliance(S, USE_DEFAULT_OPERATING_POINT);
+#elif defined(ssSetSimStateCompliance)
+    ssSetSimStateCompliance(S, USE_DEFAULT_SIM_STATE);
+#endif
+#if defined(ssSetRuntimeThreadSafetyCompliance)
+    ssSetRuntimeThreadSafetyCompliance(S, RUNTIME_THREAD_SAFETY_COMPLIANCE_TRUE);
+#endif
 }
 
 /**
- * @brief The design's sample time, offset 0.
+ * @brief The design's sample time, or the inherited one (Ts = -1), offset 0.
  * @param S the SimStruct of this block instance
  */
 static void mdlInitializeSampleTimes(SimStruct *S)
 {
-    ssSetSampleTime(S, 0, FF_AVGA_ADAPTIVE_SFUN_DT);
+    int_T inherited = sfun_has(S, 0) && mxGetPr(ssGetSFcnParam(S, 0))[0] == -1.0;
+    ssSetSampleTime(S, 0, inherited ? INHERITED_SAMPLE_TIME : FF_AVGA_ADAPTIVE_SFUN_DT);
     ssSetOffsetTime(S, 0, 0.0);
+}
+
+#define MDL_START
+/**
+ * @brief After sample-time propagation: an inherited rate must be the design's; -1 (triggered
+ *        or function-call subsystem: the rate is the trigger's) is accepted.
+ * @param S the SimStruct of this block instance
+ */
+static void mdlStart(SimStruct *S)
+{
+    const real_T tol = FF_AVGA_ADAPTIVE_SFUN_DT_TOLERANCE * FF_AVGA_ADAPTIVE_SFUN_DT;
+    real_T ts = ssGetSampleTime(S, 0);
+    real_T d = ts - FF_AVGA_ADAPTIVE_SFUN_DT;
+    if (ts != INHERITED_SAMPLE_TIME && !(d <= tol && -d <= tol)) {
+        ssSetErrorStatus(S, FF_AVGA_ADAPTIVE_SFUN_MSG_INHERITED);
+    }
 }
 
 #define MDL_INITIALIZE_CONDITIONS
@@ -171,13 +211,14 @@ static void mdlInitializeConditions(SimStruct *S)
 /**
  * @brief The inputs of this step; the pending reset (rest at the first x) done once.
  * @param S the SimStruct of this block instance
- * @param in FF_AVGA_ADAPTIVE_SFUN_N_PORTS values (written)
+ * @param in FF_AVGA_ADAPTIVE_SFUN_N_PORTS values (written: the first n read, the others 0)
+ * @param n how many ports to read
  */
-static void sfun_inputs(SimStruct *S, real_T *in)
+static void sfun_inputs(SimStruct *S, real_T *in, int_T n)
 {
     int_T i;
     for (i = 0; i < FF_AVGA_ADAPTIVE_SFUN_N_PORTS; i++) {
-        in[i] = *ssGetInputPortRealSignalPtrs(S, i)[0];
+        in[i] = i < n ? *ssGetInputPortRealSignalPtrs(S, i)[0] : 0.0;
     }
     if (*sfun_reset_pending(S)) {
         ff_avgA_adaptive_reset(sfun_state(S), in[0]);
@@ -195,14 +236,16 @@ static void mdlOutputs(SimStruct *S, int_T tid)
     real_T in[FF_AVGA_ADAPTIVE_SFUN_N_PORTS];
     ff_avgA_adaptive_state scratch;
     (void) tid;
-    sfun_inputs(S, in);
+    /* no direct feedthrough of x_m: u does not depend on it, so it is not read here */
+    sfun_inputs(S, in, FF_AVGA_ADAPTIVE_SFUN_N_FEEDTHROUGH);
     scratch = *sfun_state(S);
     ssGetOutputPortRealSignal(S, 0)[0] = ff_avgA_adaptive_step(&scratch, in[0], in[1]);
 }
 
 #define MDL_UPDATE
 /**
- * @brief Advance the state (command and adaptation) with this step's inputs.
+ * @brief Advance the state (command and adaptation) with this step's inputs; the freeze input
+ *        says whether this step adapts.
  * @param S the SimStruct of this block instance
  * @param tid the task id (unused: one sample time)
  */
@@ -210,7 +253,8 @@ static void mdlUpdate(SimStruct *S, int_T tid)
 {
     real_T in[FF_AVGA_ADAPTIVE_SFUN_N_PORTS];
     (void) tid;
-    sfun_inputs(S, in);
+    sfun_inputs(S, in, FF_AVGA_ADAPTIVE_SFUN_N_PORTS);
+    ff_avgA_adaptive_freeze(sfun_state(S), in[FF_AVGA_ADAPTIVE_SFUN_FREEZE] != 0.0);
     (void) ff_avgA_adaptive_step(sfun_state(S), in[0], in[1]);
 }
 

@@ -11,14 +11,19 @@
  * Ports:      input 0, width 1: desired displacement x (direct feedthrough);
  *             output 0, width 1: command u.
  * Parameters: both optional and not tunable, in this order:
- *             1. Ts: sample time in s; -1, [] or absent: the design's dt = 0.0005 s;
- *                any other value is refused (the coefficients hold for fs = 2000 Hz
- *                only);
+ *             1. Ts: sample time in s; [] or absent: the design's dt = 0.0005 s; -1:
+ *                inherited (Simulink's meaning), so the block can sit in a triggered or
+ *                function-call subsystem (e.g. a dSPACE RTI interrupt task), which must then
+ *                run at the design's rate; an inherited rate that is known and is not the
+ *                design's (another discrete rate, continuous, constant) is refused in
+ *                mdlStart; any other value is refused (the coefficients hold for
+ *                fs = 2000 Hz only);
  *             2. x0: rest position the history is reset to when the block initialises its
  *                states; [] or absent: the first input sample (no start-up spike).
  * State:      DWork 0 holds this block's ff_avgA_bdm2_diff_state (as real_T, so it is aligned),
  *             DWork 1 flags a reset that waits for the first input. No static data: any
- *             number of blocks, code reuse safe.
+ *             number of blocks, code reuse safe, thread safe at run time; the DWork is the
+ *             whole state, so Simulink's default operating point saves and restores it.
  * Timing:     mdlOutputs computes u from a copy of the state (calling it twice in a step is
  *             harmless); mdlUpdate advances the state with the same input, both through
  *             ff_avgA_bdm2_diff_process(). The output sequence equals ff_avgA_bdm2_diff_step()
@@ -47,6 +52,10 @@
 #define FF_AVGA_BDM2_DIFF_SFUN_MSG_TS \
     "ff_avgA_bdm2_diff_sfun: " \
     "Ts must be [], -1 or a positive finite scalar"
+#define FF_AVGA_BDM2_DIFF_SFUN_MSG_INHERITED \
+    "ff_avgA_bdm2_diff_sfun: " \
+    "Ts = -1 inherits a sample time other than the design's 0.0005 s (fs = 2000 Hz): " \
+    "the coefficients hold at that rate only"
 #define FF_AVGA_BDM2_DIFF_SFUN_MSG_RATE \
     "ff_avgA_bdm2_diff_sfun: " \
     "Ts must be -1, [] or the design's sample time 0.0005 s (fs = 2000 Hz): " \
@@ -82,7 +91,7 @@ static boolean_T *sfun_reset_pending(SimStruct *S)
 }
 
 /**
- * @brief Block parameter 1, or the design's sample time when it is absent, [] or -1.
+ * @brief Block parameter 1 (-1: inherited), or the design's sample time when it is absent or [].
  * @param[in] S the SimStruct of this block instance
  * @return the sample time in s
  */
@@ -90,10 +99,7 @@ static real_T sfun_sample_time(SimStruct *S)
 {
     if (ssGetSFcnParamsCount(S) >= 1
         && mxGetNumberOfElements(FF_AVGA_BDM2_DIFF_SFUN_TS(S)) > 0) {
-        real_T ts = mxGetPr(FF_AVGA_BDM2_DIFF_SFUN_TS(S))[0];
-        if (ts != -1.0) {
-            return ts;
-        }
+        return mxGetPr(FF_AVGA_BDM2_DIFF_SFUN_TS(S))[0]; /* -1: INHERITED_SAMPLE_TIME */
     }
     return FF_AVGA_BDM2_DIFF_SFUN_DT;
 }
@@ -241,22 +247,47 @@ static void mdlInitializeSizes(SimStruct *S)
     ssSetDWorkWidth(S, 1, 1);
     ssSetDWorkDataType(S, 1, SS_BOOLEAN);
 
-    ssSetOptions(S, SS_OPTION_EXCEPTION_FREE_CODE | SS_OPTION_WORKS_WITH_CODE_REUSE);
+    ssSetOptions(S, SS_OPTION_EXCEPTION_FREE_CODE | SS_OPTION_WORKS_WITH_CODE_REUSE
+                    | SS_OPTION_DISALLOW_CONSTANT_SAMPLE_TIME);
+#if defined(ssSetOperatingPointCompliance)
+    ssSetOperatingPointCompliance(S, USE_DEFAULT_OPERATING_POINT);
+#elif defined(ssSetSimStateCompliance)
+    ssSetSimStateCompliance(S, USE_DEFAULT_SIM_STATE);
+#endif
+#if defined(ssSetRuntimeThreadSafetyCompliance)
+    ssSetRuntimeThreadSafetyCompliance(S, RUNTIME_THREAD_SAFETY_COMPLIANCE_TRUE);
+#endif
 }
 
 /**
- * @brief The design's sample time, offset 0; another Ts sets the error status.
+ * @brief The design's sample time or the inherited one (-1), offset 0; another Ts sets the error
+ *        status.
  * @param[in] S the SimStruct of this block instance
  */
 static void mdlInitializeSampleTimes(SimStruct *S)
 {
     real_T ts = sfun_sample_time(S);
-    if (!sfun_is_design_sample_time(ts)) {
+    if (ts != INHERITED_SAMPLE_TIME && !sfun_is_design_sample_time(ts)) {
         ssSetErrorStatus(S, FF_AVGA_BDM2_DIFF_SFUN_MSG_RATE);
         return;
     }
     ssSetSampleTime(S, 0, ts);
     ssSetOffsetTime(S, 0, 0.0);
+}
+
+#define MDL_START
+/**
+ * @brief After sample-time propagation: an inherited rate must be the design's; -1 (triggered or
+ *        function-call subsystem: the rate is the trigger's) is accepted, any other sets the error
+ *        status.
+ * @param[in] S the SimStruct of this block instance
+ */
+static void mdlStart(SimStruct *S)
+{
+    real_T ts = ssGetSampleTime(S, 0);
+    if (ts != INHERITED_SAMPLE_TIME && !sfun_is_design_sample_time(ts)) {
+        ssSetErrorStatus(S, FF_AVGA_BDM2_DIFF_SFUN_MSG_INHERITED);
+    }
 }
 
 #define MDL_INITIALIZE_CONDITIONS

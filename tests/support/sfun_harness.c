@@ -10,8 +10,8 @@
  * writes an empty stand-in of either into the build folder.
  *
  * Usage:
- *   harness info [-p P]...               sizes, sample time and DWork of one block
- *   harness run IN [-p P]... [-twice] [-reinit K]
+ *   harness info [-p P]... [-inherit TS] sizes, sample time and DWork of one block
+ *   harness run IN [-p P]... [-twice] [-reinit K] [-inherit TS]
  *                                        one block over the samples in file IN
  *   harness pair IN_A IN_B [-p P]... [-q P]...
  *                                        two blocks stepped in turn (-p: A's parameters,
@@ -21,7 +21,10 @@
  * with %.17g, one line per sample. The order of calls per block is Simulink's:
  * mdlInitializeSizes, mdlInitializeSampleTimes, mdlStart, mdlInitializeConditions, then per
  * sample mdlOutputs and mdlUpdate, and mdlTerminate. -twice calls mdlOutputs twice per sample
- * (both must agree); -reinit K calls mdlInitializeConditions again before sample K.
+ * (both must agree); -reinit K calls mdlInitializeConditions again before sample K;
+ * -inherit TS plays Simulink's sample-time propagation: a block that asks for an inherited
+ * sample time (-1) gets TS after mdlInitializeSampleTimes (without it, it stays -1: the block
+ * runs as in a triggered subsystem).
  * Exit status: 0 ok, 2 usage, 3 error status set by the S-function or a Simulink-side check,
  * 4 input file.
  */
@@ -46,6 +49,8 @@ typedef struct {
     int n_params;
     mxArray params[FFSIM_MAX_PARAMS];
     double values[FFSIM_MAX_PARAMS][MAX_VALUES];
+    int inherit;      /* whether -inherit was given */
+    real_T inherited; /* its sample time */
 } Block;
 
 static void fail(int status, const char *what, const char *detail)
@@ -151,6 +156,9 @@ static void block_start(Block *b)
 
     mdlInitializeSampleTimes(S);
     check_status(b, "mdlInitializeSampleTimes");
+    if (b->inherit && ssGetSampleTime(S, 0) == INHERITED_SAMPLE_TIME) {
+        ssSetSampleTime(S, 0, b->inherited); /* propagation from the driving block */
+    }
 #if defined(MDL_START)
     mdlStart(S);
     check_status(b, "mdlStart");
@@ -246,6 +254,7 @@ static void print_info(Block *b)
     }
     printf("state_bytes %lu\n", (unsigned long) sizeof(CORE(_state)));
     printf("options %u\n", S->options);
+    printf("operating_point %d\nthread_safety %d\n", S->operating_point, S->thread_safety);
 }
 
 static void usage(void)
@@ -307,6 +316,9 @@ int main(int argc, char **argv)
             add_param(&b, argv[++arg]);
         } else if (strcmp(argv[arg], "-twice") == 0) {
             twice = 1;
+        } else if (strcmp(argv[arg], "-inherit") == 0 && arg + 1 < argc) {
+            a.inherit = b.inherit = 1;
+            a.inherited = b.inherited = strtod(argv[++arg], NULL);
         } else if (strcmp(argv[arg], "-reinit") == 0 && arg + 1 < argc) {
             reinit = strtol(argv[++arg], NULL, 10);
         } else {

@@ -27,6 +27,15 @@ typedef const real_T *const *InputRealPtrsType;
 /* Options (stand-in bit values). */
 #define SS_OPTION_EXCEPTION_FREE_CODE   0x1u
 #define SS_OPTION_WORKS_WITH_CODE_REUSE 0x2u
+#define SS_OPTION_DISALLOW_CONSTANT_SAMPLE_TIME 0x4u
+
+/* Sample time -1: inherited from the driving block; after propagation still -1 in a triggered
+ * or function-call subsystem (the harness's -inherit option plays the propagation). */
+#define INHERITED_SAMPLE_TIME (-1.0)
+
+/* Operating point and run-time thread safety declarations (stand-in values). */
+#define USE_DEFAULT_OPERATING_POINT           1
+#define RUNTIME_THREAD_SAFETY_COMPLIANCE_TRUE 1
 
 /* -- parameters: a real double matrix (stand-in for mxArray) ---------------------------- */
 typedef struct ffsim_mxArray {
@@ -67,6 +76,7 @@ typedef struct SimStruct_tag {
     int_T dwork_type[FFSIM_MAX_DWORK];
     void *dwork[FFSIM_MAX_DWORK];
     unsigned options;
+    int_T operating_point, thread_safety; /* 0: not declared */
 } SimStruct;
 
 #define ssSetErrorStatus(S, msg)        ((S)->error_status = (msg))
@@ -113,5 +123,7 @@ typedef struct SimStruct_tag {
 #define ssGetDWork(S, i)                ((S)->dwork[i])
 
 #define ssSetOptions(S, o)              ((S)->options = (o))
+#define ssSetOperatingPointCompliance(S, c)      ((S)->operating_point = (c))
+#define ssSetRuntimeThreadSafetyCompliance(S, c) ((S)->thread_safety = (c))
 
 #endif /* FFGEN_TEST_STANDIN_SIMSTRUC_H */

@@ -1,7 +1,8 @@
 """The S-function and MEX gateway of an adaptive feedforward (they call its C, target ``c``).
 
 ``<name>_sfun.c``: a Simulink Level-2 S-function with one input port per input (x, x', x''
-up to ``given``, then the measured x_m), one output u, the state in DWork (no static data);
+up to ``given``, then the measured x_m, without direct feedthrough), a freeze input (nonzero:
+no adaptation in that step), one output u, the state in DWork (no static data);
 ``<name>_mex.c``: ``u = <name>_mex(x, ..., xm)`` over vectors, ``[u, theta] = ...`` with
 theta after each sample. Each comes with its ``build_<name>_<kind>.m``.
 """
@@ -26,6 +27,7 @@ _PORT_DOCS = {
     "x_d2": "x'' (from the integrator)",
     "xm": "measured displacement x_m",
 }
+_FREEZE_DOC = "freeze (nonzero: no adaptation)"
 
 
 def render_matlab(adf, kinds) -> dict:
@@ -41,7 +43,8 @@ def render_matlab(adf, kinds) -> dict:
         ctx = matlab_context(adf, "double", template)
         ctx.update(
             dt=MatlabPrinter().double(adf.dt),
-            ports=[{"doc": _PORT_DOCS[a]} for a in args],
+            # the S-function's ports: the step's inputs, then the freeze input
+            ports=[{"doc": _PORT_DOCS[a]} for a in args] + [{"doc": _FREEZE_DOC}],
             args=", ".join(args),
             n_args=len(args),
             call=", ".join(f"in[{i}]" for i in range(len(args)))

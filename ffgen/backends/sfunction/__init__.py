@@ -3,8 +3,13 @@
 The S-function ``<name>_sfun`` has one input (desired displacement; for a controller on x and
 its derivatives, a SourcedFeedforward, one input port per derivative), one output (command),
 direct feedthrough and one discrete sample time: the design's ``dt``. Dialog parameter 1 may
-state it (``-1``, ``[]`` or the same value); any other sample time is refused with one message
-through ``ssSetErrorStatus``, since the coefficients hold at the design's rate only. The core's
+state it (``[]`` or the same value) or ask for Simulink's inherited sample time (``-1``), for a
+triggered or function-call subsystem (a dSPACE RTI interrupt task) that must run at the
+design's rate; an inherited rate that is known and differs (another discrete rate, continuous,
+constant) is refused in mdlStart, any other parameter value in mdlCheckParameters and
+mdlInitializeSampleTimes, each with one message through ``ssSetErrorStatus``, since the
+coefficients hold at the design's rate only. The block declares the default operating point
+(the DWork is the whole state) and run-time thread safety. The core's
 caller-owned ``<name>_state`` lives in DWork 0 of each block instance (no static data, so any
 number of blocks and code reuse work). The command is computed in mdlOutputs from a copy of the
 state, and the history is advanced in mdlUpdate with the same input (both through
@@ -45,7 +50,8 @@ def _docs(name: str, dt: str) -> dict:
             "a pointer into the DWork of this block",
         ),
         "sample_time": doxygen(
-            "Block parameter 1, or the design's sample time when it is absent, [] or -1.",
+            "Block parameter 1 (-1: inherited), or the design's sample time when it is "
+            "absent or [].",
             s,
             "the sample time in s",
         ),
@@ -75,7 +81,15 @@ def _docs(name: str, dt: str) -> dict:
         ),
         "sizes": doxygen("Ports, parameters, sample times and DWork of the block.", s),
         "sample_times": doxygen(
-            "The design's sample time, offset 0; another Ts sets the error status.", s
+            "The design's sample time or the inherited one (-1), offset 0; another Ts sets "
+            "the error status.",
+            s,
+        ),
+        "start": doxygen(
+            "After sample-time propagation: an inherited rate must be the design's; -1 "
+            "(triggered or function-call subsystem: the rate is the trigger's) is accepted, "
+            "any other sets the error status.",
+            s,
         ),
         "conditions": doxygen(
             "Called at the start and whenever Simulink resets the block's "
@@ -158,6 +172,15 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
         messages=[
             ("COUNT", [head, "at most 2 parameters (Ts, x0)"]),
             ("TS", [head, "Ts must be [], -1 or a positive finite scalar"]),
+            (
+                "INHERITED",
+                [
+                    head,
+                    f"Ts = -1 inherits a sample time other than the design's {dt} s "
+                    f"(fs = {ff.fs:g} Hz): ",
+                    "the coefficients hold at that rate only",
+                ],
+            ),
             (
                 "RATE",
                 [
