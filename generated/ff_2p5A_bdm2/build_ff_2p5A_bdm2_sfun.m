@@ -7,7 +7,8 @@ function build_ff_2p5A_bdm2_sfun()
 % Compiles the Simulink Level-2 C MEX S-function ff_2p5A_bdm2_sfun from ff_2p5A_bdm2_sfun.c and
 % the standalone core ff_2p5A_bdm2.c, in this file's folder (needs mex -setup C). Use it in an
 % S-Function block: S-function name ff_2p5A_bdm2_sfun; parameters (optional) Ts, x0, e.g.
-% "-1, []" (the design's sample time 0.0005 s, rest at the first input sample).
+% "[], []" (the design's sample time 0.0005 s, rest at the first input sample; Ts = -1:
+% inherited, e.g. in a triggered or function-call subsystem that runs at that rate).
 % gcc and clang (Linux, macOS, MinGW; GNU Octave's mkoctfile) get -std=c99 -ffp-contract=off,
 % so the block computes the same bits as the standalone core; MSVC does not contract a*b + c
 % into a fused multiply-add by default (the core also sets #pragma fp_contract(off)).
