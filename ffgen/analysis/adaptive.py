@@ -58,6 +58,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import sympy as sp
+
 from ffgen.checks import integer_in, number_in, positive_number
 from ffgen.controller import COMMAND_PORT, Port, derivative_port
 from ffgen.derive.exact import ascending_rationals, to_float
@@ -326,10 +328,11 @@ def design_adaptive(
         raise DesignError(f"filter cut-off {filter_hz:g} Hz is at or above Nyquist")
     filter_order = integer_in(filter_order, "filter order", 1, 8, DesignError)
     filter_a = matched_butterworth(filter_order, filter_hz, fs)
-    dt = 1.0 / fs
-    ff_direct, ff_weights = _feedforward_operators(orders, given, accuracy, dt, lead)
+    ff_direct, ff_weights = _feedforward_operators(orders, given, accuracy, fs, lead)
+    # exact weights / dt^k, rounded once (as every table of ffgen)
+    rate = sp.Rational(fs)
     reg_weights = tuple(
-        tuple(float(w) / dt**k for w in bdm_stencil(k, accuracy).weights) for k in orders if k
+        tuple(to_float(w * rate**k) for w in bdm_stencil(k, accuracy).weights) for k in orders if k
     )
     sensor = _number(sensor_noise_rms, "sensor noise RMS", 0.0, low_open=False)
     adf = AdaptiveFeedforward(
@@ -362,16 +365,20 @@ def design_adaptive(
     return replace(adf, dead_zone=_number(zone, "dead zone", 0.0, low_open=False))
 
 
-def _feedforward_operators(orders, given, accuracy, dt, lead):
+def _feedforward_operators(orders, given, accuracy, fs, lead):
     """Per term k the operator psi_k = sum_l tau^l / l! D^(k+l) x (tau = lead dt, LEAD_TERMS
-    shifts), D^j x an input for j <= given, else BDM_(j-given) of x^(given) / dt^(j-given)."""
-    tau = lead * dt
+    shifts), D^j x an input for j <= given, else BDM_(j-given) of x^(given) / dt^(j-given).
+
+    Summed exactly (dt = 1/fs, lead and fs taken at their exact binary values) and rounded
+    once to double per entry: a sum in double leaves 115999999.99999999 for 116000000."""
+    rate = sp.Rational(fs)
+    tau = sp.Rational(lead) / rate
     shifts = LEAD_TERMS if lead else 0
     top = orders[-1] + shifts - given
     length = max((len(bdm_stencil(j, accuracy).weights) for j in range(1, top + 1)), default=1)
     direct, weights = [], []
     for k in orders:
-        d, w = [0.0] * (given + 1), [0.0] * length
+        d, w = [sp.Integer(0)] * (given + 1), [sp.Integer(0)] * length
         for shift in range(shifts + 1):
             c = tau**shift / math.factorial(shift)
             j = k + shift
@@ -379,9 +386,9 @@ def _feedforward_operators(orders, given, accuracy, dt, lead):
                 d[j] += c
             else:
                 for i, v in enumerate(bdm_stencil(j - given, accuracy).weights):
-                    w[i] += c * float(v) / dt ** (j - given)
-        direct.append(tuple(d))
-        weights.append(tuple(w))
+                    w[i] += c * v * rate ** (j - given)
+        direct.append(tuple(to_float(v) for v in d))
+        weights.append(tuple(to_float(v) for v in w))
     return tuple(direct), tuple(weights)
 
 
