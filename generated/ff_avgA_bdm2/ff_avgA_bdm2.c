@@ -55,25 +55,25 @@
 /* DC gain B(1)/A(1) (rounded once from its exact value 1609537/1600000), for reset */
 #define FF_AVGA_BDM2_DC_GAIN (1.005960625)
 
-/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
- * a call of memset: the unit needs no C library, whatever the optimisation level. */
-static void ff_avgA_bdm2_fill(ff_avgA_bdm2_real volatile *v, int n,
-    ff_avgA_bdm2_real value)
-{
-    int k;
-    for (k = 0; k < n; ++k) {
-        v[k] = value;
-    }
-}
-
+/* init and reset write the state through a volatile view: the stores of a constant in a row
+ * would otherwise become a call of memset (clang for PowerPC from -O1, gcc at -O3), and the
+ * unit needs no C library whatever the optimisation level. */
 void ff_avgA_bdm2_init(ff_avgA_bdm2_state *state)
 {
-    ff_avgA_bdm2_fill(state->x, 4, 0.0);
+    ff_avgA_bdm2_state volatile *const s = state;
+    s->x[0] = 0.0;
+    s->x[1] = 0.0;
+    s->x[2] = 0.0;
+    s->x[3] = 0.0;
 }
 
 void ff_avgA_bdm2_reset(ff_avgA_bdm2_state *state, ff_avgA_bdm2_real x0)
 {
-    ff_avgA_bdm2_fill(state->x, 4, x0);
+    ff_avgA_bdm2_state volatile *const s = state;
+    s->x[0] = x0;
+    s->x[1] = x0;
+    s->x[2] = x0;
+    s->x[3] = x0;
 }
 
 ff_avgA_bdm2_real ff_avgA_bdm2_step(ff_avgA_bdm2_state *state, ff_avgA_bdm2_real x_desired)

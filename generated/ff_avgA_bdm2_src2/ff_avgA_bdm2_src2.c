@@ -99,26 +99,28 @@
 /* DC gain B(1)/A(1) (rounded once from its exact value 1403598081/51200000000000), for reset */
 #define FF_AVGA_BDM2_SRC2_D2_DC_GAIN (2.741402501953125e-05)
 
-/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
- * a call of memset: the unit needs no C library, whatever the optimisation level. */
-static void ff_avgA_bdm2_src2_fill(ff_avgA_bdm2_src2_real volatile *v, int n,
-    ff_avgA_bdm2_src2_real value)
-{
-    int k;
-    for (k = 0; k < n; ++k) {
-        v[k] = value;
-    }
-}
-
+/* init and reset write the state through a volatile view: the stores of a constant in a row
+ * would otherwise become a call of memset (clang for PowerPC from -O1, gcc at -O3), and the
+ * unit needs no C library whatever the optimisation level. */
 void ff_avgA_bdm2_src2_init(ff_avgA_bdm2_src2_state *state)
 {
-    ff_avgA_bdm2_src2_fill(state->d2_x, 5, 0.0);
+    ff_avgA_bdm2_src2_state volatile *const s = state;
+    s->d2_x[0] = 0.0;
+    s->d2_x[1] = 0.0;
+    s->d2_x[2] = 0.0;
+    s->d2_x[3] = 0.0;
+    s->d2_x[4] = 0.0;
 }
 
 void ff_avgA_bdm2_src2_reset(ff_avgA_bdm2_src2_state *state, ff_avgA_bdm2_src2_real x0)
 {
+    ff_avgA_bdm2_src2_state volatile *const s = state;
     (void)x0; /* the filter on x has no history: nothing rests at x0 */
-    ff_avgA_bdm2_src2_fill(state->d2_x, 5, 0.0);
+    s->d2_x[0] = 0.0;
+    s->d2_x[1] = 0.0;
+    s->d2_x[2] = 0.0;
+    s->d2_x[3] = 0.0;
+    s->d2_x[4] = 0.0;
 }
 
 ff_avgA_bdm2_src2_real ff_avgA_bdm2_src2_step(ff_avgA_bdm2_src2_state *state,

@@ -68,28 +68,30 @@
 /* DC gain B(1)/A(1) (rounded once from its exact value 1609537/1600000), for reset */
 #define FF_AVGA_LP3_DC_GAIN (1.005960625)
 
-/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
- * a call of memset: the unit needs no C library, whatever the optimisation level. */
-static void ff_avgA_lp3_fill(ff_avgA_lp3_real volatile *v, int n,
-    ff_avgA_lp3_real value)
-{
-    int k;
-    for (k = 0; k < n; ++k) {
-        v[k] = value;
-    }
-}
-
+/* init and reset write the state through a volatile view: the stores of a constant in a row
+ * would otherwise become a call of memset (clang for PowerPC from -O1, gcc at -O3), and the
+ * unit needs no C library whatever the optimisation level. */
 void ff_avgA_lp3_init(ff_avgA_lp3_state *state)
 {
-    ff_avgA_lp3_fill(state->x, 3, 0.0);
-    ff_avgA_lp3_fill(state->u, 3, 0.0);
+    ff_avgA_lp3_state volatile *const s = state;
+    s->x[0] = 0.0;
+    s->x[1] = 0.0;
+    s->x[2] = 0.0;
+    s->u[0] = 0.0;
+    s->u[1] = 0.0;
+    s->u[2] = 0.0;
 }
 
 void ff_avgA_lp3_reset(ff_avgA_lp3_state *state, ff_avgA_lp3_real x0)
 {
+    ff_avgA_lp3_state volatile *const s = state;
     ff_avgA_lp3_real u0 = FF_AVGA_LP3_DC_GAIN * x0;
-    ff_avgA_lp3_fill(state->x, 3, x0);
-    ff_avgA_lp3_fill(state->u, 3, u0);
+    s->x[0] = x0;
+    s->x[1] = x0;
+    s->x[2] = x0;
+    s->u[0] = u0;
+    s->u[1] = u0;
+    s->u[2] = u0;
 }
 
 ff_avgA_lp3_real ff_avgA_lp3_step(ff_avgA_lp3_state *state, ff_avgA_lp3_real x_desired)

@@ -155,26 +155,26 @@ static const ff_paper_bank_coeffs ff_paper_bank_designs[FF_PAPER_BANK_N_DESIGNS]
     }
 };
 
-/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
- * a call of memset: the unit needs no C library, whatever the optimisation level. */
-static void ff_paper_bank_fill(ff_paper_bank_real volatile *v, int n,
-    ff_paper_bank_real value)
-{
-    int k;
-    for (k = 0; k < n; ++k) {
-        v[k] = value;
-    }
-}
-
+/* init and reset write the state through a volatile view: the stores of a constant in a row
+ * would otherwise become a call of memset (clang for PowerPC from -O1, gcc at -O3), and the
+ * unit needs no C library whatever the optimisation level. */
 void ff_paper_bank_init(ff_paper_bank_state *state)
 {
-    ff_paper_bank_fill(state->x, 4, 0.0);
-    state->design = 0;
+    ff_paper_bank_state volatile *const s = state;
+    s->x[0] = 0.0;
+    s->x[1] = 0.0;
+    s->x[2] = 0.0;
+    s->x[3] = 0.0;
+    s->design = 0;
 }
 
 void ff_paper_bank_reset(ff_paper_bank_state *state, ff_paper_bank_real x0)
 {
-    ff_paper_bank_fill(state->x, 4, x0);
+    ff_paper_bank_state volatile *const s = state;
+    s->x[0] = x0;
+    s->x[1] = x0;
+    s->x[2] = x0;
+    s->x[3] = x0;
 }
 
 ff_paper_bank_real ff_paper_bank_step(ff_paper_bank_state *state, ff_paper_bank_real x_desired)

@@ -68,28 +68,28 @@
 /* DC gain B(1)/A(1) (rounded once from its exact value 0.0033532020833333333333), for reset */
 #define FF_ZERO_MATCHED_DC_GAIN (0.0033532020833333333)
 
-/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
- * a call of memset: the unit needs no C library, whatever the optimisation level. */
-static void ff_zero_matched_fill(ff_zero_matched_real volatile *v, int n,
-    ff_zero_matched_real value)
-{
-    int k;
-    for (k = 0; k < n; ++k) {
-        v[k] = value;
-    }
-}
-
+/* init and reset write the state through a volatile view: the stores of a constant in a row
+ * would otherwise become a call of memset (clang for PowerPC from -O1, gcc at -O3), and the
+ * unit needs no C library whatever the optimisation level. */
 void ff_zero_matched_init(ff_zero_matched_state *state)
 {
-    ff_zero_matched_fill(state->x, 4, 0.0);
-    ff_zero_matched_fill(state->u, 1, 0.0);
+    ff_zero_matched_state volatile *const s = state;
+    s->x[0] = 0.0;
+    s->x[1] = 0.0;
+    s->x[2] = 0.0;
+    s->x[3] = 0.0;
+    s->u[0] = 0.0;
 }
 
 void ff_zero_matched_reset(ff_zero_matched_state *state, ff_zero_matched_real x0)
 {
+    ff_zero_matched_state volatile *const s = state;
     ff_zero_matched_real u0 = FF_ZERO_MATCHED_DC_GAIN * x0;
-    ff_zero_matched_fill(state->x, 4, x0);
-    ff_zero_matched_fill(state->u, 1, u0);
+    s->x[0] = x0;
+    s->x[1] = x0;
+    s->x[2] = x0;
+    s->x[3] = x0;
+    s->u[0] = u0;
 }
 
 ff_zero_matched_real ff_zero_matched_step(ff_zero_matched_state *state,

@@ -208,13 +208,13 @@ def _unit_context(
                 "doc": f"the selected design: set by {name}_select, 0 by init",
             }
         )
-        init.append("state->design = 0;")
+        init.append("s->design = 0;")
         decls.insert(0, f"const {name}_coeffs *c = &{name}_designs[state->design];")
     if not fields:
         fields = [
             {"decl": f"{name}_real unused", "doc": "a pure gain has no history; C needs one member"}
         ]
-        init, reset = [f"{name}_fill(&state->unused, 1, {zero});"], ["state->unused = x0;"]
+        init, reset = [f"s->unused = {zero};"], ["s->unused = x0;"]
         kern["post"] = ["(void)state;"]
     if banner_for is not None:
         banner = _banner_lines(banner_for, TEMPLATES[0])

@@ -80,19 +80,17 @@ def kernel(
         fields.append({"decl": f"{name}_real {hist}[{k_hist}]", "doc": hist_doc})
     if na:
         fields.append({"decl": f"{name}_real {u}[{na}]", "doc": u_doc})
-    # init and reset fill the histories through <name>_fill (volatile stores): stores of a
-    # constant in a row would otherwise become a memset call, and the unit needs no libc
-    fill = f"{name}_fill"
-    init = [f"{fill}(state->{hist}, {k_hist}, {zero});"] if k_hist else []
-    init += [f"{fill}(state->{u}, {na}, {zero});"] if na else []
+    # init and reset write the state through the volatile view s (declared by the template):
+    # stores of a constant in a row would otherwise become a memset call (no libc)
+    init = [f"s->{hist}[{k}] = {zero};" for k in range(k_hist)]
+    init += [f"s->{u}[{k}] = {zero};" for k in range(na)]
     moving = rest != zero
     reset = [f"{name}_real {u}0 = {coef('dc', 0)} * {rest};"] if na and moving else []
-    if diff and k_hist:
-        reset += [f"state->{hist}[0] = {rest};"]
-        reset += [f"{fill}(state->{hist} + 1, {k_hist - 1}, {zero});"] if k_hist > 1 else []
-    elif k_hist:
-        reset += [f"{fill}(state->{hist}, {k_hist}, {rest});"]
-    reset += [f"{fill}(state->{u}, {na}, {u + '0' if moving else zero});"] if na else []
+    if diff:
+        reset += [f"s->{hist}[{k}] = {rest if k == 0 else zero};" for k in range(k_hist)]
+    else:
+        reset += [f"s->{hist}[{k}] = {rest};" for k in range(k_hist)]
+    reset += [f"s->{u}[{k}] = {u + '0' if moving else zero};" for k in range(na)]
     decls = [f"{name}_real {u};"]
     pre, values = [], [x]
     if diff:

@@ -159,7 +159,7 @@ def context(ff, precision: str = "double", report=None, realization=None) -> dic
         fields = [
             {"decl": f"{name}_real unused", "doc": "pure gains have no history; C needs one member"}
         ]
-        init, reset = [f"{name}_fill(&state->unused, 1, {zero});"], ["state->unused = x0;"]
+        init, reset = [f"s->unused = {zero};"], ["s->unused = x0;"]
         post = ["(void)state;"]
     total = " + ".join(f"{i.tag}u" for i in inputs)
     real = f"{name}_real"
