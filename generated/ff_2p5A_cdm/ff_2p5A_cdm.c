@@ -9,8 +9,12 @@
 /* The same bits on every IEEE 754 machine need a fixed evaluation order and no fused
  * multiply-add: build with -std=c99 (or c89) or -ffp-contract=off; clang and MSVC also
  * honour the pragma. Evaluation order: as written out below, left to right.
+ * Never -ffp-contract=fast (it overrides the pragma; no macro shows it) nor -ffast-math.
  * The flags: ff_2p5A_cdm.mk.
  */
+#if defined(__FAST_MATH__)
+#error "built with -ffast-math or -Ofast: sums reordered and fused, the bits differ; drop it"
+#endif
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #elif defined(_MSC_VER)
@@ -47,18 +51,23 @@
 /* DC gain B(1)/A(1) (rounded once from its exact value 812581/806500), for reset */
 #define FF_2P5A_CDM_DC_GAIN (1.007539987600744)
 
+/* init and reset write the state through a volatile view: the stores of a constant in a row
+ * would otherwise become a call of memset (clang for PowerPC from -O1, gcc at -O3), and the
+ * unit needs no C library whatever the optimisation level. */
 void ff_2p5A_cdm_init(ff_2p5A_cdm_state *state)
 {
-    state->x[0] = 0.0;
-    state->x[1] = 0.0;
-    state->x[2] = 0.0;
+    ff_2p5A_cdm_state volatile *const s = state;
+    s->x[0] = 0.0;
+    s->x[1] = 0.0;
+    s->x[2] = 0.0;
 }
 
 void ff_2p5A_cdm_reset(ff_2p5A_cdm_state *state, ff_2p5A_cdm_real x0)
 {
-    state->x[0] = x0;
-    state->x[1] = x0;
-    state->x[2] = x0;
+    ff_2p5A_cdm_state volatile *const s = state;
+    s->x[0] = x0;
+    s->x[1] = x0;
+    s->x[2] = x0;
 }
 
 ff_2p5A_cdm_real ff_2p5A_cdm_step(ff_2p5A_cdm_state *state, ff_2p5A_cdm_real x_desired)

@@ -9,7 +9,11 @@
 /* The same bits on every IEEE 754 machine need a fixed evaluation order and no fused
  * multiply-add: build with -std=c99 (or c89) or -ffp-contract=off; clang and MSVC also
  * honour the pragma. Evaluation order: that of AdaptiveRunner.step (sums from 0.0, left to right).
+ * Never -ffp-contract=fast (it overrides the pragma; no macro shows it) nor -ffast-math.
  */
+#if defined(__FAST_MATH__)
+#error "built with -ffast-math or -Ofast: sums reordered and fused, the bits differ; drop it"
+#endif
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #elif defined(_MSC_VER)
@@ -75,12 +79,12 @@ static const double ff_avgA_adaptive_FF_WEIGHTS[4][7] = {
         1500.0, 0.0, 0.0,
     },
     {
-        24000000.0, -84000000.0, 115999999.99999999, -80000000.0,
-        27999999.999999996, -3999999.999999999, 0.0,
+        24000000.0, -84000000.0, 116000000.0, -80000000.0,
+        28000000.0, -4000000.0, 0.0,
     },
     {
-        58000000000.0, -264000000000.0, 494000000000.0, -487999999999.99994,
-        269999999999.99994, -79999999999.99998, 9999999999.999998,
+        58000000000.0, -264000000000.0, 494000000000.0, -488000000000.0,
+        270000000000.0, -80000000000.0, 10000000000.0,
     },
 };
 /* F = FILTER_A(1) / FILTER_A(z^-1), ascending powers of z^-1 */
@@ -170,6 +174,17 @@ static void ff_avgA_adaptive_update(ff_avgA_adaptive_state *state, const double 
     state->updates += 1;
 }
 
+/* Fills v[0] .. v[n-1] with value. The stores are volatile so that no compiler turns them into
+ * a call of memset: the unit needs no C library, whatever the optimisation level. */
+static void ff_avgA_adaptive_fill(double volatile *v, int n,
+    double value)
+{
+    int k;
+    for (k = 0; k < n; ++k) {
+        v[k] = value;
+    }
+}
+
 void ff_avgA_adaptive_init(ff_avgA_adaptive_state *state)
 {
     state->frozen = 0;
@@ -179,25 +194,16 @@ void ff_avgA_adaptive_init(ff_avgA_adaptive_state *state)
 void ff_avgA_adaptive_reset(ff_avgA_adaptive_state *state, double x0)
 {
     const double u0 = ff_avgA_adaptive_THETA0[0] * x0;
-    int i, j;
-    for (i = 0; i < FF_AVGA_ADAPTIVE_N_TERMS; ++i) {
-        state->rel[i] = 1.0;
-    }
+    int i;
+    ff_avgA_adaptive_fill(state->rel, FF_AVGA_ADAPTIVE_N_TERMS, 1.0);
     for (i = 0; i < FF_AVGA_ADAPTIVE_N_ADAPT; ++i) {
-        for (j = 0; j < FF_AVGA_ADAPTIVE_N_ADAPT; ++j) {
-            state->P[i][j] = i == j ? FF_AVGA_ADAPTIVE_P0 : 0.0;
-        }
+        ff_avgA_adaptive_fill(state->P[i], FF_AVGA_ADAPTIVE_N_ADAPT, 0.0);
+        state->P[i][i] = FF_AVGA_ADAPTIVE_P0;
     }
-    for (i = 0; i < FF_AVGA_ADAPTIVE_N_HX; ++i) {
-        state->hx[i] = x0;
-    }
-    for (i = 0; i < FF_AVGA_ADAPTIVE_N_FILTER; ++i) {
-        state->xf[i] = x0;
-        state->uf[i] = u0;
-    }
-    for (i = 0; i < FF_AVGA_ADAPTIVE_N_HXF; ++i) {
-        state->hxf[i] = x0;
-    }
+    ff_avgA_adaptive_fill(state->hx, FF_AVGA_ADAPTIVE_N_HX, x0);
+    ff_avgA_adaptive_fill(state->xf, FF_AVGA_ADAPTIVE_N_FILTER, x0);
+    ff_avgA_adaptive_fill(state->uf, FF_AVGA_ADAPTIVE_N_FILTER, u0);
+    ff_avgA_adaptive_fill(state->hxf, FF_AVGA_ADAPTIVE_N_HXF, x0);
     state->count = 0;
     state->updates = 0;
     state->clipped = 0;

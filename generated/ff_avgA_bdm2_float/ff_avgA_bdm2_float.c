@@ -9,8 +9,12 @@
 /* The same bits on every IEEE 754 machine need a fixed evaluation order and no fused
  * multiply-add: build with -std=c99 (or c89) or -ffp-contract=off; clang and MSVC also
  * honour the pragma. Evaluation order: as written out below, left to right.
+ * Never -ffp-contract=fast (it overrides the pragma; no macro shows it) nor -ffast-math.
  * The flags: ff_avgA_bdm2_float.mk.
  */
+#if defined(__FAST_MATH__)
+#error "built with -ffast-math or -Ofast: sums reordered and fused, the bits differ; drop it"
+#endif
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #elif defined(_MSC_VER)
@@ -52,20 +56,25 @@
 /* DC gain B(1)/A(1) (rounded once from its exact value 1609537/1600000), for reset */
 #define FF_AVGA_BDM2_FLOAT_DC_GAIN (1.00596062f)
 
+/* init and reset write the state through a volatile view: the stores of a constant in a row
+ * would otherwise become a call of memset (clang for PowerPC from -O1, gcc at -O3), and the
+ * unit needs no C library whatever the optimisation level. */
 void ff_avgA_bdm2_float_init(ff_avgA_bdm2_float_state *state)
 {
-    state->nabla[0] = 0.0f;
-    state->nabla[1] = 0.0f;
-    state->nabla[2] = 0.0f;
-    state->nabla[3] = 0.0f;
+    ff_avgA_bdm2_float_state volatile *const s = state;
+    s->nabla[0] = 0.0f;
+    s->nabla[1] = 0.0f;
+    s->nabla[2] = 0.0f;
+    s->nabla[3] = 0.0f;
 }
 
 void ff_avgA_bdm2_float_reset(ff_avgA_bdm2_float_state *state, ff_avgA_bdm2_float_real x0)
 {
-    state->nabla[0] = x0;
-    state->nabla[1] = 0.0f;
-    state->nabla[2] = 0.0f;
-    state->nabla[3] = 0.0f;
+    ff_avgA_bdm2_float_state volatile *const s = state;
+    s->nabla[0] = x0;
+    s->nabla[1] = 0.0f;
+    s->nabla[2] = 0.0f;
+    s->nabla[3] = 0.0f;
 }
 
 ff_avgA_bdm2_float_real ff_avgA_bdm2_float_step(ff_avgA_bdm2_float_state *state,

@@ -10,8 +10,12 @@
 /* The same bits on every IEEE 754 machine need a fixed evaluation order and no fused
  * multiply-add: build with -std=c99 (or c89) or -ffp-contract=off; clang and MSVC also
  * honour the pragma. Evaluation order: as written out below, left to right.
+ * Never -ffp-contract=fast (it overrides the pragma; no macro shows it) nor -ffast-math.
  * The flags: ff_avgA_bdm2_src2.mk.
  */
+#if defined(__FAST_MATH__)
+#error "built with -ffast-math or -Ofast: sums reordered and fused, the bits differ; drop it"
+#endif
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #elif defined(_MSC_VER)
@@ -95,23 +99,28 @@
 /* DC gain B(1)/A(1) (rounded once from its exact value 1403598081/51200000000000), for reset */
 #define FF_AVGA_BDM2_SRC2_D2_DC_GAIN (2.741402501953125e-05)
 
+/* init and reset write the state through a volatile view: the stores of a constant in a row
+ * would otherwise become a call of memset (clang for PowerPC from -O1, gcc at -O3), and the
+ * unit needs no C library whatever the optimisation level. */
 void ff_avgA_bdm2_src2_init(ff_avgA_bdm2_src2_state *state)
 {
-    state->d2_x[0] = 0.0;
-    state->d2_x[1] = 0.0;
-    state->d2_x[2] = 0.0;
-    state->d2_x[3] = 0.0;
-    state->d2_x[4] = 0.0;
+    ff_avgA_bdm2_src2_state volatile *const s = state;
+    s->d2_x[0] = 0.0;
+    s->d2_x[1] = 0.0;
+    s->d2_x[2] = 0.0;
+    s->d2_x[3] = 0.0;
+    s->d2_x[4] = 0.0;
 }
 
 void ff_avgA_bdm2_src2_reset(ff_avgA_bdm2_src2_state *state, ff_avgA_bdm2_src2_real x0)
 {
+    ff_avgA_bdm2_src2_state volatile *const s = state;
     (void)x0; /* the filter on x has no history: nothing rests at x0 */
-    state->d2_x[0] = 0.0;
-    state->d2_x[1] = 0.0;
-    state->d2_x[2] = 0.0;
-    state->d2_x[3] = 0.0;
-    state->d2_x[4] = 0.0;
+    s->d2_x[0] = 0.0;
+    s->d2_x[1] = 0.0;
+    s->d2_x[2] = 0.0;
+    s->d2_x[3] = 0.0;
+    s->d2_x[4] = 0.0;
 }
 
 ff_avgA_bdm2_src2_real ff_avgA_bdm2_src2_step(ff_avgA_bdm2_src2_state *state,

@@ -7,12 +7,13 @@ Shared by a single design, a bank (:mod:`ffgen.backends.c`) and a controller on 
 from __future__ import annotations
 
 from ffgen.backends.banner import banner_lines as _banner_lines
+from ffgen.backends.c.build import BUILD_TEMPLATE
 from ffgen.backends.coefficients import coefficients, dc_gain
 from ffgen.backends.layout import COMMENT_WIDTH, wrap
 
 __all__ = ["TEMPLATES", "signature", "kernel", "design_block"]
 
-TEMPLATES = ("c/controller.h.j2", "c/controller.c.j2", "c/build.mk.j2")
+TEMPLATES = ("c/controller.h.j2", "c/controller.c.j2", BUILD_TEMPLATE)
 
 
 def signature(ret: str, function: str, params) -> str:
@@ -79,15 +80,17 @@ def kernel(
         fields.append({"decl": f"{name}_real {hist}[{k_hist}]", "doc": hist_doc})
     if na:
         fields.append({"decl": f"{name}_real {u}[{na}]", "doc": u_doc})
-    init = [f"state->{hist}[{k}] = {zero};" for k in range(k_hist)]
-    init += [f"state->{u}[{k}] = {zero};" for k in range(na)]
+    # init and reset write the state through the volatile view s (declared by the template):
+    # stores of a constant in a row would otherwise become a memset call (no libc)
+    init = [f"s->{hist}[{k}] = {zero};" for k in range(k_hist)]
+    init += [f"s->{u}[{k}] = {zero};" for k in range(na)]
     moving = rest != zero
     reset = [f"{name}_real {u}0 = {coef('dc', 0)} * {rest};"] if na and moving else []
     if diff:
-        reset += [f"state->{hist}[{k}] = {rest if k == 0 else zero};" for k in range(k_hist)]
+        reset += [f"s->{hist}[{k}] = {rest if k == 0 else zero};" for k in range(k_hist)]
     else:
-        reset += [f"state->{hist}[{k}] = {rest};" for k in range(k_hist)]
-    reset += [f"state->{u}[{k}] = {u + '0' if moving else zero};" for k in range(na)]
+        reset += [f"s->{hist}[{k}] = {rest};" for k in range(k_hist)]
+    reset += [f"s->{u}[{k}] = {u + '0' if moving else zero};" for k in range(na)]
     decls = [f"{name}_real {u};"]
     pre, values = [], [x]
     if diff:
