@@ -52,26 +52,71 @@ void ff_0p0A_cdm_init(ff_0p0A_cdm_state *state)
     state->x[0] = 0.0;
     state->x[1] = 0.0;
     state->x[2] = 0.0;
+    state->x_limit[0] = FF_0P0A_CDM_X_DESIRED_LIMIT;
+    state->u_limit = FF_0P0A_CDM_U_LIMIT;
+    state->x_good[0] = 0.0;
+    state->u_held = 0.0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
+    state->status = 0u;
 }
 
 void ff_0p0A_cdm_reset(ff_0p0A_cdm_state *state, ff_0p0A_cdm_real x0)
 {
+    state->status = 0u;
     state->x[0] = x0;
     state->x[1] = x0;
     state->x[2] = x0;
+    state->x_limit[0] = FF_0P0A_CDM_X_DESIRED_LIMIT;
+    state->u_limit = FF_0P0A_CDM_U_LIMIT;
+    state->x_good[0] = x0;
+    state->u_held = FF_0P0A_CDM_DC_GAIN * x0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
 }
 
 ff_0p0A_cdm_real ff_0p0A_cdm_step(ff_0p0A_cdm_state *state, ff_0p0A_cdm_real x_desired)
 {
     ff_0p0A_cdm_real u;
+    /* bad data (docs/safety.md): a bad sample is replaced by the last good one */
+    state->status = 0u;
+    if (!(x_desired >= -state->x_limit[0] && x_desired <= state->x_limit[0])) {
+        x_desired = state->x_good[0]; /* a bad sample never enters the state */
+        state->status |= FF_0P0A_CDM_BAD_INPUT;
+    }
     /* evaluated left to right as written */
     u = FF_0P0A_CDM_B0 * x_desired
         + FF_0P0A_CDM_B1 * state->x[0]
         + FF_0P0A_CDM_B2 * state->x[1]
         + FF_0P0A_CDM_B3 * state->x[2];
+    if (!(u - u == 0.0)) { /* inf - inf and NaN: NaN */
+        state->status |= FF_0P0A_CDM_BAD_COMMAND;
+        state->bad_commands++;
+        if (state->status & FF_0P0A_CDM_BAD_INPUT) {
+            state->bad_inputs++;
+        }
+        return state->u_held;
+    }
     state->x[2] = state->x[1];
     state->x[1] = state->x[0];
     state->x[0] = x_desired;
+    state->x_good[0] = x_desired;
+    if (state->status & FF_0P0A_CDM_BAD_INPUT) {
+        state->bad_inputs++;
+        return state->u_held;
+    }
+    if (u > state->u_limit) {
+        u = state->u_limit;
+        state->status |= FF_0P0A_CDM_CLIPPED;
+        state->clips++;
+    } else if (u < -state->u_limit) {
+        u = -state->u_limit;
+        state->status |= FF_0P0A_CDM_CLIPPED;
+        state->clips++;
+    }
+    state->u_held = u;
     return u;
 }
 

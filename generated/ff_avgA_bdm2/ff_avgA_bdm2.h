@@ -48,6 +48,13 @@ extern "C" {
  * x: desired displacement, u: command (units of the plant's input and output). Call
  * ff_avgA_bdm2_step once per sample at FS, or ff_avgA_bdm2_process on a block; no allocation, no
  * library calls, reentrant.
+ *
+ * Bad data (docs/safety.md): an input sample of x_desired that is not finite or beyond its limit
+ * (state->x_limit[k], in that order) is replaced by that input's last good value and the step
+ * returns the held last good command; a non-finite command discards the step (the state keeps its
+ * values); a command beyond +-state->u_limit is clipped. Counts: state->bad_inputs,
+ * state->bad_commands, state->clips; state->status holds the flags of the last step (1 BAD_INPUT,
+ * 2 BAD_COMMAND, 4 CLIPPED, 8 BAD_DESIGN, 16 SKIPPED_UPDATE).
  */
 typedef double ff_avgA_bdm2_real;
 
@@ -61,12 +68,40 @@ typedef double ff_avgA_bdm2_real;
 #define FF_AVGA_BDM2_DT 0.0005
 /** @brief How the step is evaluated: "direct" (taps b[k]) or "difference" (weights w[k]). */
 #define FF_AVGA_BDM2_REALIZATION "direct"
+#ifndef FF_AVGA_BDM2_X_DESIRED_LIMIT
+/** @brief Default limit of x_desired (set by init and reset; define to override). */
+#define FF_AVGA_BDM2_X_DESIRED_LIMIT 1e+100
+#endif
+#ifndef FF_AVGA_BDM2_U_LIMIT
+/** @brief Default command limit (set by init and reset; define to override): none. */
+#define FF_AVGA_BDM2_U_LIMIT 1.7976931348623157e+308
+#endif
+/** @brief Status bit: An input sample of this step was bad: its last good value was used. */
+#define FF_AVGA_BDM2_BAD_INPUT 1u
+/** @brief Status bit: The computed command was not finite: the step was discarded. */
+#define FF_AVGA_BDM2_BAD_COMMAND 2u
+/** @brief Status bit: The command was clipped to +-u_limit. */
+#define FF_AVGA_BDM2_CLIPPED 4u
+/** @brief Status bit: The selected design index was out of range: design 0 was selected. */
+#define FF_AVGA_BDM2_BAD_DESIGN 8u
+/** @brief Status bit: An adaptation update would have made theta non-finite: skipped. */
+#define FF_AVGA_BDM2_SKIPPED_UPDATE 16u
+
 
 /**
  * Caller-owned state, one per controller instance: the past desired displacements.
  */
 typedef struct {
     ff_avgA_bdm2_real x[4]; /**< x[k] = x_{i-1-k}: past desired displacements, newest first */
+    ff_avgA_bdm2_real x_limit[1]; /**< input limits, in the order of the inputs (set by init and
+                                       reset) */
+    ff_avgA_bdm2_real u_limit; /**< command limit: |u| <= u_limit (clipped) */
+    ff_avgA_bdm2_real x_good[1]; /**< the last good sample of each input */
+    ff_avgA_bdm2_real u_held; /**< the last command returned (held on bad data) */
+    unsigned long bad_inputs; /**< steps with a bad input sample */
+    unsigned long bad_commands; /**< steps discarded: non-finite command */
+    unsigned long clips; /**< commands clipped to +-u_limit */
+    unsigned int status; /**< flags of the last step (FF_AVGA_BDM2_BAD_*) */
 } ff_avgA_bdm2_state;
 
 /**

@@ -58,14 +58,30 @@ void ff_avgA_bdm2_float_init(ff_avgA_bdm2_float_state *state)
     state->nabla[1] = 0.0f;
     state->nabla[2] = 0.0f;
     state->nabla[3] = 0.0f;
+    state->x_limit[0] = FF_AVGA_BDM2_FLOAT_X_DESIRED_LIMIT;
+    state->u_limit = FF_AVGA_BDM2_FLOAT_U_LIMIT;
+    state->x_good[0] = 0.0f;
+    state->u_held = 0.0f;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
+    state->status = 0u;
 }
 
 void ff_avgA_bdm2_float_reset(ff_avgA_bdm2_float_state *state, ff_avgA_bdm2_float_real x0)
 {
+    state->status = 0u;
     state->nabla[0] = x0;
     state->nabla[1] = 0.0f;
     state->nabla[2] = 0.0f;
     state->nabla[3] = 0.0f;
+    state->x_limit[0] = FF_AVGA_BDM2_FLOAT_X_DESIRED_LIMIT;
+    state->u_limit = FF_AVGA_BDM2_FLOAT_U_LIMIT;
+    state->x_good[0] = x0;
+    state->u_held = FF_AVGA_BDM2_FLOAT_DC_GAIN * x0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
 }
 
 ff_avgA_bdm2_float_real ff_avgA_bdm2_float_step(ff_avgA_bdm2_float_state *state,
@@ -73,6 +89,12 @@ ff_avgA_bdm2_float_real ff_avgA_bdm2_float_step(ff_avgA_bdm2_float_state *state,
 {
     ff_avgA_bdm2_float_real u;
     ff_avgA_bdm2_float_real nabla1, nabla2, nabla3, nabla4;
+    /* bad data (docs/safety.md): a bad sample is replaced by the last good one */
+    state->status = 0u;
+    if (!(x_desired >= -state->x_limit[0] && x_desired <= state->x_limit[0])) {
+        x_desired = state->x_good[0]; /* a bad sample never enters the state */
+        state->status |= FF_AVGA_BDM2_FLOAT_BAD_INPUT;
+    }
     nabla1 = x_desired - state->nabla[0];
     nabla2 = nabla1 - state->nabla[1];
     nabla3 = nabla2 - state->nabla[2];
@@ -83,10 +105,33 @@ ff_avgA_bdm2_float_real ff_avgA_bdm2_float_step(ff_avgA_bdm2_float_state *state,
         + FF_AVGA_BDM2_FLOAT_W2 * nabla2
         + FF_AVGA_BDM2_FLOAT_W3 * nabla3
         + FF_AVGA_BDM2_FLOAT_W4 * nabla4;
+    if (!(u - u == 0.0f)) { /* inf - inf and NaN: NaN */
+        state->status |= FF_AVGA_BDM2_FLOAT_BAD_COMMAND;
+        state->bad_commands++;
+        if (state->status & FF_AVGA_BDM2_FLOAT_BAD_INPUT) {
+            state->bad_inputs++;
+        }
+        return state->u_held;
+    }
     state->nabla[0] = x_desired;
     state->nabla[1] = nabla1;
     state->nabla[2] = nabla2;
     state->nabla[3] = nabla3;
+    state->x_good[0] = x_desired;
+    if (state->status & FF_AVGA_BDM2_FLOAT_BAD_INPUT) {
+        state->bad_inputs++;
+        return state->u_held;
+    }
+    if (u > state->u_limit) {
+        u = state->u_limit;
+        state->status |= FF_AVGA_BDM2_FLOAT_CLIPPED;
+        state->clips++;
+    } else if (u < -state->u_limit) {
+        u = -state->u_limit;
+        state->status |= FF_AVGA_BDM2_FLOAT_CLIPPED;
+        state->clips++;
+    }
+    state->u_held = u;
     return u;
 }
 

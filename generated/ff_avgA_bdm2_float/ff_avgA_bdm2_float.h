@@ -53,6 +53,13 @@ extern "C" {
  * x: desired displacement, u: command (units of the plant's input and output). Call
  * ff_avgA_bdm2_float_step once per sample at FS, or ff_avgA_bdm2_float_process on a block; no
  * allocation, no library calls, reentrant.
+ *
+ * Bad data (docs/safety.md): an input sample of x_desired that is not finite or beyond its limit
+ * (state->x_limit[k], in that order) is replaced by that input's last good value and the step
+ * returns the held last good command; a non-finite command discards the step (the state keeps its
+ * values); a command beyond +-state->u_limit is clipped. Counts: state->bad_inputs,
+ * state->bad_commands, state->clips; state->status holds the flags of the last step (1 BAD_INPUT,
+ * 2 BAD_COMMAND, 4 CLIPPED, 8 BAD_DESIGN, 16 SKIPPED_UPDATE).
  */
 typedef float ff_avgA_bdm2_float_real;
 
@@ -66,6 +73,25 @@ typedef float ff_avgA_bdm2_float_real;
 #define FF_AVGA_BDM2_FLOAT_DT 0.0005
 /** @brief How the step is evaluated: "direct" (taps b[k]) or "difference" (weights w[k]). */
 #define FF_AVGA_BDM2_FLOAT_REALIZATION "difference"
+#ifndef FF_AVGA_BDM2_FLOAT_X_DESIRED_LIMIT
+/** @brief Default limit of x_desired (set by init and reset; define to override). */
+#define FF_AVGA_BDM2_FLOAT_X_DESIRED_LIMIT 1e+15f
+#endif
+#ifndef FF_AVGA_BDM2_FLOAT_U_LIMIT
+/** @brief Default command limit (set by init and reset; define to override): none. */
+#define FF_AVGA_BDM2_FLOAT_U_LIMIT 3.40282347e+38f
+#endif
+/** @brief Status bit: An input sample of this step was bad: its last good value was used. */
+#define FF_AVGA_BDM2_FLOAT_BAD_INPUT 1u
+/** @brief Status bit: The computed command was not finite: the step was discarded. */
+#define FF_AVGA_BDM2_FLOAT_BAD_COMMAND 2u
+/** @brief Status bit: The command was clipped to +-u_limit. */
+#define FF_AVGA_BDM2_FLOAT_CLIPPED 4u
+/** @brief Status bit: The selected design index was out of range: design 0 was selected. */
+#define FF_AVGA_BDM2_FLOAT_BAD_DESIGN 8u
+/** @brief Status bit: An adaptation update would have made theta non-finite: skipped. */
+#define FF_AVGA_BDM2_FLOAT_SKIPPED_UPDATE 16u
+
 
 /**
  * Caller-owned state, one per controller instance: the past differences nabla^k x_{i-1}.
@@ -73,6 +99,15 @@ typedef float ff_avgA_bdm2_float_real;
 typedef struct {
     ff_avgA_bdm2_float_real nabla[4]; /**< nabla[k] = nabla^k x_{i-1}: differences of the last
                                            sample */
+    ff_avgA_bdm2_float_real x_limit[1]; /**< input limits, in the order of the inputs (set by init
+                                             and reset) */
+    ff_avgA_bdm2_float_real u_limit; /**< command limit: |u| <= u_limit (clipped) */
+    ff_avgA_bdm2_float_real x_good[1]; /**< the last good sample of each input */
+    ff_avgA_bdm2_float_real u_held; /**< the last command returned (held on bad data) */
+    unsigned long bad_inputs; /**< steps with a bad input sample */
+    unsigned long bad_commands; /**< steps discarded: non-finite command */
+    unsigned long clips; /**< commands clipped to +-u_limit */
+    unsigned int status; /**< flags of the last step (FF_AVGA_BDM2_FLOAT_BAD_*) */
 } ff_avgA_bdm2_float_state;
 
 /**

@@ -102,16 +102,39 @@ void ff_avgA_bdm2_src2_init(ff_avgA_bdm2_src2_state *state)
     state->d2_x[2] = 0.0;
     state->d2_x[3] = 0.0;
     state->d2_x[4] = 0.0;
+    state->x_limit[0] = FF_AVGA_BDM2_SRC2_X_LIMIT;
+    state->x_limit[1] = FF_AVGA_BDM2_SRC2_X_D1_LIMIT;
+    state->x_limit[2] = FF_AVGA_BDM2_SRC2_X_D2_LIMIT;
+    state->u_limit = FF_AVGA_BDM2_SRC2_U_LIMIT;
+    state->x_good[0] = 0.0;
+    state->x_good[1] = 0.0;
+    state->x_good[2] = 0.0;
+    state->u_held = 0.0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
+    state->status = 0u;
 }
 
 void ff_avgA_bdm2_src2_reset(ff_avgA_bdm2_src2_state *state, ff_avgA_bdm2_src2_real x0)
 {
-    (void)x0; /* the filter on x has no history: nothing rests at x0 */
+    state->status = 0u;
     state->d2_x[0] = 0.0;
     state->d2_x[1] = 0.0;
     state->d2_x[2] = 0.0;
     state->d2_x[3] = 0.0;
     state->d2_x[4] = 0.0;
+    state->x_limit[0] = FF_AVGA_BDM2_SRC2_X_LIMIT;
+    state->x_limit[1] = FF_AVGA_BDM2_SRC2_X_D1_LIMIT;
+    state->x_limit[2] = FF_AVGA_BDM2_SRC2_X_D2_LIMIT;
+    state->u_limit = FF_AVGA_BDM2_SRC2_U_LIMIT;
+    state->x_good[0] = x0;
+    state->x_good[1] = 0.0;
+    state->x_good[2] = 0.0;
+    state->u_held = FF_AVGA_BDM2_SRC2_D0_DC_GAIN * x0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
 }
 
 ff_avgA_bdm2_src2_real ff_avgA_bdm2_src2_step(ff_avgA_bdm2_src2_state *state,
@@ -123,6 +146,20 @@ ff_avgA_bdm2_src2_real ff_avgA_bdm2_src2_step(ff_avgA_bdm2_src2_state *state,
     ff_avgA_bdm2_src2_real d0_u;
     ff_avgA_bdm2_src2_real d1_u;
     ff_avgA_bdm2_src2_real d2_u;
+    /* bad data (docs/safety.md): a bad sample is replaced by the last good one */
+    state->status = 0u;
+    if (!(x >= -state->x_limit[0] && x <= state->x_limit[0])) {
+        x = state->x_good[0]; /* a bad sample never enters the state */
+        state->status |= FF_AVGA_BDM2_SRC2_BAD_INPUT;
+    }
+    if (!(x_d1 >= -state->x_limit[1] && x_d1 <= state->x_limit[1])) {
+        x_d1 = state->x_good[1]; /* a bad sample never enters the state */
+        state->status |= FF_AVGA_BDM2_SRC2_BAD_INPUT;
+    }
+    if (!(x_d2 >= -state->x_limit[2] && x_d2 <= state->x_limit[2])) {
+        x_d2 = state->x_good[2]; /* a bad sample never enters the state */
+        state->status |= FF_AVGA_BDM2_SRC2_BAD_INPUT;
+    }
     /* evaluated left to right as written */
     d0_u = FF_AVGA_BDM2_SRC2_D0_B0 * x;
     d1_u = FF_AVGA_BDM2_SRC2_D1_B0 * x_d1;
@@ -133,11 +170,36 @@ ff_avgA_bdm2_src2_real ff_avgA_bdm2_src2_step(ff_avgA_bdm2_src2_state *state,
         + FF_AVGA_BDM2_SRC2_D2_B4 * state->d2_x[3]
         + FF_AVGA_BDM2_SRC2_D2_B5 * state->d2_x[4];
     u = d0_u + d1_u + d2_u;
+    if (!(u - u == 0.0)) { /* inf - inf and NaN: NaN */
+        state->status |= FF_AVGA_BDM2_SRC2_BAD_COMMAND;
+        state->bad_commands++;
+        if (state->status & FF_AVGA_BDM2_SRC2_BAD_INPUT) {
+            state->bad_inputs++;
+        }
+        return state->u_held;
+    }
     state->d2_x[4] = state->d2_x[3];
     state->d2_x[3] = state->d2_x[2];
     state->d2_x[2] = state->d2_x[1];
     state->d2_x[1] = state->d2_x[0];
     state->d2_x[0] = x_d2;
+    state->x_good[0] = x;
+    state->x_good[1] = x_d1;
+    state->x_good[2] = x_d2;
+    if (state->status & FF_AVGA_BDM2_SRC2_BAD_INPUT) {
+        state->bad_inputs++;
+        return state->u_held;
+    }
+    if (u > state->u_limit) {
+        u = state->u_limit;
+        state->status |= FF_AVGA_BDM2_SRC2_CLIPPED;
+        state->clips++;
+    } else if (u < -state->u_limit) {
+        u = -state->u_limit;
+        state->status |= FF_AVGA_BDM2_SRC2_CLIPPED;
+        state->clips++;
+    }
+    state->u_held = u;
     return u;
 }
 

@@ -49,21 +49,44 @@ void ff_avgA_iir3x2_init(ff_avgA_iir3x2_state *state)
     state->x[2] = 0.0;
     state->u[0] = 0.0;
     state->u[1] = 0.0;
+    state->x_limit[0] = FF_AVGA_IIR3X2_X_DESIRED_LIMIT;
+    state->u_limit = FF_AVGA_IIR3X2_U_LIMIT;
+    state->x_good[0] = 0.0;
+    state->u_held = 0.0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
+    state->status = 0u;
 }
 
 void ff_avgA_iir3x2_reset(ff_avgA_iir3x2_state *state, ff_avgA_iir3x2_real x0)
 {
-    ff_avgA_iir3x2_real u0 = FF_AVGA_IIR3X2_DC_GAIN * x0;
+    ff_avgA_iir3x2_real u0;
+    state->status = 0u;
+    u0 = FF_AVGA_IIR3X2_DC_GAIN * x0;
     state->x[0] = x0;
     state->x[1] = x0;
     state->x[2] = x0;
     state->u[0] = u0;
     state->u[1] = u0;
+    state->x_limit[0] = FF_AVGA_IIR3X2_X_DESIRED_LIMIT;
+    state->u_limit = FF_AVGA_IIR3X2_U_LIMIT;
+    state->x_good[0] = x0;
+    state->u_held = FF_AVGA_IIR3X2_DC_GAIN * x0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
 }
 
 ff_avgA_iir3x2_real ff_avgA_iir3x2_step(ff_avgA_iir3x2_state *state, ff_avgA_iir3x2_real x_desired)
 {
     ff_avgA_iir3x2_real u;
+    /* bad data (docs/safety.md): a bad sample is replaced by the last good one */
+    state->status = 0u;
+    if (!(x_desired >= -state->x_limit[0] && x_desired <= state->x_limit[0])) {
+        x_desired = state->x_good[0]; /* a bad sample never enters the state */
+        state->status |= FF_AVGA_IIR3X2_BAD_INPUT;
+    }
     /* evaluated left to right as written */
     u = FF_AVGA_IIR3X2_B0 * x_desired
         + FF_AVGA_IIR3X2_B1 * state->x[0]
@@ -71,11 +94,34 @@ ff_avgA_iir3x2_real ff_avgA_iir3x2_step(ff_avgA_iir3x2_state *state, ff_avgA_iir
         + FF_AVGA_IIR3X2_B3 * state->x[2]
         - FF_AVGA_IIR3X2_A1 * state->u[0]
         - FF_AVGA_IIR3X2_A2 * state->u[1];
+    if (!(u - u == 0.0)) { /* inf - inf and NaN: NaN */
+        state->status |= FF_AVGA_IIR3X2_BAD_COMMAND;
+        state->bad_commands++;
+        if (state->status & FF_AVGA_IIR3X2_BAD_INPUT) {
+            state->bad_inputs++;
+        }
+        return state->u_held;
+    }
     state->x[2] = state->x[1];
     state->x[1] = state->x[0];
     state->x[0] = x_desired;
     state->u[1] = state->u[0];
     state->u[0] = u;
+    state->x_good[0] = x_desired;
+    if (state->status & FF_AVGA_IIR3X2_BAD_INPUT) {
+        state->bad_inputs++;
+        return state->u_held;
+    }
+    if (u > state->u_limit) {
+        u = state->u_limit;
+        state->status |= FF_AVGA_IIR3X2_CLIPPED;
+        state->clips++;
+    } else if (u < -state->u_limit) {
+        u = -state->u_limit;
+        state->status |= FF_AVGA_IIR3X2_CLIPPED;
+        state->clips++;
+    }
+    state->u_held = u;
     return u;
 }
 

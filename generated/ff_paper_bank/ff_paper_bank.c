@@ -134,20 +134,24 @@
  * designs with fewer coefficients are padded with zeros (a zero term adds exactly 0). */
 typedef struct {
     ff_paper_bank_real b[5];
+    ff_paper_bank_real dc_gain;
 } ff_paper_bank_coeffs;
 
 static const ff_paper_bank_coeffs ff_paper_bank_designs[FF_PAPER_BANK_N_DESIGNS] = {
     { /* a0p0 */
         { FF_PAPER_BANK_A0P0_B0, FF_PAPER_BANK_A0P0_B1, FF_PAPER_BANK_A0P0_B2,
-          FF_PAPER_BANK_A0P0_B3, FF_PAPER_BANK_A0P0_B4 }
+          FF_PAPER_BANK_A0P0_B3, FF_PAPER_BANK_A0P0_B4 },
+        FF_PAPER_BANK_A0P0_DC_GAIN
     },
     { /* a2p5 */
         { FF_PAPER_BANK_A2P5_B0, FF_PAPER_BANK_A2P5_B1, FF_PAPER_BANK_A2P5_B2,
-          FF_PAPER_BANK_A2P5_B3, FF_PAPER_BANK_A2P5_B4 }
+          FF_PAPER_BANK_A2P5_B3, FF_PAPER_BANK_A2P5_B4 },
+        FF_PAPER_BANK_A2P5_DC_GAIN
     },
     { /* avg */
         { FF_PAPER_BANK_AVG_B0, FF_PAPER_BANK_AVG_B1, FF_PAPER_BANK_AVG_B2, FF_PAPER_BANK_AVG_B3,
-          FF_PAPER_BANK_AVG_B4 }
+          FF_PAPER_BANK_AVG_B4 },
+        FF_PAPER_BANK_AVG_DC_GAIN
     }
 };
 
@@ -157,31 +161,85 @@ void ff_paper_bank_init(ff_paper_bank_state *state)
     state->x[1] = 0.0;
     state->x[2] = 0.0;
     state->x[3] = 0.0;
+    state->x_limit[0] = FF_PAPER_BANK_X_DESIRED_LIMIT;
+    state->u_limit = FF_PAPER_BANK_U_LIMIT;
+    state->x_good[0] = 0.0;
+    state->u_held = 0.0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
+    state->status = 0u;
     state->design = 0;
 }
 
 void ff_paper_bank_reset(ff_paper_bank_state *state, ff_paper_bank_real x0)
 {
+    state->status = 0u;
+    if (state->design >= FF_PAPER_BANK_N_DESIGNS) {
+        state->design = 0; /* never index past the table */
+        state->status |= FF_PAPER_BANK_BAD_DESIGN;
+    }
     state->x[0] = x0;
     state->x[1] = x0;
     state->x[2] = x0;
     state->x[3] = x0;
+    state->x_limit[0] = FF_PAPER_BANK_X_DESIRED_LIMIT;
+    state->u_limit = FF_PAPER_BANK_U_LIMIT;
+    state->x_good[0] = x0;
+    state->u_held = ff_paper_bank_designs[state->design].dc_gain * x0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
 }
 
 ff_paper_bank_real ff_paper_bank_step(ff_paper_bank_state *state, ff_paper_bank_real x_desired)
 {
-    const ff_paper_bank_coeffs *c = &ff_paper_bank_designs[state->design];
+    const ff_paper_bank_coeffs *c;
     ff_paper_bank_real u;
+    /* bad data (docs/safety.md): a bad sample is replaced by the last good one */
+    state->status = 0u;
+    if (state->design >= FF_PAPER_BANK_N_DESIGNS) {
+        state->design = 0; /* never index past the table */
+        state->status |= FF_PAPER_BANK_BAD_DESIGN;
+    }
+    c = &ff_paper_bank_designs[state->design];
+    if (!(x_desired >= -state->x_limit[0] && x_desired <= state->x_limit[0])) {
+        x_desired = state->x_good[0]; /* a bad sample never enters the state */
+        state->status |= FF_PAPER_BANK_BAD_INPUT;
+    }
     /* evaluated left to right as written */
     u = c->b[0] * x_desired
         + c->b[1] * state->x[0]
         + c->b[2] * state->x[1]
         + c->b[3] * state->x[2]
         + c->b[4] * state->x[3];
+    if (!(u - u == 0.0)) { /* inf - inf and NaN: NaN */
+        state->status |= FF_PAPER_BANK_BAD_COMMAND;
+        state->bad_commands++;
+        if (state->status & FF_PAPER_BANK_BAD_INPUT) {
+            state->bad_inputs++;
+        }
+        return state->u_held;
+    }
     state->x[3] = state->x[2];
     state->x[2] = state->x[1];
     state->x[1] = state->x[0];
     state->x[0] = x_desired;
+    state->x_good[0] = x_desired;
+    if (state->status & FF_PAPER_BANK_BAD_INPUT) {
+        state->bad_inputs++;
+        return state->u_held;
+    }
+    if (u > state->u_limit) {
+        u = state->u_limit;
+        state->status |= FF_PAPER_BANK_CLIPPED;
+        state->clips++;
+    } else if (u < -state->u_limit) {
+        u = -state->u_limit;
+        state->status |= FF_PAPER_BANK_CLIPPED;
+        state->clips++;
+    }
+    state->u_held = u;
     return u;
 }
 

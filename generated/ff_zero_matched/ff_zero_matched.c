@@ -71,22 +71,45 @@ void ff_zero_matched_init(ff_zero_matched_state *state)
     state->x[2] = 0.0;
     state->x[3] = 0.0;
     state->u[0] = 0.0;
+    state->x_limit[0] = FF_ZERO_MATCHED_X_DESIRED_LIMIT;
+    state->u_limit = FF_ZERO_MATCHED_U_LIMIT;
+    state->x_good[0] = 0.0;
+    state->u_held = 0.0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
+    state->status = 0u;
 }
 
 void ff_zero_matched_reset(ff_zero_matched_state *state, ff_zero_matched_real x0)
 {
-    ff_zero_matched_real u0 = FF_ZERO_MATCHED_DC_GAIN * x0;
+    ff_zero_matched_real u0;
+    state->status = 0u;
+    u0 = FF_ZERO_MATCHED_DC_GAIN * x0;
     state->x[0] = x0;
     state->x[1] = x0;
     state->x[2] = x0;
     state->x[3] = x0;
     state->u[0] = u0;
+    state->x_limit[0] = FF_ZERO_MATCHED_X_DESIRED_LIMIT;
+    state->u_limit = FF_ZERO_MATCHED_U_LIMIT;
+    state->x_good[0] = x0;
+    state->u_held = FF_ZERO_MATCHED_DC_GAIN * x0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->clips = 0;
 }
 
 ff_zero_matched_real ff_zero_matched_step(ff_zero_matched_state *state,
                                           ff_zero_matched_real x_desired)
 {
     ff_zero_matched_real u;
+    /* bad data (docs/safety.md): a bad sample is replaced by the last good one */
+    state->status = 0u;
+    if (!(x_desired >= -state->x_limit[0] && x_desired <= state->x_limit[0])) {
+        x_desired = state->x_good[0]; /* a bad sample never enters the state */
+        state->status |= FF_ZERO_MATCHED_BAD_INPUT;
+    }
     /* evaluated left to right as written */
     u = FF_ZERO_MATCHED_B0 * x_desired
         + FF_ZERO_MATCHED_B1 * state->x[0]
@@ -94,11 +117,34 @@ ff_zero_matched_real ff_zero_matched_step(ff_zero_matched_state *state,
         + FF_ZERO_MATCHED_B3 * state->x[2]
         + FF_ZERO_MATCHED_B4 * state->x[3]
         - FF_ZERO_MATCHED_A1 * state->u[0];
+    if (!(u - u == 0.0)) { /* inf - inf and NaN: NaN */
+        state->status |= FF_ZERO_MATCHED_BAD_COMMAND;
+        state->bad_commands++;
+        if (state->status & FF_ZERO_MATCHED_BAD_INPUT) {
+            state->bad_inputs++;
+        }
+        return state->u_held;
+    }
     state->x[3] = state->x[2];
     state->x[2] = state->x[1];
     state->x[1] = state->x[0];
     state->x[0] = x_desired;
     state->u[0] = u;
+    state->x_good[0] = x_desired;
+    if (state->status & FF_ZERO_MATCHED_BAD_INPUT) {
+        state->bad_inputs++;
+        return state->u_held;
+    }
+    if (u > state->u_limit) {
+        u = state->u_limit;
+        state->status |= FF_ZERO_MATCHED_CLIPPED;
+        state->clips++;
+    } else if (u < -state->u_limit) {
+        u = -state->u_limit;
+        state->status |= FF_ZERO_MATCHED_CLIPPED;
+        state->clips++;
+    }
+    state->u_held = u;
     return u;
 }
 

@@ -28,6 +28,7 @@ from ffgen.backends.c import sources as _sources
 from ffgen.backends.c.kernel import TEMPLATES, design_block, kernel, signature
 from ffgen.backends.c.printer import CPrinter
 from ffgen.backends.checks import resolve_realization
+from ffgen.backends.guard import CGuard, input_limits, status_doc
 from ffgen.backends.layout import rewrap_comments, wrap
 from ffgen.backends.protocol import Generator, Target
 from ffgen.backends.templating import render_template
@@ -182,10 +183,7 @@ def _unit_context(
             if na:
                 rows.append(b["den_macros"] + [zero] * (na - b["n_den"]))
             b["table"] = [line for r in rows for line in wrap(", ".join(r) + " },", "{ ", "  ", 92)]
-            if na:  # the DC gain is for reset's u history
-                b["table"].append(f"{b['prefix']}_DC_GAIN")
-            else:
-                b["table"][-1] = b["table"][-1][:-1]
+            b["table"].append(f"{b['prefix']}_DC_GAIN")  # for reset: held command, u history
 
         def coef(kind, k):
             if kind == "dc":
@@ -197,24 +195,34 @@ def _unit_context(
             return f"{NAME}_DC_GAIN" if kind == "dc" else f"{NAME}_{kind.upper()}{k}"
 
     kern = kernel(name, nb, na, realization, coef, zero)
-    fields = list(kern["fields"])
-    init, reset = list(kern["init"]), list(kern["reset"])
+    guard_limit = input_limits([0], designs[0].fs, precision)[0]
+    guard = CGuard(name, NAME, printer, [("x_desired", guard_limit)])
+    fields = list(kern["fields"]) + guard.fields()
+    init = list(kern["init"]) + guard.init()
+    reset = guard.reset(["x0"], f"{coef('dc', 0)} * x0")
+    reset = list(kern["reset_decls"]) + ["state->status = 0u;"] + list(kern["reset"]) + reset
     decls = list(kern["decls"])
+    check = guard.check()
     if bank:
         fields.append(
             {
                 "decl": "unsigned int design",
-                "doc": f"the selected design: set by {name}_select, 0 by init",
+                "doc": f"the selected design: set by {name}_select, 0 by init; an index out "
+                f"of range (a state not initialised) is replaced by 0 with {NAME}_BAD_DESIGN",
             }
         )
         init.append("state->design = 0;")
-        decls.insert(0, f"const {name}_coeffs *c = &{name}_designs[state->design];")
-    if not fields:
-        fields = [
-            {"decl": f"{name}_real unused", "doc": "a pure gain has no history; C needs one member"}
+        design_check = [
+            f"if (state->design >= {NAME}_N_DESIGNS) {{",
+            "    state->design = 0; /* never index past the table */",
+            f"    state->status |= {NAME}_BAD_DESIGN;",
+            "}",
         ]
-        init, reset = [f"state->unused = {zero};"], ["state->unused = x0;"]
-        kern["post"] = ["(void)state;"]
+        # reset: the index checked before the DC gain of the design is read
+        at = reset.index("state->status = 0u;") + 1
+        reset[at:at] = design_check
+        decls.insert(0, f"const {name}_coeffs *c;")
+        check = check[:1] + design_check + [f"c = &{name}_designs[state->design];"] + check[1:]
     if banner_for is not None:
         banner = _banner_lines(banner_for, TEMPLATES[0])
         banner_c = _banner_lines(banner_for, TEMPLATES[1])
@@ -231,9 +239,8 @@ def _unit_context(
             for lab, ff, r in zip(labels, designs, reports)
         ]
 
-    table_fields = [f"{name}_real {num}[{nb}]"] + (
-        [f"{name}_real a[{na}]", f"{name}_real dc_gain"] if na else []
-    )
+    table_fields = [f"{name}_real {num}[{nb}]"] + ([f"{name}_real a[{na}]"] if na else [])
+    table_fields.append(f"{name}_real dc_gain")
     kinds = (
         "past differences nabla^k x_{i-1}"
         if realization == "difference"
@@ -290,6 +297,12 @@ def _unit_context(
         "step_pre": kern["pre"],
         "step_sum": kern["sum"],
         "step_post": kern["post"],
+        "step_check": check,
+        "step_command": guard.command(),
+        "step_finish": guard.finish(),
+        "limit_macros": guard.macros(),
+        "status_macros": guard.status_macros(),
+        "policy": status_doc(name, ["x_desired"]),
     }
 
 
@@ -304,6 +317,7 @@ def _header_view(ctx) -> dict:
         "file": f"{name}.h",
         "brief": f"Feedforward controller {name}: the C API of {name}.c.",
         "fields": [dict(f, lines=printer.member(f["decl"], f["doc"])) for f in ctx["fields"]],
+        "policy_lines": [w for line in ctx["policy"] for w in wrap(line, "", "", 96)],
         "functions": [(ctx["doc"][k], ctx["sig"][k]) for k in _FUNCTIONS if k in ctx["sig"]],
     }
 

@@ -53,7 +53,8 @@ def kernel(
     a_1..a_na. ``x`` is the input variable, ``tag`` prefixes the state fields and locals (and
     names the output ``<tag>u``), ``rest`` is the input's value at rest (``x0``, or the zero
     literal for a derivative: reset then leaves that filter at 0), ``what`` names its samples.
-    Returns the state fields and the bodies of init, reset and step.
+    Returns the state fields and the bodies of init, reset (its declarations apart, so
+    statements can go before its body) and step.
     """
     k_hist = nb - 1
     diff = realization == "difference"
@@ -82,7 +83,8 @@ def kernel(
     init = [f"state->{hist}[{k}] = {zero};" for k in range(k_hist)]
     init += [f"state->{u}[{k}] = {zero};" for k in range(na)]
     moving = rest != zero
-    reset = [f"{name}_real {u}0 = {coef('dc', 0)} * {rest};"] if na and moving else []
+    reset_decls = [f"{name}_real {u}0;"] if na and moving else []
+    reset = [f"{u}0 = {coef('dc', 0)} * {rest};"] if na and moving else []
     if diff:
         reset += [f"state->{hist}[{k}] = {rest if k == 0 else zero};" for k in range(k_hist)]
     else:
@@ -117,6 +119,7 @@ def kernel(
     return {
         "fields": fields,
         "init": init,
+        "reset_decls": reset_decls,
         "reset": reset,
         "decls": decls,
         "pre": pre,

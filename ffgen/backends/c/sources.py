@@ -15,6 +15,7 @@ from ffgen.backends.banner import banner_lines as _banner_lines
 from ffgen.backends.c.kernel import TEMPLATES, design_block, kernel, signature
 from ffgen.backends.c.printer import CPrinter
 from ffgen.backends.checks import resolve_realization
+from ffgen.backends.guard import CGuard, input_limits, status_doc
 from ffgen.backends.inputs import part_reports, provenance_lines, source_inputs
 from ffgen.backends.layout import wrap
 from ffgen.derive.naming import check_name, macro_prefix
@@ -149,18 +150,18 @@ def context(ff, precision: str = "double", report=None, realization=None) -> dic
                 f"Number of denominator taps of the filter on {i.label} (0: FIR).",
             ),
         ]
-    fields = [f for k in kernels for f in k["fields"]]
-    init = [s for k in kernels for s in k["init"]]
-    reset = [s for k in kernels for s in k["reset"]]
+    limits = input_limits([i.derivative for i in inputs], ff.fs, precision)
+    guard = CGuard(name, NAME, printer, [(i.arg, lim) for i, lim in zip(inputs, limits)])
+    x_prefix = [f"{NAME}_{macro_prefix(i.tag[:-1])}" for i in inputs if i.derivative == 0]
+    held = f"{x_prefix[0]}_DC_GAIN * x0" if x_prefix else zero
+    fields = [f for k in kernels for f in k["fields"]] + guard.fields()
+    init = [s for k in kernels for s in k["init"]] + guard.init()
+    reset = [s for k in kernels for s in k["reset_decls"]] + ["state->status = 0u;"]
+    reset += [s for k in kernels for s in k["reset"]]
+    reset += guard.reset(["x0" if i.derivative == 0 else zero for i in inputs], held)
+    if not x_prefix:
+        reset.append("(void)x0; /* no input on x: nothing rests at x0 */")
     post = [s for k in kernels for s in k["post"]]
-    if not any("x0" in line for line in reset):
-        reset.insert(0, "(void)x0; /* the filter on x has no history: nothing rests at x0 */")
-    if not fields:
-        fields = [
-            {"decl": f"{name}_real unused", "doc": "pure gains have no history; C needs one member"}
-        ]
-        init, reset = [f"state->unused = {zero};"], ["state->unused = x0;"]
-        post = ["(void)state;"]
     total = " + ".join(f"{i.tag}u" for i in inputs)
     real = f"{name}_real"
     reset_doc = "the filter on x at rest at x0, the filters on the derivatives at rest at 0"
@@ -216,4 +217,10 @@ def context(ff, precision: str = "double", report=None, realization=None) -> dic
         "step_pre": [s for k in kernels for s in k["pre"]],
         "step_sum": [s for k in kernels for s in k["sum"]] + [f"u = {total};"],
         "step_post": post,
+        "step_check": guard.check(),
+        "step_command": guard.command(),
+        "step_finish": guard.finish(),
+        "limit_macros": guard.macros(),
+        "status_macros": guard.status_macros(),
+        "policy": status_doc(name, [i.arg for i in inputs]),
     }
