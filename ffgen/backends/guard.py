@@ -112,7 +112,7 @@ class CGuard:
         """The state members of the policy (with their ``/**<`` docs)."""
         n, real = len(self.ports), f"{self.name}_real"
         return [
-            {"decl": f"{real} x_limit[{n}]", "doc": "input limits, in the order of the inputs (set by init and reset)"},
+            {"decl": f"{real} x_limit[{n}]", "doc": "input limits (set by init, reset)"},
             {"decl": f"{real} u_limit", "doc": "command limit: |u| <= u_limit (clipped)"},
             {"decl": f"{real} x_good[{n}]", "doc": "the last good sample of each input"},
             {"decl": f"{real} u_held", "doc": "the last command returned (held on bad data)"},

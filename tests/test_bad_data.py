@@ -1,0 +1,194 @@
+"""The bad-data policy of the emitted code (docs/safety.md, issue 21 items 2 and 6): every
+input sample that is not finite or beyond its limit is replaced by the last good one, the
+step's command is held, counted and flagged; a non-finite command discards the step; an
+optional command limit clips. C under ASan/UBSan and the generated Python module, against an
+independent reference: scipy.signal.lfilter of the substituted input.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter
+
+import ffgen
+from ffgen.backends import c as cgen
+from ffgen.backends import python as pygen
+
+DRIVER = Path(__file__).parent / "drivers" / "bad_data.c"
+SANITIZE = ["-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"]
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-ffp-contract=off", "-O1"]
+BAD = {50: math.nan, 120: math.inf, 121: -math.inf, 200: 1e300}
+BAD_INPUT, BAD_COMMAND, CLIPPED, BAD_DESIGN = 1, 2, 4, 8
+
+
+def designs():
+    fir = ffgen.design("avgA", fs=2000, method="bdm", accuracy=2)
+    iir = ffgen.design(
+        "avgA",
+        fs=2000,
+        method="lowpass",
+        lowpass_order=3,
+        lowpass_cutoff_hz=100.0,
+        name="ff_avgA_lp3",
+    )
+    return {"fir": fir, "iir": iir}
+
+
+def signal(n=300):
+    t = np.arange(n) / 2000.0
+    return 0.01 * np.sin(2 * np.pi * 5 * t) * np.minimum(t / 0.02, 1.0)
+
+
+def with_bad(x, bad=BAD):
+    x = [float(v) for v in x]
+    for i, v in bad.items():
+        x[i] = v
+    return x
+
+
+def substituted(x, bad):
+    """The input with each bad sample replaced by the previous good one (0 before any)."""
+    out, good = [], 0.0
+    for i, v in enumerate(x):
+        good = good if i in bad else v
+        out.append(good)
+    return np.array(out)
+
+
+def held_reference(y, bad):
+    """The reference outputs with the held command at each bad step."""
+    out, held = [], 0.0
+    for i, v in enumerate(y):
+        held = held if i in bad else v
+        out.append(held)
+    return np.array(out)
+
+
+def build(tmp_path: Path, name, files, flags=()):
+    folder = tmp_path / name
+    folder.mkdir(parents=True, exist_ok=True)
+    for fname, text in files.items():
+        (folder / fname).write_text(text)
+    exe = folder / "bad_data"
+    cmd = ["gcc", *STRICT, *SANITIZE, f"-DCTRL={name}", f'-DCTRL_HEADER="{name}.h"']
+    cmd += [f"-I{folder}", *flags, str(DRIVER), str(folder / f"{name}.c"), "-o", str(exe)]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    return exe
+
+
+def drive(exe, tmp_path, x, *args):
+    path = tmp_path / "input.txt"
+    path.write_text("".join(f"{float(v)!r}\n" for v in x))
+    res = subprocess.run([str(exe), str(path), *args], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.split("\n")
+    rows = [line.split() for line in lines[: len(x)]]
+    u = np.array([float.fromhex(r[0]) for r in rows])
+    flags = [int(r[1]) for r in rows]
+    return u, flags, [int(v) for v in lines[len(x)].split()]
+
+
+def close(got, ref):
+    scale = max(1.0, float(np.max(np.abs(ref))))
+    return float(np.max(np.abs(got - ref))) <= 1e-9 * scale
+
+
+@pytest.mark.parametrize("which", ["fir", "iir"])
+def test_c_bad_samples_are_held_counted_and_never_enter_the_state(tool, which, tmp_path):
+    tool("gcc")
+    ff = designs()[which]
+    exe = build(tmp_path, ff.name, cgen.render(ff))
+    x = with_bad(signal())
+    u, flags, (status, bad_inputs, bad_commands, clips) = drive(exe, tmp_path, x)
+    assert np.all(np.isfinite(u))
+    ref = held_reference(lfilter(ff.b, ff.a, substituted(x, BAD)), BAD)
+    assert close(u, ref)
+    for i in BAD:  # the held command: the last good one, bit for bit
+        assert u[i] == u[i - 1] if i - 1 not in BAD else u[i] == u[i - 2]
+    assert [i for i, f in enumerate(flags) if f & BAD_INPUT] == sorted(BAD)
+    assert (bad_inputs, bad_commands, clips, status) == (len(BAD), 0, 0, 0)
+
+
+def test_c_overflowing_command_discards_the_step(tool, tmp_path):
+    tool("gcc")
+    ff = designs()["fir"]
+    NAME = ff.name.upper()
+    exe = build(tmp_path, ff.name, cgen.render(ff), [f"-D{NAME}_X_DESIRED_LIMIT=1e308"])
+    x = [float(v) for v in signal()]
+    x[100] = 1e306  # within the raised limit: b0 * x overflows to inf
+    u, flags, (_, bad_inputs, bad_commands, _) = drive(exe, tmp_path, x)
+    assert np.all(np.isfinite(u))
+    assert flags[100] == BAD_COMMAND and u[100] == u[99]
+    # the step never happened: the rest is the filter on the input without sample 100
+    ref = lfilter(ff.b, ff.a, np.delete(np.array(x), 100))
+    assert close(np.delete(u, 100), ref)
+    assert (bad_inputs, bad_commands) == (0, 1)
+
+
+def test_c_command_limit_clips_and_counts(tool, tmp_path):
+    tool("gcc")
+    ff = designs()["fir"]
+    exe = build(tmp_path, ff.name, cgen.render(ff))
+    x = signal()
+    ref = lfilter(ff.b, ff.a, x)
+    limit = 0.5 * float(np.max(np.abs(ref)))
+    u, flags, (_, _, _, clips) = drive(exe, tmp_path, list(x), repr(limit))
+    assert np.max(np.abs(u)) <= limit
+    assert close(u, np.clip(ref, -limit, limit))
+    clipped = np.abs(ref) > limit
+    assert clips == int(np.sum(clipped))
+    assert [bool(f & CLIPPED) for f in flags] == list(clipped)
+
+
+def bank_files():
+    d = designs()
+    return cgen.render_bank("ff_bad_bank", [d["fir"], d["iir"]], ["fir", "lp"]), d["fir"]
+
+
+@pytest.mark.parametrize("start", ["garbage", "badindex"])
+def test_c_bank_index_never_reads_out_of_bounds(tool, start, tmp_path):
+    tool("gcc")
+    files, first = bank_files()
+    exe = build(tmp_path, "ff_bad_bank", files, ["-DCTRL_BANK"])
+    x = list(signal(100))
+    u, flags, _ = drive(exe, tmp_path, x, "-", start)
+    # design 0 replaces the bad index: from rest at 0, the first design's response
+    assert close(u, lfilter(first.b, first.a, x))
+    if start == "badindex":
+        assert flags[0] == BAD_DESIGN and not any(flags[1:])
+
+
+def load_module(tmp_path, ff):
+    ((name, text),) = pygen.render(ff).items()
+    path = tmp_path / name
+    path.write_text(text)
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("which", ["fir", "iir"])
+def test_python_module_follows_the_same_policy(tool, which, tmp_path):
+    tool("gcc")
+    ff = designs()[which]
+    exe = build(tmp_path, ff.name, cgen.render(ff))
+    x = with_bad(signal())
+    u_c, flags_c, (_, bad_c, _, _) = drive(exe, tmp_path, x)
+    ctrl = load_module(tmp_path, ff).Controller()
+    u_py, flags_py = [], []
+    for v in x:
+        u_py.append(ctrl.step(v))
+        flags_py.append(ctrl.status)
+    assert np.array_equal(np.array(u_py), u_c)  # bit for bit
+    assert flags_py == flags_c and ctrl.bad_inputs == bad_c == len(BAD)
+    ctrl.init()
+    ctrl.u_limit = 1e-3
+    assert max(abs(v) for v in ctrl.filter(signal())) <= 1e-3 and ctrl.clips > 0
