@@ -93,8 +93,7 @@ typedef double ff_0p0A_bdm2_real;
  */
 typedef struct {
     ff_0p0A_bdm2_real x[4]; /**< x[k] = x_{i-1-k}: past desired displacements, newest first */
-    ff_0p0A_bdm2_real x_limit[1]; /**< input limits, in the order of the inputs (set by init and
-                                       reset) */
+    ff_0p0A_bdm2_real x_limit[1]; /**< input limits (set by init, reset) */
     ff_0p0A_bdm2_real u_limit; /**< command limit: |u| <= u_limit (clipped) */
     ff_0p0A_bdm2_real x_good[1]; /**< the last good sample of each input */
     ff_0p0A_bdm2_real u_held; /**< the last command returned (held on bad data) */

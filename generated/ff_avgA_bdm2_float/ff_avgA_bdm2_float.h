@@ -99,8 +99,7 @@ typedef float ff_avgA_bdm2_float_real;
 typedef struct {
     ff_avgA_bdm2_float_real nabla[4]; /**< nabla[k] = nabla^k x_{i-1}: differences of the last
                                            sample */
-    ff_avgA_bdm2_float_real x_limit[1]; /**< input limits, in the order of the inputs (set by init
-                                             and reset) */
+    ff_avgA_bdm2_float_real x_limit[1]; /**< input limits (set by init, reset) */
     ff_avgA_bdm2_float_real u_limit; /**< command limit: |u| <= u_limit (clipped) */
     ff_avgA_bdm2_float_real x_good[1]; /**< the last good sample of each input */
     ff_avgA_bdm2_float_real u_held; /**< the last command returned (held on bad data) */

@@ -14,6 +14,13 @@ Python floats are IEEE double; the step evaluates in the same order as the gener
 (difference form), so it returns the same values bit for bit.
 (Generated with precision "float" for the C targets; this module computes in double.)
 
+Bad data (docs/safety.md): an input sample of x_desired that is not finite or beyond its limit
+(self.x_limit[k], in that order) is replaced by that input's last good value and the step
+returns the held last good command; a non-finite command discards the step (the state keeps its
+values); a command beyond +-self.u_limit is clipped. Counts: self.bad_inputs, self.bad_commands,
+self.clips; self.status holds the flags of the last step (1 BAD_INPUT, 2 BAD_COMMAND, 4 CLIPPED,
+8 BAD_DESIGN, 16 SKIPPED_UPDATE).
+
 Example
 -------
 >>> ctrl = Controller()
@@ -25,6 +32,10 @@ import sys
 
 __all__ = ["Controller", "B", "A", "W", "NB", "NA", "FS", "DT", "DC_GAIN",
            "REALIZATION"]
+__all__ += [
+    "X_LIMITS", "U_LIMIT", "BAD_INPUT", "BAD_COMMAND", "CLIPPED", "BAD_DESIGN",
+    "SKIPPED_UPDATE",
+]
 
 NB = 5
 NA = 0
@@ -45,11 +56,25 @@ A = (1.0,)
 W = (1.005960625, 18.01071, 109.530355, 600.525, 750.0,)
 DC_GAIN = 1.005960625
 
+# Bad data (docs/safety.md): default input limits (in the order of the step's arguments), the
+# default command limit (none: the largest float) and the bits of Controller.status.
+X_LIMITS = (1e+100,)
+MAX_FLOAT = sys.float_info.max
+U_LIMIT = MAX_FLOAT
+BAD_INPUT = 1  # an input sample of this step was bad: its last good value was used
+BAD_COMMAND = 2  # the computed command was not finite: the step was discarded
+CLIPPED = 4  # the command was clipped to +-u_limit
+BAD_DESIGN = 8  # the selected design index was out of range: design 0 was selected
+SKIPPED_UPDATE = 16  # an adaptation update would have made theta non-finite: skipped
+
 
 class Controller:
     """One controller instance with its own history (differences nabla^k x_{i-1})."""
 
-    __slots__ = ("_x", "_u")
+    __slots__ = ("_x", "_u") + (
+        "x_limit", "u_limit", "_x_good", "_u_held", "bad_inputs", "bad_commands", "clips",
+        "status",
+    )
 
     def __init__(self):
         self.init()
@@ -58,6 +83,14 @@ class Controller:
         """Zero the history (at rest at x = 0)."""
         self._x = (0.0, 0.0, 0.0, 0.0,)
         self._u = ()
+        self.x_limit = X_LIMITS
+        self.u_limit = U_LIMIT
+        self._x_good = (0.0,)
+        self._u_held = 0.0
+        self.bad_inputs = 0
+        self.bad_commands = 0
+        self.clips = 0
+        self.status = 0
 
     def reset(self, x0=0.0):
         """At rest at x0: x history = x0, u history = DC gain * x0 (no start-up spike)."""
@@ -65,9 +98,23 @@ class Controller:
         u0 = DC_GAIN * x0
         self._x = (x0, 0.0, 0.0, 0.0,)
         self._u = ()
+        self.x_limit = X_LIMITS
+        self.u_limit = U_LIMIT
+        self._x_good = (x0,)
+        self._u_held = DC_GAIN * x0
+        self.bad_inputs = 0
+        self.bad_commands = 0
+        self.clips = 0
+        self.status = 0
 
     def step(self, x_desired):
         """The command for the desired displacement at this sample."""
+        status = 0
+        good = self._x_good
+        lim = self.x_limit
+        if not (-lim[0] <= x_desired <= lim[0]):
+            x_desired = good[0]
+            status = BAD_INPUT
         d0, d1, d2, d3, = self._x
         n1 = x_desired - d0
         n2 = n1 - d1
@@ -78,7 +125,28 @@ class Controller:
              + 109.530355 * n2
              + 600.525 * n3
              + 750.0 * n4)
+        if not (-MAX_FLOAT <= u <= MAX_FLOAT):
+            self.status = status | BAD_COMMAND
+            self.bad_commands += 1
+            if status:
+                self.bad_inputs += 1
+            return self._u_held
         self._x = (x_desired, n1, n2, n3,)
+        self._x_good = (x_desired,)
+        if status:
+            self.status = status
+            self.bad_inputs += 1
+            return self._u_held
+        if u > self.u_limit:
+            u = self.u_limit
+            status |= CLIPPED
+            self.clips += 1
+        elif u < -self.u_limit:
+            u = -self.u_limit
+            status |= CLIPPED
+            self.clips += 1
+        self.status = status
+        self._u_held = u
         return u
 
     def filter(self, xs):

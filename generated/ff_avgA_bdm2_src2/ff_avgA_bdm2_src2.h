@@ -162,8 +162,7 @@ typedef double ff_avgA_bdm2_src2_real;
  */
 typedef struct {
     ff_avgA_bdm2_src2_real d2_x[5]; /**< d2_x[k] = x_d2_{i-1-k}: past accelerations, newest first */
-    ff_avgA_bdm2_src2_real x_limit[3]; /**< input limits, in the order of the inputs (set by init
-                                            and reset) */
+    ff_avgA_bdm2_src2_real x_limit[3]; /**< input limits (set by init, reset) */
     ff_avgA_bdm2_src2_real u_limit; /**< command limit: |u| <= u_limit (clipped) */
     ff_avgA_bdm2_src2_real x_good[3]; /**< the last good sample of each input */
     ff_avgA_bdm2_src2_real u_held; /**< the last command returned (held on bad data) */

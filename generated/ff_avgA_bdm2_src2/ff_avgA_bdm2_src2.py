@@ -14,6 +14,13 @@ entry per input, in the order of DERIVATIVES.
 Python floats are IEEE double; the step evaluates in the same order as the generated C
 (direct form), so it returns the same values bit for bit.
 
+Bad data (docs/safety.md): an input sample of x, x_d1, x_d2 that is not finite or beyond its
+limit (self.x_limit[k], in that order) is replaced by that input's last good value and the step
+returns the held last good command; a non-finite command discards the step (the state keeps its
+values); a command beyond +-self.u_limit is clipped. Counts: self.bad_inputs, self.bad_commands,
+self.clips; self.status holds the flags of the last step (1 BAD_INPUT, 2 BAD_COMMAND, 4 CLIPPED,
+8 BAD_DESIGN, 16 SKIPPED_UPDATE).
+
 Example
 -------
 >>> ctrl = Controller()
@@ -25,6 +32,10 @@ import sys
 
 __all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN",
            "REALIZATION", "DERIVATIVES"]
+__all__ += [
+    "X_LIMITS", "U_LIMIT", "BAD_INPUT", "BAD_COMMAND", "CLIPPED", "BAD_DESIGN",
+    "SKIPPED_UPDATE",
+]
 
 NB = (1, 1, 6,)
 NA = (0, 0, 0,)
@@ -69,11 +80,25 @@ A = (
 )
 DC_GAIN = (1.005960625, 0.00925684515625, 2.741402501953125e-05,)
 
+# Bad data (docs/safety.md): default input limits (in the order of the step's arguments), the
+# default command limit (none: the largest float) and the bits of Controller.status.
+X_LIMITS = (1e+100, 4e+103, 1.6e+107,)
+MAX_FLOAT = sys.float_info.max
+U_LIMIT = MAX_FLOAT
+BAD_INPUT = 1  # an input sample of this step was bad: its last good value was used
+BAD_COMMAND = 2  # the computed command was not finite: the step was discarded
+CLIPPED = 4  # the command was clipped to +-u_limit
+BAD_DESIGN = 8  # the selected design index was out of range: design 0 was selected
+SKIPPED_UPDATE = 16  # an adaptation update would have made theta non-finite: skipped
+
 
 class Controller:
     """One controller instance: the history of each input's filter."""
 
-    __slots__ = ("_d0_x", "_d0_u", "_d1_x", "_d1_u", "_d2_x", "_d2_u")
+    __slots__ = ("_d0_x", "_d0_u", "_d1_x", "_d1_u", "_d2_x", "_d2_u") + (
+        "x_limit", "u_limit", "_x_good", "_u_held", "bad_inputs", "bad_commands", "clips",
+        "status",
+    )
 
     def __init__(self):
         self.init()
@@ -86,6 +111,14 @@ class Controller:
         self._d1_u = ()
         self._d2_x = (0.0, 0.0, 0.0, 0.0, 0.0,)
         self._d2_u = ()
+        self.x_limit = X_LIMITS
+        self.u_limit = U_LIMIT
+        self._x_good = (0.0, 0.0, 0.0,)
+        self._u_held = 0.0
+        self.bad_inputs = 0
+        self.bad_commands = 0
+        self.clips = 0
+        self.status = 0
 
     def reset(self, x0=0.0):
         """At rest at x0: x history = x0, derivative histories 0 (no start-up spike)."""
@@ -96,9 +129,29 @@ class Controller:
         self._d1_u = ()
         self._d2_x = (0.0, 0.0, 0.0, 0.0, 0.0,)
         self._d2_u = ()
+        self.x_limit = X_LIMITS
+        self.u_limit = U_LIMIT
+        self._x_good = (x0, 0.0, 0.0,)
+        self._u_held = DC_GAIN[0] * x0
+        self.bad_inputs = 0
+        self.bad_commands = 0
+        self.clips = 0
+        self.status = 0
 
     def step(self, x, x_d1, x_d2):
         """The command for this sample's x, x', x''."""
+        status = 0
+        good = self._x_good
+        lim = self.x_limit
+        if not (-lim[0] <= x <= lim[0]):
+            x = good[0]
+            status = BAD_INPUT
+        if not (-lim[1] <= x_d1 <= lim[1]):
+            x_d1 = good[1]
+            status = BAD_INPUT
+        if not (-lim[2] <= x_d2 <= lim[2]):
+            x_d2 = good[2]
+            status = BAD_INPUT
         d2_x1, d2_x2, d2_x3, d2_x4, d2_x5, = self._d2_x
         d0_u = (1.005960625 * x)
         d1_u = (0.00925684515625 * x_d1)
@@ -109,7 +162,28 @@ class Controller:
                 + 5.361923564658271e-05 * d2_x4
                 - 5.341581320319281e-06 * d2_x5)
         u = d0_u + d1_u + d2_u
+        if not (-MAX_FLOAT <= u <= MAX_FLOAT):
+            self.status = status | BAD_COMMAND
+            self.bad_commands += 1
+            if status:
+                self.bad_inputs += 1
+            return self._u_held
         self._d2_x = (x_d2, d2_x1, d2_x2, d2_x3, d2_x4,)
+        self._x_good = (x, x_d1, x_d2,)
+        if status:
+            self.status = status
+            self.bad_inputs += 1
+            return self._u_held
+        if u > self.u_limit:
+            u = self.u_limit
+            status |= CLIPPED
+            self.clips += 1
+        elif u < -self.u_limit:
+            u = -self.u_limit
+            status |= CLIPPED
+            self.clips += 1
+        self.status = status
+        self._u_held = u
         return u
 
     def filter(self, xs, xs_d1, xs_d2):

@@ -11,6 +11,13 @@ scipy.signal.lfilter(B, A, x) takes them.
 Python floats are IEEE double; the step evaluates in the same order as the generated C
 (direct form), so it returns the same values bit for bit.
 
+Bad data (docs/safety.md): an input sample of x_desired that is not finite or beyond its limit
+(self.x_limit[k], in that order) is replaced by that input's last good value and the step
+returns the held last good command; a non-finite command discards the step (the state keeps its
+values); a command beyond +-self.u_limit is clipped. Counts: self.bad_inputs, self.bad_commands,
+self.clips; self.status holds the flags of the last step (1 BAD_INPUT, 2 BAD_COMMAND, 4 CLIPPED,
+8 BAD_DESIGN, 16 SKIPPED_UPDATE).
+
 Example
 -------
 >>> ctrl = Controller()
@@ -22,6 +29,10 @@ import sys
 
 __all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN",
            "REALIZATION"]
+__all__ += [
+    "X_LIMITS", "U_LIMIT", "BAD_INPUT", "BAD_COMMAND", "CLIPPED", "BAD_DESIGN",
+    "SKIPPED_UPDATE",
+]
 
 NB = 4
 NA = 0
@@ -43,11 +54,25 @@ B = (738.077380625, -2065.662485, 1938.12142, -609.530355,)
 A = (1.0,)
 DC_GAIN = 1.005960625
 
+# Bad data (docs/safety.md): default input limits (in the order of the step's arguments), the
+# default command limit (none: the largest float) and the bits of Controller.status.
+X_LIMITS = (1e+100,)
+MAX_FLOAT = sys.float_info.max
+U_LIMIT = MAX_FLOAT
+BAD_INPUT = 1  # an input sample of this step was bad: its last good value was used
+BAD_COMMAND = 2  # the computed command was not finite: the step was discarded
+CLIPPED = 4  # the command was clipped to +-u_limit
+BAD_DESIGN = 8  # the selected design index was out of range: design 0 was selected
+SKIPPED_UPDATE = 16  # an adaptation update would have made theta non-finite: skipped
+
 
 class Controller:
     """One controller instance with its own history (newest first)."""
 
-    __slots__ = ("_x", "_u")
+    __slots__ = ("_x", "_u") + (
+        "x_limit", "u_limit", "_x_good", "_u_held", "bad_inputs", "bad_commands", "clips",
+        "status",
+    )
 
     def __init__(self):
         self.init()
@@ -56,6 +81,14 @@ class Controller:
         """Zero the history (at rest at x = 0)."""
         self._x = (0.0, 0.0, 0.0,)
         self._u = ()
+        self.x_limit = X_LIMITS
+        self.u_limit = U_LIMIT
+        self._x_good = (0.0,)
+        self._u_held = 0.0
+        self.bad_inputs = 0
+        self.bad_commands = 0
+        self.clips = 0
+        self.status = 0
 
     def reset(self, x0=0.0):
         """At rest at x0: x history = x0, u history = DC gain * x0 (no start-up spike)."""
@@ -63,15 +96,50 @@ class Controller:
         u0 = DC_GAIN * x0
         self._x = (x0, x0, x0,)
         self._u = ()
+        self.x_limit = X_LIMITS
+        self.u_limit = U_LIMIT
+        self._x_good = (x0,)
+        self._u_held = DC_GAIN * x0
+        self.bad_inputs = 0
+        self.bad_commands = 0
+        self.clips = 0
+        self.status = 0
 
     def step(self, x_desired):
         """The command for the desired displacement at this sample."""
+        status = 0
+        good = self._x_good
+        lim = self.x_limit
+        if not (-lim[0] <= x_desired <= lim[0]):
+            x_desired = good[0]
+            status = BAD_INPUT
         x1, x2, x3, = self._x
         u = (738.077380625 * x_desired
              - 2065.662485 * x1
              + 1938.12142 * x2
              - 609.530355 * x3)
+        if not (-MAX_FLOAT <= u <= MAX_FLOAT):
+            self.status = status | BAD_COMMAND
+            self.bad_commands += 1
+            if status:
+                self.bad_inputs += 1
+            return self._u_held
         self._x = (x_desired, x1, x2,)
+        self._x_good = (x_desired,)
+        if status:
+            self.status = status
+            self.bad_inputs += 1
+            return self._u_held
+        if u > self.u_limit:
+            u = self.u_limit
+            status |= CLIPPED
+            self.clips += 1
+        elif u < -self.u_limit:
+            u = -self.u_limit
+            status |= CLIPPED
+            self.clips += 1
+        self.status = status
+        self._u_held = u
         return u
 
     def filter(self, xs):

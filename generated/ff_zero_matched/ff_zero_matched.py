@@ -11,6 +11,13 @@ scipy.signal.lfilter(B, A, x) takes them.
 Python floats are IEEE double; the step evaluates in the same order as the generated C
 (direct form), so it returns the same values bit for bit.
 
+Bad data (docs/safety.md): an input sample of x_desired that is not finite or beyond its limit
+(self.x_limit[k], in that order) is replaced by that input's last good value and the step
+returns the held last good command; a non-finite command discards the step (the state keeps its
+values); a command beyond +-self.u_limit is clipped. Counts: self.bad_inputs, self.bad_commands,
+self.clips; self.status holds the flags of the last step (1 BAD_INPUT, 2 BAD_COMMAND, 4 CLIPPED,
+8 BAD_DESIGN, 16 SKIPPED_UPDATE).
+
 Example
 -------
 >>> ctrl = Controller()
@@ -22,6 +29,10 @@ import sys
 
 __all__ = ["Controller", "B", "A", "NB", "NA", "FS", "DT", "DC_GAIN",
            "REALIZATION"]
+__all__ += [
+    "X_LIMITS", "U_LIMIT", "BAD_INPUT", "BAD_COMMAND", "CLIPPED", "BAD_DESIGN",
+    "SKIPPED_UPDATE",
+]
 
 NB = 5
 NA = 1
@@ -50,11 +61,25 @@ B = (0.5429166037543599, -1.7965652637077087, 2.206066442539725, -1.184104080907
 A = (1.0, -0.8607079764250578,)
 DC_GAIN = 0.0033532020833333333
 
+# Bad data (docs/safety.md): default input limits (in the order of the step's arguments), the
+# default command limit (none: the largest float) and the bits of Controller.status.
+X_LIMITS = (1e+100,)
+MAX_FLOAT = sys.float_info.max
+U_LIMIT = MAX_FLOAT
+BAD_INPUT = 1  # an input sample of this step was bad: its last good value was used
+BAD_COMMAND = 2  # the computed command was not finite: the step was discarded
+CLIPPED = 4  # the command was clipped to +-u_limit
+BAD_DESIGN = 8  # the selected design index was out of range: design 0 was selected
+SKIPPED_UPDATE = 16  # an adaptation update would have made theta non-finite: skipped
+
 
 class Controller:
     """One controller instance with its own history (newest first)."""
 
-    __slots__ = ("_x", "_u")
+    __slots__ = ("_x", "_u") + (
+        "x_limit", "u_limit", "_x_good", "_u_held", "bad_inputs", "bad_commands", "clips",
+        "status",
+    )
 
     def __init__(self):
         self.init()
@@ -63,6 +88,14 @@ class Controller:
         """Zero the history (at rest at x = 0)."""
         self._x = (0.0, 0.0, 0.0, 0.0,)
         self._u = (0.0,)
+        self.x_limit = X_LIMITS
+        self.u_limit = U_LIMIT
+        self._x_good = (0.0,)
+        self._u_held = 0.0
+        self.bad_inputs = 0
+        self.bad_commands = 0
+        self.clips = 0
+        self.status = 0
 
     def reset(self, x0=0.0):
         """At rest at x0: x history = x0, u history = DC gain * x0 (no start-up spike)."""
@@ -70,9 +103,23 @@ class Controller:
         u0 = DC_GAIN * x0
         self._x = (x0, x0, x0, x0,)
         self._u = (u0,)
+        self.x_limit = X_LIMITS
+        self.u_limit = U_LIMIT
+        self._x_good = (x0,)
+        self._u_held = DC_GAIN * x0
+        self.bad_inputs = 0
+        self.bad_commands = 0
+        self.clips = 0
+        self.status = 0
 
     def step(self, x_desired):
         """The command for the desired displacement at this sample."""
+        status = 0
+        good = self._x_good
+        lim = self.x_limit
+        if not (-lim[0] <= x_desired <= lim[0]):
+            x_desired = good[0]
+            status = BAD_INPUT
         x1, x2, x3, x4, = self._x
         u1, = self._u
         u = (0.5429166037543599 * x_desired
@@ -81,8 +128,29 @@ class Controller:
              - 1.1841040809076366 * x3
              + 0.23215337262490365 * x4
              + 0.8607079764250578 * u1)
+        if not (-MAX_FLOAT <= u <= MAX_FLOAT):
+            self.status = status | BAD_COMMAND
+            self.bad_commands += 1
+            if status:
+                self.bad_inputs += 1
+            return self._u_held
         self._x = (x_desired, x1, x2, x3,)
         self._u = (u,)
+        self._x_good = (x_desired,)
+        if status:
+            self.status = status
+            self.bad_inputs += 1
+            return self._u_held
+        if u > self.u_limit:
+            u = self.u_limit
+            status |= CLIPPED
+            self.clips += 1
+        elif u < -self.u_limit:
+            u = -self.u_limit
+            status |= CLIPPED
+            self.clips += 1
+        self.status = status
+        self._u_held = u
         return u
 
     def filter(self, xs):

@@ -20,6 +20,7 @@ import keyword
 from ffgen.backends.banner import banner_lines
 from ffgen.backends.checks import resolve_realization
 from ffgen.backends.coefficients import coefficients, dc_gain
+from ffgen.backends.guard import STATUS_BITS, PyGuard, input_limits, status_doc
 from ffgen.backends.inputs import source_inputs
 from ffgen.backends.layout import wrap
 from ffgen.backends.protocol import Generator, Target
@@ -102,6 +103,7 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     report, realization = resolve_realization(ff, precision, report, realization)
     name = _check(ff.name)
     ctx = _CONTEXTS[ff.kind](ff, realization)
+    ctx.update(_guard_context(ff, ctx))
     ctx.update(
         first_block=ctx["blocks"][0],
         name=name,
@@ -111,6 +113,40 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
         fs=py_float(ff.fs),
     )
     return {f"{name}.py": render_template(TEMPLATE, **ctx)}
+
+
+def _guard_context(ff, ctx) -> dict:
+    """The bad-data policy's lines (docs/safety.md), the same order of operations as the C."""
+    orders = [i.derivative for i in source_inputs(ff)] if ctx["sourced"] else [0]
+    guard = PyGuard(list(zip(ctx["args"], input_limits(orders, ff.fs))))
+    rests = ["x0" if k == 0 else "0.0" for k in orders]
+    if 0 not in orders:
+        held = "0.0"
+    else:
+        held = f"DC_GAIN[{orders.index(0)}] * x0" if ctx["sourced"] else "DC_GAIN * x0"
+    limits = ["self.x_limit = X_LIMITS", "self.u_limit = U_LIMIT"]
+    return {
+        "x_limits": guard.limits(),
+        "status_bits": STATUS_BITS,
+        "guard_all": wrap(
+            ", ".join(f'"{n}"' for n in ("X_LIMITS", "U_LIMIT", *(b[0] for b in STATUS_BITS)))
+            + ",",
+            "",
+            "",
+            92,
+        ),
+        "guard_slots": wrap(
+            ", ".join(f'"{n}"' for n in PyGuard.SLOTS + ("status",)) + ",", "", "", 88
+        ),
+        "guard_init": limits + guard.reset(["0.0"] * len(orders), "0.0"),
+        "guard_reset": limits + guard.reset(rests, held),
+        "guard_check": guard.check(),
+        "guard_command": guard.command(),
+        "guard_finish": guard.finish(),
+        "policy": [
+            w for line in status_doc(ff.name, ctx["args"], "python") for w in wrap(line, "", "", 96)
+        ],
+    }
 
 
 def _single_context(ff, realization) -> dict:
