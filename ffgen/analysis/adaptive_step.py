@@ -10,6 +10,16 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from ffgen.analysis.bad_data import (
+    BAD_COMMAND,
+    BAD_INPUT,
+    CLIPPED,
+    REG_LIMIT,
+    SKIPPED_UPDATE,
+    input_limits,
+    is_bad,
+)
+
 if TYPE_CHECKING:  # the design is only read here
     from ffgen.analysis.adaptive import AdaptiveFeedforward
 
@@ -57,6 +67,12 @@ class AdaptiveRunner:
     ``freeze(True)`` stops the adaptation, ``reset(x0)`` returns to the design at rest at x0.
     ``theta`` is the current theta (real units); with ``record=True`` every step's theta is
     kept in ``history``.
+
+    Bad data (docs/safety.md): an input (x, its given derivatives, then x_m) that is not
+    finite or beyond ``x_limit`` is replaced by its last good value; that step, or one whose
+    command is not finite, returns the held last command and makes no update; an update is
+    also skipped when e or a regressor is beyond ``REG_LIMIT``. Counts ``bad_inputs``,
+    ``bad_commands``, ``skipped_updates``, ``clipped``; ``status`` holds the last step's flags.
     """
 
     def __init__(self, adf: AdaptiveFeedforward, record: bool = False):
@@ -84,6 +100,14 @@ class AdaptiveRunner:
         self.updates = 0
         self.clipped = 0
         self.history = []
+        orders = list(range(adf.given + 1)) + [0]
+        self.x_limit = input_limits(orders, adf.fs)
+        self.x_good = [x0 if k == 0 else 0.0 for k in orders]
+        self.u_held = u0
+        self.bad_inputs = 0
+        self.bad_commands = 0
+        self.skipped_updates = 0
+        self.status = 0
 
     def freeze(self, on: bool = True) -> None:
         self.frozen = bool(on)
@@ -104,9 +128,15 @@ class AdaptiveRunner:
     def step(self, inputs, x_m: float) -> float:
         adf = self.adf
         g = adf.given
-        self.hx.insert(0, float(inputs[g]))
+        values = [float(inputs[k]) for k in range(g + 1)] + [float(x_m)]
+        status = 0
+        for k, v in enumerate(values):
+            if is_bad(v, self.x_limit[k]):
+                values[k] = self.x_good[k]  # a bad sample never enters the state
+                status = BAD_INPUT
+        given, x_m = values[:-1], values[-1]
+        self.hx.insert(0, given[g])
         self.hx.pop()
-        given = [float(inputs[k]) for k in range(g + 1)]
         psi = [
             sum(d * v for d, v in zip(ds, given)) + sum(w * h for w, h in zip(ws, self.hx))
             for ds, ws in zip(adf.ff_direct, adf.ff_weights)
@@ -114,8 +144,16 @@ class AdaptiveRunner:
         raw = sum(r * s * p for r, s, p in zip(self.rel, adf.scale, psi))
         u = min(max(raw, -adf.u_max), adf.u_max)
         clipped = u != raw
-        self.clipped += clipped
-        xf = self._filter(self.xf, float(x_m))
+        if not u - u == 0.0:  # inf - inf and NaN: NaN
+            status |= BAD_COMMAND
+            self.bad_commands += 1
+        elif clipped:
+            status |= CLIPPED
+            self.clipped += 1
+        hold = bool(status & (BAD_INPUT | BAD_COMMAND))
+        if hold:
+            u = self.u_held  # F(u) below sees the command actually sent
+        xf = self._filter(self.xf, x_m)
         self.hxf.insert(0, xf)
         self.hxf.pop()
         phi = [xf] + [sum(w * h for w, h in zip(ws, self.hxf)) for ws in adf.reg_weights]
@@ -123,9 +161,17 @@ class AdaptiveRunner:
         e = self.uf[0] - sum(r * p for r, p in zip(self.rel, phi))  # F(u)_{i-1}
         if self.count < adf.warmup:
             self.count += 1
-        elif not (self.frozen or clipped) and abs(e) > adf.dead_zone:
-            self._update([phi[i] for i in adf.adapted], e)
+        elif not (self.frozen or clipped or hold) and abs(e) > adf.dead_zone:
+            if all(not is_bad(v, REG_LIMIT) for v in [e, *phi]):
+                self._update([phi[i] for i in adf.adapted], e)
+            else:
+                status |= SKIPPED_UPDATE
+                self.skipped_updates += 1
         self._filter(self.uf, u)  # F(u)_i, paired with the regressors of sample i + 1
+        self.bad_inputs += status & BAD_INPUT
+        self.x_good = values
+        self.u_held = u
+        self.status = status
         if self.record:
             self.history.append(self.theta)
         return u

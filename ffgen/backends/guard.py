@@ -15,29 +15,26 @@ Policy, the same in C, Python, S-function, MEX and FMU:
 
 The default limit of an input that is the k-th time derivative of a displacement is
 ``L (2 fs)^k`` with ``L`` :data:`LIMIT_M` (a displacement bounded by L moves at most 2 L per
-sample, so each difference quotient at most doubles the bound per order).
+sample, so each difference quotient at most doubles the bound per order): the numbers are
+:mod:`ffgen.analysis.bad_data`'s, which the Python models follow too.
 """
 
 from __future__ import annotations
 
 import sys
 
-from ffgen.analysis.simulate import MAX_DISPLACEMENT_M
+from ffgen.analysis.bad_data import LIMIT_M, REG_LIMIT, STATUS_BITS, input_limits
 
-__all__ = ["LIMIT_M", "STATUS_BITS", "input_limits", "largest", "status_doc", "CGuard", "PyGuard"]
-
-LIMIT_M = {"double": MAX_DISPLACEMENT_M, "float": 1e15}
-"""Default limit of a displacement input, per arithmetic type (float: its derivatives at
-the highest supported order and rate stay far below FLT_MAX)."""
-
-STATUS_BITS = (
-    ("BAD_INPUT", 1, "an input sample of this step was bad: its last good value was used"),
-    ("BAD_COMMAND", 2, "the computed command was not finite: the step was discarded"),
-    ("CLIPPED", 4, "the command was clipped to +-u_limit"),
-    ("BAD_DESIGN", 8, "the selected design index was out of range: design 0 was selected"),
-    ("SKIPPED_UPDATE", 16, "an adaptation update would have made theta non-finite: skipped"),
-)
-"""The bits of ``status`` (the flags of the last step), the same in every target."""
+__all__ = [
+    "LIMIT_M",
+    "REG_LIMIT",
+    "STATUS_BITS",
+    "input_limits",
+    "largest",
+    "status_doc",
+    "CGuard",
+    "PyGuard",
+]
 
 
 def largest(precision: str) -> float:
@@ -50,21 +47,7 @@ def largest(precision: str) -> float:
     return sys.float_info.max if precision == "double" else 3.4028234663852886e38
 
 
-def input_limits(orders, fs: float, precision: str = "double") -> list[float]:
-    """The default limit of each input: ``L (2 fs)^k`` for the k-th derivative of a displacement.
-
-    Parameters
-    ----------
-    orders : sequence of int
-        The derivative order of each input (0: a displacement).
-    fs : float
-        Sampling rate in Hz.
-    precision : {"double", "float"}
-    """
-    return [LIMIT_M[precision] * (2.0 * fs) ** k for k in orders]
-
-
-def status_doc(name: str, ports, language: str = "c") -> list[str]:
+def status_doc(name: str, ports, language: str = "c", adaptive: bool = False) -> list[str]:
     """The policy paragraph of a generated header or docstring (docs/safety.md).
 
     Parameters
@@ -74,18 +57,30 @@ def status_doc(name: str, ports, language: str = "c") -> list[str]:
     ports : sequence of str
         The guarded inputs, in the order of their limits.
     language : {"c", "python"}
+    adaptive : bool
+        The adaptive controller's wording (its U_MAX bound, skipped updates).
     """
     state = "state->" if language == "c" else "self."
-    return [
+    head = (
         f"Bad data (docs/safety.md): an input sample of {', '.join(ports)} that is not finite "
         f"or beyond its limit ({state}x_limit[k], in that order) is replaced by that input's "
-        f"last good value and the step returns the held last good command; a non-finite "
-        f"command discards the step (the state keeps its values); a command beyond "
-        f"+-{state}u_limit is clipped. Counts: {state}bad_inputs, {state}bad_commands, "
-        f"{state}clips; {state}status holds the flags of the last step ("
-        + ", ".join(f"{bit} {n}" for n, bit, _ in STATUS_BITS)
-        + ")."
-    ]
+        f"last good value and the step returns the held last good command; "
+    )
+    if adaptive:
+        body = (
+            "such a step, or one whose command is not finite, makes no update of theta; an "
+            "update is also skipped when the error or a regressor is not finite or beyond "
+            f"REG_LIMIT (no product can overflow then). Counts: {state}bad_inputs, "
+            f"{state}bad_commands, {state}skipped_updates, {state}clipped; "
+        )
+    else:
+        body = (
+            "a non-finite command discards the step (the state keeps its values); a command "
+            f"beyond +-{state}u_limit is clipped. Counts: {state}bad_inputs, "
+            f"{state}bad_commands, {state}clips; "
+        )
+    bits = ", ".join(f"{bit} {n}" for n, bit, _ in STATUS_BITS)
+    return [head + body + f"{state}status holds the flags of the last step ({bits})."]
 
 
 class CGuard:
@@ -101,24 +96,39 @@ class CGuard:
         Literals in the unit's precision.
     ports : sequence of (str, float)
         Each guarded input: its C argument and its default limit.
+    adaptive : bool
+        The adaptive controller: its own command bound (U_MAX, counted in ``clipped``)
+        instead of ``u_limit`` and ``clips``, and a count of skipped updates.
     """
 
-    def __init__(self, name: str, NAME: str, printer, ports):
+    def __init__(self, name: str, NAME: str, printer, ports, adaptive: bool = False):
         self.name, self.NAME, self.printer = name, NAME, printer
         self.ports = list(ports)
+        self.adaptive = adaptive
+        self.real = "double" if adaptive else f"{name}_real"
         self.big = printer.literal(largest(printer.precision))
 
     def fields(self) -> list[dict]:
         """The state members of the policy (with their ``/**<`` docs)."""
-        n, real = len(self.ports), f"{self.name}_real"
+        n, real = len(self.ports), self.real
+        limit = [{"decl": f"{real} u_limit", "doc": "command limit: |u| <= u_limit (clipped)"}]
+        clips = [{"decl": "unsigned long clips", "doc": "commands clipped to +-u_limit"}]
+        if self.adaptive:
+            limit = []
+            clips = [
+                {
+                    "decl": "unsigned long skipped_updates",
+                    "doc": "updates skipped: e or a regressor non-finite or beyond REG_LIMIT",
+                }
+            ]
         return [
             {"decl": f"{real} x_limit[{n}]", "doc": "input limits (set by init, reset)"},
-            {"decl": f"{real} u_limit", "doc": "command limit: |u| <= u_limit (clipped)"},
+            *limit,
             {"decl": f"{real} x_good[{n}]", "doc": "the last good sample of each input"},
             {"decl": f"{real} u_held", "doc": "the last command returned (held on bad data)"},
             {"decl": "unsigned long bad_inputs", "doc": "steps with a bad input sample"},
             {"decl": "unsigned long bad_commands", "doc": "steps discarded: non-finite command"},
-            {"decl": "unsigned long clips", "doc": "commands clipped to +-u_limit"},
+            *clips,
             {"decl": "unsigned int status", "doc": f"flags of the last step ({self.NAME}_BAD_*)"},
         ]
 
@@ -133,6 +143,8 @@ class CGuard:
             )
             for arg, limit in self.ports
         ]
+        if self.adaptive:
+            return out
         out.append(
             (
                 "U_LIMIT",
@@ -167,13 +179,15 @@ class CGuard:
             f"state->x_limit[{k}] = {self.NAME}_{arg.upper()}_LIMIT;"
             for k, (arg, _) in enumerate(self.ports)
         ]
-        lines.append(f"state->u_limit = {self.NAME}_U_LIMIT;")
+        if not self.adaptive:
+            lines.append(f"state->u_limit = {self.NAME}_U_LIMIT;")
         lines += [f"state->x_good[{k}] = {r};" for k, r in enumerate(rests)]
+        count = "state->skipped_updates = 0;" if self.adaptive else "state->clips = 0;"
         return lines + [
             f"state->u_held = {held};",
             "state->bad_inputs = 0;",
             "state->bad_commands = 0;",
-            "state->clips = 0;",
+            count,
         ]
 
     def check(self) -> list[str]:

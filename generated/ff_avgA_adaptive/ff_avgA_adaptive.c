@@ -28,6 +28,8 @@
 #define FF_AVGA_ADAPTIVE_EPS (1e-12)
 /* no update for |e| <= DEAD_ZONE */
 #define FF_AVGA_ADAPTIVE_DEAD_ZONE (0.0)
+/* no update unless |e|, |phi_k| <= REG_LIMIT */
+#define FF_AVGA_ADAPTIVE_REG_LIMIT (1e+150)
 
 /* design coefficients a_k / b_0 (theta at reset) */
 static const double ff_avgA_adaptive_THETA0[4] = {
@@ -148,6 +150,21 @@ static double ff_avgA_adaptive_filter(double *past, double value)
     return y;
 }
 
+/* 1 when e and every regressor are within +-REG_LIMIT (NaN is not): no product can overflow */
+static int ff_avgA_adaptive_usable(const double *phi, double e)
+{
+    int k;
+    if (!(e >= -FF_AVGA_ADAPTIVE_REG_LIMIT && e <= FF_AVGA_ADAPTIVE_REG_LIMIT)) {
+        return 0;
+    }
+    for (k = 0; k < FF_AVGA_ADAPTIVE_N_TERMS; ++k) {
+        if (!(phi[k] >= -FF_AVGA_ADAPTIVE_REG_LIMIT && phi[k] <= FF_AVGA_ADAPTIVE_REG_LIMIT)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 /* One update of rel from the adapted regressors phi_all[ADAPTED[i]] and the error e */
 static void ff_avgA_adaptive_update(ff_avgA_adaptive_state *state, const double *phi_all, double e)
 {
@@ -201,6 +218,15 @@ void ff_avgA_adaptive_reset(ff_avgA_adaptive_state *state, double x0)
     state->count = 0;
     state->updates = 0;
     state->clipped = 0;
+    state->x_limit[0] = FF_AVGA_ADAPTIVE_X_LIMIT;
+    state->x_limit[1] = FF_AVGA_ADAPTIVE_XM_LIMIT;
+    state->x_good[0] = x0;
+    state->x_good[1] = x0;
+    state->u_held = u0;
+    state->bad_inputs = 0;
+    state->bad_commands = 0;
+    state->skipped_updates = 0;
+    state->status = 0u;
 }
 
 void ff_avgA_adaptive_freeze(ff_avgA_adaptive_state *state, int on)
@@ -214,7 +240,17 @@ double ff_avgA_adaptive_step(ff_avgA_adaptive_state *state,
     double in[FF_AVGA_ADAPTIVE_N_INPUTS];
     double phi[FF_AVGA_ADAPTIVE_N_TERMS];
     double raw = 0.0, u, xf, e;
-    int k, clipped;
+    int k, clipped, hold;
+    /* bad data (docs/safety.md): a bad sample is replaced by the last good one */
+    state->status = 0u;
+    if (!(x >= -state->x_limit[0] && x <= state->x_limit[0])) {
+        x = state->x_good[0]; /* a bad sample never enters the state */
+        state->status |= FF_AVGA_ADAPTIVE_BAD_INPUT;
+    }
+    if (!(xm >= -state->x_limit[1] && xm <= state->x_limit[1])) {
+        xm = state->x_good[1]; /* a bad sample never enters the state */
+        state->status |= FF_AVGA_ADAPTIVE_BAD_INPUT;
+    }
     in[0] = x;
     /* histories shifted, written out (a copy loop may become a memmove call) */
     state->hx[6] = state->hx[5];
@@ -234,7 +270,17 @@ double ff_avgA_adaptive_step(ff_avgA_adaptive_state *state,
     }
     u = ff_avgA_adaptive_clip(raw, -FF_AVGA_ADAPTIVE_U_MAX, FF_AVGA_ADAPTIVE_U_MAX);
     clipped = u != raw;
-    state->clipped += (unsigned long)clipped;
+    if (!(u - u == 0.0)) { /* inf - inf and NaN: NaN */
+        state->status |= FF_AVGA_ADAPTIVE_BAD_COMMAND;
+        state->bad_commands++;
+    } else if (clipped) {
+        state->status |= FF_AVGA_ADAPTIVE_CLIPPED;
+        state->clipped++;
+    }
+    hold = (state->status & (FF_AVGA_ADAPTIVE_BAD_INPUT | FF_AVGA_ADAPTIVE_BAD_COMMAND)) != 0u;
+    if (hold) {
+        u = state->u_held; /* F(u) below sees the command actually sent */
+    }
     xf = ff_avgA_adaptive_filter(state->xf, xm);
     state->hxf[4] = state->hxf[3];
     state->hxf[3] = state->hxf[2];
@@ -251,10 +297,22 @@ double ff_avgA_adaptive_step(ff_avgA_adaptive_state *state,
     e = state->uf[0] - ff_avgA_adaptive_dot(state->rel, phi, FF_AVGA_ADAPTIVE_N_TERMS);
     if (state->count < (unsigned long)FF_AVGA_ADAPTIVE_WARMUP) {
         state->count += 1;
-    } else if (!(state->frozen || clipped) && (e < 0.0 ? -e : e) > FF_AVGA_ADAPTIVE_DEAD_ZONE) {
-        ff_avgA_adaptive_update(state, phi, e);
+    } else if (!(state->frozen || clipped || hold)
+               && (e < 0.0 ? -e : e) > FF_AVGA_ADAPTIVE_DEAD_ZONE) {
+        if (ff_avgA_adaptive_usable(phi, e)) {
+            ff_avgA_adaptive_update(state, phi, e);
+        } else {
+            state->status |= FF_AVGA_ADAPTIVE_SKIPPED_UPDATE;
+            state->skipped_updates++;
+        }
     }
     (void)ff_avgA_adaptive_filter(state->uf, u); /* F(u)_i, paired with the regressors of i + 1 */
+    if (state->status & FF_AVGA_ADAPTIVE_BAD_INPUT) {
+        state->bad_inputs++;
+    }
+    state->x_good[0] = x;
+    state->x_good[1] = xm;
+    state->u_held = u;
     return u;
 }
 

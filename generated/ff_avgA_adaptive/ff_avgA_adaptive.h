@@ -22,6 +22,14 @@
  * library calls (the square root of the RLS law is Newton's, written out), reentrant. Double
  * only. Build without FMA contraction (-std=c89/c99 or -ffp-contract=off) for the same bits
  * on every IEEE 754 machine: the step evaluates in the order of AdaptiveRunner.step.
+ *
+ * Bad data (docs/safety.md): an input sample of x, xm that is not finite or beyond its limit
+ * (state->x_limit[k], in that order) is replaced by that input's last good value and the step
+ * returns the held last good command; such a step, or one whose command is not finite, makes no
+ * update of theta; an update is also skipped when the error or a regressor is not finite or beyond
+ * REG_LIMIT (no product can overflow then). Counts: state->bad_inputs, state->bad_commands,
+ * state->skipped_updates, state->clipped; state->status holds the flags of the last step (1
+ * BAD_INPUT, 2 BAD_COMMAND, 4 CLIPPED, 8 BAD_DESIGN, 16 SKIPPED_UPDATE).
  */
 #ifndef FF_AVGA_ADAPTIVE_H
 #define FF_AVGA_ADAPTIVE_H
@@ -56,6 +64,25 @@ extern "C" {
 #define FF_AVGA_ADAPTIVE_FS 2000.0
 /** @brief Sample time 1/FS in s. */
 #define FF_AVGA_ADAPTIVE_DT 0.0005
+#ifndef FF_AVGA_ADAPTIVE_X_LIMIT
+/** @brief Default limit of x (set by init and reset; define to override). */
+#define FF_AVGA_ADAPTIVE_X_LIMIT 1e+100
+#endif
+#ifndef FF_AVGA_ADAPTIVE_XM_LIMIT
+/** @brief Default limit of xm (set by init and reset; define to override). */
+#define FF_AVGA_ADAPTIVE_XM_LIMIT 1e+100
+#endif
+/** @brief Status bit: An input sample of this step was bad: its last good value was used. */
+#define FF_AVGA_ADAPTIVE_BAD_INPUT 1u
+/** @brief Status bit: The computed command was not finite: the step was discarded. */
+#define FF_AVGA_ADAPTIVE_BAD_COMMAND 2u
+/** @brief Status bit: The command was clipped to +-u_limit. */
+#define FF_AVGA_ADAPTIVE_CLIPPED 4u
+/** @brief Status bit: The selected design index was out of range: design 0 was selected. */
+#define FF_AVGA_ADAPTIVE_BAD_DESIGN 8u
+/** @brief Status bit: An adaptation update would have made theta non-finite: skipped. */
+#define FF_AVGA_ADAPTIVE_SKIPPED_UPDATE 16u
+
 
 /**
  * Caller-owned state, one per controller instance.
@@ -76,6 +103,14 @@ typedef struct {
     unsigned long updates; /**< updates made since the last reset (wraps around) */
     unsigned long clipped; /**< commands clipped since the last reset (wraps around) */
     int frozen; /**< nonzero: no adaptation */
+    double x_limit[2]; /**< input limits (set by init, reset) */
+    double x_good[2]; /**< the last good sample of each input */
+    double u_held; /**< the last command returned (held on bad data) */
+    unsigned long bad_inputs; /**< steps with a bad input sample */
+    unsigned long bad_commands; /**< steps discarded: non-finite command */
+    unsigned long skipped_updates; /**< updates skipped: e or a regressor non-finite or beyond
+                                        REG_LIMIT */
+    unsigned int status; /**< flags of the last step (FF_AVGA_ADAPTIVE_BAD_*) */
 } ff_avgA_adaptive_state;
 
 /**

@@ -12,7 +12,8 @@ from ffgen.analysis import adaptive_step
 from ffgen.backends.adaptive.python import argument_names
 from ffgen.backends.banner import banner_lines
 from ffgen.backends.c.printer import CPrinter, c_double
-from ffgen.backends.layout import rewrap_comments
+from ffgen.backends.guard import REG_LIMIT, CGuard, input_limits, status_doc
+from ffgen.backends.layout import rewrap_comments, wrap
 from ffgen.backends.matlab import MatlabPrinter
 from ffgen.backends.templating import render_template
 from ffgen.derive.naming import macro_prefix
@@ -177,9 +178,24 @@ def render_c(adf) -> dict:
             ("SMALL", c_double(2.0**-64), "2^-64"),
             ("DBL_MAX", c_double(1.7976931348623157e308), "the largest double"),
         ]
+    scalars.append(("REG_LIMIT", c_double(REG_LIMIT), "no update unless |e|, |phi_k| <= REG_LIMIT"))
+    orders = [0 if a in ("x", "xm") else int(a[3:]) for a in args]
+    guard = CGuard(
+        name, macro_prefix(name), CPrinter(), zip(args, input_limits(orders, adf.fs)), True
+    )
+    rests = ["0.0" if k else "x0" for k in orders]
     docs = [("state", "the caller-owned state of one controller instance (updated)", "in,out")]
     ctx = {
-        "fields": _fields(macro_prefix(name), adf.inputs[-2]),
+        "fields": _fields(macro_prefix(name), adf.inputs[-2])
+        + [{"lines": CPrinter().member(f["decl"], f["doc"])} for f in guard.fields()],
+        "limit_macros": guard.macros(),
+        "status_macros": guard.status_macros(),
+        "policy_lines": [
+            w for line in status_doc(name, args, adaptive=True) for w in wrap(line, "", "", 96)
+        ],
+        "guard_reset": guard.reset(rests, "u0"),
+        "guard_check": guard.check(),
+        "guard_good": [f"state->x_good[{k}] = {a};" for k, a in enumerate(args)],
         "file": f"{name}.h",
         "brief": f"Adaptive feedforward {name} in derivative form: the C API of {name}.c.",
         "name": name,
