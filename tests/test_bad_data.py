@@ -192,3 +192,103 @@ def test_python_module_follows_the_same_policy(tool, which, tmp_path):
     ctrl.init()
     ctrl.u_limit = 1e-3
     assert max(abs(v) for v in ctrl.filter(signal())) <= 1e-3 and ctrl.clips > 0
+
+
+# -- the adaptive controller (issue 21 item 1) ---------------------------------------------------
+
+ADAPTIVE_DRIVER = Path(__file__).parent / "drivers" / "adaptive_bad_data.c"
+
+
+def adaptive_build(tmp_path, adf, flags=()):
+    from ffgen.backends.adaptive import render_c
+    from ffgen.derive.naming import macro_prefix
+
+    folder = tmp_path / adf.name
+    folder.mkdir(parents=True, exist_ok=True)
+    for fname, text in render_c(adf).items():
+        (folder / fname).write_text(text)
+    exe = folder / "adaptive_bad_data"
+    NAME = macro_prefix(adf.name)
+    cmd = ["gcc", *STRICT, *SANITIZE, f"-DCTRL={adf.name}", f'-DCTRL_HEADER="{adf.name}.h"']
+    cmd += [f"-DN_ARGS={adf.given + 2}", f"-DCTRL_N_TERMS={NAME}_N_TERMS", f"-I{folder}"]
+    cmd += [*flags, str(ADAPTIVE_DRIVER), str(folder / f"{adf.name}.c"), "-o", str(exe)]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    return exe
+
+
+def adaptive_drive(exe, tmp_path, rows):
+    path = tmp_path / "rows.txt"
+    path.write_text("".join(" ".join(repr(float(v)) for v in r) + "\n" for r in rows))
+    res = subprocess.run([str(exe), str(path)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    u = np.array([float.fromhex(line.split()[0]) for line in lines[: len(rows)]])
+    flags = [int(line.split()[1]) for line in lines[: len(rows)]]
+    theta = [float.fromhex(v) for v in lines[len(rows)].split()]
+    return u, flags, theta, [int(v) for v in lines[len(rows) + 1].split()]
+
+
+def adaptive_rows(n=4000):
+    path = Path(__file__).parent / "support" / "adaptive_cases.py"
+    spec = importlib.util.spec_from_file_location("ffgen_tests_adaptive_cases", path)
+    cases = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cases)
+    xs, xm = cases.loop_signals()
+    return [[float(xs[0, i]), float(xm[i])] for i in range(n)]
+
+
+def runner_run(adf, rows):
+    from ffgen.analysis.adaptive_step import AdaptiveRunner
+
+    r = AdaptiveRunner(adf)
+    u = [r.step(row[:-1], row[-1]) for row in rows]
+    return np.array(u), r
+
+
+@pytest.mark.parametrize("law", ["gradient", "rls"])
+def test_adaptive_bad_x_and_xm_never_poison_theta(tool, law, tmp_path):
+    from ffgen.analysis.adaptive import design_adaptive
+
+    tool("gcc")
+    adf = design_adaptive("avgA", 2000.0, law=law, name=f"ad_bad_{law}")
+    clean = adaptive_rows()
+    rows = [list(r) for r in clean]
+    bad = {1000: (1, math.inf), 1500: (1, 1e200), 2000: (1, math.nan), 2500: (0, math.nan)}
+    for i, (col, v) in bad.items():
+        rows[i][col] = v
+    exe = adaptive_build(tmp_path, adf)
+    u, flags, theta, (bad_inputs, bad_commands, _, _, updates) = adaptive_drive(exe, tmp_path, rows)
+    assert np.all(np.isfinite(u)) and all(math.isfinite(t) for t in theta)
+    assert bool(np.all(np.abs(u) <= adf.u_max))
+    for i in bad:  # the held command and its flag
+        assert u[i] == u[i - 1] and flags[i] & BAD_INPUT
+    assert (bad_inputs, bad_commands) == (len(bad), 0) and updates > 0
+    # the Python model follows the same policy: the same commands and theta
+    u_ref, r = runner_run(adf, rows)
+    assert close(u, u_ref) and np.allclose(theta, r.theta, rtol=1e-10, atol=0)
+    assert r.bad_inputs == len(bad)
+    # the adaptation goes on after the bad samples (a NaN in a regression filter stopped it)
+    _, r_clean = runner_run(adf, clean)
+    assert updates >= 0.9 * r_clean.updates
+
+
+def test_adaptive_update_that_could_overflow_is_skipped(tool, tmp_path):
+    from ffgen.analysis.adaptive import design_adaptive
+    from ffgen.derive.naming import macro_prefix
+
+    tool("gcc")
+    adf = design_adaptive("avgA", 2000.0, law="gradient", name="ad_bad_skip")
+    rows = adaptive_rows(3000)
+    rows[1500][1] = 1e200  # accepted below: the limit of xm raised to 1e308
+    exe = adaptive_build(tmp_path, adf, [f"-D{macro_prefix(adf.name)}_XM_LIMIT=1e308"])
+    u, flags, theta, (bad_inputs, _, skipped, _, _) = adaptive_drive(exe, tmp_path, rows)
+    assert np.all(np.isfinite(u)) and all(math.isfinite(t) for t in theta)
+    assert bad_inputs == 0 and skipped > 0 and any(f & 16 for f in flags)
+
+
+def test_default_displacement_limit_is_the_simulations():
+    from ffgen.analysis.bad_data import LIMIT_M
+    from ffgen.analysis.simulate import MAX_DISPLACEMENT_M
+
+    assert LIMIT_M["double"] == MAX_DISPLACEMENT_M

@@ -153,6 +153,7 @@ class AdaptiveRunner:
         hold = bool(status & (BAD_INPUT | BAD_COMMAND))
         if hold:
             u = self.u_held  # F(u) below sees the command actually sent
+            self.count = 0  # no update until the held sample has left the histories
         xf = self._filter(self.xf, x_m)
         self.hxf.insert(0, xf)
         self.hxf.pop()

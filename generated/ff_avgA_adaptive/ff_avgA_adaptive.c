@@ -280,6 +280,7 @@ double ff_avgA_adaptive_step(ff_avgA_adaptive_state *state,
     hold = (state->status & (FF_AVGA_ADAPTIVE_BAD_INPUT | FF_AVGA_ADAPTIVE_BAD_COMMAND)) != 0u;
     if (hold) {
         u = state->u_held; /* F(u) below sees the command actually sent */
+        state->count = 0;  /* no update until the held sample has left the histories */
     }
     xf = ff_avgA_adaptive_filter(state->xf, xm);
     state->hxf[4] = state->hxf[3];

@@ -15,6 +15,14 @@ terms ADAPTED only when not frozen, with the command not clipped, after WARMUP s
 The step is that of ffgen.analysis.adaptive.AdaptiveRunner, in the same order of operations
 as the generated C: Python floats are IEEE double, so the values agree to rounding.
 
+Bad data (docs/safety.md): an input sample of x, xm that is not finite or beyond its limit
+(self.x_limit[k], in that order) is replaced by that input's last good value and the step
+returns the held last good command; such a step, or one whose command is not finite, makes no
+update of theta; an update is also skipped when the error or a regressor is not finite or beyond
+REG_LIMIT (no product can overflow then). Counts: self.bad_inputs, self.bad_commands,
+self.skipped_updates, self.clipped; self.status holds the flags of the last step (1 BAD_INPUT, 2
+BAD_COMMAND, 4 CLIPPED, 8 BAD_DESIGN, 16 SKIPPED_UPDATE).
+
 Example
 -------
 >>> ctrl = Controller()
@@ -76,6 +84,13 @@ SQRT_ITERATIONS = 5
 BIG = 1.8446744073709552e+19  # 2^64
 SMALL = 5.421010862427522e-20  # 2^-64
 DBL_MAX = 1.7976931348623157e+308
+X_LIMITS = (1e+100, 1e+100,)
+REG_LIMIT = 1e+150
+BAD_INPUT = 1  # an input sample of this step was bad: its last good value was used
+BAD_COMMAND = 2  # the computed command was not finite: the step was discarded
+CLIPPED = 4  # the command was clipped to +-u_limit
+BAD_DESIGN = 8  # the selected design index was out of range: design 0 was selected
+SKIPPED_UPDATE = 16  # an adaptation update would have made theta non-finite: skipped
 
 
 def newton_sqrt(y):
@@ -131,7 +146,8 @@ def _filter(past, value):
 class Controller:
     """One instance: reset(x0), freeze(on), step(x, xm), process(...), theta().
 
-    ``updates`` and ``clipped`` count the adaptation updates and the clipped commands.
+    ``updates`` and ``clipped`` count the adaptation updates and the clipped commands;
+    ``bad_inputs``, ``bad_commands``, ``skipped_updates`` and ``status`` report bad data.
     """
 
     def __init__(self):
@@ -156,6 +172,13 @@ class Controller:
         self.count = 0
         self.updates = 0
         self.clipped = 0
+        self.x_limit = X_LIMITS
+        self.x_good = [x0, x0]
+        self.u_held = u0
+        self.bad_inputs = 0
+        self.bad_commands = 0
+        self.skipped_updates = 0
+        self.status = 0
 
     def freeze(self, on=True):
         """Stop (on) or resume the adaptation; theta and the histories are kept."""
@@ -167,8 +190,14 @@ class Controller:
 
     def step(self, x, xm):
         """The command of this sample; inputs x, measured displacement xm."""
-        given = [float(x)]
-        self.hx.insert(0, float(given[GIVEN]))
+        values = [float(x), float(xm)]
+        status = 0
+        for k, v in enumerate(values):
+            if not -self.x_limit[k] <= v <= self.x_limit[k]:
+                values[k] = self.x_good[k]  # a bad sample never enters the state
+                status = BAD_INPUT
+        given, xm = values[:-1], values[-1]
+        self.hx.insert(0, given[GIVEN])
         self.hx.pop()
         raw = 0.0
         for k in range(N_TERMS):
@@ -176,8 +205,17 @@ class Controller:
             raw += self.rel[k] * SCALE[k] * psi
         u = _clip(raw, -U_MAX, U_MAX)
         clipped = u != raw
-        self.clipped += clipped
-        xf = _filter(self.xf, float(xm))
+        if not u - u == 0.0:  # inf - inf and NaN: NaN
+            status |= BAD_COMMAND
+            self.bad_commands += 1
+        elif clipped:
+            status |= CLIPPED
+            self.clipped += 1
+        hold = bool(status & (BAD_INPUT | BAD_COMMAND))
+        if hold:
+            u = self.u_held  # F(u) below sees the command actually sent
+            self.count = 0  # no update until the held sample has left the histories
+        xf = _filter(self.xf, xm)
         self.hxf.insert(0, xf)
         self.hxf.pop()
         phi = [SCALE[0] * xf]
@@ -186,9 +224,17 @@ class Controller:
         e = self.uf[0] - _dot(self.rel, phi)
         if self.count < WARMUP:
             self.count += 1
-        elif not (self.frozen or clipped) and abs(e) > DEAD_ZONE:
-            self._update([phi[i] for i in ADAPTED], e)
+        elif not (self.frozen or clipped or hold) and abs(e) > DEAD_ZONE:
+            if all(-REG_LIMIT <= v <= REG_LIMIT for v in [e, *phi]):
+                self._update([phi[i] for i in ADAPTED], e)
+            else:
+                status |= SKIPPED_UPDATE
+                self.skipped_updates += 1
         _filter(self.uf, u)
+        self.bad_inputs += status & BAD_INPUT
+        self.x_good = values
+        self.u_held = u
+        self.status = status
         return u
 
     def _update(self, phi, e):

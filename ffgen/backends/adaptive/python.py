@@ -9,7 +9,10 @@ commands and coefficients agree with the reference and the C to rounding.
 from __future__ import annotations
 
 from ffgen.analysis import adaptive_step
+from ffgen.analysis.bad_data import REG_LIMIT, STATUS_BITS, input_limits
 from ffgen.backends.banner import banner_lines
+from ffgen.backends.guard import status_doc
+from ffgen.backends.layout import wrap
 from ffgen.backends.python.printer import PythonPrinter, py_float
 from ffgen.backends.templating import render_template
 
@@ -56,7 +59,21 @@ def _constants(adf) -> list[str]:
         f"SMALL = {py_float(2.0**-64)}  # 2^-64",
         f"DBL_MAX = {py_float(1.7976931348623157e308)}",
     ]
+    # bad data (docs/safety.md): input limits (the step's arguments in order), the update's bound
+    limits = "".join(f"{py_float(v)}, " for v in input_limits(orders_of(adf), adf.fs)).rstrip()
+    lines += [f"X_LIMITS = ({limits})", f"REG_LIMIT = {py_float(REG_LIMIT)}"]
+    lines += [f"{n} = {bit}  # {doc}" for n, bit, doc in STATUS_BITS]
     return lines
+
+
+def orders_of(adf) -> list[int]:
+    """The derivative order of each argument of the step (x, its given derivatives, x_m).
+
+    Parameters
+    ----------
+    adf : AdaptiveFeedforward
+    """
+    return list(range(adf.given + 1)) + [0]
 
 
 def render_python(adf) -> dict:
@@ -78,6 +95,12 @@ def render_python(adf) -> dict:
         "step_args": ", ".join(args),
         "given_list": ", ".join(f"float({a})" for a in inputs),
         "xm_doc": f"inputs {', '.join(inputs)}, measured displacement xm",
+        "policy": [
+            w
+            for line in status_doc(adf.name, args, "python", adaptive=True)
+            for w in wrap(line, "", "", 96)
+        ],
+        "rests": ", ".join("x0" if k == 0 else "0.0" for k in orders_of(adf)),
         "process_args": ", ".join(a + "s" for a in args),
         "example_args": ", ".join("0.0" for _ in args),
     }
