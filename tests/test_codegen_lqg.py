@@ -203,7 +203,13 @@ def test_no_allocation_no_libc_no_statics(tool, tmp_path, lqg, opt):
     kinds = {row[-1]: row[-2] for row in table if len(row) == 3}
     assert not any(k in "bBdDcCgGsS" for k in kinds.values())  # no writable data at all
     exported = sorted(s for s, k in kinds.items() if k == "T")
-    assert exported == [f"{NAME}_init", f"{NAME}_process", f"{NAME}_reset", f"{NAME}_step"]
+    assert exported == [
+        f"{NAME}_applied",
+        f"{NAME}_init",
+        f"{NAME}_process",
+        f"{NAME}_reset",
+        f"{NAME}_step",
+    ]
 
 
 def test_cppcheck_clean(tool, tmp_path, lqg):

@@ -204,11 +204,16 @@ class CGuard:
             ]
         return lines
 
-    def command(self, u: str = "u") -> list[str]:
-        """Step, after the sum and before the state moves: a non-finite command discards the
-        step (the state keeps its values from before it)."""
-        return [
-            f"if (!({u} - {u} == {self.printer.literal(0.0)})) {{ /* inf - inf and NaN: NaN */",
+    def command(self, u: str = "u", also=()) -> list[str]:
+        """Step, after the sum and before the state moves: a non-finite command (or one of
+        the values ``also``, the next state) discards the step (the state keeps its values)."""
+        zero = self.printer.literal(0.0)
+        tests = [f"{v} - {v} == {zero}" for v in (u, *also)]
+        head = [f"if (!({tests[0]})) {{ /* inf - inf and NaN: NaN */"]
+        if also:
+            head = [f"if (!({tests[0]}"] + [f"      && {t}" for t in tests[1:]]
+            head[-1] += ")) { /* inf - inf and NaN: NaN */"
+        return head + [
             f"    state->status |= {self.NAME}_BAD_COMMAND;",
             "    state->bad_commands++;",
             f"    if (state->status & {self.NAME}_BAD_INPUT) {{",

@@ -20,6 +20,8 @@ from __future__ import annotations
 from ffgen.backends.banner import generated_line
 from ffgen.backends.c.printer import CPrinter
 from ffgen.backends.checks import check_precision
+from ffgen.backends.guard import CGuard, input_limits, status_doc
+from ffgen.backends.layout import wrap
 from ffgen.backends.lqg import combined
 from ffgen.backends.lqg.combined import FeedforwardLQG, render_ffl, tracking_api
 from ffgen.backends.protocol import Generator, Kind
@@ -78,6 +80,15 @@ def _c_context(lqg, name: str, precision: str) -> dict:
         [(f"{macro}_BC{i}", "m")] + [(f"{macro}_AC{i}_{j}", s[j]) for j in range(n)]
         for i in range(n)
     ]
+    guard = CGuard(
+        name, macro, printer, zip(("desired", "measured"), input_limits([0, 0], lqg.fs, precision))
+    )
+    zero = number(0.0)
+    # anti-windup: s_{i+1} = Aa s_{i|i} + Ba u_fb applied, Ba = [B; 0] (the design's model of
+    # the correction's path); the step's update used the computed u_fb, so add Ba (applied -
+    # computed)
+    ba = [*lqg.B, 0.0]
+    gains += [(f"{macro}_BA{i}", number(v), f"Ba[{i}] = [B; 0][{i}]") for i, v in enumerate(ba)]
     functions = tracking_api(
         name,
         "compensator instance",
@@ -94,10 +105,41 @@ def _c_context(lqg, name: str, precision: str) -> dict:
             "u": "n corrections (may be the same array as desired or measured)",
         },
     )
+    doxygen = printer.doxygen
+    functions.append(
+        (
+            doxygen(
+                "Anti-windup: the correction actually applied differed from the one the last "
+                f"{name}_step returned (the command was clipped downstream): drive the estimator "
+                "with the applied one, s += Ba (applied - returned), so its disturbance estimate "
+                "does not wind up.",
+                [
+                    ("state", "the caller-owned state of one compensator instance", "in,out"),
+                    ("excess", "applied - returned correction of the last step"),
+                ],
+            ),
+            f"void {name}_applied({name}_state *state, {name}_real excess)",
+        )
+    )
     return {
         "file": f"{name}.h",
         "brief": f"LQG feedback compensator {name} on the tracking error: the C API of {name}.c.",
         "functions": functions,
+        "guard_fields": [
+            line for f in guard.fields() for line in printer.member(f["decl"], f["doc"])
+        ],
+        "limit_macros": guard.macros(),
+        "status_macros": guard.status_macros(),
+        "policy_lines": [
+            w for line in status_doc(name, ["desired", "measured"]) for w in wrap(line, "", "", 96)
+        ],
+        "guard_init": guard.init(),
+        "guard_reset": guard.reset(["x0", "x0"], zero),
+        "guard_check": guard.check(),
+        "guard_command": guard.command("u", [f"s{i}" for i in range(n)]),
+        "guard_good": [f"state->x_good[{k}] = {a};" for k, a in enumerate(("desired", "measured"))],
+        "guard_clip": guard.clip("u"),
+        "ba": [f"{macro}_BA{i}" for i in range(n)],
         "name": name,
         "macro": macro,
         "n": n,

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from ffgen.backends.banner import banner_lines
 from ffgen.backends.c.printer import CPrinter
 from ffgen.backends.checks import check_precision
+from ffgen.backends.guard import CGuard
 from ffgen.backends.protocol import Generator, Kind
 from ffgen.backends.templating import render_template
 from ffgen.controller import COMMAND_PORT, Port
@@ -221,7 +222,24 @@ def render_unit(pair, *, precision="double", report=None, realization=None) -> d
             "u": "n commands (may be the same array as x_desired or x_measured)",
         },
     )
+    printer = CPrinter(precision)
+    guard = CGuard(unit, macro_prefix(unit), printer, [])
     ctx = {
+        "limit_macros": guard.macros(),
+        "status_macros": guard.status_macros(),
+        "guard_fields": [
+            line
+            for f in guard.fields()
+            if f["decl"].split()[-1] in ("u_limit", "u_held", "clips", "status")
+            for line in printer.member(f["decl"], f["doc"])
+        ],
+        "guard_reset": [
+            f"state->u_limit = {macro_prefix(unit)}_U_LIMIT;",
+            "state->u_held = state->ff.u_held + state->fb.u_held;",
+            "state->clips = 0;",
+            "state->status = 0u;",
+        ],
+        "guard_clip": guard.clip("u"),
         "file": f"{unit}.h",
         "brief": f"Feedforward {name} plus LQG feedback {fb} in one call: the C API of {unit}.c.",
         "name": name,
@@ -231,7 +249,6 @@ def render_unit(pair, *, precision="double", report=None, realization=None) -> d
         "real": precision,
         "functions": functions,
     }
-    printer = CPrinter(precision)
     files = {}
     for template, out in zip(TEMPLATES, (f"{unit}.h", f"{unit}.c")):
         banner = banner_lines(ff, template)
