@@ -45,6 +45,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.linalg import matrix_balance, solve_discrete_are
 
+from ffgen.analysis.bad_data import BAD_COMMAND, BAD_INPUT, CLIPPED, input_limits, is_bad
 from ffgen.analysis.plant_sampling import sampled_freqresp
 from ffgen.controller import Port
 from ffgen.derive.naming import check_name
@@ -104,8 +105,10 @@ class LQGController:
     weights: tuple = ()
     name: str = "lqg"
     _state: list = field(default_factory=list, compare=False, repr=False)
+    _guard: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self):
+        self._guard["u_limit"] = math.inf
         self.reset()
 
     kind = "lqg"
@@ -127,7 +130,7 @@ class LQGController:
         return (Port("u_fb", "command", "correction added to the feedforward command"),)
 
     def with_name(self, name: str) -> LQGController:
-        return replace(self, name=check_name(name), _state=[])
+        return replace(self, name=check_name(name), _state=[], _guard={})
 
     # -- protocol of ffgen.analysis.simulate (feedback=...) -------------------------------------
     @property
@@ -138,12 +141,63 @@ class LQGController:
         """Back to rest. ``x0`` (the rest displacement) is accepted for the simulation
         protocol; the compensator acts on the error, so rest at any x0 is the zero state."""
         self._state[:] = [0.0] * len(self.Ac)
+        limit = self._guard.get("u_limit", math.inf)
+        self._guard.clear()
+        self._guard.update(
+            u_limit=limit,
+            x_limit=tuple(input_limits([0, 0], self.fs)),
+            x_good=[float(x0), float(x0)],
+            u_held=0.0,
+            bad_inputs=0,
+            bad_commands=0,
+            clips=0,
+            status=0,
+        )
+
+    def set_u_limit(self, u_limit: float) -> None:
+        """Clip the correction to ``±u_limit`` (kept by reset; default none).
+
+        Parameters
+        ----------
+        u_limit : float
+        """
+        self._guard["u_limit"] = float(u_limit)
+
+    @property
+    def counts(self) -> dict:
+        """The bad-data counts and the last step's status (docs/safety.md)."""
+        g = self._guard
+        return {k: g[k] for k in ("bad_inputs", "bad_commands", "clips", "status")}
+
+    def applied(self, excess: float) -> None:
+        """Anti-windup: the correction applied differed from the returned one by ``excess``
+        (applied - returned; the command was clipped downstream): the estimator is driven by
+        the applied one, ``s += Ba excess`` with ``Ba = [B; 0]``.
+
+        Parameters
+        ----------
+        excess : float
+        """
+        s = self._state
+        for i, b in enumerate((*self.B, 0.0)):
+            s[i] = s[i] + b * excess
 
     def step(self, desired: float, measured: float) -> float:
         """Correction added to the feedforward command at this sample.
 
-        The arithmetic order is that of the generated C code (same sums, left to right).
+        The arithmetic order is that of the generated C code (same sums, left to right), and
+        so is the bad-data policy (docs/safety.md): a bad sample replaced by the last good
+        one with the held correction returned, a non-finite result discarding the step, the
+        correction clipped to ``±u_limit`` with the estimator driven by the clipped one.
         """
+        g = self._guard
+        status = 0
+        values = [float(desired), float(measured)]
+        for k, v in enumerate(values):
+            if is_bad(v, g["x_limit"][k]):
+                values[k] = g["x_good"][k]
+                status = BAD_INPUT
+        desired, measured = values
         s = self._state
         m = measured - desired
         u = self.Dc * m
@@ -155,7 +209,25 @@ class LQGController:
             for j in range(len(s)):
                 acc += row[j] * s[j]
             new.append(acc)
+        if not all(v - v == 0.0 for v in (u, *new)):  # inf - inf and NaN: NaN
+            g["status"] = status | BAD_COMMAND
+            g["bad_commands"] += 1
+            g["bad_inputs"] += status & BAD_INPUT
+            return g["u_held"]
         s[:] = new
+        g["x_good"] = values
+        if status:
+            g["status"] = status
+            g["bad_inputs"] += 1
+            return g["u_held"]
+        computed = u
+        u = min(max(u, -g["u_limit"]), g["u_limit"])
+        if u != computed:
+            status |= CLIPPED
+            g["clips"] += 1
+            self.applied(u - computed)
+        g["status"] = status
+        g["u_held"] = u
         return u
 
     def run(self, desired, measured):

@@ -20,7 +20,7 @@ from __future__ import annotations
 from ffgen.backends.banner import generated_line
 from ffgen.backends.c.printer import CPrinter
 from ffgen.backends.checks import check_precision
-from ffgen.backends.guard import CGuard, input_limits, status_doc
+from ffgen.backends.guard import STATUS_BITS, CGuard, input_limits, status_doc
 from ffgen.backends.layout import wrap
 from ffgen.backends.lqg import combined
 from ffgen.backends.lqg.combined import FeedforwardLQG, render_ffl, tracking_api
@@ -220,6 +220,14 @@ def render_python(lqg, *, precision="double", report=None, realization=None) -> 
         "Bc": [number(v) for v in lqg.Bc],
         "Cc": [number(v) for v in lqg.Cc],
         "Dc": number(lqg.Dc),
+        "Ba": [number(v) for v in (*lqg.B, 0.0)],
+        "x_limits": repr(tuple(input_limits([0, 0], lqg.fs))),
+        "status_bits": STATUS_BITS,
+        "policy": [
+            w
+            for line in status_doc(name, ["desired", "measured"], "python")
+            for w in wrap(line, "", "", 96)
+        ],
     }
     banner = printer.banner(banner_lines(lqg, PYTHON_TEMPLATE))
     return {f"{name}.py": render_template(PYTHON_TEMPLATE, banner=banner, **py_ctx)}
