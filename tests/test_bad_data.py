@@ -292,3 +292,144 @@ def test_default_displacement_limit_is_the_simulations():
     from ffgen.analysis.simulate import MAX_DISPLACEMENT_M
 
     assert LIMIT_M["double"] == MAX_DISPLACEMENT_M
+
+
+# -- LQG and FF+LQG (issue 21 item 3) ----------------------------------------------------------
+
+PAIR_DRIVER = Path(__file__).parent / "drivers" / "pair_bad_data.c"
+
+
+def pair_build(tmp_path, unit, files, sources):
+    folder = tmp_path / unit
+    folder.mkdir(parents=True, exist_ok=True)
+    for fname, text in files.items():
+        (folder / fname).write_text(text)
+    exe = folder / "pair_bad_data"
+    cmd = ["gcc", *STRICT, *SANITIZE, f"-DCTRL={unit}", f'-DCTRL_HEADER="{unit}.h"']
+    cmd += [f"-I{folder}", str(PAIR_DRIVER), *(str(folder / s) for s in sources), "-o", str(exe)]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    return exe
+
+
+def pair_drive(exe, tmp_path, pairs, *args):
+    path = tmp_path / "pairs.txt"
+    path.write_text("".join(f"{float(d)!r} {float(m)!r}\n" for d, m in pairs))
+    res = subprocess.run([str(exe), str(path), *args], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    u = np.array([float.fromhex(line.split()[0]) for line in lines[: len(pairs)]])
+    flags = [int(line.split()[1]) for line in lines[: len(pairs)]]
+    return u, flags, int(lines[len(pairs)])
+
+
+FS = 2000.0
+
+
+def pulse(n=3000):
+    """A displacement pulse whose feedforward command exceeds the limit for a while."""
+    t = np.arange(n) / FS
+    on = (t > 0.2) & (t < 0.45)
+    return np.where(on, 0.025 * (1 - np.cos(2 * np.pi * (t - 0.2) / 0.25)), 0.0)
+
+
+def clipped_loop(plant, ref, limit, anti_windup):
+    """The loop of Fig. 3 with the command clipped to +-limit: feedforward (lfilter) plus the
+    LQG model on the ZOH plant; with ``anti_windup`` the estimator is told the applied command.
+    Returns the applied commands and the measurements."""
+    from ffgen.analysis.lqg import _zoh, design_lqg
+
+    ff = ffgen.design("avgA", fs=FS)
+    lqg = design_lqg("avgA", FS)
+    A, B, C, _ = _zoh(plant, FS)
+    u_ff = lfilter(ff.b, ff.a, ref)
+    x = np.zeros(A.shape[0])
+    applied, measured = [], []
+    for i, r in enumerate(ref):
+        y = float((C @ x).ravel()[0])
+        u = u_ff[i] + lqg.step(r, y)
+        ua = min(max(u, -limit), limit)
+        if anti_windup:
+            lqg.applied(ua - u)
+        x = A @ x + B.ravel() * ua
+        applied.append(ua)
+        measured.append(y)
+    return np.array(applied), np.array(measured), u_ff
+
+
+def pinned_ms(applied, u_ff, limit):
+    """How long the command stays at the limit after the feedforward alone left it (ms)."""
+    last_ff = np.nonzero(np.abs(u_ff) >= limit)[0][-1]
+    last = np.nonzero(np.abs(applied) >= limit * (1 - 1e-12))[0][-1]
+    return (last - last_ff) / FS * 1e3
+
+
+def test_lqg_anti_windup_releases_the_actuator():
+    ref = pulse()
+    ff = ffgen.design("avgA", fs=FS)
+    limit = 0.5 * float(np.max(np.abs(lfilter(ff.b, ff.a, ref))))
+    before, _, u_ff = clipped_loop("2.5A", ref, limit, anti_windup=False)
+    after, _, _ = clipped_loop("2.5A", ref, limit, anti_windup=True)
+    # measured here: about 94 ms pinned without, 5.5 ms with the estimator told the truth
+    assert pinned_ms(before, u_ff, limit) > 50.0
+    assert pinned_ms(after, u_ff, limit) < 10.0
+
+
+def test_c_ffl_clips_with_anti_windup_as_the_model(tool, tmp_path):
+    from ffgen.analysis.lqg import design_lqg
+    from ffgen.backends.lqg import render, render_ffl
+
+    tool("gcc")
+    ff = ffgen.design("avgA", fs=FS)
+    lqg = design_lqg("avgA", FS, name=f"{ff.name}_lqg")
+    files = {**cgen.render(ff), **render(lqg), **render_ffl(ff, lqg)}
+    unit = f"{ff.name}_ffl"
+    exe = pair_build(tmp_path, unit, files, [f"{ff.name}.c", f"{lqg.name}.c", f"{unit}.c"])
+    ref = pulse()
+    limit = 0.5 * float(np.max(np.abs(lfilter(ff.b, ff.a, ref))))
+    applied, measured, _ = clipped_loop("2.5A", ref, limit, anti_windup=True)
+    # replayed on the loop's measurements, the C unit sends the loop's commands
+    u, flags, clips = pair_drive(exe, tmp_path, list(zip(ref, measured)), repr(limit))
+    assert close(u, applied) and np.max(np.abs(u)) <= limit
+    assert clips == sum(bool(f & CLIPPED) for f in flags) > 0
+    # bad samples: held, flagged, never non-finite
+    pairs = list(zip(ref, measured))
+    for i, v in ((700, math.nan), (900, math.inf), (1100, -1e300)):
+        pairs[i] = (v, pairs[i][1]) if i != 900 else (pairs[i][0], v)
+    u, flags, _ = pair_drive(exe, tmp_path, pairs, repr(limit))
+    assert np.all(np.isfinite(u)) and np.max(np.abs(u)) <= limit
+    for i in (700, 900, 1100):
+        assert u[i] == u[i - 1] and flags[i] & BAD_INPUT
+
+
+def test_c_lqg_bad_samples_match_the_model(tool, tmp_path):
+    from ffgen.analysis.lqg import design_lqg
+    from ffgen.backends.lqg import render
+
+    tool("gcc")
+    lqg = design_lqg("avgA", FS, name="lqg_bad")
+    exe = pair_build(tmp_path, lqg.name, render(lqg), [f"{lqg.name}.c"])
+    ref = pulse(1500)
+    _, measured, _ = clipped_loop("2.5A", ref, 1e9, anti_windup=False)
+    pairs = [list(p) for p in zip(ref, measured)]
+    bad = {300: (0, math.nan), 301: (1, math.inf), 600: (1, 1e300)}
+    for i, (col, v) in bad.items():
+        pairs[i][col] = v
+    free = design_lqg("avgA", FS, name="lqg_bad")
+    limit = 0.5 * max(abs(free.step(d, m)) for d, m in zip(ref, measured))
+    u, flags, _ = pair_drive(exe, tmp_path, pairs, repr(limit))
+    model = design_lqg("avgA", FS, name="lqg_bad")
+    model.set_u_limit(limit)
+    u_ref = [model.step(d, m) for d, m in pairs]
+    assert np.all(np.isfinite(u)) and close(u, np.array(u_ref))
+    assert model.counts["bad_inputs"] == len(bad) and model.counts["clips"] > 0
+    # the independent reference: the model on the substituted input, held at the bad steps
+    clean = design_lqg("avgA", FS, name="lqg_bad")
+    clean.set_u_limit(limit)
+    # each input's bad sample replaced by that input's previous good one
+    columns = [np.array([p[k] for p in pairs]) for k in (0, 1)]
+    for k in (0, 1):
+        columns[k] = substituted(columns[k], {i for i, (col, _) in bad.items() if col == k})
+    subst = list(zip(*columns))
+    u_sub = held_reference(np.array([clean.step(d, m) for d, m in subst]), bad)
+    assert close(u, u_sub)

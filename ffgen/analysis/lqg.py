@@ -216,16 +216,16 @@ class LQGController:
             return g["u_held"]
         s[:] = new
         g["x_good"] = values
-        if status:
-            g["status"] = status
-            g["bad_inputs"] += 1
-            return g["u_held"]
         computed = u
         u = min(max(u, -g["u_limit"]), g["u_limit"])
         if u != computed:
             status |= CLIPPED
             g["clips"] += 1
             self.applied(u - computed)
+        if status & BAD_INPUT:  # the state as for the substituted input, the output held
+            g["status"] = status
+            g["bad_inputs"] += 1
+            return g["u_held"]
         g["status"] = status
         g["u_held"] = u
         return u
