@@ -49,6 +49,7 @@ nav:
   - Home: index.md
   - Guides:
       - Code generation: codegen.md
+      - "Bad data: what the emitted code does": safety.md
       - S-function and MEX: sfunction-mex.md
       - "Lab code: realizations, banks, builds": lab-code.md
       - "Lab code: LQG, FMU": lab-lqg-fmu.md
