@@ -160,12 +160,18 @@ for k = 1:numel(bad)
   end
 end
 try
-  [u1, u2] = {name}_mex(x);
+  [u1, u2, u3] = {name}_mex(x);
   fprintf(fid, 'no error\\n');
 catch err
   fprintf(fid, '%s\\n', err.identifier);
 end
 fclose(fid);
+xb = x;
+xb(3) = NaN;
+xb(5) = Inf;
+[ub, counts] = {name}_mex(xb);
+write('u_bad.txt', ub);
+write('counts.txt', [counts.bad_inputs, counts.bad_commands, counts.clips, counts.status]);
 """
 
 _OCTAVE_RUNS = {}
@@ -321,3 +327,17 @@ def test_octave_float_gateway_equals_the_float_core(tool, tmp_path):
         [str(exe), str(tmp_path / "x.txt"), "g"], capture_output=True, text=True, check=True
     ).stdout.split()
     assert np.array_equal(_load(tmp_path / "u.txt"), np.array(core, dtype=float))
+
+
+@pytest.mark.parametrize("kind", ["fir", "iir"])
+def test_octave_mex_holds_bad_samples_and_returns_the_counts(octave_run, kind):
+    """docs/safety.md: NaN and Inf are replaced by the previous sample, the command held."""
+    ff, x, folder = octave_run(kind)
+    u = _load(folder / "u_bad.txt")
+    assert np.all(np.isfinite(u))
+    substituted = np.array(x, dtype=float)
+    substituted[2], substituted[4] = substituted[1], substituted[3]
+    ref = lfilter(ff.b, ff.a, substituted)
+    ref[2], ref[4] = ref[1], ref[3]  # the held commands
+    assert rel_error(u, ref) <= 1e-12
+    assert _load(folder / "counts.txt").tolist() == [2.0, 0.0, 0.0, 0.0]

@@ -13,6 +13,8 @@
  * u is a double array of the shape of x: u(i) = ff_avgA_bdm2_step(x(i)) in order (through
  * ff_avgA_bdm2_process), so it equals the standalone C driven sample by sample (and
  * scipy.signal.lfilter for x0 = 0).
+ * [u, counts] = ff_avgA_bdm2_mex(...) also gives the bad-data counts of the run (a struct:
+ * bad_inputs, bad_commands, clips, status of the last step; docs/safety.md).
  * Build: build_ff_avgA_bdm2_mex.m (mex with -std=c99 -ffp-contract=off for gcc and clang).
  */
 #include "mex.h"
@@ -32,8 +34,8 @@ static int is_real_double(const mxArray *p)
  * @brief u = ff_avgA_bdm2_mex(x) or ff_avgA_bdm2_mex(x, x0): the controller over the vector x from
  *        rest at 0 (or at x0); u has the shape of x. Bad arguments raise errors with identifiers
  *        ffgen:ff_avgA_bdm2_mex:<what>.
- * @param[in] nlhs number of outputs (at most 1)
- * @param[in] plhs the output u
+ * @param[in] nlhs number of outputs (1 or 2)
+ * @param[in] plhs the output u, and the bad-data counts (a struct)
  * @param[in] nrhs number of inputs (1 or 2)
  * @param[in] prhs x, and optionally x0
  */
@@ -48,8 +50,8 @@ void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
         mexErrMsgIdAndTxt("ffgen:ff_avgA_bdm2_mex:nargin",
                           "usage: u = ff_avgA_bdm2_mex(x) or ff_avgA_bdm2_mex(x, x0)");
     }
-    if (nlhs > 1) {
-        mexErrMsgIdAndTxt("ffgen:ff_avgA_bdm2_mex:nargout", "one output only (u)");
+    if (nlhs > 2) {
+        mexErrMsgIdAndTxt("ffgen:ff_avgA_bdm2_mex:nargout", "two outputs at most (u, counts)");
     }
     if (!is_real_double(prhs[0]) || mxGetNumberOfDimensions(prhs[0]) != 2
         || (mxGetM(prhs[0]) > 1 && mxGetN(prhs[0]) > 1)) {
@@ -70,4 +72,16 @@ void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
     x = mxGetPr(prhs[0]);
     u = mxGetPr(plhs[0]);
     ff_avgA_bdm2_process(&state, x, u, n);
+    if (nlhs > 1) { /* bad data (docs/safety.md): the counts and the last step's status */
+        const char *fields[4];
+        fields[0] = "bad_inputs";
+        fields[1] = "bad_commands";
+        fields[2] = "clips";
+        fields[3] = "status";
+        plhs[1] = mxCreateStructMatrix(1, 1, 4, fields);
+        mxSetField(plhs[1], 0, "bad_inputs", mxCreateDoubleScalar((double) state.bad_inputs));
+        mxSetField(plhs[1], 0, "bad_commands", mxCreateDoubleScalar((double) state.bad_commands));
+        mxSetField(plhs[1], 0, "clips", mxCreateDoubleScalar((double) state.clips));
+        mxSetField(plhs[1], 0, "status", mxCreateDoubleScalar((double) state.status));
+    }
 }

@@ -41,6 +41,8 @@ def _usage(ff, name: str, call: str) -> list[str]:
             f"u is a double array of the shape of x: u(i) = {name}_step(x(i)) in order (through",
             f"{name}_process), so it equals the standalone C driven sample by sample (and",
             "scipy.signal.lfilter for x0 = 0).",
+            f"[u, counts] = {name}_mex(...) also gives the bad-data counts of the run (a struct:",
+            "bad_inputs, bad_commands, clips, status of the last step; docs/safety.md).",
         ]
     inputs = source_inputs(ff)
     names = ", ".join(i.arg for i in inputs)
@@ -51,7 +53,8 @@ def _usage(ff, name: str, call: str) -> list[str]:
         "with " + ", ".join(f"{i.arg} the vector of {i.label}" for i in inputs) + " (of one "
         f"length). u is a double array of the shape of x: u(i) = {name}_step({names} at i) in "
         f"order (through {name}_process), so it equals the standalone C driven sample by "
-        "sample.",
+        "sample. [u, counts] = ... also gives the bad-data counts of the run (a struct: "
+        "bad_inputs, bad_commands, clips, status of the last step; docs/safety.md).",
     ]
 
 
@@ -108,8 +111,8 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
                 + " from rest at 0 (or at x0); u has the shape of x. Bad arguments raise "
                 f"errors with identifiers ffgen:{name}_mex:<what>.",
                 [
-                    ("nlhs", "number of outputs (at most 1)"),
-                    ("plhs", "the output u"),
+                    ("nlhs", "number of outputs (1 or 2)"),
+                    ("plhs", "the output u, and the bad-data counts (a struct)"),
                     ("nrhs", f"number of inputs ({len(args)} or {len(args) + 1})"),
                     ("prhs", ", ".join(names) + ", and optionally x0"),
                 ],
