@@ -79,9 +79,9 @@ void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
         fields[2] = "clips";
         fields[3] = "status";
         plhs[1] = mxCreateStructMatrix(1, 1, 4, fields);
-        mxSetField(plhs[1], 0, "bad_inputs", mxCreateDoubleScalar((double) state.bad_inputs));
-        mxSetField(plhs[1], 0, "bad_commands", mxCreateDoubleScalar((double) state.bad_commands));
-        mxSetField(plhs[1], 0, "clips", mxCreateDoubleScalar((double) state.clips));
-        mxSetField(plhs[1], 0, "status", mxCreateDoubleScalar((double) state.status));
+        mxSetField(plhs[1], 0, fields[0], mxCreateDoubleScalar((double) state.bad_inputs));
+        mxSetField(plhs[1], 0, fields[1], mxCreateDoubleScalar((double) state.bad_commands));
+        mxSetField(plhs[1], 0, fields[2], mxCreateDoubleScalar((double) state.clips));
+        mxSetField(plhs[1], 0, fields[3], mxCreateDoubleScalar((double) state.status));
     }
 }
