@@ -51,7 +51,7 @@ void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
                           "usage: u = ff_avgA_cdm_mex(x) or ff_avgA_cdm_mex(x, x0)");
     }
     if (nlhs > 2) {
-        mexErrMsgIdAndTxt("ffgen:ff_avgA_cdm_mex:nargout", "two outputs at most (u, counts)");
+        mexErrMsgIdAndTxt("ffgen:ff_avgA_cdm_mex:nargout", "at most [u, counts]");
     }
     if (!is_real_double(prhs[0]) || mxGetNumberOfDimensions(prhs[0]) != 2
         || (mxGetM(prhs[0]) > 1 && mxGetN(prhs[0]) > 1)) {
