@@ -6,6 +6,7 @@ Also here: ffgen.files.atomic.write_files with bytes (the FMU is the first binar
 
 import io
 import json
+import math
 import os
 import subprocess
 import sys
@@ -408,3 +409,48 @@ def test_write_files_writes_bytes_as_they_are(tmp_path):
     assert (tmp_path / "a.bin").read_bytes() == blob
     write_files(tmp_path, {"a.bin": b"new"}, force=True)
     assert (tmp_path / "a.bin").read_bytes() == b"new"
+
+
+def test_bad_samples_are_held_and_counted_in_the_outputs(fmus, tmp_path):
+    """docs/safety.md through FMI calls: NaN, +inf, -inf and 1e300 as x_desired give the held
+    command, the outputs bad_inputs and status report them, and the later commands are the
+    filter on the input with each bad sample replaced by the previous good one."""
+    ff, path = fmus["ff_avgA_lp3"]
+    folder = fmpy.extract(str(path), str(tmp_path / "bad"))
+    md = fmpy.read_model_description(folder)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=folder,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="bad",
+    )
+    x = list(signal(300))
+    bad = {100: math.nan, 150: math.inf, 151: -math.inf, 200: 1e300}
+    fed = [bad.get(k, v) for k, v in enumerate(x)]
+    substituted = list(x)
+    for k in sorted(bad):
+        substituted[k] = substituted[k - 1]
+    ref = ff.filter(np.array(substituted))
+    for k in sorted(bad):
+        ref[k] = ref[k - 1]  # the held command
+    try:
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        got, status = [], []
+        for k, xk in enumerate(fed):
+            slave.setReal([vr["x_desired"]], [xk])
+            slave.doStep(currentCommunicationPoint=k * ff.dt, communicationStepSize=ff.dt)
+            u, flags = slave.getReal([vr["u"], vr["status"]])
+            got.append(u)
+            status.append(int(flags))
+        counts = slave.getReal([vr["bad_inputs"], vr["bad_commands"], vr["clips"]])
+        slave.terminate()
+    finally:
+        slave.freeInstance()
+    assert np.all(np.isfinite(got))
+    assert np.max(np.abs(np.array(got) - ref)) <= 1e-12 * np.max(np.abs(ref))
+    assert [k for k, f in enumerate(status) if f & 1] == sorted(bad)
+    assert counts == [float(len(bad)), 0.0, 0.0]

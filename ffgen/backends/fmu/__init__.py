@@ -68,6 +68,15 @@ def guid(ff, core: dict, precision: str) -> str:
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "ffgen:fmu:" + digest.hexdigest())) + "}"
 
 
+STATUS_OUTPUTS = (
+    ("bad_inputs", "steps with a bad input sample so far (held command; docs/safety.md)"),
+    ("bad_commands", "steps discarded so far: the computed command was not finite"),
+    ("clips", "commands clipped to the core's u_limit so far"),
+    ("status", "flags of the last step: 1 bad input, 2 bad command, 4 clipped"),
+)
+"""The bad-data output variables (Real, counts and the last step's flags), the C core's."""
+
+
 def _inputs(ff) -> dict:
     """The input variables beyond ``x_desired`` (value references 3, 4, ...: one per
     derivative of a SourcedFeedforward) and the instance fields the core's step reads."""
@@ -85,8 +94,14 @@ def _inputs(ff) -> dict:
                     "plant's output per s^" + str(i.derivative) + ")",
                 }
             )
+    first = 2 + len(extra) + 1  # the status outputs follow the inputs
+    status = [
+        {"name": n, "MACRO": n.upper(), "vr": first + k, "doc": doc}
+        for k, (n, doc) in enumerate(STATUS_OUTPUTS)
+    ]
     return {
         "extra_inputs": extra,
+        "status_outputs": status,
         "step_args": args,
         "inputs_doc": ", ".join(args),
         "initial_dependencies": " ".join(["1"] + [str(v["vr"] + 1) for v in extra]),
