@@ -79,7 +79,9 @@ def test_sfunction_has_a_port_per_input_and_equals_the_reference(tool, loop, cas
     head, *values = done.stdout.split("\n")[:-1]
     assert head.startswith(f"inputs {adf.given + 2} feedthrough")
     u_ref, _, _ = reference(adf, xs, xm)  # rest at the first x: 0 here
-    assert rel([float.fromhex(v) for v in values], u_ref) <= 1e-12
+    assert rel([float.fromhex(v.split()[0]) for v in values], u_ref) <= 1e-12
+    # output 1: no bad data, so no counts (docs/safety.md)
+    assert {tuple(v.split()[1:3]) for v in values} == {("0", "0")}
 
 
 OCTAVE = """

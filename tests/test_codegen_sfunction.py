@@ -255,7 +255,7 @@ def test_block_sizes_ports_and_dwork(build):
     blk = info(build("fir"))
     assert blk["name"] == "ff_avgA_bdm2_sfun" and blk["level"] == "2"
     assert (blk["inputs"], blk["input_width"], blk["feedthrough"]) == ("1", "1", "1")
-    assert (blk["outputs"], blk["output_width"]) == ("1", "1")
+    assert (blk["outputs"], blk["output_width"], blk["counts_width"]) == ("2", "1", "4")
     assert (blk["cont_states"], blk["disc_states"], blk["work"]) == ("0", "0", "0 0 0 0 0")
     assert blk["sample_times"] == "1"
     assert float(blk["sample_time"]) == 1.0 / 2000.0 == ff.dt
@@ -436,3 +436,28 @@ def test_sanitizers_find_nothing(tool, build, tmp_path):
     fa, fb = write_input(tmp_path, "a.txt", xa), write_input(tmp_path, "b.txt", xb)
     pair = lines(exe, "pair", fa, fb, "-p", "-1", "-p", "[]", "-q", "0.0005", "-q", "0.01")
     assert len(pair) == 10000
+
+
+@pytest.mark.parametrize("kind", ["fir", "iir"])
+def test_bad_samples_are_held_and_reported_on_output_1(build, tmp_path, kind):
+    """docs/safety.md in the block: NaN, +-inf and 1e300 give the held command; output 1
+    carries bad_inputs, bad_commands, clips and the step's status; later commands are the
+    filter on the input with each bad sample replaced by the previous good one."""
+    ff = design(kind)
+    t = np.arange(400) / ff.fs
+    x = 0.01 * np.sin(2 * np.pi * 5 * t)
+    bad = {100: "nan", 150: "inf", 151: "-inf", 200: "1e300"}
+    path = tmp_path / "bad.txt"
+    path.write_text("".join(f"{bad.get(k, repr(float(v)))}\n" for k, v in enumerate(x)))
+    rows = [r.split() for r in lines(build(kind), "run", path, "-p", "-1", "-p", "0", "-counts")]
+    u = np.array([float(r[0]) for r in rows])
+    substituted = x.copy()
+    for k in sorted(bad):
+        substituted[k] = substituted[k - 1]
+    ref = lfilter(ff.b, ff.a, substituted)
+    for k in sorted(bad):
+        ref[k] = ref[k - 1]  # held
+    assert np.all(np.isfinite(u))
+    assert rel_error(u, ref) <= 1e-12
+    assert [k for k, r in enumerate(rows) if int(r[4]) & 1] == sorted(bad)
+    assert rows[-1][1:4] == [str(len(bad)), "0", "0"]

@@ -388,7 +388,8 @@ def test_sfunction_has_one_port_per_input_and_equals_the_core(tool, core, tmp_pa
         assert done.returncode == 0, done.stderr
         head, *values = done.stdout.split("\n")[:-1]
         assert head == "inputs 3 feedthrough 1 1 1"
-        got = np.array([float.fromhex(v) for v in values])
+        got = np.array([float.fromhex(v.split()[0]) for v in values])
+        assert {tuple(v.split()[1:]) for v in values} == {("0", "0", "0", "0")}  # output 1
         c = core(ff, realization="direct")
         c.reset(rest)
         assert np.array_equal(got, c.process(xs))
@@ -457,7 +458,14 @@ def test_fmu_has_one_input_variable_per_input_and_equals_the_python_model(tool, 
     path = tmp_path / f"{ff.name}.fmu"
     path.write_bytes(fmu_target.render(ff)[path.name])
     names = [v.name for v in fmpy.read_model_description(str(path)).modelVariables]
-    assert names == ["x_desired", "u", "sample_time", "x_desired_d1", "x_desired_d2"]
+    assert names == [
+        "x_desired",
+        "u",
+        "sample_time",
+        "x_desired_d1",
+        "x_desired_d2",
+        *("bad_inputs", "bad_commands", "clips", "status"),  # docs/safety.md
+    ]
     assert validate_fmu(str(path)) == []
     xs = np.concatenate([np.zeros((3, 10)), inputs(ff, n=800)], axis=1)  # from rest at 0
     t = np.arange(xs.shape[1]) / FS

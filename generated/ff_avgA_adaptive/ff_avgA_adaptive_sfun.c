@@ -9,6 +9,8 @@
  * (ff_avgA_adaptive.h, ff_avgA_adaptive.c) in one block.
  * Ports:      input 0: desired displacement x; input 1: measured displacement x_m; 
  *             output 0: command u. Width 1 each; every input has direct feedthrough.
+ *             output 1, width 4: bad-data counts bad_inputs, bad_commands, clipped and the
+ *             status of the step (docs/safety.md).
  * Parameters: Ts ([], -1 or the design's sample time 0.0005 s; any other is refused: the
  *             coefficients hold at that rate only), x0 ([]: rest at the first input x).
  * The caller-owned ff_avgA_adaptive_state lives in DWork 0 of each block instance (no static data):
@@ -123,10 +125,11 @@ static void mdlInitializeSizes(SimStruct *S)
         ssSetInputPortWidth(S, i, 1);
         ssSetInputPortDirectFeedThrough(S, i, 1);
     }
-    if (!ssSetNumOutputPorts(S, 1)) {
+    if (!ssSetNumOutputPorts(S, 2)) {
         return;
     }
     ssSetOutputPortWidth(S, 0, 1);
+    ssSetOutputPortWidth(S, 1, 4); /* bad-data counts and status (docs/safety.md) */
     ssSetNumSampleTimes(S, 1);
     ssSetNumRWork(S, 0);
     ssSetNumIWork(S, 0);
@@ -193,11 +196,16 @@ static void sfun_inputs(SimStruct *S, real_T *in)
 static void mdlOutputs(SimStruct *S, int_T tid)
 {
     real_T in[FF_AVGA_ADAPTIVE_SFUN_N_PORTS];
+    real_T *counts = ssGetOutputPortRealSignal(S, 1);
     ff_avgA_adaptive_state scratch;
     (void) tid;
     sfun_inputs(S, in);
     scratch = *sfun_state(S);
     ssGetOutputPortRealSignal(S, 0)[0] = ff_avgA_adaptive_step(&scratch, in[0], in[1]);
+    counts[0] = (real_T) scratch.bad_inputs;
+    counts[1] = (real_T) scratch.bad_commands;
+    counts[2] = (real_T) scratch.clipped;
+    counts[3] = (real_T) scratch.status;
 }
 
 #define MDL_UPDATE

@@ -11,7 +11,9 @@
  * Ports:      input 0, width 1: x (desired displacement, direct feedthrough);
  *             input 1, width 1: x' (from the integrator, direct feedthrough);
  *             input 2, width 1: x'' (from the integrator, direct feedthrough);
- *             output 0, width 1: command u.
+ *             output 0, width 1: command u;
+ *             output 1, width 4: bad-data counts bad_inputs, bad_commands, clips and
+ *             the status of the step (docs/safety.md).
  * Parameters: both optional and not tunable, in this order:
  *             1. Ts: sample time in s; -1, [] or absent: the design's dt = 0.0005 s;
  *                any other value is refused (the coefficients hold for fs = 2000 Hz
@@ -229,10 +231,11 @@ static void mdlInitializeSizes(SimStruct *S)
     ssSetInputPortWidth(S, 2, 1);
     ssSetInputPortDirectFeedThrough(S, 2, 1);
 
-    if (!ssSetNumOutputPorts(S, 1)) {
+    if (!ssSetNumOutputPorts(S, 2)) {
         return;
     }
     ssSetOutputPortWidth(S, 0, 1);
+    ssSetOutputPortWidth(S, 1, 4); /* bad-data counts and status (docs/safety.md) */
 
     ssSetNumSampleTimes(S, 1);
     ssSetNumRWork(S, 0);
@@ -296,6 +299,7 @@ static void mdlOutputs(SimStruct *S, int_T tid)
     InputRealPtrsType x_d1 = ssGetInputPortRealSignalPtrs(S, 1);
     InputRealPtrsType x_d2 = ssGetInputPortRealSignalPtrs(S, 2);
     real_T *u = ssGetOutputPortRealSignal(S, 0);
+    real_T *counts = ssGetOutputPortRealSignal(S, 1);
     ff_avgA_bdm2_src2_state scratch;
     ff_avgA_bdm2_src2_real xin = (ff_avgA_bdm2_src2_real) *x[0];
     ff_avgA_bdm2_src2_real xin_d1 = (ff_avgA_bdm2_src2_real) *x_d1[0];
@@ -306,6 +310,10 @@ static void mdlOutputs(SimStruct *S, int_T tid)
     scratch = *sfun_state(S);
     ff_avgA_bdm2_src2_process(&scratch, &xin, &xin_d1, &xin_d2, &uout, 1);
     u[0] = (real_T) uout;
+    counts[0] = (real_T) scratch.bad_inputs;
+    counts[1] = (real_T) scratch.bad_commands;
+    counts[2] = (real_T) scratch.clips;
+    counts[3] = (real_T) scratch.status;
 }
 
 #define MDL_UPDATE

@@ -8,7 +8,9 @@
  * ff_avgA_iir3x2.h / ff_avgA_iir3x2.c (core arithmetic in double; ports are double).
  *
  * Ports:      input 0, width 1: desired displacement x (direct feedthrough);
- *             output 0, width 1: command u.
+ *             output 0, width 1: command u;
+ *             output 1, width 4: bad-data counts bad_inputs, bad_commands, clips and
+ *             the status of the step (docs/safety.md).
  * Parameters: both optional and not tunable, in this order:
  *             1. Ts: sample time in s; -1, [] or absent: the design's dt = 0.0005 s;
  *                any other value is refused (the coefficients hold for fs = 2000 Hz
@@ -222,10 +224,11 @@ static void mdlInitializeSizes(SimStruct *S)
     ssSetInputPortWidth(S, 0, 1);
     ssSetInputPortDirectFeedThrough(S, 0, 1);
 
-    if (!ssSetNumOutputPorts(S, 1)) {
+    if (!ssSetNumOutputPorts(S, 2)) {
         return;
     }
     ssSetOutputPortWidth(S, 0, 1);
+    ssSetOutputPortWidth(S, 1, 4); /* bad-data counts and status (docs/safety.md) */
 
     ssSetNumSampleTimes(S, 1);
     ssSetNumRWork(S, 0);
@@ -287,6 +290,7 @@ static void mdlOutputs(SimStruct *S, int_T tid)
 {
     InputRealPtrsType x = ssGetInputPortRealSignalPtrs(S, 0);
     real_T *u = ssGetOutputPortRealSignal(S, 0);
+    real_T *counts = ssGetOutputPortRealSignal(S, 1);
     ff_avgA_iir3x2_state scratch;
     ff_avgA_iir3x2_real xin = (ff_avgA_iir3x2_real) *x[0];
     ff_avgA_iir3x2_real uout;
@@ -295,6 +299,10 @@ static void mdlOutputs(SimStruct *S, int_T tid)
     scratch = *sfun_state(S);
     ff_avgA_iir3x2_process(&scratch, &xin, &uout, 1);
     u[0] = (real_T) uout;
+    counts[0] = (real_T) scratch.bad_inputs;
+    counts[1] = (real_T) scratch.bad_commands;
+    counts[2] = (real_T) scratch.clips;
+    counts[3] = (real_T) scratch.status;
 }
 
 #define MDL_UPDATE

@@ -3,7 +3,8 @@
  * Simulink, not from MathWorks): compile with -DFFSIM_MAX_PORTS=N -DSFUN_SOURCE="name_sfun.c".
  * Parameters: the sample time -1 (inherited) and x0 (argv[1], else empty: rest at the first
  * input). Reads one line of port values per sample, prints "inputs N feedthrough f..." and
- * then u (%a) per sample; mdlOutputs runs twice a step, as Simulink may call it.
+ * then per sample u (%a) and the four values of output 1 (the bad-data counts and status);
+ * mdlOutputs runs twice a step, as Simulink may call it.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,7 +15,7 @@ int main(int argc, char **argv)
 {
     SimStruct S;
     mxArray ts, x0;
-    double ts_value = -1.0, x0_value = 0.0, in[FFSIM_MAX_PORTS], u = 0.0;
+    double ts_value = -1.0, x0_value = 0.0, in[FFSIM_MAX_PORTS], u = 0.0, counts[4];
     int_T i, k;
     memset(&S, 0, sizeof S);
     ts.m = ts.n = 1; ts.pr = &ts_value; ts.is_double = 1; ts.is_complex = 0;
@@ -32,6 +33,7 @@ int main(int argc, char **argv)
         S.input_ptrs[i][0] = &in[i];
     }
     S.output[0] = &u;
+    S.output[1] = counts;
     mdlInitializeSizes(&S);
     if (ssGetErrorStatus(&S) != NULL) {
         return 3;
@@ -55,7 +57,7 @@ int main(int argc, char **argv)
         }
         mdlOutputs(&S, 0);
         mdlOutputs(&S, 0);
-        printf("%a\n", u);
+        printf("%a %g %g %g %g\n", u, counts[0], counts[1], counts[2], counts[3]);
         mdlUpdate(&S, 0);
     }
 }

@@ -11,7 +11,7 @@
  *
  * Usage:
  *   harness info [-p P]...               sizes, sample time and DWork of one block
- *   harness run IN [-p P]... [-twice] [-reinit K]
+ *   harness run IN [-p P]... [-twice] [-reinit K] [-counts]
  *                                        one block over the samples in file IN
  *   harness pair IN_A IN_B [-p P]... [-q P]...
  *                                        two blocks stepped in turn (-p: A's parameters,
@@ -21,7 +21,8 @@
  * with %.17g, one line per sample. The order of calls per block is Simulink's:
  * mdlInitializeSizes, mdlInitializeSampleTimes, mdlStart, mdlInitializeConditions, then per
  * sample mdlOutputs and mdlUpdate, and mdlTerminate. -twice calls mdlOutputs twice per sample
- * (both must agree); -reinit K calls mdlInitializeConditions again before sample K.
+ * (both must agree); -reinit K calls mdlInitializeConditions again before sample K; -counts
+ * also prints output 1 (bad-data counts and status) after u.
  * Exit status: 0 ok, 2 usage, 3 error status set by the S-function or a Simulink-side check,
  * 4 input file.
  */
@@ -43,6 +44,7 @@ typedef struct {
     SimStruct S;
     real_T x;
     real_T u;
+    real_T counts[4];
     int n_params;
     mxArray params[FFSIM_MAX_PARAMS];
     double values[FFSIM_MAX_PARAMS][MAX_VALUES];
@@ -124,14 +126,15 @@ static void block_start(Block *b)
     }
     S->input_ptrs[0][0] = &b->x;
     S->output[0] = &b->u;
+    S->output[1] = b->counts;
 
     mdlInitializeSizes(S);
     check_status(b, "mdlInitializeSizes");
     if (ssGetNumSFcnParams(S) != ssGetSFcnParamsCount(S)) {
         fail(3, "parameter count mismatch", NULL);
     }
-    if (S->n_inputs != 1 || S->input_width[0] != 1 || S->n_outputs != 1
-        || S->output_width[0] != 1 || S->n_sample_times != 1) {
+    if (S->n_inputs != 1 || S->input_width[0] != 1 || S->n_outputs != 2
+        || S->output_width[0] != 1 || S->output_width[1] != 4 || S->n_sample_times != 1) {
         fail(3, "unexpected ports or sample times", NULL);
     }
     if (S->n_dwork < 0 || S->n_dwork > FFSIM_MAX_DWORK) {
@@ -235,6 +238,7 @@ static void print_info(Block *b)
     printf("inputs %d\ninput_width %d\nfeedthrough %d\n", S->n_inputs, S->input_width[0],
            S->input_feedthrough[0]);
     printf("outputs %d\noutput_width %d\n", S->n_outputs, S->output_width[0]);
+    printf("counts_width %d\n", S->output_width[1]);
     printf("sample_times %d\nsample_time %.17g\noffset_time %.17g\n", S->n_sample_times,
            ssGetSampleTime(S, 0), ssGetOffsetTime(S, 0));
     printf("work %d %d %d %d %d\n", S->n_rwork, S->n_iwork, S->n_pwork, S->n_modes,
@@ -258,7 +262,7 @@ int main(int argc, char **argv)
     static Block a, b; /* the harness's blocks; the S-function itself has no static data */
     size_t n = 0, nb = 0, i;
     double *x = NULL, *xb = NULL;
-    int arg, twice = 0;
+    int arg, twice = 0, counts = 0;
     long reinit = -1;
     const char *mode;
 
@@ -307,6 +311,8 @@ int main(int argc, char **argv)
             add_param(&b, argv[++arg]);
         } else if (strcmp(argv[arg], "-twice") == 0) {
             twice = 1;
+        } else if (strcmp(argv[arg], "-counts") == 0) {
+            counts = 1;
         } else if (strcmp(argv[arg], "-reinit") == 0 && arg + 1 < argc) {
             reinit = strtol(argv[++arg], NULL, 10);
         } else {
@@ -319,13 +325,20 @@ int main(int argc, char **argv)
         print_info(&a);
     } else if (xb == NULL) {
         for (i = 0; i < n; i++) {
+            real_T u;
 #if defined(MDL_INITIALIZE_CONDITIONS)
             if ((long) i == reinit) {
                 mdlInitializeConditions(&a.S);
                 check_status(&a, "mdlInitializeConditions");
             }
 #endif
-            printf("%.17g\n", block_step(&a, x[i], twice));
+            u = block_step(&a, x[i], twice);
+            if (counts) { /* output 1 as mdlOutputs left it for this sample */
+                printf("%.17g %g %g %g %g\n", u, a.counts[0], a.counts[1], a.counts[2],
+                       a.counts[3]);
+            } else {
+                printf("%.17g\n", u);
+            }
         }
     } else {
         block_start(&b);

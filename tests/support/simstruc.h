@@ -43,6 +43,7 @@ typedef struct ffsim_mxArray {
 
 /* -- the SimStruct of one block ----------------------------------------------------------- */
 #define FFSIM_MAX_PARAMS 4
+#define FFSIM_MAX_OUTPUTS 2 /* the command and the bad-data counts (docs/safety.md) */
 #ifndef FFSIM_MAX_PORTS /* -DFFSIM_MAX_PORTS=N for a block with N input ports */
 #define FFSIM_MAX_PORTS  1
 #endif
@@ -57,8 +58,8 @@ typedef struct SimStruct_tag {
     int_T n_cont_states, n_disc_states;
     int_T n_inputs, input_width[FFSIM_MAX_PORTS], input_feedthrough[FFSIM_MAX_PORTS];
     const real_T *input_ptrs[FFSIM_MAX_PORTS][1];
-    int_T n_outputs, output_width[FFSIM_MAX_PORTS];
-    real_T *output[FFSIM_MAX_PORTS];
+    int_T n_outputs, output_width[FFSIM_MAX_OUTPUTS];
+    real_T *output[FFSIM_MAX_OUTPUTS];
     int_T n_sample_times;
     time_T sample_time[1], offset_time[1];
     int_T n_rwork, n_iwork, n_pwork, n_modes, n_nonsampled_zcs;
@@ -88,7 +89,7 @@ typedef struct SimStruct_tag {
 #define ssGetInputPortRealSignalPtrs(S, p)       ((InputRealPtrsType) (S)->input_ptrs[p])
 
 #define ssSetNumOutputPorts(S, n) \
-    ((n) >= 0 && (n) <= FFSIM_MAX_PORTS ? ((S)->n_outputs = (n)) >= 0 : 0)
+    ((n) >= 0 && (n) <= FFSIM_MAX_OUTPUTS ? ((S)->n_outputs = (n)) >= 0 : 0)
 #define ssSetOutputPortWidth(S, p, w)   ((S)->output_width[p] = (w))
 #define ssGetOutputPortRealSignal(S, p) ((S)->output[p])
 

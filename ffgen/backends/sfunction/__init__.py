@@ -112,7 +112,9 @@ def _port_doc(ff) -> list[str]:
             + ", direct feedthrough);"
             for n, i in enumerate(source_inputs(ff))
         ]
-    lines.append("output 0, width 1: command u.")
+    lines.append("output 0, width 1: command u;")
+    lines.append("output 1, width 4: bad-data counts bad_inputs, bad_commands, clips and")
+    lines.append("the status of the step (docs/safety.md).")
     return [(rest if n else head) + line for n, line in enumerate(lines)]
 
 
