@@ -90,6 +90,14 @@ d = load('in.txt');
 args = num2cell(d, 1);
 [u, theta] = {name}_mex(args{{:}});
 dlmwrite('u.txt', u(:), 'precision', '%.17g');
+bad = args;
+bad{{end}}(100) = Inf;
+bad{{1}}(200) = NaN;
+[ub, thb, counts] = {name}_mex(bad{{:}});
+dlmwrite('u_bad.txt', ub(:), 'precision', '%.17g');
+dlmwrite('theta_bad.txt', thb, 'precision', '%.17g');
+dlmwrite('counts.txt', [counts.bad_inputs, counts.bad_commands, counts.skipped_updates], ...
+         'precision', '%.17g');
 dlmwrite('theta.txt', theta, 'precision', '%.17g');
 fid = fopen('errors.txt', 'w');
 try
@@ -117,3 +125,14 @@ def test_mex_over_vectors_equals_the_reference(tool, loop, tmp_path):
     u_ref, th_ref, _ = reference(adf, xs[:, :2000], xm[:2000])
     assert rel(u, u_ref) <= 1e-12 and rel(theta, th_ref) <= 1e-12
     assert (tmp_path / "errors.txt").read_text().strip() == f"ffgen:{adf.name}_mex:nargin"
+    # bad data (docs/safety.md): x_m = +inf and x = NaN held, theta finite, the same as the
+    # reference run on the same bad data, and the counts as a third output
+    xs_bad, xm_bad = xs[:, :2000].copy(), xm[:2000].copy()
+    xm_bad[99], xs_bad[0, 199] = np.inf, np.nan
+    u_bad = np.loadtxt(tmp_path / "u_bad.txt")
+    theta_bad = np.loadtxt(tmp_path / "theta_bad.txt", delimiter=",")
+    ub_ref, thb_ref, _ = reference(adf, xs_bad, xm_bad)
+    assert np.all(np.isfinite(u_bad)) and np.all(np.isfinite(theta_bad))
+    assert u_bad[99] == u_bad[98] and u_bad[199] == u_bad[198]
+    assert rel(u_bad, ub_ref) <= 1e-12 and rel(theta_bad, thb_ref) <= 1e-12
+    assert np.loadtxt(tmp_path / "counts.txt", delimiter=",").tolist() == [2.0, 0.0, 0.0]

@@ -33,9 +33,10 @@ static int is_real_vector(const mxArray *p)
 }
 
 /**
- * @brief u = ff_avgA_adaptive_mex(x, xm[, x0]), [u, theta] = ...: the controller over vectors.
- * @param nlhs number of outputs (1 or 2)
- * @param plhs the outputs u and theta
+ * @brief u = ff_avgA_adaptive_mex(x, xm[, x0]), [u, theta] = ...: the controller over vectors;
+ *        [u, theta, counts] = ... adds the bad-data counts (a struct, docs/safety.md).
+ * @param nlhs number of outputs (1 to 3)
+ * @param plhs the outputs u, theta and counts
  * @param nrhs number of inputs (2 or 3)
  * @param prhs the inputs x, xm[, x0]
  */
@@ -52,8 +53,8 @@ void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
         mexErrMsgIdAndTxt("ffgen:ff_avgA_adaptive_mex:nargin",
                           "usage: u = ff_avgA_adaptive_mex(x, xm[, x0])");
     }
-    if (nlhs > 2) {
-        mexErrMsgIdAndTxt("ffgen:ff_avgA_adaptive_mex:nargout", "two outputs at most (u, theta)");
+    if (nlhs > 3) {
+        mexErrMsgIdAndTxt("ffgen:ff_avgA_adaptive_mex:nargout", "at most [u, theta, counts]");
     }
     n = mxGetNumberOfElements(prhs[0]);
     for (k = 0; k < 2; k++) {
@@ -85,5 +86,19 @@ void mexFunction(int nlhs, mxArray *plhs[], int nrhs, const mxArray *prhs[])
                 th[i + (size_t) k * n] = theta[k];
             }
         }
+    }
+    if (nlhs > 2) { /* bad data (docs/safety.md): the counts and the last step's status */
+        const char *fields[5];
+        fields[0] = "bad_inputs";
+        fields[1] = "bad_commands";
+        fields[2] = "clipped";
+        fields[3] = "skipped_updates";
+        fields[4] = "status";
+        plhs[2] = mxCreateStructMatrix(1, 1, 5, fields);
+        mxSetField(plhs[2], 0, fields[0], mxCreateDoubleScalar((double) state.bad_inputs));
+        mxSetField(plhs[2], 0, fields[1], mxCreateDoubleScalar((double) state.bad_commands));
+        mxSetField(plhs[2], 0, fields[2], mxCreateDoubleScalar((double) state.clipped));
+        mxSetField(plhs[2], 0, fields[3], mxCreateDoubleScalar((double) state.skipped_updates));
+        mxSetField(plhs[2], 0, fields[4], mxCreateDoubleScalar((double) state.status));
     }
 }
