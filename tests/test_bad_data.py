@@ -433,3 +433,79 @@ def test_c_lqg_bad_samples_match_the_model(tool, tmp_path):
     subst = list(zip(*columns))
     u_sub = held_reference(np.array([clean.step(d, m) for d, m in subst]), bad)
     assert close(u, u_sub)
+
+
+# -- a controller on x and its derivatives (SourcedFeedforward) --------------------------------
+
+
+def test_sourced_bad_samples_in_c_and_python(tool, tmp_path):
+    from ffgen.backends.update_generated import sources
+
+    tool("gcc")
+    ff = sources()  # the avgA plant at 2000 Hz on x, x', x''
+    exe = build(tmp_path, ff.name, cgen.render(ff), ["-DN_ARGS=3"])
+    t = np.arange(300) / ff.fs
+    w = 2 * np.pi * 5
+    columns = [0.01 * np.sin(w * t), 0.01 * w * np.cos(w * t), -0.01 * w**2 * np.sin(w * t)]
+    bad = {50: (1, math.nan), 80: (2, math.inf), 120: (0, 1e300), 121: (2, -math.inf)}
+    fed = [c.copy() for c in columns]
+    for i, (col, v) in bad.items():
+        fed[col][i] = v
+    rows = list(zip(*fed))
+    path = tmp_path / "rows.txt"
+    path.write_text("".join(" ".join(repr(float(v)) for v in r) + "\n" for r in rows))
+    res = subprocess.run([str(exe), str(path)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    u = np.array([float.fromhex(line.split()[0]) for line in lines[: len(rows)]])
+    status, bad_inputs, _, _ = (int(v) for v in lines[len(rows)].split())
+    # reference: each input's bad sample replaced by its previous good one, the parts summed
+    ref = sum(
+        lfilter(part.b, part.a, substituted(fed[k], {i for i, (c, _) in bad.items() if c == k}))
+        for k, part in enumerate(ff.parts)
+    )
+    ref = held_reference(ref, bad)
+    assert np.all(np.isfinite(u)) and close(u, ref)
+    assert bad_inputs == len(bad) and status == 0
+    ctrl = load_module(tmp_path, ff).Controller()
+    assert np.array_equal(np.array([ctrl.step(*r) for r in rows]), u)  # bit for bit
+    assert ctrl.bad_inputs == len(bad)
+
+
+def test_generated_adaptive_and_lqg_modules_follow_their_models(tmp_path):
+    from ffgen.analysis.adaptive import design_adaptive
+    from ffgen.analysis.lqg import design_lqg
+    from ffgen.backends.adaptive import render_python
+    from ffgen.backends.lqg import render_python as render_lqg
+
+    adf = design_adaptive("avgA", 2000.0, law="gradient", name="ad_mod_bad")
+    rows = adaptive_rows(2500)
+    for i, col, v in ((500, 1, math.inf), (900, 1, 1e200), (1300, 0, math.nan)):
+        rows[i][col] = v
+    ((name, text),) = render_python(adf).items()
+    (tmp_path / name).write_text(text)
+    spec = importlib.util.spec_from_file_location(name[:-3], tmp_path / name)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    ctrl = module.Controller()
+    u = [ctrl.step(*r) for r in rows]
+    u_ref, r = runner_run(adf, rows)
+    assert np.array_equal(np.array(u), u_ref) and ctrl.bad_inputs == r.bad_inputs == 3
+    assert all(math.isfinite(v) for v in ctrl.theta())
+
+    lqg = design_lqg("avgA", FS, name="lqg_mod_bad")
+    ((name, text),) = render_lqg(lqg).items()
+    (tmp_path / name).write_text(text)
+    spec = importlib.util.spec_from_file_location(name[:-3], tmp_path / name)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    gen = next(v for k, v in vars(module).items() if isinstance(v, type) and k != "float")()
+    ref = pulse(800)
+    _, measured, _ = clipped_loop("2.5A", ref, 1e9, anti_windup=False)
+    pairs = [[d, m] for d, m in zip(ref, measured)]
+    pairs[300][0], pairs[400][1] = math.nan, math.inf
+    gen.u_limit = 1e-4
+    lqg.set_u_limit(1e-4)
+    got = [gen.step(d, m) for d, m in pairs]
+    assert np.array_equal(np.array(got), np.array([lqg.step(d, m) for d, m in pairs]))
+    assert gen.bad_inputs == lqg.counts["bad_inputs"] == 2 and gen.clips == lqg.counts["clips"]

@@ -1,6 +1,7 @@
 /*
- * Bad-data driver for a generated ffgen controller on one input (not generated; part of the
- * test suite, tests/test_bad_data.py). Build with -DCTRL=<name> -DCTRL_HEADER='"<name>.h"'.
+ * Bad-data driver for a generated ffgen feedforward controller (not generated; part of the
+ * test suite, tests/test_bad_data.py). Build with -DCTRL=<name> -DCTRL_HEADER='"<name>.h"'
+ * (and -DN_ARGS=3 for a controller on x, x_d1, x_d2: N_ARGS numbers per line).
  *
  *   bad_data INPUT [U_LIMIT] [START]
  *
@@ -21,10 +22,14 @@
 #define PASTE(a, b) PASTE2(a, b)
 #define FN(suffix) PASTE(CTRL, suffix)
 
+#ifndef N_ARGS
+#define N_ARGS 1
+#endif
+
 int main(int argc, char **argv)
 {
     FILE *in;
-    char line[128];
+    char line[256];
     FN(_state) * state;
 
     if (argc < 2 || (in = fopen(argv[1], "r")) == NULL) {
@@ -50,7 +55,19 @@ int main(int argc, char **argv)
         state->u_limit = (FN(_real))strtod(argv[2], NULL);
     }
     while (fgets(line, sizeof line, in) != NULL) {
-        FN(_real) u = FN(_step)(state, (FN(_real))strtod(line, NULL));
+        FN(_real) v[N_ARGS], u;
+        char *p = line;
+        int k;
+        for (k = 0; k < N_ARGS; ++k) {
+            v[k] = (FN(_real))strtod(p, &p);
+        }
+#if N_ARGS == 1
+        u = FN(_step)(state, v[0]);
+#elif N_ARGS == 2
+        u = FN(_step)(state, v[0], v[1]);
+#else
+        u = FN(_step)(state, v[0], v[1], v[2]);
+#endif
         printf("%a %u\n", (double)u, state->status);
     }
     fclose(in);
