@@ -157,12 +157,16 @@ def test_c_bank_index_never_reads_out_of_bounds(tool, start, tmp_path):
     tool("gcc")
     files, first = bank_files()
     exe = build(tmp_path, "ff_bad_bank", files, ["-DCTRL_BANK"])
-    x = list(signal(100))
-    u, flags, _ = drive(exe, tmp_path, x, "-", start)
-    # design 0 replaces the bad index: from rest at 0, the first design's response
-    assert close(u, lfilter(first.b, first.a, x))
+    x = with_bad(signal())
+    u, flags, (_, bad_inputs, _, _) = drive(exe, tmp_path, x, "-", start)
+    # design 0 replaces the bad index: from rest at 0, the first design's response (to the
+    # substituted input, held at the bad samples)
+    assert np.all(np.isfinite(u))
+    assert close(u, held_reference(lfilter(first.b, first.a, substituted(x, BAD)), BAD))
+    assert [i for i, f in enumerate(flags) if f & BAD_INPUT] == sorted(BAD)
+    assert bad_inputs == len(BAD)
     if start == "badindex":
-        assert flags[0] == BAD_DESIGN and not any(flags[1:])
+        assert flags[0] == BAD_DESIGN and not any(f & BAD_DESIGN for f in flags[1:])
 
 
 def load_module(tmp_path, ff):
