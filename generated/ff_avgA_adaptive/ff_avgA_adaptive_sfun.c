@@ -9,7 +9,9 @@
  * (ff_avgA_adaptive.h, ff_avgA_adaptive.c) in one block.
  * Ports: input 0: desired displacement x; input 1: measured displacement x_m; input 2: freeze
  * (nonzero: no adaptation);
- *             output 0: command u. Width 1 each. Only the inputs of the feedforward (x and
+ *             output 0: command u; output 1, width 4: bad-data counts bad_inputs,
+ *             bad_commands, clipped and the status of the step (docs/safety.md).
+ *             Width 1 each but output 1. Only the inputs of the feedforward (x and
  *             its derivatives) have direct feedthrough: u_i does not depend on x_m,i (the
  *             update after u uses it) nor on the freeze input (nonzero: no adaptation in
  *             this step; theta is kept), so the block closes no algebraic loop through x_m.
@@ -137,10 +139,11 @@ static void mdlInitializeSizes(SimStruct *S)
         ssSetInputPortWidth(S, i, 1);
         ssSetInputPortDirectFeedThrough(S, i, i < FF_AVGA_ADAPTIVE_SFUN_N_FEEDTHROUGH);
     }
-    if (!ssSetNumOutputPorts(S, 1)) {
+    if (!ssSetNumOutputPorts(S, 2)) {
         return;
     }
     ssSetOutputPortWidth(S, 0, 1);
+    ssSetOutputPortWidth(S, 1, 4); /* bad-data counts and status (docs/safety.md) */
     ssSetNumSampleTimes(S, 1);
     ssSetNumRWork(S, 0);
     ssSetNumIWork(S, 0);
@@ -234,12 +237,17 @@ static void sfun_inputs(SimStruct *S, real_T *in, int_T n)
 static void mdlOutputs(SimStruct *S, int_T tid)
 {
     real_T in[FF_AVGA_ADAPTIVE_SFUN_N_PORTS];
+    real_T *counts = ssGetOutputPortRealSignal(S, 1);
     ff_avgA_adaptive_state scratch;
     (void) tid;
     /* no direct feedthrough of x_m: u does not depend on it, so it is not read here */
     sfun_inputs(S, in, FF_AVGA_ADAPTIVE_SFUN_N_FEEDTHROUGH);
     scratch = *sfun_state(S);
     ssGetOutputPortRealSignal(S, 0)[0] = ff_avgA_adaptive_step(&scratch, in[0], in[1]);
+    counts[0] = (real_T) scratch.bad_inputs;
+    counts[1] = (real_T) scratch.bad_commands;
+    counts[2] = (real_T) scratch.clipped;
+    counts[3] = (real_T) scratch.status;
 }
 
 #define MDL_UPDATE

@@ -6,7 +6,8 @@
  * block (else it stays -1, as in a triggered subsystem). Reads one line of port values per
  * sample, prints "inputs N feedthrough f..." and then u (%a) per sample; mdlOutputs runs twice
  * a step, as Simulink may call it, and sees only the inputs with direct feedthrough (the others
- * read as NaN then, as a value Simulink does not promise). Exit status 3: error status.
+ * read as NaN then, as a value Simulink does not promise), then the four values of output 1
+ * (the bad-data counts and status). Exit status 3: error status.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,7 +19,7 @@ int main(int argc, char **argv)
     SimStruct S;
     mxArray ts, x0;
     double ts_value = -1.0, x0_value = 0.0, in[FFSIM_MAX_PORTS], values[FFSIM_MAX_PORTS];
-    double u = 0.0, zero = 0.0, nan;
+    double u = 0.0, zero = 0.0, nan, counts[4];
     int_T i, k;
     memset(&S, 0, sizeof S);
     nan = zero / zero;
@@ -37,6 +38,7 @@ int main(int argc, char **argv)
         S.input_ptrs[i][0] = &in[i];
     }
     S.output[0] = &u;
+    S.output[1] = counts;
     mdlInitializeSizes(&S);
     if (ssGetErrorStatus(&S) != NULL) {
         return 3;
@@ -73,7 +75,7 @@ int main(int argc, char **argv)
         }
         mdlOutputs(&S, 0);
         mdlOutputs(&S, 0);
-        printf("%a\n", u);
+        printf("%a %g %g %g %g\n", u, counts[0], counts[1], counts[2], counts[3]);
         for (k = 0; k < S.n_inputs; k++) {
             in[k] = values[k];
         }

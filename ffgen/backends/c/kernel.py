@@ -11,7 +11,7 @@ from ffgen.backends.c.build import BUILD_TEMPLATE
 from ffgen.backends.coefficients import coefficients, dc_gain
 from ffgen.backends.layout import COMMENT_WIDTH, wrap
 
-__all__ = ["TEMPLATES", "signature", "kernel", "design_block"]
+__all__ = ["TEMPLATES", "signature", "kernel", "design_block", "through_view"]
 
 TEMPLATES = ("c/controller.h.j2", "c/controller.c.j2", BUILD_TEMPLATE)
 
@@ -54,7 +54,8 @@ def kernel(
     a_1..a_na. ``x`` is the input variable, ``tag`` prefixes the state fields and locals (and
     names the output ``<tag>u``), ``rest`` is the input's value at rest (``x0``, or the zero
     literal for a derivative: reset then leaves that filter at 0), ``what`` names its samples.
-    Returns the state fields and the bodies of init, reset and step.
+    Returns the state fields and the bodies of init, reset (its declarations apart, so
+    statements can go before its body) and step.
     """
     k_hist = nb - 1
     diff = realization == "difference"
@@ -85,7 +86,8 @@ def kernel(
     init = [f"s->{hist}[{k}] = {zero};" for k in range(k_hist)]
     init += [f"s->{u}[{k}] = {zero};" for k in range(na)]
     moving = rest != zero
-    reset = [f"{name}_real {u}0 = {coef('dc', 0)} * {rest};"] if na and moving else []
+    reset_decls = [f"{name}_real {u}0;"] if na and moving else []
+    reset = [f"{u}0 = {coef('dc', 0)} * {rest};"] if na and moving else []
     if diff:
         reset += [f"s->{hist}[{k}] = {rest if k == 0 else zero};" for k in range(k_hist)]
     else:
@@ -120,6 +122,7 @@ def kernel(
     return {
         "fields": fields,
         "init": init,
+        "reset_decls": reset_decls,
         "reset": reset,
         "decls": decls,
         "pre": pre,
@@ -228,3 +231,15 @@ def _dc_exact_text(ff, printer) -> str:
     value = sympy.Add(*ff.b_exact) / sympy.Add(*ff.a_exact)
     text = str(value) if value.is_Rational else f"{sympy.N(value, 20)}"
     return printer.comment_safe(text if len(text) <= 40 else f"{sympy.N(value, 20)}")
+
+
+def through_view(lines) -> list:
+    """init/reset statements written through the template's volatile view ``s`` of the state:
+    constant stores in a row would otherwise become a memset call (no libc on the board).
+
+    Parameters
+    ----------
+    lines : sequence of str
+        C statements on ``state->``.
+    """
+    return [line.replace("state->", "s->") for line in lines]
