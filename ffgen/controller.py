@@ -25,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
-__all__ = ["Port", "Controller", "COMMAND_PORT", "derivative_port"]
+__all__ = ["Port", "Controller", "LinearController", "COMMAND_PORT", "derivative_port"]
 
 
 @dataclass(frozen=True)
@@ -102,3 +102,25 @@ class Controller(Protocol):
 
     def to_dict(self) -> dict:
         """JSON-ready description (floats at full double precision)."""
+
+
+@runtime_checkable
+class LinearController(Controller, Protocol):
+    """A linear time-invariant controller kind (the feedforward, the derivative-sourced form,
+    fits, the MIMO matrix): it also has a frequency response and noise gains, and
+    :func:`ffgen.analysis.precision.precision_report` judges its arithmetic and chooses its
+    realization (direct or difference form) for the code generators. The adaptive and LQG
+    kinds are not of this sort: their code carries its own checks.
+    """
+
+    def freqresp(self, f_hz):
+        """The response at frequencies in Hz (a numpy array; a matrix per frequency for MIMO).
+
+        Parameters
+        ----------
+        f_hz : array_like
+            Frequencies in Hz.
+        """
+
+    def noise_gains(self) -> tuple:
+        """sqrt(sum h^2) of each part (input to output noise RMS), in the order of the parts."""

@@ -140,3 +140,30 @@ def test_one_closed_form_printer():
     plant's symbols renamed), not a second printer."""
     text = (ROOT / "ffgen" / "backends" / "mathtext.py").read_text()
     assert "expr_str(" in text and not re.search(r"\bstr\(_renamed", text)
+
+
+def test_linear_kinds_give_responses_and_noise_gains_of_the_one_lti_home():
+    """The LinearController members: freqresp and noise_gains, the latter checked against an
+    independent sum over scipy's impulse response of each part."""
+    from scipy import signal
+
+    from ffgen.controller import Controller, LinearController
+    from ffgen.derive.mimo_feedforward import design_mimo
+    from ffgen.derive.mimo_plant import MimoPlant
+    from ffgen.derive.sources import design_sources
+
+    ff = ffgen.design("avgA", fs=2000)
+    src = design_sources("avgA", 2000.0, given=2)
+    mimo = design_mimo(MimoPlant.builtin("maRTHS"), 1024.0)
+    for ctrl in (ff, src, mimo):
+        assert isinstance(ctrl, LinearController) and isinstance(ctrl, Controller)
+        assert np.asarray(ctrl.freqresp([1.0, 10.0])).shape[0] == 2
+    for ctrl, parts in ((ff, [ff]), (src, list(src.parts))):
+        expected = []
+        for p in parts:
+            n = max(len(p.b), len(p.a))  # z^-1 taps padded: the same polynomials in z
+            pad = lambda c: list(c) + [0.0] * (n - len(c))  # noqa: E731
+            _, h = signal.dimpulse((pad(p.b), pad(p.a), 1.0), n=4000)
+            expected.append(float(np.sqrt(np.sum(np.square(h[0])))))
+        np.testing.assert_allclose(ctrl.noise_gains(), expected, rtol=1e-9)
+    assert len(mimo.noise_gains()) == mimo.size**2

@@ -19,7 +19,8 @@ import ffgen
 ROOT = Path(__file__).resolve().parents[1]
 LAYERS = ffgen.LAYERS
 # layers whose __init__ is written by another branch: their catalogue comes with the merge
-CATALOGUE_PENDING = {"backends", "rths"}
+EAGER = {"backends": ("generate",)}
+"""Names a layer's __init__ binds eagerly because they equal a submodule's name."""
 _ENTRY = re.compile(r"^ {3}(?P<name>\w+) +-- \S", re.MULTILINE)
 
 
@@ -37,8 +38,10 @@ def test_every_public_name_resolves_to_its_module_object(layer):
     package = importlib.import_module(f"ffgen.{layer}")
     assert package.__all__, f"ffgen.{layer} exports nothing"
     assert len(set(package.__all__)) == len(package.__all__)
-    # a lazy name equal to a submodule's is replaced by the module when that is imported
-    clash = set(package.__all__) & _submodules(package) if layer not in CATALOGUE_PENDING else ()
+    # a lazy name equal to a submodule's is replaced by the module when that is imported; a
+    # name bound eagerly in __init__ (ffgen.backends.generate) is not: the last check shows it
+    eager = set(EAGER.get(layer, ()))
+    clash = set(package.__all__) & _submodules(package) - eager
     assert not clash, f"ffgen.{layer}: names equal to submodules (import replaces them): {clash}"
     for name in package.__all__:
         value = getattr(package, name)
@@ -55,8 +58,6 @@ def test_every_public_name_resolves_to_its_module_object(layer):
 
 @pytest.mark.parametrize("layer", LAYERS)
 def test_catalogue_lists_exactly_the_public_names(layer):
-    if layer in CATALOGUE_PENDING:
-        pytest.skip(f"ffgen.{layer}/__init__.py is written on another branch")
     package = importlib.import_module(f"ffgen.{layer}")
     listed = [m["name"] for m in _ENTRY.finditer(package.__doc__)]
     assert sorted(listed) == sorted(package.__all__)

@@ -123,6 +123,13 @@ class DiscreteFeedforward:
     def info_dict(self) -> dict:
         return dict(self.info)
 
+    def noise_gains(self) -> tuple:
+        """``(sqrt(sum h^2),)``: white input noise RMS to command noise RMS
+        (:func:`ffgen.lti.noise_gain`; inf for an unstable controller)."""
+        from ffgen.lti import noise_gain
+
+        return (noise_gain(self.b, self.a),)
+
     def with_name(self, name: str) -> DiscreteFeedforward:
         return replace(self, name=name)
 

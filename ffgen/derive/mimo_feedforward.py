@@ -124,6 +124,12 @@ class MimoFeedforward:
         """
         return replace(self, name=name, entries=_named_entries(self.entries, name))
 
+    def noise_gains(self) -> tuple:
+        """sqrt(sum h^2) of each entry H_ij, row by row (0 for an entry without coupling)."""
+        return tuple(
+            e.noise_gains()[0] if e is not None else 0.0 for row in self.entries for e in row
+        )
+
     def freqresp(self, f_hz):
         """H(e^{j w dt}) at frequencies in Hz: array of shape ``(len(f_hz), p, p)``.
 

@@ -130,6 +130,10 @@ class SourcedFeedforward:
         """The filter on derivative ``k``."""
         return self.parts[self.derivatives.index(k)]
 
+    def noise_gains(self) -> tuple:
+        """sqrt(sum h^2) of each input's part, in the order of :attr:`inputs`."""
+        return tuple(p.noise_gains()[0] for p in self.parts)
+
     def with_name(self, name: str) -> SourcedFeedforward:
         check_name(name)
         return replace(
