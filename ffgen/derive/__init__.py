@@ -24,6 +24,17 @@ Controllers
    design_sources        -- the inverse of an all-pole plant on x .. x^(given), BDM beyond
    INPUT_NAMES           -- names of the inputs x, x', x'', x'''
 
+Multi-actuator controllers
+--------------------------
+   MimoPlant             -- a p x p transfer matrix with exact entries (maRTHS built in)
+   as_mimo_plant         -- a MimoPlant from strings, coefficients, zpk or a state space
+   mimo_builtin_names    -- the names of the built-in MIMO plants
+   MimoInverse           -- G^-1 = adj(G)/det(G) over one denominator, transmission zeros
+   MimoFeedforward       -- the discrete p x p feedforward, one SISO design per entry
+   design_mimo           -- the full or decentralized MIMO feedforward of a plant
+   CouplingReport        -- sigma_max(I - G H) and per-channel errors over a band
+   coupling_report       -- the coupling report of a MIMO design
+
 Design choices
 --------------
    METHODS               -- how the improper inverse is made causal (bdm, cdm, lowpass, proper)
@@ -75,6 +86,9 @@ __getattr__, __dir__, __all__ = attach(
         "builtins": ("BUILTIN_MODELS", "builtin_names", "builtin_model", "is_builtin"),
         "feedforward": ("DiscreteFeedforward",),
         "sources": ("SourcedFeedforward", "design_sources", "INPUT_NAMES"),
+        "mimo_plant": ("MimoPlant", "as_mimo_plant", "mimo_builtin_names"),
+        "mimo_inverse": ("MimoInverse",),  # the function shares its module's name
+        "mimo_feedforward": ("MimoFeedforward", "design_mimo", "CouplingReport", "coupling_report"),
         "choices": ("METHODS", "DISCRETIZATIONS", "MAX_GIVEN"),
         "design": ("MAX_ACCURACY",),
         "stencils": ("Stencil", "stencil", "bdm_stencil", "cdm_stencil"),
