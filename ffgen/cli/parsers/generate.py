@@ -24,8 +24,9 @@ def register(sub):
     p.add_argument(
         "--target",
         metavar="LIST",
-        help="comma-separated targets: c, sfunction, python, mex, fmu (default c; "
-        "sfunction and mex imply c; fmu carries its own copy of the C core)",
+        help="comma-separated targets (default c): the registry's, listed by an unknown "
+        "name's refusal and in docs/codegen.md; a target brings the ones it includes "
+        "(the S-function and MEX bring the C core)",
     )
     p.add_argument("--out", metavar="DIR", help="output folder (created if missing)")
     p.add_argument(
