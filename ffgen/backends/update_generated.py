@@ -212,7 +212,15 @@ def _actual_tree(root: Path, folders) -> dict:
 
 
 def differences(root, tree: dict | None = None) -> list:
-    """Relative paths that are missing, stale or differ in ``root`` (empty: up to date)."""
+    """Relative paths that are missing, stale or differ in ``root`` (empty: up to date).
+
+    Parameters
+    ----------
+    root : str or Path
+        The folder to compare (a checkout's generated/).
+    tree : dict, optional
+        The expected files, ``{relative path: bytes}`` (default: :func:`expected_tree`).
+    """
     root = Path(root)
     tree = expected_tree() if tree is None else tree
     folders = sorted({p.split("/")[0] for p in tree if "/" in p})
@@ -227,7 +235,15 @@ def _bytes(content) -> bytes:
 
 
 def update(root, tree: dict | None = None) -> list:
-    """Write the tree into ``root`` (each folder all-or-nothing); returns the paths changed."""
+    """Write the tree into ``root`` (each folder all-or-nothing); returns the paths changed.
+
+    Parameters
+    ----------
+    root : str or Path
+        The folder to write.
+    tree : dict, optional
+        The files, ``{relative path: bytes}`` (default: :func:`expected_tree`).
+    """
     root = Path(root)
     tree = expected_tree() if tree is None else tree
     changed = differences(root, tree)
@@ -250,6 +266,13 @@ def _default_root() -> Path | None:
 
 
 def main(argv=None) -> int:
+    """``python -m ffgen.backends.update_generated``: regenerate or check generated/.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default: ``sys.argv[1:]``).
+    """
     parser = argparse.ArgumentParser(
         prog="python -m ffgen.backends.update_generated", description=__doc__.splitlines()[0]
     )

@@ -32,7 +32,13 @@ _INPUT_DOCS = {
 
 
 def c_signature(adf) -> tuple[list, str, str, str]:
-    """``(arguments, step parameters, process parameters, process call)`` of the C API."""
+    """``(arguments, step parameters, process parameters, process call)`` of the C API.
+
+    Parameters
+    ----------
+    adf : AdaptiveFeedforward
+        The adaptive design (its tuning included).
+    """
     args = argument_names(adf)
     step = _params([f"double {a}" for a in args])
     process = _params([f"const double *{a}" for a in args] + ["double *u", "size_t n"])
@@ -158,7 +164,13 @@ def _fields(NAME: str, top: str) -> list[dict]:
 
 
 def render_c(adf) -> dict:
-    """``{"<name>.h": text, "<name>.c": text}`` of an AdaptiveFeedforward (double)."""
+    """``{"<name>.h": text, "<name>.c": text}`` of an AdaptiveFeedforward (double).
+
+    Parameters
+    ----------
+    adf : AdaptiveFeedforward
+        The adaptive design (its tuning included).
+    """
     name = adf.name
     args, step_sig, process_sig, process_call = c_signature(adf)
     inputs = args[:-1]

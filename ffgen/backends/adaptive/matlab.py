@@ -31,7 +31,15 @@ _FREEZE_DOC = "freeze (nonzero: no adaptation)"
 
 
 def render_matlab(adf, kinds) -> dict:
-    """``{file: text}`` for ``kinds`` among "sfunction" and "mex"."""
+    """``{file: text}`` for ``kinds`` among "sfunction" and "mex".
+
+    Parameters
+    ----------
+    adf : AdaptiveFeedforward
+        The adaptive design.
+    kinds : iterable of str
+        The MATLAB targets to render: "sfunction", "mex" or both.
+    """
     args = argument_names(adf)
     files = {}
     for kind, template, what in (

@@ -21,7 +21,13 @@ PRINTER = PythonPrinter()
 
 
 def argument_names(adf) -> list[str]:
-    """The step's arguments: x, x_d1, x_d2 (up to ``given``) then xm."""
+    """The step's arguments: x, x_d1, x_d2 (up to ``given``) then xm.
+
+    Parameters
+    ----------
+    adf : AdaptiveFeedforward
+        The adaptive design (its tuning included).
+    """
     return ["x"] + [f"x_d{k}" for k in range(1, adf.given + 1)] + ["xm"]
 
 
@@ -60,7 +66,13 @@ def _constants(adf) -> list[str]:
 
 
 def render_python(adf) -> dict:
-    """``{"<name>.py": text}`` of an :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`."""
+    """``{"<name>.py": text}`` of an :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`.
+
+    Parameters
+    ----------
+    adf : AdaptiveFeedforward
+        The adaptive design (its tuning included).
+    """
     args = argument_names(adf)
     inputs = args[:-1]
     ctx = {

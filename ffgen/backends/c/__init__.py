@@ -153,7 +153,19 @@ def _summary(name: str, realization: str, bank: bool) -> list[str]:
 
 
 def context(ff, precision: str = "double", report=None, realization=None) -> dict:
-    """Everything the C templates print for one design, formatted here (templates loop)."""
+    """Everything the C templates print for one design, formatted here (templates loop).
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward or SourcedFeedforward
+        The design.
+    precision : {"double", "float"}
+        Arithmetic of the emitted code.
+    report : PrecisionReport, optional
+        The design's precision report (computed when omitted).
+    realization : {"direct", "difference"}, optional
+        How the step is evaluated (default: the report's choice).
+    """
     report, realization = resolve_realization(ff, precision, report, realization)
     name = check_name(ff.name)
     return _unit_context(name, [ff], [report], precision, realization, bank=False, banner_for=ff)
@@ -354,6 +366,8 @@ def render_bank(
         The designs, all at one sampling rate; index i is ``labels[i]``.
     labels : sequence of str
         One short C identifier per design (its index macro is ``<NAME>_<LABEL>``).
+    precision : {"double", "float"}
+        Arithmetic of the emitted code.
     reports : sequence of PrecisionReport, optional
         One per design (computed when omitted).
     realization : {"direct", "difference"}, optional

@@ -17,7 +17,17 @@ TEMPLATES = ("c/controller.h.j2", "c/controller.c.j2", BUILD_TEMPLATE)
 
 
 def signature(ret: str, function: str, params) -> str:
-    """``ret function(p, q)``: on one line, or broken after commas within 100 columns."""
+    """``ret function(p, q)``: on one line, or broken after commas within 100 columns.
+
+    Parameters
+    ----------
+    ret : str
+        The return type.
+    function : str
+        The function's name.
+    params : sequence of str
+        The parameter declarations.
+    """
     head = f"{ret} {function}("
     one = head + ", ".join(params) + ")"
     if len(one) < COMMENT_WIDTH:
@@ -55,6 +65,27 @@ def kernel(
     names the output ``<tag>u``), ``rest`` is the input's value at rest (``x0``, or the zero
     literal for a derivative: reset then leaves that filter at 0), ``what`` names its samples.
     Returns the state fields and the bodies of init, reset and step.
+
+    Parameters
+    ----------
+    name : str
+        The unit's name (symbol prefix).
+    nb, na : int
+        Numerator coefficients, and denominator taps a_1..a_na.
+    realization : {"direct", "difference"}
+        How the step is evaluated.
+    coef : callable
+        ``coef(kind, k)``: the C expression of a coefficient.
+    zero : str
+        The zero literal of the arithmetic (``0.0`` or ``0.0f``).
+    x : str
+        The input variable.
+    tag : str
+        Prefix of the state fields and locals.
+    rest : str
+        The input's value at rest.
+    what : str
+        What the input's samples are, for the comments.
     """
     k_hist = nb - 1
     diff = realization == "difference"

@@ -106,7 +106,19 @@ def _summary(name: str, inputs, realization: str) -> list[str]:
 
 
 def context(ff, precision: str = "double", report=None, realization=None) -> dict:
-    """Everything the C templates print for a SourcedFeedforward (templates only loop)."""
+    """Everything the C templates print for a SourcedFeedforward (templates only loop).
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward or SourcedFeedforward
+        The design.
+    precision : {"double", "float"}
+        Arithmetic of the emitted code.
+    report : PrecisionReport, optional
+        The design's precision report (computed when omitted).
+    realization : {"direct", "difference"}, optional
+        How the step is evaluated (default: the report's choice).
+    """
     report, realization = resolve_realization(ff, precision, report, realization)
     reports = part_reports(ff, getattr(report, "options", None))
     name = check_name(ff.name)

@@ -57,7 +57,17 @@ STEP_TOLERANCE = 1e-6
 def guid(ff, core: dict, precision: str) -> str:
     """The FMU's GUID: a UUID5 of everything that goes into the binary (name, dt,
     precision, the core's sources, the wrapper's template and ffgen's version), so the same
-    design gives the same GUID and any change gives a new one."""
+    design gives the same GUID and any change gives a new one.
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward or SourcedFeedforward
+        The design.
+    core : dict
+        The C core's files, ``{name: text}``.
+    precision : {"double", "float"}
+        Arithmetic of the C core.
+    """
     digest = hashlib.sha256()
     for part in (
         ff.name,
@@ -101,6 +111,17 @@ def sources(ff, *, precision: str = "double", report=None, realization: str = "d
 
     ``modelDescription.xml`` and ``sources/<name>.h``, ``sources/<name>.c`` (the ``c``
     target's C files, unchanged) and ``sources/<name>_fmi2.c`` (the FMI 2.0 functions).
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward or SourcedFeedforward
+        The design.
+    precision : {"double", "float"}
+        Arithmetic of the C core.
+    report : PrecisionReport, optional
+        The design's precision report.
+    realization : {"direct", "difference"}
+        The C core's realization.
     """
     name = check_name(ff.name)
     check_precision(precision)

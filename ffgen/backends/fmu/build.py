@@ -166,7 +166,13 @@ def compile_shared(sources: dict, output: str, *, compiler=None, include=None) -
 
 def deterministic_zip(entries: dict) -> bytes:
     """A zip archive of ``{path in the archive: bytes}``, the same bytes for the same input:
-    entries sorted, each dated 1980-01-01 00:00, mode 0644 (0755 for libraries), deflated."""
+    entries sorted, each dated 1980-01-01 00:00, mode 0644 (0755 for libraries), deflated.
+
+    Parameters
+    ----------
+    entries : dict of str to bytes
+        The archive's files by path.
+    """
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w") as archive:
         for name in sorted(entries):

@@ -45,7 +45,15 @@ TEMPLATES = (*C_TEMPLATES, PYTHON_TEMPLATE)
 
 
 def banner_lines(lqg, template: str) -> list[str]:
-    """'Generated, do not edit' banner: version, plant, fs, weights; no timestamp."""
+    """'Generated, do not edit' banner: version, plant, fs, weights; no timestamp.
+
+    Parameters
+    ----------
+    lqg : LQGController
+        The compensator.
+    template : str
+        The template the file comes from (named in the banner).
+    """
     plant = lqg.plant.describe() if hasattr(lqg.plant, "describe") else str(lqg.plant)
     weights = ", ".join(f"{k} = {v!r}" for k, v in lqg.weights)
     return [

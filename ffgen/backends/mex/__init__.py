@@ -67,6 +67,8 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     precision : {"double", "float"}
         Arithmetic of the C core the gateway is compiled with (a float core gets its samples
         converted block by block).
+    report : PrecisionReport, optional
+        Accepted for the one generator signature; the C core prints it.
     realization : {"direct", "difference"}, optional
         The C core's realization (recorded in the comment).
 

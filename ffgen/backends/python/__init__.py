@@ -98,7 +98,19 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     uniform interface and only "double" is meaningful (float is recorded in the docstring);
     ``report`` is not printed in the module; ``realization`` as for the C core (default: the
     report's choice for ``precision``). ``ff`` is a DiscreteFeedforward or a
-    SourcedFeedforward (one argument per input)."""
+    SourcedFeedforward (one argument per input).
+
+    Parameters
+    ----------
+    ff : DiscreteFeedforward or SourcedFeedforward
+        The design.
+    precision : {"double", "float"}
+        The C core's arithmetic (recorded; Python computes in double).
+    report : PrecisionReport, optional
+        The design's precision report.
+    realization : {"direct", "difference"}, optional
+        How the step is evaluated.
+    """
     report, realization = resolve_realization(ff, precision, report, realization)
     name = _check(ff.name)
     ctx = _CONTEXTS[ff.kind](ff, realization)

@@ -141,6 +141,8 @@ def render(ff, *, precision: str = "double", report=None, realization=None) -> d
     precision : {"double", "float"}
         Arithmetic of the C core the S-function is compiled with (the block's ports are
         double either way; the S-function converts through ``<name>_real``).
+    report : PrecisionReport, optional
+        Accepted for the one generator signature; the C core prints it.
     realization : {"direct", "difference"}, optional
         The C core's realization (recorded in the comment; the S-function calls the core's
         API either way).
