@@ -24,7 +24,13 @@ PRINTER = PythonPrinter()
 
 
 def argument_names(adf) -> list[str]:
-    """The step's arguments: x, x_d1, x_d2 (up to ``given``) then xm."""
+    """The step's arguments: x, x_d1, x_d2 (up to ``given``) then xm.
+
+    Parameters
+    ----------
+    adf : AdaptiveFeedforward
+        The adaptive design (its tuning included).
+    """
     return ["x"] + [f"x_d{k}" for k in range(1, adf.given + 1)] + ["xm"]
 
 
@@ -77,7 +83,13 @@ def orders_of(adf) -> list[int]:
 
 
 def render_python(adf) -> dict:
-    """``{"<name>.py": text}`` of an :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`."""
+    """``{"<name>.py": text}`` of an :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`.
+
+    Parameters
+    ----------
+    adf : AdaptiveFeedforward
+        The adaptive design (its tuning included).
+    """
     args = argument_names(adf)
     inputs = args[:-1]
     ctx = {
