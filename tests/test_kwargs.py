@@ -52,6 +52,14 @@ def _run(plant="avgA"):
     return simulate_tracking(ffgen.design(plant, fs=2000.0), plant, x, 2000.0)
 
 
+def _described(**kwargs):
+    import argparse
+
+    from ffgen.cli.common import described_from_args
+
+    return described_from_args(argparse.Namespace(model="avgA"), **kwargs).controller
+
+
 def _fit_candidate_factory(**kwargs):
     from ffgen.analysis.selection import fit_candidate
 
@@ -65,24 +73,33 @@ KWARG_CALLS = {
     "ffgen.fit.fitting.fit_fir": lambda **kw: ffgen.fit.fit_fir("avgA", 2000.0, 5, **kw),
     "ffgen.fit.fitting.fit_iir": lambda **kw: ffgen.fit.fit_iir("avgA", 2000.0, 2, 2, **kw),
     "ffgen.rths.adaptive_loop.loop_adaptive": lambda **kw: ffgen.rths.loop_adaptive(**kw),
-    "ffgen.rths.benchmark.design_controller": lambda **kw: ffgen.rths.design_controller(**kw),
+    "ffgen.rths.kinds.feedforward.design_controller": lambda **kw: ffgen.rths.design_controller(
+        **kw
+    ),
+    "ffgen.backends.generate.render_bank_files": lambda **kw: ffgen.backends.render_bank_files(
+        "bank", [ffgen.design("avgA", fs=2000.0)], ["a"], **kw
+    ),
+    "ffgen.cli.common.described_from_args": lambda **kw: _described(**kw),
+    "ffgen.defaults.set_defaults": lambda **kw: ffgen.defaults.set_defaults(**kw),
     "ffgen.rths.benchmark.controller": lambda **kw: ffgen.rths.controller("plant", **kw),
     "ffgen.rths.model.Parameters.scaled": lambda **kw: ffgen.rths.NOMINAL.scaled(**kw),
 }
 # **kwargs that are open by design: what they accept is not a fixed set of names
 OPEN_KWARGS = {
-    "ffgen.backends.base.render_template": "the template's context: any names the template uses",
+    "ffgen.backends.templating.render_template": "the template's context: any names it uses",
+    "ffgen.cli.parsers.add_command": "argparse's add_parser options, passed on",
     "ffgen.controller.Controller.__init__": "typing.Protocol's own __init__",
 }
 # refused, but not yet with a TypeError: a fix belongs to the module's owner
 NOT_TYPE_ERROR = {
     "ffgen.rths.model.Parameters.scaled": "raises RTHSError (an FFGenError) for unknown names",
+    "ffgen.defaults.set_defaults": "raises KeyError for a key not in the table, as a dict would",
 }
 # valid keywords, to show the calls above work when the keyword is known
 VALID = {
     "ffgen.analysis.simulate.TrackingRun.metrics": {"fei_exponent": 2.0},
     "ffgen.rths.adaptive_loop.loop_adaptive": {"gain": 0.1},
-    "ffgen.rths.benchmark.design_controller": {"name": "ff_kw"},
+    "ffgen.rths.kinds.feedforward.design_controller": {"name": "ff_kw"},
     "ffgen.rths.benchmark.controller": {"accuracy": 3},
     "ffgen.rths.model.Parameters.scaled": {"k_e": 0.5},
 }
