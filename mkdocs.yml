@@ -73,6 +73,7 @@ nav:
       - analysis: api/analysis.md
       - rths: api/rths.md
       - backends: api/backends.md
+      - designers: api/designers.md
       - report: api/report.md
       - config: api/config.md
       - files: api/files.md

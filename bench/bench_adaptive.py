@@ -29,12 +29,12 @@ import time
 import numpy as np
 
 from ffgen import rths
-from ffgen.analysis.adaptive import design_adaptive
 from ffgen.analysis.metrics import convergence_time
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
 from ffgen.derive.design import design
 from ffgen.derive.plant import Plant
+from ffgen.designers.adaptive import design_adaptive
 from ffgen.rths import auto
 from ffgen.rths.benchmark import make_setup
 from ffgen.rths.model import NOMINAL

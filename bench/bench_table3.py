@@ -26,8 +26,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ffgen.analysis.lqg import design_lqg
 from ffgen.derive.plant import Plant
+from ffgen.designers.lqg import design_lqg
 from ffgen.report import virtual_table3 as t3
 from ffgen.report.document import MAX_REPORT_SAMPLES, paper_setup, write_report
 

@@ -36,7 +36,18 @@ if TYPE_CHECKING:  # the lazy names, for static readers (type checkers, the API 
     from ffgen.errors import FFGenError as FFGenError
     from ffgen.version import __version__ as __version__
 
-LAYERS = ("derive", "fit", "identify", "analysis", "backends", "rths", "report", "files", "config")
+LAYERS = (
+    "derive",
+    "fit",
+    "identify",
+    "analysis",
+    "designers",
+    "backends",
+    "rths",
+    "report",
+    "files",
+    "config",
+)
 """The layer packages, reachable as attributes of ``ffgen`` (imported on first use)."""
 
 _getattr, _dir, __all__ = attach(

@@ -1,4 +1,4 @@
-"""The adaptive feedforward's design and reference step (ffgen.analysis.adaptive).
+"""The adaptive feedforward's design and reference step (ffgen.designers.adaptive).
 
 The expected values are computed here independently: the BDM weights from a Vandermonde solve,
 the regression filter with scipy, and the RLS estimate as the regularized weighted least-squares
@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from ffgen.analysis.adaptive import design_adaptive
 from ffgen.analysis.adaptive_step import AdaptiveRunner
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
 from ffgen.derive.design import design
 from ffgen.derive.plant import as_plant
+from ffgen.designers.adaptive import design_adaptive
 from ffgen.errors import DesignError
 
 FS = 2000.0

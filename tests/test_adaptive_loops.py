@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from ffgen import rths
-from ffgen.analysis.adaptive import design_adaptive
 from ffgen.analysis.metrics import convergence_time
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
 from ffgen.cli import main
 from ffgen.derive.design import design
+from ffgen.designers.adaptive import design_adaptive
 from ffgen.errors import RTHSError
 from ffgen.rths import native
 from ffgen.rths.frames import load_motion

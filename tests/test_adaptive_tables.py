@@ -8,7 +8,7 @@ from fractions import Fraction
 import pytest
 import sympy as sp
 
-from ffgen.analysis.adaptive import LEAD_TERMS, design_adaptive
+from ffgen.designers.adaptive import LEAD_TERMS, design_adaptive
 
 FS = 2000.0
 

@@ -252,7 +252,7 @@ def runner_run(adf, rows):
 
 @pytest.mark.parametrize("law", ["gradient", "rls"])
 def test_adaptive_bad_x_and_xm_never_poison_theta(tool, law, tmp_path):
-    from ffgen.analysis.adaptive import design_adaptive
+    from ffgen.designers.adaptive import design_adaptive
 
     tool("gcc")
     adf = design_adaptive("avgA", 2000.0, law=law, name=f"ad_bad_{law}")
@@ -278,8 +278,8 @@ def test_adaptive_bad_x_and_xm_never_poison_theta(tool, law, tmp_path):
 
 
 def test_adaptive_update_that_could_overflow_is_skipped(tool, tmp_path):
-    from ffgen.analysis.adaptive import design_adaptive
     from ffgen.derive.naming import macro_prefix
+    from ffgen.designers.adaptive import design_adaptive
 
     tool("gcc")
     adf = design_adaptive("avgA", 2000.0, law="gradient", name="ad_bad_skip")
@@ -341,7 +341,7 @@ def clipped_loop(plant, ref, limit, anti_windup):
     """The loop of Fig. 3 with the command clipped to +-limit: feedforward (lfilter) plus the
     LQG model on the ZOH plant; with ``anti_windup`` the estimator is told the applied command.
     Returns the applied commands and the measurements."""
-    from ffgen.analysis.lqg import _zoh, design_lqg
+    from ffgen.designers.lqg import _zoh, design_lqg
 
     ff = ffgen.design("avgA", fs=FS)
     lqg = design_lqg("avgA", FS)
@@ -380,8 +380,8 @@ def test_lqg_anti_windup_releases_the_actuator():
 
 
 def test_c_ffl_clips_with_anti_windup_as_the_model(tool, tmp_path):
-    from ffgen.analysis.lqg import design_lqg
     from ffgen.backends.lqg import render, render_ffl
+    from ffgen.designers.lqg import design_lqg
 
     tool("gcc")
     ff = ffgen.design("avgA", fs=FS)
@@ -407,8 +407,8 @@ def test_c_ffl_clips_with_anti_windup_as_the_model(tool, tmp_path):
 
 
 def test_c_lqg_bad_samples_match_the_model(tool, tmp_path):
-    from ffgen.analysis.lqg import design_lqg
     from ffgen.backends.lqg import render
+    from ffgen.designers.lqg import design_lqg
 
     tool("gcc")
     lqg = design_lqg("avgA", FS, name="lqg_bad")
@@ -477,10 +477,10 @@ def test_sourced_bad_samples_in_c_and_python(tool, tmp_path):
 
 
 def test_generated_adaptive_and_lqg_modules_follow_their_models(tmp_path):
-    from ffgen.analysis.adaptive import design_adaptive
-    from ffgen.analysis.lqg import design_lqg
     from ffgen.backends.adaptive import render_python
     from ffgen.backends.lqg import render_python as render_lqg
+    from ffgen.designers.adaptive import design_adaptive
+    from ffgen.designers.lqg import design_lqg
 
     adf = design_adaptive("avgA", 2000.0, law="gradient", name="ad_mod_bad")
     rows = adaptive_rows(2500)

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ffgen.analysis.adaptive import design_adaptive
 from ffgen.analysis.adaptive_step import newton_sqrt
 from ffgen.backends import adaptive as codegen
 from ffgen.cli import main
+from ffgen.designers.adaptive import design_adaptive
 from ffgen.errors import CodegenError
 
 

@@ -10,13 +10,13 @@ import xml.etree.ElementTree as ET
 import pytest
 
 import ffgen
-from ffgen.analysis.adaptive import design_adaptive
-from ffgen.analysis.lqg import design_lqg
 from ffgen.backends import render_files
 from ffgen.backends.generate import render_bank_files
 from ffgen.backends.lqg import FeedforwardLQG
 from ffgen.derive.plant import Plant
 from ffgen.derive.sources import design_sources
+from ffgen.designers.adaptive import design_adaptive
+from ffgen.designers.lqg import design_lqg
 
 DOXYFILE = """\
 PROJECT_NAME = ffgen_generated

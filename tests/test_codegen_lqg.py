@@ -1,7 +1,7 @@
 """Generated LQG code (ffgen.backends.lqg) and the feedforward + LQG unit (render_ffl).
 
 The LQG C: C89/C99 builds under gcc and clang with -Werror -pedantic, cppcheck, no symbols
-but its own, step-by-step equality with :class:`ffgen.analysis.lqg.LQGController`,
+but its own, step-by-step equality with :class:`ffgen.designers.lqg.LQGController`,
 ``<name>_process`` equal to the steps, bit-identical on the PowerPC 750 under qemu. The
 Python module: the same numbers, stdlib only. The ``<name>_ffl`` unit: the commands of
 ``DiscreteFeedforward.filter`` plus the LQG, and of the tracking loop of
@@ -17,13 +17,13 @@ import numpy as np
 import pytest
 
 import ffgen
-from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
 from ffgen.backends import c as c_backend
 from ffgen.backends.lqg import render, render_ffl
 from ffgen.cli import main
 from ffgen.derive.plant import Plant
+from ffgen.designers.lqg import design_lqg
 from ffgen.errors import CodegenError
 
 FS = 2000.0

@@ -10,8 +10,6 @@ import numpy as np
 import pytest
 
 import ffgen
-from ffgen.analysis.adaptive import design_adaptive
-from ffgen.analysis.lqg import design_lqg
 from ffgen.backends import render_files, resolve_targets
 from ffgen.backends.bank import make_bank
 from ffgen.backends.c.printer import CPrinter
@@ -24,6 +22,8 @@ from ffgen.controller import Controller, Port
 from ffgen.derive.mimo_feedforward import design_mimo
 from ffgen.derive.plant import Plant
 from ffgen.derive.sources import design_sources
+from ffgen.designers.adaptive import design_adaptive
+from ffgen.designers.lqg import design_lqg
 from ffgen.errors import CodegenError
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -460,7 +460,7 @@ def _resolves(name: str) -> bool:
 
 @pytest.mark.parametrize("path", DOC_FILES, ids=[str(p.relative_to(ROOT)) for p in DOC_FILES])
 def test_dotted_names_resolve(path):
-    """Module and function names in the prose (``ffgen.analysis.lqg.design_lqg``) exist."""
+    """Module and function names in the prose (``ffgen.designers.lqg.design_lqg``) exist."""
     text = path.read_text(encoding="utf-8")
     stale = sorted({m[0] for m in _DOTTED.finditer(text) if not _resolves(m[0])})
     assert not stale, f"{path.name} names what does not exist: {stale}"

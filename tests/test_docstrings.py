@@ -36,6 +36,7 @@ CHECKED = (
     "ffgen.fit",
     "ffgen.identify",
     "ffgen.analysis",
+    "ffgen.designers",
     "ffgen.backends",
     "ffgen.rths",
     "ffgen.report",

@@ -9,13 +9,13 @@ from pathlib import Path
 import pytest
 
 import ffgen
-from ffgen.analysis.adaptive import design_adaptive
-from ffgen.analysis.lqg import design_lqg
 from ffgen.backends import adaptive as adaptive_backend
 from ffgen.backends import c as c_backend
 from ffgen.backends.lqg import render as render_lqg
 from ffgen.backends.lqg import render_ffl
 from ffgen.backends.update_generated import expected_tree
+from ffgen.designers.adaptive import design_adaptive
+from ffgen.designers.lqg import design_lqg
 
 FS = 2000.0
 OPTIMISATIONS = ("-O1", "-O2", "-O3")

@@ -142,7 +142,7 @@ def test_plots_are_pngs(tmp_path):
 def test_matplotlib_is_imported_only_for_plots():
     code = (
         "import sys, ffgen.analysis.freqeval, ffgen.analysis.simulate, ffgen.analysis.metrics, "
-        "ffgen.analysis.signals, ffgen.analysis.plant_sampling, ffgen.analysis.lqg; "
+        "ffgen.analysis.signals, ffgen.analysis.plant_sampling, ffgen.designers.lqg; "
         "print('matplotlib' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

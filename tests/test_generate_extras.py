@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from ffgen.analysis.lqg import design_lqg
 from ffgen.derive.plant import Plant
+from ffgen.designers.lqg import design_lqg
 from ffgen.fit.fitting import fit
 
 

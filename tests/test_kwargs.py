@@ -61,14 +61,14 @@ def _described(**kwargs):
 
 
 def _fit_candidate_factory(**kwargs):
-    from ffgen.analysis.selection import fit_candidate
+    from ffgen.designers.selection import fit_candidate
 
     return fit_candidate("avgA", 2000.0, "fit", "recipe", **kwargs)[2]()
 
 
 # name -> a call that passes the keyword arguments it is given (valid ones work: see below)
 KWARG_CALLS = {
-    "ffgen.analysis.selection.fit_candidate": _fit_candidate_factory,
+    "ffgen.designers.selection.fit_candidate": _fit_candidate_factory,
     "ffgen.analysis.simulate.TrackingRun.metrics": lambda **kw: _run().metrics(**kw),
     "ffgen.fit.fitting.fit_fir": lambda **kw: ffgen.fit.fit_fir("avgA", 2000.0, 5, **kw),
     "ffgen.fit.fitting.fit_iir": lambda **kw: ffgen.fit.fit_iir("avgA", 2000.0, 2, 2, **kw),

@@ -1,4 +1,4 @@
-"""LQG feedback (ffgen.analysis.lqg): gains, stability, tracking benefit, bad input.
+"""LQG feedback (ffgen.designers.lqg): gains, stability, tracking benefit, bad input.
 
 Expected values come from independent computations: Riccati recursions iterated to
 convergence (not scipy's DARE solver), closed-loop characteristic polynomials from transfer
@@ -13,10 +13,10 @@ import pytest
 from scipy import signal
 
 import ffgen
-from ffgen.analysis.lqg import DEFAULT_WEIGHTS, LQGController, design_lqg
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
 from ffgen.derive.plant import Plant
+from ffgen.designers.lqg import DEFAULT_WEIGHTS, LQGController, design_lqg
 from ffgen.errors import EvaluationError
 
 FS = 2000.0

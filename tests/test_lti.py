@@ -301,7 +301,7 @@ def test_butterworth_refuses_bad_arguments_with_a_typed_error():
 
 
 def test_the_adaptive_designer_refuses_a_bad_filter_without_a_fit_error():
-    from ffgen.analysis.adaptive import design_adaptive
+    from ffgen.designers.adaptive import design_adaptive
 
     for kwargs in [{"filter_hz": FS / 2}, {"filter_order": 0}]:
         with pytest.raises(DesignError) as err:
@@ -314,10 +314,10 @@ def test_the_adaptive_designer_refuses_a_bad_filter_without_a_fit_error():
 
 def test_importing_lti_loads_neither_numpy_nor_scipy_nor_the_fit_layer():
     code = (
-        "import sys, ffgen.lti, ffgen.analysis.adaptive; "
+        "import sys, ffgen.lti, ffgen.designers.adaptive; "
         "print(sorted(m for m in ('numpy', 'scipy', 'ffgen.fit.regularized') if m in sys.modules))"
     )
-    # ffgen.analysis.adaptive needs NumPy through other modules: check lti alone first
+    # ffgen.designers.adaptive needs NumPy through other modules: check lti alone first
     out = subprocess.run(
         [
             sys.executable,

@@ -18,7 +18,6 @@ import ffgen
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYERS = ffgen.LAYERS
-# layers whose __init__ is written by another branch: their catalogue comes with the merge
 EAGER = {"backends": ("generate",)}
 """Names a layer's __init__ binds eagerly because they equal a submodule's name."""
 _ENTRY = re.compile(r"^ {3}(?P<name>\w+) +-- \S", re.MULTILINE)

@@ -1,4 +1,4 @@
-"""Automatic choice of a feedforward (ffgen.analysis.selection, ``--auto``): figures checked
+"""Automatic choice of a feedforward (ffgen.designers.selection, ``--auto``): figures checked
 against independent computations (white-noise gains, frequency responses by hand)."""
 
 import json
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from ffgen.analysis.input_noise import Converter, InputNoise, NoiseModel, predict
-from ffgen.analysis.selection import bandwidth, choose_design
 from ffgen.analysis.signals import blwn
 from ffgen.cli import main
 from ffgen.derive.design import design
 from ffgen.derive.plant import Plant
+from ffgen.designers.selection import bandwidth, choose_design
 from ffgen.errors import FFGenError
 from ffgen.fit.regularized import fit_regularized
 from ffgen.rths.model import control_plant

@@ -1,8 +1,9 @@
-"""Analysis (:mod:`ffgen.analysis`): evidence that a controller works, and the designers.
+"""Analysis (:mod:`ffgen.analysis`): evidence that a controller works.
 
 Simulation, frequency evaluation, tracking metrics, input noise and the precision of the
-emitted arithmetic; the designers that judge candidates by those (the choice of ``--auto``,
-the LQG feedback, the adaptive feedforward). The names below load their module on first use,
+emitted arithmetic, and the reference steps of the controllers that run in a loop; the
+designers that judge candidates by those are :mod:`ffgen.designers`. The names below load
+their module on first use,
 so ``from ffgen.analysis import blwn`` does not load SciPy or SymPy.
 
 Signals and simulation
@@ -65,15 +66,8 @@ Input noise and precision
    difference_weights    -- taps of B in powers of nabla = 1 - z^-1
    rounding_error        -- expected and worst-case relative command error of rounding
 
-Designers
----------
-   choose_design         -- the candidate with the least predicted tracking error
-   candidates            -- every candidate choose_design weighs
-   Choice                -- the chosen controller and one row per candidate
-   design_lqg            -- the LQG feedback of a plant (Section 3.2)
-   LQGController         -- a discrete LQG compensator on the tracking error
-   design_adaptive       -- an adaptive derivative-form feedforward of an all-pole plant
-   AdaptiveFeedforward   -- the adaptive design and its tuning
+Loops and known trajectories
+----------------------------
    AdaptiveRunner        -- the reference step of an adaptive feedforward
    LAWS                  -- adaptation laws: rls or gradient
    offline_command       -- the non-causal command of a known trajectory
@@ -130,9 +124,6 @@ __getattr__, __dir__, __all__ = attach(
             "difference_weights",
             "rounding_error",
         ),
-        "selection": ("choose_design", "candidates", "Choice"),
-        "lqg": ("design_lqg", "LQGController"),
-        "adaptive": ("design_adaptive", "AdaptiveFeedforward"),
         "adaptive_step": ("AdaptiveRunner",),
         "choices": ("LAWS",),
         "offline": ("offline_command", "OfflineCommand"),

@@ -1,4 +1,4 @@
-"""The reference step of the adaptive feedforward (:mod:`ffgen.analysis.adaptive`).
+"""The reference step of the adaptive feedforward (:mod:`ffgen.designers.adaptive`).
 
 :class:`AdaptiveRunner` runs the equations of that module's docstring sample by sample in plain
 Python floats, in the order the generated C, Python and MATLAB code follow (they are tested
@@ -7,8 +7,6 @@ C has no libm: :func:`newton_sqrt` is the one root both use.
 """
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 from ffgen.analysis.bad_data import (
     BAD_COMMAND,
@@ -19,9 +17,6 @@ from ffgen.analysis.bad_data import (
     input_limits,
     is_bad,
 )
-
-if TYPE_CHECKING:  # the design is only read here
-    from ffgen.analysis.adaptive import AdaptiveFeedforward
 
 __all__ = ["AdaptiveRunner", "newton_sqrt", "SQRT_ITERATIONS", "GRADIENT_EPS"]
 
@@ -66,7 +61,8 @@ def newton_sqrt(y: float) -> float:
 
 
 class AdaptiveRunner:
-    """The reference step of an :class:`AdaptiveFeedforward` (plain Python floats).
+    """The reference step of an :class:`~ffgen.designers.adaptive.AdaptiveFeedforward` (plain
+    Python floats).
 
     ``step(inputs, x_m)`` with ``inputs`` = (x, x', ...) up to ``given`` returns u_i;
     ``freeze(True)`` stops the adaptation, ``reset(x0)`` returns to the design at rest at x0.
@@ -80,7 +76,7 @@ class AdaptiveRunner:
     ``bad_commands``, ``skipped_updates``, ``clipped``; ``status`` holds the last step's flags.
     """
 
-    def __init__(self, adf: AdaptiveFeedforward, record: bool = False):
+    def __init__(self, adf, record: bool = False):  # adf: ffgen.designers.AdaptiveFeedforward
         self.adf = adf
         self.record = record
         self.frozen = False

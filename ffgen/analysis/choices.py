@@ -1,7 +1,7 @@
 """What the analysis offers to choose from, without SciPy or SymPy.
 
 The command line lists these in its options' help and choices; keeping them apart from
-:mod:`ffgen.analysis.adaptive` and :mod:`ffgen.analysis.offline` lets ``ffgen track --help``
+:mod:`ffgen.designers.adaptive` and :mod:`ffgen.analysis.offline` lets ``ffgen track --help``
 and ``ffgen command --help`` answer without loading those modules' numerics.
 """
 

@@ -31,7 +31,7 @@ across a switch unchanged.
 Feedback and measurement noise
 ------------------------------
 ``feedback`` is any object with ``reset(x0=0.0)`` and ``step(desired_i, measured_i) -> float``
-(for example :class:`ffgen.analysis.lqg.LQGController`); its return value is added to the
+(for example :class:`ffgen.designers.lqg.LQGController`); its return value is added to the
 feedforward command u_i. ``measured_i`` is the measurement available when u_i is computed:
 y_i for a plant without direct feedthrough (ZOH of a strictly proper model), otherwise (no
 hold, or a proper model) the previous sample y_{i-1}, since y_i itself depends on u_i.
@@ -161,7 +161,7 @@ def simulate_tracking(
     ----------
     controller : DiscreteFeedforward, AdaptiveFeedforward or None
         The feedforward; None sends the desired displacement as the command. An
-        :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward` adapts from the measurement (with
+        :class:`~ffgen.designers.adaptive.AdaptiveFeedforward` adapts from the measurement (with
         its noise) every sample; it runs alone (no ``feedback``) and its theta is recorded.
     plant : Plant (or anything :func:`ffgen.derive.plant.as_plant` takes)
         The "true" plant (the specimen condition during the test).

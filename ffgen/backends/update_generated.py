@@ -20,13 +20,13 @@ import sys
 from pathlib import Path
 
 from ffgen import design
-from ffgen.analysis.adaptive import design_adaptive
 from ffgen.backends import TARGETS
 from ffgen.backends.checks import bank_realization, resolve_realization
 from ffgen.backends.generate import render_bank_files, render_files
 from ffgen.backends.registry import REGISTRY
 from ffgen.derive.plant import Plant
 from ffgen.derive.sources import design_sources
+from ffgen.designers.adaptive import design_adaptive
 from ffgen.files.atomic import write_files
 
 __all__ = [

@@ -1,6 +1,6 @@
 """The adaptive feedforward of the command line, shared by ``generate``, ``track`` and ``rths``.
 
-``--adaptive`` turns the design into :func:`ffgen.analysis.adaptive.design_adaptive` of the
+``--adaptive`` turns the design into :func:`ffgen.designers.adaptive.design_adaptive` of the
 same plant, fs and accuracy; the other options (declared by
 :func:`ffgen.cli.arguments.add_adaptive_arguments`) tune it. Every value is checked by
 ``design_adaptive`` (a :class:`~ffgen.errors.DesignError`: one line, exit 2).
@@ -8,7 +8,7 @@ same plant, fs and accuracy; the other options (declared by
 
 from __future__ import annotations
 
-from ffgen.analysis.adaptive import design_adaptive
+from ffgen.designers.adaptive import design_adaptive
 
 __all__ = ["adaptive_from_args", "adaptive_kwargs"]
 

@@ -145,7 +145,7 @@ def auto_choice(args, spec) -> tuple:
     spec : DesignSpec
         The design settings (plant, fs, name, derivative sources).
     """
-    from ffgen.analysis.selection import choose_design  # lazy: only --auto needs it
+    from ffgen.designers.selection import choose_design  # lazy: only --auto needs it
 
     auto_conflicts(args, auto=True)
     if spec.method != "bdm" or spec.lead is not None:

@@ -9,7 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 from ffgen.analysis.precision import precision_report
-from ffgen.analysis.selection import choose_design
 from ffgen.cli.common import (
     auto_conflicts,
     controller_lines,
@@ -20,6 +19,7 @@ from ffgen.cli.common import (
 )
 from ffgen.config.described import fit_arguments, load_controller, load_spec
 from ffgen.defaults import defaults
+from ffgen.designers.selection import choose_design
 from ffgen.errors import FitError
 from ffgen.fit import fit
 from ffgen.progress import show_progress

@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from ffgen.analysis.lqg import design_lqg
 from ffgen.backends import adaptive as adaptive_codegen
 from ffgen.backends import lqg as lqg_codegen
 from ffgen.backends.generate import (
@@ -34,6 +33,7 @@ from ffgen.config.described import codegen_options
 from ffgen.config.schema import CodegenTable
 from ffgen.derive.naming import check_name
 from ffgen.derive.plant import as_plant
+from ffgen.designers.lqg import design_lqg
 from ffgen.errors import CodegenError
 from ffgen.files.atomic import write_files
 

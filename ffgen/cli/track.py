@@ -2,7 +2,7 @@
 a virtual tracking test of the design against a plant, with RTHS metrics.
 
 ``--adaptive`` runs the adaptive feedforward of the same model instead
-(:func:`ffgen.analysis.adaptive.design_adaptive`, tuned by the options of
+(:func:`ffgen.designers.adaptive.design_adaptive`, tuned by the options of
 :mod:`ffgen.cli.adaptive_options`) and adds theta at the end, its updates and clipped samples
 and a convergence time (:func:`ffgen.analysis.metrics.convergence_time`) to the report."""
 
@@ -16,7 +16,6 @@ import numpy as np
 
 from ffgen.analysis.current_pulse import check_pulse
 from ffgen.analysis.freqeval import error_band, figures_of_merit, frequency_grid
-from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.metrics import (
     CONVERGENCE_MARGIN,
     CONVERGENCE_WINDOW_S,
@@ -42,6 +41,7 @@ from ffgen.cli.common import (
 from ffgen.config.schema import BlwnTable, TrackTable
 from ffgen.defaults import defaults
 from ffgen.derive.plant import as_plant
+from ffgen.designers.lqg import design_lqg
 from ffgen.errors import EvaluationError
 from ffgen.files.atomic import check_output
 from ffgen.plotting import PlotOptions, adaptive_figure, save_figure

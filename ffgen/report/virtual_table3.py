@@ -23,12 +23,12 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from ffgen.analysis.lqg import design_lqg
 from ffgen.analysis.signals import blwn
 from ffgen.analysis.simulate import simulate_tracking
 from ffgen.defaults import default_field, defaults
 from ffgen.derive.design import design
 from ffgen.derive.plant import Plant
+from ffgen.designers.lqg import design_lqg
 from ffgen.errors import FFGenError
 from ffgen.fit.fitting import fit
 from ffgen.progress import progress as progress_bar
@@ -110,7 +110,7 @@ class TableSettings:
     fit : bool
         Add the fitted FIR row.
     lqg : dict
-        Keyword arguments of :func:`ffgen.analysis.lqg.design_lqg` (weights).
+        Keyword arguments of :func:`ffgen.designers.lqg.design_lqg` (weights).
     accuracy : int
         Accuracy order of the stencil designs.
     discretization : str

@@ -1,6 +1,6 @@
 """The adaptive feedforward in the benchmark loop: a tuned default and the code it runs as.
 
-:func:`loop_adaptive` designs :func:`ffgen.analysis.adaptive.design_adaptive` for the loop:
+:func:`loop_adaptive` designs :func:`ffgen.designers.adaptive.design_adaptive` for the loop:
 on the nominal control plant (or ``plant``), at 4096 Hz, reading x, x' and x'' of the
 specimen floor from the integrator (``given=2``: differences of the 18-bit x would amplify
 its rounding), with the D/A range as its command bound (3.8 V) and a tuning for the loop's
@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-from ffgen.analysis.adaptive import AdaptiveFeedforward, design_adaptive
+from ffgen.designers.adaptive import AdaptiveFeedforward, design_adaptive
 from ffgen.errors import RTHSError
 from ffgen.rths.loop import FULL_SCALE
 from ffgen.rths.model import DISPLACEMENT_NOISE_POWER, FS, control_plant

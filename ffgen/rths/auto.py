@@ -39,9 +39,9 @@ from ffgen.analysis.input_noise import (
     NoiseModel,
     signal_spectrum,
 )
-from ffgen.analysis.lqg import design_lqg
-from ffgen.analysis.selection import bdm_candidates, fit_candidate, source_candidates
 from ffgen.defaults import defaults
+from ffgen.designers.lqg import design_lqg
+from ffgen.designers.selection import bdm_candidates, fit_candidate, source_candidates
 from ffgen.errors import FFGenError, RTHSError
 from ffgen.lti import discrete_response
 from ffgen.rths import controllers as ctl

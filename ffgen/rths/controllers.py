@@ -84,7 +84,7 @@ def feedforward(
     pi_gains : (float, float)
         Kp, Ki of the PI feedback (default the sample controller's 2 and 95).
     lqg : LQGController, optional
-        The LQG; by default designed with :func:`ffgen.analysis.lqg.design_lqg` on ``plant``.
+        The LQG; by default designed with :func:`ffgen.designers.lqg.design_lqg` on ``plant``.
     plant : Plant, optional
         Model for the LQG design: default the design's own plant, else the nominal control
         plant.

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ffgen.analysis.adaptive import design_adaptive
 from ffgen.analysis.adaptive_step import AdaptiveRunner
 from ffgen.analysis.simulate import simulate_tracking
 from ffgen.derive.plant import Plant
+from ffgen.designers.adaptive import design_adaptive
 
 FS = 2000.0
 N = 6000

@@ -1,4 +1,4 @@
-"""Code generation of the adaptive feedforward (:mod:`ffgen.analysis.adaptive`), kind
+"""Code generation of the adaptive feedforward (:mod:`ffgen.designers.adaptive`), kind
 ``"adaptive"`` of the registry.
 
 Its generators give the targets ``c`` (``<name>.h`` / ``<name>.c``), ``python``

@@ -83,7 +83,7 @@ def orders_of(adf) -> list[int]:
 
 
 def render_python(adf) -> dict:
-    """``{"<name>.py": text}`` of an :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`.
+    """``{"<name>.py": text}`` of an :class:`~ffgen.designers.adaptive.AdaptiveFeedforward`.
 
     Parameters
     ----------

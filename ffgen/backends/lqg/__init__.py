@@ -1,4 +1,4 @@
-"""Code generation for the LQG feedback compensator (:class:`ffgen.analysis.lqg.LQGController`).
+"""Code generation for the LQG feedback compensator (:class:`ffgen.designers.lqg.LQGController`).
 
 ``render(lqg, name)`` returns ``{file name: text}``: ``<name>.h`` / ``<name>.c`` and
 ``<name>.py``. The C follows the feedforward core's conventions: the arithmetic type

@@ -1,4 +1,4 @@
-"""An adaptive feedforward in the loop (an :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`;
+"""An adaptive feedforward in the loop (an :class:`~ffgen.designers.adaptive.AdaptiveFeedforward`;
 :func:`ffgen.rths.adaptive_loop.loop_adaptive` makes one tuned for it).
 
 ``x_d = AD(y)`` (and ``v_d``, ``a_d`` up to its ``given``), ``x_q = AD(x_m)``,
@@ -13,9 +13,9 @@ from array import array
 from dataclasses import dataclass
 from typing import ClassVar
 
-from ffgen.analysis.adaptive import AdaptiveFeedforward
 from ffgen.backends.adaptive import render as render_adaptive
 from ffgen.derive.plant import as_plant
+from ffgen.designers.adaptive import AdaptiveFeedforward
 from ffgen.errors import RTHSError
 from ffgen.rths.glue import AD_NAMES, RAW_NAMES, load_python_module
 from ffgen.rths.kinds.base import LoopController
@@ -72,7 +72,7 @@ class Adaptive(LoopController):
 
     @classmethod
     def accepts(cls, obj) -> bool:
-        """An :class:`~ffgen.analysis.adaptive.AdaptiveFeedforward`.
+        """An :class:`~ffgen.designers.adaptive.AdaptiveFeedforward`.
 
         Parameters
         ----------
@@ -106,7 +106,7 @@ class Adaptive(LoopController):
             The parsed name (``argument``: the design model; None or ``plant``: the nominal
             control plant).
         options : ffgen.rths.names.NameOptions
-            ``adaptive_options``: :func:`ffgen.analysis.adaptive.design_adaptive` keywords.
+            ``adaptive_options``: :func:`ffgen.designers.adaptive.design_adaptive` keywords.
         """
         from ffgen.rths.adaptive_loop import loop_adaptive
 

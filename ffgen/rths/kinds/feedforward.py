@@ -7,7 +7,7 @@ integrator, each through its own converter, and ``u = DA(G_0 x_d + G_1 v_d + G_2
 G_FF maps desired displacement (m) to command (V); the control plant has x_e/u = 1.0075 m/V at
 DC and the benchmark's displacement channels count 1 V as 1 m, so a design on the plant needs no
 scaling. Feedback (Fig. 3 of the paper) on the measured displacement ``x_q = AD(x_m)``:
-``u_fb = LQG(x_d, x_q)`` (:func:`ffgen.analysis.lqg.design_lqg`, on the tracking error
+``u_fb = LQG(x_d, x_q)`` (:func:`ffgen.designers.lqg.design_lqg`, on the tracking error
 ``x_q - x_d``) or ``u_fb = PI(x_d - x_q)`` (Tustin, incremental), or none.
 
 Its name (:mod:`ffgen.rths.names`) is anything that is no other kind: ``plant`` (a design of
@@ -24,10 +24,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from ffgen.analysis.lqg import design_lqg
 from ffgen.backends.lqg import render as render_lqg
 from ffgen.derive.design import design
 from ffgen.derive.plant import as_plant
+from ffgen.designers.lqg import design_lqg
 from ffgen.errors import RTHSError
 from ffgen.rths.filters import PI_GAINS, companion, pi_increment, tustin_first_order
 from ffgen.rths.glue import AD_NAMES, RAW_NAMES
