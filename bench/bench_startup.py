@@ -5,7 +5,7 @@ interpreter (``PYTHONPATH`` = this tree, working folder ``/``); the figure is th
 (user + system of the child) over the runs, which a shared machine disturbs less than wall
 time. Target: ``ffgen --version`` (and ``--help``, and one command's ``--help``) within 0.3 s of
 ``import ffgen``: the parsers load no SymPy, SciPy, CasADi, Jinja2 or Matplotlib
-(``tests/test_cli_startup.py`` checks that part exactly, with ``python -X importtime``).
+(``tests/cli/test_startup.py`` checks that part exactly, with ``python -X importtime``).
 """
 
 from __future__ import annotations

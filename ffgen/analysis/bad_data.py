@@ -25,7 +25,7 @@ __all__ = [
 LIMIT_M = {"double": 1e100, "float": 1e15}
 """Default limit of a displacement input, per arithmetic type: in double the simulation's
 MAX_DISPLACEMENT_M (not imported: simulate imports the adaptive step, which imports this;
-tests/test_bad_data.py checks they agree); in float, far enough below FLT_MAX that its
+tests/backends/test_bad_data.py checks they agree); in float, far enough below FLT_MAX that its
 derivatives at the highest supported order and rate stay finite."""
 
 REG_LIMIT = 1e150

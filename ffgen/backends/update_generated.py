@@ -137,7 +137,7 @@ def _readme(rows, targets) -> str:
         "# generated/ — committed output of ffgen (generated, do not edit)",
         "",
         "Regenerate with `python -m ffgen.backends.update_generated` (check with `--check`);",
-        "`tests/test_generated.py` fails when this folder is out of date.",
+        "`tests/backends/test_update_generated.py` fails when this folder is out of date.",
         "",
         f"Targets: {', '.join(targets)} (a bank: c only). Sampling rate {FS:g} Hz.",
         "",

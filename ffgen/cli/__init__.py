@@ -5,7 +5,7 @@ Each command has two modules: its parser, ``ffgen/cli/parsers/<command>.py`` wit
 choices of :mod:`ffgen.derive.choices` and :mod:`ffgen.analysis.choices`); and its
 implementation, ``ffgen/cli/<command>.py`` with ``run(args)``, imported only when the command
 runs. So ``ffgen --help``, ``ffgen --version`` and the parsing of any command load no SymPy,
-SciPy, CasADi, Jinja2 or Matplotlib (``tests/test_cli_startup.py`` checks it); ``--help`` and
+SciPy, CasADi, Jinja2 or Matplotlib (``tests/cli/test_startup.py`` checks it); ``--help`` and
 ``--version`` import no parser at all (the command list is :data:`~ffgen.cli.parsers.SUMMARIES`).
 Exit status: 0 on success, 2 on bad input (one line on stderr, never a traceback).
 """

@@ -1,5 +1,5 @@
 """The closed loop and the reference runs the adaptive code-generation tests compare with
-(tests/test_codegen_adaptive.py, tests/test_codegen_adaptive_matlab.py)."""
+(tests/backends/test_adaptive.py, tests/backends/test_adaptive_matlab.py)."""
 
 from __future__ import annotations
 

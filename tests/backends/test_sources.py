@@ -32,8 +32,8 @@ from ffgen.derive.sources import SourcedFeedforward, design_sources
 FS = 2000.0
 N = 4000
 STRICT = ["-Wall", "-Wextra", "-Wpedantic", "-Werror"]
-SUPPORT = Path(__file__).parent / "support"
-GENERATED = Path(__file__).resolve().parents[1] / "generated"
+SUPPORT = Path(__file__).parents[1] / "support"
+GENERATED = Path(__file__).resolve().parents[2] / "generated"
 
 
 def golden():

@@ -26,7 +26,7 @@ from ffgen.designers.adaptive import design_adaptive
 from ffgen.designers.lqg import design_lqg
 from ffgen.errors import CodegenError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 FF = ffgen.design("avgA", fs=2000.0, method="bdm", accuracy=2)
 LQG = design_lqg("avgA", 2000.0, name="fb_avgA")
 

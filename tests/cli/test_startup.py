@@ -15,7 +15,7 @@ import pytest
 
 from ffgen.cli import COMMANDS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 HEAVY = {"sympy", "scipy", "casadi", "jinja2", "matplotlib"}
 
 

@@ -11,7 +11,7 @@ import pytest
 
 from ffgen.cli import main
 
-GENERATED = Path(__file__).parent.parent / "generated"
+GENERATED = Path(__file__).resolve().parents[2] / "generated"
 FUSED = re.compile(r"\bfn?m(add|sub)s?\b")  # PowerPC fused multiply-add / -subtract
 
 

@@ -223,7 +223,7 @@ def _support(module):
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).parent / "support" / f"{module}.py"
+    path = Path(__file__).parents[1] / "support" / f"{module}.py"
     spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

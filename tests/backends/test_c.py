@@ -17,7 +17,7 @@ from ffgen import DiscreteFeedforward
 from ffgen.backends import c as cgen
 from ffgen.errors import CodegenError
 
-DRIVER = Path(__file__).parent / "drivers" / "driver.c"
+DRIVER = Path(__file__).parents[1] / "drivers" / "driver.c"
 STRICT = ["-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 PAPER = [(p, m) for p in ("0.0A", "2.5A", "avgA") for m in ("cdm", "bdm")]
 
@@ -443,7 +443,7 @@ def _support(module):
     """A module of tests/support (the tests run with --import-mode=importlib)."""
     import importlib.util
 
-    path = Path(__file__).parent / "support" / f"{module}.py"
+    path = Path(__file__).parents[1] / "support" / f"{module}.py"
     spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

@@ -19,7 +19,7 @@ from ffgen.derive.naming import check_name
 from ffgen.errors import CodegenError
 from ffgen.files.atomic import write_files
 
-GENERATED = Path(__file__).resolve().parents[1] / "generated"
+GENERATED = Path(__file__).resolve().parents[2] / "generated"
 
 OPTIMISER_OUTPUT = {"ff_avgA_iir3x2"}
 """Folders whose numbers an iterative solver (CasADi + Ipopt) found: their last digits depend

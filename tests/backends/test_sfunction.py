@@ -23,7 +23,7 @@ from ffgen.backends import c as c_target
 from ffgen.backends import sfunction
 from ffgen.errors import CodegenError, FFGenError
 
-SUPPORT = Path(__file__).parent / "support"
+SUPPORT = Path(__file__).parents[1] / "support"
 N_SAMPLES = 20000
 STRICT = ["-Wall", "-Wextra", "-Wpedantic", "-Werror", "-ffp-contract=off", "-O2"]
 

@@ -305,7 +305,7 @@ def test_octave_float_gateway_equals_the_float_core(tool, tmp_path):
         timeout=300,
     )
     assert done.returncode == 0, done.stdout + done.stderr
-    driver = Path(__file__).parent / "drivers" / "driver.c"
+    driver = Path(__file__).parents[1] / "drivers" / "driver.c"
     exe = tmp_path / "drv"
     subprocess.run(
         [

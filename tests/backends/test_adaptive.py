@@ -22,7 +22,7 @@ from ffgen.errors import CodegenError
 
 def _support(module):
     """A module of tests/support (the tests run with --import-mode=importlib)."""
-    path = Path(__file__).parent / "support" / f"{module}.py"
+    path = Path(__file__).parents[1] / "support" / f"{module}.py"
     spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

@@ -20,7 +20,7 @@ import ffgen
 from ffgen.backends import c as cgen
 from ffgen.backends import python as pygen
 
-DRIVER = Path(__file__).parent / "drivers" / "bad_data.c"
+DRIVER = Path(__file__).parents[1] / "drivers" / "bad_data.c"
 SANITIZE = ["-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"]
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-ffp-contract=off", "-O1"]
 BAD = {50: math.nan, 120: math.inf, 121: -math.inf, 200: 1e300}
@@ -200,7 +200,7 @@ def test_python_module_follows_the_same_policy(tool, which, tmp_path):
 
 # -- the adaptive controller (issue 21 item 1) ---------------------------------------------------
 
-ADAPTIVE_DRIVER = Path(__file__).parent / "drivers" / "adaptive_bad_data.c"
+ADAPTIVE_DRIVER = Path(__file__).parents[1] / "drivers" / "adaptive_bad_data.c"
 
 
 def adaptive_build(tmp_path, adf, flags=()):
@@ -234,7 +234,7 @@ def adaptive_drive(exe, tmp_path, rows):
 
 
 def adaptive_rows(n=4000):
-    path = Path(__file__).parent / "support" / "adaptive_cases.py"
+    path = Path(__file__).parents[1] / "support" / "adaptive_cases.py"
     spec = importlib.util.spec_from_file_location("ffgen_tests_adaptive_cases", path)
     cases = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(cases)
@@ -300,7 +300,7 @@ def test_default_displacement_limit_is_the_simulations():
 
 # -- LQG and FF+LQG (issue 21 item 3) ----------------------------------------------------------
 
-PAIR_DRIVER = Path(__file__).parent / "drivers" / "pair_bad_data.c"
+PAIR_DRIVER = Path(__file__).parents[1] / "drivers" / "pair_bad_data.c"
 
 
 def pair_build(tmp_path, unit, files, sources):

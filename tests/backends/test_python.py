@@ -118,7 +118,7 @@ def test_same_bits_as_compiled_c(tool, tmp_path):
     gcc = tool("gcc")
     from pathlib import Path
 
-    driver = Path(__file__).parent / "drivers" / "driver.c"
+    driver = Path(__file__).parents[1] / "drivers" / "driver.c"
     x = signal(20000, seed=5)
     inp = tmp_path / "x.txt"
     inp.write_text("".join(f"{float(v)!r}\n" for v in x))
@@ -253,7 +253,7 @@ def test_difference_form_equals_lfilter_and_the_c_core(tool, key, tmp_path):
         (tmp_path / name).write_text(text)
     inp = tmp_path / "x.txt"
     inp.write_text("".join(f"{float(v)!r}\n" for v in x))
-    driver = Path(__file__).parent / "drivers" / "driver.c"
+    driver = Path(__file__).parents[1] / "drivers" / "driver.c"
     exe = tmp_path / "drv"
     subprocess.run(
         [
@@ -287,7 +287,7 @@ def _support(module):
     """A module of tests/support (the tests run with --import-mode=importlib)."""
     from pathlib import Path
 
-    path = Path(__file__).parent / "support" / f"{module}.py"
+    path = Path(__file__).parents[1] / "support" / f"{module}.py"
     spec = importlib.util.spec_from_file_location(f"ffgen_tests_{module}", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
