@@ -210,6 +210,8 @@ void ff_avgA_adaptive_init(ff_avgA_adaptive_state *state)
 
 void ff_avgA_adaptive_reset(ff_avgA_adaptive_state *state, double x0)
 {
+    /* the scalar stores through a volatile view: in a row they would become memset */
+    ff_avgA_adaptive_state volatile *const s = state;
     const double u0 = ff_avgA_adaptive_THETA0[0] * x0;
     int i;
     ff_avgA_adaptive_fill(state->rel, FF_AVGA_ADAPTIVE_N_TERMS, 1.0);
@@ -221,18 +223,18 @@ void ff_avgA_adaptive_reset(ff_avgA_adaptive_state *state, double x0)
     ff_avgA_adaptive_fill(state->xf, FF_AVGA_ADAPTIVE_N_FILTER, x0);
     ff_avgA_adaptive_fill(state->uf, FF_AVGA_ADAPTIVE_N_FILTER, u0);
     ff_avgA_adaptive_fill(state->hxf, FF_AVGA_ADAPTIVE_N_HXF, x0);
-    state->count = 0;
-    state->updates = 0;
-    state->clipped = 0;
-    state->x_limit[0] = FF_AVGA_ADAPTIVE_X_LIMIT;
-    state->x_limit[1] = FF_AVGA_ADAPTIVE_XM_LIMIT;
-    state->x_good[0] = x0;
-    state->x_good[1] = x0;
-    state->u_held = u0;
-    state->bad_inputs = 0;
-    state->bad_commands = 0;
-    state->skipped_updates = 0;
-    state->status = 0u;
+    s->count = 0;
+    s->updates = 0;
+    s->clipped = 0;
+    s->x_limit[0] = FF_AVGA_ADAPTIVE_X_LIMIT;
+    s->x_limit[1] = FF_AVGA_ADAPTIVE_XM_LIMIT;
+    s->x_good[0] = x0;
+    s->x_good[1] = x0;
+    s->u_held = u0;
+    s->bad_inputs = 0;
+    s->bad_commands = 0;
+    s->skipped_updates = 0;
+    s->status = 0u;
 }
 
 void ff_avgA_adaptive_freeze(ff_avgA_adaptive_state *state, int on)

@@ -8,7 +8,7 @@
  * Sampling: fs = 2000 Hz (dt = 0.0005 s); method: adaptive, accuracy 2
  *
  * @par Algorithm
- * Adaptive feedforward in derivative form (ffgen.analysis.adaptive):
+ * Adaptive feedforward in derivative form (ffgen.designers.adaptive):
  *
  *   u_i = clip(sum_k theta_k psi_k,i, +-FF_AVGA_ADAPTIVE_U_MAX),
  *   psi_k = the k-th derivative of the desired displacement, advanced by the lead:

@@ -12,7 +12,7 @@ displacement x_m: phi_k = SCALE[k] * D^k_BDM F(x_m) (REG_WEIGHTS), with the filt
 F = FILTER_A(1) / FILTER_A(z^-1), and e = F(u)_i-1 - REL . phi. The law (gradient) updates the
 terms ADAPTED only when not frozen, with the command not clipped, after WARMUP samples and for
 |e| > DEAD_ZONE; REL stays in [LOWER, UPPER].
-The step is that of ffgen.analysis.adaptive.AdaptiveRunner, in the same order of operations
+The step is that of ffgen.designers.adaptive.AdaptiveRunner, in the same order of operations
 as the generated C: Python floats are IEEE double, so the values agree to rounding.
 
 Bad data (docs/safety.md): an input sample of x, xm that is not finite or beyond its limit
@@ -93,7 +93,7 @@ SKIPPED_UPDATE = 16  # an adaptation update would have made theta non-finite: sk
 
 
 def newton_sqrt(y):
-    """sqrt(y) with +, *, / only (the C has no libm): ffgen.analysis.adaptive.newton_sqrt."""
+    """sqrt(y) with +, *, / only (the C has no libm): ffgen.designers.adaptive.newton_sqrt."""
     if not 0.0 < y <= DBL_MAX:
         return y
     r = 1.0

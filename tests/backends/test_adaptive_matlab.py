@@ -117,7 +117,8 @@ def test_sfunction_freeze_input_stops_the_adaptation(tool, loop, tmp_path):
     freeze[600:1400] = 1.0
     done = _drive(_harness(gcc, adf, tmp_path), _sfun_rows(adf, xs, xm, freeze))
     assert done.returncode == 0, done.stderr
-    u = np.array([float.fromhex(v) for v in done.stdout.split("\n")[1:-1]])
+    # each line: u, then output 1 (the bad-data counts and status)
+    u = np.array([float.fromhex(v.split()[0]) for v in done.stdout.split("\n")[1:-1]])
     u_frozen, _, _ = reference(adf, xs, xm, actions={600: "freeze", 1400: "thaw"})
     u_adapting, _, _ = reference(adf, xs, xm)
     assert rel(u, u_frozen) <= 1e-12
@@ -181,14 +182,15 @@ def test_mex_over_vectors_equals_the_reference(tool, loop, tmp_path):
     u_ref, th_ref, _ = reference(adf, xs[:, :2000], xm[:2000])
     assert rel(u, u_ref) <= 1e-12 and rel(theta, th_ref) <= 1e-12
     assert (tmp_path / "errors.txt").read_text().strip() == f"ffgen:{adf.name}_mex:nargin"
-    # bad data (docs/safety.md): x_m = +inf and x = NaN held, theta finite, the same as the
-    # reference run on the same bad data, and the counts as a third output
+    # bad data (docs/safety.md): x = NaN held, x_m = +inf counted but not held (u does not
+    # read x_m), theta finite, the same as the reference run on the same bad data, and the
+    # counts as a third output
     xs_bad, xm_bad = xs[:, :2000].copy(), xm[:2000].copy()
     xm_bad[99], xs_bad[0, 199] = np.inf, np.nan
     u_bad = np.loadtxt(tmp_path / "u_bad.txt")
     theta_bad = np.loadtxt(tmp_path / "theta_bad.txt", delimiter=",")
     ub_ref, thb_ref, _ = reference(adf, xs_bad, xm_bad)
     assert np.all(np.isfinite(u_bad)) and np.all(np.isfinite(theta_bad))
-    assert u_bad[99] == u_bad[98] and u_bad[199] == u_bad[198]
+    assert u_bad[199] == u_bad[198]
     assert rel(u_bad, ub_ref) <= 1e-12 and rel(theta_bad, thb_ref) <= 1e-12
     assert np.loadtxt(tmp_path / "counts.txt", delimiter=",").tolist() == [2.0, 0.0, 0.0]

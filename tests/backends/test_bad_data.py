@@ -265,15 +265,20 @@ def test_adaptive_bad_x_and_xm_never_poison_theta(tool, law, tmp_path):
     u, flags, theta, (bad_inputs, bad_commands, _, _, updates) = adaptive_drive(exe, tmp_path, rows)
     assert np.all(np.isfinite(u)) and all(math.isfinite(t) for t in theta)
     assert bool(np.all(np.abs(u) <= adf.u_max))
-    for i in bad:  # the held command and its flag
-        assert u[i] == u[i - 1] and flags[i] & BAD_INPUT
+    u_clean, r_clean = runner_run(adf, clean)
+    for i, (col, _) in bad.items():
+        assert flags[i] & BAD_INPUT
+        if col == 0:  # a bad x: the held command
+            assert u[i] == u[i - 1]
+    # a bad x_m alone does not hold the command: u_i does not read x_m,i (no feedthrough),
+    # so at the first bad sample the command is the clean run's
+    assert u[1000] != u[999] and close(u[1000:1001], u_clean[1000:1001])
     assert (bad_inputs, bad_commands) == (len(bad), 0) and updates > 0
     # the Python model follows the same policy: the same commands and theta
     u_ref, r = runner_run(adf, rows)
     assert close(u, u_ref) and np.allclose(theta, r.theta, rtol=1e-10, atol=0)
     assert r.bad_inputs == len(bad)
     # the adaptation goes on after the bad samples (a NaN in a regression filter stopped it)
-    _, r_clean = runner_run(adf, clean)
     assert updates >= 0.9 * r_clean.updates
 
 

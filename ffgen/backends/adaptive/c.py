@@ -12,6 +12,7 @@ from ffgen.analysis import adaptive_step
 from ffgen.backends.adaptive.python import argument_names
 from ffgen.backends.banner import banner_lines
 from ffgen.backends.c.build import BUILD_TEMPLATE, build_file
+from ffgen.backends.c.kernel import through_view
 from ffgen.backends.c.printer import CPrinter, c_double
 from ffgen.backends.guard import REG_LIMIT, CGuard, input_limits, status_doc
 from ffgen.backends.layout import rewrap_comments, wrap
@@ -206,7 +207,7 @@ def render_c(adf) -> dict:
         "policy_lines": [
             w for line in status_doc(name, args, adaptive=True) for w in wrap(line, "", "", 96)
         ],
-        "guard_reset": guard.reset(rests, "u0"),
+        "guard_reset": through_view(guard.reset(rests, "u0")),  # no memset from the stores
         # the check of x_m (the last port, 4 lines) apart: it does not hold the command
         "guard_check": guard.check()[:-4],
         "guard_check_xm": guard.check()[-4:],

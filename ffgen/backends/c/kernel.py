@@ -264,13 +264,15 @@ def _dc_exact_text(ff, printer) -> str:
     return printer.comment_safe(text if len(text) <= 40 else f"{sympy.N(value, 20)}")
 
 
-def through_view(lines) -> list:
-    """init/reset statements written through the template's volatile view ``s`` of the state:
+def through_view(lines, view: str = "s") -> list:
+    """init/reset statements written through the template's volatile view of the state:
     constant stores in a row would otherwise become a memset call (no libc on the board).
 
     Parameters
     ----------
     lines : sequence of str
         C statements on ``state->``.
+    view : str
+        The name of the template's ``volatile *const`` pointer to the state.
     """
-    return [line.replace("state->", "s->") for line in lines]
+    return [line.replace("state->", f"{view}->") for line in lines]

@@ -18,6 +18,7 @@ in one call, ``<ff.name>_ffl_step(state, x_desired, x_measured)`` = feedforward 
 from __future__ import annotations
 
 from ffgen.backends.banner import generated_line
+from ffgen.backends.c.kernel import through_view
 from ffgen.backends.c.printer import CPrinter
 from ffgen.backends.checks import check_precision
 from ffgen.backends.guard import STATUS_BITS, CGuard, input_limits, status_doc
@@ -141,8 +142,8 @@ def _c_context(lqg, name: str, precision: str) -> dict:
         "policy_lines": [
             w for line in status_doc(name, ["desired", "measured"]) for w in wrap(line, "", "", 96)
         ],
-        "guard_init": guard.init(),
-        "guard_reset": guard.reset(["x0", "x0"], zero),
+        "guard_init": through_view(guard.init(), "view"),  # no memset from the stores
+        "guard_reset": through_view(guard.reset(["x0", "x0"], zero), "view"),
         "guard_check": guard.check(),
         "guard_command": guard.command("u", [f"s{i}" for i in range(n)]),
         "guard_good": [f"state->x_good[{k}] = {a};" for k, a in enumerate(("desired", "measured"))],
