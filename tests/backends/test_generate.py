@@ -2,6 +2,7 @@
 
 import importlib.util
 import json
+import re
 import subprocess
 import sys
 
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
+import ffgen
 from ffgen.derive.plant import Plant
 from ffgen.designers.lqg import design_lqg
 from ffgen.fit.fitting import fit
@@ -181,3 +183,18 @@ def test_bank_from_the_command_line(tmp_path):
         res = run_cli("generate", *bad, "--out", "x", cwd=tmp_path)
         assert res.returncode == 2 and message in res.stderr, res.stderr
         assert len(res.stderr.strip().splitlines()) == 1 and not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("label", ["fs", "nb", "dt", "n_designs", "u_limit"])
+def test_bank_labels_that_name_the_units_macros_are_refused(label):
+    """A label fs made #define FFB_FS twice (the header compiled with warnings and select
+    misbehaved): refused, nothing rendered."""
+    from ffgen.backends import render_bank_files
+    from ffgen.errors import CodegenError
+
+    designs = [ffgen.design("avgA", fs=2000), ffgen.design("2.5A", fs=2000)]
+    with pytest.raises(CodegenError, match=f"bank label '{label}' names a macro"):
+        render_bank_files("ffb", designs, [label, "other"], force_precision=True)
+    files = render_bank_files("ffb", designs, ["avg", "other"], force_precision=True)[0]
+    defined = re.findall(r"^#define (\w+)", files["ffb.h"], flags=re.MULTILINE)
+    assert len(defined) == len(set(defined))

@@ -21,6 +21,8 @@ per controller instance). A single design has its coefficients as literal macros
 
 from __future__ import annotations
 
+import re
+
 from ffgen.backends.bank import make_bank
 from ffgen.backends.banner import banner_lines as _banner_lines
 from ffgen.backends.banner import generated_line
@@ -34,6 +36,7 @@ from ffgen.backends.layout import wrap
 from ffgen.backends.protocol import Generator, Target
 from ffgen.backends.templating import render_template
 from ffgen.derive.naming import check_name, macro_prefix
+from ffgen.errors import CodegenError
 from ffgen.version import __version__
 
 __all__ = ["render", "render_bank", "context", "kernel", "signature", "REGISTRY", "TEMPLATES"]
@@ -397,7 +400,23 @@ def render_bank(
     if realization is None:
         realization = "difference" if any(x == "difference" for _, x in resolved) else "direct"
     ctx = _unit_context(name, designs, reports, precision, realization, bank=True, labels=labels)
-    return _files(ctx)
+    files = _files(ctx)
+    _refuse_colliding_labels(files[f"{name}.h"], name, labels)
+    return files
+
+
+def _refuse_colliding_labels(header: str, name: str, labels) -> None:
+    """A label whose index macro ``<NAME>_<LABEL>`` is also a macro of the unit (``fs``,
+    ``nb``, ``dt``, ...) would redefine it: refused, read from the header itself so that no
+    list of the unit's macros is kept by hand."""
+    defined = re.findall(r"^#define (\w+)", header, flags=re.MULTILINE)
+    twice = {m for m in defined if defined.count(m) > 1}
+    bad = [lab for lab in labels if f"{macro_prefix(name)}_{macro_prefix(lab)}" in twice]
+    if bad:
+        raise CodegenError(
+            f"bank label {bad[0]!r} names a macro the unit {name} defines "
+            f"({macro_prefix(name)}_{macro_prefix(bad[0])}); choose another label"
+        )
 
 
 def render_bank_unit(bank, *, precision="double", report=None, realization=None) -> dict:
