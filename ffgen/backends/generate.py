@@ -71,6 +71,7 @@ def resolve_targets(targets, kind: str = "feedforward") -> list:
         raise CodegenError(
             f"no {kind} code for target {missing[0]!r}; a {kind} has the targets "
             + ", ".join(supported)
+            + f" (--target {','.join(supported)})"
         )
     return [t for t in names if t in wanted]
 
