@@ -393,5 +393,6 @@ def add_adaptive_arguments(parser) -> None:
         "--u-max",
         type=float,
         metavar="U",
-        help="command bound (default: 10; in rths the D/A range 3.8 V)",
+        help="command bound in command units (default: the D/A full scale, "
+        f"{defaults['converter.stroke_m']:g} at the default converter; in rths 3.8 V)",
     )

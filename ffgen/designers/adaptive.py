@@ -63,6 +63,7 @@ import sympy as sp
 from ffgen.analysis.choices import LAWS
 from ffgen.checks import integer_in, number_in, positive_number
 from ffgen.controller import COMMAND_PORT, Port, derivative_port
+from ffgen.defaults import defaults
 from ffgen.derive.exact import ascending_rationals, to_float
 from ffgen.derive.naming import check_name
 from ffgen.derive.plant import Plant, as_plant
@@ -225,7 +226,7 @@ def design_adaptive(
     sensor_noise_rms: float = 0.0,
     filter_hz: float | None = None,
     filter_order: int = 4,
-    u_max: float = 10.0,
+    u_max: float | None = None,
     lead: float = 1.0,
     name: str | None = None,
 ) -> AdaptiveFeedforward:
@@ -265,8 +266,10 @@ def design_adaptive(
         few times the test's band).
     filter_order : int
         Order of F (1-8).
-    u_max : float
-        Command bound, V (the D/A range).
+    u_max : float, optional
+        Command bound in command units (the D/A range). Default: the D/A full scale of the
+        precision report's converter in command units, ``defaults["converter.stroke_m"]``
+        (0.1524: +-3.8 V at the paper's 0.1524/3.8 m/V); it was 10, 65 times that range.
     lead : float
         Samples of advance of the feedforward (0 to 4; default 1: the regression's pairing).
     name : str, optional
@@ -298,6 +301,7 @@ def design_adaptive(
             f"gradient gain must be a number in (0, 2) (the normalized gradient), got {gain!r}"
         )
     gain = float(gain)
+    u_max = defaults["converter.stroke_m"] if u_max is None else u_max
     u_max = _number(u_max, "command bound u_max", 0.0)
     lead = _number(lead, "lead (samples)", 0.0, 4.0, low_open=False)
     b0 = plant.num[0]

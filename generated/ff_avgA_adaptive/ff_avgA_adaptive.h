@@ -57,7 +57,7 @@ extern "C" {
 /** @brief Samples before the first update (the filter's and the stencils' histories). */
 #define FF_AVGA_ADAPTIVE_WARMUP 23
 /** @brief Command bound, units of the command. */
-#define FF_AVGA_ADAPTIVE_U_MAX 10.0
+#define FF_AVGA_ADAPTIVE_U_MAX 0.1524
 /** @brief Adaptation law: "rls" or "gradient". */
 #define FF_AVGA_ADAPTIVE_LAW "gradient"
 /** @brief Sampling rate in Hz: the coefficients hold at this rate only. */

@@ -78,7 +78,7 @@ FORGETTING = 0.999  # RLS forgetting factor
 GAIN = 0.5  # normalized-gradient gain
 EPS = 1e-12  # keeps the normalizations finite at rest
 DEAD_ZONE = 0.0  # no update for |e| <= DEAD_ZONE
-U_MAX = 10.0  # command bound
+U_MAX = 0.1524  # command bound
 SQRT_ITERATIONS = 5
 BIG = 1.8446744073709552e+19  # 2^64
 SMALL = 5.421010862427522e-20  # 2^-64

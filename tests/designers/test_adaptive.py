@@ -128,7 +128,9 @@ def test_bounds_freeze_reset_and_clipping():
 
 def test_gradient_step_by_hand():
     """One update of the normalized gradient, computed from the definition."""
-    adf = design_adaptive("avgA", FS, gain=0.7, dead_zone=0.0, lead=0.0, filter_order=1)
+    adf = design_adaptive(  # u_max: white random x drives the command far past the D/A range
+        "avgA", FS, gain=0.7, dead_zone=0.0, lead=0.0, filter_order=1, u_max=10.0
+    )
     runner = AdaptiveRunner(adf)
     rng = np.random.default_rng(0)
     xs, ms = rng.normal(size=adf.warmup + 1) * 1e-3, rng.normal(size=adf.warmup + 1) * 1e-3
@@ -193,3 +195,14 @@ def test_rls_stays_bounded_on_a_long_switching_track():
     )
     fixed = np.sqrt(np.mean(fixed_run.error[late] ** 2) / np.mean(x[late] ** 2))
     assert adaptive < fixed
+
+
+def test_default_command_bound_is_the_noise_models_da_range():
+    """--u-max defaulted to 10 command units (10 m for avgA, 65 x the +-0.1524 m the noise
+    model's D/A spans): the default is that D/A range, in command units."""
+    from ffgen.analysis.precision_options import PrecisionOptions
+
+    da = PrecisionOptions().noise_model(FS, (0,)).output
+    adf = design_adaptive("avgA", FS)
+    assert adf.u_max == pytest.approx(da.full_scale, rel=1e-12)
+    assert adf.u_max == pytest.approx(3.8 * 0.1524 / 3.8)
