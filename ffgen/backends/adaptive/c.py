@@ -198,6 +198,8 @@ def render_c(adf) -> dict:
         name, macro_prefix(name), CPrinter(), zip(args, input_limits(orders, adf.fs)), True
     )
     rests = ["0.0" if k else "x0" for k in orders]
+    check = guard.check()  # the status reset, then the same number of lines per port
+    per_port = (len(check) - 1) // len(guard.ports)
     docs = [("state", "the caller-owned state of one controller instance (updated)", "in,out")]
     ctx = {
         "fields": _fields(macro_prefix(name), adf.inputs[-2])
@@ -208,9 +210,9 @@ def render_c(adf) -> dict:
             w for line in status_doc(name, args, adaptive=True) for w in wrap(line, "", "", 96)
         ],
         "guard_reset": through_view(guard.reset(rests, "u0")),  # no memset from the stores
-        # the check of x_m (the last port, 4 lines) apart: it does not hold the command
-        "guard_check": guard.check()[:-4],
-        "guard_check_xm": guard.check()[-4:],
+        # the check of x_m (the last port) apart: it does not hold the command
+        "guard_check": check[: len(check) - per_port],
+        "guard_check_xm": check[len(check) - per_port :],
         "guard_good": [f"state->x_good[{k}] = {a};" for k, a in enumerate(args)],
         "file": f"{name}.h",
         "brief": f"Adaptive feedforward {name} in derivative form: the C API of {name}.c.",
